@@ -1,0 +1,73 @@
+"""Small value types shared by every layer: frames, flags, the hello reply.
+
+These are the decoded form of the wire protocol (docs/protocol.md). They carry
+raw ADC counts only; calibration to volts, ohm, mm and N lives in
+:mod:`smarig.signal`.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+
+class Flags(enum.IntFlag):
+    """Status bits of a device frame (docs/protocol.md, "Flags")."""
+
+    NONE = 0
+    WATCHDOG = 1  # duties were zeroed by the watchdog; stays set until a new valid D command
+    PULSE = 2  # the taps of this frame were read during a measurement pulse (MOSFET fully on)
+    BOOT = 4  # first frame after a reset / power-up (seq is 0)
+    CMD_ERROR = 8  # a command line was rejected since the previous frame
+    OVERRUN = 16  # the previous sample missed its tick, or the UART queue was full
+
+
+@dataclass(frozen=True, slots=True)
+class Frame:
+    """One sample from the device, in raw ADC counts.
+
+    Attributes
+    ----------
+    seq : int
+        Sample counter since reset (0 on the first frame after a reset).
+        Legacy frames have no counter; the reader numbers them.
+    t_ms : int
+        Device clock at the sample tick, ms since reset.
+    flags : Flags
+        Status bits.
+    taps : tuple of (v1, v2, v3) count triples, one per wire.
+    disp : int
+        Laser displacement sensor, ADC counts.
+    load : int
+        Load-cell amplifier, ADC counts.
+    duties : tuple of int
+        PWM duties (0..255) in effect when the frame was sent, one per wire.
+    """
+
+    seq: int
+    t_ms: int
+    flags: Flags
+    taps: tuple[tuple[int, int, int], ...]
+    disp: int
+    load: int
+    duties: tuple[int, ...]
+
+    @property
+    def n_wires(self) -> int:
+        return len(self.taps)
+
+
+@dataclass(frozen=True, slots=True)
+class Hello:
+    """The device's answer to the ``H`` command."""
+
+    firmware: str
+    firmware_version: str
+    protocol_version: int
+    n_wires: int
+    rate_hz: int
+    watchdog_ms: int
+    pulse: bool
+    pulse_us: int
+    pins: dict[str, str] = field(default_factory=dict)
+    legacy: bool = False  # True for the thesis's original sketch (no hello; synthesised by the host)
