@@ -1,0 +1,22 @@
+"""Pure controllers: one Sample in, one Output out; no ports, files or clocks."""
+
+from smarig.control.base import PWM_MAX, Controller, Output, Sample, duty_to_volts, volts_to_duty
+from smarig.control.binary import BinaryController, BinaryPlan
+from smarig.control.pi import PIGains, PILoop
+from smarig.control.profile import ProfileController
+from smarig.control.waveform import Waveform
+
+__all__ = [
+    "PWM_MAX",
+    "BinaryController",
+    "BinaryPlan",
+    "Controller",
+    "Output",
+    "PIGains",
+    "PILoop",
+    "ProfileController",
+    "Sample",
+    "Waveform",
+    "duty_to_volts",
+    "volts_to_duty",
+]
