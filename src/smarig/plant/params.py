@@ -1,0 +1,450 @@
+"""Parameters of the simulated rig: one :class:`WireParams` per SMA wire, one :class:`RigParams`.
+
+Units are SI throughout (m, kg, s, W, J, ohm, N, Pa, V), except temperatures,
+which are in degrees Celsius (suffix ``_c``) because every transformation
+temperature of the thesis is quoted in °C; temperature *differences* are in K.
+
+Presets (``PRESETS`` / :func:`preset`):
+
+- ``sma1``, ``sma2``: the two 0.5 mm x 140 mm wires of chapters 3-5 (24 °C
+  ambient). Thermal and kinetic constants calibrated against the digest's
+  section 3 and 4 tables (docs/simulator.md).
+- ``ch6``: the chapter 6 parameter table (22 °C ambient, h = 165 W/(m^2 K),
+  R = 1 ohm, no latent heat, the minor-loop polynomial and increase stage).
+
+Rig presets (``RIG_PRESETS`` / :func:`rig_preset`) carry the spring, the
+pretension (3.27 N for ``sma1``/``sma2``, 2.75 N for ``ch6``), the circuit and
+the sensor constants the host needs to convert counts to physical units.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+from typing import Any
+
+from smarig.errors import PlantError
+
+
+@dataclass(frozen=True)
+class WireParams:
+    """Physical parameters of one SMA wire and its air.
+
+    Attributes
+    ----------
+    name : str
+        Label (the preset name by default).
+    ambient_c : float, °C
+        Still-air temperature around the wire; rest state is martensite at it.
+    diameter_m, length_m : float, m
+        Wire diameter and active length.
+    density_kg_m3 : float, kg/m^3
+    specific_heat_j_kgk : float, J/(kg K)
+    latent_heat_j_kg : float, J/kg
+        Transformation heat, absorbed on M -> A, released on A -> M (0 = thesis ch. 6).
+    h0_w_m2k : float, W/(m^2 K)
+        Free-convection coefficient at ambient.
+    h_slope_w_m2k2 : float, W/(m^2 K^2)
+        Increase of h per kelvin above ambient (free convection and radiation grow with
+        the temperature difference): h(T) = h0 + h_slope (T - T_amb).
+    as_c, af_c, ms_c, mf_c : float, °C
+        Major-loop transformation temperatures (eqs. 6-4, 6-5).
+    q_c, e_c : float, °C
+        Eq. 6-14: martensite start of a loop outside the polynomial range,
+        MS_i = q xi_h(T_i) + e. q + e should equal ms_c.
+    t_minor_s_c, t_minor_f_c : float or None, °C
+        Peak-temperature range of eqs. 6-10..6-13 (polynomial MS_i and increase
+        stage); None disables the range (only eq. 6-14 is used).
+    ms_s_c, ms_f_c : float, °C
+        MS_i at the ends of that range (eq. 6-13).
+    ms_poly : tuple of float
+        m4, m3, m2, m1, m0 of eq. 6-12 (NT_MSi as a polynomial of NT_i).
+    increase_nt, increase_j, increase_drop_k : tuple of float
+        Increase stage (eqs. 6-7, 6-8, 6-11) as points over NT_i, linearly
+        interpolated: j_i (fraction gained on cooling) and T_i - T_ii (K).
+    stroke_m : float, m
+        Free transformation contraction of the wire at xi = 1 (g of eq. 6-16, before
+        the elastic and thermal terms).
+    alpha_m_per_k, alpha_a_per_k : float, 1/K
+        Linear thermal expansion of martensite and austenite (the pre-stroke dip).
+    youngs_m_pa, youngs_a_pa : float, Pa
+        Young's moduli (Reuss mix by phase); the wire stiffens as it transforms.
+    r_ref_c : float, °C
+        Reference temperature of the resistance lines.
+    r_m_ohm, r_m_slope_ohm_k, r_a_ohm, r_a_slope_ohm_k : float, ohm and ohm/K
+        Effective tap-to-tap resistance (wire plus leads and contacts):
+        R = xi R_A(T) + (1 - xi) R_M(T), R_X(T) = r_x + slope_x (T - r_ref_c).
+    xi0 : float
+        Initial austenite fraction (0 = rest, martensite).
+    """
+
+    name: str = "wire"
+    ambient_c: float = 24.0
+    diameter_m: float = 0.5e-3
+    length_m: float = 0.140
+    density_kg_m3: float = 6500.0
+    specific_heat_j_kgk: float = 836.8
+    latent_heat_j_kg: float = 24.2e3
+    h0_w_m2k: float = 48.0
+    h_slope_w_m2k2: float = 0.38
+    as_c: float = 62.0
+    af_c: float = 81.0
+    ms_c: float = 48.0
+    mf_c: float = 30.0
+    q_c: float = -12.0
+    e_c: float = 60.0
+    t_minor_s_c: float | None = None
+    t_minor_f_c: float | None = None
+    ms_s_c: float = 51.1
+    ms_f_c: float = 28.9
+    ms_poly: tuple[float, ...] = (5.24, -12.80, 11.50, -4.94, 1.00)
+    increase_nt: tuple[float, ...] = (0.0, 1.0)
+    increase_j: tuple[float, ...] = (0.0, 0.0)
+    increase_drop_k: tuple[float, ...] = (0.0, 0.0)
+    stroke_m: float = 0.90e-3
+    alpha_m_per_k: float = 11e-6
+    alpha_a_per_k: float = 5e-6
+    youngs_m_pa: float = 28e9
+    youngs_a_pa: float = 70e9
+    r_ref_c: float = 24.0
+    r_m_ohm: float = 1.515
+    r_m_slope_ohm_k: float = 5.3e-4
+    r_a_ohm: float = 1.46
+    r_a_slope_ohm_k: float = 2e-4
+    xi0: float = 0.0
+
+    def __post_init__(self) -> None:
+        where = f"WireParams({self.name!r})"
+        positive = (
+            "diameter_m",
+            "length_m",
+            "density_kg_m3",
+            "specific_heat_j_kgk",
+            "h0_w_m2k",
+            "youngs_m_pa",
+            "youngs_a_pa",
+            "r_m_ohm",
+            "r_a_ohm",
+        )
+        for key in positive:
+            value = getattr(self, key)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise PlantError(f"{where}: {key}: expected a positive number, got {value!r}")
+        if self.latent_heat_j_kg < 0 or self.h_slope_w_m2k2 < 0:
+            raise PlantError(f"{where}: latent_heat_j_kg and h_slope_w_m2k2 must be >= 0")
+        if not (self.as_c < self.af_c):
+            raise PlantError(f"{where}: expected as_c < af_c, got {self.as_c} and {self.af_c}")
+        if not (self.mf_c < self.ms_c <= self.as_c):
+            raise PlantError(
+                f"{where}: expected mf_c < ms_c <= as_c, got {self.mf_c}, {self.ms_c}, {self.as_c}"
+            )
+        if (self.t_minor_s_c is None) != (self.t_minor_f_c is None):
+            raise PlantError(f"{where}: t_minor_s_c and t_minor_f_c must both be set or both None")
+        if self.t_minor_s_c is not None and not (self.t_minor_s_c < self.t_minor_f_c):  # type: ignore[operator]
+            raise PlantError(
+                f"{where}: expected t_minor_s_c < t_minor_f_c, got {self.t_minor_s_c}, {self.t_minor_f_c}"
+            )
+        n = len(self.increase_nt)
+        if n < 2 or len(self.increase_j) != n or len(self.increase_drop_k) != n:
+            raise PlantError(
+                f"{where}: increase_nt, increase_j, increase_drop_k: expected equal lengths >= 2, "
+                f"got {len(self.increase_nt)}, {len(self.increase_j)}, {len(self.increase_drop_k)}"
+            )
+        if any(b <= a for a, b in zip(self.increase_nt, self.increase_nt[1:])):
+            raise PlantError(f"{where}: increase_nt: expected increasing values, got {self.increase_nt}")
+        if len(self.ms_poly) != 5:
+            raise PlantError(f"{where}: ms_poly: expected 5 coefficients m4..m0, got {self.ms_poly}")
+        if not 0.0 <= self.xi0 <= 1.0:
+            raise PlantError(f"{where}: xi0: expected a fraction in [0, 1], got {self.xi0}")
+
+    # Derived geometry, used by every module.
+    @property
+    def area_m2(self) -> float:
+        """Cross-section, m^2."""
+        return math.pi * self.diameter_m**2 / 4.0
+
+    @property
+    def surface_m2(self) -> float:
+        """Convective surface, m^2."""
+        return math.pi * self.diameter_m * self.length_m
+
+    @property
+    def mass_kg(self) -> float:
+        """Wire mass, kg."""
+        return self.density_kg_m3 * self.area_m2 * self.length_m
+
+    @property
+    def heat_capacity_j_k(self) -> float:
+        """Lumped heat capacity rho c V, J/K."""
+        return self.mass_kg * self.specific_heat_j_kgk
+
+
+@dataclass(frozen=True)
+class RigParams:
+    """Circuit, mechanics and sensors of the bench (shared by all wires of a rig).
+
+    Attributes
+    ----------
+    supply_v : float, V
+        Heating supply (also the tap v1 level and the ADC reference source).
+    r_shunt_ohm : float, ohm
+        Current-sensing shunt below each wire (eq. 3-1).
+    r_ds_on_ohm : float, ohm
+        MOSFET (2SK2232) on-resistance, below the shunt (v3 = I r_ds_on).
+    r_series_ohm : float, ohm
+        Any other series resistance outside the taps (supply leads); 0 by default.
+    spring_n_per_m : float, N/m
+        Bias spring stiffness.
+    pretension_n : float, N
+        Spring force at rest.
+    adc_vref_v : float, V
+        ADC reference; counts = round(1023 v / adc_vref_v), clipped 0..1023.
+    adc_max_count : int
+        Top count of the 10-bit ADC.
+    laser_mm_per_v : float, mm/V
+        Laser displacement sensor scale (contraction = voltage rises).
+    laser_zero_v : float, V
+        Laser output at the rest position.
+    laser_min_v, laser_max_v : float, V
+        Output range seen at the ADC pin (the 0..3 V window of the meter's ±3 V).
+    load_n_per_v : float, N/V
+        Load-cell amplifier scale.
+    load_zero_v : float, V
+        Amplifier output at zero force.
+    tap_noise_v, laser_noise_v, load_noise_v : float, V
+        Standard deviation of Gaussian noise on each analog reading (before the ADC).
+    max_substep_s : float, s
+        Longest internal integration step.
+    """
+
+    supply_v: float = 5.0
+    r_shunt_ohm: float = 1.1
+    r_ds_on_ohm: float = 0.08
+    r_series_ohm: float = 0.0
+    spring_n_per_m: float = 653.3
+    pretension_n: float = 3.27
+    adc_vref_v: float = 5.0
+    adc_max_count: int = 1023
+    laser_mm_per_v: float = 1.0
+    laser_zero_v: float = 0.5
+    laser_min_v: float = 0.0
+    laser_max_v: float = 3.0
+    load_n_per_v: float = 2.0
+    load_zero_v: float = 0.25
+    tap_noise_v: float = 0.003
+    laser_noise_v: float = 0.0015
+    load_noise_v: float = 0.003
+    max_substep_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        for key in ("supply_v", "r_shunt_ohm", "adc_vref_v", "laser_mm_per_v", "load_n_per_v",
+                    "max_substep_s"):
+            value = getattr(self, key)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise PlantError(f"RigParams: {key}: expected a positive number, got {value!r}")
+        for key in ("r_ds_on_ohm", "r_series_ohm", "spring_n_per_m", "pretension_n",
+                    "tap_noise_v", "laser_noise_v", "load_noise_v"):
+            value = getattr(self, key)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise PlantError(f"RigParams: {key}: expected a number >= 0, got {value!r}")
+
+
+def _poly_stroke(stroke_mm: float, spring: float, wire: WireParams) -> float:
+    """Free stroke (m) that gives ``stroke_mm`` of output for one wire without elastic terms."""
+    compliance = wire.length_m / (wire.area_m2 * wire.youngs_a_pa)
+    return stroke_mm * 1e-3 * (1.0 + spring * compliance)
+
+
+SMA1 = WireParams(
+    name="sma1",
+    ambient_c=24.0,
+    as_c=62.0,
+    af_c=81.0,
+    ms_c=48.0,
+    mf_c=30.0,
+    q_c=-12.0,
+    e_c=60.0,
+    stroke_m=0.90e-3,
+    alpha_m_per_k=15e-6,
+    alpha_a_per_k=5e-6,
+    r_m_ohm=1.515,
+    r_m_slope_ohm_k=5.3e-4,
+    r_a_ohm=1.460,
+    r_a_slope_ohm_k=2.0e-4,
+)
+
+SMA2 = replace(
+    SMA1,
+    name="sma2",
+    as_c=60.0,
+    af_c=76.0,
+    ms_c=48.0,
+    mf_c=30.0,
+    q_c=-12.0,
+    e_c=60.0,
+    stroke_m=0.76e-3,
+    alpha_m_per_k=4e-6,
+    alpha_a_per_k=4e-6,
+    r_m_ohm=1.413,
+    r_m_slope_ohm_k=8.9e-4,
+    r_a_ohm=1.345,
+    r_a_slope_ohm_k=4.0e-4,
+)
+
+_CH6_BASE = WireParams(
+    name="ch6",
+    ambient_c=22.0,
+    latent_heat_j_kg=0.0,
+    h0_w_m2k=165.0,
+    h_slope_w_m2k2=0.0,
+    as_c=50.2,
+    af_c=80.1,
+    ms_c=28.0,
+    mf_c=22.0,
+    q_c=-32.69,
+    e_c=60.47,
+    t_minor_s_c=60.8,
+    t_minor_f_c=75.9,
+    ms_s_c=51.1,
+    ms_f_c=28.9,
+    ms_poly=(5.24, -12.80, 11.50, -4.94, 1.00),
+    # NT_i of loops 2, 3, 4: (T_i - 60.8) / (75.9 - 60.8); j_s = j_f = 0 at the ends.
+    increase_nt=(0.0, (63.1 - 60.8) / 15.1, (68.5 - 60.8) / 15.1, (71.5 - 60.8) / 15.1, 1.0),
+    increase_j=(0.0, 0.16, 0.19, 0.10, 0.0),
+    increase_drop_k=(0.0, 63.1 - 61.2, 68.5 - 59.1, 71.5 - 65.2, 0.0),
+    alpha_m_per_k=0.0,
+    alpha_a_per_k=0.0,
+    youngs_m_pa=50e9,
+    youngs_a_pa=50e9,
+    r_m_ohm=1.0,
+    r_m_slope_ohm_k=0.0,
+    r_a_ohm=1.0,
+    r_a_slope_ohm_k=0.0,
+)
+CH6 = replace(_CH6_BASE, stroke_m=_poly_stroke(0.96, 653.3, _CH6_BASE))
+
+PRESETS: dict[str, WireParams] = {"sma1": SMA1, "sma2": SMA2, "ch6": CH6}
+
+RIG_PRESETS: dict[str, RigParams] = {
+    "sma1": RigParams(pretension_n=3.27),
+    "sma2": RigParams(pretension_n=3.27),
+    "ch6": RigParams(pretension_n=2.75),
+}
+
+_WIRE_FIELDS = {f.name: f for f in fields(WireParams)}
+_RIG_FIELDS = {f.name: f for f in fields(RigParams)}
+
+
+def preset(name: str, **overrides: Any) -> WireParams:
+    """Return the wire preset ``name`` with keyword overrides applied.
+
+    Parameters
+    ----------
+    name : str
+        One of ``PRESETS`` (``sma1``, ``sma2``, ``ch6``).
+    **overrides
+        WireParams fields, e.g. ``ambient_c=22`` (°C).
+
+    Raises
+    ------
+    PlantError
+        Unknown preset or field.
+    """
+    try:
+        base = PRESETS[name]
+    except KeyError:
+        raise PlantError(
+            f"preset: expected one of {sorted(PRESETS)}, got {name!r}"
+        ) from None
+    unknown = sorted(set(overrides) - set(_WIRE_FIELDS))
+    if unknown:
+        hint = " (a RigParams field: use rig_preset)" if set(unknown) <= set(_RIG_FIELDS) else ""
+        raise PlantError(f"preset({name!r}): unknown WireParams field(s) {unknown}{hint}")
+    return replace(base, **_coerce(overrides, f"preset({name!r})"))
+
+
+def rig_preset(name: str, **overrides: Any) -> RigParams:
+    """Return the rig parameters that go with wire preset ``name`` (spring, pretension, sensors)."""
+    try:
+        base = RIG_PRESETS[name]
+    except KeyError:
+        raise PlantError(f"rig_preset: expected one of {sorted(RIG_PRESETS)}, got {name!r}") from None
+    unknown = sorted(set(overrides) - set(_RIG_FIELDS))
+    if unknown:
+        raise PlantError(f"rig_preset({name!r}): unknown RigParams field(s) {unknown}")
+    return replace(base, **overrides)
+
+
+def _coerce(values: dict[str, Any], where: str) -> dict[str, Any]:
+    """Turn YAML lists into the tuples WireParams expects."""
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        if key in ("ms_poly", "increase_nt", "increase_j", "increase_drop_k"):
+            if not isinstance(value, (list, tuple)):
+                raise PlantError(f"{where}: {key}: expected a list of numbers, got {value!r}")
+            value = tuple(float(v) for v in value)
+        out[key] = value
+    return out
+
+
+def wire_to_dict(wire: WireParams) -> dict[str, Any]:
+    """Plain dict of a WireParams (lists for tuples), the form :func:`load_preset_file` reads."""
+    d = dataclasses.asdict(wire)
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+
+def load_preset_file(path: str | Path) -> WireParams:
+    """Read a wire preset from YAML; keys are WireParams field names.
+
+    The file may set ``base: sma1`` (a preset name) to start from; every other
+    key overrides a field. Without ``base`` the WireParams defaults are used.
+
+    Raises
+    ------
+    PlantError
+        Missing file, YAML that is not a mapping, unknown key or invalid value.
+    """
+    import yaml  # local import: only this loader needs YAML
+
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise PlantError(f"{path}: cannot read preset file: {exc}") from exc
+    except yaml.YAMLError as exc:
+        raise PlantError(f"{path}: not valid YAML: {exc}") from exc
+    if not isinstance(data, dict):
+        raise PlantError(f"{path}: expected a mapping of WireParams fields, got {type(data).__name__}")
+    data = dict(data)
+    base_name = data.pop("base", None)
+    if base_name is not None and base_name not in PRESETS:
+        raise PlantError(f"{path}: base: expected one of {sorted(PRESETS)}, got {base_name!r}")
+    base = PRESETS[base_name] if base_name is not None else WireParams()
+    unknown = sorted(set(data) - set(_WIRE_FIELDS))
+    if unknown:
+        raise PlantError(f"{path}: unknown WireParams field(s) {unknown}")
+    for key, value in data.items():
+        if key in ("name", "ms_poly", "increase_nt", "increase_j", "increase_drop_k"):
+            continue
+        if key in ("t_minor_s_c", "t_minor_f_c") and value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise PlantError(f"{path}: {key}: expected a number, got {value!r}")
+    try:
+        return replace(base, **_coerce(data, str(path)))
+    except PlantError as exc:
+        raise PlantError(f"{path}: {exc}") from exc
+
+
+__all__ = [
+    "WireParams",
+    "RigParams",
+    "PRESETS",
+    "RIG_PRESETS",
+    "preset",
+    "rig_preset",
+    "load_preset_file",
+    "wire_to_dict",
+]
