@@ -1,0 +1,248 @@
+"""Load a YAML recipe, apply includes and ``--set`` overrides, validate.
+
+Errors are :class:`smarig.errors.RecipeError` naming the file and the key
+path, e.g. ``configs/prfc.yaml: controller.heat_s: expected a number, got
+'fast'``.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from smarig.errors import RecipeError
+from smarig.recipe.schema import Recipe, controller_schema, known_modes
+
+
+@dataclass(frozen=True)
+class LoadedRecipe:
+    """A validated recipe.
+
+    Attributes
+    ----------
+    path : Path or None
+    mode : str
+    recipe : Recipe
+    controller : pydantic model of the mode's controller section
+    data : dict
+        The merged recipe as run (includes and overrides applied), for run.yaml.
+    """
+
+    path: Path | None
+    mode: str
+    recipe: Recipe
+    controller: BaseModel
+    data: dict[str, Any]
+
+
+def _where(path: Path | str | None) -> str:
+    return str(path) if path is not None else "<recipe>"
+
+
+def read_yaml(path: Path) -> Any:
+    """Parse a YAML file, turning every failure into a RecipeError naming the file."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise RecipeError(f"{path}: no such recipe file") from None
+    except OSError as exc:
+        raise RecipeError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark
+        at = f":{mark.line + 1}:{mark.column + 1}" if mark is not None else ""
+        raise RecipeError(f"{path}{at}: YAML syntax error: {exc.problem}") from None
+    except yaml.YAMLError as exc:
+        raise RecipeError(f"{path}: YAML error: {exc}") from None
+
+
+def deep_merge(base: dict, top: dict) -> dict:
+    """Merge ``top`` into a copy of ``base``; mappings merge, other values replace."""
+    out = copy.deepcopy(base)
+    for k, v in top.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _load_with_includes(path: Path, seen: tuple[Path, ...] = ()) -> dict:
+    data = read_yaml(path)
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise RecipeError(f"{path}: expected a mapping of keys at the top, got {type(data).__name__}")
+    includes = data.pop("include", [])
+    if isinstance(includes, str):
+        includes = [includes]
+    if not isinstance(includes, list) or not all(isinstance(i, str) for i in includes):
+        raise RecipeError(f"{path}: include: expected a file name or a list of file names")
+    merged: dict = {}
+    for inc in includes:
+        inc_path = (path.parent / inc).resolve()
+        if inc_path in seen:
+            raise RecipeError(f"{path}: include: {inc} includes itself")
+        try:
+            part = _load_with_includes(inc_path, (*seen, path.resolve()))
+        except RecipeError as exc:
+            raise RecipeError(f"{path}: include {inc}: {exc}") from None
+        merged = deep_merge(merged, part)
+    return deep_merge(merged, data)
+
+
+_INDEX = re.compile(r"^([^\[\]]+)((?:\[\d+\])*)$")
+
+
+def _split_key(key: str) -> list[str | int]:
+    parts: list[str | int] = []
+    for piece in key.split("."):
+        m = _INDEX.match(piece)
+        if not m:
+            raise RecipeError(f"--set {key}: malformed key (expected dotted.key or list[0].key)")
+        parts.append(m.group(1))
+        parts.extend(int(i) for i in re.findall(r"\[(\d+)\]", m.group(2)))
+    return [int(p) if isinstance(p, str) and p.isdigit() else p for p in parts]
+
+
+def apply_override(data: dict, assignment: str) -> tuple[str, Any]:
+    """Apply one ``KEY=VALUE`` (value parsed as YAML) in place; returns (key, value)."""
+    if "=" not in assignment:
+        raise RecipeError(f"--set {assignment}: expected KEY=VALUE (e.g. controller.heat_s=4)")
+    key, raw = assignment.split("=", 1)
+    key = key.strip()
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ""
+    except yaml.YAMLError:
+        value = raw
+    parts = _split_key(key)
+    node: Any = data
+    for i, p in enumerate(parts[:-1]):
+        nxt = parts[i + 1]
+        if isinstance(p, int):
+            if not isinstance(node, list) or p >= len(node):
+                raise RecipeError(f"--set {key}: index [{p}] out of range")
+            node = node[p]
+            continue
+        if not isinstance(node, dict):
+            raise RecipeError(f"--set {key}: {p} is not inside a mapping")
+        if p not in node or node[p] is None:
+            node[p] = [] if isinstance(nxt, int) else {}
+        node = node[p]
+    last = parts[-1]
+    if isinstance(last, int):
+        if not isinstance(node, list) or last >= len(node):
+            raise RecipeError(f"--set {key}: index [{last}] out of range")
+        node[last] = value
+    else:
+        if not isinstance(node, dict):
+            raise RecipeError(f"--set {key}: parent is not a mapping")
+        node[last] = value
+    return key, value
+
+
+def _loc(loc: tuple, prefix: str = "") -> str:
+    out = prefix
+    for p in loc:
+        if isinstance(p, int):
+            out += f"[{p}]"
+        else:
+            out += ("." if out else "") + str(p)
+    return out or "(top)"
+
+
+def format_validation_error(
+    where: str, exc: ValidationError, prefix: str = "", overridden: set[str] | None = None
+) -> str:
+    lines = []
+    for err in exc.errors():
+        loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p in _UNION_TAGS))
+        path = _loc(loc, prefix)
+        msg = err["msg"]
+        kind = err["type"]
+        if kind == "extra_forbidden":
+            msg = "unknown key"
+        elif kind == "missing":
+            msg = "required key is missing"
+        got = ""
+        if kind not in ("missing",) and "input" in err and not isinstance(err["input"], dict):
+            got = f", got {err['input']!r}"
+        src = where
+        if overridden and path in overridden:
+            src = f"--set {path}"
+        lines.append(f"{src}: {path}: {msg[0].lower() + msg[1:]}{got}")
+    return "\n".join(lines)
+
+
+_UNION_TAGS = {"hold", "ramp", "triangles", "square", "sine", "table"}
+
+
+def load_recipe(
+    path: str | Path | None,
+    mode: str | None = None,
+    overrides: list[str] | tuple[str, ...] = (),
+    data: dict | None = None,
+) -> LoadedRecipe:
+    """Load and validate a recipe file (or an already-parsed mapping ``data``)."""
+    p = Path(path) if path is not None else None
+    where = _where(p)
+    if data is None:
+        if p is None:
+            raise RecipeError("no recipe given")
+        data = _load_with_includes(p)
+    else:
+        data = copy.deepcopy(data)
+    overridden: set[str] = set()
+    for a in overrides:
+        key, _ = apply_override(data, a)
+        overridden.add(key)
+    file_mode = data.get("mode")
+    if mode is None:
+        mode = file_mode
+    if mode is None:
+        raise RecipeError(f"{where}: no mode given (add 'mode:' or name it on the command line)")
+    if file_mode is not None and file_mode != mode:
+        raise RecipeError(
+            f"{where}: mode: this is a {file_mode!r} recipe, not {mode!r} "
+            f"(run 'smarig run {file_mode} ...' or pick a {mode} recipe)"
+        )
+    try:
+        schema = controller_schema(mode)
+    except KeyError as exc:
+        raise RecipeError(f"{where}: mode: {exc.args[0]}") from None
+    try:
+        recipe = Recipe.model_validate(data)
+    except ValidationError as exc:
+        raise RecipeError(format_validation_error(where, exc, overridden=overridden)) from None
+    try:
+        controller = schema.model_validate(recipe.controller)
+    except ValidationError as exc:
+        raise RecipeError(
+            format_validation_error(where, exc, prefix="controller", overridden=overridden)
+        ) from None
+    names = recipe.wire_names()
+    for field in ("wires",):
+        chosen = getattr(controller, field, None)
+        if chosen:
+            for i, w in enumerate(chosen):
+                if w not in names:
+                    raise RecipeError(
+                        f"{where}: controller.{field}[{i}]: no wire named {w!r} "
+                        f"(rig.wires has {', '.join(names)})"
+                    )
+    check = getattr(controller, "check_against", None)
+    if check is not None:
+        check(recipe, where)
+    data = dict(data)
+    data["mode"] = mode
+    return LoadedRecipe(p, mode, recipe, controller, data)
+
+
+__all__ = ["LoadedRecipe", "load_recipe", "apply_override", "deep_merge", "known_modes", "read_yaml"]

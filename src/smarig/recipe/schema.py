@@ -1,0 +1,238 @@
+"""Recipe schema: the YAML an engineer edits, as validated pydantic models.
+
+Every section forbids unknown keys, so a typo is an error that names the key
+instead of a silently ignored setting. Controller sections are registered per
+run mode (:func:`register_controller`), so a new mode adds its own schema.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class WireCfg(Strict):
+    """One wire of the rig, in the order of the device's channels."""
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$")]
+    preset: str | None = Field(
+        None, description="plant preset simulated for this wire on sim:// (e.g. sma1)"
+    )
+    r_shunt_ohm: Annotated[float, Field(gt=0, le=100)] = 1.1
+
+
+class RigCfg(Strict):
+    wires: Annotated[list[WireCfg], Field(min_length=1, max_length=8)]
+    sample_rate_hz: Annotated[int, Field(ge=10, le=100)] = 20
+    pulse: bool = Field(True, description="measurement pulse (MOSFET fully on while reading)")
+    watchdog_ms: Annotated[int, Field(ge=50, le=10000)] = 300
+    protocol: Literal["smarig", "legacy", "auto"] = "auto"
+    ambient_c: float | None = Field(
+        None, description="ambient temperature passed to a simulated rig (sim://) when its URL has none"
+    )
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> RigCfg:
+        names = [w.name for w in self.wires]
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            raise ValueError(f"wire names must be unique, repeated: {sorted(dup)}")
+        return self
+
+
+class CalibrationCfg(Strict):
+    vref_v: Annotated[float, Field(gt=0, le=10)] = 5.0
+    adc_max: Annotated[int, Field(gt=0)] = 1023
+    disp_mm_per_v: float = 1.0
+    load_n_per_v: float = 2.0
+    load_zero_v: float = 0.25
+
+
+class FilterCfg(Strict):
+    order: Annotated[int, Field(ge=1, le=8)] = 3
+    cutoff_hz: Annotated[float, Field(gt=0)] = 2.0
+
+
+class InterlockCfg(Strict):
+    max_full_power_s: Annotated[float, Field(gt=0, le=600)] = Field(
+        15.0, description="longest continuous heating at >= full_power_duty per wire, s"
+    )
+    full_power_duty: Annotated[int, Field(ge=1, le=255)] = 230
+    silence_timeout_s: Annotated[float, Field(gt=0, le=60)] = Field(
+        2.0, description="wall-clock seconds without a valid frame before the run fails"
+    )
+    r_min_ohm: Annotated[float, Field(ge=0)] = 0.5
+    r_max_ohm: Annotated[float, Field(gt=0)] = 5.0
+    r_out_of_range_s: Annotated[float, Field(gt=0)] = Field(
+        1.0, description="how long a measurable resistance may stay out of range, s"
+    )
+
+    @model_validator(mode="after")
+    def _range(self) -> InterlockCfg:
+        if self.r_min_ohm >= self.r_max_ohm:
+            raise ValueError(
+                f"r_min_ohm ({self.r_min_ohm}) must be below r_max_ohm ({self.r_max_ohm})"
+            )
+        return self
+
+
+_CONTROLLERS: dict[str, type[Strict]] = {}
+
+
+def register_controller(mode: str):
+    """Class decorator: ``@register_controller("prfc")`` on a controller schema."""
+
+    def deco(cls: type[Strict]) -> type[Strict]:
+        _CONTROLLERS[mode] = cls
+        return cls
+
+    return deco
+
+
+def controller_schema(mode: str) -> type[Strict]:
+    try:
+        return _CONTROLLERS[mode]
+    except KeyError:
+        raise KeyError(
+            f"unknown mode {mode!r} (known: {', '.join(sorted(_CONTROLLERS))})"
+        ) from None
+
+
+def known_modes() -> list[str]:
+    return sorted(_CONTROLLERS)
+
+
+@register_controller("binary")
+class BinaryCfg(Strict):
+    """Binary heating (chapter 3)."""
+
+    heat_start_s: Annotated[float, Field(ge=0)] = 5.0
+    heat_s: Annotated[float, Field(gt=0, le=600)] = 5.0
+    volts: Annotated[float, Field(ge=0, le=5.0)] = 5.0
+    period_s: Annotated[float, Field(gt=0)] | None = None
+    cycles: Annotated[int, Field(ge=1, le=10000)] = 1
+    wires: list[str] | None = Field(None, description="wires to heat (default: all)")
+    heat_s_per_wire: dict[str, Annotated[float, Field(gt=0, le=600)]] = Field(
+        default_factory=dict, description="heating time overrides by wire name"
+    )
+
+    @model_validator(mode="after")
+    def _period(self) -> BinaryCfg:
+        longest = max([self.heat_s, *self.heat_s_per_wire.values()])
+        if self.cycles > 1 and self.period_s is None:
+            raise ValueError("cycles > 1 needs period_s")
+        if self.period_s is not None and self.period_s <= longest:
+            raise ValueError(
+                f"period_s ({self.period_s}) must exceed the heating time ({longest})"
+            )
+        return self
+
+
+class _Seg(Strict):
+    pass
+
+
+class HoldSeg(_Seg):
+    kind: Literal["hold"]
+    value: float
+    duration_s: Annotated[float, Field(ge=0)]
+
+
+class RampSeg(_Seg):
+    kind: Literal["ramp"]
+    to: float
+    duration_s: Annotated[float, Field(ge=0)] | None = None
+    slope_per_s: Annotated[float, Field(gt=0)] | None = None
+
+    @model_validator(mode="after")
+    def _one(self) -> RampSeg:
+        if (self.duration_s is None) == (self.slope_per_s is None):
+            raise ValueError("a ramp takes exactly one of duration_s or slope_per_s")
+        return self
+
+
+class TrianglesSeg(_Seg):
+    kind: Literal["triangles"]
+    peaks: Annotated[list[float], Field(min_length=1)]
+    trough: float = 0.0
+    slope_per_s: Annotated[float, Field(gt=0)]
+
+
+class SquareSeg(_Seg):
+    kind: Literal["square"]
+    high: float
+    low: float = 0.0
+    period_s: Annotated[float, Field(gt=0)]
+    cycles: Annotated[int, Field(ge=1)] = 1
+    duty: Annotated[float, Field(gt=0, lt=1)] = 0.5
+
+
+class SineSeg(_Seg):
+    kind: Literal["sine"]
+    offset: float
+    amplitude: float
+    period_s: Annotated[float, Field(gt=0)]
+    cycles: Annotated[int, Field(ge=1)] = 1
+    points_per_period: Annotated[int, Field(ge=4, le=1000)] = 40
+
+
+class TableSeg(_Seg):
+    kind: Literal["table"]
+    times_s: Annotated[list[float], Field(min_length=2)]
+    values: Annotated[list[float], Field(min_length=2)]
+
+    @model_validator(mode="after")
+    def _table(self) -> TableSeg:
+        if len(self.times_s) != len(self.values):
+            raise ValueError(
+                f"times_s has {len(self.times_s)} entries but values has {len(self.values)}"
+            )
+        if any(b < a for a, b in zip(self.times_s, self.times_s[1:], strict=False)):
+            raise ValueError("times_s must be non-decreasing")
+        return self
+
+
+Segment = Annotated[
+    HoldSeg | RampSeg | TrianglesSeg | SquareSeg | SineSeg | TableSeg,
+    Field(discriminator="kind"),
+]
+
+
+@register_controller("profile")
+class ProfileCfg(Strict):
+    """Open-loop heating-voltage waveforms (chapter 6)."""
+
+    start_s: Annotated[float, Field(ge=0)] = 0.0
+    segments: Annotated[list[Segment], Field(min_length=1)]
+    wires: list[str] | None = Field(None, description="wires driven (default: all)")
+
+    @model_validator(mode="after")
+    def _volts(self) -> ProfileCfg:
+        from smarig.control.waveform import build
+
+        w = build([s.model_dump() for s in self.segments])
+        bad = [v for v in w.values if not 0.0 <= v <= 5.0]
+        if bad:
+            raise ValueError(f"heating voltage must stay within 0..5 V, segments reach {bad[0]:g} V")
+        return self
+
+
+class Recipe(Strict):
+    """A whole experiment recipe."""
+
+    mode: str | None = None
+    description: str = ""
+    duration_s: Annotated[float, Field(gt=0, le=86400)] = 60.0
+    rig: RigCfg
+    calibration: CalibrationCfg = CalibrationCfg()
+    filter: FilterCfg = FilterCfg()
+    interlocks: InterlockCfg = InterlockCfg()
+    controller: dict[str, Any] = Field(default_factory=dict)
+
+    def wire_names(self) -> list[str]:
+        return [w.name for w in self.rig.wires]
