@@ -174,10 +174,8 @@ def format_validation_error(
         got = ""
         if kind not in ("missing",) and "input" in err and not isinstance(err["input"], dict):
             got = f", got {err['input']!r}"
-        src = where
-        if overridden and path in overridden:
-            src = f"--set {path}"
-        lines.append(f"{src}: {path}: {msg[0].lower() + msg[1:]}{got}")
+        key = f"{path} (from --set)" if overridden and path in overridden else path
+        lines.append(f"{where}: {key}: {msg[0].lower() + msg[1:]}{got}")
     return "\n".join(lines)
 
 

@@ -1,0 +1,5 @@
+import sys
+
+from smarig.cli import main
+
+sys.exit(main())
