@@ -37,6 +37,7 @@ __all__ = [
 RATE_RANGE_HZ = (10, 100)
 WATCHDOG_RANGE_MS = (50, 10000)
 _DIGITS = b"0123456789"
+_DIGITS_COMMA = b"0123456789,"
 
 
 @dataclass(frozen=True, slots=True)
@@ -188,13 +189,17 @@ def parse_command(line: bytes, n_wires: int | None = None) -> Command:
     parts = body.split(b",")
     letter, args = parts[0], parts[1:]
     if letter == b"D":
-        duties = tuple(_number(a, f"duty {i + 1}") for i, a in enumerate(args))
+        if args and not body[2:].translate(None, _DIGITS_COMMA) and all(args):
+            duties = tuple(map(int, args))  # fast path: well-formed numbers
+        else:
+            duties = tuple(_number(a, f"duty {i + 1}") for i, a in enumerate(args))
         if not duties:
             raise CommandRejected(ErrorCode.SYNTAX, "no duties")
         if n_wires is not None and len(duties) != n_wires:
             raise CommandRejected(ErrorCode.COUNT, f"{len(duties)} duties for {n_wires} wires")
-        for i, d in enumerate(duties):
-            _in(d, 0, 255, f"duty {i + 1}")
+        if max(duties) > 255:
+            for i, d in enumerate(duties):
+                _in(d, 0, 255, f"duty {i + 1}")
         return SetDuties(duties)
     if letter in (b"R", b"W", b"P"):
         if len(args) != 1:

@@ -1,0 +1,385 @@
+"""Emulation of the smarig firmware (docs/protocol.md v1), driving a plant model.
+
+Pure and deterministic: a device clock in integer microseconds, no I/O, no
+wall clock. The pyserial handler (:mod:`smarig.urlhandler.protocol_sim`)
+decides when device time advances (virtual or paced to the wall clock).
+
+Timing model of one sample tick at device time ``T`` (µs):
+
+1. the plant runs up to ``T`` with the duties in effect (each duty changes at
+   the device time its ``D`` command arrived);
+2. watchdog check: no valid command for ``watchdog_ms`` (reference: power-up
+   or the last valid command) zeroes every duty and sets ``WATCHDOG``;
+3. taps: wire by wire, with the pulse on, the MOSFET is driven fully on for
+   ``pulse_us`` (1100 µs) and each tap is the rounded mean of 3 conversions
+   read with the MOSFET on; the pulse's extra on-time is folded into the duty
+   passed to the plant. With the pulse off, each wire's taps are read with
+   the MOSFET on with probability ``duty / 255`` (the PWM phase the tick falls
+   on; seeded);
+4. the frame (``t_ms = T // 1000``, duties in effect) is complete after the
+   sampling (``n_wires * pulse_us``) and fully transmitted after
+   ``len(line) * 10 / 115200`` s more: that is when the host sees it.
+
+Commands are executed at the device time they arrive (:meth:`SmarigFirmware.receive`),
+answered at once (``A``, ``E``, ``H`` lines), and a ``D`` changes the duty
+from that instant.
+"""
+
+from __future__ import annotations
+
+import logging
+import random
+from binascii import crc_hqx
+from collections.abc import Sequence
+from typing import Protocol
+
+from smarig import __version__
+from smarig.protocol.commands import (
+    CommandRejected,
+    HelloRequest,
+    SetDuties,
+    SetPulse,
+    SetRate,
+    SetWatchdog,
+    Stop,
+    parse_command,
+)
+from smarig.protocol.lines import (
+    MAX_HOST_LINE,
+    PROTOCOL_VERSION,
+    Ack,
+    DeviceReportedError,
+    ErrorCode,
+    format_ack,
+    format_error,
+    format_hello,
+)
+from smarig.types import Flags, Hello
+
+__all__ = ["PlantDriver", "PlantLike", "SmarigFirmware", "pin_map", "MAX_WIRES", "US_PER_BYTE"]
+
+log = logging.getLogger(__name__)
+
+MAX_WIRES = 4  # 16 analog inputs on the Mega: 3 taps per wire + displacement + load
+PWM_PINS = (11, 12, 13, 10)
+US_PER_BYTE = 10 * 1_000_000 / 115200  # 8N1 at 115200 baud, µs per byte
+PULSE_US = 1100  # measurement pulse per wire (docs/protocol.md)
+DEFAULT_WATCHDOG_MS = 300
+
+
+class PlantLike(Protocol):
+    """What the emulated firmware needs from a plant (:class:`smarig.plant.Rig` has it)."""
+
+    @property
+    def n_wires(self) -> int: ...
+
+    def step(self, dt_s: float, duties: Sequence[float]) -> None: ...
+
+    def taps_volts(self, k: int, mosfet_on: bool) -> tuple[float, float, float]: ...
+
+    def displacement_volts(self) -> float: ...
+
+    def load_volts(self) -> float: ...
+
+    def adc(self, volts: float) -> int: ...
+
+
+def pin_map(n_wires: int) -> dict[str, str]:
+    """The Mega pin map of an ``n_wires`` rig, as the hello reply lists it."""
+    taps = ":".join(f"A{i}" for i in range(3 * n_wires))
+    return {
+        "pwm": ":".join(str(p) for p in PWM_PINS[:n_wires]),
+        "taps": taps,
+        "disp": f"A{3 * n_wires}",
+        "load": f"A{3 * n_wires + 1}",
+    }
+
+
+class PlantDriver:
+    """Steps a plant piecewise with PWM duties (0..255) and measurement-pulse windows.
+
+    Attributes
+    ----------
+    duties : list of int
+        PWM duty per wire in effect now, 0..255.
+    """
+
+    plant: PlantLike
+    duties: list[int]
+    _plant_us: int
+    _pulse_windows: list[tuple[int, int]]
+
+    def _run_plant(self, t_us: int) -> None:
+        """Step the plant from its time to ``t_us`` with the duties in effect plus pulse on-time.
+
+        A pulse window ``[a, b)`` of wire j (MOSFET fully on) overlapping the
+        step adds its on-time to wire j's mean on-fraction over the step.
+        """
+        p = self._plant_us
+        if t_us <= p:
+            return
+        span = t_us - p
+        duties = [d / 255.0 for d in self.duties]
+        for j, (a, b) in enumerate(self._pulse_windows):
+            lo = a if a > p else p
+            hi = b if b < t_us else t_us
+            if hi > lo:
+                d = duties[j]
+                duties[j] = d + (1.0 - d) * (hi - lo) / span
+        self.plant.step(span * 1e-6, duties)
+        self._plant_us = t_us
+
+    def _read_taps(self, k: int, on: bool) -> tuple[int, int, int]:
+        """Wire k's taps, each the rounded mean of 3 conversions (counts)."""
+        plant = self.plant
+        adc = plant.adc
+        a = plant.taps_volts(k, on)
+        b = plant.taps_volts(k, on)
+        c = plant.taps_volts(k, on)
+        return (
+            (adc(a[0]) + adc(b[0]) + adc(c[0]) + 1) // 3,
+            (adc(a[1]) + adc(b[1]) + adc(c[1]) + 1) // 3,
+            (adc(a[2]) + adc(b[2]) + adc(c[2]) + 1) // 3,
+        )
+
+
+class SmarigFirmware(PlantDriver):
+    """The smarig firmware of docs/protocol.md, emulated over a plant.
+
+    Parameters
+    ----------
+    plant : PlantLike
+        The rig model (``n_wires`` 1..4).
+    rate_hz : int
+        Power-up sample rate, 10..100 Hz (the real firmware powers up at 20).
+    pulse : bool
+        Measurement pulse at power-up.
+    seed : int
+        Seed of the PWM-phase draws used when the pulse is off.
+    watchdog_ms : int
+        Power-up watchdog timeout, ms.
+
+    Attributes
+    ----------
+    now_us : int
+        Device clock, µs since power-up.
+    out : bytearray
+        Bytes sent by the device and not yet taken by the host (the handler
+        drains it).
+    """
+
+    name = "smarig-sim"
+
+    def __init__(
+        self,
+        plant: PlantLike,
+        rate_hz: int = 20,
+        pulse: bool = True,
+        seed: int = 0,
+        watchdog_ms: int = DEFAULT_WATCHDOG_MS,
+    ) -> None:
+        n = plant.n_wires
+        if not 1 <= n <= MAX_WIRES:
+            raise ValueError(f"the emulated Mega drives 1..{MAX_WIRES} wires, got {n}")
+        if not 10 <= rate_hz <= 100:
+            raise ValueError(f"rate_hz: expected 10..100, got {rate_hz}")
+        self.plant = plant
+        self.n_wires = n
+        self.out = bytearray()
+        self._rng = random.Random(seed)
+        self._boot_rate = rate_hz
+        self._boot_pulse = pulse
+        self._boot_watchdog = watchdog_ms
+        self.now_us = 0
+        self._plant_us = 0
+        self.reset()
+
+    # ---------------------------------------------------------------- state
+
+    def reset(self) -> None:
+        """Board reset: power-up state, ``seq`` 0 and ``BOOT`` on the next frame.
+
+        The plant keeps its state (a reset does not cool the wires); the
+        device clock restarts at 0 only in the frames (``t_ms``), while
+        :attr:`now_us` keeps counting for the handler.
+        """
+        self._run_plant(self.now_us)
+        self._clock0_us = self.now_us
+        self.duties = [0] * self.n_wires
+        self.rate_hz = self._boot_rate
+        self.period_us = round(1_000_000 / self.rate_hz)
+        self.watchdog_ms = self._boot_watchdog
+        self.pulse = self._boot_pulse
+        self.seq = 0
+        self._flags = Flags.BOOT
+        self._wd_tripped = False
+        self._last_cmd_ms = 0
+        self._next_tick_us = self.now_us  # first frame at power-up
+        self._last_tick_us = self.now_us
+        self._pulse_windows: list[tuple[int, int]] = []
+        self._rx = b""
+        self._rx_discarding = False
+        self._pending_frame: tuple[int, bytes] | None = None
+
+    def millis(self) -> int:
+        """The device's ``millis()`` now."""
+        return (self.now_us - self._clock0_us) // 1000
+
+    def hello(self) -> Hello:
+        """The current hello reply."""
+        return Hello(
+            self.name, __version__, PROTOCOL_VERSION, self.n_wires, self.rate_hz,
+            self.watchdog_ms, self.pulse, PULSE_US, pin_map(self.n_wires),
+        )
+
+    # ----------------------------------------------------------------- time
+
+    def next_event_us(self) -> int:
+        """Device time (µs) of the next event: a sample tick or a frame fully transmitted."""
+        pending = self._pending_frame
+        if pending is not None and pending[0] <= self._next_tick_us:
+            return pending[0]
+        return self._next_tick_us
+
+    def run_until(self, t_us: int) -> None:
+        """Advance the device to ``t_us``: every tick and frame due by then happens.
+
+        Frames fully transmitted by ``t_us`` are appended to :attr:`out`.
+        """
+        while True:
+            pending = self._pending_frame
+            tick = self._next_tick_us
+            if pending is not None and pending[0] <= tick:
+                if pending[0] > t_us:
+                    break
+                self._run_plant(pending[0])
+                self.now_us = pending[0]
+                self.out += pending[1]
+                self._pending_frame = None
+            else:
+                if tick > t_us:
+                    break
+                self._run_plant(tick)
+                self.now_us = tick
+                self._tick(tick)
+        if t_us > self.now_us:
+            self.now_us = t_us
+
+    def _tick(self, tick: int) -> None:
+        """The sample tick at ``tick`` µs: watchdog, taps, frame scheduled for transmission."""
+        self._last_tick_us = tick
+        self._next_tick_us = tick + self.period_us
+        t_ms = (tick - self._clock0_us) // 1000
+        flags = self._flags
+        if not self._wd_tripped and t_ms - self._last_cmd_ms >= self.watchdog_ms:
+            self._wd_tripped = True
+            self.duties = [0] * self.n_wires
+            log.info("watchdog tripped at t=%d ms (last command at %d ms)", t_ms, self._last_cmd_ms)
+        if self._wd_tripped:
+            flags |= Flags.WATCHDOG
+        if self._pending_frame is not None:
+            # the previous frame is still being transmitted: this tick is missed
+            self._flags |= Flags.OVERRUN
+            return
+        plant = self.plant
+        adc = plant.adc
+        fields = [self.seq, t_ms % 2**32, 0]
+        n = self.n_wires
+        pulse = self.pulse
+        if pulse:
+            flags |= Flags.PULSE
+            self._pulse_windows = [
+                (tick + j * PULSE_US, tick + (j + 1) * PULSE_US) for j in range(n)
+            ]
+        else:
+            self._pulse_windows = []
+        rnd = self._rng.random
+        for k in range(n):
+            if pulse:
+                on = True
+            else:
+                d = self.duties[k]
+                on = d >= 255 or (d > 0 and rnd() * 255.0 < d)
+            fields.extend(self._read_taps(k, on))
+        fields.append(adc(plant.displacement_volts()))
+        fields.append(adc(plant.load_volts()))
+        fields.extend(self.duties)
+        fields[2] = int(flags)
+        body = b"F," + b",".join(b"%d" % v for v in fields)
+        line = b"%s*%04X\r\n" % (body, crc_hqx(body, 0))
+        avail = tick + n * PULSE_US + round(len(line) * US_PER_BYTE)
+        self._pending_frame = (avail, line)
+        self.seq += 1
+        self._flags = Flags.NONE
+
+    # ------------------------------------------------------------- commands
+
+    def receive(self, data: bytes) -> None:
+        """Bytes from the host, arriving at :attr:`now_us`; executes every complete line.
+
+        A line over 64 bytes (plus an optional ``\\r``) is answered ``E,LONG``
+        once and discarded up to the next newline.
+        """
+        buf = self._rx + data if self._rx else bytes(data)
+        limit = MAX_HOST_LINE + 1
+        while True:
+            i = buf.find(b"\n")
+            if i < 0:
+                break
+            line = buf[:i]
+            buf = buf[i + 1 :]
+            if self._rx_discarding:
+                self._rx_discarding = False
+            elif len(line) > limit or (len(line) == limit and line[-1] != 0x0D):
+                self._reject(CommandRejected(ErrorCode.LONG, f"over {MAX_HOST_LINE} bytes"))
+            else:
+                self._line(line)
+        if self._rx_discarding:
+            buf = b""
+        elif len(buf) > limit or (len(buf) == limit and buf[-1] != 0x0D):
+            self._reject(CommandRejected(ErrorCode.LONG, f"over {MAX_HOST_LINE} bytes"))
+            self._rx_discarding = True
+            buf = b""
+        self._rx = buf
+
+    def _line(self, line: bytes) -> None:
+        if line[-1:] == b"\r":
+            line = line[:-1]
+        if not line:
+            return  # a bare newline is not a command
+        try:
+            cmd = parse_command(line, self.n_wires)
+        except CommandRejected as exc:
+            self._reject(exc)
+            return
+        self._last_cmd_ms = self.millis()
+        if isinstance(cmd, SetDuties):
+            self._run_plant(self.now_us)  # the old duties up to now
+            self.duties = list(cmd.duties)
+            self._wd_tripped = False
+        elif isinstance(cmd, SetRate):
+            self.rate_hz = cmd.hz
+            self.period_us = round(1_000_000 / cmd.hz)
+            self._reschedule()
+            self.out += format_ack(Ack("R", cmd.hz))
+        elif isinstance(cmd, SetWatchdog):
+            self.watchdog_ms = cmd.ms
+            self.out += format_ack(Ack("W", cmd.ms))
+        elif isinstance(cmd, SetPulse):
+            self.pulse = cmd.on
+            self.out += format_ack(Ack("P", int(cmd.on)))
+        elif isinstance(cmd, Stop):
+            self._run_plant(self.now_us)
+            self.duties = [0] * self.n_wires
+            self.out += format_ack(Ack("S"))
+        elif isinstance(cmd, HelloRequest):
+            self.out += format_hello(self.hello())
+
+    def _reschedule(self) -> None:
+        """After ``R``: the next tick comes one new period after the last one (or now)."""
+        self._next_tick_us = max(self._last_tick_us + self.period_us, self.now_us)
+
+    def _reject(self, exc: CommandRejected) -> None:
+        log.debug("command rejected: %s", exc)
+        self._flags |= Flags.CMD_ERROR
+        self.out += format_error(DeviceReportedError(exc.code, exc.detail))

@@ -1,0 +1,315 @@
+"""pyserial URL handler ``sim://``: the emulated smarig firmware over the plant model.
+
+URL grammar (docs/simulated-rig.md)::
+
+    sim://[?key=value[&key=value...]]
+
+    wires     preset names, comma separated       default sma1,sma2
+    ambient   ambient temperature, °C              default: the presets' own
+    seed      noise and jitter seed, 0..2**32-1    default 0
+    noise     sensor noise 0/1                     default 1
+    pulse     measurement pulse at power-up 0/1    default 1
+    realtime  0 = virtual time, 1 = wall clock     default 0
+    vanish_s  device time (s) after which the port vanishes   default none
+    firmware  smarig | legacy                      default smarig
+    rate      power-up sample rate, 10..100 Hz     default 20
+
+Registered by importing :mod:`smarig.transport` (``serial.protocol_handler_packages``)::
+
+    port = serial.serial_for_url("sim://?wires=sma1,sma2&ambient=24&seed=1", timeout=1)
+
+Time. With ``realtime=0`` the device clock advances only inside :meth:`Serial.read`:
+a read that cannot be served from the buffer runs the device forward, by up to
+``timeout`` seconds of device time (``timeout=None``: until ``size`` bytes;
+``timeout=0``: until the next line when the buffer is empty, else not at all).
+So a host doing ``read(max(1, in_waiting))`` gets one frame per sample and
+answers before the next tick, as a fast host on the real board does. Writes
+take effect at the current device time. With ``realtime=1`` the device clock
+follows the wall clock from :meth:`open`, and reads wait as on a real port.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from typing import Any
+
+from serial.serialutil import PortNotOpenError, SerialBase, SerialException
+
+from smarig.errors import SmarigError
+from smarig.sim.url import (
+    Param,
+    UrlError,
+    boolean,
+    choice,
+    float_range,
+    int_range,
+    name_list,
+    optional,
+    parse_query,
+)
+
+__all__ = ["ACCEPTED", "Serial"]
+
+log = logging.getLogger(__name__)
+
+ACCEPTED: dict[str, Param] = {
+    "wires": Param(name_list, ("sma1", "sma2"), "<preset names, comma separated>"),
+    "ambient": Param(optional(float_range(-40.0, 150.0)), None, "<°C, -40..150>"),
+    "seed": Param(int_range(0, 2**32 - 1), 0, "<integer 0..4294967295>"),
+    "noise": Param(boolean, True, "<0 or 1>"),
+    "pulse": Param(boolean, True, "<0 or 1>"),
+    "realtime": Param(boolean, False, "<0 or 1>"),
+    "vanish_s": Param(optional(float_range(0.0, 1e9)), None, "<seconds of device time>"),
+    "firmware": Param(choice(("smarig", "legacy")), "smarig", "<smarig or legacy>"),
+    "rate": Param(int_range(10, 100), 20, "<Hz, 10..100>"),
+}
+
+
+def _build_device(opts: dict[str, Any]) -> Any:
+    """The emulated firmware for parsed URL options (imports the plant lazily)."""
+    from smarig.plant import PRESETS, Rig  # lazy: an ImportError here must not hide sim://
+    from smarig.sim.firmware import MAX_WIRES, SmarigFirmware
+    from smarig.sim.legacy import LegacySketch
+
+    names = opts["wires"]
+    unknown = [n for n in names if n not in PRESETS]
+    if unknown:
+        raise UrlError(
+            f"wires: unknown preset {', '.join(map(repr, unknown))}; expected names among "
+            f"{', '.join(PRESETS)}, comma separated"
+        )
+    legacy = opts["firmware"] == "legacy"
+    limit = 3 if legacy else MAX_WIRES
+    if len(names) > limit:
+        raise UrlError(
+            f"wires: {len(names)} wires given; the {opts['firmware']} firmware drives 1..{limit}"
+        )
+    rig = Rig.from_presets(list(names), ambient_c=opts["ambient"], seed=opts["seed"],
+                           noise=opts["noise"])
+    if legacy:
+        return LegacySketch(rig, seed=opts["seed"])
+    return SmarigFirmware(rig, rate_hz=opts["rate"], pulse=opts["pulse"], seed=opts["seed"])
+
+
+class Serial(SerialBase):
+    """A simulated smarig rig behind a pyserial port (see the module docstring)."""
+
+    BAUDRATES = (9600, 19200, 38400, 57600, 115200, 230400, 250000, 500000, 1000000)
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self._dev: Any = None
+        self._opts: dict[str, Any] = {}
+        self._vanish_us: int | None = None
+        self._vanished = False
+        self._realtime = False
+        self._wall0 = 0.0
+        self._dev0_us = 0
+        self._last_dtr = True
+        super().__init__(*args, **kwargs)
+
+    # ------------------------------------------------------------- open/close
+
+    def open(self) -> None:
+        """Parse the URL, power the emulated board up (first frame at device time 0)."""
+        if self.is_open:
+            raise SerialException("Port is already open.")
+        if self._port is None:
+            raise SerialException("Port must be configured before it can be used.")
+        self._opts = self.from_url(self._port)
+        try:
+            self._dev = _build_device(self._opts)
+        except SmarigError as exc:
+            raise SerialException(f"{self._port}: {exc}") from exc
+        vanish = self._opts["vanish_s"]
+        self._vanish_us = None if vanish is None else round(vanish * 1e6)
+        self._vanished = False
+        self._realtime = self._opts["realtime"]
+        self._wall0 = time.monotonic()
+        self._dev0_us = self._dev.now_us
+        self._last_dtr = True
+        self.is_open = True
+        log.info("sim:// opened: %s (%s firmware)", self._opts, self._opts["firmware"])
+
+    def close(self) -> None:
+        """Close the port (the emulated device is kept for inspection: :attr:`device`)."""
+        self.is_open = False
+
+    def from_url(self, url: str) -> dict[str, Any]:
+        """Options of a ``sim://`` URL; raises ``SerialException`` naming the accepted keys."""
+        try:
+            return parse_query(url, "sim", ACCEPTED)
+        except UrlError as exc:
+            raise SerialException(str(exc)) from exc
+
+    def _reconfigure_port(self) -> None:
+        """Settings (baud rate, parity, ...) are accepted and have no effect."""
+
+    # ----------------------------------------------------------- inspection
+
+    @property
+    def device(self) -> Any:
+        """The emulated firmware (:class:`~smarig.sim.firmware.SmarigFirmware` or legacy)."""
+        return self._dev
+
+    @property
+    def plant(self) -> Any:
+        """The plant model behind the device (``plant.truth()`` for tests)."""
+        return None if self._dev is None else self._dev.plant
+
+    @property
+    def device_time_s(self) -> float:
+        """Device clock now, s since the port was opened."""
+        return 0.0 if self._dev is None else (self._dev.now_us - self._dev0_us) * 1e-6
+
+    def reset_device(self) -> None:
+        """Reset the emulated board (as a DTR pulse does to a Mega): seq 0, BOOT, duties 0."""
+        if not self.is_open:
+            raise PortNotOpenError()
+        self._catch_up()
+        self._dev.reset()
+
+    # ------------------------------------------------------------------ time
+
+    def _run(self, t_us: int) -> None:
+        """Run the device to ``t_us``, or raise at the vanish time."""
+        v = self._vanish_us
+        if v is not None and t_us >= v + self._dev0_us:
+            self._dev.run_until(v + self._dev0_us)
+            self._vanish()
+        self._dev.run_until(t_us)
+
+    def _vanish(self) -> None:
+        if not self._vanished:
+            self._vanished = True
+            log.info("sim:// port vanished at device time %.3f s", self.device_time_s)
+        raise SerialException(
+            "device reports readiness to read but returned no data (device disconnected or "
+            f"multiple access on port?): sim:// vanished at vanish_s={self._opts['vanish_s']}"
+        )
+
+    def _catch_up(self) -> None:
+        """Realtime mode: bring the device clock to the wall clock. Vanished: raise."""
+        if self._vanished:
+            self._vanish()
+        if self._realtime:
+            self._run(self._dev0_us + round((time.monotonic() - self._wall0) * 1e6))
+
+    # ------------------------------------------------------------------- I/O
+
+    @property
+    def in_waiting(self) -> int:
+        """Bytes ready to read now (virtual mode: never advances time)."""
+        if not self.is_open:
+            raise PortNotOpenError()
+        self._catch_up()
+        return len(self._dev.out)
+
+    def read(self, size: int = 1) -> bytes:
+        """Read up to ``size`` bytes, as pyserial's ``read`` (see the module docstring for time)."""
+        if not self.is_open:
+            raise PortNotOpenError()
+        self._catch_up()
+        dev = self._dev
+        out = dev.out
+        if size > 0 and len(out) < size:
+            if self._realtime:
+                self._wait_realtime(size)
+            else:
+                self._advance_virtual(size)
+        n = min(size, len(out))
+        data = bytes(out[:n])
+        del out[:n]
+        return data
+
+    def _advance_virtual(self, size: int) -> None:
+        dev = self._dev
+        out = dev.out
+        timeout = self._timeout
+        first_line_only = timeout == 0
+        deadline = None if not timeout else dev.now_us + round(timeout * 1e6)
+        while len(out) < size:
+            t = dev.next_event_us()
+            if deadline is not None and t > deadline:
+                self._run(deadline)
+                return
+            self._run(t)
+            if first_line_only and out:
+                return
+
+    def _wait_realtime(self, size: int) -> None:
+        dev = self._dev
+        timeout = self._timeout
+        end = None if timeout is None else time.monotonic() + timeout
+        while len(dev.out) < size and timeout != 0:
+            now = time.monotonic()
+            if end is not None and now >= end:
+                return
+            wake = self._wall0 + (dev.next_event_us() - self._dev0_us) * 1e-6
+            if end is not None:
+                wake = min(wake, end)
+            if wake > now:
+                time.sleep(wake - now)
+            self._catch_up()
+
+    def write(self, data: bytes) -> int:
+        """Send bytes to the device; they arrive at the current device time."""
+        if not self.is_open:
+            raise PortNotOpenError()
+        try:
+            self._catch_up()
+        except SerialException:
+            raise SerialException("write failed: [Errno 5] Input/output error "
+                                  "(sim:// port vanished)") from None
+        data = bytes(data)
+        self._dev.receive(data)
+        return len(data)
+
+    def flush(self) -> None:
+        """Writes are delivered at once; nothing to wait for."""
+
+    def reset_input_buffer(self) -> None:
+        """Discard bytes received and not read."""
+        if not self.is_open:
+            raise PortNotOpenError()
+        self._catch_up()
+        self._dev.out.clear()
+
+    def reset_output_buffer(self) -> None:
+        """Nothing is ever queued on the host side."""
+        if not self.is_open:
+            raise PortNotOpenError()
+
+    @property
+    def out_waiting(self) -> int:
+        return 0
+
+    # --------------------------------------------------------- modem lines
+
+    def _update_dtr_state(self) -> None:
+        """Asserting DTR again after releasing it resets the board, as on an Arduino Mega."""
+        if self.is_open and self._dev is not None and self._dtr_state and not self._last_dtr:
+            self.reset_device()
+        self._last_dtr = bool(self._dtr_state)
+
+    def _update_rts_state(self) -> None:
+        """RTS has no effect."""
+
+    def _update_break_state(self) -> None:
+        """Break has no effect."""
+
+    @property
+    def cts(self) -> bool:
+        return True
+
+    @property
+    def dsr(self) -> bool:
+        return True
+
+    @property
+    def ri(self) -> bool:
+        return False
+
+    @property
+    def cd(self) -> bool:
+        return True
