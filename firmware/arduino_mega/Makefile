@@ -32,6 +32,6 @@ endif
 
 # DECIMAL_DIG: Debian's core WString.cpp needs it with this avr-libc.
 CPPFLAGS += -DDECIMAL_DIG=9 -DSMARIG_N_WIRES=$(WIRES) -DSMARIG_MAX_RATE_HZ=$(MAX_RATE_HZ) \
-            -DSERIAL_TX_BUFFER_SIZE=128 -DSERIAL_RX_BUFFER_SIZE=128
+            -DSERIAL_TX_BUFFER_SIZE=256 -DSERIAL_RX_BUFFER_SIZE=128
 
 include $(ARDMK_DIR)/Arduino.mk

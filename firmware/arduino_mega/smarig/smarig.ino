@@ -25,7 +25,7 @@
  *
  * Build: `make -C firmware/arduino_mega` (arduino-mk), or open this sketch in
  * the Arduino IDE (board "Arduino Mega or Mega 2560"). The Makefile enlarges
- * the serial buffers (-DSERIAL_TX_BUFFER_SIZE=128); with the IDE's default
+ * the serial buffers (-DSERIAL_TX_BUFFER_SIZE=256); with the IDE's default
  * 64-byte buffer a frame briefly blocks in Serial.write, which is harmless.
  */
 
@@ -67,16 +67,16 @@
 /* ---- pin map ------------------------------------------------------------ */
 
 struct WirePins {
-  volatile uint8_t *ocr;   /* low byte of the 16-bit compare register */
+  volatile uint16_t *ocr;  /* 16-bit compare register (written high byte first) */
   uint8_t com_bit;         /* COM1x1 bit in TCCR1A (non-inverting PWM) */
   uint8_t port_bit;        /* bit in PORTB / DDRB */
   uint8_t taps[3];         /* analogRead channels of v1, v2, v3 */
 };
 
 static const WirePins WIRES[3] = {
-  {&OCR1AL, COM1A1, PB5, {0, 1, 2}},
-  {&OCR1BL, COM1B1, PB6, {3, 4, 5}},
-  {&OCR1CL, COM1C1, PB7, {8, 9, 10}},
+  {&OCR1A, COM1A1, PB5, {0, 1, 2}},
+  {&OCR1B, COM1B1, PB6, {3, 4, 5}},
+  {&OCR1C, COM1C1, PB7, {8, 9, 10}},
 };
 #define DISP_CHANNEL 6
 #define LOAD_CHANNEL 7
@@ -167,19 +167,26 @@ static void setup_pwm(void) {
 
 /* ---- sample clock -------------------------------------------------------- */
 
+/* Change the sample period. The next tick comes one new period after the
+ * previous tick, or at once if that moment has already passed. */
 static void set_rate(uint8_t hz) {
   uint16_t top = (uint16_t)((F_CPU / 64UL + hz / 2) / hz - 1);
   uint8_t s = SREG;
   cli();
   rate_hz = hz;
   OCR5A = top;
-  TCNT5 = 0;          /* the new period starts now */
+  if (TCNT5 >= top) {
+    TCNT5 = 0;
+    if (ticks_pending < 255) ticks_pending++;
+    tick_ms = millis();
+  }
   SREG = s;
 }
 
 static void setup_sample_clock(void) {
   TCCR5A = 0;
   TCCR5B = _BV(WGM52) | _BV(CS51) | _BV(CS50); /* CTC on OCR5A, clk/64 */
+  TCNT5 = 0;
   set_rate(DEFAULT_RATE_HZ);
   TIFR5 = _BV(OCF5A);
   TIMSK5 = _BV(OCIE5A);
@@ -281,8 +288,7 @@ static FieldResult parse_field(const char *s, const char *e, uint16_t lo, uint16
 static int8_t hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
   if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  return -1;
+  return -1; /* the checksum is upper-case hex only */
 }
 
 /* Split the fields after the command letter; returns the count (max out_n + 1). */
@@ -364,7 +370,7 @@ static void handle_line(char *line, uint8_t len) {
     return;
   }
   if (blen > 1 && line[1] != ',') {
-    send_error("SYNTAX", "expected a comma after the letter");
+    send_error("UNKNOWN", "unknown command");
     return;
   }
   const char *starts[SMARIG_N_WIRES + 1];
@@ -374,16 +380,27 @@ static void handle_line(char *line, uint8_t len) {
 
   switch (letter) {
     case 'D': {
-      uint8_t nd = count < SMARIG_N_WIRES + 1 ? count : SMARIG_N_WIRES + 1;
-      uint16_t vals[SMARIG_N_WIRES + 1];
+      if (count == 0) {
+        send_error("SYNTAX", "no duties");
+        return;
+      }
+      /* syntax of every field first, then the count, then the range */
+      uint16_t vals[SMARIG_N_WIRES];
       bool range_bad = false;
-      for (uint8_t i = 0; i < nd; i++) {
-        FieldResult r = parse_field(starts[i], ends[i], 0, 255, &vals[i]);
+      const char *p = line + 2;
+      const char *end = line + blen;
+      for (uint8_t i = 0; i < count; i++) {
+        const char *e = p;
+        while (e < end && *e != ',') e++;
+        uint16_t x = 0;
+        FieldResult r = parse_field(p, e, 0, 255, &x);
         if (r == FIELD_SYNTAX) {
           send_error("SYNTAX", "duty is not a number");
           return;
         }
         if (r == FIELD_RANGE) range_bad = true;
+        if (i < SMARIG_N_WIRES) vals[i] = x;
+        p = e + 1;
       }
       if (count != SMARIG_N_WIRES) {
         send_error("COUNT", SMARIG_N_WIRES == 1 ? "expected 1 duty"

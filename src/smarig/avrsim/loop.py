@@ -1,0 +1,173 @@
+"""The real firmware in simavr, coupled to the plant model.
+
+Coupling, per run slice (see docs/firmware.md, "Harness"):
+
+- the plant is stepped whenever the simulated core hands control back, with
+  ``dt`` the simulated time since the previous step and each wire's duty the
+  exact MOSFET on-fraction over that span, integrated instruction by
+  instruction by the C harness (PWM compare value while the timer drives the
+  pin, 0 or 1 while the firmware drives it as a plain output, so the
+  measurement pulse's full-power heating is included);
+- the ADC reads voltage tables computed from the plant after that step: per
+  tap channel one set with the MOSFET off and one with it on (three noisy
+  draws each, one per conversion), plus displacement and load. The harness
+  picks the set from the wire's MOSFET state at the moment each conversion
+  starts, and stops the core when a conversion starts on tables older than
+  ``stale_s``, so every burst of readings sees a freshly stepped plant.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Protocol
+
+from smarig.avrsim._lib import AvrSimError
+from smarig.avrsim.machine import F_CPU, RING, AvrMachine, RunStop
+
+log = logging.getLogger(__name__)
+
+
+class PlantLike(Protocol):
+    """What the harness needs from a plant (:class:`smarig.plant.Rig` has it)."""
+
+    @property
+    def n_wires(self) -> int: ...
+
+    def step(self, dt_s: float, duties: Sequence[float]) -> None: ...
+
+    def taps_volts(self, k: int, mosfet_on: bool) -> tuple[float, float, float]: ...
+
+    def displacement_volts(self) -> float: ...
+
+    def load_volts(self) -> float: ...
+
+    def adc(self, volts: float) -> int: ...
+
+
+class FirmwareInTheLoop:
+    """A firmware ELF on a simulated ATmega2560 wired to a plant.
+
+    Parameters
+    ----------
+    plant : PlantLike
+        The rig model; its wire count must match the firmware build.
+    elf : str or Path
+        Firmware ELF (see :func:`smarig.avrsim.firmware.build_firmware`).
+    stale_s : float, s
+        Maximum age of the ADC tables when a conversion starts.
+    max_step_s : float, s
+        Longest plant step between two hand-backs of the core.
+
+    Attributes
+    ----------
+    machine : AvrMachine
+    plant : PlantLike
+    plant_steps : int
+        How many times the plant was stepped.
+    on_time_s : list of float, s
+        Total MOSFET on-time per wire since power-up.
+    """
+
+    def __init__(self, plant: PlantLike, elf: str | Path, stale_s: float = 1e-3,
+                 max_step_s: float = 0.02) -> None:
+        self.plant = plant
+        self.machine = AvrMachine(elf, plant.n_wires, stale_s=stale_s)
+        self._n = plant.n_wires
+        self._plant_cycle = 0
+        self._max_step = int(max_step_s * F_CPU)
+        self.plant_steps = 0
+        self.on_time_s = [0.0] * self._n
+        self._refresh()
+
+    def close(self) -> None:
+        self.machine.close()
+
+    @property
+    def t_s(self) -> float:
+        """Simulated time since power-up, s."""
+        return self.machine.t_s
+
+    # ------------------------------------------------------------------
+    def advance(self, dt_s: float, until_rx: int = 0) -> RunStop:
+        """Run the firmware and the plant for ``dt_s`` seconds of simulated time.
+
+        Parameters
+        ----------
+        dt_s : float, s
+        until_rx : int
+            Return early (:attr:`RunStop.TX`) once this many device bytes are
+            waiting to be read (0: never).
+
+        Returns
+        -------
+        RunStop
+            ``BUDGET`` or ``TX``.
+        """
+        m = self.machine
+        end = m.cycle + int(round(dt_s * F_CPU))
+        tx_stop = 0
+        if until_rx > 0:
+            tx_stop = m.tx_total + max(until_rx - m.uart_available(), 0)
+            if tx_stop <= m.tx_total:
+                return RunStop.TX
+        while True:
+            rem = end - m.cycle
+            if rem <= 0:
+                return RunStop.BUDGET
+            st = m.run(min(rem, self._max_step), tx_stop)
+            self._sync_plant()
+            if st is RunStop.STALE_ADC:
+                self._refresh()
+                m.resolve_pending()
+            elif st is RunStop.TX:
+                return st
+            elif st is RunStop.HALTED:
+                raise AvrSimError(
+                    f"the simulated ATmega2560 stopped at t={m.t_s:.6f} s "
+                    f"(firmware {m.elf} crashed or exited); expected it to run forever"
+                )
+
+    def _sync_plant(self) -> None:
+        m = self.machine
+        now = m.cycle
+        dc = now - self._plant_cycle
+        if dc <= 0:
+            return
+        on = m.take_on_cycles()
+        duties = [min(max(c / dc, 0.0), 1.0) for c in on]
+        for k in range(self._n):
+            self.on_time_s[k] += on[k] / F_CPU
+        self.plant.step(dc / F_CPU, duties)
+        self._plant_cycle = now
+        self.plant_steps += 1
+
+    def _refresh(self) -> None:
+        p = self.plant
+        adc = p.adc
+        taps = p.taps_volts
+        table = []
+        for k in range(self._n):
+            per_state = []
+            for on in (False, True):
+                rows = []
+                for _ in range(RING):
+                    v1, v2, v3 = taps(k, on)
+                    rows.append((adc(v1), adc(v2), adc(v3)))
+                per_state.append(rows)
+            table.append(per_state)
+        self.machine.set_tables(table, adc(p.displacement_volts()), adc(p.load_volts()))
+
+    # ------------------------------------------------------------------ UART
+    def write(self, data: bytes) -> int:
+        """Host bytes to the device (delivered at the baud rate as it reads them)."""
+        return self.machine.uart_write(data)
+
+    def read(self, n: int = 1 << 16) -> bytes:
+        """Device bytes already sent, up to ``n``."""
+        return self.machine.uart_read(n)
+
+    def available(self) -> int:
+        """Device bytes waiting to be read."""
+        return self.machine.uart_available()

@@ -1,0 +1,322 @@
+"""pyserial URL handler ``avrsim://``: the real firmware ELF in simavr over the plant model.
+
+URL grammar (docs/firmware.md)::
+
+    avrsim://[?key=value[&key=value...]]
+
+    wires     preset names, comma separated (1..3)   default sma1,sma2
+    ambient   ambient temperature, °C                default: the presets' own
+    seed      sensor-noise seed, 0..2**32-1          default 0
+    noise     sensor noise 0/1                       default 1
+    realtime  0 = virtual time, 1 = wall clock       default 0
+    vanish_s  device time (s) after which the port vanishes   default none
+    elf       firmware ELF path                      default: the build for the
+                                                     wire count, made with make if missing
+
+The power-up state (20 Hz, pulse on, watchdog 300 ms) is the firmware's own,
+so ``sim://``'s ``pulse``, ``rate`` and ``firmware`` keys do not apply here.
+
+Registered by importing :mod:`smarig.transport` (``serial.protocol_handler_packages``)::
+
+    port = serial.serial_for_url("avrsim://?wires=sma1,sma2&ambient=24", timeout=1)
+
+Time, as for ``sim://``: with ``realtime=0`` the simulated board runs only
+inside :meth:`Serial.read`, by up to ``timeout`` seconds of device time
+(``timeout=None``: until ``size`` bytes; ``timeout=0``: until the next line
+when the buffer is empty, else not at all), and stops at the end of the line
+that completes the request. Writes are queued to the board's receiver at the
+current device time and reach the firmware at the baud rate. With
+``realtime=1`` the board follows the wall clock from :meth:`open`.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from typing import Any
+
+from serial.serialutil import PortNotOpenError, SerialBase, SerialException
+
+from smarig.errors import SmarigError
+
+__all__ = ["ACCEPTED", "Serial"]
+
+log = logging.getLogger(__name__)
+
+from smarig.sim.url import (  # the URL parser shared with sim://
+    Param,
+    UrlError,
+    boolean,
+    float_range,
+    int_range,
+    name_list,
+    optional,
+    parse_query,
+)
+
+ACCEPTED: dict[str, Param] = {
+    "wires": Param(name_list, ("sma1", "sma2"), "<preset names, comma separated, 1..3>"),
+    "ambient": Param(optional(float_range(-40.0, 150.0)), None, "<°C, -40..150>"),
+    "seed": Param(int_range(0, 2**32 - 1), 0, "<integer 0..4294967295>"),
+    "noise": Param(boolean, True, "<0 or 1>"),
+    "realtime": Param(boolean, False, "<0 or 1>"),
+    "vanish_s": Param(optional(float_range(0.0, 1e9)), None, "<seconds of device time>"),
+    "elf": Param(optional(str), None, "<path of a firmware ELF>"),
+}
+
+_SLICE_S = 0.05  # longest uninterrupted simulation slice inside one read, s
+
+
+def _build(opts: dict[str, Any]) -> Any:
+    """The firmware-in-the-loop bench for parsed URL options."""
+    from smarig.avrsim import FirmwareInTheLoop, build_firmware
+    from smarig.avrsim.firmware import MAX_FIRMWARE_WIRES
+    from smarig.plant import PRESETS, Rig
+
+    names = opts["wires"]
+    unknown = [n for n in names if n not in PRESETS]
+    if unknown:
+        raise UrlError(
+            f"wires: unknown preset {', '.join(map(repr, unknown))}; expected names among "
+            f"{', '.join(PRESETS)}, comma separated"
+        )
+    if len(names) > MAX_FIRMWARE_WIRES:
+        raise UrlError(f"wires: {len(names)} wires given; the firmware drives 1..{MAX_FIRMWARE_WIRES}")
+    elf = opts["elf"] or build_firmware(len(names))
+    rig = Rig.from_presets(list(names), ambient_c=opts["ambient"], seed=opts["seed"],
+                           noise=opts["noise"])
+    return FirmwareInTheLoop(rig, elf)
+
+
+class Serial(SerialBase):
+    """The real firmware on a simulated Mega behind a pyserial port (see the module docstring)."""
+
+    BAUDRATES = (9600, 19200, 38400, 57600, 115200, 230400, 250000, 500000, 1000000)
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self._bench: Any = None
+        self._opts: dict[str, Any] = {}
+        self._buf = bytearray()
+        self._vanish_s: float | None = None
+        self._vanished = False
+        self._realtime = False
+        self._wall0 = 0.0
+        self._dev0_s = 0.0
+        self._last_dtr = True
+        super().__init__(*args, **kwargs)
+
+    # ------------------------------------------------------------- open/close
+
+    def open(self) -> None:
+        """Parse the URL, load the ELF and power the simulated board up."""
+        if self.is_open:
+            raise SerialException("Port is already open.")
+        if self._port is None:
+            raise SerialException("Port must be configured before it can be used.")
+        self._opts = self.from_url(self._port)
+        try:
+            self._bench = _build(self._opts)
+        except SmarigError as exc:
+            raise SerialException(f"{self._port}: {exc}") from exc
+        self._buf = bytearray()
+        self._vanish_s = self._opts["vanish_s"]
+        self._vanished = False
+        self._realtime = self._opts["realtime"]
+        self._wall0 = time.monotonic()
+        self._dev0_s = self._bench.t_s
+        self._last_dtr = True
+        self.is_open = True
+        log.info("avrsim:// opened: %s, firmware %s", self._opts, self._bench.machine.elf)
+
+    def close(self) -> None:
+        """Close the port (the bench is kept for inspection: :attr:`bench`)."""
+        self.is_open = False
+
+    def from_url(self, url: str) -> dict[str, Any]:
+        """Options of an ``avrsim://`` URL; raises ``SerialException`` naming the accepted keys."""
+        try:
+            return parse_query(url, "avrsim", ACCEPTED)
+        except UrlError as exc:
+            raise SerialException(str(exc)) from exc
+
+    def _reconfigure_port(self) -> None:
+        """Settings (baud rate, parity, ...) are accepted and have no effect."""
+
+    # ----------------------------------------------------------- inspection
+
+    @property
+    def bench(self) -> Any:
+        """The :class:`~smarig.avrsim.FirmwareInTheLoop` behind the port."""
+        return self._bench
+
+    @property
+    def plant(self) -> Any:
+        """The plant model (``plant.truth()`` for tests)."""
+        return None if self._bench is None else self._bench.plant
+
+    @property
+    def device_time_s(self) -> float:
+        """Simulated time since the port was opened, s."""
+        return 0.0 if self._bench is None else self._bench.t_s - self._dev0_s
+
+    def reset_device(self) -> None:
+        """Reset the simulated board (as a DTR pulse does to a Mega)."""
+        if not self.is_open:
+            raise PortNotOpenError()
+        self._catch_up()
+        self._bench.machine.reset()
+
+    # ------------------------------------------------------------------ time
+
+    def _advance(self, dt_s: float, until_rx: int = 0) -> None:
+        """Run the board ``dt_s`` seconds (or until ``until_rx`` bytes are buffered),
+        stopping at the vanish time."""
+        b = self._bench
+        if self._vanish_s is not None:
+            left = self._vanish_s - self.device_time_s
+            if left <= 0:
+                self._vanish()
+            if dt_s >= left:
+                b.advance(left)
+                self._buf += b.read()
+                self._vanish()
+        need = max(until_rx - len(self._buf), 0) if until_rx else 0
+        if until_rx and need == 0:
+            return
+        b.advance(dt_s, until_rx=need)
+        self._buf += b.read()
+
+    def _vanish(self) -> None:
+        if not self._vanished:
+            self._vanished = True
+            log.info("avrsim:// port vanished at device time %.3f s", self.device_time_s)
+        raise SerialException(
+            "device reports readiness to read but returned no data (device disconnected or "
+            f"multiple access on port?): avrsim:// vanished at vanish_s={self._opts['vanish_s']}"
+        )
+
+    def _catch_up(self) -> None:
+        """Realtime mode: bring the board's clock to the wall clock. Vanished: raise."""
+        if self._vanished:
+            self._vanish()
+        if self._realtime:
+            lag = (time.monotonic() - self._wall0) - self.device_time_s
+            if lag > 0:
+                self._advance(lag)
+
+    # ------------------------------------------------------------------- I/O
+
+    @property
+    def in_waiting(self) -> int:
+        """Bytes ready to read now (virtual mode: never advances time)."""
+        if not self.is_open:
+            raise PortNotOpenError()
+        self._catch_up()
+        return len(self._buf)
+
+    def read(self, size: int = 1) -> bytes:
+        """Read up to ``size`` bytes, as pyserial's ``read`` (see the module docstring for time)."""
+        if not self.is_open:
+            raise PortNotOpenError()
+        self._catch_up()
+        if size > 0 and len(self._buf) < size:
+            if self._realtime:
+                self._wait_realtime(size)
+            else:
+                self._advance_virtual(size)
+        n = min(size, len(self._buf))
+        data = bytes(self._buf[:n])
+        del self._buf[:n]
+        return data
+
+    def _advance_virtual(self, size: int) -> None:
+        timeout = self._timeout
+        if timeout == 0:
+            if not self._buf:
+                while b"\n" not in self._buf:
+                    self._advance(_SLICE_S, until_rx=1)
+            return
+        end = None if timeout is None else self.device_time_s + timeout
+        while len(self._buf) < size:
+            step = _SLICE_S
+            if end is not None:
+                step = min(step, end - self.device_time_s)
+                if step <= 0:
+                    return
+            self._advance(step, until_rx=size)
+
+    def _wait_realtime(self, size: int) -> None:
+        timeout = self._timeout
+        end = None if timeout is None else time.monotonic() + timeout
+        while len(self._buf) < size and timeout != 0:
+            if end is not None and time.monotonic() >= end:
+                return
+            time.sleep(0.002)
+            self._catch_up()
+
+    def write(self, data: bytes) -> int:
+        """Queue bytes for the board's receiver (they arrive at the baud rate)."""
+        if not self.is_open:
+            raise PortNotOpenError()
+        try:
+            self._catch_up()
+        except SerialException:
+            raise SerialException("write failed: [Errno 5] Input/output error "
+                                  "(avrsim:// port vanished)") from None
+        data = bytes(data)
+        queued = self._bench.write(data)
+        if queued < len(data):
+            raise SerialException(
+                f"write failed: avrsim:// receive queue full ({queued} of {len(data)} bytes queued)"
+            )
+        return len(data)
+
+    def flush(self) -> None:
+        """Queued bytes reach the firmware as simulated time passes; nothing to wait for."""
+
+    def reset_input_buffer(self) -> None:
+        """Discard bytes received and not read."""
+        if not self.is_open:
+            raise PortNotOpenError()
+        self._catch_up()
+        self._buf.clear()
+        self._bench.read()
+
+    def reset_output_buffer(self) -> None:
+        """Bytes already queued to the simulated UART cannot be recalled."""
+        if not self.is_open:
+            raise PortNotOpenError()
+
+    @property
+    def out_waiting(self) -> int:
+        return 0 if self._bench is None else self._bench.machine.uart_pending_in()
+
+    # --------------------------------------------------------- modem lines
+
+    def _update_dtr_state(self) -> None:
+        """Asserting DTR again after releasing it resets the board, as on an Arduino Mega."""
+        if self.is_open and self._bench is not None and self._dtr_state and not self._last_dtr:
+            self.reset_device()
+        self._last_dtr = bool(self._dtr_state)
+
+    def _update_rts_state(self) -> None:
+        """RTS has no effect."""
+
+    def _update_break_state(self) -> None:
+        """Break has no effect."""
+
+    @property
+    def cts(self) -> bool:
+        return True
+
+    @property
+    def dsr(self) -> bool:
+        return True
+
+    @property
+    def ri(self) -> bool:
+        return False
+
+    @property
+    def cd(self) -> bool:
+        return True
