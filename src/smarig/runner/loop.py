@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
-from urllib.parse import parse_qsl, urlencode, urlsplit, urlunsplit
+from urllib.parse import parse_qsl, urlencode, urlsplit
 
 from smarig import __version__
 from smarig.control import Output, Sample, duty_to_volts
@@ -99,7 +99,7 @@ def complete_sim_url(url: str, loaded: LoadedRecipe) -> str:
         query["wires"] = ",".join(presets)
     if "ambient" not in query and rig.ambient_c is not None:
         query["ambient"] = f"{rig.ambient_c:g}"
-    return urlunsplit((parts.scheme, parts.netloc, parts.path, urlencode(query, safe=",:/"), ""))
+    return f"{parts.scheme}://{parts.netloc}{parts.path}?{urlencode(query, safe=',:/')}"
 
 
 class StopFlag:
