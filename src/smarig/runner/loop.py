@@ -146,6 +146,7 @@ class Runner:
         stop: StopFlag | None = None,
         open_link: Callable[..., Any] | None = None,
         command_line: list[str] | None = None,
+        timing: bool = False,
     ) -> None:
         self.loaded = loaded
         self.recipe = loaded.recipe
@@ -175,6 +176,9 @@ class Runner:
         self.snapshot = Snapshot(duration_s=self.duration_s, wires=list(self.wires))
         self.hello: Hello | None = None
         self.link: Any = None
+        #: Host processing time of each frame, s (decoded frame -> command sent and
+        #: row written), kept only with ``timing=True`` (for ``smarig bench``).
+        self.frame_times: list[float] | None = [] if timing else None
 
     # ------------------------------------------------------------------ setup
 
@@ -342,12 +346,15 @@ class Runner:
         resistance = Calibration.resistance
         zero_v: float | None = None
         t0_ms: int | None = None
-        last_seq = -1
+        watchdog_seen = False
+        frame_prev_cmd: tuple[int, ...] = (0,) * n
         last_frame_wall = time.monotonic()
         pad = (0,) * (n_dev - n)
         last_cmd: tuple[int, ...] = (0,) * n
         n_events = 0
         rate_t0, rate_n = time.monotonic(), 0
+        times = self.frame_times
+        perf = time.perf_counter
         while True:
             if self.stop.is_set():
                 return Status.ABORTED, self.stop.reason
@@ -373,6 +380,7 @@ class Runner:
                         log.warning("device rejected a command: %s", item)
                     continue
                 frame = item
+                tp0 = perf()
                 if frame.n_wires < n:
                     log.warning("frame with %d wires, expected %d: skipped", frame.n_wires, n)
                     continue
@@ -401,6 +409,7 @@ class Runner:
                     duties = (0,) * n
                 interlocks.check(t_s, duties, sample.r_ohm)
                 link.send(SetDuties(duties + pad))
+                frame_prev_cmd = last_cmd
                 last_cmd = duties
                 refs = out.r_ref_ohm or (None,) * n
                 for k in range(n):
@@ -438,9 +447,12 @@ class Runner:
                     snap.force_n = force
                     snap.state = out.state
                     observer.on_frame(snap)
-                if frame.flags & Flags.WATCHDOG and any(last_cmd) and frame.seq > last_seq + 1:
-                    log.warning("device watchdog tripped: the host was too slow to answer")
-                last_seq = frame.seq
+                if frame.flags & Flags.WATCHDOG and any(frame_prev_cmd) and not watchdog_seen:
+                    watchdog_seen = True
+                    log.warning("device watchdog tripped: the host did not answer in time")
+                    writer.event(t_s, "", "watchdog", "device zeroed the duties")
+                if times is not None:
+                    times.append(perf() - tp0)
                 if t_s >= duration:
                     return Status.SUCCESS, f"completed {duration:g} s"
                 if out.done:

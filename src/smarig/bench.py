@@ -1,0 +1,100 @@
+"""``smarig bench``: speed of the whole loop on sim:// and of the plant.
+
+Figures (keys of ``smarig bench --json``):
+
+- ``loop_speedup``: device seconds per wall second of a whole two-wire binary
+  run on ``sim://`` in virtual time (plant, emulated firmware, parsing,
+  filtering, control, recording to disk). Target >= 300.
+- ``frame_p50_ms``, ``frame_p99_ms``: host processing per frame (decoding the
+  bytes of one frame + calibration, filters, controller, command, CSV row).
+  Target p99 < 1 ms.
+- ``plant_speedup``, ``batch_wire_seconds_per_s``: from
+  :mod:`smarig.plant.bench` (targets 1000 and 300,000).
+
+Wall-clock numbers depend on the machine; the command prints what it measured
+on this one. They are not asserted in unit tests.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+class _TimedLink:
+    """Wraps a Link, timing the decoding of the bytes it reads."""
+
+    def __init__(self, link: Any) -> None:
+        self._link = link
+        self.parse_s = 0.0
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._link, name)
+
+    def poll(self) -> list:
+        port = self._link.port
+        data = port.read(max(1, port.in_waiting))
+        if data and port.in_waiting:
+            data += port.read(port.in_waiting)
+        if not data:
+            return []
+        t0 = time.perf_counter()
+        items = self._link.reader.feed(data)
+        self.parse_s += time.perf_counter() - t0
+        return items
+
+
+def loop_bench(duration_s: float = 600.0, wires: str = "sma1,sma2") -> dict[str, float]:
+    """Run a two-wire binary experiment on sim:// and time it."""
+    from smarig.recipe import load_recipe
+    from smarig.runner import Runner
+    from smarig.transport import open_link
+
+    n = len(wires.split(","))
+    data = {
+        "mode": "binary",
+        "duration_s": duration_s,
+        "rig": {"wires": [{"name": f"w{i + 1}", "preset": p} for i, p in enumerate(wires.split(","))]},
+        "controller": {"heat_start_s": 5, "heat_s": 4, "period_s": 60, "cycles": int(duration_s // 60)},
+    }
+    loaded = load_recipe(None, data=data)
+    links: list[_TimedLink] = []
+
+    def opener(url: str, **kw: Any) -> _TimedLink:
+        link = _TimedLink(open_link(url, **kw))
+        links.append(link)
+        return link
+
+    with tempfile.TemporaryDirectory() as tmp:
+        runner = Runner(loaded, f"sim://?wires={wires}&seed=1", Path(tmp) / "run",
+                        open_link=opener, timing=True, command_line=["smarig", "bench"])
+        t0 = time.perf_counter()
+        res = runner.run()
+        wall = time.perf_counter() - t0
+    if res.status != "success":
+        raise RuntimeError(f"bench run did not succeed: {res.reason}")
+    frames = res.summary["frames"]
+    parse_per_frame = links[0].parse_s / max(1, frames)
+    host = np.asarray(runner.frame_times) + parse_per_frame
+    return {
+        "loop_speedup": res.summary["duration_s"] / wall,
+        "loop_wires": n,
+        "loop_frames": frames,
+        "frame_p50_ms": float(np.percentile(host, 50) * 1e3),
+        "frame_p99_ms": float(np.percentile(host, 99) * 1e3),
+        "parse_us_per_frame": parse_per_frame * 1e6,
+    }
+
+
+def run_all(duration_s: float = 600.0) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    out.update(loop_bench(duration_s))
+    from smarig.plant import bench as plant_bench
+
+    out["plant_speedup"] = float(plant_bench.plant_speedup())
+    out["batch_wire_seconds_per_s"] = float(plant_bench.batch_wire_seconds_per_s())
+    return out
