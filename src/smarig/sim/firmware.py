@@ -84,6 +84,15 @@ class PlantLike(Protocol):
     def adc(self, volts: float) -> int: ...
 
 
+def _adc_gain(plant: PlantLike) -> tuple[int, float] | None:
+    """(full-scale count, reference V) of a :class:`smarig.plant.Rig`, or None for other plants."""
+    params = getattr(plant, "params", None)
+    try:
+        return int(params.adc_max_count), float(params.adc_vref_v)  # type: ignore[union-attr]
+    except AttributeError:
+        return None
+
+
 def pin_map(n_wires: int) -> dict[str, str]:
     """The Mega pin map of an ``n_wires`` rig, as the hello reply lists it."""
     taps = ":".join(f"A{i}" for i in range(3 * n_wires))
@@ -106,6 +115,7 @@ class PlantDriver:
 
     plant: PlantLike
     duties: list[int]
+    _gain: tuple[int, float] | None = None
     _plant_us: int
     _pulse_windows: list[tuple[int, int]]
 
@@ -132,15 +142,28 @@ class PlantDriver:
     def _read_taps(self, k: int, on: bool) -> tuple[int, int, int]:
         """Wire k's taps, each the rounded mean of 3 conversions (counts)."""
         plant = self.plant
-        adc = plant.adc
-        a = plant.taps_volts(k, on)
-        b = plant.taps_volts(k, on)
-        c = plant.taps_volts(k, on)
-        return (
-            (adc(a[0]) + adc(b[0]) + adc(c[0]) + 1) // 3,
-            (adc(a[1]) + adc(b[1]) + adc(c[1]) + 1) // 3,
-            (adc(a[2]) + adc(b[2]) + adc(c[2]) + 1) // 3,
-        )
+        taps = plant.taps_volts
+        a = taps(k, on)
+        b = taps(k, on)
+        c = taps(k, on)
+        gain = self._gain
+        if gain is None:
+            adc = plant.adc
+            return (
+                (adc(a[0]) + adc(b[0]) + adc(c[0]) + 1) // 3,
+                (adc(a[1]) + adc(b[1]) + adc(c[1]) + 1) // 3,
+                (adc(a[2]) + adc(b[2]) + adc(c[2]) + 1) // 3,
+            )
+        top, vref = gain
+        out = []
+        for x, y, z in zip(a, b, c):
+            # same rounding and clipping as smarig.plant.sensors.adc_count, inlined for speed
+            s = 0
+            for v in (x, y, z):
+                n = round(v * top / vref)
+                s += 0 if n < 0 else (top if n > top else n)
+            out.append((s + 1) // 3)
+        return out[0], out[1], out[2]
 
 
 class SmarigFirmware(PlantDriver):
@@ -184,6 +207,7 @@ class SmarigFirmware(PlantDriver):
         if not 10 <= rate_hz <= 100:
             raise ValueError(f"rate_hz: expected 10..100, got {rate_hz}")
         self.plant = plant
+        self._gain = _adc_gain(plant)
         self.n_wires = n
         self.out = bytearray()
         self._rng = random.Random(seed)

@@ -17,7 +17,7 @@ import random
 
 from smarig.errors import ProtocolError
 from smarig.protocol.legacy import LEGACY_CHANNELS, format_legacy_line, parse_legacy_command
-from smarig.sim.firmware import PULSE_US, US_PER_BYTE, PlantDriver, PlantLike
+from smarig.sim.firmware import PULSE_US, US_PER_BYTE, PlantDriver, PlantLike, _adc_gain
 
 __all__ = ["LegacySketch"]
 
@@ -50,6 +50,7 @@ class LegacySketch(PlantDriver):
         if not 1 <= n <= LEGACY_CHANNELS:
             raise ValueError(f"the legacy sketch drives 1..{LEGACY_CHANNELS} wires, got {n}")
         self.plant = plant
+        self._gain = _adc_gain(plant)
         self.n_wires = n
         self.out = bytearray()
         self._rng = random.Random(seed)
