@@ -7,18 +7,10 @@ skipped only when the AVR toolchain or libsimavr is really absent
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
-
 import pytest
-import serial
+from fwsession import Session, close, open_port
 
 from smarig.avrsim import avr_toolchain_missing, build_firmware, toolchain_missing
-from smarig.protocol import Ack, DeviceReportedError, FrameReader, format_command
-from smarig.types import Frame, Hello
-
-if "smarig.urlhandler" not in serial.protocol_handler_packages:
-    serial.protocol_handler_packages.append("smarig.urlhandler")
 
 _MISSING = avr_toolchain_missing() + toolchain_missing()
 
@@ -44,68 +36,15 @@ def elf1():
     return build_firmware(1)
 
 
-@dataclass
-class Session:
-    """A host talking to a simulated rig by URL; collects what the device sends."""
-
-    port: serial.SerialBase
-    reader: FrameReader = field(default_factory=FrameReader)
-    frames: list[Frame] = field(default_factory=list)
-    acks: list[Ack] = field(default_factory=list)
-    errors: list[DeviceReportedError] = field(default_factory=list)
-    hellos: list[Hello] = field(default_factory=list)
-    log: list[tuple[int, object]] = field(default_factory=list)  # (frames seen before, item)
-
-    def send(self, cmd) -> None:
-        self.port.write(cmd if isinstance(cmd, bytes) else format_command(cmd))
-
-    def pump(self) -> list[Frame]:
-        """One blocking read; returns the new frames."""
-        new = []
-        for item in self.reader.feed(self.port.read(max(1, self.port.in_waiting))):
-            self.log.append((len(self.frames), item))
-            if isinstance(item, Frame):
-                self.frames.append(item)
-                new.append(item)
-            elif isinstance(item, Ack):
-                self.acks.append(item)
-            elif isinstance(item, DeviceReportedError):
-                self.errors.append(item)
-            elif isinstance(item, Hello):
-                self.hellos.append(item)
-        return new
-
-    def run_frames(self, n: int, each: Callable[[Frame], object] | None = None) -> list[Frame]:
-        """Read ``n`` more frames; ``each(frame)`` may return a command to send."""
-        got: list[Frame] = []
-        while len(got) < n:
-            for f in self.pump():
-                got.append(f)
-                if each is not None:
-                    cmd = each(f)
-                    if cmd is not None:
-                        self.send(cmd)
-        return got
-
-    def wait_for(self, pred: Callable[[], bool], max_frames: int = 100) -> None:
-        start = len(self.frames)
-        while not pred():
-            self.pump()
-            assert len(self.frames) - start <= max_frames, "condition not met in time"
-
-
 @pytest.fixture
 def open_session():
-    ports = []
+    sessions = []
 
     def make(url: str) -> Session:
-        port = serial.serial_for_url(url, timeout=1.0)
-        ports.append(port)
-        return Session(port)
+        s = open_port(url)
+        sessions.append(s)
+        return s
 
     yield make
-    for p in ports:
-        p.close()
-        bench = getattr(p, "bench", None)
-        if bench is not None:
-            bench.close()
+    for s in sessions:
+        close(s)

@@ -13,7 +13,8 @@
  *     instruction, from the timer compare register, the timer output enable
  *     (COM bit) and the PORT/DDR bits;
  *   - queues UART0 bytes in both directions, injecting host bytes only while
- *     the receiver is enabled and its FIFO has room.
+ *     the receiver is enabled and its FIFO has room, and times bytes as
+ *     10-bit 8N1 characters (simavr 1.6 counts 11 bits).
  * The AVR sleep callback is a no-op, so idle sleep costs no wall time.
  */
 #include <stdarg.h>
@@ -61,6 +62,8 @@ typedef struct {
 	uint32_t rx_head, rx_tail;
 	int rx_full;
 	uint16_t ucsrb;                 /* UCSR0B, for the RXEN0 bit */
+	avr_uart_t *uart;               /* UART0's simavr state */
+	uint32_t uart_cpb_set;          /* cycles per byte we last set */
 } hx_t;
 
 /* Only errors reach stderr; simavr's info and debug chatter is dropped. */
@@ -218,6 +221,10 @@ hx_t *hx_new(const char *elf_path, uint32_t frequency, char *err, int errlen)
 	avr_irq_register_notify(h->uart_irq + UART_IRQ_OUTPUT, hx_uart_out, h);
 	avr_irq_register_notify(h->uart_irq + UART_IRQ_OUT_XOFF, hx_uart_xoff, h);
 	avr_irq_register_notify(h->uart_irq + UART_IRQ_OUT_XON, hx_uart_xon, h);
+	for (avr_io_t *io = avr->io_port; io; io = io->next) {
+		if (io->kind && strcmp(io->kind, "uart") == 0 && ((avr_uart_t *)io)->name == '0')
+			h->uart = (avr_uart_t *)io;
+	}
 	uint32_t flags = 0;
 	avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
 	flags &= ~(AVR_UART_FLAG_STDIO | AVR_UART_FLAG_POLL_SLEEP);
@@ -286,12 +293,25 @@ int hx_resolve_pending(hx_t *h)
  * conversion started on stale tables, 2 when the device has sent `tx_stop`
  * bytes in total (0: never) and its last byte ended a line, -1 when the core
  * stopped or crashed. */
+/* simavr 1.6 times every UART byte as 11 bits (it always counts a parity
+ * bit); the firmware uses 8N1, 10 bits. Correct it whenever the baud rate
+ * registers were (re)written. */
+static inline void hx_fix_uart_timing(hx_t *h)
+{
+	avr_uart_t *u = h->uart;
+	if (u && u->cycles_per_byte != h->uart_cpb_set && u->cycles_per_byte % 11 == 0) {
+		u->cycles_per_byte = u->cycles_per_byte / 11 * 10;
+		h->uart_cpb_set = u->cycles_per_byte;
+	}
+}
+
 int hx_run(hx_t *h, uint64_t cycles, uint64_t tx_stop)
 {
 	avr_t *avr = h->avr;
 	avr_cycle_count_t end = avr->cycle + cycles;
 	h->stop = 0;
 	while (avr->cycle < end) {
+		hx_fix_uart_timing(h);
 		while (h->rx_tail != h->rx_head && !h->rx_full &&
 				(avr->data[h->ucsrb] & (1u << 4))) { /* RXEN0 */
 			uint8_t b = h->rxq[h->rx_tail];
