@@ -3,8 +3,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup-env.sh
-.venv/bin/smarig run binary --port sim:// --recipe configs/binary.yaml --out runs/quickstart-binary "$@"
+out="runs/quickstart-$(date -u +%Y%m%dT%H%M%SZ)-binary"
+.venv/bin/smarig run binary --port sim:// --recipe configs/binary.yaml --out "$out" "$@"
 if .venv/bin/smarig analyze --help >/dev/null 2>&1; then
-  .venv/bin/smarig analyze runs/quickstart-binary
+  .venv/bin/smarig analyze "$out"
 fi
-echo "results are in runs/quickstart-binary/ (frames.csv, run.yaml, summary.json)"
+echo "results are in $out/ (frames.csv, events.csv, run.yaml, summary.json)"

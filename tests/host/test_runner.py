@@ -172,3 +172,38 @@ def test_sigterm_is_a_graceful_abort(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "aborted" and "SIGTERM" in summary["reason"]
     assert summary["duties_zeroed"] is True
+
+
+def test_existing_run_dir_is_never_overwritten(tmp_path, capsys):
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "frames.csv").write_text("precious\n")
+    rc = main(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out", str(out), "--quiet"])
+    assert rc == 2 and "never overwrites" in capsys.readouterr().err
+    assert (out / "frames.csv").read_text() == "precious\n"
+
+
+def test_profile_ch6_runs_the_decaying_triangles(tmp_path):
+    out = tmp_path / "p"
+    rc = main(["run", "profile", "--port", "sim://", "--recipe", str(ROOT / "configs/profile_ch6.yaml"),
+               "--out", str(out), "--quiet"])
+    run = read_run(out)
+    assert rc == 0 and run.meta["port"].startswith("sim://?wires=ch6&ambient=22")
+    v = run.wire("ch6", "volts")
+    # six peaks, decaying from 2.35 V to 1.47 V (PWM-quantised: 5/255 V steps)
+    from scipy.signal import find_peaks
+
+    peaks, _ = find_peaks(v, prominence=0.5)
+    assert len(peaks) == 6
+    assert v[peaks[0]] == pytest.approx(2.35, abs=0.02) and v[peaks[-1]] == pytest.approx(1.47, abs=0.02)
+    assert np.all(np.diff(v[peaks]) < 0)
+
+
+def test_legacy_sketch_is_detected_and_driven(tmp_path):
+    out = tmp_path / "l"
+    rc = main(["run", "binary", "--port", "sim://?firmware=legacy", "--recipe", BINARY, "--out", str(out),
+               "--quiet", "--duration", "15"])
+    run = read_run(out)
+    assert rc == 0 and run.meta["hello"]["legacy"] is True
+    assert (run.wire("sma1", "duty")[run.t > 6] == 255).any()  # the sketch applied our duties
+    assert run.col("disp_mm").max() > 0.3

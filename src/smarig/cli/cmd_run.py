@@ -71,13 +71,19 @@ class _Signals:
 def run(args: argparse.Namespace) -> int:
     from smarig.cli import EXIT_ABORTED, EXIT_FAILED, EXIT_OK
     from smarig.recipe import load_recipe
+    from smarig.errors import SmarigError
     from smarig.record import new_run_dir
+    from smarig.record.writer import check_run_dir
     from smarig.runner import Runner, StopFlag
     from smarig.cli.status import make_observer
 
     recipe_path = Path(args.recipe) if args.recipe else default_recipe(args.mode)
     loaded = load_recipe(recipe_path, mode=args.mode, overrides=args.overrides)
     run_dir = Path(args.out) if args.out else new_run_dir("runs", args.mode)
+    try:
+        check_run_dir(run_dir)
+    except SmarigError as exc:
+        raise RecipeError(str(exc)) from None
     stop = StopFlag()
     observer = make_observer(quiet=args.quiet)
     runner = Runner(loaded, args.port, run_dir, duration_s=args.duration, observer=observer,

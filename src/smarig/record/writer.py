@@ -18,6 +18,8 @@ from typing import Any
 
 import yaml
 
+from smarig.errors import SmarigError
+
 PER_WIRE = (
     "c1", "c2", "c3", "v1", "v2", "v3", "r_raw_ohm", "r_ohm",
     "duty", "duty_cmd", "volts", "state", "r_ref_ohm",
@@ -50,6 +52,18 @@ def new_run_dir(base: str | Path, mode: str, when: _dt.datetime | None = None) -
         n += 1
         path = base / f"{stamp}-{mode}-{n}"
     return path
+
+
+def check_run_dir(path: str | Path) -> None:
+    """Refuse a run directory that would overwrite recorded data (or is not a directory)."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise SmarigError(f"{path}: exists and is not a directory; choose another --out")
+    if path.is_dir() and any(path.iterdir()):
+        raise SmarigError(
+            f"{path}: directory is not empty; a run never overwrites recorded data: "
+            "choose another --out (or leave it out for runs/<timestamp>-<mode>/)"
+        )
 
 
 def _dump_yaml(path: Path, data: Any) -> None:
@@ -89,7 +103,11 @@ class RunWriter:
 
     def __init__(self, path: str | Path, wires: Sequence[str], flush_s: float = 1.0) -> None:
         self.path = Path(path)
-        self.path.mkdir(parents=True, exist_ok=True)
+        check_run_dir(self.path)
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise SmarigError(f"{self.path}: cannot create the run directory: {exc.strerror}") from None
         self.columns = frame_columns(wires)
         self.flush_s = flush_s
         self._f = open(self.path / "frames.csv", "w", encoding="utf-8", newline="")  # noqa: SIM115
