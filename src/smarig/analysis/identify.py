@@ -1,0 +1,229 @@
+"""Phase resistances and stroke of a wire from a major binary loop (digest section 4).
+
+On the resistance-displacement loop of one binary cycle (``smarig identify``):
+
+- ``R_mf`` (martensite finish, cold): median raw resistance over the
+  ``pre_s`` seconds before heating on;
+- ``R_as`` (austenite start): the highest resistance while heating (R rises
+  with temperature in martensite, then falls once the wire contracts);
+- ``R_af`` (austenite finish): the lowest resistance between R_as and
+  heating off (the end of the fall on contraction);
+- ``R_ms`` (martensite start): the resistance at point d, where the
+  displacement has fallen to 90 % of its maximum on cooling (the thesis's
+  criterion, :func:`smarig.analysis.cycle.cycle_figures`);
+- ``stroke_mm``: the cycle's maximum displacement above the pre-heating level.
+
+Resistances are read from the raw resistance passed forwards and backwards
+through the run's Butterworth low-pass (3rd order, 2 Hz by default:
+``scipy.signal.filtfilt``), so the corners carry no filter lag.
+
+A loop is *major* when the transformation has finished before heating off
+and the wire was not kept hot long after it. With ``t_end``, the first time
+the filtered resistance comes within ``tol`` of R_af (the end of the fall),
+the loop is refused
+
+- as *too short a pulse* when the resistance still falls at heating off
+  faster than ``short_fraction`` of its mean fall rate from R_as to R_af
+  (slope over the last ``end_window_s`` of heating);
+- as *overheated* when heating went on for more than ``overheat_s`` after
+  ``t_end``.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import butter, filtfilt
+
+from smarig.analysis.runs import CycleResult, analyze_cycles
+from smarig.errors import AnalysisError
+from smarig.record import RunData
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class MajorLoopRules:
+    """Thresholds of the major-loop test and the resistance read-out (module docstring).
+
+    Attributes
+    ----------
+    pre_s : float, s
+        Pre-heating window for R_mf.
+    cutoff_hz : float, Hz
+        Zero-phase low-pass cut-off (None: the run's filter.cutoff_hz, else 2 Hz).
+    order : int
+        Butterworth order.
+    tol_ohm : float, ohm
+        Smallest tolerance for "within R_af" (3 noise sigmas if larger).
+    short_fraction : float
+        Refuse a loop whose resistance still falls at heating off faster than this fraction
+        of the mean fall rate.
+    end_window_s : float, s
+        Window before heating off for that slope.
+    overheat_s : float, s
+        Longest heating after the end of the fall.
+    """
+
+    pre_s: float = 3.0
+    cutoff_hz: float | None = None
+    order: int = 3
+    tol_ohm: float = 0.002
+    short_fraction: float = 0.5
+    end_window_s: float = 0.5
+    overheat_s: float = 1.5
+
+
+@dataclass(frozen=True)
+class PhaseResistances:
+    """Corner resistances (ohm) and stroke (mm) of one wire, with where they were read (s)."""
+
+    wire: str
+    r_mf_ohm: float
+    r_as_ohm: float
+    r_af_ohm: float
+    r_ms_ohm: float
+    stroke_mm: float
+    heat_on_s: float
+    t_as_s: float
+    t_af_s: float
+    t_ms_s: float
+    fall_end_s: float
+
+    def as_json(self) -> dict[str, object]:
+        """The ``smarig identify --json`` object (issue 4 keys)."""
+        return {
+            "wire": self.wire,
+            "R_mf_ohm": round(self.r_mf_ohm, 5),
+            "R_as_ohm": round(self.r_as_ohm, 5),
+            "R_af_ohm": round(self.r_af_ohm, 5),
+            "R_ms_ohm": round(self.r_ms_ohm, 5),
+            "stroke_mm": round(self.stroke_mm, 4),
+        }
+
+
+def zero_phase_r(t: np.ndarray, r_raw: np.ndarray, cutoff_hz: float = 2.0, order: int = 3) -> np.ndarray:
+    """Raw resistance low-passed forwards and backwards (no lag), ohm; gaps interpolated."""
+    r = np.asarray(r_raw, float)
+    good = np.isfinite(r)
+    if np.count_nonzero(good) < 2:
+        raise AnalysisError("identify: expected a measured resistance, got fewer than 2 valid samples")
+    r = np.interp(t, t[good], r[good])
+    fs = 1.0 / float(np.median(np.diff(t)))
+    if cutoff_hz >= 0.5 * fs:
+        return r
+    b, a = butter(order, cutoff_hz / (0.5 * fs))
+    if len(r) <= 3 * max(len(a), len(b)):
+        return r
+    return filtfilt(b, a, r)
+
+
+def _cutoff(run: RunData, rules: MajorLoopRules) -> float:
+    if rules.cutoff_hz is not None:
+        return rules.cutoff_hz
+    try:
+        return float(run.meta["recipe"]["filter"]["cutoff_hz"])
+    except (KeyError, TypeError, ValueError):
+        return 2.0
+
+
+def phase_resistances(run: RunData, result: CycleResult, rules: MajorLoopRules = MajorLoopRules()
+                      ) -> PhaseResistances:
+    """Corner resistances of one analysed binary cycle; refuses a loop that is not major.
+
+    Raises
+    ------
+    AnalysisError
+        The cycle could not be analysed, there is no pre-heating window, or the loop is not major.
+    """
+    c, fig = result.cycle, result.figures
+    where = f"{run.path}: wire {c.wire}, cycle heated at {c.heat_on_s:.2f} s"
+    if fig is None:
+        raise AnalysisError(f"{where}: cannot read a loop: {result.error}")
+    t = run.t
+    r_raw = run.wire(c.wire, "r_raw_ohm")
+    pre = (t >= c.heat_on_s - rules.pre_s) & (t < c.heat_on_s) & np.isfinite(r_raw)
+    if np.count_nonzero(pre) < 3:
+        raise AnalysisError(f"{where}: expected at least 3 resistance samples in the {rules.pre_s:g} s "
+                            f"before heating on, got {np.count_nonzero(pre)}")
+    r_mf = float(np.median(r_raw[pre]))
+    rf = zero_phase_r(t, r_raw, _cutoff(run, rules), rules.order)
+    sigma = float(np.std(rf[pre])) if np.count_nonzero(pre) > 3 else 0.0
+    tol = max(rules.tol_ohm, 3.0 * sigma)
+
+    heat = np.nonzero((t >= c.heat_on_s) & (t <= c.heat_off_s))[0]
+    if len(heat) < 5:
+        raise AnalysisError(f"{where}: expected at least 5 samples while heating, got {len(heat)}")
+    i_as = int(heat[int(np.argmax(rf[heat]))])
+    fall = heat[heat >= i_as]
+    i_af = int(fall[int(np.argmin(rf[fall]))])
+    r_as, r_af = float(rf[i_as]), float(rf[i_af])
+    if r_as - r_af < 2.0 * tol:
+        raise AnalysisError(f"{where}: resistance fell only {1e3 * (r_as - r_af):.1f} mOhm while heating "
+                            f"(expected a fall of at least {2e3 * tol:.1f} mOhm): no transformation, "
+                            "heating too weak or too short")
+    i_end = int(fall[int(np.argmax(rf[fall] <= r_af + tol))])
+    t_end = float(t[i_end])
+    mean_rate = (r_as - r_af) / max(t_end - float(t[i_as]), float(np.median(np.diff(t))))
+    last = heat[t[heat] >= c.heat_off_s - rules.end_window_s]
+    end_rate = -float(np.polyfit(t[last], rf[last], 1)[0]) if len(last) >= 3 else 0.0
+    if end_rate > rules.short_fraction * mean_rate:
+        raise AnalysisError(
+            f"{where}: not a major loop: too short a pulse ({c.heat_off_s - c.heat_on_s:.2f} s): at heating "
+            f"off the resistance still fell at {1e3 * end_rate:.1f} mOhm/s, more than "
+            f"{rules.short_fraction:.0%} of its mean fall rate {1e3 * mean_rate:.1f} mOhm/s; "
+            "heat longer (thesis: 5 s for SMA1, 3 s for SMA2 at 5 V)")
+    if c.heat_off_s - t_end > rules.overheat_s:
+        raise AnalysisError(
+            f"{where}: not a major loop: overheated: heating went on {c.heat_off_s - t_end:.2f} s after the "
+            f"resistance stopped falling at {t_end:.2f} s (at most {rules.overheat_s:g} s allowed); "
+            f"shorten the pulse to about {t_end - c.heat_on_s + 0.5:.1f} s")
+    r_ms = float(np.interp(fig.ms_s, t, rf))
+    return PhaseResistances(
+        wire=c.wire, r_mf_ohm=r_mf, r_as_ohm=r_as, r_af_ohm=r_af, r_ms_ohm=r_ms,
+        stroke_mm=fig.max_disp_mm, heat_on_s=c.heat_on_s, t_as_s=float(t[i_as]),
+        t_af_s=float(t[i_af]), t_ms_s=fig.ms_s, fall_end_s=t_end,
+    )
+
+
+def identify_run(run: RunData, rules: MajorLoopRules = MajorLoopRules(),
+                 wires: list[str] | None = None) -> list[PhaseResistances]:
+    """Phase resistances of each heated wire of ``run`` from its first analysable cycle.
+
+    Raises
+    ------
+    AnalysisError
+        A wire has no cycle, or its first cycle is not a major loop (message gives the reason).
+    """
+    results = analyze_cycles(run)
+    out = []
+    chosen = [w for w in run.wires if wires is None or w in wires]
+    heated = {r.cycle.wire for r in results}
+    if not heated & set(chosen):
+        raise AnalysisError(f"{run.path}: no heating cycle of {', '.join(chosen) or 'any wire'} "
+                            "(expected a binary run: heat_on/heat_off events or duty edges)")
+    for w in chosen:
+        mine = [r for r in results if r.cycle.wire == w]
+        if not mine:
+            if wires is not None:
+                raise AnalysisError(f"{run.path}: wire {w} was never heated")
+            continue
+        out.append(phase_resistances(run, mine[0], rules))
+    return out
+
+
+def fragment_yaml(values: list[PhaseResistances]) -> str:
+    """The recipe fragment PRFC and PRDFC recipes include (docs/analysis.md), as YAML text."""
+    lines = [
+        "# Phase resistances identified by smarig identify (ohm; stroke in mm).",
+        "controller:",
+        "  phase_resistances:",
+    ]
+    for v in values:
+        lines.append(f"    {v.wire}:")
+        for key in ("r_mf_ohm", "r_as_ohm", "r_af_ohm", "r_ms_ohm"):
+            lines.append(f"      {key}: {getattr(v, key):.5f}")
+        lines.append(f"      stroke_mm: {v.stroke_mm:.4f}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,133 @@
+"""Tracking figures of a closed-loop (displacement-reference) run.
+
+The *tracking window* runs from the reference's start (first sample with a
+reference above zero) to the start of its final fall (the first sample of
+the last unbroken run of decreasing reference values); the run's figures
+are measured against the reference while it rises or holds:
+
+- ``rmse_mm``, ``max_err_mm``: root-mean-square and largest absolute error
+  displacement - reference over the window;
+- ``overshoot_mm``, ``settling_s``: python-control's :func:`control.step_info`
+  on the measured trace of the window, with the reference's value at the end
+  of the window as the final value (overshoot in mm above it; settling time
+  from the window start, 2 % band of the step);
+- ``cooling_done_s``: time from the start of the final fall to martensite
+  finish of the total displacement by the flat-tail rule
+  (:func:`smarig.analysis.cycle.cycle_figures`), None when the trace ends
+  before the tail is flat or the reference never falls.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from smarig.analysis.cycle import cycle_figures
+from smarig.errors import AnalysisError
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class TrackingFigures:
+    """Closed-loop figures (keys of ``tracking`` in ``smarig analyze --json``).
+
+    Attributes
+    ----------
+    rmse_mm, max_err_mm, overshoot_mm : float, mm
+    settling_s : float or None, s (None: never settles within the window)
+    cooling_done_s : float or None, s
+    ref_start_s, ref_fall_s : float, s
+        Tracking window (ref_fall_s = end of the run if the reference never falls).
+    cooling_error : str
+        Why cooling_done_s is None, else empty.
+    """
+
+    rmse_mm: float
+    max_err_mm: float
+    overshoot_mm: float
+    settling_s: float | None
+    cooling_done_s: float | None
+    ref_start_s: float
+    ref_fall_s: float
+    cooling_error: str = ""
+
+    def as_dict(self) -> dict[str, object]:
+        return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in asdict(self).items()}
+
+
+def final_fall_index(ref: np.ndarray) -> int | None:
+    """Index of the first sample of the reference's last unbroken fall, or None if it never falls."""
+    r = np.nan_to_num(ref, nan=0.0)
+    dec = np.diff(r) < -1e-12
+    idx = np.nonzero(dec)[0]
+    if len(idx) == 0:
+        return None
+    j = int(idx[-1])
+    while j > 0 and dec[j - 1]:
+        j -= 1
+    return j
+
+
+def tracking_figures(t_s: np.ndarray, disp_mm: np.ndarray, ref_mm: np.ndarray) -> TrackingFigures:
+    """Tracking figures of a displacement trace against its reference (module docstring).
+
+    Parameters
+    ----------
+    t_s : array, s
+    disp_mm, ref_mm : array, mm (ref nan where there is none, counted as 0)
+
+    Raises
+    ------
+    AnalysisError
+        No reference above zero, or a window shorter than 3 samples.
+    """
+    import control
+
+    t = np.asarray(t_s, float)
+    y = np.asarray(disp_mm, float)
+    r = np.nan_to_num(np.asarray(ref_mm, float), nan=0.0)
+    on = np.nonzero(r > 1e-9)[0]
+    if len(on) == 0:
+        raise AnalysisError("tracking: expected a displacement reference above 0 mm (column ref_mm), got none")
+    i0 = int(on[0])
+    j = final_fall_index(r)
+    i1 = len(t) - 1 if j is None or j <= i0 else j
+    w = slice(i0, i1 + 1)
+    if i1 - i0 < 3:
+        raise AnalysisError(f"tracking: window {t[i0]:.2f}..{t[i1]:.2f} s is shorter than 3 samples")
+    tw, yw, rw = t[w], y[w], r[w]
+    good = np.isfinite(yw)
+    err = yw[good] - rw[good]
+    yfinal = float(rw[-1])
+    info = control.step_info(yw[good], timepts=tw[good] - tw[0], final_output=yfinal)
+    step = abs(yfinal - float(yw[good][0])) or 1.0
+    overshoot = max(0.0, float(info["Overshoot"]) / 100.0 * step)
+    settling = float(info["SettlingTime"])
+    settling_v: float | None = settling if np.isfinite(settling) else None
+
+    cooling: float | None = None
+    why = ""
+    if j is None or j <= i0:
+        why = "the reference never falls"
+    else:
+        t_fall = float(t[j])
+        ok = np.isfinite(y)
+        try:
+            fig = cycle_figures(t[ok], y[ok], float(t[i0]), t_fall, t_fall)
+            cooling = fig.mf_s - t_fall
+        except AnalysisError as exc:
+            why = str(exc)
+            log.info("tracking: no cooling_done_s: %s", exc)
+    return TrackingFigures(
+        rmse_mm=float(np.sqrt(np.mean(err**2))),
+        max_err_mm=float(np.max(np.abs(err))),
+        overshoot_mm=overshoot,
+        settling_s=settling_v,
+        cooling_done_s=cooling,
+        ref_start_s=float(t[i0]),
+        ref_fall_s=float(t[i1]),
+        cooling_error=why,
+    )

@@ -1,0 +1,50 @@
+"""Shared plotting helpers: Agg figures without pyplot, colours, point labels."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+DPI = 100
+WIRE_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+POINT_STYLE = {"a": "tab:green", "b": "tab:olive", "c": "tab:red", "d": "tab:purple", "f": "tab:brown"}
+
+
+def new_figure(width_in: float, height_in: float) -> Figure:
+    """A figure with an Agg canvas (no global backend, no pyplot state)."""
+    fig = Figure(figsize=(width_in, height_in), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save(fig: Figure, path: str | Path) -> Path:
+    """Write ``fig`` as PNG (atomically: a reader never sees half a file) and return the path."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp.png")
+    fig.savefig(tmp, dpi=DPI, format="png")
+    tmp.replace(path)
+    return path
+
+
+def colour(k: int) -> str:
+    return WIRE_COLOURS[k % len(WIRE_COLOURS)]
+
+
+def cycle_points(fig_dict: dict[str, float]) -> dict[str, float]:
+    """Times of the thesis's points a, b, c, d, f of one analysed cycle (s)."""
+    return {
+        "a": fig_dict["heat_on_s"],
+        "b": fig_dict["b_s"],
+        "c": fig_dict["heat_off_s"],
+        "d": fig_dict["ms_s"],
+        "f": fig_dict["mf_s"],
+    }
+
+
+def at(t: np.ndarray, y: np.ndarray, t0: float) -> float:
+    """``y`` linearly interpolated at ``t0`` (finite samples only)."""
+    ok = np.isfinite(y)
+    return float(np.interp(t0, t[ok], y[ok])) if np.any(ok) else float("nan")
