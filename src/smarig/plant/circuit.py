@@ -17,10 +17,14 @@ def on_current_a(rig: RigParams, r_wire_ohm: float) -> float:
     return rig.supply_v / (r_wire_ohm + rig.r_shunt_ohm + rig.r_ds_on_ohm + rig.r_series_ohm)
 
 
-def joule_power_w(rig: RigParams, r_wire_ohm: float, duty: float) -> float:
-    """Mean Joule power in the wire for a MOSFET on-fraction ``duty`` in [0, 1], W."""
+def joule_power_w(rig: RigParams, r_wire_ohm: float, duty: float, r_lead_ohm: float = 0.0) -> float:
+    """Mean Joule power reaching the wire for a MOSFET on-fraction ``duty`` in [0, 1], W.
+
+    ``r_wire_ohm`` is the tap-to-tap resistance, ``r_lead_ohm`` the part of it that
+    does not heat the wire.
+    """
     i = on_current_a(rig, r_wire_ohm)
-    return duty * i * i * r_wire_ohm
+    return duty * i * i * (r_wire_ohm - r_lead_ohm)
 
 
 def tap_volts(rig: RigParams, r_wire_ohm: float, mosfet_on: bool) -> tuple[float, float, float]:

@@ -76,6 +76,10 @@ class WireParams:
     r_m_ohm, r_m_slope_ohm_k, r_a_ohm, r_a_slope_ohm_k : float, ohm and ohm/K
         Effective tap-to-tap resistance (wire plus leads and contacts):
         R = xi R_A(T) + (1 - xi) R_M(T), R_X(T) = r_x + slope_x (T - r_ref_c).
+    r_lead_ohm : float, ohm
+        Part of that tap-to-tap resistance that is leads, crimps and contacts: it
+        carries the current but its heat does not reach the active wire, so the
+        wire is heated by I^2 (R - r_lead_ohm).
     xi0 : float
         Initial austenite fraction (0 = rest, martensite).
     """
@@ -113,6 +117,7 @@ class WireParams:
     r_m_slope_ohm_k: float = 5.3e-4
     r_a_ohm: float = 1.46
     r_a_slope_ohm_k: float = 2e-4
+    r_lead_ohm: float = 0.0
     xi0: float = 0.0
 
     def __post_init__(self) -> None:
@@ -132,6 +137,10 @@ class WireParams:
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise PlantError(f"{where}: {key}: expected a positive number, got {value!r}")
+        if not 0.0 <= self.r_lead_ohm < min(self.r_m_ohm, self.r_a_ohm):
+            raise PlantError(
+                f"{where}: r_lead_ohm: expected 0 <= r_lead_ohm < r_m_ohm, r_a_ohm, got {self.r_lead_ohm}"
+            )
         if self.latent_heat_j_kg < 0 or self.h_slope_w_m2k2 < 0:
             raise PlantError(f"{where}: latent_heat_j_kg and h_slope_w_m2k2 must be >= 0")
         if not (self.as_c < self.af_c):

@@ -59,7 +59,7 @@ class WireSim:
 
     __slots__ = (
         "wire", "phase", "t_c", "r_ohm", "_v", "_rs", "_amb", "_h0", "_hs", "_hmin", "_area",
-        "_cap", "_lm", "_rm", "_sm", "_ra", "_sa", "_rref", "_sub",
+        "_cap", "_lm", "_rm", "_sm", "_ra", "_sa", "_rref", "_sub", "_rlead",
     )
 
     def __init__(self, wire: WireParams, rig: RigParams, t_c: float | None = None) -> None:
@@ -80,6 +80,7 @@ class WireSim:
         self._ra, self._sa = wire.r_a_ohm, wire.r_a_slope_ohm_k
         self._rref = wire.r_ref_c
         self._sub = rig.max_substep_s
+        self._rlead = wire.r_lead_ohm
         self.r_ohm = self._resistance(t0, self.phase.xi)
 
     def _resistance(self, t: float, xi: float) -> float:
@@ -105,7 +106,7 @@ class WireSim:
             t = self.t_c
             r = self.r_ohm
             i = self._v / (r + self._rs)
-            p = duty * i * i * r
+            p = duty * i * i * (r - self._rlead)
             dtk = t - self._amb
             hc = self._h0 + self._hs * dtk
             if hc < self._hmin:

@@ -1,0 +1,225 @@
+"""Vectorised form of the wire model: many independent wires (or parameter sets) stepped at once.
+
+Same equations and the same step rules as :class:`smarig.plant.rig.WireSim`
+(thermal balance with latent heat, modified Liang-Rogers kinetics, R(T, xi)),
+written with numpy over arrays of wires; the tests hold the two to agreement.
+Each wire here works alone against its own bias spring (a one-wire rig), so
+``displacement_mm`` is that wire's output. Use it for sweeps and parameter
+fitting; use :class:`~smarig.plant.Rig` for the two-wire bench with sensors.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from smarig.errors import PlantError
+from smarig.plant.kinetics import DECREASE, INCREASE, MAINTAIN, loop_increase, loop_ms
+from smarig.plant.params import PRESETS, RIG_PRESETS, RigParams, WireParams, preset
+
+
+def _cosfrac(x: np.ndarray) -> np.ndarray:
+    return 0.5 - 0.5 * np.cos(np.pi * np.clip(x, 0.0, 1.0))
+
+
+class BatchWires:
+    """N independent wires, each in its own circuit against its own spring.
+
+    Parameters
+    ----------
+    wires : sequence of WireParams
+        One per wire (any mix of parameter sets).
+    params : RigParams, optional
+        Circuit and spring constants shared by all (default: ``RIG_PRESETS`` of
+        the first wire's name, else ``RigParams()``).
+
+    Attributes
+    ----------
+    t_s : float, s
+    temperature_c, xi, r_ohm : ndarray (n,)
+        State per wire (°C, austenite fraction, tap-to-tap ohm).
+    """
+
+    def __init__(self, wires: Sequence[WireParams], params: RigParams | None = None) -> None:
+        if len(wires) == 0:
+            raise PlantError("BatchWires: expected at least one WireParams, got none")
+        self.wires = tuple(wires)
+        if params is None:
+            params = RIG_PRESETS.get(self.wires[0].name, RigParams())
+        self.params = params
+        n = len(self.wires)
+        self.n = n
+
+        def arr(key: str) -> np.ndarray:
+            return np.array([getattr(w, key) for w in self.wires], dtype=float)
+
+        self._amb = arr("ambient_c")
+        self._h0 = arr("h0_w_m2k")
+        self._hs = arr("h_slope_w_m2k2")
+        self._area = np.array([w.surface_m2 for w in self.wires])
+        self._cap = np.array([w.heat_capacity_j_k for w in self.wires])
+        self._lm = np.array([w.latent_heat_j_kg * w.mass_kg for w in self.wires])
+        self._rm, self._sm = arr("r_m_ohm"), arr("r_m_slope_ohm_k")
+        self._ra, self._sa = arr("r_a_ohm"), arr("r_a_slope_ohm_k")
+        self._rref = arr("r_ref_c")
+        self._rlead = arr("r_lead_ohm")
+        self._as = arr("as_c")
+        self._daf = arr("af_c") - self._as
+        self._mf = arr("mf_c")
+        self._dms = arr("ms_c") - self._mf
+        # mechanics (one wire against its spring)
+        self._stroke = arr("stroke_m")
+        self._len = arr("length_m")
+        self._am, self._aa = arr("alpha_m_per_k"), arr("alpha_a_per_k")
+        la = self._len / np.array([w.area_m2 for w in self.wires])
+        self._c0 = la / arr("youngs_m_pa")
+        self._cd = la * (1.0 / arr("youngs_a_pa") - 1.0 / arr("youngs_m_pa"))
+        self._rs = params.r_shunt_ohm + params.r_ds_on_ohm + params.r_series_ohm
+        self.t_s = 0.0
+        # state
+        t0 = self._amb.copy()
+        xi0 = arr("xi0")
+        lo = _cosfrac((t0 - self._as) / self._daf)
+        hi = _cosfrac((t0 - self._mf) / self._dms)
+        self.temperature_c = t0
+        self.xi = np.minimum(np.maximum(xi0, lo), hi)
+        self._engaged = np.zeros(n, dtype=bool)
+        self._stage = np.full(n, DECREASE, dtype=np.int8)
+        self._t_i = t0.copy()
+        self._xi_r = self.xi.copy()
+        self._j = np.zeros(n)
+        self._t_ii = t0.copy()
+        self._ms_eff = arr("ms_c")
+        self._xi_top = np.where(self.xi > 0.0, self.xi, 1.0)
+        self.r_ohm = self._resistance(self.temperature_c, self.xi)
+
+    @classmethod
+    def from_preset(cls, name: str, n: int, params: RigParams | None = None,
+                    **overrides: Any) -> BatchWires:
+        """``n`` copies of preset ``name``; each override is a scalar or a length-``n`` sequence.
+
+        Example: ``BatchWires.from_preset("sma1", 50, ambient_c=np.linspace(15, 35, 50))``.
+        """
+        if name not in PRESETS:
+            raise PlantError(f"BatchWires.from_preset: expected one of {sorted(PRESETS)}, got {name!r}")
+        base = preset(name)
+        cols: dict[str, np.ndarray] = {}
+        for key, value in overrides.items():
+            a = np.asarray(value, dtype=float)
+            if a.ndim == 0:
+                a = np.full(n, float(a))
+            if a.shape != (n,):
+                raise PlantError(
+                    f"BatchWires.from_preset: {key}: expected a scalar or {n} values, got shape {a.shape}"
+                )
+            cols[key] = a
+        wires = [replace(base, **{k: float(v[i]) for k, v in cols.items()}) for i in range(n)]
+        return cls(wires, params if params is not None else RIG_PRESETS[name])
+
+    # ------------------------------------------------------------------
+    def _resistance(self, t: np.ndarray, xi: np.ndarray) -> np.ndarray:
+        d = t - self._rref
+        return xi * (self._ra + self._sa * d) + (1.0 - xi) * (self._rm + self._sm * d)
+
+    def _reversals(self, cooling: np.ndarray) -> None:
+        """Start a new loop at the current (T, xi) for wires that turn from engaged heating to cooling."""
+        rev = np.nonzero(cooling & self._engaged)[0]
+        for k in rev:
+            w = self.wires[k]
+            t_peak = float(self.temperature_c[k])
+            xi_peak = float(self.xi[k])
+            ms = loop_ms(w, t_peak)
+            j, drop = loop_increase(w, t_peak)
+            j = min(j, 1.0 - xi_peak)
+            t_ii = t_peak - drop if (j > 0.0 and drop > 0.0) else t_peak
+            ms_eff = max(min(ms, t_ii), w.mf_c + 1e-9)
+            self._t_i[k] = t_peak
+            self._xi_r[k] = xi_peak
+            self._j[k] = j
+            self._t_ii[k] = t_ii
+            self._xi_top[k] = xi_peak + j
+            self._ms_eff[k] = ms_eff
+            self._stage[k] = INCREASE if t_ii < t_peak else MAINTAIN
+            self._engaged[k] = False
+
+    def _kinetics(self, t_new: np.ndarray, heating: np.ndarray, cooling: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(xi, stage, engaged) at ``t_new`` without committing (see smarig.plant.kinetics)."""
+        xi = self.xi
+        xh = _cosfrac((t_new - self._as) / self._daf)
+        up = heating & (xh > xi)
+        engaged = self._engaged | up
+        stage = self._stage
+        inc = cooling & (stage == INCREASE)
+        above = t_new > self._t_ii
+        span = np.maximum(self._t_i - self._t_ii, 1e-12)
+        tgt_inc = self._xi_r + self._j * (self._t_i - t_new) / span
+        xc = np.where(inc & above, np.maximum(xi, tgt_inc), xi)
+        to_maint = inc & ~above
+        xc = np.where(to_maint, np.maximum(xc, self._xi_top), xc)
+        stage = np.where(to_maint, MAINTAIN, stage)
+        stage = np.where(cooling & (stage == MAINTAIN) & (t_new < self._ms_eff), DECREASE, stage)
+        dec = cooling & (stage == DECREASE)
+        tgt = self._xi_top * _cosfrac((t_new - self._mf) / (self._ms_eff - self._mf))
+        xc = np.where(dec, np.minimum(xc, tgt), xc)
+        xc = np.minimum(np.maximum(xc, xh), _cosfrac((t_new - self._mf) / self._dms))
+        out = np.where(up, xh, np.where(cooling, xc, xi))
+        return out, stage.astype(np.int8), engaged
+
+    def step(self, dt_s: float, duties: np.ndarray | Sequence[float]) -> None:
+        """Advance every wire ``dt_s`` seconds at its MOSFET on-fraction ``duties[k]`` in [0, 1]."""
+        if not (dt_s > 0.0 and np.isfinite(dt_s)):
+            raise PlantError(f"BatchWires.step: dt_s: expected a positive finite time in s, got {dt_s!r}")
+        d = np.asarray(duties, dtype=float)
+        if d.shape != (self.n,):
+            raise PlantError(f"BatchWires.step: duties: expected shape ({self.n},), got {d.shape}")
+        if np.isnan(d).any():
+            raise PlantError("BatchWires.step: duties: expected numbers in [0, 1], got nan")
+        d = np.clip(d, 0.0, 1.0)
+        sub = self.params.max_substep_s
+        n = 1 if dt_s <= sub else int(np.ceil(dt_s / sub))
+        h = dt_s / n
+        v = self.params.supply_v
+        for _ in range(n):
+            t = self.temperature_c
+            r = self.r_ohm
+            i = v / (r + self._rs)
+            dtk = t - self._amb
+            hc = np.maximum(self._h0 + self._hs * dtk, 0.5 * self._h0)
+            e = h * (d * i * i * (r - self._rlead) - hc * self._area * dtk)
+            heating = e > 0.0
+            cooling = e < 0.0
+            self._reversals(cooling)
+            t1 = t + e / self._cap
+            xi1, _, _ = self._kinetics(t1, heating, cooling)
+            dx = xi1 - self.xi
+            with np.errstate(divide="ignore", invalid="ignore"):
+                s = np.where((dx != 0.0) & (t1 != t), dx / (t1 - t), 0.0)
+            s = np.where(s > 0.0, s, 0.0)
+            t1 = t + e / (self._cap + self._lm * s)
+            xi, stage, engaged = self._kinetics(t1, heating, cooling)
+            self.xi = xi
+            self._stage = stage
+            self._engaged = engaged
+            self.temperature_c = t1
+            self.r_ohm = self._resistance(t1, xi)
+        self.t_s += dt_s
+
+    # ------------------------------------------------------------------
+    @property
+    def displacement_mm(self) -> np.ndarray:
+        """Output displacement of each one-wire rig, mm (contraction positive)."""
+        xi = self.xi
+        alpha = self._am * (1.0 - xi) + self._aa * xi
+        u = self._stroke * xi - self._len * alpha * (self.temperature_c - self._amb)
+        f0, k = self.params.pretension_n, self.params.spring_n_per_m
+        d = (u - f0 * self._cd * xi) / (1.0 + k * (self._c0 + self._cd * xi))
+        return d * 1e3
+
+    @property
+    def force_n(self) -> np.ndarray:
+        """Spring force of each one-wire rig, N."""
+        return self.params.pretension_n + self.params.spring_n_per_m * self.displacement_mm * 1e-3
