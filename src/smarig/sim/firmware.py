@@ -65,6 +65,8 @@ PWM_PINS = (11, 12, 13, 10)
 US_PER_BYTE = 10 * 1_000_000 / 115200  # 8N1 at 115200 baud, µs per byte
 PULSE_US = 1100  # measurement pulse per wire (docs/protocol.md)
 DEFAULT_WATCHDOG_MS = 300
+_WATCHDOG, _PULSE, _BOOT = int(Flags.WATCHDOG), int(Flags.PULSE), int(Flags.BOOT)
+_CMD_ERROR, _OVERRUN = int(Flags.CMD_ERROR), int(Flags.OVERRUN)
 
 
 class PlantLike(Protocol):
@@ -235,7 +237,7 @@ class SmarigFirmware(PlantDriver):
         self.watchdog_ms = self._boot_watchdog
         self.pulse = self._boot_pulse
         self.seq = 0
-        self._flags = Flags.BOOT
+        self._flags = _BOOT  # plain int: IntFlag arithmetic costs ~1 µs per operation
         self._wd_tripped = False
         self._last_cmd_ms = 0
         self._next_tick_us = self.now_us  # first frame at power-up
@@ -300,10 +302,10 @@ class SmarigFirmware(PlantDriver):
             self.duties = [0] * self.n_wires
             log.info("watchdog tripped at t=%d ms (last command at %d ms)", t_ms, self._last_cmd_ms)
         if self._wd_tripped:
-            flags |= Flags.WATCHDOG
+            flags |= _WATCHDOG
         if self._pending_frame is not None:
             # the previous frame is still being transmitted: this tick is missed
-            self._flags |= Flags.OVERRUN
+            self._flags |= _OVERRUN
             return
         plant = self.plant
         adc = plant.adc
@@ -311,7 +313,7 @@ class SmarigFirmware(PlantDriver):
         n = self.n_wires
         pulse = self.pulse
         if pulse:
-            flags |= Flags.PULSE
+            flags |= _PULSE
             self._pulse_windows = [
                 (tick + j * PULSE_US, tick + (j + 1) * PULSE_US) for j in range(n)
             ]
@@ -328,13 +330,13 @@ class SmarigFirmware(PlantDriver):
         fields.append(adc(plant.displacement_volts()))
         fields.append(adc(plant.load_volts()))
         fields.extend(self.duties)
-        fields[2] = int(flags)
+        fields[2] = flags
         body = b"F," + b",".join(b"%d" % v for v in fields)
         line = b"%s*%04X\r\n" % (body, crc_hqx(body, 0))
         avail = tick + n * PULSE_US + round(len(line) * US_PER_BYTE)
         self._pending_frame = (avail, line)
         self.seq += 1
-        self._flags = Flags.NONE
+        self._flags = 0
 
     # ------------------------------------------------------------- commands
 
@@ -405,5 +407,5 @@ class SmarigFirmware(PlantDriver):
 
     def _reject(self, exc: CommandRejected) -> None:
         log.debug("command rejected: %s", exc)
-        self._flags |= Flags.CMD_ERROR
+        self._flags |= _CMD_ERROR
         self.out += format_error(DeviceReportedError(exc.code, exc.detail))
