@@ -1,14 +1,19 @@
-"""``smarig run MODE --port URL [--recipe FILE] [--out DIR] [--set K=V ...] [--duration S]``."""
+"""``smarig run MODE --port URL [--recipe FILE] [--out DIR] [--set K=V ...] [--duration S]
+[--quiet | --plain] [--plot | --plot-file PNG]``."""
 
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from smarig.errors import RecipeError
+
+SECOND_PRESS_S = 3.0  # a second Ctrl-C within this many seconds stops at once
 
 
 def default_recipe(mode: str) -> Path:
@@ -36,16 +41,28 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="override a recipe key, e.g. --set controller.heat_s=4 (repeatable)")
     p.add_argument("--duration", type=float, help="run length in s (overrides duration_s)")
     p.add_argument("--quiet", action="store_true", help="no live status, only the final lines")
+    p.add_argument("--plain", action="store_true",
+                   help="plain status lines even on a terminal (default: a live panel on a "
+                        "terminal, plain lines otherwise)")
+    p.add_argument("--plot", action="store_true",
+                   help="live plot of displacement and resistances (a window; without a "
+                        "display, RUN_DIR/liveplot.png); the loop never waits for it")
+    p.add_argument("--plot-file", metavar="PNG",
+                   help="live plot rendered to this PNG file about once a second (implies --plot)")
     p.set_defaults(func=run)
 
 
 class _Signals:
     """First Ctrl-C / SIGTERM: graceful stop. Second Ctrl-C within 3 s: stop at once
-    (KeyboardInterrupt; the runner still commands duties 0)."""
+    (KeyboardInterrupt; the runner still commands duties 0). Once the immediate stop
+    is under way, or the run is over, further presses are ignored so they cannot cut
+    the heaters-off commands short."""
 
     def __init__(self, stop) -> None:
         self.stop = stop
         self.first = 0.0
+        self.hard = False
+        self.finished = False
 
     def __enter__(self):
         self._old_int = signal.signal(signal.SIGINT, self._int)
@@ -58,44 +75,101 @@ class _Signals:
 
     def _int(self, signum, frame) -> None:
         now = time.monotonic()
-        if self.first and now - self.first < 3.0:
+        if self.finished:
+            return
+        if self.hard:
+            print("already stopping at once: the heaters are being commanded off", file=sys.stderr)
+            return
+        if self.first and now - self.first < SECOND_PRESS_S:
+            self.hard = True
+            print("stopping at once (heaters off)", file=sys.stderr)
             raise KeyboardInterrupt
         self.first = now
-        print("\nstopping (heaters off)... press Ctrl-C again to stop at once", file=sys.stderr)
+        print(f"\nstopping (heaters off)... press Ctrl-C again within {SECOND_PRESS_S:g} s "
+              "to stop at once", file=sys.stderr)
         self.stop.set("interrupted by Ctrl-C")
 
     def _term(self, signum, frame) -> None:
-        self.stop.set("terminated by SIGTERM")
+        if not self.finished:
+            self.stop.set("terminated by SIGTERM")
+
+
+class _StartWatch:
+    """Remembers whether the run got past connecting (``on_start``): a failure before
+    that is a port or device problem (exit 3), after it a failed run (exit 1)."""
+
+    def __init__(self) -> None:
+        self.started = False
+
+    def on_start(self, info: dict[str, Any]) -> None:
+        self.started = True
+
+    def on_frame(self, snap: Any) -> None:
+        pass
+
+    def on_end(self, summary: dict[str, Any]) -> None:
+        pass
+
+
+def _is_device_path(port: str) -> bool:
+    return "://" not in port
+
+
+def _print_ports_help(port: str) -> None:
+    from smarig.cli.cmd_ports import port_lines
+
+    if not os.path.exists(port):
+        print(f"{port} does not exist; serial ports present now (smarig ports):", file=sys.stderr)
+    else:
+        print("serial ports present now (smarig ports):", file=sys.stderr)
+    for line in port_lines():
+        print(f"  {line}", file=sys.stderr)
 
 
 def run(args: argparse.Namespace) -> int:
-    from smarig.cli import EXIT_ABORTED, EXIT_FAILED, EXIT_OK
+    from smarig.cli import EXIT_ABORTED, EXIT_DEVICE, EXIT_FAILED, EXIT_OK
+    from smarig.cli.status import Fanout, make_observer
     from smarig.recipe import load_recipe
-    from smarig.errors import SmarigError
     from smarig.record import new_run_dir
-    from smarig.record.writer import check_run_dir
     from smarig.runner import Runner, StopFlag
-    from smarig.cli.status import make_observer
 
     recipe_path = Path(args.recipe) if args.recipe else default_recipe(args.mode)
     loaded = load_recipe(recipe_path, mode=args.mode, overrides=args.overrides)
     run_dir = Path(args.out) if args.out else new_run_dir("runs", args.mode)
-    try:
-        check_run_dir(run_dir)
-    except SmarigError as exc:
-        raise RecipeError(str(exc)) from None
     stop = StopFlag()
-    observer = make_observer(quiet=args.quiet)
+    plot = None
+    if args.plot or args.plot_file:
+        from smarig.liveplot import LivePlot
+
+        plot = LivePlot(png=args.plot_file)
+    watch = _StartWatch()
+    status = make_observer(quiet=args.quiet, plain=True if args.plain else None)
+    observer = Fanout(watch, status, plot)
     runner = Runner(loaded, args.port, run_dir, duration_s=args.duration, observer=observer,
                     stop=stop, command_line=["smarig", *sys.argv[1:]])
-    with _Signals(stop):
-        result = runner.run()
-    s = result.summary
-    print(f"status: {result.status} ({result.reason})")
-    print(f"frames: {s['frames']} ({s['bad_frames']} bad), device time {s['duration_s']:.1f} s, "
-          f"wall {s['wall_s']:.1f} s")
-    print(f"results: {result.run_dir}")
-    if result.status == "success":
-        print(f"next: smarig analyze {result.run_dir}")
-        return EXIT_OK
-    return EXIT_ABORTED if result.status == "aborted" else EXIT_FAILED
+    with _Signals(stop) as sig:
+        try:
+            result = runner.run()
+        finally:
+            sig.finished = True
+        s = result.summary
+        print(f"status: {result.status} ({result.reason})")
+        print(f"frames: {s['frames']} ({s['bad_frames']} bad), device time {s['duration_s']:.1f} s, "
+              f"wall {s['wall_s']:.1f} s")
+        if result.status != "success" and not s.get("duties_zeroed") and runner.link is not None:
+            print("warning: could not command the heaters off; the firmware watchdog zeroes "
+                  "them after watchdog_ms without commands: check the rig", file=sys.stderr)
+        print(f"results: {result.run_dir}")
+        if plot is not None and plot.target != "window":
+            print(f"live plot: {plot.target}")
+        if result.status == "success":
+            print(f"next: smarig analyze {result.run_dir}")
+            return EXIT_OK
+        if result.status == "aborted":
+            return EXIT_ABORTED
+        if not watch.started:
+            print(f"error: {result.reason}", file=sys.stderr)
+            if _is_device_path(args.port):
+                _print_ports_help(args.port)
+            return EXIT_DEVICE
+        return EXIT_FAILED

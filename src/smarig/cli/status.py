@@ -1,48 +1,332 @@
-"""Live status during ``smarig run``: plain log lines (not a terminal) or quiet."""
+"""Live status during ``smarig run``.
+
+Three views, chosen by :func:`make_observer`:
+
+- :class:`RichStatus` when stderr is a terminal: a rich live panel (elapsed and
+  remaining device time with a progress bar, one row per wire with state,
+  filtered resistance, its reference and the duty, displacement and its
+  reference, force, frame rate, bad frames, interlocks). The loop's
+  :meth:`~RichStatus.on_frame` only keeps a shallow copy of the snapshot a few
+  times per second; rich's own refresh thread draws it, so the control loop
+  never waits for the terminal.
+- :class:`PlainStatus` otherwise (CI, pipes, ``TERM=dumb``): one log line every
+  few seconds of device time, no escape codes.
+- nothing with ``--quiet``.
+
+:class:`Fanout` sends the runner's callbacks to several observers (status and
+live plot).
+"""
 
 from __future__ import annotations
 
+import copy
+import logging
 import math
 import sys
+import time
 from typing import Any
 
 from smarig.runner import Snapshot
 
+__all__ = ["Fanout", "PlainStatus", "RichStatus", "make_observer", "use_rich"]
 
-def _fmt_r(r: float) -> str:
-    return "  -   " if not math.isfinite(r) else f"{r:.4f}"
+VOLTS_PER_DUTY = 5.0 / 255.0  # the thesis's heating voltage scale (docs/architecture.md)
+
+
+def _fmt_r(r: float | None) -> str:
+    return "-" if r is None or not math.isfinite(r) else f"{r:.4f}"
+
+
+def _fmt_s(s: float) -> str:
+    """Seconds as ``42.0 s`` or ``3:05`` (min:s) past two minutes."""
+    if s < 120:
+        return f"{s:.1f} s"
+    m, sec = divmod(int(round(s)), 60)
+    return f"{m}:{sec:02d}"
+
+
+def _known_duration(d: float | None) -> bool:
+    return d is not None and math.isfinite(d) and d > 0
+
+
+def _device_rate(snap: Snapshot) -> float:
+    """Frames per second of device clock (the board's sample rate), 0 before two frames."""
+    return (snap.frames - 1) / snap.t_s if snap.t_s > 0 and snap.frames > 1 else 0.0
+
+
+def _rate_text(snap: Snapshot) -> str:
+    """``20.0 Hz``, plus the host's arrival rate when it differs (virtual time)."""
+    dev = _device_rate(snap)
+    host = snap.frame_rate_hz
+    text = f"{dev:.1f} Hz"
+    if host > 0 and dev > 0 and abs(host - dev) > 0.2 * dev:
+        text += f" (arriving at {host:.0f}/s wall: virtual time)"
+    return text
 
 
 class PlainStatus:
-    """One line every ``every_s`` seconds of device time, on stderr."""
+    """One line every ``every_s`` seconds of device time, on ``stream`` (stderr).
 
-    def __init__(self, every_s: float = 5.0, stream=None) -> None:
+    Lines look like::
+
+        t=   10.0/60s sma1[cooling R=1.4821 d=0] disp=+0.865mm F=3.83N frames=201 bad=0 rate=20Hz
+    """
+
+    def __init__(self, every_s: float = 5.0, stream: Any = None) -> None:
         self.every_s = every_s
         self.stream = stream or sys.stderr
         self._next = 0.0
 
     def on_start(self, info: dict[str, Any]) -> None:
-        print(f"run {info['mode']} on {info['port']} -> {info['run_dir']}", file=self.stream)
+        print(f"run {info['mode']} on {info['port']} -> {info['run_dir']}", file=self.stream,
+              flush=True)
 
     def on_frame(self, snap: Snapshot) -> None:
         if snap.t_s < self._next:
             return
         self._next = snap.t_s + self.every_s
         wires = " ".join(
-            f"{w}[{s} R={_fmt_r(r)} d={d}]"
-            for w, s, r, d in zip(snap.wires, snap.states, snap.r_ohm, snap.duties, strict=False)
+            f"{w}[{s} R={_fmt_r(r)}{'' if rr is None else f' Rref={_fmt_r(rr)}'} d={d}]"
+            for w, s, r, rr, d in zip(
+                snap.wires, snap.states, snap.r_ohm,
+                snap.r_ref_ohm or (None,) * len(snap.wires), snap.duties, strict=False,
+            )
         )
+        ref = "" if snap.ref_mm is None else f" ref={snap.ref_mm:+.3f}mm"
+        dur = f"{snap.duration_s:g}" if _known_duration(snap.duration_s) else "-"
         print(
-            f"t={snap.t_s:7.1f}/{snap.duration_s:g}s {wires} disp={snap.disp_mm:+.3f}mm "
-            f"F={snap.force_n:.2f}N frames={snap.frames} bad={snap.bad_frames}",
+            f"t={snap.t_s:7.1f}/{dur}s {wires} disp={snap.disp_mm:+.3f}mm{ref} "
+            f"F={snap.force_n:.2f}N frames={snap.frames} bad={snap.bad_frames} "
+            f"rate={_device_rate(snap):.1f}Hz",
             file=self.stream,
+            flush=True,
         )
 
     def on_end(self, summary: dict[str, Any]) -> None:
-        pass
+        if summary.get("interlock"):
+            print(f"interlock tripped: {summary['interlock']}", file=self.stream, flush=True)
 
 
-def make_observer(quiet: bool = False):
-    if quiet:
-        return None
-    return PlainStatus()
+class RichStatus:
+    """A rich live panel, redrawn ``refresh_hz`` times per second by rich's thread.
+
+    Parameters
+    ----------
+    console : rich.console.Console or None
+        Where to draw (default: a console on stderr).
+    refresh_hz : float, Hz
+        Redraws per second.
+    """
+
+    def __init__(self, console: Any = None, refresh_hz: float = 4.0) -> None:
+        from rich.console import Console
+
+        self.console = console or Console(stderr=True)
+        self.refresh_hz = refresh_hz
+        self._copy_every = 0.5 / refresh_hz
+        self._next_copy = 0.0
+        self._snap: Snapshot | None = None
+        self._ref: Snapshot | None = None
+        self._info: dict[str, Any] = {}
+        self._summary: dict[str, Any] | None = None
+        self._wall0 = time.monotonic()
+        self._live: Any = None
+        self._rehomed: list[tuple[logging.StreamHandler, Any]] = []
+
+    # ------------------------------------------------------------ callbacks
+
+    def on_start(self, info: dict[str, Any]) -> None:
+        from rich.live import Live
+
+        self._info = dict(info)
+        self._wall0 = time.monotonic()
+        self._live = Live(self, console=self.console, refresh_per_second=self.refresh_hz,
+                          transient=False, redirect_stdout=True, redirect_stderr=True)
+        original = sys.stderr
+        self._live.start()
+        # log records through the stderr proxy, so they print above the panel
+        for h in logging.getLogger().handlers:
+            if isinstance(h, logging.StreamHandler) and h.stream is original:
+                self._rehomed.append((h, original))
+                h.setStream(sys.stderr)
+
+    def on_frame(self, snap: Snapshot) -> None:
+        now = time.monotonic()
+        if now >= self._next_copy:
+            self._next_copy = now + self._copy_every
+            self._snap = copy.copy(snap)
+            self._ref = snap
+
+    def on_end(self, summary: dict[str, Any]) -> None:
+        if self._ref is not None:
+            self._snap = copy.copy(self._ref)  # the last frame's numbers, not a throttled copy
+        if summary.get("interlock") and self._snap is not None:
+            self._snap.interlock = str(summary["interlock"])
+        self._summary = dict(summary)
+        live, self._live = self._live, None
+        if live is None:
+            return
+        live.stop()  # one last draw, with the final numbers and the status
+        for h, stream in self._rehomed:
+            h.setStream(stream)
+        self._rehomed.clear()
+
+    # ------------------------------------------------------------ drawing
+
+    def __rich__(self) -> Any:
+        from rich.console import Group
+        from rich.panel import Panel
+
+        snap = self._snap or Snapshot(duration_s=self._info.get("duration_s") or 0.0,
+                                      wires=list(self._info.get("wires", [])))
+        parts = [self._header(), self._progress(snap), self._wires(snap), self._signals(snap),
+                 self._interlock_line(snap)]
+        if self._summary is not None:
+            parts.append(self._status_line())
+        title = f"smarig run {self._info.get('mode', '')}"
+        return Panel(Group(*parts), title=title, title_align="left", expand=False)
+
+    def _header(self) -> Any:
+        from rich.text import Text
+
+        return Text.assemble(("port ", "dim"), str(self._info.get("port", "")),
+                             ("  ->  ", "dim"), str(self._info.get("run_dir", "")))
+
+    def _progress(self, snap: Snapshot) -> Any:
+        from rich.progress_bar import ProgressBar
+        from rich.table import Table
+        from rich.text import Text
+
+        wall = time.monotonic() - self._wall0
+        if self._summary is not None:
+            wall = float(self._summary.get("wall_s", wall))
+        d = snap.duration_s
+        grid = Table.grid(padding=(0, 1))
+        if _known_duration(d):
+            left = max(0.0, d - snap.t_s)
+            grid.add_row(
+                ProgressBar(total=d, completed=min(snap.t_s, d), width=40),
+                Text(f"{100 * min(snap.t_s, d) / d:3.0f}%"),
+            )
+            grid.add_row(Text(f"elapsed {_fmt_s(snap.t_s)} of {_fmt_s(d)}, "
+                              f"{_fmt_s(left)} left (device clock); wall {_fmt_s(wall)}"))
+        else:
+            grid.add_row(Text(f"elapsed {_fmt_s(snap.t_s)} (device clock, no fixed duration: "
+                              f"Ctrl-C to stop); wall {_fmt_s(wall)}"))
+        return grid
+
+    def _wires(self, snap: Snapshot) -> Any:
+        from rich.table import Table
+
+        t = Table(box=None, pad_edge=False, header_style="bold")
+        for col, justify in (("wire", "left"), ("state", "left"), ("R (ohm)", "right"),
+                             ("R ref (ohm)", "right"), ("duty", "right"), ("heating V", "right")):
+            t.add_column(col, justify=justify)  # type: ignore[arg-type]
+        refs = snap.r_ref_ohm or (None,) * len(snap.wires)
+        for k, w in enumerate(snap.wires):
+            state = snap.states[k] if k < len(snap.states) else "-"
+            r = snap.r_ohm[k] if k < len(snap.r_ohm) else None
+            rr = refs[k] if k < len(refs) else None
+            d = snap.duties[k] if k < len(snap.duties) else 0
+            t.add_row(w, state or "-", _fmt_r(r), _fmt_r(rr), f"{d:3d}/255",
+                      f"{d * VOLTS_PER_DUTY:.2f} V", style="bold red" if d else None)
+        return t
+
+    def _signals(self, snap: Snapshot) -> Any:
+        from rich.text import Text
+
+        ref = "-" if snap.ref_mm is None else f"{snap.ref_mm:+.3f} mm"
+        bad_style = "bold yellow" if snap.bad_frames else ""
+        return Text.assemble(
+            f"displacement {snap.disp_mm:+.3f} mm (ref {ref})   force {snap.force_n:.2f} N\n",
+            f"frames {snap.frames} at {_rate_text(snap)}, ",
+            (f"{snap.bad_frames} bad", bad_style),
+            f"   controller state {snap.state or '-'}",
+        )
+
+    def _interlock_line(self, snap: Snapshot) -> Any:
+        from rich.text import Text
+
+        tripped = snap.interlock or (self._summary or {}).get("interlock")
+        if tripped:
+            return Text(f"interlock TRIPPED: {tripped}", style="bold white on red")
+        return Text("interlocks armed, none tripped", style="green")
+
+    def _status_line(self) -> Any:
+        from rich.text import Text
+
+        s = self._summary or {}
+        status = str(s.get("status", ""))
+        style = {"success": "bold green", "aborted": "bold yellow"}.get(status, "bold red")
+        heaters = "heaters commanded off" if s.get("duties_zeroed") else \
+            "could NOT command the heaters off: check the rig (the firmware watchdog zeroes them)"
+        return Text.assemble((f"{status}", style), f": {s.get('reason', '')}; {heaters}")
+
+
+class Fanout:
+    """Forward every callback to each observer in turn (e.g. status, then live plot)."""
+
+    def __init__(self, *observers: Any) -> None:
+        self.observers = [o for o in observers if o is not None]
+
+    def on_start(self, info: dict[str, Any]) -> None:
+        for o in self.observers:
+            o.on_start(info)
+
+    def on_frame(self, snap: Snapshot) -> None:
+        for o in self.observers:
+            o.on_frame(snap)
+
+    def on_end(self, summary: dict[str, Any]) -> None:
+        for o in self.observers:
+            o.on_end(summary)
+
+
+def use_rich(stream: Any = None) -> bool:
+    """Whether a live panel can be drawn on ``stream`` (stderr): a terminal, not ``TERM=dumb``.
+
+    rich's own detection is used, so ``FORCE_COLOR``/``TTY_COMPATIBLE`` and the
+    like behave as rich documents.
+    """
+    from rich.console import Console
+
+    c = Console(file=stream or sys.stderr)
+    return c.is_terminal and not c.is_dumb_terminal
+
+
+def make_observer(quiet: bool = False, plain: bool | None = None, stream: Any = None,
+                  extra: Any = None) -> Any:
+    """The status observer for ``smarig run``.
+
+    Parameters
+    ----------
+    quiet : bool
+        No live status at all (``extra`` is still returned).
+    plain : bool or None
+        Force plain lines (True) or the rich panel (False); None: rich when
+        ``stream`` is a terminal.
+    stream : file or None
+        Where the status goes (default stderr).
+    extra : observer or None
+        Another observer to feed as well (the live plot).
+
+    Returns
+    -------
+    observer or None
+    """
+    status: Any = None
+    if not quiet:
+        stream = stream or sys.stderr
+        if plain is None:
+            plain = not use_rich(stream)
+        if plain:
+            status = PlainStatus(stream=stream)
+        else:
+            from rich.console import Console
+
+            status = RichStatus(console=Console(file=stream))
+    if status is None:
+        return extra
+    if extra is None:
+        return status
+    return Fanout(status, extra)
