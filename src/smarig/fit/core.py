@@ -1,0 +1,396 @@
+"""Least-squares identification of one wire's plant parameters from recorded runs.
+
+Residuals, stacked over every run: displacement ``(D_model + c_k - D_meas) / sigma_D``
+on every frame and resistance ``(R_model - R_meas) / sigma_R`` on every frame
+with a measured resistance; sigma_D and sigma_R are each run's noise levels
+(:func:`smarig.fit.data.noise_level`), so both channels count by their
+information. c_k is a displacement offset per run (the host zeroes the laser on
+one noisy first frame), fitted alongside. The temperature is never compared.
+
+:func:`fit` minimises with ``scipy.optimize.least_squares`` (trust-region
+reflective, bounds from :mod:`smarig.fit.space`) and a forward-difference
+Jacobian computed by replaying perturbed parameter sets
+(:func:`smarig.fit.replay.replay_many`); it restarts from ``n_starts - 1``
+further points (the best of a seeded random screen around the base) and keeps
+the lowest cost. Uncertainties come from the Jacobian at the optimum:
+cov = s^2 (J^T J)^-1 with s^2 the reduced chi-square (a pseudo-inverse: a
+direction the data does not see gets an infinite variance). A parameter whose
+standard error exceeds ``rel_tol`` of its yardstick (its value, or its scale for
+temperatures, whose zero is arbitrary) is "undetermined": by default it is put
+back to the base value and the fit is redone without it, with a warning.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from smarig.fit.data import FitData, FitError
+from smarig.fit.replay import replay, replay_many
+from smarig.fit.space import ParamSpec, apply, default_free, expand, get_value, parse_name, spec_for
+from smarig.plant import WireParams
+
+log = logging.getLogger(__name__)
+
+_TEMPERATURE_FIELDS = ("as_c", "af_c", "ms_c", "mf_c", "ms_s_c", "ms_f_c", "e_c", "q_c")
+FD_STEP = 1e-3  # finite-difference step, in units of each parameter's scale
+
+
+@dataclass(frozen=True)
+class ParamEstimate:
+    """One free parameter after the fit.
+
+    Attributes
+    ----------
+    name : str
+    value, base, sigma : float
+        Fitted value, base-preset value, standard error (inf: not seen by the data), field units.
+    lower, upper : float
+        Bounds.
+    determined : bool
+        sigma within ``rel_tol`` of the yardstick and not at a bound.
+    at_bound : bool
+    fixed : bool
+        Undetermined, so put back to the base value (``value == base``).
+    """
+
+    name: str
+    value: float
+    base: float
+    sigma: float
+    lower: float
+    upper: float
+    determined: bool
+    at_bound: bool
+    fixed: bool
+
+
+@dataclass(frozen=True)
+class RunFit:
+    """Per-run outcome: source, fitted displacement offset (mm) and RMS residuals (mm, ohm)."""
+
+    source: str
+    offset_mm: float
+    rms_disp_mm: float
+    rms_r_ohm: float
+    sigma_disp_mm: float
+    sigma_r_ohm: float
+    n_frames: int
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Outcome of :func:`fit`.
+
+    Attributes
+    ----------
+    wire : WireParams
+        Fitted wire (base with the estimates applied; ambient of the first run).
+    base : WireParams
+    estimates : tuple of ParamEstimate
+    runs : tuple of RunFit
+    cost : float
+        0.5 sum of squared normalised residuals at the optimum.
+    reduced_chi2 : float
+        2 cost / (residuals - parameters): about 1 when the model explains the data to the noise.
+    start_costs : tuple of float
+        Final cost of each start (the first is the base preset).
+    nfev : int
+        Residual evaluations of all starts.
+    elapsed_s : float, s
+    warnings : tuple of str
+    correlations : tuple of (str, str, float)
+        Pairs of free parameters correlated beyond 0.95.
+    """
+
+    wire: WireParams
+    base: WireParams
+    estimates: tuple[ParamEstimate, ...]
+    runs: tuple[RunFit, ...]
+    cost: float
+    reduced_chi2: float
+    start_costs: tuple[float, ...]
+    nfev: int
+    elapsed_s: float
+    warnings: tuple[str, ...]
+    correlations: tuple[tuple[str, str, float], ...]
+
+    def estimate(self, name: str) -> ParamEstimate:
+        for e in self.estimates:
+            if e.name == name:
+                return e
+        raise KeyError(name)
+
+
+class _Problem:
+    """Residuals and Jacobian of the stacked runs for one set of free parameter names."""
+
+    def __init__(self, base: WireParams, names: list[str], runs: Sequence[FitData]) -> None:
+        self.base, self.names, self.runs = base, names, list(runs)
+        self.p = len(names)
+        self.specs = [spec_for(n, base) for n in names]
+        self.masks = [np.isfinite(d.r_ohm) for d in self.runs]
+        self.nfev = 0
+        self._cache: tuple[np.ndarray, np.ndarray] | None = None
+
+    @property
+    def n_params(self) -> int:
+        return self.p + len(self.runs)
+
+    def wire(self, x: np.ndarray) -> WireParams:
+        return apply(self.base, self.names, x[: self.p])
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        lo = [s.lower for s in self.specs] + [-0.2] * len(self.runs)
+        hi = [s.upper for s in self.specs] + [0.2] * len(self.runs)
+        return np.array(lo), np.array(hi)
+
+    def scales(self) -> np.ndarray:
+        return np.array([s.scale for s in self.specs] + [0.01] * len(self.runs))
+
+    def _stack(self, disp: list[np.ndarray], r: list[np.ndarray], x: np.ndarray) -> np.ndarray:
+        parts = []
+        for k, d in enumerate(self.runs):
+            off = x[self.p + k]
+            parts.append((disp[k] + off - d.disp_mm) / d.sigma_disp_mm)
+            m = self.masks[k]
+            parts.append((r[k][m] - d.r_ohm[m]) / d.sigma_r_ohm)
+        return np.concatenate(parts)
+
+    def residuals(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        if self._cache is not None and np.array_equal(self._cache[0], x):
+            return self._cache[1]
+        w = self.wire(x)
+        out = [replay(w, d) for d in self.runs]
+        f = self._stack([o.disp_mm for o in out], [o.r_ohm for o in out], x)
+        self.nfev += 1
+        self._cache = (x.copy(), f)
+        return f
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        f0 = self.residuals(x)
+        lo, hi = self.bounds()
+        steps = FD_STEP * self.scales()[: self.p]
+        steps = np.where(x[: self.p] + steps > hi[: self.p], -steps, steps)
+        wires = []
+        for j in range(self.p):
+            xj = x.copy()
+            xj[j] += steps[j]
+            wires.append(self.wire(xj))
+        cols = []
+        sims = [replay_many(wires, d) for d in self.runs] if self.p else []
+        for j in range(self.p):
+            fj = self._stack([s[0][j] for s in sims], [s[1][j] for s in sims], x)
+            cols.append((fj - f0) / steps[j])
+        self.nfev += self.p
+        jac = np.zeros((len(f0), self.n_params))
+        if cols:
+            jac[:, : self.p] = np.array(cols).T
+        row = 0
+        for k, d in enumerate(self.runs):
+            jac[row : row + d.n, self.p + k] = 1.0 / d.sigma_disp_mm
+            row += d.n + int(self.masks[k].sum())
+        return jac
+
+    def x0(self) -> np.ndarray:
+        return np.array([get_value(self.base, n) for n in self.names] + [0.0] * len(self.runs))
+
+
+def _covariance(jac: np.ndarray, scales: np.ndarray, s2: float) -> np.ndarray:
+    """s2 (J^T J)^-1 in physical units, via the SVD of the scaled Jacobian (inf where unseen)."""
+    js = jac * scales
+    _, sv, vt = np.linalg.svd(js, full_matrices=False)
+    tol = sv[0] * 1e-9 if len(sv) else 0.0
+    good = sv > tol
+    inv = np.where(good, 1.0 / np.where(good, sv, 1.0) ** 2, 0.0)
+    cov_s = (vt.T * inv) @ vt * s2
+    cov = cov_s * np.outer(scales, scales)
+    if not np.all(good):
+        blind = np.abs(vt[~good]).max(axis=0) > 1e-3
+        cov[blind, :] = np.inf
+        cov[:, blind] = np.inf
+    return cov
+
+
+def _yardstick(spec: ParamSpec, value: float) -> float:
+    field, _ = parse_name(spec.name)
+    if field in _TEMPERATURE_FIELDS:
+        return spec.scale
+    return max(abs(value), 0.1 * spec.scale)
+
+
+def _solve(prob: _Problem, starts: list[np.ndarray], max_nfev: int) -> tuple[np.ndarray, list[float]]:
+    lo, hi = prob.bounds()
+    best_x, best_cost, costs = None, np.inf, []
+    for k, x0 in enumerate(starts):
+        x0 = np.clip(x0, lo, hi)
+        sol = least_squares(prob.residuals, x0, jac=prob.jacobian, bounds=(lo, hi),
+                            x_scale=prob.scales(), method="trf", xtol=1e-8, ftol=1e-8,
+                            max_nfev=max_nfev)
+        log.info("start %d: cost %.6g after %d evaluations (%s)", k, sol.cost, sol.nfev, sol.message)
+        costs.append(float(sol.cost))
+        if sol.cost < best_cost:
+            best_x, best_cost = sol.x, float(sol.cost)
+    assert best_x is not None
+    return best_x, costs
+
+
+def _starts(prob: _Problem, x_base: np.ndarray, n_starts: int, seed: int) -> list[np.ndarray]:
+    """The base point, then the best of a seeded random screen (4 candidates per extra start)."""
+    starts = [x_base]
+    if n_starts <= 1 or prob.p == 0:
+        return starts
+    rng = np.random.default_rng(seed)
+    lo, hi = prob.bounds()
+    sc = prob.scales()
+    cands = []
+    for _ in range(4 * (n_starts - 1)):
+        x = x_base.copy()
+        x[: prob.p] += rng.uniform(-1.0, 1.0, prob.p) * sc[: prob.p]
+        x = np.clip(x, lo, hi)
+        cands.append((float(np.sum(prob.residuals(x) ** 2)), x))
+    cands.sort(key=lambda c: c[0])
+    return starts + [c[1] for c in cands[: n_starts - 1]]
+
+
+def fit(
+    runs: Sequence[FitData],
+    base: WireParams,
+    free: Sequence[str] | None = None,
+    *,
+    n_starts: int = 2,
+    seed: int = 0,
+    rel_tol: float = 0.2,
+    fix_undetermined: bool = True,
+    max_nfev: int = 60,
+) -> FitResult:
+    """Fit the free parameters of ``base`` to ``runs``.
+
+    Parameters
+    ----------
+    runs : sequence of FitData
+        One or more runs of the same wire.
+    base : WireParams
+        Starting point and source of every fixed parameter.
+    free : sequence of str, optional
+        Free parameter names (:mod:`smarig.fit.space`); default :func:`default_free`.
+    n_starts : int
+        Starts of the optimiser (1 = the base only).
+    seed : int
+        Seed of the random screen of extra starts.
+    rel_tol : float
+        Largest standard error, as a fraction of a parameter's yardstick, that counts as determined.
+    fix_undetermined : bool
+        Put undetermined parameters back to the base value and refit the rest (with a warning);
+        otherwise keep the fitted values and only flag them.
+    max_nfev : int
+        Residual evaluations per start (a Jacobian counts as one).
+
+    Raises
+    ------
+    FitError
+        No runs, unknown free parameter names.
+    """
+    t0 = time.perf_counter()
+    if not runs:
+        raise FitError("fit: expected at least one run, got none")
+    names = expand(list(free) if free is not None else default_free(base), base)
+    base = _with_ambient(base, runs[0].ambient_c)
+    prob = _Problem(base, names, runs)
+    x, costs = _solve(prob, _starts(prob, prob.x0(), n_starts, seed), max_nfev)
+    nfev = prob.nfev
+    warnings: list[str] = []
+    fixed: list[str] = []
+    rounds = 0
+    while True:
+        est, cov, s2 = _assess(prob, x, rel_tol)
+        bad = [e.name for e in est if not e.determined and not e.at_bound]
+        if not (fix_undetermined and bad) or rounds >= 3:
+            break
+        rounds += 1
+        for e in est:
+            if e.name in bad:
+                warnings.append(f"{e.name}: undetermined by these runs (standard error {e.sigma:.3g} "
+                                f"on {e.value:.4g}); fixed at the base value {e.base:.4g}")
+        fixed += bad
+        keep = [n for n in prob.names if n not in bad]
+        x_keep = np.concatenate([[x[prob.names.index(n)] for n in keep], x[prob.p :]])
+        prob = _Problem(base, keep, runs)
+        x, _ = _solve(prob, [x_keep], max_nfev)
+        nfev += prob.nfev
+    for e in est:
+        if e.at_bound:
+            warnings.append(f"{e.name}: at its bound ({e.value:.4g}, bounds {e.lower:.4g}..{e.upper:.4g}); "
+                            "its uncertainty is not meaningful")
+        elif not e.determined:
+            warnings.append(f"{e.name}: undetermined by these runs (standard error {e.sigma:.3g} on "
+                            f"{e.value:.4g}); kept as fitted")
+    all_specs = {n: spec_for(n, base) for n in names}
+    out_est = list(est) + [
+        ParamEstimate(n, get_value(base, n), get_value(base, n), float("inf"), all_specs[n].lower,
+                      all_specs[n].upper, False, False, True) for n in fixed
+    ]
+    out_est.sort(key=lambda e: names.index(e.name))
+    corr = _correlations(prob, cov)
+    wire = prob.wire(x)
+    run_fits = _run_fits(prob, x)
+    elapsed = time.perf_counter() - t0
+    for w in warnings:
+        log.warning("%s", w)
+    return FitResult(wire, base, tuple(out_est), run_fits, float(0.5 * np.sum(prob.residuals(x) ** 2)),
+                     s2, tuple(costs), nfev, elapsed, tuple(warnings), corr)
+
+
+def _with_ambient(base: WireParams, ambient_c: float) -> WireParams:
+    from dataclasses import replace
+
+    return base if base.ambient_c == ambient_c else replace(base, ambient_c=ambient_c)
+
+
+def _assess(prob: _Problem, x: np.ndarray, rel_tol: float) -> tuple[list[ParamEstimate], np.ndarray, float]:
+    f = prob.residuals(x)
+    jac = prob.jacobian(x)
+    dof = max(len(f) - prob.n_params, 1)
+    s2 = float(np.sum(f**2) / dof)
+    cov = _covariance(jac, prob.scales(), s2)
+    sig = np.sqrt(np.clip(np.diag(cov), 0.0, np.inf))
+    lo, hi = prob.bounds()
+    est = []
+    for j, (n, spec) in enumerate(zip(prob.names, prob.specs)):
+        at_b = bool(abs(x[j] - lo[j]) < 1e-6 * spec.scale or abs(x[j] - hi[j]) < 1e-6 * spec.scale)
+        det = bool(np.isfinite(sig[j]) and sig[j] <= rel_tol * _yardstick(spec, x[j]) and not at_b)
+        est.append(ParamEstimate(n, float(x[j]), get_value(prob.base, n), float(sig[j]), spec.lower,
+                                 spec.upper, det, at_b, False))
+    return est, cov, s2
+
+
+def _correlations(prob: _Problem, cov: np.ndarray) -> tuple[tuple[str, str, float], ...]:
+    out = []
+    d = np.sqrt(np.diag(cov))
+    for i in range(prob.p):
+        for j in range(i + 1, prob.p):
+            if np.isfinite(d[i]) and np.isfinite(d[j]) and d[i] > 0 and d[j] > 0:
+                rho = cov[i, j] / (d[i] * d[j])
+                if abs(rho) > 0.95:
+                    out.append((prob.names[i], prob.names[j], float(rho)))
+    return tuple(out)
+
+
+def _run_fits(prob: _Problem, x: np.ndarray) -> tuple[RunFit, ...]:
+    w = prob.wire(x)
+    out = []
+    for k, d in enumerate(prob.runs):
+        rp = replay(w, d)
+        off = float(x[prob.p + k])
+        m = prob.masks[k]
+        rms_d = float(np.sqrt(np.mean((rp.disp_mm + off - d.disp_mm) ** 2)))
+        rms_r = float(np.sqrt(np.mean((rp.r_ohm[m] - d.r_ohm[m]) ** 2))) if m.any() else float("nan")
+        out.append(RunFit(d.source, off, rms_d, rms_r, d.sigma_disp_mm, d.sigma_r_ohm, d.n))
+    return tuple(out)

@@ -1,0 +1,243 @@
+"""What a fit needs from one recorded run: the heating input of one wire and what was measured.
+
+A run directory (docs/architecture.md, "Run directory") gives, per frame, the
+duty the firmware applied (``<w>_duty``, 0..255, the duty in effect at that
+sample tick), the resistance from the taps (``<w>_r_raw_ohm``, unfiltered, so
+no filter lag enters the residuals) and the displacement (``disp_mm``, zeroed
+at the first frame). The wire temperature is never recorded.
+
+Heating input of the interval between frames i and i+1: the duty echoed in
+frame i+1 (the command sent after frame i reaches the device a few ms after
+tick i), plus, when frame i has the ``PULSE`` flag, the measurement pulse's
+full-power on-time (``pulse_us`` from the hello reply, 1100 µs by default):
+
+    d_eff = d + (1 - d) pulse_s / dt
+
+which is what the simulated rig does (:mod:`smarig.sim.firmware`).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from smarig.errors import AnalysisError
+from smarig.plant.params import PRESETS, RIG_PRESETS, RigParams
+
+log = logging.getLogger(__name__)
+
+PULSE_FLAG = 2  # docs/protocol.md, flags bit 1
+DEFAULT_PULSE_US = 1100
+
+
+class FitError(AnalysisError):
+    """A run cannot be fitted as asked (message says what was expected, what came, where)."""
+
+
+@dataclass(frozen=True)
+class FitData:
+    """One run, reduced to one wire's input and the measurements a fit compares against.
+
+    Attributes
+    ----------
+    source : str
+        Run directory (or a label for in-process data).
+    wire : str
+        Wire (column prefix) that was heated.
+    t_s : (n,) ndarray, s
+        Frame times, strictly increasing.
+    duty_eff : (n - 1,) ndarray
+        Mean MOSFET on-fraction of each interval [t_i, t_i+1], pulse included.
+    duty_pwm : (n,) ndarray
+        Recorded duty (0..255) per frame, for plots.
+    disp_mm : (n,) ndarray, mm
+        Measured displacement (contraction positive, zeroed at the first frame).
+    r_ohm : (n,) ndarray, ohm
+        Measured (unfiltered) resistance; nan where none was measured.
+    ambient_c : float, °C
+        Ambient temperature of the run.
+    rig : RigParams
+        Circuit, spring and sensor constants the run was recorded with.
+    sigma_disp_mm, sigma_r_ohm : float
+        Noise level of each measurement (robust estimate, floored at the ADC step / sqrt 12).
+    """
+
+    source: str
+    wire: str
+    t_s: np.ndarray
+    duty_eff: np.ndarray
+    duty_pwm: np.ndarray
+    disp_mm: np.ndarray
+    r_ohm: np.ndarray
+    ambient_c: float
+    rig: RigParams
+    sigma_disp_mm: float
+    sigma_r_ohm: float
+
+    @property
+    def n(self) -> int:
+        return len(self.t_s)
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1] - self.t_s[0])
+
+    @property
+    def volts(self) -> np.ndarray:
+        """Thesis heating voltage 5 duty / 255 per frame, V (eq. 4-7)."""
+        return self.rig.supply_v * self.duty_pwm / 255.0
+
+
+def noise_level(y: np.ndarray, floor: float) -> float:
+    """Robust white-noise standard deviation (MAD of first differences / sqrt 2), at least ``floor``."""
+    y = y[np.isfinite(y)]
+    if len(y) < 8:
+        return floor
+    d = np.diff(y)
+    mad = float(np.median(np.abs(d - np.median(d))))
+    sd = 1.4826 * mad / math.sqrt(2.0)
+    # Quantised traces with little noise have a MAD of 0; fall back on the RMS of the differences
+    # of the quietest tenth (a flat stretch), then the floor.
+    if sd == 0.0:
+        sd = float(np.sqrt(np.mean(np.sort(d**2)[: max(len(d) // 10, 1)])) / math.sqrt(2.0))
+    return max(sd, floor)
+
+
+def _recipe_wire(meta: dict[str, Any], wire: str) -> dict[str, Any]:
+    for w in ((meta.get("recipe") or {}).get("rig") or {}).get("wires") or []:
+        if isinstance(w, dict) and w.get("name") == wire:
+            return w
+    return {}
+
+
+def run_ambient_c(meta: dict[str, Any], wire: str, fallback_c: float) -> float:
+    """Ambient of a run: recipe ``rig.ambient_c``, else the wire's recipe preset's, else ``fallback_c``."""
+    rig = (meta.get("recipe") or {}).get("rig") or {}
+    if rig.get("ambient_c") is not None:
+        return float(rig["ambient_c"])
+    p = _recipe_wire(meta, wire).get("preset")
+    if isinstance(p, str) and p in PRESETS:
+        return PRESETS[p].ambient_c
+    return float(fallback_c)
+
+
+def run_rig_params(meta: dict[str, Any], wire: str, base: RigParams) -> RigParams:
+    """Rig constants of a run: the base with the recipe's shunt (and the preset's pretension)."""
+    from dataclasses import replace
+
+    w = _recipe_wire(meta, wire)
+    p = w.get("preset")
+    rig = RIG_PRESETS[p] if isinstance(p, str) and p in RIG_PRESETS else base
+    if w.get("r_shunt_ohm") is not None:
+        rig = replace(rig, r_shunt_ohm=float(w["r_shunt_ohm"]))
+    return rig
+
+
+def from_arrays(
+    t_s: np.ndarray,
+    duty_pwm: np.ndarray,
+    disp_mm: np.ndarray,
+    r_ohm: np.ndarray,
+    *,
+    ambient_c: float,
+    rig: RigParams,
+    pulse: np.ndarray | bool = True,
+    pulse_us: float = DEFAULT_PULSE_US,
+    source: str = "arrays",
+    wire: str = "wire",
+) -> FitData:
+    """Build :class:`FitData` from per-frame arrays (duty in effect at each frame, 0..255).
+
+    Raises
+    ------
+    FitError
+        Arrays of different lengths, fewer than 20 frames, times not increasing,
+        duties outside 0..255.
+    """
+    t = np.asarray(t_s, dtype=float)
+    d = np.asarray(duty_pwm, dtype=float)
+    y = np.asarray(disp_mm, dtype=float)
+    r = np.asarray(r_ohm, dtype=float)
+    where = f"{source}: wire {wire!r}"
+    if not (t.shape == d.shape == y.shape == r.shape and t.ndim == 1):
+        raise FitError(f"{where}: expected equal-length 1-D t, duty, disp, r; got "
+                       f"{t.shape}, {d.shape}, {y.shape}, {r.shape}")
+    pulse_arr = np.broadcast_to(np.asarray(pulse, dtype=bool), t.shape)
+    keep = np.isfinite(t) & np.isfinite(d) & np.isfinite(y)
+    t, d, y, r, pulse_arr = t[keep], d[keep], y[keep], r[keep], pulse_arr[keep]
+    if len(t) < 20:
+        raise FitError(f"{where}: expected at least 20 frames with time, duty and displacement, got {len(t)}")
+    if np.any(np.diff(t) <= 0):
+        raise FitError(f"{where}: expected strictly increasing t_s")
+    if d.min() < 0 or d.max() > 255:
+        raise FitError(f"{where}: expected duties 0..255, got {d.min():g}..{d.max():g}")
+    dt = np.diff(t)
+    on = d[1:] / 255.0
+    frac = np.where(pulse_arr[:-1], np.minimum(pulse_us * 1e-6 / dt, 1.0), 0.0)
+    duty_eff = on + (1.0 - on) * frac
+    q_disp = rig.adc_vref_v / rig.adc_max_count * rig.laser_mm_per_v
+    sig_d = noise_level(y, q_disp / math.sqrt(12.0))
+    sig_r = noise_level(r, 1e-4) if np.any(np.isfinite(r)) else 1e-3
+    return FitData(source, wire, t, duty_eff, d, y, r, float(ambient_c), rig, sig_d, sig_r)
+
+
+def load_run(path: str | Path, wire: str | None = None, *, ambient_c: float | None = None,
+             base_rig: RigParams | None = None) -> FitData:
+    """Read a run directory for fitting ``wire`` (default: the only heated wire).
+
+    Parameters
+    ----------
+    path : str or Path
+        Run directory (frames.csv, run.yaml).
+    wire : str, optional
+        Wire name as in the recipe.
+    ambient_c : float, °C, optional
+        Overrides the ambient found in run.yaml.
+    base_rig : RigParams, optional
+        Rig constants when the recipe names no preset (default ``RigParams()``).
+
+    Raises
+    ------
+    FitError
+        No such wire, no heated wire, or more than one heated wire (the
+        displacement is the sum of all wires: fit one wire per run).
+    """
+    from smarig.record import read_run
+
+    run = read_run(path)
+    where = f"{path}"
+    if not run.wires:
+        raise FitError(f"{where}: expected at least one wire in frames.csv, found none")
+    heated = [w for w in run.wires if np.nanmax(run.wire(w, "duty"), initial=0.0) > 0]
+    if wire is None:
+        if len(heated) != 1:
+            raise FitError(f"{where}: expected exactly one heated wire to fit (or --wire NAME), "
+                           f"got {heated or 'none'} among {run.wires}")
+        wire = heated[0]
+    if wire not in run.wires:
+        raise FitError(f"{where}: expected wire one of {run.wires}, got {wire!r}")
+    others = [w for w in heated if w != wire]
+    if others:
+        raise FitError(f"{where}: wire(s) {others} were heated too; their stroke adds to the "
+                       f"displacement, so this run cannot identify {wire!r} alone")
+    meta = run.meta
+    rig = run_rig_params(meta, wire, base_rig or RigParams())
+    amb = ambient_c if ambient_c is not None else run_ambient_c(meta, wire, 24.0)
+    hello = meta.get("hello") or {}
+    pulse_us = float(hello.get("pulse_us") or DEFAULT_PULSE_US) if isinstance(hello, dict) \
+        else DEFAULT_PULSE_US
+    flags = run.columns.get("flags")
+    if flags is not None and np.all(np.isfinite(flags)):
+        pulse = (flags.astype(np.int64) & PULSE_FLAG) != 0
+    else:
+        pulse = bool(((meta.get("recipe") or {}).get("rig") or {}).get("pulse", True))
+    r = run.wire(wire, "r_raw_ohm")
+    log.info("%s: wire %s, %d frames, ambient %.1f °C, pulse_us %g", where, wire, len(run.t), amb,
+             pulse_us)
+    return from_arrays(run.t, run.wire(wire, "duty"), run.col("disp_mm"), r, ambient_c=amb,
+                       rig=rig, pulse=pulse, pulse_us=pulse_us, source=str(path), wire=wire)

@@ -1,0 +1,155 @@
+"""Synthetic run directories from a known wire: the test bench of the fit, without a serial link.
+
+:func:`synth_run` steps a :class:`smarig.plant.Rig` the way the emulated
+firmware does (:mod:`smarig.sim.firmware`: taps as the rounded mean of three
+10-bit conversions during the measurement pulse, the pulse's on-time folded
+into the duty, the laser read at the tick) with a command that takes effect at
+the tick it was computed for, and writes frames.csv / run.yaml like the host
+(:mod:`smarig.record`), with the resistance filtered by the thesis's 3rd-order
+2 Hz Butterworth. It is what ``smarig run ... --port sim://`` records, minus
+the serial link's few-millisecond command latency.
+
+Heating inputs: :func:`binary_duty` (chapter 3) and :func:`triangles_duty`
+(chapter 6 identification profile).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from smarig import __version__
+from smarig.fit.data import DEFAULT_PULSE_US, PULSE_FLAG
+from smarig.plant import Rig, RigParams, WireParams
+from smarig.record.writer import RunWriter
+from smarig.signal.filters import StreamingButter
+
+DutyFn = Callable[[float], float]
+
+
+def binary_duty(heat_on_s: float, heat_s: float, volts: float = 5.0,
+                supply_v: float = 5.0) -> DutyFn:
+    """Duty in [0, 1]: ``volts`` (PWM average of ``supply_v``) from ``heat_on_s`` for ``heat_s``."""
+    eps = 1e-9
+
+    def f(t: float) -> float:
+        return volts / supply_v if heat_on_s - eps <= t < heat_on_s + heat_s - eps else 0.0
+
+    return f
+
+
+def triangles_duty(peaks_v: Sequence[float], slope_v_s: float, start_s: float = 5.0,
+                   supply_v: float = 5.0) -> DutyFn:
+    """Duty of a train of triangles from 0 V to each peak and back at ``slope_v_s`` (V/s)."""
+    halves = [p / slope_v_s for p in peaks_v]
+
+    def f(t: float) -> float:
+        x = t - start_s
+        if x < 0:
+            return 0.0
+        for peak, half in zip(peaks_v, halves):
+            if x < 2 * half:
+                v = slope_v_s * x if x < half else peak - slope_v_s * (x - half)
+                return max(v, 0.0) / supply_v
+            x -= 2 * half
+        return 0.0
+
+    return f
+
+
+def triangles_duration_s(peaks_v: Sequence[float], slope_v_s: float, start_s: float = 5.0) -> float:
+    """Length of :func:`triangles_duty`'s input, s."""
+    return start_s + sum(2 * p / slope_v_s for p in peaks_v)
+
+
+def synth_run(
+    out_dir: str | Path,
+    wire: WireParams,
+    rig: RigParams,
+    duty: DutyFn,
+    duration_s: float,
+    *,
+    seed: int = 1,
+    noise: bool = True,
+    sample_s: float = 0.05,
+    pulse_us: float = DEFAULT_PULSE_US,
+    preset_name: str | None = None,
+    mode: str = "synthetic",
+) -> Path:
+    """Simulate ``wire`` under ``duty(t)`` and write a run directory to ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+    wire : WireParams
+        The "true" wire (its ambient is the run's ambient).
+    rig : RigParams
+    duty : callable t_s -> duty in [0, 1]
+        Commanded duty, rounded to 0..255 counts as the host does.
+    duration_s : float, s
+    seed : int
+        Sensor noise seed.
+    noise : bool
+    sample_s : float, s
+        Sample period.
+    pulse_us : float, µs
+        Measurement pulse per sample (0 = pulse off: taps read with the MOSFET at its duty).
+    preset_name : str, optional
+        Recorded as the recipe's wire preset (rig constants then follow that preset).
+    mode : str
+        Recorded run mode.
+
+    Returns
+    -------
+    Path
+        The run directory.
+    """
+    out = Path(out_dir)
+    name = wire.name or "wire"
+    plant = Rig([wire], rig, seed=seed, noise=noise)
+    writer = RunWriter(out, [name])
+    pulse = pulse_us > 0
+    writer.write_meta({
+        "smarig_version": __version__,
+        "mode": mode,
+        "port": "synth (smarig.fit.synth)",
+        "wires": [name],
+        "hello": {"pulse": pulse, "pulse_us": pulse_us, "rate_hz": round(1 / sample_s)},
+        "recipe": {"mode": mode, "duration_s": duration_s,
+                   "rig": {"wires": [{"name": name, "preset": preset_name,
+                                      "r_shunt_ohm": rig.r_shunt_ohm}],
+                           "ambient_c": wire.ambient_c, "pulse": pulse}},
+    })
+    filt = StreamingButter(3, 2.0, 1.0 / sample_s)
+    scale = rig.adc_vref_v / rig.adc_max_count
+    n = int(round(duration_s / sample_s)) + 1
+    frac = pulse_us * 1e-6 / sample_s
+    applied = 0
+    zero_v = None
+    for i in range(n):
+        t = i * sample_s
+        reads = [plant.taps_volts(0, mosfet_on=pulse) for _ in range(3)]
+        counts = [(sum(plant.adc(v[j]) for v in reads) + 1) // 3 for j in range(3)]
+        disp_c = plant.adc(plant.displacement_volts())
+        load_c = plant.adc(plant.load_volts())
+        v1, v2, v3 = (c * scale for c in counts)
+        r_raw = rig.r_shunt_ohm * (v1 - v2) / (v2 - v3) if v2 - v3 > 0 else math.nan
+        r_f = filt(r_raw)
+        if zero_v is None:
+            zero_v = disp_c * scale
+        disp_mm = (disp_c * scale - zero_v) * rig.laser_mm_per_v
+        force = (load_c * scale - rig.load_zero_v) * rig.load_n_per_v
+        cmd = int(round(255 * min(max(duty(t), 0.0), 1.0)))
+        writer.row([
+            round(t, 6), i, int(round(t * 1000)), PULSE_FLAG if pulse else 0,
+            *counts, v1, v2, v3, r_raw, r_f, applied, cmd, 5.0 * applied / 255, "", None,
+            disp_c, disp_mm, load_c, force, None, "",
+        ])
+        applied = cmd
+        if i < n - 1:
+            d = cmd / 255.0
+            plant.step(sample_s, [d + (1.0 - d) * frac if pulse else d])
+    writer.close({"status": "success", "reason": "synthetic", "frames": n, "bad_frames": 0,
+                  "duration_s": duration_s})
+    return out
