@@ -60,7 +60,7 @@ def test_frame_line_layout_two_wires() -> None:
 @given(frames())
 def test_frame_round_trip(frame: Frame) -> None:
     line = format_frame(frame)
-    assert len(line) - 2 <= MAX_DEVICE_LINE or frame.n_wires == 4
+    assert len(line) - 2 <= MAX_DEVICE_LINE  # even 4 wires with every field at its maximum
     assert parse_line(line) == frame
     assert parse_line(line.rstrip(b"\r\n")) == frame  # ending optional
 

@@ -13,12 +13,11 @@ from smarig.transport import Link, _explain_open, open_link, open_port
 
 
 def test_handler_package_is_registered_once() -> None:
-    import importlib
+    import smarig.transport  # noqa: F401
 
-    import smarig.transport as t
-
-    importlib.reload(t)
     assert serial.protocol_handler_packages.count("smarig.urlhandler") == 1
+    assert type(serial.serial_for_url("sim://", do_not_open=True)).__module__ == (
+        "smarig.urlhandler.protocol_sim")
 
 
 def test_missing_port_says_how_to_find_one(tmp_path: object) -> None:
