@@ -53,7 +53,7 @@
 #define PROTOCOL_VERSION 1
 #define BAUD 115200UL
 #define PULSE_SETTLE_US 50
-#define PULSE_US 1100      /* reported in the hello: time one wire's pulse takes */
+#define PULSE_US 1100      /* length of one wire's measurement pulse, µs (in the hello) */
 #define CMD_MAX 64         /* host line limit without the line ending */
 #define DEFAULT_RATE_HZ 20
 #define DEFAULT_WATCHDOG_MS 300
@@ -489,6 +489,7 @@ static void sample(uint32_t t_ms, uint8_t missed) {
   bool pulse = pulse_on;
   uint16_t taps[SMARIG_N_WIRES][3];
   for (uint8_t k = 0; k < SMARIG_N_WIRES; k++) {
+    uint32_t t0 = micros();
     if (pulse) {
       force_on(k);
       delayMicroseconds(PULSE_SETTLE_US);
@@ -498,7 +499,13 @@ static void sample(uint32_t t_ms, uint8_t missed) {
       for (uint8_t r = 0; r < 3; r++) sum += analogRead(WIRES[k].taps[j]);
       taps[k][j] = (sum + 1) / 3; /* rounded mean of three conversions */
     }
-    if (pulse) apply_duty(k);
+    if (pulse) {
+      /* hold the pulse to exactly PULSE_US (the readings take about 1.06 ms),
+       * so the hello's pulse_us is the pulse's true length and its heat is known */
+      while ((uint32_t)(micros() - t0) < PULSE_US) {
+      }
+      apply_duty(k);
+    }
   }
   uint16_t disp = analogRead(DISP_CHANNEL);
   uint16_t load = analogRead(LOAD_CHANNEL);

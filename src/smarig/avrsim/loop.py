@@ -1,19 +1,23 @@
 """The real firmware in simavr, coupled to the plant model.
 
-Coupling, per run slice (see docs/firmware.md, "Harness"):
+Coupling (see docs/firmware.md, "Harness"):
 
-- the plant is stepped whenever the simulated core hands control back, with
-  ``dt`` the simulated time since the previous step and each wire's duty the
-  exact MOSFET on-fraction over that span, integrated instruction by
-  instruction by the C harness (PWM compare value while the timer drives the
-  pin, 0 or 1 while the firmware drives it as a plain output, so the
-  measurement pulse's full-power heating is included);
-- the ADC reads voltage tables computed from the plant after that step: per
-  tap channel one set with the MOSFET off and one with it on (three noisy
-  draws each, one per conversion), plus displacement and load. The harness
-  picks the set from the wire's MOSFET state at the moment each conversion
-  starts, and stops the core when a conversion starts on tables older than
-  ``stale_s``, so every burst of readings sees a freshly stepped plant.
+- the C harness integrates each wire's MOSFET on-time exactly, instruction by
+  instruction (PWM compare value while the timer drives the pin, 0 or 1 while
+  the firmware drives it as a plain output, so the measurement pulse's
+  full-power heating is included);
+- the ADC reads voltage tables computed from the plant: per tap channel one
+  set with the MOSFET off and one with it on (three noisy draws each, one per
+  conversion), plus displacement and load. The harness picks the set from the
+  wire's MOSFET state at the moment each conversion starts, and stops the core
+  when a conversion starts on tables older than ``stale_s``;
+- at that stop (once per sample, when the firmware starts reading) the plant
+  is stepped over the span since the previous stop with each wire's mean
+  on-fraction, and the tables are recomputed. So the plant sees one step per
+  sample period with the pulse folded into the duty, as ``sim://`` does; the
+  plant's cooling branch is sensitive to splitting the pulse into its own
+  short steps (docs/firmware.md, "Known limits"). Spans longer than
+  ``max_step_s`` (no sampling) are stepped in pieces.
 """
 
 from __future__ import annotations
@@ -56,9 +60,11 @@ class FirmwareInTheLoop:
     elf : str or Path
         Firmware ELF (see :func:`smarig.avrsim.firmware.build_firmware`).
     stale_s : float, s
-        Maximum age of the ADC tables when a conversion starts.
+        Maximum age of the ADC tables when a conversion starts; longer than
+        one sample's burst of readings (about 2.3 ms for two wires), shorter
+        than the shortest sample period (10 ms).
     max_step_s : float, s
-        Longest plant step between two hand-backs of the core.
+        Longest plant step (used only when the firmware does not sample).
 
     Attributes
     ----------
@@ -70,8 +76,8 @@ class FirmwareInTheLoop:
         Total MOSFET on-time per wire since power-up.
     """
 
-    def __init__(self, plant: PlantLike, elf: str | Path, stale_s: float = 1e-3,
-                 max_step_s: float = 0.02) -> None:
+    def __init__(self, plant: PlantLike, elf: str | Path, stale_s: float = 5e-3,
+                 max_step_s: float = 0.2) -> None:
         self.plant = plant
         self.machine = AvrMachine(elf, plant.n_wires, stale_s=stale_s)
         self._n = plant.n_wires
@@ -117,8 +123,10 @@ class FirmwareInTheLoop:
             if rem <= 0:
                 return RunStop.BUDGET
             st = m.run(min(rem, self._max_step), tx_stop)
-            self._sync_plant()
+            if m.cycle - self._plant_cycle >= self._max_step:
+                self.sync()
             if st is RunStop.STALE_ADC:
+                self.sync()
                 self._refresh()
                 m.resolve_pending()
             elif st is RunStop.TX:
@@ -129,7 +137,8 @@ class FirmwareInTheLoop:
                     f"(firmware {m.elf} crashed or exited); expected it to run forever"
                 )
 
-    def _sync_plant(self) -> None:
+    def sync(self) -> None:
+        """Step the plant up to the simulated time now (with the exact on-fractions)."""
         m = self.machine
         now = m.cycle
         dc = now - self._plant_cycle

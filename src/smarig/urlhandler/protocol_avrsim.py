@@ -151,8 +151,11 @@ class Serial(SerialBase):
 
     @property
     def plant(self) -> Any:
-        """The plant model (``plant.truth()`` for tests)."""
-        return None if self._bench is None else self._bench.plant
+        """The plant model, stepped up to the device time now (``plant.truth()`` for tests)."""
+        if self._bench is None:
+            return None
+        self._bench.sync()
+        return self._bench.plant
 
     @property
     def device_time_s(self) -> float:
