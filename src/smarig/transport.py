@@ -295,9 +295,16 @@ class Link:
 
     def _legacy_hello(self) -> Hello:
         hello = Hello(
-            firmware="legacy-sketch", firmware_version="", protocol_version=0,
-            n_wires=LEGACY_CHANNELS, rate_hz=LEGACY_LOOP_HZ, watchdog_ms=0, pulse=True,
-            pulse_us=0, pins={}, legacy=True,
+            firmware="legacy-sketch",
+            firmware_version="",
+            protocol_version=0,
+            n_wires=LEGACY_CHANNELS,
+            rate_hz=LEGACY_LOOP_HZ,
+            watchdog_ms=0,
+            pulse=True,
+            pulse_us=0,
+            pins={},
+            legacy=True,
         )
         log.info("%s runs the thesis's legacy sketch (no hello, no watchdog)", self.url)
         return hello

@@ -41,8 +41,17 @@ def test_duties_round_trip(duties: list[int]) -> None:
 
 
 @pytest.mark.parametrize(
-    "cmd", [SetRate(10), SetRate(100), SetWatchdog(50), SetWatchdog(10000), SetPulse(True),
-            SetPulse(False), Stop(), HelloRequest()],
+    "cmd",
+    [
+        SetRate(10),
+        SetRate(100),
+        SetWatchdog(50),
+        SetWatchdog(10000),
+        SetPulse(True),
+        SetPulse(False),
+        Stop(),
+        HelloRequest(),
+    ],
 )
 def test_other_commands_round_trip(cmd: object) -> None:
     assert parse_command(format_command(cmd)) == cmd  # type: ignore[arg-type]
@@ -56,8 +65,16 @@ def test_command_bytes_are_as_documented() -> None:
 
 
 @pytest.mark.parametrize(
-    "cmd", [SetDuties((256,)), SetDuties(()), SetDuties((-1, 0)), SetRate(9), SetRate(101),
-            SetWatchdog(49), SetWatchdog(10001)],
+    "cmd",
+    [
+        SetDuties((256,)),
+        SetDuties(()),
+        SetDuties((-1, 0)),
+        SetRate(9),
+        SetRate(101),
+        SetWatchdog(49),
+        SetWatchdog(10001),
+    ],
 )
 def test_host_refuses_to_send_out_of_range(cmd: object) -> None:
     with pytest.raises(ProtocolError):
@@ -102,8 +119,13 @@ def test_carriage_return_before_newline_is_ignored() -> None:
 
 
 def test_legacy_line_round_trip_and_mapping() -> None:
-    line = format_legacy_line([(1000, 450, 30), (1001, 451, 31), (1002, 452, 32)],
-                              millis=123456, disp=310, echo=200, load=86)
+    line = format_legacy_line(
+        [(1000, 450, 30), (1001, 451, 31), (1002, 452, 32)],
+        millis=123456,
+        disp=310,
+        echo=200,
+        load=86,
+    )
     assert line == b"1000,450,30,123456,310,1001,451,31,1002,452,32,200,86\r\n"
     assert looks_legacy(line.rstrip())
     f = parse_legacy_line(line, seq=7, n_wires=2, duties=(200, 17, 0))

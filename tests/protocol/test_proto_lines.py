@@ -66,8 +66,17 @@ def test_frame_round_trip(frame: Frame) -> None:
 
 
 def test_hello_ack_error_round_trip() -> None:
-    h = Hello("smarig-fw", "1.0.0", 1, 2, 20, 300, True, 1100,
-              {"pwm": "11:12", "taps": "A0:A1:A2:A3:A4:A5", "disp": "A6", "load": "A7"})
+    h = Hello(
+        "smarig-fw",
+        "1.0.0",
+        1,
+        2,
+        20,
+        300,
+        True,
+        1100,
+        {"pwm": "11:12", "taps": "A0:A1:A2:A3:A4:A5", "disp": "A6", "load": "A7"},
+    )
     assert parse_line(format_hello(h)) == h
     for ack in (Ack("R", 50), Ack("W", 1000), Ack("P", 0), Ack("S")):
         assert parse_line(format_ack(ack)) == ack

@@ -53,7 +53,7 @@ def test_random_bytes_never_raise(data: bytes, mode: ProtocolMode) -> None:
     reader = FrameReader(mode)
     items = feed_all(reader, [data[i : i + 37] for i in range(0, len(data), 37)])
     st_ = reader.stats
-    assert st_.bytes == len(data)
+    assert st_.n_bytes == len(data)
     assert st_.bad_lines == sum(st_.bad_reasons.values())
     assert st_.lines <= data.count(b"\n") + 1 + len(data) // 480
     assert all(isinstance(i, (Frame, Hello, Ack, DeviceReportedError, ResetEvent)) for i in items)
@@ -166,8 +166,13 @@ def test_seq_going_back_without_boot_is_a_reset_and_gap_is_counted() -> None:
 
 def legacy_lines(n: int, t0: int = 0) -> list[bytes]:
     return [
-        format_legacy_line([(1000 + i % 20, 450, 30), (1001, 451, 31), (0, 0, 0)],
-                           millis=t0 + 40 * i, disp=300 + i % 5, echo=i % 256, load=86)
+        format_legacy_line(
+            [(1000 + i % 20, 450, 30), (1001, 451, 31), (0, 0, 0)],
+            millis=t0 + 40 * i,
+            disp=300 + i % 5,
+            echo=i % 256,
+            load=86,
+        )
         for i in range(n)
     ]
 
@@ -185,8 +190,13 @@ def test_auto_detects_legacy_and_numbers_frames() -> None:
 def test_auto_detects_smarig_and_then_rejects_legacy_lines() -> None:
     reader = FrameReader("auto")
     frames = make_frames(3)
-    items = feed_all(reader, [format_frame(frames[0])] + legacy_lines(2)
-                     + [format_frame(f) for f in frames[1:]] + [format_ack(Ack("R", 50))])
+    items = feed_all(
+        reader,
+        [format_frame(frames[0])]
+        + legacy_lines(2)
+        + [format_frame(f) for f in frames[1:]]
+        + [format_ack(Ack("R", 50))],
+    )
     assert reader.mode is ProtocolMode.SMARIG
     assert items == frames + [Ack("R", 50)]
     assert reader.stats.bad_reasons["no-crc"] == 2

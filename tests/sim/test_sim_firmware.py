@@ -104,7 +104,9 @@ def test_watchdog_trips_after_300_ms_of_silence_and_resumes_only_on_d() -> None:
     assert first.t_ms - cmd_ms >= 300 and first.t_ms - 50 - cmd_ms < 300
     assert first.duties == (0, 0)
     assert all(f.duties == (255, 128) for f in frames if f.t_ms < first.t_ms)
-    assert all(f.flags & Flags.WATCHDOG and f.duties == (0, 0) for f in frames if f.t_ms >= first.t_ms)
+    assert all(
+        f.flags & Flags.WATCHDOG and f.duties == (0, 0) for f in frames if f.t_ms >= first.t_ms
+    )
     # other valid commands feed the watchdog but do not clear the flag or resume heating
     b.send(HelloRequest())
     b.send(SetRate(20))
@@ -153,7 +155,9 @@ def test_watchdog_timeout_command() -> None:
         (b"D," + b"9," * 40 + b"9\n", ErrorCode.LONG),
     ],
 )
-def test_bad_commands_get_an_error_line_and_the_cmd_error_flag(line: bytes, code: ErrorCode) -> None:
+def test_bad_commands_get_an_error_line_and_the_cmd_error_flag(
+    line: bytes, code: ErrorCode
+) -> None:
     b = Bench()
     b.next_frame()
     b.send(SetDuties((5, 5)))
@@ -201,11 +205,11 @@ def test_rate_change_acks_and_moves_the_clock() -> None:
     b.next_frame()
     assert b.send(SetRate(50)) == [Ack("R", 50)]
     ts = [b.next_frame().t_ms for _ in range(10)]
-    assert {b - a for a, b in zip(ts, ts[1:])} == {20}
+    assert {b - a for a, b in zip(ts, ts[1:], strict=False)} == {20}
     assert ts[0] == 20
     b.send(SetRate(10))
     ts = [b.next_frame().t_ms for _ in range(5)]
-    assert {b - a for a, b in zip(ts, ts[1:])} == {100}
+    assert {b - a for a, b in zip(ts, ts[1:], strict=False)} == {100}
 
 
 def test_hello_reply_and_stop() -> None:
@@ -214,7 +218,12 @@ def test_hello_reply_and_stop() -> None:
     (h,) = b.send(HelloRequest())
     assert isinstance(h, Hello)
     assert (h.firmware, h.protocol_version, h.n_wires, h.rate_hz, h.watchdog_ms) == (
-        "smarig-sim", 1, 2, 20, 300)
+        "smarig-sim",
+        1,
+        2,
+        20,
+        300,
+    )
     assert h.pulse and h.pulse_us == 1100
     assert h.pins == {"pwm": "11:12", "taps": "A0:A1:A2:A3:A4:A5", "disp": "A6", "load": "A7"}
     b.send(SetDuties((255, 255)))
@@ -238,4 +247,4 @@ def test_four_wires_at_100_hz_overrun_the_uart() -> None:
     frames = [b.next_frame() for _ in range(20)]
     # a 4-wire frame plus 4.4 ms of pulses takes longer than 10 ms at 115200 baud
     assert all(f.flags & Flags.OVERRUN for f in frames[1:])
-    assert {b.t_ms - a.t_ms for a, b in zip(frames, frames[1:])} == {20}
+    assert {b.t_ms - a.t_ms for a, b in zip(frames, frames[1:], strict=False)} == {20}

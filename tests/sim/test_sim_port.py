@@ -138,8 +138,17 @@ def test_unknown_url_parameter_lists_the_accepted_ones() -> None:
         serial.serial_for_url("sim://?wires=sma1&temperature=30")
     msg = str(info.value)
     assert "unknown parameter 'temperature'" in msg
-    for key in ("wires", "ambient", "seed", "noise", "pulse", "realtime", "vanish_s",
-                "firmware", "rate"):
+    for key in (
+        "wires",
+        "ambient",
+        "seed",
+        "noise",
+        "pulse",
+        "realtime",
+        "vanish_s",
+        "firmware",
+        "rate",
+    ):
         assert f"{key}=" in msg
     with pytest.raises(TransportError, match="rate=<Hz, 10..100>"):
         open_link("sim://?rate=5")
@@ -208,7 +217,7 @@ def test_legacy_firmware_lines_timing_and_no_watchdog() -> None:
                     link.send(SetDuties((200, 30, 0)))
                     sent = True  # then silence: the sketch has no watchdog
     assert link.stats.bad_lines == 0
-    gaps = [b.t_ms - a.t_ms for a, b in zip(frames, frames[1:])]
+    gaps = [b.t_ms - a.t_ms for a, b in zip(frames, frames[1:], strict=False)]
     assert 38.5 <= statistics.mean(gaps) <= 41.5 and min(gaps) >= 38 and max(gaps) <= 42
     assert frames[-1].duties[:2] == (200, 30)  # still heating after 6 s of host silence
     assert frames[-1].taps[2] == (0, 0, 0)  # channel without a wire

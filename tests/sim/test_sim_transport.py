@@ -17,7 +17,8 @@ def test_handler_package_is_registered_once() -> None:
 
     assert serial.protocol_handler_packages.count("smarig.urlhandler") == 1
     assert type(serial.serial_for_url("sim://", do_not_open=True)).__module__ == (
-        "smarig.urlhandler.protocol_sim")
+        "smarig.urlhandler.protocol_sim"
+    )
 
 
 def test_missing_port_says_how_to_find_one(tmp_path: object) -> None:
@@ -33,14 +34,26 @@ def test_unknown_scheme() -> None:
 @pytest.mark.parametrize(
     "code, text, fragment",
     [
-        (errno.EACCES, "could not open port /dev/ttyACM0: [Errno 13] Permission denied",
-         "dialout group"),
-        (errno.EBUSY, "could not open port /dev/ttyACM0: [Errno 16] Device or resource busy",
-         "port busy"),
-        (errno.EWOULDBLOCK, "Could not exclusively lock port /dev/ttyACM0: [Errno 11]",
-         "port busy"),
-        (errno.ENOENT, "could not open port /dev/ttyACM0: [Errno 2] No such file or directory",
-         "no such port"),
+        (
+            errno.EACCES,
+            "could not open port /dev/ttyACM0: [Errno 13] Permission denied",
+            "dialout group",
+        ),
+        (
+            errno.EBUSY,
+            "could not open port /dev/ttyACM0: [Errno 16] Device or resource busy",
+            "port busy",
+        ),
+        (
+            errno.EWOULDBLOCK,
+            "Could not exclusively lock port /dev/ttyACM0: [Errno 11]",
+            "port busy",
+        ),
+        (
+            errno.ENOENT,
+            "could not open port /dev/ttyACM0: [Errno 2] No such file or directory",
+            "no such port",
+        ),
     ],
 )
 def test_open_errors_are_one_line_with_a_fix(code: int, text: str, fragment: str) -> None:

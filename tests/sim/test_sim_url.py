@@ -28,10 +28,20 @@ ACC = {
 
 def test_defaults_and_conversion() -> None:
     assert parse_query("sim://", "sim", ACC) == {
-        "wires": ("sma1", "sma2"), "ambient": None, "seed": 0, "noise": True, "firmware": "smarig"}
+        "wires": ("sma1", "sma2"),
+        "ambient": None,
+        "seed": 0,
+        "noise": True,
+        "firmware": "smarig",
+    }
     got = parse_query("sim://?wires=ch6&ambient=22.5&seed=3&noise=0&firmware=LEGACY", "sim", ACC)
-    assert got == {"wires": ("ch6",), "ambient": 22.5, "seed": 3, "noise": False,
-                   "firmware": "legacy"}
+    assert got == {
+        "wires": ("ch6",),
+        "ambient": 22.5,
+        "seed": 3,
+        "noise": False,
+        "firmware": "legacy",
+    }
     assert parse_query("avrsim:///?seed=1", "avrsim", ACC)["seed"] == 1
 
 
@@ -58,7 +68,9 @@ def test_errors_name_the_problem_and_list_every_key(url: str, fragment: str) -> 
     msg = str(info.value)
     assert fragment in msg
     assert msg.startswith(url)
-    assert "expected sim://[?key=value&...] with keys: wires=<names, comma separated> " \
-           "(default sma1,sma2), ambient=<°C> (default none), seed=<0..10> (default 0), " \
-           "noise=<0 or 1> (default 1), firmware=<smarig or legacy> (default smarig)" in msg
+    assert (
+        "expected sim://[?key=value&...] with keys: wires=<names, comma separated> "
+        "(default sma1,sma2), ambient=<°C> (default none), seed=<0..10> (default 0), "
+        "noise=<0 or 1> (default 1), firmware=<smarig or legacy> (default smarig)" in msg
+    )
     assert isinstance(info.value, SmarigError) and isinstance(info.value, ValueError)

@@ -73,7 +73,7 @@ def parse_legacy_line(
     if not looks_legacy(line):
         raise LineError(
             "legacy",
-            f"legacy line: expected 13 comma-separated unsigned integers, got {line[:40]!r}"
+            f"legacy line: expected 13 comma-separated unsigned integers, got {line[:40]!r}",
         )
     v = list(map(int, line.split(b",")))
     x0, y0, z0, millis, disp, x1, y1, z1, x2, y2, z2, echo, load = v

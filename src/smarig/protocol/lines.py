@@ -166,15 +166,16 @@ def _check(line: bytes) -> bytes:
     if n > MAX_DEVICE_LINE:
         raise LineError("long", f"line of {n} bytes, longer than the {MAX_DEVICE_LINE}-byte limit")
     if n < 7 or line[-5] != 0x2A:  # '*'
-        raise LineError("no-crc", f"expected a line ending in '*XXXX' (checksum), got {line[:40]!r}")
+        raise LineError(
+            "no-crc", f"expected a line ending in '*XXXX' (checksum), got {line[:40]!r}"
+        )
     body = line[:-5]
     tail = line[-4:]
     if b"%04X" % crc_hqx(body, 0) != tail:
         if tail.translate(None, _HEX_UPPER):
             raise LineError("crc", f"checksum {tail!r} is not 4 upper-case hex digits")
         raise LineError(
-            "crc",
-            f"bad checksum: line says {tail.decode()}, body has {crc_hqx(body, 0):04X}"
+            "crc", f"bad checksum: line says {tail.decode()}, body has {crc_hqx(body, 0):04X}"
         )
     return body
 
@@ -204,7 +205,13 @@ def _parse_frame(body: bytes) -> Frame:
         raise LineError("range", f"a duty is over 255: {max(duties)}")
     it = iter(counts[: 3 * n])
     return Frame(
-        seq, t_ms, _FLAGS[flags], tuple(zip(it, it, it)), counts[-2], counts[-1], tuple(duties)
+        seq,
+        t_ms,
+        _FLAGS[flags],
+        tuple(zip(it, it, it, strict=True)),
+        counts[-2],
+        counts[-1],
+        tuple(duties),
     )
 
 
@@ -223,9 +230,17 @@ def _parse_hello(body: bytes) -> Hello:
     if len(parts) != 10:
         raise LineError("fields", f"hello line has {len(parts)} fields; expected 10")
     _, firmware, fw_version, proto, n_wires, rate, wd, pulse, pulse_us, pins_text = parts
-    nums = [_uint(p.encode(), name) for p, name in (
-        (proto, "protocol"), (n_wires, "n_wires"), (rate, "rate_hz"), (wd, "watchdog_ms"),
-        (pulse, "pulse"), (pulse_us, "pulse_us"))]
+    nums = [
+        _uint(p.encode(), name)
+        for p, name in (
+            (proto, "protocol"),
+            (n_wires, "n_wires"),
+            (rate, "rate_hz"),
+            (wd, "watchdog_ms"),
+            (pulse, "pulse"),
+            (pulse_us, "pulse_us"),
+        )
+    ]
     if nums[4] not in (0, 1):
         raise LineError("range", f"hello pulse: expected 0 or 1, got {nums[4]}")
     pins: dict[str, str] = {}
@@ -235,8 +250,9 @@ def _parse_hello(body: bytes) -> Hello:
             if not sep or not key:
                 raise LineError("syntax", f"hello pins: expected key=value, got {item!r}")
             pins[key] = value
-    return Hello(firmware, fw_version, nums[0], nums[1], nums[2], nums[3], bool(nums[4]),
-                 nums[5], pins)
+    return Hello(
+        firmware, fw_version, nums[0], nums[1], nums[2], nums[3], bool(nums[4]), nums[5], pins
+    )
 
 
 def _parse_ack(body: bytes) -> Ack:

@@ -80,7 +80,7 @@ class ReaderStats:
 
     Attributes
     ----------
-    bytes : int
+    n_bytes : int
         Bytes fed.
     lines : int
         Complete lines seen (good and bad).
@@ -98,7 +98,7 @@ class ReaderStats:
         The last 20 bad lines, for diagnostics.
     """
 
-    bytes: int = 0
+    n_bytes: int = 0
     lines: int = 0
     frames: int = 0
     bad_lines: int = 0
@@ -149,7 +149,7 @@ class FrameReader:
 
     def feed(self, data: bytes) -> list[Item]:
         """Take the next chunk of bytes; return the items completed by it (maybe none)."""
-        self.stats.bytes += len(data)
+        self.stats.n_bytes += len(data)
         out: list[Item] = []
         if self._buf:
             data = self._buf + data
@@ -227,7 +227,11 @@ class FrameReader:
         self.stats.resets += 1
         log.warning(
             "device reset mid-stream (%s): last frame seq %d t %d ms, now seq %d t %d ms",
-            why, event.last_seq, event.last_t_ms, frame.seq, frame.t_ms,
+            why,
+            event.last_seq,
+            event.last_t_ms,
+            frame.seq,
+            frame.t_ms,
         )
         out.append(event)
 
@@ -266,8 +270,9 @@ class FrameReader:
                 self._line_legacy_checked(text, out)
             return
         self._drop_pending()
-        raise LineError("type", f"neither a smarig line (no '*') nor a 13-field legacy line: "
-                                f"{line[:40]!r}")
+        raise LineError(
+            "type", f"neither a smarig line (no '*') nor a 13-field legacy line: {line[:40]!r}"
+        )
 
     def _line_legacy_checked(self, line: bytes, out: list[Item]) -> None:
         try:

@@ -33,8 +33,9 @@ def _percentile(values: list[float], q: float) -> float:
 def measure_parse(n: int = 20000) -> dict[str, float]:
     """Parse cost of a two-wire frame line, µs (median and 99th percentile of batches of 100)."""
     lines = [
-        format_frame(Frame(i, 50 * i, Flags.PULSE, ((1023, 452, 41), (1023, 470, 40)), 310, 86,
-                           (255, 0)))
+        format_frame(
+            Frame(i, 50 * i, Flags.PULSE, ((1023, 452, 41), (1023, 470, 40)), 310, 86, (255, 0))
+        )
         for i in range(n)
     ]
     per_batch = []
@@ -57,7 +58,9 @@ def measure_parse(n: int = 20000) -> dict[str, float]:
     }
 
 
-def measure_sim_loop(url: str = "sim://?wires=sma1,sma2&seed=1", frames: int = 20000) -> dict[str, Any]:
+def measure_sim_loop(
+    url: str = "sim://?wires=sma1,sma2&seed=1", frames: int = 20000
+) -> dict[str, Any]:
     """Frames per wall second of a parse-and-answer host loop on ``url``."""
     from smarig.transport import open_link
 

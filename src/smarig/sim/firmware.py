@@ -158,7 +158,7 @@ class PlantDriver:
             )
         top, vref = gain
         out = []
-        for x, y, z in zip(a, b, c):
+        for x, y, z in zip(a, b, c, strict=True):
             # same rounding and clipping as smarig.plant.sensors.adc_count, inlined for speed
             s = 0
             for v in (x, y, z):
@@ -254,8 +254,15 @@ class SmarigFirmware(PlantDriver):
     def hello(self) -> Hello:
         """The current hello reply."""
         return Hello(
-            self.name, __version__, PROTOCOL_VERSION, self.n_wires, self.rate_hz,
-            self.watchdog_ms, self.pulse, PULSE_US, pin_map(self.n_wires),
+            self.name,
+            __version__,
+            PROTOCOL_VERSION,
+            self.n_wires,
+            self.rate_hz,
+            self.watchdog_ms,
+            self.pulse,
+            PULSE_US,
+            pin_map(self.n_wires),
         )
 
     # ----------------------------------------------------------------- time

@@ -85,8 +85,9 @@ def _build_device(opts: dict[str, Any]) -> Any:
         raise UrlError(
             f"wires: {len(names)} wires given; the {opts['firmware']} firmware drives 1..{limit}"
         )
-    rig = Rig.from_presets(list(names), ambient_c=opts["ambient"], seed=opts["seed"],
-                           noise=opts["noise"])
+    rig = Rig.from_presets(
+        list(names), ambient_c=opts["ambient"], seed=opts["seed"], noise=opts["noise"]
+    )
     if legacy:
         return LegacySketch(rig, seed=opts["seed"])
     return SmarigFirmware(rig, rate_hz=opts["rate"], pulse=opts["pulse"], seed=opts["seed"])
@@ -94,6 +95,8 @@ def _build_device(opts: dict[str, Any]) -> Any:
 
 class Serial(SerialBase):
     """A simulated smarig rig behind a pyserial port (see the module docstring)."""
+
+    is_open: bool
 
     BAUDRATES = (9600, 19200, 38400, 57600, 115200, 230400, 250000, 500000, 1000000)
 
@@ -259,8 +262,9 @@ class Serial(SerialBase):
         try:
             self._catch_up()
         except SerialException:
-            raise SerialException("write failed: [Errno 5] Input/output error "
-                                  "(sim:// port vanished)") from None
+            raise SerialException(
+                "write failed: [Errno 5] Input/output error (sim:// port vanished)"
+            ) from None
         data = bytes(data)
         self._dev.receive(data)
         return len(data)
