@@ -7,6 +7,10 @@ of the same wire (or the end of the run). Its times come from events.csv:
 - ``release``: the wire's power is cut for cooling after a hold (PRFC); a
   cycle without one is released at heating off.
 
+A cycle also ends where another wire starts heating after this one was
+released. Its figures use the trace from ``PRE_S`` (5 s) before its heating
+on (the baseline and the noise level) to its end.
+
 A run without such events (an old or foreign run directory) falls back to the
 edges of the commanded duty ``<wire>_duty_cmd``: on where it rises from 0,
 off where it returns to 0.
@@ -36,6 +40,7 @@ from smarig.record import RunData
 log = logging.getLogger(__name__)
 
 HEAT_ON, HEAT_OFF, RELEASE = "heat_on", "heat_off", "release"
+PRE_S = 5.0  # pre-heating window of a cycle (baseline and noise level), s
 
 
 @dataclass(frozen=True)
@@ -110,7 +115,14 @@ def find_cycles(run: RunData) -> list[HeatingCycle]:
                 continue
             rel = next((x for x in releases if off <= x <= nxt), off)
             out.append(HeatingCycle(w, on, off, rel, nxt, source))
-    return out
+    # A cycle also ends where another wire starts heating after this one was released
+    # (binary runs heating wires one after the other); PRFC heats the released wire first.
+    ends = []
+    for c in out:
+        later = [o.heat_on_s for o in out if o.wire != c.wire and c.release_s < o.heat_on_s < c.end_s]
+        ends.append(HeatingCycle(c.wire, c.heat_on_s, c.heat_off_s, c.release_s,
+                                 min([c.end_s, *later]), c.source))
+    return ends
 
 
 def _active_intervals(cycles: list[HeatingCycle], wire: str) -> list[tuple[float, float]]:
@@ -175,8 +187,10 @@ def analyze_cycles(run: RunData, cycles: list[HeatingCycle] | None = None) -> li
         except AnalysisError as exc:
             log.info("no energy for %s at %.2f s: %s", c.wire, c.heat_on_s, exc)
             energy = None
+        tt, yy = t[ok], traces[c.wire]
+        keep = tt >= c.heat_on_s - PRE_S
         try:
-            fig = cycle_figures(t[ok], traces[c.wire], c.heat_on_s, c.heat_off_s, c.release_s, c.end_s)
+            fig = cycle_figures(tt[keep], yy[keep], c.heat_on_s, c.heat_off_s, c.release_s, c.end_s)
         except AnalysisError as exc:
             results.append(CycleResult(c, None, energy, str(exc)))
             continue
