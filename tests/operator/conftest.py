@@ -1,0 +1,97 @@
+"""Helpers: run the ``smarig`` CLI as an operator does, under a pseudo-terminal or pipes."""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import re
+import select
+import struct
+import subprocess
+import sys
+import termios
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+BINARY = str(ROOT / "configs" / "binary.yaml")
+ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]|\x1b\][^\x07]*\x07")
+
+
+def strip_ansi(text: str) -> str:
+    return ANSI.sub("", text)
+
+
+def cli_env(**extra: str) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k not in ("FORCE_COLOR", "NO_COLOR", "COLUMNS",
+                                                             "LINES", "TTY_COMPATIBLE")}
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), env.get("PYTHONPATH", "")]).strip(
+        os.pathsep)
+    env.setdefault("TERM", "xterm-256color")
+    env.update(extra)
+    return env
+
+
+def smarig_argv(*args: str) -> list[str]:
+    return [sys.executable, "-m", "smarig", *args]
+
+
+class PtyRun:
+    """``smarig ...`` with stdin, stdout and stderr on a pty of ``cols`` x ``rows``."""
+
+    def __init__(self, args: list[str], env: dict[str, str] | None = None, cols: int = 110,
+                 rows: int = 40) -> None:
+        self.master, slave = os.openpty()
+        fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", rows, cols, 0, 0))
+        self.proc = subprocess.Popen(smarig_argv(*args), stdin=slave, stdout=slave, stderr=slave,
+                                     env=env or cli_env(), cwd=ROOT, close_fds=True)
+        os.close(slave)
+        self.raw = b""
+
+    def read_until(self, pattern: str | None = None, timeout_s: float = 30.0) -> bool:
+        """Read output until ``pattern`` (regex on the text without escapes) or EOF."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            if pattern and re.search(pattern, self.text):
+                return True
+            r, _, _ = select.select([self.master], [], [], 0.05)
+            if not r:
+                if self.proc.poll() is not None and pattern is None:
+                    return True
+                continue
+            try:
+                chunk = os.read(self.master, 65536)
+            except OSError:  # EIO: every slave fd closed, the process is gone
+                return pattern is None
+            if not chunk:
+                return pattern is None
+            self.raw += chunk
+        return False
+
+    @property
+    def text(self) -> str:
+        return strip_ansi(self.raw.decode("utf-8", "replace"))
+
+    def finish(self, timeout_s: float = 30.0) -> int:
+        self.read_until(None, timeout_s)
+        rc = self.proc.wait(timeout=timeout_s)
+        os.close(self.master)
+        return rc
+
+
+@pytest.fixture
+def pty_run():
+    runs: list[PtyRun] = []
+
+    def start(args: list[str], **kw) -> PtyRun:
+        r = PtyRun(args, **kw)
+        runs.append(r)
+        return r
+
+    yield start
+    for r in runs:
+        if r.proc.poll() is None:
+            r.proc.kill()
+            r.proc.wait()
