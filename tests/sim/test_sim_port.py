@@ -220,6 +220,8 @@ def test_legacy_firmware_lines_timing_and_no_watchdog() -> None:
     gaps = [b.t_ms - a.t_ms for a, b in zip(frames, frames[1:], strict=False)]
     assert 38.5 <= statistics.mean(gaps) <= 41.5 and min(gaps) >= 38 and max(gaps) <= 42
     assert frames[-1].duties[:2] == (200, 30)  # still heating after 6 s of host silence
+    temps = link.port.plant.truth().temperature_c
+    assert temps[0] > temps[1] > 24.5  # the sketch applied both duties
     assert frames[-1].taps[2] == (0, 0, 0)  # channel without a wire
     raw = serial.serial_for_url("sim://?firmware=legacy", timeout=1).read(200)
     assert raw.split(b"\r\n")[0].count(b",") == 12 and b"*" not in raw

@@ -387,8 +387,10 @@ class SmarigFirmware(PlantDriver):
             return
         self._last_cmd_ms = self.millis()
         if isinstance(cmd, SetDuties):
-            self._run_plant(self.now_us)  # the old duties up to now
-            self.duties = list(cmd.duties)
+            duties = list(cmd.duties)
+            if duties != self.duties:
+                self._run_plant(self.now_us)  # the old duties up to now
+                self.duties = duties
             self._wd_tripped = False
         elif isinstance(cmd, SetRate):
             self.rate_hz = cmd.hz
