@@ -1,0 +1,107 @@
+"""``smarig fit RUN_DIR [RUN_DIR ...] [--base PRESET] --out WIRE.yaml``: identify a wire from runs.
+
+Writes WIRE.yaml (a preset :func:`smarig.plant.load_preset_file` reads, with
+the fit's provenance as a comment block), WIRE.report.txt and WIRE.report.png
+(measured against fitted displacement and resistance, and the loops). See
+docs/fitting.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("fit", help="fit the plant parameters of one wire to recorded runs")
+    p.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run directories of the same wire")
+    p.add_argument("--base", default=None,
+                   help="preset (sma1, sma2, ch6) or preset YAML file to start from and take fixed "
+                        "parameters from (default: the runs' recipe preset, else sma1)")
+    p.add_argument("--out", required=True, metavar="WIRE.yaml", help="fitted preset file to write")
+    p.add_argument("--free", default=None, metavar="A,B,C",
+                   help="free parameters, WireParams names (field[k] for table entries); "
+                        "default: see docs/fitting.md; '+name' adds to and '-name' removes from it")
+    p.add_argument("--wire", default=None, help="wire to fit (default: the only heated wire)")
+    p.add_argument("--ambient", type=float, default=None, metavar="C",
+                   help="ambient temperature of the runs, °C (default: from run.yaml)")
+    p.add_argument("--starts", type=int, default=2, help="optimiser starts (default 2)")
+    p.add_argument("--keep-undetermined", action="store_true",
+                   help="keep fitted values of undetermined parameters (default: fix them at the base)")
+    p.add_argument("--no-figure", action="store_true", help="skip the PNG report")
+    p.add_argument("--json", action="store_true", help="print the provenance as JSON on stdout")
+    p.set_defaults(func=run_fit)
+
+
+def _free(spec: str | None, base) -> list[str] | None:  # type: ignore[no-untyped-def]
+    from smarig.fit.space import default_free, expand
+
+    if spec is None:
+        return None
+    items = [s.strip() for s in spec.split(",") if s.strip()]
+    if items and all(s[0] in "+-" for s in items):
+        names = default_free(base)
+        for s in items:
+            more = expand([s[1:]], base)
+            if s[0] == "+":
+                names += [n for n in more if n not in names]
+            else:
+                names = [n for n in names if n not in more]
+        return names
+    return items
+
+
+def _base(arg: str | None, runs: list[str]):  # type: ignore[no-untyped-def]
+    from smarig.fit.data import FitError, _recipe_wire
+    from smarig.plant import PRESETS, load_preset_file
+    from smarig.record import read_run
+
+    if arg is None:
+        for r in runs:
+            meta = read_run(r).meta
+            for w in ((meta.get("recipe") or {}).get("rig") or {}).get("wires") or []:
+                p = _recipe_wire(meta, w.get("name")).get("preset")
+                if p in PRESETS:
+                    return p, PRESETS[p]
+        return "sma1", PRESETS["sma1"]
+    if arg in PRESETS:
+        return arg, PRESETS[arg]
+    if Path(arg).exists():
+        wire = load_preset_file(arg)
+        import yaml
+
+        data = yaml.safe_load(Path(arg).read_text(encoding="utf-8")) or {}
+        return (data.get("base") if isinstance(data, dict) else None), wire
+    raise FitError(f"--base: expected a preset name {sorted(PRESETS)} or a preset file, got {arg!r}")
+
+
+def run_fit(args: argparse.Namespace) -> int:
+    from smarig.fit import fit, load_run, text_report, write_preset
+    from smarig.fit.output import provenance
+    from smarig.fit.report import figure
+    from smarig.plant import rig_preset
+
+    base_name, base = _base(args.base, args.runs)
+    base_rig = rig_preset(base_name) if base_name else None
+    data = [load_run(r, args.wire, ambient_c=args.ambient, base_rig=base_rig) for r in args.runs]
+    result = fit(data, base, _free(args.free, base), n_starts=args.starts,
+                 fix_undetermined=not args.keep_undetermined)
+    out = Path(args.out)
+    write_preset(result, out, base_name=base_name, command=["smarig", *sys.argv[1:]])
+    stem = out.with_suffix("")
+    txt = text_report(result)
+    Path(f"{stem}.report.txt").write_text(txt + "\n", encoding="utf-8")
+    if not args.no_figure:
+        figure(result, data, f"{stem}.report.png")
+    if args.json:
+        prov = provenance(result, base_name)
+        prov["out"] = str(out)
+        print(json.dumps(prov, indent=2, default=lambda v: None if isinstance(v, float)
+                         and not math.isfinite(v) else str(v)))
+    else:
+        print(txt)
+        print(f"wrote {out}, {stem}.report.txt" + ("" if args.no_figure else f", {stem}.report.png"))
+    return 0
