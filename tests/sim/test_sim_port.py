@@ -171,9 +171,10 @@ def test_measurement_pulse_heats_the_wire() -> None:
         port = serial.serial_for_url(f"sim://?wires=sma1&pulse={pulse}&noise=0", timeout=1)
         host_loop(port, 600, duties=(0,))  # 30 s at duty 0
         temps[pulse] = port.plant.truth().temperature_c[0]
-    # 1.1 ms of 5 V every 50 ms (2.2 % duty) warms the wire measurably, pulse off does not
+    # 1.1 ms of full power every 50 ms (2.2 % of ~5 W, ~0.11 W) warms the 0.5 mm wire by
+    # several kelvin in 30 s (hA ~ 0.01 W/K: ~10 K at steady state); pulse off does not
     assert temps[0] == pytest.approx(24.0, abs=1e-6)
-    assert temps[1] > temps[0] + 0.5
+    assert 3.0 < temps[1] - temps[0] < 20.0
 
 
 def test_dtr_pulse_resets_the_board() -> None:
