@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import pytest
 from fake_plant import FakePlant
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from smarig.protocol import (
     Ack,
@@ -248,3 +250,41 @@ def test_four_wires_at_100_hz_overrun_the_uart() -> None:
     # a 4-wire frame plus 4.4 ms of pulses takes longer than 10 ms at 115200 baud
     assert all(f.flags & Flags.OVERRUN for f in frames[1:])
     assert {b.t_ms - a.t_ms for a, b in zip(frames, frames[1:], strict=False)} == {20}
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.binary(max_size=90), max_size=12), st.integers(0, 30))
+def test_any_host_bytes_get_valid_device_lines_only(chunks: list[bytes], frames: int) -> None:
+    b = Bench()
+    b.next_frame()
+    for chunk in chunks:
+        b.fw.receive(chunk)
+        b.items()
+    for _ in range(frames):
+        b.next_frame()
+    # whatever the host sent, every byte the device sent parsed as a valid line
+    assert b.reader.stats.bad_lines == 0
+    assert b.reader.stats.missed_frames == 0
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(
+        st.one_of(
+            st.builds(SetDuties, st.tuples(st.integers(0, 255), st.integers(0, 255))),
+            st.builds(SetRate, st.integers(10, 100)),
+            st.builds(SetWatchdog, st.integers(50, 10000)),
+            st.builds(SetPulse, st.booleans()),
+            st.just(Stop()),
+            st.just(HelloRequest()),
+        ),
+        max_size=10,
+    )
+)
+def test_every_valid_command_but_d_gets_exactly_one_reply(cmds: list[object]) -> None:
+    b = Bench()
+    b.next_frame()
+    for cmd in cmds:
+        replies = b.send(cmd)
+        assert len(replies) == (0 if isinstance(cmd, SetDuties) else 1)
+        assert not any(isinstance(r, DeviceReportedError) for r in replies)
