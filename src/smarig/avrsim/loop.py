@@ -14,15 +14,15 @@ Coupling (see docs/firmware.md, "Harness"):
 - at that stop (once per sample, when the firmware starts reading) the plant
   is stepped over the span since the previous stop with each wire's mean
   on-fraction, and the tables are recomputed. So the plant sees one step per
-  sample period with the pulse folded into the duty, as ``sim://`` does; the
-  plant's cooling branch is sensitive to splitting the pulse into its own
-  short steps (docs/firmware.md, "Known limits"). Spans longer than
-  ``max_step_s`` (no sampling) are stepped in pieces.
+  sample period with the pulse folded into the duty, passed to the plant in
+  equal sub-steps of at most ``plant_substep_s`` (5 ms): the plant's cooling
+  branch converges only with short steps (docs/firmware.md, "Known limits").
 """
 
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Protocol
@@ -64,7 +64,12 @@ class FirmwareInTheLoop:
         one sample's burst of readings (about 2.3 ms for two wires), shorter
         than the shortest sample period (10 ms).
     max_step_s : float, s
-        Longest plant step (used only when the firmware does not sample).
+        Longest span between plant updates (used only when the firmware does
+        not sample).
+    plant_substep_s : float, s
+        Each update is passed to the plant as equal steps no longer than this,
+        at the span's mean duty: the plant's cooling branch is not converged
+        at 50 ms steps (docs/firmware.md, "Known limits").
 
     Attributes
     ----------
@@ -77,12 +82,13 @@ class FirmwareInTheLoop:
     """
 
     def __init__(self, plant: PlantLike, elf: str | Path, stale_s: float = 5e-3,
-                 max_step_s: float = 0.2) -> None:
+                 max_step_s: float = 0.2, plant_substep_s: float = 0.005) -> None:
         self.plant = plant
         self.machine = AvrMachine(elf, plant.n_wires, stale_s=stale_s)
         self._n = plant.n_wires
         self._plant_cycle = 0
         self._max_step = int(max_step_s * F_CPU)
+        self._substep = plant_substep_s
         self.plant_steps = 0
         self.on_time_s = [0.0] * self._n
         self._refresh()
@@ -148,7 +154,10 @@ class FirmwareInTheLoop:
         duties = [min(max(c / dc, 0.0), 1.0) for c in on]
         for k in range(self._n):
             self.on_time_s[k] += on[k] / F_CPU
-        self.plant.step(dc / F_CPU, duties)
+        dt = dc / F_CPU
+        n = max(1, math.ceil(dt / self._substep - 1e-9))
+        for _ in range(n):
+            self.plant.step(dt / n, duties)
         self._plant_cycle = now
         self.plant_steps += 1
 
