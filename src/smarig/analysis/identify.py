@@ -2,8 +2,10 @@
 
 On the resistance-displacement loop of one binary cycle (``smarig identify``):
 
-- ``R_mf`` (martensite finish, cold): median raw resistance over the
-  ``pre_s`` seconds before heating on;
+- ``R_mf`` (martensite finish, cold): mean raw resistance over the
+  ``pre_s`` seconds before heating on (10 % trimmed: the ADC steps are
+  dithered by the noise, so a mean resolves below one step where a median
+  cannot);
 - ``R_as`` (austenite start): the highest resistance while heating (R rises
   with temperature in martensite, then falls once the wire contracts);
 - ``R_af`` (austenite finish): the lowest resistance between R_as and
@@ -36,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.signal import butter, filtfilt
+from scipy.stats import trim_mean
 
 from smarig.analysis.runs import CycleResult, analyze_cycles
 from smarig.errors import AnalysisError
@@ -148,7 +151,7 @@ def phase_resistances(run: RunData, result: CycleResult, rules: MajorLoopRules =
     if np.count_nonzero(pre) < 3:
         raise AnalysisError(f"{where}: expected at least 3 resistance samples in the {rules.pre_s:g} s "
                             f"before heating on, got {np.count_nonzero(pre)}")
-    r_mf = float(np.median(r_raw[pre]))
+    r_mf = float(trim_mean(r_raw[pre], 0.1))
     rf = zero_phase_r(t, r_raw, _cutoff(run, rules), rules.order)
     sigma = float(np.std(rf[pre])) if np.count_nonzero(pre) > 3 else 0.0
     tol = max(rules.tol_ohm, 3.0 * sigma)

@@ -13,7 +13,8 @@ on (the baseline and the noise level) to its end.
 
 A run without such events (an old or foreign run directory) falls back to the
 edges of the commanded duty ``<wire>_duty_cmd``: on where it rises from 0,
-off where it returns to 0.
+off where it returns to 0 (not for ``profile`` runs, whose waveforms touch
+0 V between triangles: they have no binary cycles).
 
 The displacement sensor sees the sum of all wires. For a run with several
 wires, the trace handed to :func:`smarig.analysis.cycle.cycle_figures` for a
@@ -40,6 +41,7 @@ from smarig.record import RunData
 log = logging.getLogger(__name__)
 
 HEAT_ON, HEAT_OFF, RELEASE = "heat_on", "heat_off", "release"
+OPEN_LOOP_MODES = ("profile",)  # modes whose duty edges are not heating cycles
 PRE_S = 5.0  # pre-heating window of a cycle (baseline and noise level), s
 
 
@@ -99,6 +101,8 @@ def find_cycles(run: RunData) -> list[HeatingCycle]:
         ons, offs = _events_of(run, w, HEAT_ON), _events_of(run, w, HEAT_OFF)
         releases = _events_of(run, w, RELEASE)
         source = "events"
+        if not ons and run.mode in OPEN_LOOP_MODES:
+            continue  # a waveform's returns to 0 V are not binary heating cycles
         if not ons:
             col = f"{w}_duty_cmd" if f"{w}_duty_cmd" in run.columns else f"{w}_duty"
             if col not in run.columns:

@@ -52,6 +52,9 @@ def analyze(args: argparse.Namespace) -> int:
             tr = doc["tracking"]
             print("tracking: " + ", ".join(f"{k} {v}" for k, v in tr.items() if v not in ("", None)))
     if not doc["cycles"] and not doc["tracking"]:
-        reasons = "; ".join(s["reason"] for s in doc["skipped"]) or "no heating cycle and no reference found"
+        reasons = "; ".join(s["reason"] for s in doc["skipped"]) or (
+            "no heating cycle (heat_on/heat_off events or duty edges) and no displacement reference"
+            + (f" (a {doc['mode']} run has no binary cycles: see smarig plot for its loops)"
+               if doc["mode"] == "profile" else ""))
         raise AnalysisError(f"{args.run_dir}: nothing to analyse: {reasons}")
     return 0

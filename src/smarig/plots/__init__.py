@@ -46,12 +46,13 @@ def plot_run(run: RunData, out_dir: str | Path, analysis: dict | None = None) ->
     cycles = list(analysis.get("cycles", []))
     paths = [plot_time_series(run, out / "timeseries.png", cycles), plot_states(run, out / "states.png")]
     if cycles:
-        phase = {}
+        phase: dict = {}
         for w in {c["wire"] for c in cycles}:
             try:
                 phase.update({p.wire: p for p in identify_run(run, wires=[w])})
             except AnalysisError as exc:
                 log.info("%s: no phase resistances for %s: %s", run.path, w, exc)
+                phase[w] = str(exc)
         paths.append(plot_r_disp_loop(run, out / "r_disp_loop.png", cycles, phase))
     if run.mode == "profile":
         paths.append(plot_v_disp_loops(run, out / "v_disp_loops.png"))

@@ -14,12 +14,13 @@ CORNERS = (("r_mf_ohm", "R_mf"), ("r_as_ohm", "R_as"), ("r_af_ohm", "R_af"), ("r
 
 
 def plot_r_disp_loop(run: RunData, path: str | Path, cycles: list[dict],
-                     phase: dict[str, PhaseResistances] | None = None) -> Path:
+                     phase: dict[str, PhaseResistances | str] | None = None) -> Path:
     """Resistance against displacement over each wire's first analysed cycle.
 
     The resistance is the zero-phase filtered raw resistance (as ``identify`` reads it); the four
-    phase resistances of ``phase`` are drawn as labelled horizontal lines and the points
-    a, b, c, d, f of the cycle are marked on the loop.
+    phase resistances of ``phase`` are drawn as labelled horizontal lines (a string instead is
+    the reason ``identify`` refused the loop, written on the plot) and the points a, b, c, d, f
+    of the cycle are marked on the loop.
     """
     firsts: dict[str, dict] = {}
     for c in cycles:
@@ -40,7 +41,10 @@ def plot_r_disp_loop(run: RunData, path: str | Path, cycles: list[dict],
             ax.annotate(name, (x, y), textcoords="offset points", xytext=(5, 5), fontsize=11,
                         fontweight="bold", color=POINT_STYLE[name])
         pr = (phase or {}).get(w)
-        if pr is not None:
+        if isinstance(pr, str):
+            ax.text(0.02, 0.02, "no phase resistances:\n" + _wrap(pr), transform=ax.transAxes,
+                    fontsize=7, color="tab:red", va="bottom")
+        elif pr is not None:
             for key, label in CORNERS:
                 v = getattr(pr, key)
                 ax.axhline(v, color="gray", lw=0.7, ls="--")
@@ -50,8 +54,14 @@ def plot_r_disp_loop(run: RunData, path: str | Path, cycles: list[dict],
         ax.set_ylabel("resistance (ohm)")
         ax.set_title(f"{w}: resistance-displacement loop")
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="lower left", fontsize=8)
+        ax.legend(loc="upper right", fontsize=8)
     return save(fig, path)
+
+
+def _wrap(text: str, width: int = 70) -> str:
+    import textwrap
+
+    return "\n".join(textwrap.wrap(text.split(": not a major loop: ")[-1], width))
 
 
 def plot_v_disp_loops(run: RunData, path: str | Path) -> Path:
@@ -82,5 +92,5 @@ def plot_v_disp_loops(run: RunData, path: str | Path) -> Path:
         ax.set_title(f"{w}: displacement-voltage loops")
         ax.grid(True, alpha=0.3)
         if len(starts):
-            ax.legend(loc="upper left", fontsize=8)
+            ax.legend(loc="lower right", fontsize=8)
     return save(fig, path)
