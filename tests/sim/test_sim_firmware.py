@@ -32,21 +32,28 @@ class Bench:
         self.plant = FakePlant(n_wires)
         self.fw = SmarigFirmware(self.plant, **kw)  # type: ignore[arg-type]
         self.reader = FrameReader("smarig")
+        self.backlog: list[Frame] = []
 
     def items(self) -> list[object]:
+        """Decode what the device sent so far; frames go to the backlog, the rest is returned."""
         out = self.reader.feed(bytes(self.fw.out))
         self.fw.out.clear()
-        return out
+        self.backlog += [i for i in out if isinstance(i, Frame)]
+        return [i for i in out if not isinstance(i, Frame)]
 
     def next_frame(self) -> Frame:
-        while True:
+        while not self.backlog:
             self.fw.run_until(self.fw.next_event_us())
-            for item in self.items():
-                if isinstance(item, Frame):
-                    return item
+            self.items()
+        return self.backlog.pop(0)
 
     def send(self, cmd: object) -> list[object]:
-        self.fw.receive(format_command(cmd))  # type: ignore[arg-type]
+        """Send a command; return the device's answers (the UART has sent them)."""
+        return self.send_raw(format_command(cmd))  # type: ignore[arg-type]
+
+    def send_raw(self, line: bytes) -> list[object]:
+        self.fw.receive(line)
+        self.fw.run_until(self.fw.uart_idle_us)
         return self.items()
 
 
@@ -163,8 +170,7 @@ def test_bad_commands_get_an_error_line_and_the_cmd_error_flag(
     b = Bench()
     b.next_frame()
     b.send(SetDuties((5, 5)))
-    b.fw.receive(line)
-    items = b.items()
+    items = b.send_raw(line)
     assert len(items) == 1 and isinstance(items[0], DeviceReportedError)
     assert items[0].code is code
     f = b.next_frame()
@@ -178,7 +184,7 @@ def test_rejected_commands_do_not_feed_the_watchdog() -> None:
     b.send(SetDuties((5, 5)))
     cmd_ms = b.fw.millis()
     for _ in range(8):
-        b.fw.receive(b"D,5,5*0000\n")
+        b.send_raw(b"D,5,5*0000\n")
         f = b.next_frame()
     assert f.flags & Flags.WATCHDOG and f.t_ms - cmd_ms >= 300
 
@@ -188,18 +194,17 @@ def test_long_line_split_across_writes_is_one_error_and_the_next_line_works() ->
     b.next_frame()
     for _ in range(5):
         b.fw.receive(b"1234567890" * 3)
-    b.fw.receive(b"tail\n" + format_command(SetDuties((7, 8))))
-    errors = [i for i in b.items() if isinstance(i, DeviceReportedError)]
+    assert b.send_raw(b"") == []  # answered at the newline, as the firmware does
+    errors = b.send_raw(b"tail\n" + format_command(SetDuties((7, 8))))
     assert [e.code for e in errors] == [ErrorCode.LONG]
     assert b.next_frame().duties == (7, 8)
     # exactly 64 bytes plus \r\n is accepted (leading zeros are still numbers), 65 is not
     line = seal(b"D," + b"0" * 54 + b"1,2", b"\r\n")
     assert len(line) == 64 + 2
-    b.fw.receive(line)
-    assert b.items() == []
+    assert b.send_raw(line) == []
     assert b.next_frame().duties == (1, 2)
-    b.fw.receive(seal(b"D," + b"0" * 55 + b"1,2", b"\r\n"))
-    assert [e.code for e in b.items()] == [ErrorCode.LONG]  # type: ignore[attr-defined]
+    errors = b.send_raw(seal(b"D," + b"0" * 55 + b"1,2", b"\r\n"))
+    assert [e.code for e in errors] == [ErrorCode.LONG]  # type: ignore[attr-defined]
 
 
 def test_rate_change_acks_and_moves_the_clock() -> None:
@@ -244,12 +249,17 @@ def test_board_reset_restarts_seq_and_clock() -> None:
     assert b.reader.stats.resets == 1
 
 
-def test_four_wires_at_100_hz_overrun_the_uart() -> None:
-    b = Bench(n_wires=4, rate_hz=100)
-    frames = [b.next_frame() for _ in range(20)]
-    # a 4-wire frame plus 4.4 ms of pulses takes longer than 10 ms at 115200 baud
-    assert all(f.flags & Flags.OVERRUN for f in frames[1:])
-    assert {b.t_ms - a.t_ms for a, b in zip(frames, frames[1:], strict=False)} == {20}
+def test_three_wires_at_100_hz_fit_the_uart_but_a_reply_flood_overruns_it() -> None:
+    b = Bench(n_wires=3, rate_hz=100)
+    frames = [b.next_frame() for _ in range(50)]
+    # ~80-byte frames every 10 ms: 70 % of 115200 baud, no overrun, exact clock
+    assert not any(f.flags & Flags.OVERRUN for f in frames)
+    assert [f.t_ms for f in frames] == [10 * k for k in range(50)]
+    for _ in range(5):
+        b.fw.receive(format_command(HelloRequest()))  # 5 x ~80 bytes > 256-byte queue
+    later = [bool(b.next_frame().flags & Flags.OVERRUN) for _ in range(15)]
+    assert later[0]  # the next frame says the queue was full
+    assert not any(later[-5:])  # and the flag clears once the queue has drained
 
 
 @settings(max_examples=100, deadline=None)
@@ -258,8 +268,7 @@ def test_any_host_bytes_get_valid_device_lines_only(chunks: list[bytes], frames:
     b = Bench()
     b.next_frame()
     for chunk in chunks:
-        b.fw.receive(chunk)
-        b.items()
+        b.send_raw(chunk)
     for _ in range(frames):
         b.next_frame()
     # whatever the host sent, every byte the device sent parsed as a valid line
@@ -288,3 +297,19 @@ def test_every_valid_command_but_d_gets_exactly_one_reply(cmds: list[object]) ->
         replies = b.send(cmd)
         assert len(replies) == (0 if isinstance(cmd, SetDuties) else 1)
         assert not any(isinstance(r, DeviceReportedError) for r in replies)
+
+
+@pytest.mark.parametrize(
+    "n, pins",
+    [  # PINS_TEXT of firmware/arduino_mega/smarig/smarig.ino
+        (1, "pwm=11;taps=A0:A1:A2;disp=A6;load=A7"),
+        (2, "pwm=11:12;taps=A0:A1:A2:A3:A4:A5;disp=A6;load=A7"),
+        (3, "pwm=11:12:13;taps=A0:A1:A2:A3:A4:A5:A8:A9:A10;disp=A6;load=A7"),
+    ],
+)
+def test_hello_pin_map_is_the_firmwares(n: int, pins: str) -> None:
+    from smarig.protocol import format_hello
+
+    b = Bench(n_wires=n)
+    line = format_hello(b.fw.hello())
+    assert line.split(b",", 9)[9].split(b"*")[0].decode() == pins

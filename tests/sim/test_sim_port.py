@@ -154,8 +154,8 @@ def test_unknown_url_parameter_lists_the_accepted_ones() -> None:
         open_link("sim://?rate=5")
     with pytest.raises(TransportError, match="unknown preset 'sma9'"):
         open_link("sim://?wires=sma1,sma9")
-    with pytest.raises(TransportError, match="1..4"):
-        open_link("sim://?wires=sma1,sma1,sma1,sma1,sma1")
+    with pytest.raises(TransportError, match="drives 1..3"):
+        open_link("sim://?wires=sma1,sma1,sma1,sma1")
 
 
 def test_rate_and_pulse_parameters_at_power_up() -> None:

@@ -17,16 +17,20 @@ Timing model of one sample tick at device time ``T`` (µs):
    the MOSFET on with probability ``duty / 255`` (the PWM phase the tick falls
    on; seeded);
 4. the frame (``t_ms = T // 1000``, duties in effect) is complete after the
-   sampling (``n_wires * pulse_us``) and fully transmitted after
-   ``len(line) * 10 / 115200`` s more: that is when the host sees it.
+   sampling (``n_wires * pulse_us``) and goes into the UART transmit queue
+   (256 bytes, as the firmware's Makefile sets); the UART sends 86.8 µs per
+   byte (115200 baud, 8N1), so a line reaches the host when its last byte is
+   sent. A line that does not fit in the free queue sets ``OVERRUN`` in the
+   next frame (it is still sent whole, as ``Serial.write`` blocks).
 
-Commands are executed at the device time they arrive (:meth:`SmarigFirmware.receive`),
-answered at once (``A``, ``E``, ``H`` lines), and a ``D`` changes the duty
-from that instant.
+Commands are executed at the device time they arrive (:meth:`SmarigFirmware.receive`);
+their answers (``A``, ``E``, ``H`` lines) are queued at once, and a ``D``
+changes the duty from that instant.
 """
 
 from __future__ import annotations
 
+import collections
 import logging
 import random
 from binascii import crc_hqx
@@ -56,13 +60,24 @@ from smarig.protocol.lines import (
 )
 from smarig.types import Flags, Hello
 
-__all__ = ["PlantDriver", "PlantLike", "SmarigFirmware", "pin_map", "MAX_WIRES", "US_PER_BYTE"]
+__all__ = [
+    "MAX_WIRES",
+    "PULSE_US",
+    "TX_QUEUE_BYTES",
+    "US_PER_BYTE",
+    "PlantDriver",
+    "PlantLike",
+    "SmarigFirmware",
+    "pin_map",
+]
 
 log = logging.getLogger(__name__)
 
-MAX_WIRES = 4  # 16 analog inputs on the Mega: 3 taps per wire + displacement + load
-PWM_PINS = (11, 12, 13, 10)
+MAX_WIRES = 3  # as firmware/arduino_mega (SMARIG_N_WIRES 1..3)
+PWM_PINS = (11, 12, 13)  # OC1A, OC1B, OC1C
+TAP_PINS = (("A0", "A1", "A2"), ("A3", "A4", "A5"), ("A8", "A9", "A10"))
 US_PER_BYTE = 10 * 1_000_000 / 115200  # 8N1 at 115200 baud, µs per byte
+TX_QUEUE_BYTES = 256  # the firmware's SERIAL_TX_BUFFER_SIZE
 PULSE_US = 1100  # measurement pulse per wire (docs/protocol.md)
 DEFAULT_WATCHDOG_MS = 300
 _WATCHDOG, _PULSE, _BOOT = int(Flags.WATCHDOG), int(Flags.PULSE), int(Flags.BOOT)
@@ -96,13 +111,12 @@ def _adc_gain(plant: PlantLike) -> tuple[int, float] | None:
 
 
 def pin_map(n_wires: int) -> dict[str, str]:
-    """The Mega pin map of an ``n_wires`` rig, as the hello reply lists it."""
-    taps = ":".join(f"A{i}" for i in range(3 * n_wires))
+    """The Mega pin map of an ``n_wires`` rig, as the hello reply lists it (as the firmware)."""
     return {
         "pwm": ":".join(str(p) for p in PWM_PINS[:n_wires]),
-        "taps": taps,
-        "disp": f"A{3 * n_wires}",
-        "load": f"A{3 * n_wires + 1}",
+        "taps": ":".join(pin for tap in TAP_PINS[:n_wires] for pin in tap),
+        "disp": "A6",
+        "load": "A7",
     }
 
 
@@ -237,7 +251,7 @@ class SmarigFirmware(PlantDriver):
         self.watchdog_ms = self._boot_watchdog
         self.pulse = self._boot_pulse
         self.seq = 0
-        self._flags = _BOOT  # plain int: IntFlag arithmetic costs ~1 µs per operation
+        self._flags = 0  # plain int: IntFlag arithmetic costs ~1 µs per operation
         self._wd_tripped = False
         self._last_cmd_ms = 0
         self._next_tick_us = self.now_us  # first frame at power-up
@@ -245,7 +259,8 @@ class SmarigFirmware(PlantDriver):
         self._pulse_windows: list[tuple[int, int]] = []
         self._rx = b""
         self._rx_discarding = False
-        self._pending_frame: tuple[int, bytes] | None = None
+        self._txq: collections.deque[tuple[int, bytes]] = collections.deque()
+        self._uart_free_us = self.now_us  # when the UART has sent every queued byte
 
     def millis(self) -> int:
         """The device's ``millis()`` now."""
@@ -267,28 +282,33 @@ class SmarigFirmware(PlantDriver):
 
     # ----------------------------------------------------------------- time
 
+    @property
+    def uart_idle_us(self) -> int:
+        """Device time (µs) at which every queued line has been sent."""
+        return self._uart_free_us
+
     def next_event_us(self) -> int:
-        """Device time (µs) of the next event: a sample tick or a frame fully transmitted."""
-        pending = self._pending_frame
-        if pending is not None and pending[0] <= self._next_tick_us:
-            return pending[0]
+        """Device time (µs) of the next event: a sample tick or a line fully transmitted."""
+        txq = self._txq
+        if txq and txq[0][0] <= self._next_tick_us:
+            return txq[0][0]
         return self._next_tick_us
 
     def run_until(self, t_us: int) -> None:
-        """Advance the device to ``t_us``: every tick and frame due by then happens.
+        """Advance the device to ``t_us``: every tick and line due by then happens.
 
-        Frames fully transmitted by ``t_us`` are appended to :attr:`out`.
+        Lines fully transmitted by ``t_us`` are appended to :attr:`out`.
         """
+        txq = self._txq
         while True:
-            pending = self._pending_frame
             tick = self._next_tick_us
-            if pending is not None and pending[0] <= tick:
-                if pending[0] > t_us:
+            if txq and txq[0][0] <= tick:
+                avail = txq[0][0]
+                if avail > t_us:
                     break
-                self._run_plant(pending[0])
-                self.now_us = pending[0]
-                self.out += pending[1]
-                self._pending_frame = None
+                self._run_plant(avail)
+                self.now_us = avail
+                self.out += txq.popleft()[1]
             else:
                 if tick > t_us:
                     break
@@ -298,22 +318,28 @@ class SmarigFirmware(PlantDriver):
         if t_us > self.now_us:
             self.now_us = t_us
 
+    def _send(self, line: bytes, ready_us: int) -> None:
+        """Queue ``line`` for the UART at ``ready_us``; it reaches the host when fully sent."""
+        start = ready_us if ready_us > self._uart_free_us else self._uart_free_us
+        queued = (start - ready_us) / US_PER_BYTE  # bytes still waiting in the queue
+        if queued + len(line) > TX_QUEUE_BYTES:
+            self._flags |= _OVERRUN
+        done = start + round(len(line) * US_PER_BYTE)
+        self._uart_free_us = done
+        self._txq.append((done, line))
+
     def _tick(self, tick: int) -> None:
         """The sample tick at ``tick`` µs: watchdog, taps, frame scheduled for transmission."""
         self._last_tick_us = tick
         self._next_tick_us = tick + self.period_us
         t_ms = (tick - self._clock0_us) // 1000
-        flags = self._flags
+        flags = self._flags | (_BOOT if self.seq == 0 else 0)
         if not self._wd_tripped and t_ms - self._last_cmd_ms >= self.watchdog_ms:
             self._wd_tripped = True
             self.duties = [0] * self.n_wires
             log.info("watchdog tripped at t=%d ms (last command at %d ms)", t_ms, self._last_cmd_ms)
         if self._wd_tripped:
             flags |= _WATCHDOG
-        if self._pending_frame is not None:
-            # the previous frame is still being transmitted: this tick is missed
-            self._flags |= _OVERRUN
-            return
         plant = self.plant
         adc = plant.adc
         fields = [self.seq, t_ms % 2**32, 0]
@@ -340,37 +366,32 @@ class SmarigFirmware(PlantDriver):
         fields[2] = flags
         body = b"F," + b",".join(b"%d" % v for v in fields)
         line = b"%s*%04X\r\n" % (body, crc_hqx(body, 0))
-        avail = tick + n * PULSE_US + round(len(line) * US_PER_BYTE)
-        self._pending_frame = (avail, line)
         self.seq += 1
         self._flags = 0
+        self._send(line, tick + n * PULSE_US)
 
     # ------------------------------------------------------------- commands
 
     def receive(self, data: bytes) -> None:
         """Bytes from the host, arriving at :attr:`now_us`; executes every complete line.
 
-        A line over 64 bytes (plus an optional ``\\r``) is answered ``E,LONG``
-        once and discarded up to the next newline.
+        As the firmware: up to 65 bytes are kept (64 and a ``\\r``); the rest
+        of a longer line is dropped and ``E,LONG`` answered at its newline.
         """
         buf = self._rx + data if self._rx else bytes(data)
-        limit = MAX_HOST_LINE + 1
+        keep = MAX_HOST_LINE + 1
         while True:
             i = buf.find(b"\n")
             if i < 0:
                 break
             line = buf[:i]
             buf = buf[i + 1 :]
-            if self._rx_discarding:
+            if self._rx_discarding or len(line) > keep:
                 self._rx_discarding = False
-            elif len(line) > limit or (len(line) == limit and line[-1] != 0x0D):
-                self._reject(CommandRejected(ErrorCode.LONG, f"over {MAX_HOST_LINE} bytes"))
+                self._reject(CommandRejected(ErrorCode.LONG, f"line over {MAX_HOST_LINE} bytes"))
             else:
                 self._line(line)
-        if self._rx_discarding:
-            buf = b""
-        elif len(buf) > limit or (len(buf) == limit and buf[-1] != 0x0D):
-            self._reject(CommandRejected(ErrorCode.LONG, f"over {MAX_HOST_LINE} bytes"))
+        if len(buf) > keep:
             self._rx_discarding = True
             buf = b""
         self._rx = buf
@@ -396,25 +417,28 @@ class SmarigFirmware(PlantDriver):
             self.rate_hz = cmd.hz
             self.period_us = round(1_000_000 / cmd.hz)
             self._reschedule()
-            self.out += format_ack(Ack("R", cmd.hz))
+            self._reply(format_ack(Ack("R", cmd.hz)))
         elif isinstance(cmd, SetWatchdog):
             self.watchdog_ms = cmd.ms
-            self.out += format_ack(Ack("W", cmd.ms))
+            self._reply(format_ack(Ack("W", cmd.ms)))
         elif isinstance(cmd, SetPulse):
             self.pulse = cmd.on
-            self.out += format_ack(Ack("P", int(cmd.on)))
+            self._reply(format_ack(Ack("P", int(cmd.on))))
         elif isinstance(cmd, Stop):
             self._run_plant(self.now_us)
             self.duties = [0] * self.n_wires
-            self.out += format_ack(Ack("S"))
+            self._reply(format_ack(Ack("S")))
         elif isinstance(cmd, HelloRequest):
-            self.out += format_hello(self.hello())
+            self._reply(format_hello(self.hello()))
 
     def _reschedule(self) -> None:
         """After ``R``: the next tick comes one new period after the last one (or now)."""
         self._next_tick_us = max(self._last_tick_us + self.period_us, self.now_us)
 
+    def _reply(self, line: bytes) -> None:
+        self._send(line, self.now_us)
+
     def _reject(self, exc: CommandRejected) -> None:
         log.debug("command rejected: %s", exc)
         self._flags |= _CMD_ERROR
-        self.out += format_error(DeviceReportedError(exc.code, exc.detail))
+        self._reply(format_error(DeviceReportedError(exc.code, exc.detail)))
