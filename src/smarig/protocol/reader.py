@@ -40,6 +40,8 @@ _MAX_BUFFER = 4 * MAX_DEVICE_LINE
 # Bad lines logged at WARNING; after that at DEBUG with a WARNING every _LOG_EVERY.
 _LOG_FIRST = 20
 _LOG_EVERY = 1000
+# flag values with BOOT set: a set lookup avoids IntFlag arithmetic (~1 µs) per frame
+_BOOT_SET = frozenset(Flags(i) for i in range(256) if i & Flags.BOOT)
 
 
 class ProtocolMode(str, enum.Enum):
@@ -208,13 +210,14 @@ class FrameReader:
         last = self._last_seq
         seq = frame.seq
         if last is not None and seq != last + 1:
-            if frame.flags & Flags.BOOT or seq <= last:
-                why = "BOOT flag" if frame.flags & Flags.BOOT else f"seq went back {last} -> {seq}"
+            boot = frame.flags in _BOOT_SET
+            if boot or seq <= last:
+                why = "BOOT flag" if boot else f"seq went back {last} -> {seq}"
                 self._reset(why, frame, out)
             else:
                 self.stats.missed_frames += seq - last - 1
                 log.warning("missed %d frame(s): seq %d -> %d", seq - last - 1, last, seq)
-        elif last is not None and frame.flags & Flags.BOOT:
+        elif last is not None and frame.flags in _BOOT_SET:
             self._reset("BOOT flag", frame, out)
         self._last_seq = seq
         self._last_t_ms = frame.t_ms
