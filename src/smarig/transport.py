@@ -20,15 +20,11 @@ from __future__ import annotations
 
 import errno
 import logging
-import os
 import re
 import time
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import serial
-import serial.tools.list_ports
 
 from smarig.errors import SmarigError, TransportError
 from smarig.protocol import (
@@ -46,7 +42,7 @@ from smarig.protocol import (
 from smarig.protocol.legacy import LEGACY_CHANNELS
 from smarig.types import Frame, Hello
 
-__all__ = ["Link", "PortInfo", "list_ports", "open_link", "open_port", "DEFAULT_TIMEOUT_S"]
+__all__ = ["DEFAULT_TIMEOUT_S", "Link", "open_link", "open_port"]
 
 log = logging.getLogger(__name__)
 
@@ -131,39 +127,6 @@ def open_link(
 ) -> Link:
     """Open ``url`` and wrap it in a :class:`Link` speaking ``protocol``."""
     return Link(open_port(url, baudrate=baudrate, timeout=timeout), protocol, n_wires, url=url)
-
-
-@dataclass(frozen=True)
-class PortInfo:
-    """A serial port found on this machine.
-
-    Attributes
-    ----------
-    device : str
-        Path, e.g. ``/dev/ttyACM0``.
-    by_id : str or None
-        Its stable ``/dev/serial/by-id/...`` alias, when there is one.
-    description, hwid : str
-        As pyserial reports them (``hwid`` has USB VID:PID and serial number).
-    """
-
-    device: str
-    by_id: str | None
-    description: str
-    hwid: str
-
-
-def list_ports() -> list[PortInfo]:
-    """The serial ports of this machine, with their ``/dev/serial/by-id`` aliases."""
-    aliases: dict[str, str] = {}
-    by_id = Path("/dev/serial/by-id")
-    if by_id.is_dir():
-        for link in sorted(by_id.iterdir()):
-            aliases[os.path.realpath(link)] = str(link)
-    return [
-        PortInfo(p.device, aliases.get(os.path.realpath(p.device)), p.description, p.hwid)
-        for p in sorted(serial.tools.list_ports.comports(), key=lambda p: p.device)
-    ]
 
 
 class Link:
