@@ -54,13 +54,18 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 class _Signals:
     """First Ctrl-C / SIGTERM: graceful stop. Second Ctrl-C within 3 s: stop at once
-    (KeyboardInterrupt; the runner still commands duties 0). Once the immediate stop
-    is under way, or the run is over, further presses are ignored so they cannot cut
-    the heaters-off commands short."""
+    (KeyboardInterrupt; the runner still commands duties 0).
+
+    Once the immediate stop is under way, further presses are ignored, so they
+    cannot cut the heaters-off commands short. After the run, presses within 3 s
+    of the previous one are swallowed too (an operator hammering Ctrl-C must not
+    turn a clean abort into a traceback); later ones go to the previous handler.
+    """
 
     def __init__(self, stop) -> None:
         self.stop = stop
         self.first = 0.0
+        self.last = 0.0
         self.hard = False
         self.finished = False
 
@@ -70,13 +75,22 @@ class _Signals:
         return self
 
     def __exit__(self, *exc) -> None:
-        signal.signal(signal.SIGINT, self._old_int)
+        self.finished = True
         signal.signal(signal.SIGTERM, self._old_term)
+        if not self.last:
+            signal.signal(signal.SIGINT, self._old_int)
 
     def _int(self, signum, frame) -> None:
         now = time.monotonic()
         if self.finished:
+            if now - self.last < SECOND_PRESS_S:
+                self.last = now
+                return
+            signal.signal(signal.SIGINT, self._old_int)
+            if callable(self._old_int):
+                self._old_int(signum, frame)
             return
+        self.last = now
         if self.hard:
             print("already stopping at once: the heaters are being commanded off", file=sys.stderr)
             return
@@ -151,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             result = runner.run()
         finally:
-            sig.finished = True
+            sig.finished = True  # from here on, presses cannot interrupt the report
         s = result.summary
         print(f"status: {result.status} ({result.reason})")
         print(f"frames: {s['frames']} ({s['bad_frames']} bad), device time {s['duration_s']:.1f} s, "

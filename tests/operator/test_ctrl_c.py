@@ -1,0 +1,117 @@
+"""Ctrl-C at the bench: first press graceful, second press within 3 s at once; heaters
+off either way. The CLI runs as a subprocess against a fake board on a pty, which
+records every command it receives."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import time
+
+from conftest import BINARY, ROOT, cli_env, smarig_argv
+from fakedev import PtyDevice
+
+from smarig.protocol import HelloRequest, SetDuties, Stop
+from smarig.record import read_run
+
+
+def _start(dev: PtyDevice, out, tmp_path, *extra: str) -> tuple[subprocess.Popen, object]:
+    err = open(tmp_path / "stderr.txt", "w")
+    p = subprocess.Popen(
+        smarig_argv("run", "binary", "--port", dev.path, "--recipe", BINARY, "--out", str(out),
+                    "--duration", "30", *extra),
+        env=cli_env(), cwd=ROOT, stdout=subprocess.PIPE, stderr=err, text=True,
+    )
+    return p, err
+
+
+def _heating(dev: PtyDevice) -> bool:
+    return any(d.duties[0] == 255 for d in dev.sent(SetDuties))
+
+
+def test_first_ctrl_c_stops_gracefully_with_heaters_off(tmp_path):
+    out = tmp_path / "g"
+    with PtyDevice() as dev:
+        p, err = _start(dev, out, tmp_path, "--set", "controller.heat_start_s=0.3",
+                        "--set", "controller.heat_s=20")
+        try:
+            assert dev.wait_for(lambda: _heating(dev), 15), "the run never started heating"
+            time.sleep(0.3)
+            t_int = dev._now()
+            p.send_signal(signal.SIGINT)
+            rc = p.wait(timeout=5)
+            stdout = p.stdout.read()
+        finally:
+            p.kill()
+            err.close()
+        assert dev.wait_for(lambda: dev.zeroed_after(t_int), 2)
+        after = [c for t, c in dev.commands if t >= t_int]
+        assert dev.fw.duties == [0]  # the board's heater really is off
+    assert rc == 130
+    i_stop = next(i for i, c in enumerate(after) if isinstance(c, Stop))
+    assert all(not any(c.duties) for c in after[i_stop:] if isinstance(c, SetDuties))
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "aborted" and summary["reason"] == "interrupted by Ctrl-C"
+    assert summary["duties_zeroed"] is True
+    run = read_run(out)  # the record is closed and readable
+    assert len(run.t) >= 10 and run.wire("sma1", "duty_cmd").max() == 255
+    stderr = (tmp_path / "stderr.txt").read_text()
+    assert "stopping (heaters off)... press Ctrl-C again within 3 s to stop at once" in stderr
+    assert "status: aborted (interrupted by Ctrl-C)" in stdout
+
+
+def test_second_ctrl_c_stops_at_once_still_commanding_duties_zero(tmp_path):
+    # A board that never answers the hello keeps the runner in its 2 s hello wait,
+    # where the graceful flag is not looked at: only the second press gets it out.
+    out = tmp_path / "h"
+    with PtyDevice(answer_hello=False) as dev:
+        p, err = _start(dev, out, tmp_path)
+        try:
+            assert dev.wait_for(lambda: dev.sent(HelloRequest), 15)
+            t_first_h = time.monotonic()
+            p.send_signal(signal.SIGINT)
+            time.sleep(0.3)
+            t_second = time.monotonic()
+            p.send_signal(signal.SIGINT)
+            rc = p.wait(timeout=5)
+            t_exit = time.monotonic()
+            stdout = p.stdout.read()
+        finally:
+            p.kill()
+            err.close()
+        assert dev.wait_for(lambda: dev.zeroed_after(), 2)
+    assert rc == 130
+    # without the second press the hello wait would have run out (2 s) and failed (exit 3)
+    assert t_exit - t_second < 1.5, (t_exit - t_second, t_exit - t_first_h)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "aborted" and summary["reason"] == "interrupted (Ctrl-C)"
+    assert summary["duties_zeroed"] is True
+    stderr = (tmp_path / "stderr.txt").read_text()
+    assert "stopping at once (heaters off)" in stderr
+    assert "status: aborted (interrupted (Ctrl-C))" in stdout
+
+
+def test_a_burst_of_presses_while_heating_still_ends_with_heaters_off(tmp_path):
+    out = tmp_path / "b"
+    with PtyDevice() as dev:
+        p, err = _start(dev, out, tmp_path, "--set", "controller.heat_start_s=0.2",
+                        "--set", "controller.heat_s=20")
+        try:
+            assert dev.wait_for(lambda: _heating(dev), 15)
+            t_int = dev._now()
+            for _ in range(4):
+                p.send_signal(signal.SIGINT)
+                time.sleep(0.02)
+            rc = p.wait(timeout=5)
+        finally:
+            p.kill()
+            err.close()
+        assert dev.wait_for(lambda: dev.zeroed_after(t_int), 2)
+        assert dev.fw.duties == [0]
+    # 130, or killed by a press landing during interpreter shutdown (-2, which a shell
+    # also reports as 130); the run itself ended cleanly either way:
+    assert rc in (130, -signal.SIGINT)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "aborted" and summary["duties_zeroed"] is True
+    assert read_run(out).t.size > 0
