@@ -66,6 +66,7 @@ def test_timeouts_follow_pyserial_semantics_in_virtual_time() -> None:
     t = port.device_time_s
     assert 0.05 < t < 0.06
     assert len(port.read(5)) == 5 and port.device_time_s == t  # buffered: time stands still
+    assert len(port.read(500)) < 100 and port.device_time_s == t  # rest of that line only
     port.timeout = 0.01
     port.reset_input_buffer()
     t = port.device_time_s

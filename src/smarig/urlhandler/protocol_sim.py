@@ -230,6 +230,8 @@ class Serial(SerialBase):
         out = dev.out
         timeout = self._timeout
         first_line_only = timeout == 0
+        if first_line_only and out:
+            return  # non-blocking read with bytes buffered: time stands still
         deadline = None if not timeout else dev.now_us + round(timeout * 1e6)
         while len(out) < size:
             t = dev.next_event_us()
