@@ -22,7 +22,14 @@ from smarig.plant.params import PRESETS, RIG_PRESETS, RigParams, WireParams, pre
 
 
 def _cosfrac(x: np.ndarray) -> np.ndarray:
-    return 0.5 - 0.5 * np.cos(np.pi * np.clip(x, 0.0, 1.0))
+    """0.5 (1 - cos(pi x)) with x clipped to [0, 1] (in place on ``x``)."""
+    np.maximum(x, 0.0, out=x)
+    np.minimum(x, 1.0, out=x)
+    x *= np.pi
+    np.cos(x, out=x)
+    x *= -0.5
+    x += 0.5
+    return x
 
 
 class BatchWires:
@@ -135,7 +142,7 @@ class BatchWires:
             j, drop = loop_increase(w, t_peak)
             j = min(j, 1.0 - xi_peak)
             t_ii = t_peak - drop if (j > 0.0 and drop > 0.0) else t_peak
-            ms_eff = max(min(ms, t_ii), w.mf_c + 1e-9)
+            ms_eff = max(min(ms, t_ii), w.ms_c)
             self._t_i[k] = t_peak
             self._xi_r[k] = xi_peak
             self._j[k] = j
@@ -165,7 +172,7 @@ class BatchWires:
         dec = cooling & (stage == DECREASE)
         tgt = self._xi_top * _cosfrac((t_new - self._mf) / (self._ms_eff - self._mf))
         xc = np.where(dec, np.minimum(xc, tgt), xc)
-        xc = np.minimum(np.maximum(xc, xh), _cosfrac((t_new - self._mf) / self._dms))
+        np.maximum(xc, xh, out=xc)
         out = np.where(up, xh, np.where(cooling, xc, xi))
         return out, stage.astype(np.int8), engaged
 

@@ -64,6 +64,7 @@ def run_schedule(
 ) -> Trace:
     """Run ``rig`` for ``duration_s`` with ``duties(t)`` (one value per wire in [0, 1]) per sample.
 
+    ``t`` (and ``Trace.t_s``) is the time since the start of this recording, s.
     ``pulse_s`` = 0 disables the measurement pulse (taps then read with the MOSFET off).
     """
     if not (0.0 <= pulse_s < sample_s):
@@ -82,8 +83,9 @@ def run_schedule(
     true_d = np.empty(n)
     pulse = pulse_s > 0.0
     frac = pulse_s / sample_s
+    t_start = rig.t_s
     for i in range(n):
-        t[i] = rig.t_s
+        t[i] = rig.t_s - t_start
         for k in range(w):
             acc = [0, 0, 0]
             for _ in range(3):
@@ -99,7 +101,7 @@ def run_schedule(
         xi[i] = tr.xi
         r[i] = tr.r_ohm
         true_d[i] = tr.displacement_mm
-        d = [min(max(float(x), 0.0), 1.0) for x in duties(rig.t_s)]
+        d = [min(max(float(x), 0.0), 1.0) for x in duties(t[i])]
         duty[i] = d
         if i < n - 1:
             rig.step(sample_s, [x * (1.0 - frac) + frac for x in d] if pulse else d)
@@ -112,6 +114,17 @@ def run_schedule(
     return Trace(t, duty, taps, r_meas, disp_c, load_c, disp_mm, force, temp, xi, r, true_d)
 
 
+def settle(rig: Rig, duration_s: float, sample_s: float = 0.05,
+           pulse_s: float = DEFAULT_PULSE_S) -> None:
+    """Idle ``rig`` for ``duration_s`` with duty 0 and the measurement pulse (no record)."""
+    if duration_s <= 0.0:
+        return
+    frac = pulse_s / sample_s
+    duties = [frac] * rig.n_wires
+    for _ in range(int(round(duration_s / sample_s))):
+        rig.step(sample_s, duties)
+
+
 def binary_cycle(
     rig: Rig,
     wire: int,
@@ -121,17 +134,21 @@ def binary_cycle(
     post_s: float = 100.0,
     sample_s: float = 0.05,
     pulse_s: float = DEFAULT_PULSE_S,
+    settle_s: float = 90.0,
 ) -> Trace:
     """Binary control (chapter 3): wire ``wire`` at ``volts`` (PWM average of 5 V) for ``heat_s``.
 
-    Heating starts at ``pre_s`` (trace time from the rig's current time) and the
-    trace continues ``post_s`` after heating off. Other wires get duty 0.
+    The rig first idles ``settle_s`` unrecorded (duty 0, pulses on), so that every
+    wire starts from the steady state the measurement pulse keeps it in, as a
+    bench that has been streaming for a while does. Heating starts ``pre_s`` into
+    the trace and the trace continues ``post_s`` after heating off. Other wires
+    get duty 0.
     """
     if not 0 <= wire < rig.n_wires:
         raise PlantError(f"binary_cycle: wire: expected 0..{rig.n_wires - 1}, got {wire}")
-    t0 = rig.t_s
+    settle(rig, settle_s, sample_s, pulse_s)
     d_on = volts / rig.params.supply_v
-    on, off = t0 + pre_s, t0 + pre_s + heat_s
+    on, off = pre_s, pre_s + heat_s
     eps = 1e-9
 
     def schedule(t: float) -> list[float]:

@@ -30,7 +30,9 @@ Choices the thesis does not make (documented in docs/simulator.md):
   stage it only rises. With this, a reversal in the middle of any branch
   leaves xi flat until a branch is met again: no jumps.
 - xi is kept between the major heating curve and the major cooling curve
-  (Ms, Mf), the envelope of all loops.
+  (Ms, Mf), the envelope of all loops: MS_eff is never below Ms (so every
+  cooling branch lies under the major cooling curve), and on cooling xi is
+  never below the major heating curve.
 """
 
 from __future__ import annotations
@@ -125,7 +127,7 @@ class PhaseState:
 
     __slots__ = (
         "wire", "xi", "t_c", "engaged", "stage", "t_i", "xi_r", "j", "t_ii", "ms_eff", "xi_top",
-        "_as", "_daf", "_mf", "_dms",
+        "_as", "_daf", "_mf",
     )
 
     def __init__(self, wire: WireParams, t_c: float, xi: float = 0.0) -> None:
@@ -133,7 +135,6 @@ class PhaseState:
         self._as = wire.as_c
         self._daf = wire.af_c - wire.as_c
         self._mf = wire.mf_c
-        self._dms = wire.ms_c - wire.mf_c
         lo, hi = xi_heating(wire, t_c), xi_cooling_major(wire, t_c)
         self.xi = min(max(xi, lo), hi)
         self.t_c = t_c
@@ -158,8 +159,7 @@ class PhaseState:
         self.j = j
         self.t_ii = t_peak - drop if (j > 0.0 and drop > 0.0) else t_peak
         self.xi_top = xi_peak + j
-        ms_eff = min(ms, self.t_ii)
-        self.ms_eff = ms_eff if ms_eff > self._mf + 1e-9 else self._mf + 1e-9
+        self.ms_eff = max(min(ms, self.t_ii), wire.ms_c)
         self.stage = INCREASE if self.t_ii < t_peak else MAINTAIN
 
     def evaluate(self, t_new: float) -> float:
@@ -207,11 +207,6 @@ class PhaseState:
             self.stage = stage
             if xi < xh:
                 xi = xh
-            y = (t_new - self._mf) / self._dms
-            if y < 1.0:
-                xc = 0.0 if y <= 0.0 else 0.5 * (1.0 - math.cos(_PI * y))
-                if xi > xc:
-                    xi = xc
         self.t_c = t_new
         self.xi = xi
         return xi

@@ -1,0 +1,87 @@
+"""Presets, overrides and preset files."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+import yaml
+
+from smarig.errors import PlantError
+from smarig.plant import PRESETS, RIG_PRESETS, RigParams, WireParams, load_preset_file, preset, rig_preset
+from smarig.plant.params import wire_to_dict
+
+
+def test_presets_carry_the_thesis_conditions():
+    assert set(PRESETS) == {"sma1", "sma2", "ch6"}
+    assert PRESETS["sma1"].ambient_c == 24.0 and PRESETS["sma2"].ambient_c == 24.0
+    assert PRESETS["ch6"].ambient_c == 22.0
+    assert RIG_PRESETS["sma1"].pretension_n == 3.27
+    assert RIG_PRESETS["ch6"].pretension_n == 2.75
+    for rig in RIG_PRESETS.values():
+        assert rig.spring_n_per_m == 653.3
+        assert rig.r_shunt_ohm == 1.1
+    ch6 = PRESETS["ch6"]
+    assert (ch6.as_c, ch6.af_c, ch6.ms_c, ch6.mf_c) == (50.2, 80.1, 28.0, 22.0)
+    assert (ch6.h0_w_m2k, ch6.latent_heat_j_kg) == (165.0, 0.0)
+    assert ch6.q_c + ch6.e_c == pytest.approx(27.78, abs=0.01)
+
+
+def test_eq_6_14_meets_ms_for_full_transformation():
+    for name in ("sma1", "sma2"):
+        w = PRESETS[name]
+        assert w.q_c + w.e_c == pytest.approx(w.ms_c, abs=1e-9)
+
+
+def test_geometry():
+    w = PRESETS["sma1"]
+    assert w.diameter_m == 0.5e-3 and w.length_m == 0.140
+    assert w.heat_capacity_j_k == pytest.approx(0.1495, rel=2e-3)
+
+
+def test_overrides_and_errors():
+    w = preset("sma1", ambient_c=22)
+    assert w.ambient_c == 22 and w.as_c == PRESETS["sma1"].as_c
+    assert dataclasses.replace(w, ambient_c=30).ambient_c == 30
+    with pytest.raises(PlantError, match="expected one of"):
+        preset("sma9")
+    with pytest.raises(PlantError, match="use rig_preset"):
+        preset("sma1", pretension_n=1.0)
+    with pytest.raises(PlantError, match="unknown"):
+        preset("sma1", colour=1)
+    assert rig_preset("ch6", pretension_n=3.0).pretension_n == 3.0
+    with pytest.raises(PlantError, match="as_c < af_c"):
+        preset("sma1", af_c=10.0)
+    with pytest.raises(PlantError, match="positive"):
+        WireParams(diameter_m=-1.0)
+    with pytest.raises(PlantError, match="r_shunt_ohm"):
+        RigParams(r_shunt_ohm=0.0)
+
+
+def test_yaml_preset_file_round_trip(tmp_path):
+    w = preset("ch6", ambient_c=25.0)
+    path = tmp_path / "fit.yaml"
+    path.write_text(yaml.safe_dump(wire_to_dict(w)))
+    assert load_preset_file(path) == w
+    path.write_text("base: sma2\nas_c: 61.5\n")
+    loaded = load_preset_file(path)
+    assert loaded.as_c == 61.5 and loaded.af_c == PRESETS["sma2"].af_c
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("- 1\n- 2\n", "mapping"),
+        ("base: nope\n", "base"),
+        ("colour: red\n", "unknown"),
+        ("as_c: warm\n", "as_c: expected a number"),
+        ("af_c: 1.0\n", "as_c < af_c"),
+        ("a: [\n", "YAML"),
+    ],
+)
+def test_yaml_preset_file_errors_name_the_file(tmp_path, text, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(PlantError, match=message) as info:
+        load_preset_file(path)
+    assert "bad.yaml" in str(info.value)
