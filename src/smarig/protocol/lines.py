@@ -3,7 +3,7 @@
 The hot path is :func:`parse_line` on an ``F`` frame: one CRC over the body
 (``binascii.crc_hqx``, C), one ``translate`` to reject stray characters, one
 ``split`` and one ``map(int, ...)``. About 5 µs per two-wire frame on a laptop
-core (see tests/protocol/test_speed.py).
+core (see tests/protocol/test_proto_speed.py and ``python -m smarig.sim.bench``).
 """
 
 from __future__ import annotations
