@@ -52,11 +52,11 @@ def session(elf: Path, hz: int, seconds: float) -> dict:
     wall = time.perf_counter() - t_wall
     dev = port.device_time_s - t_dev
     frames = frames[3:]
-    seq_ok = all(b.seq == a.seq + 1 for a, b in zip(frames, frames[1:]))
+    seq_ok = all(b.seq == a.seq + 1 for a, b in zip(frames, frames[1:], strict=False))
     overrun = sum(bool(f.flags & Flags.OVERRUN) for f in frames)
     t = [f.t_ms for f in frames]
     period = (t[-1] - t[0]) / (len(t) - 1) if len(t) > 1 else float("nan")
-    echo = sum(b.duties[0] == a.seq % 256 for a, b in zip(frames, frames[1:])) / max(len(frames) - 1, 1)
+    echo = sum(b.duties[0] == a.seq % 256 for a, b in zip(frames, frames[1:], strict=False)) / max(len(frames) - 1, 1)
     err = abs(period - 1000 / hz) / (1000 / hz)
     port.bench.close()
     return {"hz": hz, "frames": len(frames), "seq_ok": seq_ok, "overrun": overrun,

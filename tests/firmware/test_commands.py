@@ -82,7 +82,7 @@ def test_bad_lines_get_the_reference_error_codes(open_session):
     for line in lines:
         before = len(s.errors)
         s.send(line)
-        s.wait_for(lambda: len(s.errors) > before, max_frames=3)
+        s.wait_for(lambda n=before: len(s.errors) > n, max_frames=3)
         codes.append(s.errors[-1].code.value)
         assert len(s.errors) == before + 1, f"one E line per bad line: {line!r}"
     assert codes == [_reference_code(line) for line in lines]
@@ -134,6 +134,6 @@ def test_flood_of_commands_keeps_the_sample_clock(open_session):
         return b"".join(sealed(b"D,%d,%d" % (f.seq % 256, 255 - f.seq % 256)) for _ in range(6))
 
     frames = s.run_frames(40, each=burst)
-    dt = [b.t_ms - a.t_ms for a, b in zip(frames, frames[1:])]
+    dt = [b.t_ms - a.t_ms for a, b in zip(frames, frames[1:], strict=False)]
     assert all(49 <= d <= 51 for d in dt)
     assert not any(f.flags & (Flags.CMD_ERROR | Flags.BOOT) for f in frames[1:])

@@ -62,7 +62,7 @@ def test_duty_and_pulse_reach_the_plant_as_on_time(open_session, elf2):
     t0 = bench.t_s
     frames = s.run_frames(40, each=lambda f: SetDuties((128, 0)))
     dt = bench.t_s - t0
-    on = [a - b for a, b in zip(bench.on_time_s, on0)]
+    on = [a - b for a, b in zip(bench.on_time_s, on0, strict=True)]
     n_pulses = len(frames)
     # wire 2 is off except during its measurement pulse: about 1 ms per sample
     per_pulse = on[1] / n_pulses

@@ -37,7 +37,7 @@ def test_silent_host_zeroes_duties_within_one_sample(open_session, timeout_ms):
     assert timeout_ms - 2 <= lag <= timeout_ms + 50 + 2  # within one sample of the timeout
     # after the trip only the measurement pulses heat: about 1 ms per wire per sample
     s.run_frames(1)
-    on_after = [a - b for a, b in zip(bench.on_time_s, on_before)]
+    on_after = [a - b for a, b in zip(bench.on_time_s, on_before, strict=True)]
     held_s = (first.t_ms - t_last_cmd_ms) / 1000  # PWM 230 until the trip
     pulses_s = 41 * 1.2e-3  # at most 1.2 ms of measurement pulse per frame
     assert 230 / 255 * held_s * 0.9 < on_after[0] < 230 / 255 * (held_s + 0.003) + pulses_s

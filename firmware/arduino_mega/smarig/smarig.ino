@@ -476,6 +476,30 @@ static void poll_serial(void) {
 
 /* ---- sampling ------------------------------------------------------------ */
 
+EMPTY_INTERRUPT(ADC_vect);
+
+/* One conversion on channel ch (0..15) against AVCC, the CPU idle-sleeping
+ * until it completes (less digital noise than analogRead's busy wait, same
+ * 104 us at the core's ADC clock of 125 kHz). */
+static uint16_t adc_read(uint8_t ch) {
+  if (ch & 8) ADCSRB |= _BV(MUX5); else ADCSRB &= ~_BV(MUX5);
+  ADMUX = _BV(REFS0) | (ch & 7);
+  ADCSRA |= _BV(ADIE) | _BV(ADSC);
+  while (ADCSRA & _BV(ADSC)) {
+    cli();
+    if (ADCSRA & _BV(ADSC)) {
+      sleep_enable();
+      sei();
+      sleep_cpu();
+      sleep_disable();
+    }
+    sei();
+  }
+  uint8_t lo = ADCL;
+  uint8_t hi = ADCH;
+  return ((uint16_t)hi << 8) | lo;
+}
+
 static void sample(uint32_t t_ms, uint8_t missed) {
   uint8_t flags = 0;
   if (missed) overrun = true;
@@ -496,7 +520,7 @@ static void sample(uint32_t t_ms, uint8_t missed) {
     }
     for (uint8_t j = 0; j < 3; j++) {
       uint16_t sum = 0;
-      for (uint8_t r = 0; r < 3; r++) sum += analogRead(WIRES[k].taps[j]);
+      for (uint8_t r = 0; r < 3; r++) sum += adc_read(WIRES[k].taps[j]);
       taps[k][j] = (sum + 1) / 3; /* rounded mean of three conversions */
     }
     if (pulse) {
@@ -507,8 +531,8 @@ static void sample(uint32_t t_ms, uint8_t missed) {
       apply_duty(k);
     }
   }
-  uint16_t disp = analogRead(DISP_CHANNEL);
-  uint16_t load = analogRead(LOAD_CHANNEL);
+  uint16_t disp = adc_read(DISP_CHANNEL);
+  uint16_t load = adc_read(LOAD_CHANNEL);
 
   if (watchdog_tripped) flags |= FLAG_WATCHDOG;
   if (pulse) flags |= FLAG_PULSE;
@@ -549,7 +573,7 @@ void setup() {
   setup_pwm();
   all_off();
   Serial.begin(BAUD);
-  analogReference(DEFAULT); /* AVCC, 5 V */
+  ADMUX = _BV(REFS0); /* AVCC, 5 V; the core's init() set the 125 kHz ADC clock and ADEN */
   set_sleep_mode(SLEEP_MODE_IDLE);
   last_cmd_ms = millis();
   setup_sample_clock();

@@ -38,11 +38,6 @@ from typing import Any
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException
 
 from smarig.errors import SmarigError
-
-__all__ = ["ACCEPTED", "Serial"]
-
-log = logging.getLogger(__name__)
-
 from smarig.sim.url import (  # the URL parser shared with sim://
     Param,
     UrlError,
@@ -53,6 +48,11 @@ from smarig.sim.url import (  # the URL parser shared with sim://
     optional,
     parse_query,
 )
+
+__all__ = ["ACCEPTED", "Serial"]
+
+log = logging.getLogger(__name__)
+
 
 ACCEPTED: dict[str, Param] = {
     "wires": Param(name_list, ("sma1", "sma2"), "<preset names, comma separated, 1..3>"),

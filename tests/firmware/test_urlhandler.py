@@ -1,0 +1,70 @@
+"""avrsim:// as a pyserial port: URL grammar, real-time pacing, vanishing, speed."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+import serial
+from fwsession import close, open_port
+
+from smarig.protocol import SetDuties
+
+pytestmark = pytest.mark.firmware
+
+
+def test_unknown_key_lists_the_accepted_form():
+    with pytest.raises(serial.SerialException) as exc:
+        serial.serial_for_url("avrsim://?wirez=sma1")
+    msg = str(exc.value)
+    assert "wirez" in msg and "elf=" in msg and "vanish_s=" in msg
+
+
+def test_unknown_preset_and_too_many_wires_are_refused():
+    with pytest.raises(serial.SerialException, match="unknown preset"):
+        serial.serial_for_url("avrsim://?wires=nosuchwire")
+    with pytest.raises(serial.SerialException, match="1..3"):
+        serial.serial_for_url("avrsim://?wires=sma1,sma1,sma1,sma1")
+
+
+def test_missing_elf_is_a_clear_error(tmp_path):
+    with pytest.raises(serial.SerialException, match="ELF"):
+        serial.serial_for_url(f"avrsim://?wires=sma1,sma2&elf={tmp_path / 'none.elf'}")
+
+
+def test_port_vanishes_at_vanish_s():
+    s = open_port("avrsim://?wires=sma1,sma2&vanish_s=0.5")
+    try:
+        with pytest.raises(serial.SerialException, match="vanish"):
+            s.run_frames(100)
+        assert 8 <= len(s.frames) <= 10  # frames of the first 0.5 s only
+        assert s.port.device_time_s == pytest.approx(0.5, abs=0.01)
+        with pytest.raises(serial.SerialException):
+            s.send(SetDuties((0, 0)))
+    finally:
+        close(s)
+
+
+def test_realtime_follows_the_wall_clock():
+    s = open_port("avrsim://?wires=sma1,sma2&realtime=1")
+    try:
+        t0 = time.monotonic()
+        s.run_frames(10)
+        wall = time.monotonic() - t0
+        assert s.port.device_time_s == pytest.approx(time.monotonic() - t0, abs=0.1)
+        assert wall == pytest.approx(10 * 0.05, abs=0.12)
+    finally:
+        close(s)
+
+
+def test_simulated_firmware_runs_faster_than_real_time():
+    s = open_port("avrsim://?wires=sma1,sma2&seed=4")
+    try:
+        s.run_frames(2)
+        t_dev, t0 = s.port.device_time_s, time.perf_counter()
+        s.run_frames(200, each=lambda f: SetDuties((f.seq % 256, 128)))  # 10 s of firmware time
+        speed = (s.port.device_time_s - t_dev) / (time.perf_counter() - t0)
+        print(f"avrsim:// two wires at 20 Hz with a host loop: {speed:.1f}x real time")
+        assert speed > 1.0
+    finally:
+        close(s)
