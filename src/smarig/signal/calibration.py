@@ -49,8 +49,8 @@ class Calibration:
     vref_v: float = 5.0
     adc_max: int = 1023
     disp_mm_per_v: float = 1.0
-    load_n_per_v: float = 10.0
-    load_zero_v: float = 0.0
+    load_n_per_v: float = 2.0
+    load_zero_v: float = 0.25
 
     def volts(self, count: int) -> float:
         """ADC count to volts."""
