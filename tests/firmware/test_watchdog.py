@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+
 import pytest
 
 from smarig.protocol import HelloRequest, SetDuties, SetRate, SetWatchdog
@@ -68,3 +70,33 @@ def test_hardware_watchdog_is_armed_and_never_fires(open_session):
     assert s.port.bench.machine.peek(WDTCSR) & WDE, "AVR watchdog (WDE) enabled"
     assert [f.seq for f in frames] == list(range(60))
     assert not any(f.flags & Flags.BOOT for f in frames[1:])
+
+
+def _symbol_address(elf, name: str) -> int:
+    out = subprocess.run(["avr-nm", str(elf)], capture_output=True, text=True, check=True).stdout
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[2] == name:
+            return int(parts[0], 16)
+    raise AssertionError(f"{name} not in {elf}")
+
+
+def test_hardware_watchdog_turns_a_hung_heater_off(open_session, elf2):
+    """A firmware hang with a heater on (planted: the sample-clock interrupt
+    spins forever) is ended by the AVR watchdog's reset within about 1 s."""
+    s = open_session(URL + f"&elf={elf2}")
+    s.run_frames(3, each=lambda f: SetDuties((255, 128)))
+    m = s.port.bench.machine
+    isr = _symbol_address(elf2, "__vector_47")  # TIMER5_COMPA, the sample clock
+    m.poke_flash(isr, 0xCFFF)  # rjmp .-2: spin with interrupts disabled
+    bench = s.port.bench
+    bench.advance(0.2)
+    assert m.level(0) == 255, "hung with the heater on"
+    n_frames = m.tx_total
+    bench.advance(0.7)
+    assert m.level(0) == 255, "the reset comes about 1 s after the last wdt_reset (WDTO_1S)"
+    bench.advance(0.25)
+    assert (m.level(0), m.level(1)) == (0, 0), "the watchdog reset turned the heaters off"
+    bench.advance(1.0)
+    assert (m.level(0), m.level(1)) == (0, 0)
+    assert m.tx_total == n_frames, "no frames while hung"

@@ -98,6 +98,7 @@ def load_library() -> ctypes.CDLL:
                 "hx_take_on_cycles": (None, [p, ctypes.POINTER(ctypes.c_double)]),
                 "hx_level_now": (i, [p, i]),
                 "hx_peek": (u8, [p, u16]),
+                "hx_poke_flash": (ctypes.c_int32, [p, u32, u16]),
                 "hx_counters": (None, [p, ctypes.POINTER(u32)]),
                 "hx_uart_write": (i, [p, ctypes.c_char_p, i]),
                 "hx_uart_pending_in": (i, [p]),

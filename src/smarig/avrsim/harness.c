@@ -361,6 +361,18 @@ int hx_level_now(hx_t *h, int k)
 	return (k >= 0 && k < h->n_wires) ? hx_level(h, &h->w[k]) : -1;
 }
 
+/* Overwrite one program word (byte address, little-endian), e.g. to plant a
+ * hang for a watchdog test. Returns the previous word, or -1 out of range. */
+int32_t hx_poke_flash(hx_t *h, uint32_t addr, uint16_t word)
+{
+	if (addr + 1 > h->avr->flashend)
+		return -1;
+	int32_t old = h->avr->flash[addr] | (h->avr->flash[addr + 1] << 8);
+	h->avr->flash[addr] = (uint8_t)word;
+	h->avr->flash[addr + 1] = (uint8_t)(word >> 8);
+	return old;
+}
+
 uint8_t hx_peek(hx_t *h, uint16_t addr)
 {
 	return h->avr->data[addr];

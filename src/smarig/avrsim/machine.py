@@ -202,6 +202,16 @@ class AvrMachine:
         """One byte of the data space (registers and RAM)."""
         return int(self._lib.hx_peek(self._h, addr))
 
+    def poke_flash(self, addr: int, word: int) -> int:
+        """Overwrite the program word at byte address ``addr``; returns the old word.
+
+        For fault injection (a planted hang for the hardware-watchdog test).
+        """
+        old = int(self._lib.hx_poke_flash(self._h, addr, word))
+        if old < 0:
+            raise AvrSimError(f"poke_flash: expected an address inside the flash, got {addr:#x}")
+        return old
+
     def conversions(self) -> tuple[int, int]:
         """(ADC conversions started, of which with the wire's MOSFET on)."""
         out = (ctypes.c_uint32 * 2)()
