@@ -7,10 +7,11 @@ from pathlib import Path
 import numpy as np
 
 from smarig.analysis.identify import PhaseResistances, zero_phase_r
-from smarig.plots.common import POINT_STYLE, at, colour, cycle_points, new_figure, save
+from smarig.plots.common import POINT_OFFSET, POINT_STYLE, at, colour, cycle_points, new_figure, save
 from smarig.record import RunData
 
 CORNERS = (("r_mf_ohm", "R_mf"), ("r_as_ohm", "R_as"), ("r_af_ohm", "R_af"), ("r_ms_ohm", "R_ms"))
+CORNER_COLOURS = ("tab:cyan", "tab:pink", "tab:gray", "black")
 
 
 def plot_r_disp_loop(run: RunData, path: str | Path, cycles: list[dict],
@@ -38,23 +39,22 @@ def plot_r_disp_loop(run: RunData, path: str | Path, cycles: list[dict],
         for name, tp in cycle_points(cyc).items():
             x, y = at(t, disp, tp), at(t, rf, tp)
             ax.plot([x], [y], "o", color=POINT_STYLE[name], ms=7, zorder=5)
-            ax.annotate(name, (x, y), textcoords="offset points", xytext=(5, 5), fontsize=11,
+            ax.annotate(name, (x, y), textcoords="offset points", xytext=POINT_OFFSET[name], fontsize=11,
                         fontweight="bold", color=POINT_STYLE[name])
         pr = (phase or {}).get(w)
         if isinstance(pr, str):
             ax.text(0.02, 0.02, "no phase resistances:\n" + _wrap(pr), transform=ax.transAxes,
                     fontsize=7, color="tab:red", va="bottom")
         elif pr is not None:
-            for key, label in CORNERS:
+            for (key, label), col in zip(CORNERS, CORNER_COLOURS):
                 v = getattr(pr, key)
-                ax.axhline(v, color="gray", lw=0.7, ls="--")
-                ax.annotate(f"{label} {v:.4f}", (1.0, v), xycoords=("axes fraction", "data"),
-                            xytext=(-4, 2), textcoords="offset points", ha="right", fontsize=8)
+                ax.axhline(v, color=col, lw=0.9, ls="--", label=f"{label} = {v:.4f} ohm")
         ax.set_xlabel("displacement (mm)")
         ax.set_ylabel("resistance (ohm)")
         ax.set_title(f"{w}: resistance-displacement loop")
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8)
+        ax.legend(loc="center left", fontsize=8, bbox_to_anchor=(0.02, 0.45))
+        ax.margins(y=0.08)
     return save(fig, path)
 
 

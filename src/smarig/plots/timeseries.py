@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.patches import Patch
 
-from smarig.plots.common import POINT_STYLE, at, colour, cycle_points, new_figure, save
+from smarig.plots.common import POINT_OFFSET, POINT_STYLE, at, colour, cycle_points, new_figure, save
 from smarig.record import RunData
 
 
@@ -50,11 +50,13 @@ def plot_time_series(run: RunData, path: str | Path, cycles: list[dict] | None =
         for name, tp in pts.items():
             y = at(t, disp, tp)
             ax_d.plot([tp], [y], "o", color=POINT_STYLE[name], ms=6, zorder=5)
-            ax_d.annotate(name, (tp, y), textcoords="offset points", xytext=(4, 6), fontsize=10,
+            ax_d.annotate(name, (tp, y), textcoords="offset points", xytext=POINT_OFFSET[name], fontsize=10,
                           color=POINT_STYLE[name], fontweight="bold")
-        ax_d.axhline(cyc["ms_disp_mm"] + _baseline(t, disp, cyc["heat_on_s"]), color="tab:purple",
-                     lw=0.6, ls=":")
+        ax_d.hlines(cyc["ms_disp_mm"] + _baseline(t, disp, cyc["heat_on_s"]), cyc["heat_off_s"], cyc["mf_s"],
+                    color="tab:purple", lw=0.8, ls=":")
     ax_d.set_ylabel("displacement (mm)")
+    if cycles:
+        ax_d.plot([], [], color="tab:purple", lw=0.8, ls=":", label="90 % of the maximum (rule for d)")
     ax_d.legend(loc="upper right", fontsize=8)
     ax_f.plot(t, run.col("force_n"), color="tab:gray", lw=1.0)
     ax_f.set_ylabel("force (N)")
