@@ -115,3 +115,47 @@ def test_a_burst_of_presses_while_heating_still_ends_with_heaters_off(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "aborted" and summary["duties_zeroed"] is True
     assert read_run(out).t.size > 0
+
+
+def test_signal_handler_state_machine(capsys):
+    """The handler's decisions, driven directly (no real signal, no timing)."""
+    from smarig.cli.cmd_run import _GuardedLink, _Signals
+    from smarig.runner import StopFlag
+
+    stop = StopFlag()
+    sig = _Signals(stop)
+    sig._int(signal.SIGINT, None)
+    assert stop.is_set() and stop.reason == "interrupted by Ctrl-C"
+    try:
+        sig._int(signal.SIGINT, None)
+    except KeyboardInterrupt:
+        pass
+    else:
+        raise AssertionError("second press within 3 s must stop at once")
+    sig._int(signal.SIGINT, None)  # a third press must not interrupt the heaters-off commands
+    assert "already stopping" in capsys.readouterr().err
+
+    # once the runner's safe stop has sent S, even a "second" press is ignored
+    sent = []
+
+    class Link:
+        def poll(self):
+            return []
+
+        def send(self, cmd):
+            sent.append(cmd)
+
+    sig2 = _Signals(StopFlag())
+    link = _GuardedLink(Link(), sig2)
+    link.send(SetDuties((255,)))
+    assert not sig2.safe_stop_begun
+    sig2._int(signal.SIGINT, None)
+    link.send(Stop())
+    assert sig2.safe_stop_begun
+    sig2._int(signal.SIGINT, None)  # no KeyboardInterrupt
+    link.send(SetDuties((0,)))
+    assert sent == [SetDuties((255,)), Stop(), SetDuties((0,))]
+
+    # after the run, presses right after the last one are swallowed
+    sig2.finished = True
+    sig2._int(signal.SIGINT, None)

@@ -68,6 +68,7 @@ class _Signals:
         self.last = 0.0
         self.hard = False
         self.finished = False
+        self.safe_stop_begun = False  # set by _GuardedLink when the runner sends its S
 
     def __enter__(self):
         self._old_int = signal.signal(signal.SIGINT, self._int)
@@ -91,8 +92,8 @@ class _Signals:
                 self._old_int(signum, frame)
             return
         self.last = now
-        if self.hard:
-            print("already stopping at once: the heaters are being commanded off", file=sys.stderr)
+        if self.hard or self.safe_stop_begun:
+            print("already stopping: the heaters are being commanded off", file=sys.stderr)
             return
         if self.first and now - self.first < SECOND_PRESS_S:
             self.hard = True
@@ -106,6 +107,28 @@ class _Signals:
     def _term(self, signum, frame) -> None:
         if not self.finished:
             self.stop.set("terminated by SIGTERM")
+
+
+class _GuardedLink:
+    """The runner's link, unchanged, except that its first ``S`` (the start of the
+    runner's safe stop) tells :class:`_Signals` to ignore further presses, so a
+    KeyboardInterrupt can never land between ``S`` and ``D,0,...``."""
+
+    def __init__(self, link: Any, sig: _Signals) -> None:
+        self._link = link
+        self._sig = sig
+        self.poll = link.poll  # the hot path goes straight to the real link
+        from smarig.protocol import Stop
+
+        self._stop_type = Stop
+
+    def send(self, cmd: Any) -> None:
+        if isinstance(cmd, self._stop_type):
+            self._sig.safe_stop_begun = True
+        self._link.send(cmd)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._link, name)
 
 
 class _StartWatch:
@@ -159,9 +182,16 @@ def run(args: argparse.Namespace) -> int:
     watch = _StartWatch()
     status = make_observer(quiet=args.quiet, plain=True if args.plain else None)
     observer = Fanout(watch, status, plot)
+    sig = _Signals(stop)
+
+    def open_guarded(url: str, **kw: Any) -> _GuardedLink:
+        from smarig.transport import open_link
+
+        return _GuardedLink(open_link(url, **kw), sig)
+
     runner = Runner(loaded, args.port, run_dir, duration_s=args.duration, observer=observer,
-                    stop=stop, command_line=["smarig", *sys.argv[1:]])
-    with _Signals(stop) as sig:
+                    stop=stop, open_link=open_guarded, command_line=["smarig", *sys.argv[1:]])
+    with sig:
         try:
             result = runner.run()
         finally:
