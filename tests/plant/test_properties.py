@@ -1,0 +1,93 @@
+"""Item 5 of issue 2: properties over random duty sequences (hypothesis)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from smarig.plant import PRESETS, Rig, RigParams
+
+NAMES = ["sma1", "ch6"]  # one calibrated wire, one with the polynomial minor loops
+
+
+def max_slope(name: str) -> float:
+    """Largest |dxi/dT| any branch of the model can have, 1/K."""
+    w = PRESETS[name]
+    slopes = [math.pi / 2 / (w.af_c - w.as_c), math.pi / 2 / (w.ms_c - w.mf_c)]
+    for j0, j1, d0, d1 in zip(w.increase_j, w.increase_j[1:], w.increase_drop_k,
+                              w.increase_drop_k[1:]):
+        for a in np.linspace(0.0, 1.0, 101):
+            j, d = j0 + a * (j1 - j0), d0 + a * (d1 - d0)
+            if d > 0:
+                slopes.append(j / d)
+    return max(slopes)
+
+
+# Duty segments: (duty for each wire, how many 50 ms samples it lasts).
+segments = st.lists(
+    st.tuples(st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.integers(1, 80)),
+    min_size=1,
+    max_size=25,
+)
+dts = st.sampled_from([0.001, 0.01, 0.05, 0.2])
+
+
+def drive(rig: Rig, segs, dt: float):
+    states = [rig.truth()]
+    for d0, d1, n in segs:
+        for _ in range(n):
+            rig.step(dt, [d0, d1])
+            states.append(rig.truth())
+    return states
+
+
+@settings(max_examples=40, deadline=None)
+@given(segs=segments, dt=dts)
+def test_fraction_bounded_continuous_and_temperature_above_ambient(segs, dt):
+    rig = Rig([PRESETS[n] for n in NAMES], RigParams(), noise=False)
+    states = drive(rig, segs, dt)
+    k_max = [max_slope(n) for n in NAMES]
+    for a, b in zip(states, states[1:]):
+        for k, name in enumerate(NAMES):
+            assert 0.0 <= b.xi[k] <= 1.0
+            d_temp = abs(b.temperature_c[k] - a.temperature_c[k])
+            # no jumps: the fraction moves at most as fast as the steepest branch allows
+            assert abs(b.xi[k] - a.xi[k]) <= k_max[k] * d_temp + 1e-9
+            assert b.temperature_c[k] >= PRESETS[name].ambient_c - 1e-9
+            assert math.isfinite(b.r_ohm[k]) and 1.0 <= b.r_ohm[k] <= 1.7
+        assert math.isfinite(b.displacement_mm) and -0.5 < b.displacement_mm < 2.5
+
+
+@settings(max_examples=25, deadline=None)
+@given(segs=segments, seed=st.integers(0, 2**31 - 1))
+def test_same_seed_same_output(segs, seed):
+    def record(s: int):
+        rig = Rig.from_presets(["sma1", "sma2"], seed=s, noise=True)
+        out = []
+        for d0, d1, n in segs:
+            for _ in range(n):
+                rig.step(0.05, [d0, d1])
+                out.append((rig.taps_volts(0, True), rig.taps_volts(1, d1 > 0.5),
+                            rig.displacement_volts(), rig.load_volts()))
+        return out
+
+    assert record(seed) == record(seed)
+
+
+@settings(max_examples=20, deadline=None)
+@given(segs=segments)
+def test_sensor_noise_stays_small(segs):
+    # Noise is a sensor property: the noisy laser reading stays within a few noise sigmas
+    # of the noise-free one, and the plant state is the same with and without noise.
+    noisy = Rig.from_presets(["sma1", "sma2"], seed=3, noise=True)
+    quiet = Rig.from_presets(["sma1", "sma2"], noise=False)
+    s = noisy.params.laser_noise_v
+    for d0, d1, n in segs:
+        for _ in range(n):
+            noisy.step(0.05, [d0, d1])
+            quiet.step(0.05, [d0, d1])
+        assert abs(noisy.displacement_volts() - quiet.displacement_volts()) < 6 * s
+        assert noisy.truth() == quiet.truth()
