@@ -121,3 +121,35 @@ def test_no_cycle_reports_why(tmp_path, t):
     doc = analyze_run(read_run(d))
     assert doc["cycles"] == []
     assert "no stroke" in doc["skipped"][0]["reason"]
+
+
+def test_prfc_pattern_uses_each_wires_own_stroke(tmp_path):
+    """PRFC timing: A heats and is held while B heats; A is released when B reaches R_af.
+
+    A's maximum is its own stroke (B's contraction during A's hold is left out), T_cd counts
+    from the release, and A's cycle ends at A's next heating.
+    """
+    t = np.round(np.arange(0.0, 70.0 + DT / 2, DT), 6)
+    a_on, a_off, b_on, b_off, a_on2 = 5.0, 10.0, 15.0, 20.0, 50.0
+    hold_a, fall_a, f_a = 0.80, (21.0, 22.5), 22.5
+    a = np.interp(t, [0, a_on, 6.8, 7.8, a_off, 12.0, fall_a[0], fall_a[1]],
+                  [0, 0, DIP, PEAK, PEAK, hold_a, hold_a, OFFSET])
+    a = np.where(t >= a_on2, OFFSET, a)
+    b = np.interp(t, [0, b_on, 16.8, 17.8], [0, 0, DIP, 0.7])
+    duty = np.stack([duty_of(t, a_on, a_off) + np.where((t >= 12.0) & (t < b_off), 40, 0),
+                     duty_of(t, b_on, b_off) + np.where(t >= 22.0, 40, 0)], axis=1)
+    ev = [(a_on, "sma1", "heat_on"), (a_off, "sma1", "heat_off"), (12.0, "sma1", "hold"),
+          (b_on, "sma2", "heat_on"), (b_off, "sma2", "heat_off"), (b_off, "sma1", "release"),
+          (22.0, "sma2", "hold"), (a_on2, "sma1", "heat_on"), (a_on2 + 5.0, "sma1", "heat_off")]
+    d = write_run(tmp_path / "run", t, ["sma1", "sma2"], taps_v=taps(len(t), 2), duty_cmd=duty, disp_mm=a + b,
+                  events=ev, mode="prfc")
+    doc = analyze_run(read_run(d))
+    first = next(c for c in doc["cycles"] if c["wire"] == "sma1" and c["heat_on_s"] == a_on)
+    assert first["release_s"] == b_off
+    assert first["max_disp_mm"] == pytest.approx(PEAK, abs=2e-3)
+    ms = fall_a[0] + (hold_a - 0.9 * PEAK) / (hold_a - OFFSET) * (fall_a[1] - fall_a[0])
+    assert first["ms_s"] == pytest.approx(ms, abs=DT)
+    assert first["mf_s"] == pytest.approx(f_a, abs=DT)
+    assert first["cycle_s"] == pytest.approx((a_off - a_on) + (f_a - b_off), abs=DT)
+    # energy: 5 s at full duty plus the hold at 40/255 from 12 s to the release
+    assert first["energy_j"] == pytest.approx(6.0 * (5.0 + 40 / 255 * (b_off - 12.0)), abs=1e-3)  # JSON: 3 decimals
