@@ -6,8 +6,8 @@ and the speed of the simulated firmware relative to real time.
 Sustainable rate: a firmware build that accepts rates up to 400 Hz
 (``make MAX_RATE_HZ=400``) is run at increasing rates with a host answering
 every frame with a D command; a rate is sustainable when, over the window,
-every tick gives a frame (no seq gap, no OVERRUN flag), the period error is
-under 1 %, and each D reaches the next frame. Speed: simulated seconds per
+every tick gives a frame (no seq gap, no OVERRUN flag) and the period error is
+under 1 % ("streaming"), and also each D reaches the next frame ("closed loop"). Speed: simulated seconds per
 wall second for the stock build at 20 and 100 Hz with the host loop.
 """
 
@@ -61,7 +61,8 @@ def session(elf: Path, hz: int, seconds: float) -> dict:
     port.bench.close()
     return {"hz": hz, "frames": len(frames), "seq_ok": seq_ok, "overrun": overrun,
             "period_ms": period, "period_err": err, "echo_next": echo,
-            "speed": dev / wall, "ok": seq_ok and overrun == 0 and err < 0.01 and echo > 0.99}
+            "speed": dev / wall, "stream_ok": seq_ok and overrun == 0 and err < 0.01,
+            "ok": seq_ok and overrun == 0 and err < 0.01 and echo > 0.99}
 
 
 def main() -> None:
@@ -74,16 +75,18 @@ def main() -> None:
         print(f"stock firmware {hz:3d} Hz: {r['speed']:.1f}x real time, period {r['period_ms']:.3f} ms "
               f"(error {100 * r['period_err']:.3f} %), sustained={r['ok']}")
     fast = build_firmware(2, max_rate_hz=400)
-    best = None
-    for hz in (100, 110, 120, 125, 130, 140, 150, 160, 180, 200):
-        r = session(fast, hz, min(args.seconds, 2.0))
+    best_loop = best_stream = None
+    for hz in (100, 110, 125, 150, 175, 200, 225, 250):
+        r = session(fast, hz, min(args.seconds, 3.0))
         print(f"MAX_RATE_HZ=400 build {hz:3d} Hz: overrun {r['overrun']}, seq ok {r['seq_ok']}, "
-              f"period {r['period_ms']:.3f} ms, D echoed next frame {100 * r['echo_next']:.0f} %, "
-              f"sustained={r['ok']}")
+              f"period {r['period_ms']:.3f} ms, D echoed in the next frame {100 * r['echo_next']:.0f} %, "
+              f"streaming={r['stream_ok']}, closed loop={r['ok']}")
         if r["ok"]:
-            best = hz
-    print(f"highest sustainable frame rate, two wires, 115200 baud: {best} Hz")
-
+            best_loop = hz
+        if r["stream_ok"]:
+            best_stream = hz
+    print(f"highest sustainable frame rate, two wires, 115200 baud: {best_stream} Hz streaming "
+          f"(every tick a frame, no OVERRUN), {best_loop} Hz closed loop (each D in the next frame)")
 
 if __name__ == "__main__":
     main()

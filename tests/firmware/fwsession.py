@@ -10,6 +10,10 @@ import serial
 from smarig.protocol import Ack, DeviceReportedError, FrameReader, format_command
 from smarig.types import Frame, Hello
 
+try:
+    import smarig.transport  # noqa: F401  (registers sim:// and avrsim:// with pyserial)
+except ImportError:  # pragma: no cover - transport is another engineer's module
+    pass
 if "smarig.urlhandler" not in serial.protocol_handler_packages:
     serial.protocol_handler_packages.append("smarig.urlhandler")
 

@@ -64,9 +64,9 @@ def test_duty_and_pulse_reach_the_plant_as_on_time(open_session, elf2):
     dt = bench.t_s - t0
     on = [a - b for a, b in zip(bench.on_time_s, on0, strict=True)]
     n_pulses = len(frames)
-    # wire 2 is off except during its measurement pulse: about 1 ms per sample
+    # wire 2 is off except during its measurement pulse: 1.1 ms per sample
     per_pulse = on[1] / n_pulses
-    assert 0.9e-3 < per_pulse < 1.2e-3
+    assert per_pulse == pytest.approx(1.1e-3, abs=0.01e-3)  # held to pulse_us = 1100 us
     # wire 1: PWM 128/255 plus its pulse's extra on-time
     expect = 128 / 255 * dt + n_pulses * per_pulse * (1 - 128 / 255)
     assert on[0] == pytest.approx(expect, rel=0.03)

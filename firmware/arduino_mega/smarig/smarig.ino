@@ -92,7 +92,7 @@ static const WirePins WIRES[3] = {
 /* ---- state --------------------------------------------------------------- */
 
 static uint8_t duty[SMARIG_N_WIRES];       /* commanded duties, 0..255 */
-static uint8_t rate_hz = DEFAULT_RATE_HZ;
+static uint16_t rate_hz = DEFAULT_RATE_HZ;
 static uint16_t watchdog_ms = DEFAULT_WATCHDOG_MS;
 static bool pulse_on = true;
 static bool watchdog_tripped = false;
@@ -169,7 +169,7 @@ static void setup_pwm(void) {
 
 /* Change the sample period. The next tick comes one new period after the
  * previous tick, or at once if that moment has already passed. */
-static void set_rate(uint8_t hz) {
+static void set_rate(uint16_t hz) {
   uint16_t top = (uint16_t)((F_CPU / 64UL + hz / 2) / hz - 1);
   uint8_t s = SREG;
   cli();
@@ -421,7 +421,7 @@ static void handle_line(char *line, uint8_t len) {
     case 'R':
       if (!one_value(starts, ends, count, 10, SMARIG_MAX_RATE_HZ, &v, "rate outside 10..100 Hz"))
         return;
-      set_rate((uint8_t)v);
+      set_rate(v);
       send_ack('R', true, v);
       break;
     case 'W':
