@@ -19,19 +19,39 @@ from smarig.signal import StreamingButter
 PWM = 255
 
 
-def write_run(path: Path, t: np.ndarray, wires: list[str], *, taps_v: np.ndarray, duty_cmd: np.ndarray,
-              disp_mm: np.ndarray, force_n: np.ndarray | None = None, ref_mm: np.ndarray | None = None,
-              events: list[tuple[float, str, str]] = (), mode: str = "binary", r_shunt_ohm: float = 1.1,
-              states: np.ndarray | None = None, summary: bool = True) -> Path:
+def write_run(
+    path: Path,
+    t: np.ndarray,
+    wires: list[str],
+    *,
+    taps_v: np.ndarray,
+    duty_cmd: np.ndarray,
+    disp_mm: np.ndarray,
+    force_n: np.ndarray | None = None,
+    ref_mm: np.ndarray | None = None,
+    events: list[tuple[float, str, str]] = (),
+    mode: str = "binary",
+    r_shunt_ohm: float = 1.1,
+    states: np.ndarray | None = None,
+    summary: bool = True,
+) -> Path:
     """Write frames.csv/events.csv/run.yaml/summary.json.
 
     taps_v : (n, w, 3) V; duty_cmd : (n, w) PWM counts commanded after each frame.
     """
     n, nw = duty_cmd.shape
     w = RunWriter(path, wires)
-    w.write_meta({"mode": mode, "wires": wires, "recipe": {
-        "mode": mode, "rig": {"wires": [{"name": x, "r_shunt_ohm": r_shunt_ohm} for x in wires]},
-        "filter": {"order": 3, "cutoff_hz": 2.0}}})
+    w.write_meta(
+        {
+            "mode": mode,
+            "wires": wires,
+            "recipe": {
+                "mode": mode,
+                "rig": {"wires": [{"name": x, "r_shunt_ohm": r_shunt_ohm} for x in wires]},
+                "filter": {"order": 3, "cutoff_hz": 2.0},
+            },
+        }
+    )
     filters = [StreamingButter(3, 2.0, 1.0 / float(np.median(np.diff(t)))) for _ in wires]
     force_n = np.full(n, 3.27) if force_n is None else force_n
     applied = np.vstack([np.zeros((1, nw)), duty_cmd[:-1]])
@@ -42,8 +62,21 @@ def write_run(path: Path, t: np.ndarray, wires: list[str], *, taps_v: np.ndarray
             r = r_shunt_ohm * (v1 - v2) / (v2 - v3) if v2 - v3 > 0.05 else float("nan")
             rf = filters[k](r)
             st = "" if states is None else states[i, k]
-            row += [round(v1 * 1023 / 5), round(v2 * 1023 / 5), round(v3 * 1023 / 5), v1, v2, v3, r, rf,
-                    int(applied[i, k]), int(duty_cmd[i, k]), 5.0 * applied[i, k] / PWM, st, None]
+            row += [
+                round(v1 * 1023 / 5),
+                round(v2 * 1023 / 5),
+                round(v3 * 1023 / 5),
+                v1,
+                v2,
+                v3,
+                r,
+                rf,
+                int(applied[i, k]),
+                int(duty_cmd[i, k]),
+                5.0 * applied[i, k] / PWM,
+                st,
+                None,
+            ]
         row += [0, disp_mm[i], 0, force_n[i], None if ref_mm is None else ref_mm[i], "run"]
         w.row(row)
     for ev in events:
@@ -54,10 +87,24 @@ def write_run(path: Path, t: np.ndarray, wires: list[str], *, taps_v: np.ndarray
     return path
 
 
-def trace_run(path: Path, trace, wires: list[str], events: list[tuple[float, str, str]],
-              r_shunt_ohm: float = 1.1) -> Path:
+def trace_run(
+    path: Path,
+    trace,
+    wires: list[str],
+    events: list[tuple[float, str, str]],
+    r_shunt_ohm: float = 1.1,
+) -> Path:
     """Write a :class:`smarig.plant.experiments.Trace` as a run directory (counts -> volts as the host does)."""
     taps_v = trace.taps_counts.astype(float) * 5.0 / 1023.0
     duty = np.rint(trace.duty * PWM)
-    return write_run(path, trace.t_s, wires, taps_v=taps_v, duty_cmd=duty, disp_mm=trace.disp_mm - trace.disp_mm[0],
-                     force_n=trace.force_n, events=events, r_shunt_ohm=r_shunt_ohm)
+    return write_run(
+        path,
+        trace.t_s,
+        wires,
+        taps_v=taps_v,
+        duty_cmd=duty,
+        disp_mm=trace.disp_mm - trace.disp_mm[0],
+        force_n=trace.force_n,
+        events=events,
+        r_shunt_ohm=r_shunt_ohm,
+    )

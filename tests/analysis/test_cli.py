@@ -27,8 +27,22 @@ from smarig.plant.experiments import binary_cycle
 ROOT = Path(__file__).resolve().parents[2]
 BINARY = ROOT / "configs" / "binary.yaml"
 DURATION_S = 150.0
-CONTRACT = ("wire", "heat_on_s", "heat_off_s", "release_s", "T_ab_s", "T_bc_s", "T_cd_s", "T_df_s",
-            "cycle_s", "max_disp_mm", "ms_disp_mm", "ms_s", "mf_s", "offset_mm")
+CONTRACT = (
+    "wire",
+    "heat_on_s",
+    "heat_off_s",
+    "release_s",
+    "T_ab_s",
+    "T_bc_s",
+    "T_cd_s",
+    "T_df_s",
+    "cycle_s",
+    "max_disp_mm",
+    "ms_disp_mm",
+    "ms_s",
+    "mf_s",
+    "offset_mm",
+)
 
 
 def run_cli(capsys, *argv: str) -> tuple[int, str]:
@@ -45,8 +59,23 @@ def runs(tmp_path_factory):
     out = {}
     for name, heat in (("major", hs), ("long", hs + 4.0)):
         d = base / name
-        rc = main(["run", "binary", "--port", "sim://", "--recipe", str(BINARY), "--out", str(d), "--quiet",
-                   "--duration", str(DURATION_S), "--set", f"controller.heat_s={heat}"])
+        rc = main(
+            [
+                "run",
+                "binary",
+                "--port",
+                "sim://",
+                "--recipe",
+                str(BINARY),
+                "--out",
+                str(d),
+                "--quiet",
+                "--duration",
+                str(DURATION_S),
+                "--set",
+                f"controller.heat_s={heat}",
+            ]
+        )
         assert rc == 0
         out[name] = (d, heat)
     return out
@@ -63,14 +92,20 @@ def test_analyze_json_contract(runs, capsys):
     assert c["wire"] == "sma1"
     assert c["heat_off_s"] - c["heat_on_s"] == pytest.approx(heat, abs=0.06)
     assert c["T_ab_s"] + c["T_bc_s"] == pytest.approx(c["heat_off_s"] - c["heat_on_s"], abs=1e-3)
-    assert c["cycle_s"] == pytest.approx(c["T_ab_s"] + c["T_bc_s"] + c["T_cd_s"] + c["T_df_s"], abs=1e-3)
+    assert c["cycle_s"] == pytest.approx(
+        c["T_ab_s"] + c["T_bc_s"] + c["T_cd_s"] + c["T_df_s"], abs=1e-3
+    )
     assert c["ms_disp_mm"] == pytest.approx(0.9 * c["max_disp_mm"], abs=1e-3)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known sim:// vs plant.experiments gap (reported to the lead): sim:// applies the measurement pulse "
-    "as a real 1.1 ms full-on window each sample, binary_cycle as a mean duty; the plant's kinetics "
-    "treat the pulse's micro-reheats as new loops, so T_df is ~40 % longer through the full stack"))
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "known sim:// vs plant.experiments gap (reported to the lead): sim:// applies the measurement pulse "
+        "as a real 1.1 ms full-on window each sample, binary_cycle as a mean duty; the plant's kinetics "
+        "treat the pulse's micro-reheats as new loops, so T_df is ~40 % longer through the full stack"
+    ),
+)
 def test_analyze_agrees_with_the_plant_directly(runs, capsys):
     d, heat = runs["major"]
     c = json.loads(run_cli(capsys, "analyze", str(d), "--json")[1])["cycles"][0]
@@ -149,8 +184,24 @@ def test_report_is_self_contained(runs, capsys, tmp_path):
 
 def test_analyze_exit_4_without_heating(tmp_path, capsys):
     d = tmp_path / "idle"
-    assert main(["run", "binary", "--port", "sim://", "--recipe", str(BINARY), "--out", str(d), "--quiet",
-                 "--duration", "3"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "binary",
+                "--port",
+                "sim://",
+                "--recipe",
+                str(BINARY),
+                "--out",
+                str(d),
+                "--quiet",
+                "--duration",
+                "3",
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     assert main(["analyze", str(d)]) == EXIT_ANALYSIS
     assert "nothing to analyse" in capsys.readouterr().err

@@ -54,9 +54,16 @@ def truth_points(tr, heat_off_s: float) -> dict[str, float]:
     tail = float(np.median(xi[t >= t[-1] - 5.0]))
     i_f = int(np.argmax((t > t[i_d]) & (xi <= tail + 0.03 * xmax)))
     disp = tr.true_disp_mm - np.median(tr.true_disp_mm[t < PRE_S])
-    return {"b_s": t[i_b], "ms_s": t[i_d], "mf_s": t[i_f], "max_disp_mm": float(disp.max()),
-            "R_mf_ohm": r[np.searchsorted(t, PRE_S)], "R_as_ohm": r[i_as], "R_af_ohm": r[i_af],
-            "R_ms_ohm": r[i_d]}
+    return {
+        "b_s": t[i_b],
+        "ms_s": t[i_d],
+        "mf_s": t[i_f],
+        "max_disp_mm": float(disp.max()),
+        "R_mf_ohm": r[np.searchsorted(t, PRE_S)],
+        "R_as_ohm": r[i_as],
+        "R_af_ohm": r[i_af],
+        "R_ms_ohm": r[i_d],
+    }
 
 
 @pytest.fixture(scope="module", params=WIRES)
@@ -65,8 +72,12 @@ def major(request, tmp_path_factory):
     hs = major_heat_s(name)
     rig = Rig.from_presets([name], ambient_c=24.0, seed=7, noise=True)
     tr = binary_cycle(rig, 0, hs, pre_s=PRE_S, post_s=POST_S)
-    d = trace_run(tmp_path_factory.mktemp(name) / "run", tr, [name],
-                  [(PRE_S, name, "heat_on"), (PRE_S + hs, name, "heat_off")])
+    d = trace_run(
+        tmp_path_factory.mktemp(name) / "run",
+        tr,
+        [name],
+        [(PRE_S, name, "heat_on"), (PRE_S + hs, name, "heat_off")],
+    )
     run = read_run(d)
     return name, run, analyze_run(run), truth_points(tr, PRE_S + hs)
 
@@ -97,7 +108,11 @@ def test_identify_refuses_short_and_overheated_pulses(name, tmp_path):
     for heat, why in ((0.6 * hs, "too short a pulse"), (hs + 4.0, "overheated")):
         rig = Rig.from_presets([name], ambient_c=24.0, seed=3, noise=True)
         tr = binary_cycle(rig, 0, heat, pre_s=PRE_S, post_s=POST_S)
-        d = trace_run(tmp_path / f"{heat:.2f}", tr, [name],
-                      [(PRE_S, name, "heat_on"), (PRE_S + heat, name, "heat_off")])
+        d = trace_run(
+            tmp_path / f"{heat:.2f}",
+            tr,
+            [name],
+            [(PRE_S, name, "heat_on"), (PRE_S + heat, name, "heat_off")],
+        )
         with pytest.raises(AnalysisError, match=why):
             identify_run(read_run(d))

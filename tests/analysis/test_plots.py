@@ -38,12 +38,18 @@ def two_wire_run(tmp_path_factory):
     on2 = 100.0
 
     def duties(t: float) -> list[float]:
-        return [1.0 if 5.0 - 1e-9 <= t < 5.0 + h1 - 1e-9 else 0.0,
-                1.0 if on2 - 1e-9 <= t < on2 + h2 - 1e-9 else 0.0]
+        return [
+            1.0 if 5.0 - 1e-9 <= t < 5.0 + h1 - 1e-9 else 0.0,
+            1.0 if on2 - 1e-9 <= t < on2 + h2 - 1e-9 else 0.0,
+        ]
 
     tr = run_schedule(rig, duties, 200.0)
-    ev = [(5.0, "sma1", "heat_on"), (5.0 + h1, "sma1", "heat_off"), (on2, "sma2", "heat_on"),
-          (on2 + h2, "sma2", "heat_off")]
+    ev = [
+        (5.0, "sma1", "heat_on"),
+        (5.0 + h1, "sma1", "heat_off"),
+        (on2, "sma2", "heat_on"),
+        (on2 + h2, "sma2", "heat_off"),
+    ]
     d = trace_run(tmp_path_factory.mktemp("plots") / "run", tr, ["sma1", "sma2"], ev)
     return read_run(d)
 
@@ -60,7 +66,9 @@ def test_binary_figures(two_wire_run, tmp_path):
 def test_profile_loops(tmp_path):
     rig = Rig.from_presets(["ch6"], seed=2, noise=True)
     peaks, slope = (2.0, 1.6), 0.05
-    tr = run_schedule(rig, lambda t: [triangle_volts(peaks, slope, t) / 5.0], 2 * sum(peaks) / slope + 20)
+    tr = run_schedule(
+        rig, lambda t: [triangle_volts(peaks, slope, t) / 5.0], 2 * sum(peaks) / slope + 20
+    )
     d = trace_run(tmp_path / "run", tr, ["ch6"], [])
     (tmp_path / "run" / "run.yaml").write_text("mode: profile\n")
     paths = {p.name: p for p in plot_run(read_run(d), tmp_path / "png")}
@@ -77,8 +85,13 @@ def test_follow_redraws_until_summary(tmp_path):
     w.write_meta({"mode": "binary"})
     cols = len(w.columns)
     env = dict(os.environ, PYTHONPATH=str(SRC))
-    proc = subprocess.Popen([sys.executable, "-m", "smarig", "plot", str(run_dir), "--follow", "--interval", "0.2"],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "smarig", "plot", str(run_dir), "--follow", "--interval", "0.2"],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         png = run_dir / "plots" / "timeseries.png"
         first_mtime = None

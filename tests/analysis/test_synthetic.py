@@ -18,7 +18,7 @@ R_WIRE, R_SHUNT, I_ON = 1.5, 1.1, 2.0  # ohm, ohm, A: 6 W with the MOSFET on
 def cycle_trace(t: np.ndarray, on: float) -> np.ndarray:
     """Piecewise linear binary cycle: dip to b, steep rise, hold, fall through 90 % to the tail at f."""
     s = t - on
-    b, off, drop, f = B - ON, OFF - ON, DROP - ON, F - ON
+    b, drop, f = B - ON, DROP - ON, F - ON
     rise_end = b + 1.0
     y = np.interp(s, [0.0, b, rise_end, drop, f], [0.0, DIP, PEAK, PEAK, OFFSET])
     return np.where(s < 0, 0.0, y)
@@ -42,16 +42,29 @@ def t() -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def single(tmp_path_factory, t):
-    d = write_run(tmp_path_factory.mktemp("syn") / "run", t, ["sma1"], taps_v=taps(len(t), 1),
-                  duty_cmd=duty_of(t, ON, OFF)[:, None], disp_mm=cycle_trace(t, ON),
-                  events=[(ON, "sma1", "heat_on"), (OFF, "sma1", "heat_off")])
+    d = write_run(
+        tmp_path_factory.mktemp("syn") / "run",
+        t,
+        ["sma1"],
+        taps_v=taps(len(t), 1),
+        duty_cmd=duty_of(t, ON, OFF)[:, None],
+        disp_mm=cycle_trace(t, ON),
+        events=[(ON, "sma1", "heat_on"), (OFF, "sma1", "heat_off")],
+    )
     return analyze_run(read_run(d))
 
 
 def test_points_exact_within_one_sample(single):
     (c,) = single["cycles"]
-    assert c["wire"] == "sma1" and c["heat_on_s"] == ON and c["heat_off_s"] == OFF and c["release_s"] == OFF
-    ms = DROP + 0.1 * (PEAK - 0.0) / (PEAK - OFFSET) * (F - DROP)  # 90 % of the maximum on the linear fall
+    assert (
+        c["wire"] == "sma1"
+        and c["heat_on_s"] == ON
+        and c["heat_off_s"] == OFF
+        and c["release_s"] == OFF
+    )
+    ms = DROP + 0.1 * (PEAK - 0.0) / (PEAK - OFFSET) * (
+        F - DROP
+    )  # 90 % of the maximum on the linear fall
     assert c["b_s"] == pytest.approx(B, abs=DT)
     assert c["ms_s"] == pytest.approx(ms, abs=DT)
     assert c["mf_s"] == pytest.approx(F, abs=DT)
@@ -71,8 +84,14 @@ def test_energy_from_taps(single):
 
 
 def test_duty_edges_when_no_events(tmp_path, t, single):
-    d = write_run(tmp_path / "run", t, ["sma1"], taps_v=taps(len(t), 1),
-                  duty_cmd=duty_of(t, ON, OFF)[:, None], disp_mm=cycle_trace(t, ON))
+    d = write_run(
+        tmp_path / "run",
+        t,
+        ["sma1"],
+        taps_v=taps(len(t), 1),
+        duty_cmd=duty_of(t, ON, OFF)[:, None],
+        disp_mm=cycle_trace(t, ON),
+    )
     run = read_run(d)
     (cyc,) = find_cycles(run)
     assert cyc.source == "duty" and cyc.heat_on_s == pytest.approx(ON, abs=DT)
@@ -88,9 +107,20 @@ def test_two_wires_one_after_the_other(tmp_path):
     on2 = 40.0
     disp = cycle_trace(t, ON) + 0.8 * cycle_trace(t, on2)
     duty = np.stack([duty_of(t, ON, OFF), duty_of(t, on2, on2 + OFF - ON)], axis=1)
-    d = write_run(tmp_path / "run", t, ["sma1", "sma2"], taps_v=taps(len(t), 2), duty_cmd=duty, disp_mm=disp,
-                  events=[(ON, "sma1", "heat_on"), (OFF, "sma1", "heat_off"),
-                          (on2, "sma2", "heat_on"), (on2 + OFF - ON, "sma2", "heat_off")])
+    d = write_run(
+        tmp_path / "run",
+        t,
+        ["sma1", "sma2"],
+        taps_v=taps(len(t), 2),
+        duty_cmd=duty,
+        disp_mm=disp,
+        events=[
+            (ON, "sma1", "heat_on"),
+            (OFF, "sma1", "heat_off"),
+            (on2, "sma2", "heat_on"),
+            (on2 + OFF - ON, "sma2", "heat_off"),
+        ],
+    )
     doc = analyze_run(read_run(d))
     a, b = sorted(doc["cycles"], key=lambda c: c["wire"])
     assert a["wire"] == "sma1" and b["wire"] == "sma2"
@@ -104,10 +134,20 @@ def test_held_wire_release(tmp_path, t):
     """A held wire: T_cd counts from the release, and the hold does not count in cycle_s."""
     hold_end = 16.0
     disp = cycle_trace(t, ON)
-    d = write_run(tmp_path / "run", t, ["sma1"], taps_v=taps(len(t), 1),
-                  duty_cmd=duty_of(t, ON, OFF)[:, None], disp_mm=disp,
-                  events=[(ON, "sma1", "heat_on"), (OFF, "sma1", "heat_off"), (12.0, "sma1", "hold"),
-                          (hold_end, "sma1", "release")])
+    d = write_run(
+        tmp_path / "run",
+        t,
+        ["sma1"],
+        taps_v=taps(len(t), 1),
+        duty_cmd=duty_of(t, ON, OFF)[:, None],
+        disp_mm=disp,
+        events=[
+            (ON, "sma1", "heat_on"),
+            (OFF, "sma1", "heat_off"),
+            (12.0, "sma1", "hold"),
+            (hold_end, "sma1", "release"),
+        ],
+    )
     (c,) = analyze_run(read_run(d))["cycles"]
     assert c["release_s"] == hold_end
     assert c["T_cd_s"] == pytest.approx(c["ms_s"] - hold_end, abs=1e-3)
@@ -115,9 +155,15 @@ def test_held_wire_release(tmp_path, t):
 
 
 def test_no_cycle_reports_why(tmp_path, t):
-    d = write_run(tmp_path / "run", t, ["sma1"], taps_v=taps(len(t), 1),
-                  duty_cmd=duty_of(t, ON, OFF)[:, None], disp_mm=np.zeros_like(t),
-                  events=[(ON, "sma1", "heat_on"), (OFF, "sma1", "heat_off")])
+    d = write_run(
+        tmp_path / "run",
+        t,
+        ["sma1"],
+        taps_v=taps(len(t), 1),
+        duty_cmd=duty_of(t, ON, OFF)[:, None],
+        disp_mm=np.zeros_like(t),
+        events=[(ON, "sma1", "heat_on"), (OFF, "sma1", "heat_off")],
+    )
     doc = analyze_run(read_run(d))
     assert doc["cycles"] == []
     assert "no stroke" in doc["skipped"][0]["reason"]
@@ -132,17 +178,41 @@ def test_prfc_pattern_uses_each_wires_own_stroke(tmp_path):
     t = np.round(np.arange(0.0, 70.0 + DT / 2, DT), 6)
     a_on, a_off, b_on, b_off, a_on2 = 5.0, 10.0, 15.0, 20.0, 50.0
     hold_a, fall_a, f_a = 0.80, (21.0, 22.5), 22.5
-    a = np.interp(t, [0, a_on, 6.8, 7.8, a_off, 12.0, fall_a[0], fall_a[1]],
-                  [0, 0, DIP, PEAK, PEAK, hold_a, hold_a, OFFSET])
+    a = np.interp(
+        t,
+        [0, a_on, 6.8, 7.8, a_off, 12.0, fall_a[0], fall_a[1]],
+        [0, 0, DIP, PEAK, PEAK, hold_a, hold_a, OFFSET],
+    )
     a = np.where(t >= a_on2, OFFSET, a)
     b = np.interp(t, [0, b_on, 16.8, 17.8], [0, 0, DIP, 0.7])
-    duty = np.stack([duty_of(t, a_on, a_off) + np.where((t >= 12.0) & (t < b_off), 40, 0),
-                     duty_of(t, b_on, b_off) + np.where(t >= 22.0, 40, 0)], axis=1)
-    ev = [(a_on, "sma1", "heat_on"), (a_off, "sma1", "heat_off"), (12.0, "sma1", "hold"),
-          (b_on, "sma2", "heat_on"), (b_off, "sma2", "heat_off"), (b_off, "sma1", "release"),
-          (22.0, "sma2", "hold"), (a_on2, "sma1", "heat_on"), (a_on2 + 5.0, "sma1", "heat_off")]
-    d = write_run(tmp_path / "run", t, ["sma1", "sma2"], taps_v=taps(len(t), 2), duty_cmd=duty, disp_mm=a + b,
-                  events=ev, mode="prfc")
+    duty = np.stack(
+        [
+            duty_of(t, a_on, a_off) + np.where((t >= 12.0) & (t < b_off), 40, 0),
+            duty_of(t, b_on, b_off) + np.where(t >= 22.0, 40, 0),
+        ],
+        axis=1,
+    )
+    ev = [
+        (a_on, "sma1", "heat_on"),
+        (a_off, "sma1", "heat_off"),
+        (12.0, "sma1", "hold"),
+        (b_on, "sma2", "heat_on"),
+        (b_off, "sma2", "heat_off"),
+        (b_off, "sma1", "release"),
+        (22.0, "sma2", "hold"),
+        (a_on2, "sma1", "heat_on"),
+        (a_on2 + 5.0, "sma1", "heat_off"),
+    ]
+    d = write_run(
+        tmp_path / "run",
+        t,
+        ["sma1", "sma2"],
+        taps_v=taps(len(t), 2),
+        duty_cmd=duty,
+        disp_mm=a + b,
+        events=ev,
+        mode="prfc",
+    )
     doc = analyze_run(read_run(d))
     first = next(c for c in doc["cycles"] if c["wire"] == "sma1" and c["heat_on_s"] == a_on)
     assert first["release_s"] == b_off
@@ -152,4 +222,6 @@ def test_prfc_pattern_uses_each_wires_own_stroke(tmp_path):
     assert first["mf_s"] == pytest.approx(f_a, abs=DT)
     assert first["cycle_s"] == pytest.approx((a_off - a_on) + (f_a - b_off), abs=DT)
     # energy: 5 s at full duty plus the hold at 40/255 from 12 s to the release
-    assert first["energy_j"] == pytest.approx(6.0 * (5.0 + 40 / 255 * (b_off - 12.0)), abs=1e-3)  # JSON: 3 decimals
+    assert first["energy_j"] == pytest.approx(
+        6.0 * (5.0 + 40 / 255 * (b_off - 12.0)), abs=1e-3
+    )  # JSON: 3 decimals

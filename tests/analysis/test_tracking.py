@@ -56,7 +56,9 @@ def test_cooling_done(fig):
 
 
 def test_ramp_down_fall_starts_at_its_top():
-    ref = np.concatenate([np.zeros(10), np.linspace(0, 1, 20), np.ones(30), np.linspace(1, 0, 15), np.zeros(5)])
+    ref = np.concatenate(
+        [np.zeros(10), np.linspace(0, 1, 20), np.ones(30), np.linspace(1, 0, 15), np.zeros(5)]
+    )
     assert final_fall_index(ref) == 60  # the ramp down starts from sample 60 (value 1.0)
     assert final_fall_index(np.ones(10)) is None
 

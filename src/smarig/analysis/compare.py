@@ -18,7 +18,16 @@ from smarig.analysis.runs import analyze_run
 from smarig.errors import AnalysisError
 from smarig.record import RunData
 
-FIGURES = ("T_ab_s", "T_bc_s", "T_cd_s", "T_df_s", "cycle_s", "max_disp_mm", "offset_mm", "energy_j")
+FIGURES = (
+    "T_ab_s",
+    "T_bc_s",
+    "T_cd_s",
+    "T_df_s",
+    "cycle_s",
+    "max_disp_mm",
+    "offset_mm",
+    "energy_j",
+)
 
 
 def heating_start_s(run: RunData) -> float:
@@ -87,17 +96,25 @@ def compare_runs(runs: list[RunData], n_baseline: int = 1) -> Comparison:
     entries = []
     for run in runs:
         doc = analyze_run(run)
-        entries.append({
-            "run": str(run.path), "mode": run.mode, "heat_start_s": heating_start_s(run),
-            "wires": wire_means(doc), "tracking": doc["tracking"], "skipped": doc["skipped"],
-        })
+        entries.append(
+            {
+                "run": str(run.path),
+                "mode": run.mode,
+                "heat_start_s": heating_start_s(run),
+                "wires": wire_means(doc),
+                "tracking": doc["tracking"],
+                "skipped": doc["skipped"],
+            }
+        )
     baseline: dict[str, dict] = {}
     for e in entries[:n_baseline]:
         for w, m in e["wires"].items():
             baseline.setdefault(w, m)
     if not any("cycle_s" in m for m in baseline.values()):
-        raise AnalysisError(f"compare: the baseline run(s) {', '.join(e['run'] for e in entries[:n_baseline])} "
-                            "have no analysed cycle")
+        raise AnalysisError(
+            f"compare: the baseline run(s) {', '.join(e['run'] for e in entries[:n_baseline])} "
+            "have no analysed cycle"
+        )
     improvements = []
     for e in entries[n_baseline:]:
         per_wire = {}
@@ -112,7 +129,12 @@ def compare_runs(runs: list[RunData], n_baseline: int = 1) -> Comparison:
         item: dict = {"run": e["run"], "per_wire_pct": per_wire}
         if base_t:
             tb, tn = float(np.mean(base_t)), float(np.mean(new_t))
-            item.update({"baseline_cycle_s": round(tb, 3), "cycle_s": round(tn, 3),
-                         "improvement_pct": round(improvement_pct(tb, tn), 2)})
+            item.update(
+                {
+                    "baseline_cycle_s": round(tb, 3),
+                    "cycle_s": round(tn, 3),
+                    "improvement_pct": round(improvement_pct(tb, tn), 2),
+                }
+            )
         improvements.append(item)
     return Comparison(entries, baseline, improvements)

@@ -50,11 +50,15 @@ def on_power_w(v1: np.ndarray, v2: np.ndarray, v3: np.ndarray, r_shunt_ohm: floa
 
 def power_trace_w(run: RunData, wire: str) -> np.ndarray:
     """Mean heating power of ``wire`` over each sample period, W (see module docstring)."""
-    p_on = on_power_w(run.wire(wire, "v1"), run.wire(wire, "v2"), run.wire(wire, "v3"), shunt_ohm(run, wire))
+    p_on = on_power_w(
+        run.wire(wire, "v1"), run.wire(wire, "v2"), run.wire(wire, "v3"), shunt_ohm(run, wire)
+    )
     good = np.isfinite(p_on)
     if not np.any(good):
-        raise AnalysisError(f"{run.path}: wire {wire}: no sample with current through the shunt "
-                            f"(v2 - v3 > {MIN_SHUNT_V} V): heating energy cannot be computed")
+        raise AnalysisError(
+            f"{run.path}: wire {wire}: no sample with current through the shunt "
+            f"(v2 - v3 > {MIN_SHUNT_V} V): heating energy cannot be computed"
+        )
     idx = np.arange(len(p_on))
     p_on = np.interp(idx, idx[good], p_on[good])
     col = f"{wire}_duty_cmd" if f"{wire}_duty_cmd" in run.columns else f"{wire}_duty"

@@ -107,12 +107,16 @@ class PhaseResistances:
         }
 
 
-def zero_phase_r(t: np.ndarray, r_raw: np.ndarray, cutoff_hz: float = 2.0, order: int = 3) -> np.ndarray:
+def zero_phase_r(
+    t: np.ndarray, r_raw: np.ndarray, cutoff_hz: float = 2.0, order: int = 3
+) -> np.ndarray:
     """Raw resistance low-passed forwards and backwards (no lag), ohm; gaps interpolated."""
     r = np.asarray(r_raw, float)
     good = np.isfinite(r)
     if np.count_nonzero(good) < 2:
-        raise AnalysisError("identify: expected a measured resistance, got fewer than 2 valid samples")
+        raise AnalysisError(
+            "identify: expected a measured resistance, got fewer than 2 valid samples"
+        )
     r = np.interp(t, t[good], r[good])
     fs = 1.0 / float(np.median(np.diff(t)))
     if cutoff_hz >= 0.5 * fs:
@@ -132,8 +136,9 @@ def _cutoff(run: RunData, rules: MajorLoopRules) -> float:
         return 2.0
 
 
-def phase_resistances(run: RunData, result: CycleResult, rules: MajorLoopRules = MajorLoopRules()
-                      ) -> PhaseResistances:
+def phase_resistances(
+    run: RunData, result: CycleResult, rules: MajorLoopRules = MajorLoopRules()
+) -> PhaseResistances:
     """Corner resistances of one analysed binary cycle; refuses a loop that is not major.
 
     Raises
@@ -149,8 +154,10 @@ def phase_resistances(run: RunData, result: CycleResult, rules: MajorLoopRules =
     r_raw = run.wire(c.wire, "r_raw_ohm")
     pre = (t >= c.heat_on_s - rules.pre_s) & (t < c.heat_on_s) & np.isfinite(r_raw)
     if np.count_nonzero(pre) < 3:
-        raise AnalysisError(f"{where}: expected at least 3 resistance samples in the {rules.pre_s:g} s "
-                            f"before heating on, got {np.count_nonzero(pre)}")
+        raise AnalysisError(
+            f"{where}: expected at least 3 resistance samples in the {rules.pre_s:g} s "
+            f"before heating on, got {np.count_nonzero(pre)}"
+        )
     r_mf = float(trim_mean(r_raw[pre], 0.1))
     rf = zero_phase_r(t, r_raw, _cutoff(run, rules), rules.order)
     sigma = float(np.std(rf[pre])) if np.count_nonzero(pre) > 3 else 0.0
@@ -164,9 +171,11 @@ def phase_resistances(run: RunData, result: CycleResult, rules: MajorLoopRules =
     i_af = int(fall[int(np.argmin(rf[fall]))])
     r_as, r_af = float(rf[i_as]), float(rf[i_af])
     if r_as - r_af < 2.0 * tol:
-        raise AnalysisError(f"{where}: resistance fell only {1e3 * (r_as - r_af):.1f} mOhm while heating "
-                            f"(expected a fall of at least {2e3 * tol:.1f} mOhm): no transformation, "
-                            "heating too weak or too short")
+        raise AnalysisError(
+            f"{where}: resistance fell only {1e3 * (r_as - r_af):.1f} mOhm while heating "
+            f"(expected a fall of at least {2e3 * tol:.1f} mOhm): no transformation, "
+            "heating too weak or too short"
+        )
     i_end = int(fall[int(np.argmax(rf[fall] <= r_af + tol))])
     t_end = float(t[i_end])
     mean_rate = (r_as - r_af) / max(t_end - float(t[i_as]), float(np.median(np.diff(t))))
@@ -177,22 +186,33 @@ def phase_resistances(run: RunData, result: CycleResult, rules: MajorLoopRules =
             f"{where}: not a major loop: too short a pulse ({c.heat_off_s - c.heat_on_s:.2f} s): at heating "
             f"off the resistance still fell at {1e3 * end_rate:.1f} mOhm/s, more than "
             f"{rules.short_fraction:.0%} of its mean fall rate {1e3 * mean_rate:.1f} mOhm/s; "
-            "heat longer (thesis: 5 s for SMA1, 3 s for SMA2 at 5 V)")
+            "heat longer (thesis: 5 s for SMA1, 3 s for SMA2 at 5 V)"
+        )
     if c.heat_off_s - t_end > rules.overheat_s:
         raise AnalysisError(
             f"{where}: not a major loop: overheated: heating went on {c.heat_off_s - t_end:.2f} s after the "
             f"resistance stopped falling at {t_end:.2f} s (at most {rules.overheat_s:g} s allowed); "
-            f"shorten the pulse to about {t_end - c.heat_on_s + 0.5:.1f} s")
+            f"shorten the pulse to about {t_end - c.heat_on_s + 0.5:.1f} s"
+        )
     r_ms = float(np.interp(fig.ms_s, t, rf))
     return PhaseResistances(
-        wire=c.wire, r_mf_ohm=r_mf, r_as_ohm=r_as, r_af_ohm=r_af, r_ms_ohm=r_ms,
-        stroke_mm=fig.max_disp_mm, heat_on_s=c.heat_on_s, t_as_s=float(t[i_as]),
-        t_af_s=float(t[i_af]), t_ms_s=fig.ms_s, fall_end_s=t_end,
+        wire=c.wire,
+        r_mf_ohm=r_mf,
+        r_as_ohm=r_as,
+        r_af_ohm=r_af,
+        r_ms_ohm=r_ms,
+        stroke_mm=fig.max_disp_mm,
+        heat_on_s=c.heat_on_s,
+        t_as_s=float(t[i_as]),
+        t_af_s=float(t[i_af]),
+        t_ms_s=fig.ms_s,
+        fall_end_s=t_end,
     )
 
 
-def identify_run(run: RunData, rules: MajorLoopRules = MajorLoopRules(),
-                 wires: list[str] | None = None) -> list[PhaseResistances]:
+def identify_run(
+    run: RunData, rules: MajorLoopRules = MajorLoopRules(), wires: list[str] | None = None
+) -> list[PhaseResistances]:
     """Phase resistances of each heated wire of ``run`` from its first analysable cycle.
 
     Raises
@@ -205,8 +225,10 @@ def identify_run(run: RunData, rules: MajorLoopRules = MajorLoopRules(),
     chosen = [w for w in run.wires if wires is None or w in wires]
     heated = {r.cycle.wire for r in results}
     if not heated & set(chosen):
-        raise AnalysisError(f"{run.path}: no heating cycle of {', '.join(chosen) or 'any wire'} "
-                            "(expected a binary run: heat_on/heat_off events or duty edges)")
+        raise AnalysisError(
+            f"{run.path}: no heating cycle of {', '.join(chosen) or 'any wire'} "
+            "(expected a binary run: heat_on/heat_off events or duty edges)"
+        )
     for w in chosen:
         mine = [r for r in results if r.cycle.wire == w]
         if not mine:

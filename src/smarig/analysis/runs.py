@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -71,7 +72,9 @@ class HeatingCycle:
 
 
 def _events_of(run: RunData, wire: str, kind: str) -> list[float]:
-    return sorted(float(e["t_s"]) for e in run.events if e.get("wire") == wire and e.get("kind") == kind)
+    return sorted(
+        float(e["t_s"]) for e in run.events if e.get("wire") == wire and e.get("kind") == kind
+    )
 
 
 def _duty_edges(t: np.ndarray, duty: np.ndarray) -> tuple[list[float], list[float]]:
@@ -114,8 +117,13 @@ def find_cycles(run: RunData) -> list[HeatingCycle]:
             nxt = ons[i + 1] if i + 1 < len(ons) else t_end
             off = next((x for x in offs if on < x <= nxt), None)
             if off is None:
-                log.warning("%s: wire %s heated from %.2f s with no heating off before %.2f s: skipped",
-                            run.path, w, on, nxt)
+                log.warning(
+                    "%s: wire %s heated from %.2f s with no heating off before %.2f s: skipped",
+                    run.path,
+                    w,
+                    on,
+                    nxt,
+                )
                 continue
             rel = next((x for x in releases if off <= x <= nxt), off)
             out.append(HeatingCycle(w, on, off, rel, nxt, source))
@@ -123,9 +131,14 @@ def find_cycles(run: RunData) -> list[HeatingCycle]:
     # (binary runs heating wires one after the other); PRFC heats the released wire first.
     ends = []
     for c in out:
-        later = [o.heat_on_s for o in out if o.wire != c.wire and c.release_s < o.heat_on_s < c.end_s]
-        ends.append(HeatingCycle(c.wire, c.heat_on_s, c.heat_off_s, c.release_s,
-                                 min([c.end_s, *later]), c.source))
+        later = [
+            o.heat_on_s for o in out if o.wire != c.wire and c.release_s < o.heat_on_s < c.end_s
+        ]
+        ends.append(
+            HeatingCycle(
+                c.wire, c.heat_on_s, c.heat_off_s, c.release_s, min([c.end_s, *later]), c.source
+            )
+        )
     return ends
 
 
@@ -133,7 +146,9 @@ def _active_intervals(cycles: list[HeatingCycle], wire: str) -> list[tuple[float
     return [(c.heat_on_s, c.heat_off_s) for c in cycles if c.wire == wire]
 
 
-def wire_displacement(t: np.ndarray, disp: np.ndarray, cycles: list[HeatingCycle], wire: str) -> np.ndarray:
+def wire_displacement(
+    t: np.ndarray, disp: np.ndarray, cycles: list[HeatingCycle], wire: str
+) -> np.ndarray:
     """Total displacement minus the increments made while another wire heated and ``wire`` did not, mm."""
     others = [(c.heat_on_s, c.heat_off_s) for c in cycles if c.wire != wire]
     if not others:
@@ -149,8 +164,11 @@ def wire_displacement(t: np.ndarray, disp: np.ndarray, cycles: list[HeatingCycle
 
     mask = inside(others) & ~inside(own)
     if np.any(inside(others) & inside(own)):
-        log.warning("wire %s heated while another wire heated: its figures use the total displacement "
-                    "over those periods", wire)
+        log.warning(
+            "wire %s heated while another wire heated: its figures use the total displacement "
+            "over those periods",
+            wire,
+        )
     inc = np.diff(np.nan_to_num(disp, nan=0.0))
     inc[mask] = 0.0
     return np.concatenate([[disp[0]], disp[0] + np.cumsum(inc)])
@@ -168,7 +186,9 @@ class CycleResult:
     def as_dict(self) -> dict[str, object]:
         """The ``smarig analyze`` JSON object of this cycle (issue 4 keys, plus ``b_s``, ``energy_j``)."""
         if self.figures is None:
-            raise AnalysisError(f"cycle of {self.cycle.wire} at {self.cycle.heat_on_s:.2f} s: {self.error}")
+            raise AnalysisError(
+                f"cycle of {self.cycle.wire} at {self.cycle.heat_on_s:.2f} s: {self.error}"
+            )
         d: dict[str, object] = {"wire": self.cycle.wire}
         d.update({k: round(v, 4) for k, v in self.figures.as_dict().items()})
         d["energy_j"] = None if self.energy_j is None else round(self.energy_j, 3)
@@ -202,7 +222,7 @@ def analyze_cycles(run: RunData, cycles: list[HeatingCycle] | None = None) -> li
     return results
 
 
-def analyze_run(run: RunData) -> dict[str, object]:
+def analyze_run(run: RunData) -> dict[str, Any]:
     """The ``smarig analyze --json`` document of ``run`` (issue 4 contract).
 
     Keys: ``run`` (directory), ``mode``, ``status`` (summary.json, or
@@ -213,7 +233,7 @@ def analyze_run(run: RunData) -> dict[str, object]:
     from smarig.analysis.tracking import tracking_figures
 
     results = analyze_cycles(run)
-    tracking: dict[str, object] = {}
+    tracking: dict[str, Any] = {}
     if "ref_mm" in run.columns and np.any(np.isfinite(run.columns["ref_mm"])):
         tracking = tracking_figures(run.t, run.col("disp_mm"), run.col("ref_mm")).as_dict()
     return {
@@ -223,7 +243,8 @@ def analyze_run(run: RunData) -> dict[str, object]:
         "cycles": [r.as_dict() for r in results if r.figures is not None],
         "skipped": [
             {"wire": r.cycle.wire, "heat_on_s": round(r.cycle.heat_on_s, 4), "reason": r.error}
-            for r in results if r.figures is None
+            for r in results
+            if r.figures is None
         ],
         "tracking": tracking,
     }

@@ -91,13 +91,17 @@ def tracking_figures(t_s: np.ndarray, disp_mm: np.ndarray, ref_mm: np.ndarray) -
     r = np.nan_to_num(np.asarray(ref_mm, float), nan=0.0)
     on = np.nonzero(r > 1e-9)[0]
     if len(on) == 0:
-        raise AnalysisError("tracking: expected a displacement reference above 0 mm (column ref_mm), got none")
+        raise AnalysisError(
+            "tracking: expected a displacement reference above 0 mm (column ref_mm), got none"
+        )
     i0 = int(on[0])
     j = final_fall_index(r)
     i1 = len(t) - 1 if j is None or j <= i0 else j
     w = slice(i0, i1 + 1)
     if i1 - i0 < 3:
-        raise AnalysisError(f"tracking: window {t[i0]:.2f}..{t[i1]:.2f} s is shorter than 3 samples")
+        raise AnalysisError(
+            f"tracking: window {t[i0]:.2f}..{t[i1]:.2f} s is shorter than 3 samples"
+        )
     tw, yw, rw = t[w], y[w], r[w]
     good = np.isfinite(yw)
     err = yw[good] - rw[good]

@@ -15,12 +15,17 @@ COLUMNS = (
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("analyze", help="latency and cycle figures of a run (thesis chapter 3 criteria)",
-                       description="Per wire and per cycle: T_ab, T_bc, T_cd, T_df, cycle time, "
-                                   "maximum displacement, heating energy; tracking figures of "
-                                   "closed-loop runs. Exit 4 if the run cannot be analysed.")
+    p = sub.add_parser(
+        "analyze",
+        help="latency and cycle figures of a run (thesis chapter 3 criteria)",
+        description="Per wire and per cycle: T_ab, T_bc, T_cd, T_df, cycle time, "
+        "maximum displacement, heating energy; tracking figures of "
+        "closed-loop runs. Exit 4 if the run cannot be analysed.",
+    )
     p.add_argument("run_dir", help="run directory (frames.csv, events.csv, run.yaml)")
-    p.add_argument("--json", action="store_true", help="print the JSON document (a stable contract)")
+    p.add_argument(
+        "--json", action="store_true", help="print the JSON document (a stable contract)"
+    )
     p.set_defaults(func=analyze)
 
 
@@ -28,9 +33,11 @@ def format_table(rows: list[dict], columns=COLUMNS) -> str:
     """Plain-text table of dict rows."""
     head = [c[1] for c in columns]
     body = [[("-" if r.get(k) is None else f.format(r[k])) for k, _, f in columns] for r in rows]
-    widths = [max(len(h), *(len(b[i]) for b in body)) if body else len(h) for i, h in enumerate(head)]
-    lines = ["  ".join(h.rjust(w) for h, w in zip(head, widths))]
-    lines += ["  ".join(c.rjust(w) for c, w in zip(b, widths)) for b in body]
+    widths = [
+        max(len(h), *(len(b[i]) for b in body)) if body else len(h) for i, h in enumerate(head)
+    ]
+    lines = ["  ".join(h.rjust(w) for h, w in zip(head, widths, strict=True))]
+    lines += ["  ".join(c.rjust(w) for c, w in zip(b, widths, strict=True)) for b in body]
     return "\n".join(lines)
 
 
@@ -50,11 +57,17 @@ def analyze(args: argparse.Namespace) -> int:
             print(f"skipped: {s['wire']} cycle heated at {s['heat_on_s']:.2f} s: {s['reason']}")
         if doc["tracking"]:
             tr = doc["tracking"]
-            print("tracking: " + ", ".join(f"{k} {v}" for k, v in tr.items() if v not in ("", None)))
+            print(
+                "tracking: " + ", ".join(f"{k} {v}" for k, v in tr.items() if v not in ("", None))
+            )
     if not doc["cycles"] and not doc["tracking"]:
         reasons = "; ".join(s["reason"] for s in doc["skipped"]) or (
             "no heating cycle (heat_on/heat_off events or duty edges) and no displacement reference"
-            + (f" (a {doc['mode']} run has no binary cycles: see smarig plot for its loops)"
-               if doc["mode"] == "profile" else ""))
+            + (
+                f" (a {doc['mode']} run has no binary cycles: see smarig plot for its loops)"
+                if doc["mode"] == "profile"
+                else ""
+            )
+        )
         raise AnalysisError(f"{args.run_dir}: nothing to analyse: {reasons}")
     return 0

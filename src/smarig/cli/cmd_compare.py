@@ -8,14 +8,26 @@ from pathlib import Path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("compare", help="overlay runs aligned on heating start; cycle-time improvement",
-                       description="Side-by-side analysis figures (means per wire) and the improvement "
-                                   "in cycle time over the baseline, thesis eq. 4-8: "
-                                   "(T_binary - T_new) / T_binary * 100 %%.")
+    p = sub.add_parser(
+        "compare",
+        help="overlay runs aligned on heating start; cycle-time improvement",
+        description="Side-by-side analysis figures (means per wire) and the improvement "
+        "in cycle time over the baseline, thesis eq. 4-8: "
+        "(T_binary - T_new) / T_binary * 100 %%.",
+    )
     p.add_argument("runs", nargs="+", help="run directories; the first is the baseline")
-    p.add_argument("--baseline-runs", type=int, default=1, metavar="K",
-                   help="the first K runs form the baseline, pooled by wire (default 1)")
-    p.add_argument("--out", default="compare.png", help="PNG of the overlaid displacements (default compare.png)")
+    p.add_argument(
+        "--baseline-runs",
+        type=int,
+        default=1,
+        metavar="K",
+        help="the first K runs form the baseline, pooled by wire (default 1)",
+    )
+    p.add_argument(
+        "--out",
+        default="compare.png",
+        help="PNG of the overlaid displacements (default compare.png)",
+    )
     p.add_argument("--json", action="store_true", help="print the comparison as JSON")
     p.set_defaults(func=compare)
 
@@ -33,16 +45,23 @@ def compare(args: argparse.Namespace) -> int:
         return 0
     cols = [(Path(e["run"]).name, w, m) for e in cmp.runs for w, m in e["wires"].items()]
     head = ["figure"] + [f"{name}:{w}" for name, w, _ in cols]
-    rows = [[k] + ["-" if k not in m else f"{m[k]:.3f}" for _, _, m in cols] for k in ("n_cycles", *FIGURES)]
+    rows = [
+        [k] + ["-" if k not in m else f"{m[k]:.3f}" for _, _, m in cols]
+        for k in ("n_cycles", *FIGURES)
+    ]
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
     for r in [head, *rows]:
-        print("  ".join(c.rjust(w) for c, w in zip(r, widths)))
+        print("  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)))
     for imp in cmp.improvements:
         name = Path(imp["run"]).name
-        per = ", ".join(f"{w} {v:+.1f} %" for w, v in imp["per_wire_pct"].items()) or "no common wire"
+        per = (
+            ", ".join(f"{w} {v:+.1f} %" for w, v in imp["per_wire_pct"].items()) or "no common wire"
+        )
         if "improvement_pct" in imp:
-            print(f"{name}: cycle time {imp['cycle_s']:.2f} s against {imp['baseline_cycle_s']:.2f} s: "
-                  f"{imp['improvement_pct']:+.1f} % faster (eq. 4-8; per wire: {per})")
+            print(
+                f"{name}: cycle time {imp['cycle_s']:.2f} s against {imp['baseline_cycle_s']:.2f} s: "
+                f"{imp['improvement_pct']:+.1f} % faster (eq. 4-8; per wire: {per})"
+            )
         else:
             print(f"{name}: {per}")
     print(f"figure: {args.out}")

@@ -8,14 +8,20 @@ from pathlib import Path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("plot", help="PNG figures of a run (time plots, loops, states)",
-                       description="Writes timeseries.png, states.png, r_disp_loop.png and, for "
-                                   "profile runs, v_disp_loops.png into RUN_DIR/plots (or --out).")
+    p = sub.add_parser(
+        "plot",
+        help="PNG figures of a run (time plots, loops, states)",
+        description="Writes timeseries.png, states.png, r_disp_loop.png and, for "
+        "profile runs, v_disp_loops.png into RUN_DIR/plots (or --out).",
+    )
     p.add_argument("run_dir", help="run directory")
     p.add_argument("--out", help="output folder (default: RUN_DIR/plots)")
-    p.add_argument("--follow", action="store_true",
-                   help="redraw about every --interval s while another process writes the run, "
-                        "until summary.json appears")
+    p.add_argument(
+        "--follow",
+        action="store_true",
+        help="redraw about every --interval s while another process writes the run, "
+        "until summary.json appears",
+    )
     p.add_argument("--interval", type=float, default=1.0, help="redraw period with --follow, s")
     p.set_defaults(func=plot)
 
@@ -39,7 +45,11 @@ def plot(args: argparse.Namespace) -> int:
             try:
                 paths = _draw(args.run_dir, out)
                 frames += 1
-                print(f"\rredrawn {frames} time(s): {len(paths)} figure(s) in {out}", end="", flush=True)
+                print(
+                    f"\rredrawn {frames} time(s): {len(paths)} figure(s) in {out}",
+                    end="",
+                    flush=True,
+                )
             except AnalysisError as exc:  # not enough frames yet
                 if done:
                     raise

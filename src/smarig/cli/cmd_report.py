@@ -7,7 +7,9 @@ from pathlib import Path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("report", help="one self-contained HTML file with the figures and tables of a run")
+    p = sub.add_parser(
+        "report", help="one self-contained HTML file with the figures and tables of a run"
+    )
     p.add_argument("run_dir", help="run directory")
     p.add_argument("--out", help="HTML file (default: RUN_DIR/report.html)")
     p.set_defaults(func=report)

@@ -44,7 +44,10 @@ def plot_run(run: RunData, out_dir: str | Path, analysis: dict | None = None) ->
             log.warning("%s: plotting without analysis: %s", run.path, exc)
             analysis = {"cycles": []}
     cycles = list(analysis.get("cycles", []))
-    paths = [plot_time_series(run, out / "timeseries.png", cycles), plot_states(run, out / "states.png")]
+    paths = [
+        plot_time_series(run, out / "timeseries.png", cycles),
+        plot_states(run, out / "states.png"),
+    ]
     if cycles:
         phase: dict = {}
         for w in {c["wire"] for c in cycles}:
@@ -59,5 +62,11 @@ def plot_run(run: RunData, out_dir: str | Path, analysis: dict | None = None) ->
     return paths
 
 
-__all__ = ["plot_compare", "plot_r_disp_loop", "plot_run", "plot_states", "plot_time_series",
-           "plot_v_disp_loops"]
+__all__ = [
+    "plot_compare",
+    "plot_r_disp_loop",
+    "plot_run",
+    "plot_states",
+    "plot_time_series",
+    "plot_v_disp_loops",
+]

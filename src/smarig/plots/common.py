@@ -10,8 +10,20 @@ from matplotlib.figure import Figure
 
 DPI = 100
 WIRE_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
-POINT_STYLE = {"a": "tab:green", "b": "tab:olive", "c": "tab:red", "d": "tab:purple", "f": "tab:brown"}
-POINT_OFFSET = {"a": (-12, 5), "b": (5, -14), "c": (5, 6), "d": (5, 6), "f": (5, 6)}  # label offsets, points
+POINT_STYLE = {
+    "a": "tab:green",
+    "b": "tab:olive",
+    "c": "tab:red",
+    "d": "tab:purple",
+    "f": "tab:brown",
+}
+POINT_OFFSET = {
+    "a": (-12, 5),
+    "b": (5, -14),
+    "c": (5, 6),
+    "d": (5, 6),
+    "f": (5, 6),
+}  # label offsets, points
 
 
 def new_figure(width_in: float, height_in: float) -> Figure:

@@ -7,15 +7,27 @@ from pathlib import Path
 import numpy as np
 
 from smarig.analysis.identify import PhaseResistances, zero_phase_r
-from smarig.plots.common import POINT_OFFSET, POINT_STYLE, at, colour, cycle_points, new_figure, save
+from smarig.plots.common import (
+    POINT_OFFSET,
+    POINT_STYLE,
+    at,
+    colour,
+    cycle_points,
+    new_figure,
+    save,
+)
 from smarig.record import RunData
 
 CORNERS = (("r_mf_ohm", "R_mf"), ("r_as_ohm", "R_as"), ("r_af_ohm", "R_af"), ("r_ms_ohm", "R_ms"))
 CORNER_COLOURS = ("tab:cyan", "tab:pink", "tab:gray", "black")
 
 
-def plot_r_disp_loop(run: RunData, path: str | Path, cycles: list[dict],
-                     phase: dict[str, PhaseResistances | str] | None = None) -> Path:
+def plot_r_disp_loop(
+    run: RunData,
+    path: str | Path,
+    cycles: list[dict],
+    phase: dict[str, PhaseResistances | str] | None = None,
+) -> Path:
     """Resistance against displacement over each wire's first analysed cycle.
 
     The resistance is the zero-phase filtered raw resistance (as ``identify`` reads it); the four
@@ -31,7 +43,7 @@ def plot_r_disp_loop(run: RunData, path: str | Path, cycles: list[dict],
     axes = np.atleast_1d(fig.subplots(1, n))
     t = run.t
     disp = run.col("disp_mm")
-    for k, (ax, (w, cyc)) in enumerate(zip(axes, firsts.items())):
+    for ax, (w, cyc) in zip(axes, firsts.items(), strict=False):
         rf = zero_phase_r(t, run.wire(w, "r_raw_ohm"))
         pre = max(cyc["heat_on_s"] - 3.0, float(t[0]))
         win = (t >= pre) & (t <= cyc["mf_s"] + 2.0)
@@ -39,14 +51,28 @@ def plot_r_disp_loop(run: RunData, path: str | Path, cycles: list[dict],
         for name, tp in cycle_points(cyc).items():
             x, y = at(t, disp, tp), at(t, rf, tp)
             ax.plot([x], [y], "o", color=POINT_STYLE[name], ms=7, zorder=5)
-            ax.annotate(name, (x, y), textcoords="offset points", xytext=POINT_OFFSET[name], fontsize=11,
-                        fontweight="bold", color=POINT_STYLE[name])
+            ax.annotate(
+                name,
+                (x, y),
+                textcoords="offset points",
+                xytext=POINT_OFFSET[name],
+                fontsize=11,
+                fontweight="bold",
+                color=POINT_STYLE[name],
+            )
         pr = (phase or {}).get(w)
         if isinstance(pr, str):
-            ax.text(0.02, 0.02, "no phase resistances:\n" + _wrap(pr), transform=ax.transAxes,
-                    fontsize=7, color="tab:red", va="bottom")
+            ax.text(
+                0.02,
+                0.02,
+                "no phase resistances:\n" + _wrap(pr),
+                transform=ax.transAxes,
+                fontsize=7,
+                color="tab:red",
+                va="bottom",
+            )
         elif pr is not None:
-            for (key, label), col in zip(CORNERS, CORNER_COLOURS):
+            for (key, label), col in zip(CORNERS, CORNER_COLOURS, strict=True):
                 v = getattr(pr, key)
                 ax.axhline(v, color=col, lw=0.9, ls="--", label=f"{label} = {v:.4f} ohm")
         ax.set_xlabel("displacement (mm)")
@@ -73,7 +99,7 @@ def plot_v_disp_loops(run: RunData, path: str | Path) -> Path:
     disp = run.col("disp_mm")
     fig = new_figure(6.5 * max(1, len(run.wires)), 5.0)
     axes = np.atleast_1d(fig.subplots(1, max(1, len(run.wires))))
-    for ax, w in zip(axes, run.wires):
+    for ax, w in zip(axes, run.wires, strict=False):
         v = np.nan_to_num(run.wire(w, "volts"), nan=0.0)
         on = v > 1e-9
         starts = np.nonzero(on[1:] & ~on[:-1])[0] + 1
@@ -86,7 +112,13 @@ def plot_v_disp_loops(run: RunData, path: str | Path) -> Path:
             a = bounds[i]
             b = bounds[i + 1]
             peak = float(v[a:b].max())
-            ax.plot(v[a:b], disp[a:b], lw=1.1, color=f"C{i % 10}", label=f"loop {i + 1} (peak {peak:.2f} V)")
+            ax.plot(
+                v[a:b],
+                disp[a:b],
+                lw=1.1,
+                color=f"C{i % 10}",
+                label=f"loop {i + 1} (peak {peak:.2f} V)",
+            )
         ax.set_xlabel("heating voltage (V)")
         ax.set_ylabel("displacement (mm)")
         ax.set_title(f"{w}: displacement-voltage loops")

@@ -7,7 +7,15 @@ from pathlib import Path
 import numpy as np
 from matplotlib.patches import Patch
 
-from smarig.plots.common import POINT_OFFSET, POINT_STYLE, at, colour, cycle_points, new_figure, save
+from smarig.plots.common import (
+    POINT_OFFSET,
+    POINT_STYLE,
+    at,
+    colour,
+    cycle_points,
+    new_figure,
+    save,
+)
 from smarig.record import RunData
 
 
@@ -50,13 +58,28 @@ def plot_time_series(run: RunData, path: str | Path, cycles: list[dict] | None =
         for name, tp in pts.items():
             y = at(t, disp, tp)
             ax_d.plot([tp], [y], "o", color=POINT_STYLE[name], ms=6, zorder=5)
-            ax_d.annotate(name, (tp, y), textcoords="offset points", xytext=POINT_OFFSET[name], fontsize=10,
-                          color=POINT_STYLE[name], fontweight="bold")
-        ax_d.hlines(cyc["ms_disp_mm"] + _baseline(t, disp, cyc["heat_on_s"]), cyc["heat_off_s"], cyc["mf_s"],
-                    color="tab:purple", lw=0.8, ls=":")
+            ax_d.annotate(
+                name,
+                (tp, y),
+                textcoords="offset points",
+                xytext=POINT_OFFSET[name],
+                fontsize=10,
+                color=POINT_STYLE[name],
+                fontweight="bold",
+            )
+        ax_d.hlines(
+            cyc["ms_disp_mm"] + _baseline(t, disp, cyc["heat_on_s"]),
+            cyc["heat_off_s"],
+            cyc["mf_s"],
+            color="tab:purple",
+            lw=0.8,
+            ls=":",
+        )
     ax_d.set_ylabel("displacement (mm)")
     if cycles:
-        ax_d.plot([], [], color="tab:purple", lw=0.8, ls=":", label="90 % of the maximum (rule for d)")
+        ax_d.plot(
+            [], [], color="tab:purple", lw=0.8, ls=":", label="90 % of the maximum (rule for d)"
+        )
     ax_d.legend(loc="upper right", fontsize=8)
     ax_f.plot(t, run.col("force_n"), color="tab:gray", lw=1.0)
     ax_f.set_ylabel("force (N)")
@@ -83,13 +106,13 @@ def _robust_ylim(ax, series: list[np.ndarray]) -> None:
 
 def _segments(labels: np.ndarray) -> list[tuple[int, int, str]]:
     """Runs of equal labels: (start index, end index exclusive, label)."""
-    out = []
+    out: list[tuple[int, int, str]] = []
     if len(labels) == 0:
         return out
     change = np.nonzero(labels[1:] != labels[:-1])[0] + 1
     starts = np.concatenate([[0], change])
     ends = np.concatenate([change, [len(labels)]])
-    return [(int(a), int(b), str(labels[a])) for a, b in zip(starts, ends)]
+    return [(int(a), int(b), str(labels[a])) for a, b in zip(starts, ends, strict=True)]
 
 
 def plot_states(run: RunData, path: str | Path) -> Path:
@@ -103,7 +126,7 @@ def plot_states(run: RunData, path: str | Path) -> Path:
     fig = new_figure(10, 1.0 + 0.55 * len(rows))
     ax = fig.subplots()
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.05
-    for row, (name, lab) in enumerate(rows):
+    for row, (_name, lab) in enumerate(rows):
         bars = [(float(t[a]), float(t[b - 1] - t[a] + dt)) for a, b, s in _segments(lab) if s]
         cols = [cmap[s] for a, b, s in _segments(lab) if s]
         ax.broken_barh(bars, (row - 0.4, 0.8), facecolors=cols)
@@ -113,8 +136,13 @@ def plot_states(run: RunData, path: str | Path) -> Path:
     ax.set_xlabel("time (s)")
     ax.set_xlim(float(t[0]), float(t[-1]) + dt)
     ax.grid(True, axis="x", alpha=0.3)
-    ax.legend(handles=[Patch(color=cmap[n], label=n) for n in names], loc="upper center",
-              bbox_to_anchor=(0.5, -0.35 if len(rows) < 3 else -0.2), ncols=min(6, max(1, len(names))),
-              fontsize=8, frameon=False)
+    ax.legend(
+        handles=[Patch(color=cmap[n], label=n) for n in names],
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.35 if len(rows) < 3 else -0.2),
+        ncols=min(6, max(1, len(names))),
+        fontsize=8,
+        frameon=False,
+    )
     ax.set_title(f"{run.path.name}: controller states")
     return save(fig, path)

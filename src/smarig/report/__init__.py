@@ -13,8 +13,23 @@ from smarig.record import RunData
 
 log = logging.getLogger(__name__)
 
-CYCLE_KEYS = ("wire", "heat_on_s", "heat_off_s", "release_s", "T_ab_s", "T_bc_s", "T_cd_s", "T_df_s",
-              "cycle_s", "max_disp_mm", "ms_disp_mm", "ms_s", "mf_s", "offset_mm", "energy_j")
+CYCLE_KEYS = (
+    "wire",
+    "heat_on_s",
+    "heat_off_s",
+    "release_s",
+    "T_ab_s",
+    "T_bc_s",
+    "T_cd_s",
+    "T_df_s",
+    "cycle_s",
+    "max_disp_mm",
+    "ms_disp_mm",
+    "ms_s",
+    "mf_s",
+    "offset_mm",
+    "energy_j",
+)
 PHASE_KEYS = ("wire", "R_mf_ohm", "R_as_ohm", "R_af_ohm", "R_ms_ohm", "stroke_mm")
 
 CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
@@ -33,13 +48,17 @@ def _cell(v: object) -> str:
 
 def _table(rows: list[dict], keys: tuple[str, ...] | list[str]) -> str:
     head = "".join(f"<th>{html.escape(k)}</th>" for k in keys)
-    body = "".join("<tr>" + "".join(f"<td>{_cell(r.get(k))}</td>" for k in keys) + "</tr>" for r in rows)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{_cell(r.get(k))}</td>" for k in keys) + "</tr>" for r in rows
+    )
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
 def _kv_table(d: dict) -> str:
-    rows = "".join(f"<tr><th class='l'>{html.escape(str(k))}</th><td class='l'>{_cell(v)}</td></tr>"
-                   for k, v in d.items())
+    rows = "".join(
+        f"<tr><th class='l'>{html.escape(str(k))}</th><td class='l'>{_cell(v)}</td></tr>"
+        for k, v in d.items()
+    )
     return f"<table>{rows}</table>"
 
 
@@ -55,15 +74,23 @@ def build_report(run: RunData) -> str:
     from smarig.plots import plot_run
 
     title = f"smarig run {run.path.name}"
-    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
-             f"<style>{CSS}</style></head><body><h1>{html.escape(title)}</h1>"]
+    parts = [
+        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+        f"<style>{CSS}</style></head><body><h1>{html.escape(title)}</h1>"
+    ]
     recipe = run.meta.get("recipe", {}) if isinstance(run.meta.get("recipe"), dict) else {}
     facts = {
-        "mode": run.mode, "description": recipe.get("description"), "status": run.summary.get("status"),
-        "reason": run.summary.get("reason"), "port": run.meta.get("port"),
-        "start time (UTC)": run.meta.get("start_time"), "frames": run.summary.get("frames", len(run.t)),
-        "bad frames": run.summary.get("bad_frames"), "duration (s)": run.summary.get("duration_s"),
-        "wires": ", ".join(run.wires), "smarig version": run.meta.get("smarig_version"),
+        "mode": run.mode,
+        "description": recipe.get("description"),
+        "status": run.summary.get("status"),
+        "reason": run.summary.get("reason"),
+        "port": run.meta.get("port"),
+        "start time (UTC)": run.meta.get("start_time"),
+        "frames": run.summary.get("frames", len(run.t)),
+        "bad frames": run.summary.get("bad_frames"),
+        "duration (s)": run.summary.get("duration_s"),
+        "wires": ", ".join(run.wires),
+        "smarig version": run.meta.get("smarig_version"),
     }
     parts.append("<h2>Run</h2>" + _kv_table({k: v for k, v in facts.items() if v is not None}))
     try:
@@ -74,8 +101,10 @@ def build_report(run: RunData) -> str:
     parts.append("<h2>Cycles (thesis chapter 3 criteria)</h2>")
     parts.append(_table(doc["cycles"], CYCLE_KEYS) if doc["cycles"] else "<p>no analysed cycle</p>")
     for s in doc["skipped"]:
-        parts.append(f"<p class='note'>skipped {html.escape(s['wire'])} cycle at {s['heat_on_s']:.2f} s: "
-                     f"{html.escape(s['reason'])}</p>")
+        parts.append(
+            f"<p class='note'>skipped {html.escape(s['wire'])} cycle at {s['heat_on_s']:.2f} s: "
+            f"{html.escape(s['reason'])}</p>"
+        )
     if doc["tracking"]:
         parts.append("<h2>Tracking</h2>" + _kv_table(doc["tracking"]))
     if doc["cycles"]:
@@ -102,11 +131,17 @@ def _yamlish(d: object, indent: int = 0) -> str:
     """Readable nested dump of the recipe (indentation like YAML)."""
     pad = "  " * indent
     if isinstance(d, dict):
-        return "\n".join(f"{pad}{k}:" + ("\n" + _yamlish(v, indent + 1) if isinstance(v, (dict, list)) and v
-                                          else f" {v}") for k, v in d.items())
+        return "\n".join(
+            f"{pad}{k}:"
+            + ("\n" + _yamlish(v, indent + 1) if isinstance(v, (dict, list)) and v else f" {v}")
+            for k, v in d.items()
+        )
     if isinstance(d, list):
-        return "\n".join(f"{pad}- " + (_yamlish(v, indent + 1).lstrip() if isinstance(v, (dict, list))
-                                        else str(v)) for v in d)
+        return "\n".join(
+            f"{pad}- "
+            + (_yamlish(v, indent + 1).lstrip() if isinstance(v, (dict, list)) else str(v))
+            for v in d
+        )
     return f"{pad}{d}"
 
 
