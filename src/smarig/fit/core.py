@@ -23,7 +23,10 @@ back to the base value and the fit is redone without it, with a warning.
 from __future__ import annotations
 
 import logging
+import multiprocessing
+import os
 import time
+from concurrent.futures import Executor, ProcessPoolExecutor
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -32,13 +35,16 @@ from scipy.optimize import least_squares
 
 from smarig.fit.data import FitData, FitError
 from smarig.fit.replay import replay, replay_many
-from smarig.fit.space import ParamSpec, apply, default_free, expand, get_value, parse_name, spec_for
+from smarig.fit.space import Coordinates, ParamSpec, apply, default_free, expand, get_value, parse_name, spec_for
 from smarig.plant import WireParams
 
 log = logging.getLogger(__name__)
 
 _TEMPERATURE_FIELDS = ("as_c", "af_c", "ms_c", "mf_c", "ms_s_c", "ms_f_c", "e_c", "q_c")
 FD_STEP = 1e-3  # finite-difference step, in units of each parameter's scale
+# A parameter is "dead" when moving it by one scale unit changes the normalised residual
+# vector by less than this (the sum of squares by less than its square): fixed before fitting.
+SCREEN_EFFECT = 0.5
 
 
 @dataclass(frozen=True)
@@ -130,10 +136,14 @@ class FitResult:
 class _Problem:
     """Residuals and Jacobian of the stacked runs for one set of free parameter names."""
 
-    def __init__(self, base: WireParams, names: list[str], runs: Sequence[FitData]) -> None:
+    def __init__(self, base: WireParams, names: list[str], runs: Sequence[FitData],
+                 pool: Executor | None = None, workers: int = 1) -> None:
         self.base, self.names, self.runs = base, names, list(runs)
+        self.pool, self.workers = pool, workers
+        self._jcache: tuple[np.ndarray, np.ndarray] | None = None
         self.p = len(names)
         self.specs = [spec_for(n, base) for n in names]
+        self.coords = Coordinates(tuple(names), base.ambient_c, base.h0_w_m2k, tuple(self.specs))
         self.masks = [np.isfinite(d.r_ohm) for d in self.runs]
         self.nfev = 0
         self._cache: tuple[np.ndarray, np.ndarray] | None = None
@@ -142,16 +152,23 @@ class _Problem:
     def n_params(self) -> int:
         return self.p + len(self.runs)
 
+    def physical(self, x: np.ndarray) -> np.ndarray:
+        """Free parameters in field units from the optimiser's vector (offsets dropped)."""
+        return self.coords.to_physical(x[: self.p])
+
+    def internal(self, phys: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        return np.concatenate([self.coords.to_internal(phys), offsets])
+
     def wire(self, x: np.ndarray) -> WireParams:
-        return apply(self.base, self.names, x[: self.p])
+        return apply(self.base, self.names, self.physical(x))
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        lo = [s.lower for s in self.specs] + [-0.2] * len(self.runs)
-        hi = [s.upper for s in self.specs] + [0.2] * len(self.runs)
-        return np.array(lo), np.array(hi)
+        lo, hi, _ = self.coords.bounds_scales()
+        nr = len(self.runs)
+        return np.concatenate([lo, [-0.2] * nr]), np.concatenate([hi, [0.2] * nr])
 
     def scales(self) -> np.ndarray:
-        return np.array([s.scale for s in self.specs] + [0.01] * len(self.runs))
+        return np.concatenate([self.coords.bounds_scales()[2], [0.01] * len(self.runs)])
 
     def _stack(self, disp: list[np.ndarray], r: list[np.ndarray], x: np.ndarray) -> np.ndarray:
         parts = []
@@ -175,6 +192,8 @@ class _Problem:
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=float)
+        if self._jcache is not None and np.array_equal(self._jcache[0], x):
+            return self._jcache[1]
         f0 = self.residuals(x)
         lo, hi = self.bounds()
         steps = FD_STEP * self.scales()[: self.p]
@@ -185,7 +204,7 @@ class _Problem:
             xj[j] += steps[j]
             wires.append(self.wire(xj))
         cols = []
-        sims = [replay_many(wires, d) for d in self.runs] if self.p else []
+        sims = self._replay_all(wires) if self.p else []
         for j in range(self.p):
             fj = self._stack([s[0][j] for s in sims], [s[1][j] for s in sims], x)
             cols.append((fj - f0) / steps[j])
@@ -197,10 +216,41 @@ class _Problem:
         for k, d in enumerate(self.runs):
             jac[row : row + d.n, self.p + k] = 1.0 / d.sigma_disp_mm
             row += d.n + int(self.masks[k].sum())
+        self._jcache = (x.copy(), jac)
         return jac
 
+    def _replay_all(self, wires: list[WireParams]) -> list[tuple[np.ndarray, np.ndarray]]:
+        """replay_many of every run, split over the worker processes when there is a pool."""
+        if self.pool is None or self.workers <= 1 or len(wires) < 2:
+            return [replay_many(wires, d) for d in self.runs]
+        chunks = [wires[i :: self.workers] for i in range(self.workers)]
+        futs = [self.pool.submit(_replay_chunk, c) for c in chunks if c]
+        parts = [f.result() for f in futs]
+        out = []
+        for k in range(len(self.runs)):
+            dd = np.empty((len(wires), self.runs[k].n))
+            rr = np.empty_like(dd)
+            for i, part in enumerate(parts):
+                dd[i :: self.workers] = part[k][0]
+                rr[i :: self.workers] = part[k][1]
+            out.append((dd, rr))
+        return out
+
     def x0(self) -> np.ndarray:
-        return np.array([get_value(self.base, n) for n in self.names] + [0.0] * len(self.runs))
+        phys = np.array([get_value(self.base, n) for n in self.names])
+        return self.internal(phys, np.zeros(len(self.runs)))
+
+
+_WORKER_RUNS: list[FitData] = []
+
+
+def _init_worker(runs: list[FitData]) -> None:
+    global _WORKER_RUNS
+    _WORKER_RUNS = runs
+
+
+def _replay_chunk(wires: list[WireParams]) -> list[tuple[np.ndarray, np.ndarray]]:
+    return [replay_many(wires, d) for d in _WORKER_RUNS]
 
 
 def _covariance(jac: np.ndarray, scales: np.ndarray, s2: float) -> np.ndarray:
@@ -270,6 +320,7 @@ def fit(
     rel_tol: float = 0.2,
     fix_undetermined: bool = True,
     max_nfev: int = 60,
+    workers: int | None = None,
 ) -> FitResult:
     """Fit the free parameters of ``base`` to ``runs``.
 
@@ -292,6 +343,9 @@ def fit(
         otherwise keep the fitted values and only flag them.
     max_nfev : int
         Residual evaluations per start (a Jacobian counts as one).
+    workers : int, optional
+        Processes for the finite-difference replays. Default: 2 (or the CPU count if
+        smaller) when the runs have 4000 frames or more, else 1 (no pool).
 
     Raises
     ------
@@ -303,11 +357,38 @@ def fit(
         raise FitError("fit: expected at least one run, got none")
     names = expand(list(free) if free is not None else default_free(base), base)
     base = _with_ambient(base, runs[0].ambient_c)
-    prob = _Problem(base, names, runs)
-    x, costs = _solve(prob, _starts(prob, prob.x0(), n_starts, seed), max_nfev)
-    nfev = prob.nfev
+    if workers is None:
+        workers = min(2, os.cpu_count() or 1) if sum(d.n for d in runs) >= 4000 else 1
+    if workers > 1:
+        ctx = multiprocessing.get_context("fork" if os.name == "posix" else "spawn")
+        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
+                                 initargs=(list(runs),)) as pool:
+            return _fit(runs, base, names, n_starts, seed, rel_tol, fix_undetermined, max_nfev,
+                        pool, workers, t0)
+    return _fit(runs, base, names, n_starts, seed, rel_tol, fix_undetermined, max_nfev, None, 1, t0)
+
+
+def _fit(runs: Sequence[FitData], base: WireParams, names: list[str], n_starts: int, seed: int,
+         rel_tol: float, fix_undetermined: bool, max_nfev: int, pool: Executor | None,
+         workers: int, t0: float) -> FitResult:
+    prob = _Problem(base, names, runs, pool, workers)
     warnings: list[str] = []
     fixed: list[str] = []
+    # Screen: a parameter that moves no residual at the start has nothing to be fitted to.
+    x0 = prob.x0()
+    jac0 = prob.jacobian(x0)
+    screen_nfev = 0
+    effect = np.linalg.norm(jac0[:, : prob.p], axis=0) * prob.scales()[: prob.p]
+    dead = [n for n, e in zip(prob.names, effect) if e < SCREEN_EFFECT]
+    if dead:
+        for n in dead:
+            warnings.append(f"{n}: no effect on these runs at the base value {get_value(base, n):.4g} "
+                            "(e.g. no loop reaches the range it acts on); fixed at the base value")
+        fixed += dead
+        screen_nfev = prob.nfev
+        prob = _Problem(base, [n for n in prob.names if n not in dead], runs, pool, workers)
+    x, costs = _solve(prob, _starts(prob, prob.x0(), n_starts, seed), max_nfev)
+    nfev = prob.nfev + screen_nfev
     rounds = 0
     while True:
         est, cov, s2 = _assess(prob, x, rel_tol)
@@ -321,8 +402,10 @@ def fit(
                                 f"on {e.value:.4g}); fixed at the base value {e.base:.4g}")
         fixed += bad
         keep = [n for n in prob.names if n not in bad]
-        x_keep = np.concatenate([[x[prob.names.index(n)] for n in keep], x[prob.p :]])
-        prob = _Problem(base, keep, runs)
+        phys = prob.physical(x)
+        new = _Problem(base, keep, runs, pool, workers)
+        x_keep = new.internal(np.array([phys[prob.names.index(n)] for n in keep]), x[prob.p :])
+        prob = new
         x, _ = _solve(prob, [x_keep], max_nfev)
         nfev += prob.nfev
     for e in est:
@@ -359,14 +442,25 @@ def _assess(prob: _Problem, x: np.ndarray, rel_tol: float) -> tuple[list[ParamEs
     jac = prob.jacobian(x)
     dof = max(len(f) - prob.n_params, 1)
     s2 = float(np.sum(f**2) / dof)
-    cov = _covariance(jac, prob.scales(), s2)
+    cov_u = _covariance(jac, prob.scales(), s2)[: prob.p, : prob.p]
+    m = prob.coords.jacobian(x[: prob.p])
+    blind = ~np.isfinite(np.diag(cov_u))
+    cov = m @ np.where(np.isfinite(cov_u), cov_u, 0.0) @ m.T
+    if blind.any():
+        seen_blind = (np.abs(m[:, blind]) > 0).any(axis=1)
+        cov[seen_blind, :] = np.inf
+        cov[:, seen_blind] = np.inf
     sig = np.sqrt(np.clip(np.diag(cov), 0.0, np.inf))
     lo, hi = prob.bounds()
+    _, _, usc = prob.coords.bounds_scales()
+    xp = prob.physical(x)
     est = []
     for j, (n, spec) in enumerate(zip(prob.names, prob.specs)):
-        at_b = bool(abs(x[j] - lo[j]) < 1e-6 * spec.scale or abs(x[j] - hi[j]) < 1e-6 * spec.scale)
-        det = bool(np.isfinite(sig[j]) and sig[j] <= rel_tol * _yardstick(spec, x[j]) and not at_b)
-        est.append(ParamEstimate(n, float(x[j]), get_value(prob.base, n), float(sig[j]), spec.lower,
+        at_b = bool(abs(x[j] - lo[j]) < 1e-6 * usc[j] or abs(x[j] - hi[j]) < 1e-6 * usc[j]
+                    or abs(xp[j] - spec.lower) < 1e-9 * spec.scale
+                    or abs(xp[j] - spec.upper) < 1e-9 * spec.scale)
+        det = bool(np.isfinite(sig[j]) and sig[j] <= rel_tol * _yardstick(spec, xp[j]) and not at_b)
+        est.append(ParamEstimate(n, float(xp[j]), get_value(prob.base, n), float(sig[j]), spec.lower,
                                  spec.upper, det, at_b, False))
     return est, cov, s2
 

@@ -215,3 +215,118 @@ def apply(base: WireParams, names: list[str], values: Any) -> WireParams:
     over: dict[str, Any] = dict(scalars)
     over.update({k: tuple(v) for k, v in tuples.items()})
     return replace(base, **over)
+
+
+# Kind of each field under the hidden-temperature scaling (module Coordinates).
+_SCALING = {
+    "h0_w_m2k": "log",
+    "as_c": "temp", "af_c": "temp", "ms_c": "temp", "mf_c": "temp", "ms_s_c": "temp",
+    "ms_f_c": "temp", "e_c": "temp",
+    "q_c": "mul", "increase_drop_k": "mul",
+    "h_slope_w_m2k2": "div2",
+    "r_m_slope_ohm_k": "div", "r_a_slope_ohm_k": "div", "alpha_m_per_k": "div",
+    "alpha_a_per_k": "div",
+}
+
+
+@dataclass(frozen=True)
+class Coordinates:
+    """The optimiser's coordinates u for free physical parameters x.
+
+    With the temperature hidden, a wire whose convection is k times larger heats
+    k times less above ambient; with the transformation temperatures' distances
+    to ambient (and q, the increase-stage drops) divided by k, the resistance
+    and expansion slopes multiplied by k and h_slope by k^2, the quasi-static
+    response is the same. Only the dynamics (heat capacity over convection)
+    tell these wires apart, so in physical coordinates the fit walks a long,
+    curved, narrow valley. When ``h0_w_m2k`` is free, the optimiser works in
+    coordinates along that valley instead: u_h = ln(h0 / h0_base), k = h0 / h0_base,
+    u = T_amb + (X - T_amb) k for temperatures X, u = q k, drop k, slope / k,
+    alpha / k, h_slope / k^2; every other parameter is its own coordinate.
+    Without h0 free, u = x.
+    """
+
+    names: tuple[str, ...]
+    ambient_c: float
+    h0_ref: float
+    specs: tuple[ParamSpec, ...]
+
+    @property
+    def _ih(self) -> int | None:
+        return self.names.index("h0_w_m2k") if "h0_w_m2k" in self.names else None
+
+    def _kind(self, j: int) -> str:
+        if self._ih is None:
+            return "id"
+        return _SCALING.get(parse_name(self.names[j])[0], "id")
+
+    def to_internal(self, x: Any) -> Any:
+        import numpy as np
+
+        x = np.asarray(x, dtype=float)
+        ih = self._ih
+        k = 1.0 if ih is None else x[ih] / self.h0_ref
+        u = x.copy()
+        for j in range(len(self.names)):
+            kind = self._kind(j)
+            if kind == "log":
+                u[j] = np.log(k)
+            elif kind == "temp":
+                u[j] = self.ambient_c + (x[j] - self.ambient_c) * k
+            elif kind == "mul":
+                u[j] = x[j] * k
+            elif kind == "div":
+                u[j] = x[j] / k
+            elif kind == "div2":
+                u[j] = x[j] / k**2
+        return u
+
+    def to_physical(self, u: Any) -> Any:
+        import numpy as np
+
+        u = np.asarray(u, dtype=float)
+        ih = self._ih
+        k = 1.0 if ih is None else float(np.exp(u[ih]))
+        x = u.copy()
+        for j, spec in enumerate(self.specs):
+            kind = self._kind(j)
+            if kind == "log":
+                x[j] = self.h0_ref * k
+            elif kind == "temp":
+                x[j] = self.ambient_c + (u[j] - self.ambient_c) / k
+            elif kind == "mul":
+                x[j] = u[j] / k
+            elif kind == "div":
+                x[j] = u[j] * k
+            elif kind == "div2":
+                x[j] = u[j] * k**2
+            x[j] = min(max(x[j], spec.lower), spec.upper)
+        return x
+
+    def bounds_scales(self) -> tuple[Any, Any, Any]:
+        """Internal (lower, upper, scale) arrays (the physical ones at k = 1; ln bounds for h0)."""
+        import numpy as np
+
+        lo = np.array([s.lower for s in self.specs])
+        hi = np.array([s.upper for s in self.specs])
+        sc = np.array([s.scale for s in self.specs])
+        ih = self._ih
+        if ih is not None:
+            lo[ih], hi[ih] = np.log(lo[ih] / self.h0_ref), np.log(hi[ih] / self.h0_ref)
+            sc[ih] = 0.1
+        return lo, hi, sc
+
+    def jacobian(self, u: Any) -> Any:
+        """dx/du at ``u`` (central differences of the map; no replays)."""
+        import numpy as np
+
+        _, _, sc = self.bounds_scales()
+        n = len(self.names)
+        m = np.zeros((n, n))
+        for j in range(n):
+            h = 1e-6 * sc[j]
+            up, dn = np.array(u, dtype=float), np.array(u, dtype=float)
+            up[j] += h
+            dn[j] -= h
+            m[:, j] = (self.to_physical(up) - self.to_physical(dn)) / (2 * h)
+        return m
