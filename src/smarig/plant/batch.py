@@ -85,6 +85,12 @@ class BatchWires:
         self._c0 = la / arr("youngs_m_pa")
         self._cd = la * (1.0 / arr("youngs_a_pa") - 1.0 / arr("youngs_m_pa"))
         self._rs = params.r_shunt_ohm + params.r_ds_on_ohm + params.r_series_ohm
+        self._ha0 = self._h0 * self._area
+        self._has = self._hs * self._area
+        self._hamin = 0.5 * self._ha0
+        self._inv_cap = 1.0 / self._cap
+        self._inv_daf = 1.0 / self._daf
+        self._any_latent = bool(np.any(self._lm > 0.0))
         self.t_s = 0.0
         # state
         t0 = self._amb.copy()
@@ -100,6 +106,8 @@ class BatchWires:
         self._j = np.zeros(n)
         self._t_ii = t0.copy()
         self._ms_eff = arr("ms_c")
+        self._inv_dmsf = 1.0 / (self._ms_eff - self._mf)
+        self._inv_span = np.zeros(n)
         self._xi_top = np.where(self.xi > 0.0, self.xi, 1.0)
         self.r_ohm = self._resistance(self.temperature_c, self.xi)
 
@@ -129,7 +137,8 @@ class BatchWires:
     # ------------------------------------------------------------------
     def _resistance(self, t: np.ndarray, xi: np.ndarray) -> np.ndarray:
         d = t - self._rref
-        return xi * (self._ra + self._sa * d) + (1.0 - xi) * (self._rm + self._sm * d)
+        r_m = self._rm + self._sm * d
+        return r_m + xi * (self._ra + self._sa * d - r_m)
 
     def _reversals(self, cooling: np.ndarray) -> None:
         """Start a new loop at the current (T, xi) for wires that turn from engaged heating to cooling."""
@@ -149,6 +158,8 @@ class BatchWires:
             self._t_ii[k] = t_ii
             self._xi_top[k] = xi_peak + j
             self._ms_eff[k] = ms_eff
+            self._inv_dmsf[k] = 1.0 / (ms_eff - w.mf_c)
+            self._inv_span[k] = 1.0 / (t_peak - t_ii) if t_peak > t_ii else 0.0
             self._stage[k] = INCREASE if t_ii < t_peak else MAINTAIN
             self._engaged[k] = False
 
@@ -156,25 +167,29 @@ class BatchWires:
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(xi, stage, engaged) at ``t_new`` without committing (see smarig.plant.kinetics)."""
         xi = self.xi
-        xh = _cosfrac((t_new - self._as) / self._daf)
+        xh = _cosfrac((t_new - self._as) * self._inv_daf)
         up = heating & (xh > xi)
         engaged = self._engaged | up
         stage = self._stage
+        xc = xi
         inc = cooling & (stage == INCREASE)
-        above = t_new > self._t_ii
-        span = np.maximum(self._t_i - self._t_ii, 1e-12)
-        tgt_inc = self._xi_r + self._j * (self._t_i - t_new) / span
-        xc = np.where(inc & above, np.maximum(xi, tgt_inc), xi)
-        to_maint = inc & ~above
-        xc = np.where(to_maint, np.maximum(xc, self._xi_top), xc)
-        stage = np.where(to_maint, MAINTAIN, stage)
-        stage = np.where(cooling & (stage == MAINTAIN) & (t_new < self._ms_eff), DECREASE, stage)
+        if inc.any():
+            above = t_new > self._t_ii
+            tgt_inc = self._xi_r + self._j * (self._t_i - t_new) * self._inv_span
+            xc = np.where(inc & above, np.maximum(xi, tgt_inc), xi)
+            to_maint = inc & ~above
+            xc = np.where(to_maint, np.maximum(xc, self._xi_top), xc)
+            stage = np.where(to_maint, MAINTAIN, stage).astype(np.int8)
+        to_dec = cooling & (stage == MAINTAIN) & (t_new < self._ms_eff)
+        if to_dec.any():
+            stage = np.where(to_dec, DECREASE, stage).astype(np.int8)
         dec = cooling & (stage == DECREASE)
-        tgt = self._xi_top * _cosfrac((t_new - self._mf) / (self._ms_eff - self._mf))
+        tgt = _cosfrac((t_new - self._mf) * self._inv_dmsf)
+        tgt *= self._xi_top
         xc = np.where(dec, np.minimum(xc, tgt), xc)
         np.maximum(xc, xh, out=xc)
         out = np.where(up, xh, np.where(cooling, xc, xi))
-        return out, stage.astype(np.int8), engaged
+        return out, stage, engaged
 
     def step(self, dt_s: float, duties: np.ndarray | Sequence[float]) -> None:
         """Advance every wire ``dt_s`` seconds at its MOSFET on-fraction ``duties[k]`` in [0, 1]."""
@@ -190,29 +205,36 @@ class BatchWires:
         n = 1 if dt_s <= sub else int(np.ceil(dt_s / sub))
         h = dt_s / n
         v = self.params.supply_v
+        hd = h * d
         for _ in range(n):
             t = self.temperature_c
             r = self.r_ohm
             i = v / (r + self._rs)
             dtk = t - self._amb
-            hc = np.maximum(self._h0 + self._hs * dtk, 0.5 * self._h0)
-            e = h * (d * i * i * (r - self._rlead) - hc * self._area * dtk)
+            ha = np.maximum(self._ha0 + self._has * dtk, self._hamin)
+            ha *= dtk
+            ha *= h
+            e = hd * i * i * (r - self._rlead)
+            e -= ha
             heating = e > 0.0
             cooling = e < 0.0
-            self._reversals(cooling)
-            t1 = t + e / self._cap
-            xi1, _, _ = self._kinetics(t1, heating, cooling)
+            if (cooling & self._engaged).any():
+                self._reversals(cooling)
+            t1 = t + e * self._inv_cap
+            xi1, stage, engaged = self._kinetics(t1, heating, cooling)
             dx = xi1 - self.xi
-            with np.errstate(divide="ignore", invalid="ignore"):
-                s = np.where((dx != 0.0) & (t1 != t), dx / (t1 - t), 0.0)
-            s = np.where(s > 0.0, s, 0.0)
-            t1 = t + e / (self._cap + self._lm * s)
-            xi, stage, engaged = self._kinetics(t1, heating, cooling)
-            self.xi = xi
+            moved = dx != 0.0
+            if self._any_latent and moved.any():
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    s = np.where(moved, dx / (t1 - t), 0.0)
+                s = np.maximum(s, 0.0)
+                t1 = t + e / (self._cap + self._lm * s)
+                xi1, stage, engaged = self._kinetics(t1, heating, cooling)
+            self.xi = xi1
             self._stage = stage
             self._engaged = engaged
             self.temperature_c = t1
-            self.r_ohm = self._resistance(t1, xi)
+            self.r_ohm = self._resistance(t1, xi1)
         self.t_s += dt_s
 
     # ------------------------------------------------------------------

@@ -267,22 +267,22 @@ def _poly_stroke(stroke_mm: float, spring: float, wire: WireParams) -> float:
 
 
 SMA1 = WireParams(
-    # Fitted to the digest's section 3 tables with the measurement pulse on
-    # (docs/simulator.md); resistance lines solved through the section 4 corners.
+    # Fitted to the digest's section 3 tables with the measurement pulse on and the
+    # rig settled (docs/simulator.md); resistance lines solved through the section 4 corners.
     name="sma1",
     ambient_c=24.0,
-    h0_w_m2k=45.2,
-    h_slope_w_m2k2=0.168,
-    as_c=59.1,
-    af_c=79.1,
-    ms_c=58.5,
-    mf_c=36.1,
-    q_c=58.5 - 72.6,
-    e_c=72.6,
-    stroke_m=0.86e-3,
-    alpha_m_per_k=15.2e-6,
-    alpha_a_per_k=3.2e-6,
-    r_lead_ohm=0.615,
+    h0_w_m2k=46.2,
+    h_slope_w_m2k2=0.200,
+    as_c=61.4,
+    af_c=80.0,
+    ms_c=57.2,
+    mf_c=35.4,
+    q_c=57.2 - 74.5,
+    e_c=74.5,
+    stroke_m=0.845e-3,
+    alpha_m_per_k=15.6e-6,
+    alpha_a_per_k=2.76e-6,
+    r_lead_ohm=0.633,
     r_m_ohm=1.515,
     r_m_slope_ohm_k=5.3e-4,
     r_a_ohm=1.460,
