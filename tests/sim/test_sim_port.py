@@ -250,3 +250,24 @@ def test_link_over_loop_url_decodes_what_it_gets() -> None:
     items = link.poll()
     assert items == [f] and link.stats.bad_lines == 1
     link.close()
+
+
+def _binary_run(url: str) -> float:
+    """5 s at full power from t = 1 s, then cooling to 36 s; final displacement, mm."""
+    port = serial.serial_for_url(url, timeout=1)
+    reader = FrameReader("smarig")
+    while port.device_time_s < 36.0:
+        for item in reader.feed(port.read(max(1, port.in_waiting))):
+            if isinstance(item, Frame):
+                t = item.t_ms / 1000
+                port.write(format_command(SetDuties((255 if 1.0 <= t < 6.0 else 0,))))
+    return port.plant.truth().displacement_mm
+
+
+def test_substep_ms_reaches_the_plant_and_converges() -> None:
+    url = "sim://?wires=sma1&ambient=24&noise=0"
+    port = serial.serial_for_url(url + "&substep_ms=5", timeout=1)
+    assert port.plant.params.max_substep_s == pytest.approx(0.005)
+    d5, d1 = _binary_run(url + "&substep_ms=5"), _binary_run(url + "&substep_ms=1")
+    assert d5 == pytest.approx(d1, abs=0.02)  # 5 ms plant steps: within 0.02 mm of 1 ms ones
+    assert 0.1 < d1 < 0.9  # mid-way through the martensite return at 30 s after heating

@@ -13,6 +13,7 @@ URL grammar (docs/simulated-rig.md)::
     vanish_s  device time (s) after which the port vanishes   default none
     firmware  smarig | legacy                      default smarig
     rate      power-up sample rate, 10..100 Hz     default 20
+    substep_ms  longest plant integration step, ms  default: the plant's own (50 ms)
 
 Registered by importing :mod:`smarig.transport` (``serial.protocol_handler_packages``)::
 
@@ -63,6 +64,7 @@ ACCEPTED: dict[str, Param] = {
     "vanish_s": Param(optional(float_range(0.0, 1e9)), None, "<seconds of device time>"),
     "firmware": Param(choice(("smarig", "legacy")), "smarig", "<smarig or legacy>"),
     "rate": Param(int_range(10, 100), 20, "<Hz, 10..100>"),
+    "substep_ms": Param(optional(float_range(0.1, 50.0)), None, "<ms, 0.1..50>"),
 }
 
 
@@ -85,8 +87,9 @@ def _build_device(opts: dict[str, Any]) -> Any:
         raise UrlError(
             f"wires: {len(names)} wires given; the {opts['firmware']} firmware drives 1..{limit}"
         )
+    over = {} if opts["substep_ms"] is None else {"max_substep_s": opts["substep_ms"] * 1e-3}
     rig = Rig.from_presets(
-        list(names), ambient_c=opts["ambient"], seed=opts["seed"], noise=opts["noise"]
+        list(names), ambient_c=opts["ambient"], seed=opts["seed"], noise=opts["noise"], **over
     )
     if legacy:
         return LegacySketch(rig, seed=opts["seed"])
