@@ -101,9 +101,11 @@ def test_analyze_json_contract(runs, capsys):
 @pytest.mark.xfail(
     strict=True,
     reason=(
-        "known sim:// vs plant.experiments gap (reported to the lead): sim:// applies the measurement pulse "
-        "as a real 1.1 ms full-on window each sample, binary_cycle as a mean duty; the plant's kinetics "
-        "treat the pulse's micro-reheats as new loops, so T_df is ~40 % longer through the full stack"
+        "known sim:// vs plant.experiments gaps (reported to the lead): binary_cycle starts from the "
+        "steady state the measurement pulse keeps the wire in, sim:// from ambient (T_ab ~0.2 s "
+        "longer); sim:// applies the pulse as a real 1.1 ms full-on window each sample, binary_cycle "
+        "as a mean duty, and the plant's kinetics treat each pulse's micro-reheat as a new loop "
+        "(T_df ~40 % longer through the full stack)"
     ),
 )
 def test_analyze_agrees_with_the_plant_directly(runs, capsys):
