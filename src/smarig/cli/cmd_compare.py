@@ -58,9 +58,11 @@ def compare(args: argparse.Namespace) -> int:
             ", ".join(f"{w} {v:+.1f} %" for w, v in imp["per_wire_pct"].items()) or "no common wire"
         )
         if "improvement_pct" in imp:
+            pct = imp["improvement_pct"]
             print(
                 f"{name}: cycle time {imp['cycle_s']:.2f} s against {imp['baseline_cycle_s']:.2f} s: "
-                f"{imp['improvement_pct']:+.1f} % faster (eq. 4-8; per wire: {per})"
+                f"{abs(pct):.1f} % {'faster' if pct >= 0 else 'slower'} "
+                f"(eq. 4-8 improvement {pct:+.1f} %; per wire: {per})"
             )
         else:
             print(f"{name}: {per}")

@@ -38,25 +38,29 @@ text-align:right}th{background:#eee}td.l,th.l{text-align:left}img{max-width:100%
 .note{color:#a33}"""
 
 
-def _cell(v: object) -> str:
+def _cell(v: object, key: str = "") -> str:
     if v is None:
         return "-"
     if isinstance(v, float):
-        return f"{v:.4g}" if abs(v) < 1e4 else f"{v:.0f}"
+        if key.endswith("_ohm"):
+            return f"{v:.4f}"
+        if key.endswith("_mm"):
+            return f"{v:.3f}"
+        return f"{v:.2f}" if abs(v) >= 10 else f"{v:.3g}"
     return html.escape(str(v))
 
 
 def _table(rows: list[dict], keys: tuple[str, ...] | list[str]) -> str:
     head = "".join(f"<th>{html.escape(k)}</th>" for k in keys)
     body = "".join(
-        "<tr>" + "".join(f"<td>{_cell(r.get(k))}</td>" for k in keys) + "</tr>" for r in rows
+        "<tr>" + "".join(f"<td>{_cell(r.get(k), k)}</td>" for k in keys) + "</tr>" for r in rows
     )
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
 def _kv_table(d: dict) -> str:
     rows = "".join(
-        f"<tr><th class='l'>{html.escape(str(k))}</th><td class='l'>{_cell(v)}</td></tr>"
+        f"<tr><th class='l'>{html.escape(str(k))}</th><td class='l'>{_cell(v, str(k))}</td></tr>"
         for k, v in d.items()
     )
     return f"<table>{rows}</table>"
