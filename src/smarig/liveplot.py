@@ -70,17 +70,21 @@ class LivePlot:
         At most this many rows per send (older rows of a send are thinned).
     max_pending : int, bytes
         Bytes kept while the pipe is full; beyond that new rows are dropped.
+    command : list of str or None
+        The drawing process (default ``[sys.executable, "-m", "smarig.liveplot"]``);
+        its options are appended.
     """
 
     def __init__(self, png: str | Path | None = None, fallback_png: str | Path | None = None,
                  window_s: float = 30.0, send_every_s: float = 0.1, max_rows: int = 400,
-                 max_pending: int = 1 << 20) -> None:
+                 max_pending: int = 1 << 20, command: list[str] | None = None) -> None:
         self.png = Path(png) if png else None
         self.fallback_png = Path(fallback_png) if fallback_png else None
         self.window_s = window_s
         self.send_every_s = send_every_s
         self.max_rows = max_rows
         self.max_pending = max_pending
+        self.command = command or [sys.executable, "-m", "smarig.liveplot"]
         self.proc: subprocess.Popen[bytes] | None = None
         self.target = ""  # "window" or the PNG path, for the CLI to tell the operator
         self.dropped = 0
@@ -99,7 +103,7 @@ class LivePlot:
         if png is None and not interactive_display():
             png = fallback
         self.target = str(png) if png else "window"
-        argv = [sys.executable, "-m", "smarig.liveplot", "--window-s", f"{self.window_s:g}",
+        argv = [*self.command, "--window-s", f"{self.window_s:g}",
                 "--fallback-png", str(fallback)]
         if png:
             argv += ["--png", str(png)]
@@ -279,6 +283,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--png-every-s", type=float, default=1.0)
     a = ap.parse_args(argv)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        os.nice(10)  # drawing yields the CPU to the control loop
+    except (AttributeError, OSError):
+        pass
 
     import matplotlib
 

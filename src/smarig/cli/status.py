@@ -31,6 +31,7 @@ from smarig.runner import Snapshot
 __all__ = ["Fanout", "PlainStatus", "RichStatus", "make_observer", "use_rich"]
 
 VOLTS_PER_DUTY = 5.0 / 255.0  # the thesis's heating voltage scale (docs/architecture.md)
+BAR_WIDTH = 50  # characters
 
 
 def _fmt_r(r: float | None) -> str:
@@ -132,6 +133,7 @@ class RichStatus:
         self._wall0 = time.monotonic()
         self._live: Any = None
         self._rehomed: list[tuple[logging.StreamHandler, Any]] = []
+        self._switch = sys.getswitchinterval()
 
     # ------------------------------------------------------------ callbacks
 
@@ -143,6 +145,10 @@ class RichStatus:
         self._live = Live(self, console=self.console, refresh_per_second=self.refresh_hz,
                           transient=False, redirect_stdout=True, redirect_stderr=True)
         original = sys.stderr
+        # rich draws from its own thread; a short GIL switch interval bounds how long a
+        # frame arriving mid-draw waits for the loop thread to run again (default 5 ms)
+        self._switch = sys.getswitchinterval()
+        sys.setswitchinterval(min(self._switch, 0.0005))
         self._live.start()
         # log records through the stderr proxy, so they print above the panel
         for h in logging.getLogger().handlers:
@@ -167,6 +173,7 @@ class RichStatus:
         if live is None:
             return
         live.stop()  # one last draw, with the final numbers and the status
+        sys.setswitchinterval(self._switch)
         for h, stream in self._rehomed:
             h.setStream(stream)
         self._rehomed.clear()
@@ -193,43 +200,53 @@ class RichStatus:
                              ("  ->  ", "dim"), str(self._info.get("run_dir", "")))
 
     def _progress(self, snap: Snapshot) -> Any:
-        from rich.progress_bar import ProgressBar
-        from rich.table import Table
         from rich.text import Text
 
         wall = time.monotonic() - self._wall0
         if self._summary is not None:
             wall = float(self._summary.get("wall_s", wall))
         d = snap.duration_s
-        grid = Table.grid(padding=(0, 1))
-        if _known_duration(d):
-            left = max(0.0, d - snap.t_s)
-            grid.add_row(
-                ProgressBar(total=d, completed=min(snap.t_s, d), width=40),
-                Text(f"{100 * min(snap.t_s, d) / d:3.0f}%"),
-            )
-            grid.add_row(Text(f"elapsed {_fmt_s(snap.t_s)} of {_fmt_s(d)}, "
-                              f"{_fmt_s(left)} left (device clock); wall {_fmt_s(wall)}"))
-        else:
-            grid.add_row(Text(f"elapsed {_fmt_s(snap.t_s)} (device clock, no fixed duration: "
-                              f"Ctrl-C to stop); wall {_fmt_s(wall)}"))
-        return grid
+        if not _known_duration(d):
+            return Text(f"elapsed {_fmt_s(snap.t_s)} (device clock, no fixed duration: "
+                        f"Ctrl-C to stop); wall {_fmt_s(wall)}")
+        done = min(snap.t_s, d)
+        filled = round(BAR_WIDTH * done / d)
+        bar = Text()
+        bar.append("━" * filled, style="bold magenta" if filled < BAR_WIDTH else "bold green")
+        bar.append("─" * (BAR_WIDTH - filled), style="grey42")
+        bar.append(f" {100 * done / d:3.0f}%")
+        return Text.assemble(
+            bar, f"\nelapsed {_fmt_s(snap.t_s)} of {_fmt_s(d)}, "
+            f"{_fmt_s(max(0.0, d - snap.t_s))} left (device clock); wall {_fmt_s(wall)}")
 
     def _wires(self, snap: Snapshot) -> Any:
-        from rich.table import Table
+        """One row per wire, as fixed-width text (a rich Table costs ~5x more to draw)."""
+        from rich.text import Text
 
-        t = Table(box=None, pad_edge=False, header_style="bold")
-        for col, justify in (("wire", "left"), ("state", "left"), ("R (ohm)", "right"),
-                             ("R ref (ohm)", "right"), ("duty", "right"), ("heating V", "right")):
-            t.add_column(col, justify=justify)  # type: ignore[arg-type]
         refs = snap.r_ref_ohm or (None,) * len(snap.wires)
+        rows = []
         for k, w in enumerate(snap.wires):
-            state = snap.states[k] if k < len(snap.states) else "-"
-            r = snap.r_ohm[k] if k < len(snap.r_ohm) else None
-            rr = refs[k] if k < len(refs) else None
             d = snap.duties[k] if k < len(snap.duties) else 0
-            t.add_row(w, state or "-", _fmt_r(r), _fmt_r(rr), f"{d:3d}/255",
-                      f"{d * VOLTS_PER_DUTY:.2f} V", style="bold red" if d else None)
+            rows.append((
+                (w, snap.states[k] if k < len(snap.states) and snap.states[k] else "-",
+                 _fmt_r(snap.r_ohm[k] if k < len(snap.r_ohm) else None),
+                 _fmt_r(refs[k] if k < len(refs) else None),
+                 f"{d:3d}/255", f"{d * VOLTS_PER_DUTY:.2f} V"),
+                d > 0,
+            ))
+        header = ("wire", "state", "R (ohm)", "R ref (ohm)", "duty", "heating V")
+        widths = [max(len(c) for c in col) for col in zip(header, *(r for r, _ in rows),
+                                                           strict=True)]
+
+        def line(cells: tuple[str, ...]) -> str:
+            return "  ".join(c.ljust(wd) if i < 2 else c.rjust(wd)
+                             for i, (c, wd) in enumerate(zip(cells, widths, strict=True)))
+
+        t = Text()
+        t.append(line(header), style="bold")
+        for cells, heating in rows:
+            t.append("\n")
+            t.append(line(cells), style="bold red" if heating else "")
         return t
 
     def _signals(self, snap: Snapshot) -> Any:
