@@ -9,6 +9,7 @@ import serial
 from fwsession import close, open_port
 
 from smarig.protocol import SetDuties
+from smarig.types import Flags
 
 pytestmark = pytest.mark.firmware
 
@@ -66,5 +67,21 @@ def test_simulated_firmware_runs_faster_than_real_time():
         speed = (s.port.device_time_s - t_dev) / (time.perf_counter() - t0)
         print(f"avrsim:// two wires at 20 Hz with a host loop: {speed:.1f}x real time")
         assert speed > 1.0
+    finally:
+        close(s)
+
+
+def test_dtr_pulse_resets_the_board():
+    s = open_port("avrsim://?wires=sma1,sma2")
+    try:
+        s.run_frames(5, each=lambda f: SetDuties((100, 0)))
+        s.run_frames(1)  # the last D has reached the firmware; nothing queued
+        assert s.port.bench.machine.level(0) == 100
+        s.port.dtr = False
+        s.port.dtr = True
+        frames = s.run_frames(3)
+        boot = [f for f in frames if f.flags & Flags.BOOT]
+        assert len(boot) == 1 and boot[0].seq == 0 and boot[0].duties == (0, 0)
+        assert s.port.bench.machine.level(0) == 0  # the reset switched the heater off
     finally:
         close(s)
