@@ -38,6 +38,10 @@ def smarig_argv(*args: str) -> list[str]:
     return [sys.executable, "-m", "smarig", *args]
 
 
+def _take_terminal() -> None:
+    fcntl.ioctl(0, termios.TIOCSCTTY, 0)
+
+
 class PtyRun:
     """``smarig ...`` with stdin, stdout and stderr on a pty of ``cols`` x ``rows``."""
 
@@ -45,8 +49,11 @@ class PtyRun:
                  rows: int = 40) -> None:
         self.master, slave = os.openpty()
         fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", rows, cols, 0, 0))
+        # the pty becomes the process's controlling terminal (as in a real shell), so
+        # typing Ctrl-C (press_ctrl_c) makes the line discipline send SIGINT
         self.proc = subprocess.Popen(smarig_argv(*args), stdin=slave, stdout=slave, stderr=slave,
-                                     env=env or cli_env(), cwd=ROOT, close_fds=True)
+                                     env=env or cli_env(), cwd=ROOT, close_fds=True,
+                                     start_new_session=True, preexec_fn=_take_terminal)
         os.close(slave)
         self.raw = b""
 
@@ -69,6 +76,10 @@ class PtyRun:
                 return pattern is None
             self.raw += chunk
         return False
+
+    def press_ctrl_c(self) -> None:
+        """Type Ctrl-C on the terminal (the byte 0x03, turned into SIGINT by the pty)."""
+        os.write(self.master, b"\x03")
 
     @property
     def text(self) -> str:

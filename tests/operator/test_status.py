@@ -121,6 +121,24 @@ def test_cli_under_a_terminal_draws_a_live_panel(pty_run, tmp_path):
     assert "\x1b[" in r.raw.decode()  # it really was the rich view, with escapes
 
 
+def test_ctrl_c_typed_at_the_terminal_aborts_with_heaters_off(pty_run, tmp_path):
+    out = tmp_path / "c"
+    r = pty_run(["run", "binary", "--port", "sim://?realtime=1", "--recipe", BINARY,
+                 "--out", str(out), "--duration", "30",
+                 "--set", "controller.heat_start_s=0.3", "--set", "controller.heat_s=20"])
+    assert r.read_until(r"elapsed 1\.\d s of 30\.0 s", 30), r.text
+    r.press_ctrl_c()
+    rc = r.finish()
+    text = r.text
+    assert rc == 130, text
+    assert "stopping (heaters off)... press Ctrl-C again within 3 s to stop at once" in text
+    assert "aborted: interrupted by Ctrl-C; heaters commanded off" in text
+    assert "status: aborted (interrupted by Ctrl-C)" in text
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "aborted" and s["duties_zeroed"] is True
+    assert 1.0 <= s["duration_s"] < 5.0
+
+
 def test_cli_terminal_panel_shows_the_tripped_interlock(pty_run, tmp_path):
     r = pty_run(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out",
                  str(tmp_path / "i"), "--set", "controller.heat_s=10",
