@@ -18,6 +18,7 @@
  *           OC1A/OC1B/OC1C driven directly through the registers
  *   Timer5  sample clock: CTC on OCR5A, prescaler 64 (250 kHz counter),
  *           one compare interrupt per sample (10..100 Hz)
+ *   Timer2, Timer3, Timer4  stopped (unused)
  *
  * Between ticks the CPU sleeps in SLEEP_MODE_IDLE; the UART receive interrupt,
  * the millis() interrupt and the sample clock wake it. The AVR hardware
@@ -152,6 +153,14 @@ static void all_off(void) {
     duty[k] = 0;
     apply_duty(k);
   }
+}
+
+/* The core's init() starts every timer in PWM mode; stop those this sketch
+ * does not use (2, 3, 4) so they cannot drive a pin or cost interrupts. */
+static void stop_unused_timers(void) {
+  TCCR2B = 0;
+  TCCR3B = 0;
+  TCCR4B = 0;
 }
 
 static void setup_pwm(void) {
@@ -570,6 +579,7 @@ static void sample(uint32_t t_ms, uint8_t missed) {
 /* ---- main ---------------------------------------------------------------- */
 
 void setup() {
+  stop_unused_timers();
   setup_pwm();
   all_off();
   Serial.begin(BAUD);
