@@ -13,3 +13,4 @@ __all__ = [
     "read_yaml",
     "register_controller",
 ]
+import smarig.recipe.closed_loop  # noqa: F401

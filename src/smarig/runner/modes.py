@@ -70,3 +70,5 @@ def _profile(loaded: LoadedRecipe) -> Controller:
     w = build([s.model_dump() for s in c.segments], start_s=c.start_s)  # type: ignore[attr-defined]
     waves = tuple(w if on else None for on in _selected(loaded, c.wires))  # type: ignore[attr-defined]
     return ProfileController(waves)
+
+import smarig.runner.closed_loop  # noqa: E402,F401

@@ -1,0 +1,94 @@
+"""In-process closed loop over the plant, reproducing the runner's signal path.
+
+taps (3 ADC conversions, rounded mean) -> eq. 3-1 -> StreamingButter (3rd order,
+2 Hz, 20 Hz) -> controller.update(Sample) -> duties, applied for the next tick,
+with the firmware's 1.1 ms measurement pulse folded into each wire's duty.
+Used by the tests until ``sim://`` runs end to end, and to cross-check it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from smarig.control import Sample
+from smarig.plant import Rig
+from smarig.signal import Calibration, StreamingButter
+
+DT_S = 0.05
+PULSE_S = 0.0011
+VSCALE = 5.0 / 1023
+
+
+@dataclass
+class Trace:
+    """Recorded run: arrays per frame (wire index second)."""
+
+    wires: list[str]
+    t: list[float] = field(default_factory=list)
+    r: list[tuple[float, ...]] = field(default_factory=list)
+    duty: list[tuple[int, ...]] = field(default_factory=list)
+    disp: list[float] = field(default_factory=list)
+    contraction: list[tuple[float, ...]] = field(default_factory=list)
+    temp: list[tuple[float, ...]] = field(default_factory=list)
+    states: list[tuple[str, ...]] = field(default_factory=list)
+    r_ref: list[tuple[float | None, ...]] = field(default_factory=list)
+    ref_mm: list[float | None] = field(default_factory=list)
+    events: list[dict] = field(default_factory=list)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {
+            "t": np.asarray(self.t),
+            "r": np.asarray(self.r, dtype=float),
+            "duty": np.asarray(self.duty, dtype=float),
+            "disp": np.asarray(self.disp),
+            "contraction": np.asarray(self.contraction),
+            "temp": np.asarray(self.temp),
+            "ref_mm": np.asarray([np.nan if v is None else v for v in self.ref_mm]),
+            "r_ref": np.asarray(
+                [[np.nan if v is None else v for v in row] for row in self.r_ref], dtype=float
+            ),
+        }
+
+
+def run_closed_loop(controller, presets=("sma1", "sma2"), duration_s=60.0, ambient_c=24.0,
+                    seed=1, noise=True, stop_when_done=True) -> Trace:
+    """Run ``controller`` against a fresh simulated rig for ``duration_s`` of device time."""
+    rig = Rig.from_presets(list(presets), ambient_c=ambient_c, seed=seed, noise=noise)
+    n = rig.n_wires
+    filters = [StreamingButter(3, 2.0, 20.0) for _ in range(n)]
+    tr = Trace(wires=list(presets))
+    duties = (0,) * n
+    zero_v: float | None = None
+    steps = int(round(duration_s / DT_S))
+    for i in range(steps + 1):
+        if i:
+            rig.step(DT_S, [d / 255 + (1 - d / 255) * PULSE_S / DT_S for d in duties])
+        t = i * DT_S
+        r_raw = []
+        for k in range(n):
+            a = [rig.taps_volts(k, True) for _ in range(3)]
+            c = [(sum(rig.adc(x[j]) for x in a) + 1) // 3 for j in range(3)]
+            r_raw.append(Calibration.resistance(c[0] * VSCALE, c[1] * VSCALE, c[2] * VSCALE, 1.1))
+        r_f = tuple(f(r) for f, r in zip(filters, r_raw, strict=False))
+        dv = rig.adc(rig.displacement_volts()) * VSCALE
+        if zero_v is None:
+            zero_v = dv
+        disp = dv - zero_v
+        out = controller.update(Sample(t, r_f, tuple(r_raw), disp, 3.27, duties))
+        duties = tuple(max(0, min(255, int(d))) for d in out.duties)
+        truth = rig.truth()
+        tr.t.append(t)
+        tr.r.append(r_f)
+        tr.duty.append(duties)
+        tr.disp.append(disp)
+        tr.contraction.append(truth.contraction_mm)
+        tr.temp.append(truth.temperature_c)
+        tr.states.append(out.states)
+        tr.r_ref.append(out.r_ref_ohm or (None,) * n)
+        tr.ref_mm.append(out.ref_mm)
+        if out.done and stop_when_done:
+            break
+    tr.events = controller.events()
+    return tr
