@@ -7,9 +7,9 @@ Tolerances (documented in docs/simulator.md):
   so a few microns of noise move the crossing by a second), maximum within 0.01 mm;
 - against the phase events of the model: b lies between the time xi first
   exceeds 0.001 and the time it reaches 0.15 (the stroke must be visible above
-  the dip); d lies after xi starts to fall and before it is down to 0.85 (the
-  90 % displacement rule is a little below 90 % austenite because of thermal
-  contraction and the elastic terms); at f, xi is below 0.1 and it reaches
+  the dip); d lies after xi starts to fall and before it is down to 0.8 (the
+  90 % displacement rule falls a little below 90 % austenite because the
+  wire's thermal contraction keeps adding stroke while it cools); at f, xi is below 0.1 and it reaches
   0.02 within 5 s of f.
 """
 
@@ -46,8 +46,8 @@ def test_points_bracket_the_phase_events(run):
     after = t >= f.release_s
     top = xi[after].max()
     i_fall = np.nonzero(after & (xi < top - 1e-6))[0][0]
-    i_85 = np.nonzero(after & (xi < 0.85))[0][0]
-    assert t[i_fall] <= f.ms_s <= t[i_85]
+    i_80 = np.nonzero(after & (xi < 0.8))[0][0]
+    assert t[i_fall] <= f.ms_s <= t[i_80]
     assert np.interp(f.mf_s, t, xi) < 0.1
     t_done = t[np.nonzero((t > f.ms_s) & (xi < 0.02))[0][0]]
     assert abs(t_done - f.mf_s) <= 5.0

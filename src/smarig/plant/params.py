@@ -283,28 +283,30 @@ SMA1 = WireParams(
     alpha_m_per_k=15.6e-6,
     alpha_a_per_k=2.76e-6,
     r_lead_ohm=0.633,
-    r_m_ohm=1.515,
-    r_m_slope_ohm_k=5.3e-4,
-    r_a_ohm=1.460,
-    r_a_slope_ohm_k=2.0e-4,
+    r_m_ohm=1.5107,
+    r_m_slope_ohm_k=6.73e-4,
+    r_a_ohm=1.4498,
+    r_a_slope_ohm_k=4.81e-4,
 )
 
 SMA2 = replace(
     SMA1,
+    # Same wire type and air as SMA1; fitted to the SMA2 row of the digest's cycle table
+    # with SMA1's values as prior (docs/simulator.md).
     name="sma2",
-    as_c=60.0,
-    af_c=76.0,
-    ms_c=48.0,
-    mf_c=30.0,
-    q_c=-12.0,
-    e_c=60.0,
+    as_c=70.9,
+    af_c=85.9,
+    ms_c=51.5,
+    mf_c=38.6,
+    q_c=51.5 - 79.4,
+    e_c=79.4,
     stroke_m=0.76e-3,
-    alpha_m_per_k=4e-6,
-    alpha_a_per_k=4e-6,
-    r_m_ohm=1.413,
-    r_m_slope_ohm_k=8.9e-4,
-    r_a_ohm=1.345,
-    r_a_slope_ohm_k=4.0e-4,
+    alpha_m_per_k=3.2e-6,
+    r_lead_ohm=0.254,
+    r_m_ohm=1.4053,
+    r_m_slope_ohm_k=8.63e-4,
+    r_a_ohm=1.3121,
+    r_a_slope_ohm_k=1.205e-3,
 )
 
 _CH6_BASE = WireParams(
