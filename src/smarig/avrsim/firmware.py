@@ -6,6 +6,8 @@ count, ``firmware/arduino_mega/build-mega2560-<n>w/smarig.elf``.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import logging
 import os
 import shutil
@@ -13,7 +15,7 @@ import subprocess
 import threading
 from pathlib import Path
 
-from smarig.avrsim._lib import AvrSimError
+from smarig.avrsim._lib import AvrSimError, cache_dir
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +51,22 @@ def avr_toolchain_missing() -> list[str]:
     return missing
 
 
+@contextlib.contextmanager
+def _file_lock(path: Path):
+    """Exclusive lock across processes (two test sessions building at once)."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fh = open(path, "a+")  # noqa: SIM115 - held for the block
+    except OSError:  # no writable cache: no lock, make decides
+        yield
+        return
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        yield
+    finally:
+        fh.close()
+
+
 def build_firmware(n_wires: int = 2, max_rate_hz: int = 100, force: bool = False) -> Path:
     """Build the firmware ELF with ``make`` unless it is already newer than the sketch.
 
@@ -72,7 +90,7 @@ def build_firmware(n_wires: int = 2, max_rate_hz: int = 100, force: bool = False
     fw = firmware_dir()
     elf = elf_path(n_wires, max_rate_hz)
     sources = list((fw / "smarig").glob("*")) + [fw / "Makefile"]
-    with _BUILD_LOCK:
+    with _BUILD_LOCK, _file_lock(cache_dir() / "firmware-build.lock"):
         if not force and elf.exists():
             newest = max(p.stat().st_mtime for p in sources if p.exists())
             if elf.stat().st_mtime >= newest:
