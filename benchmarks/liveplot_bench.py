@@ -116,7 +116,7 @@ def bench(duration_s: float, repeats: int,
     for c, rs in runs.items():
         out["configs"][c] = {k: statistics.median(r[k] for r in rs) for k in (*_KEYS, "frames")}
     base = out["configs"]["none"]
-    for c, m in out["configs"].items():
+    for m in out["configs"].values():
         for k in _KEYS:
             m[f"{k}_ratio"] = m[k] / base[k]
         m["within_budget"] = m["p99_us"] < BUDGET_P99_US

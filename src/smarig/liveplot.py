@@ -224,8 +224,8 @@ class _Figure:
         self.l_ref, = self.ax_d.plot([], [], "--", label="reference")
         self.ax_d.set_ylabel("displacement (mm)")
         self.l_r = [self.ax_r.plot([], [], label=w)[0] for w in self.wires]
-        self.l_rr = [self.ax_r.plot([], [], "--", color=l.get_color(), label=f"{w} ref")[0]
-                     for w, l in zip(self.wires, self.l_r, strict=True)]
+        self.l_rr = [self.ax_r.plot([], [], "--", color=ln.get_color(), label=f"{w} ref")[0]
+                     for w, ln in zip(self.wires, self.l_r, strict=True)]
         self.ax_r.set_ylabel("resistance (ohm)")
         self.ax_r.set_xlabel("device time (s)")
         for ax in (self.ax_d, self.ax_r):

@@ -210,3 +210,32 @@ def test_fanout_calls_each_observer_in_order():
     f.on_end({})
     assert calls == [("a", "start"), ("b", "start"), ("a", "frame"), ("b", "frame"),
                      ("a", "end"), ("b", "end")]
+
+
+def test_vanishing_port_under_a_terminal(pty_run, tmp_path):
+    """Log warnings print above the panel (not through it); the panel says the heaters
+    could not be commanded off, and the command says what protects the rig then."""
+    r = pty_run(["run", "binary", "--port", "sim://?vanish_s=2", "--recipe", BINARY, "--out",
+                 str(tmp_path / "v")])
+    rc = r.finish()
+    text = r.text
+    assert rc == 1, text
+    assert text.count("WARNING smarig.runner.loop: could not command duties 0 on sim://") == 2
+    for line in text.splitlines():  # each warning on a line of its own, not inside the box
+        if "WARNING" in line:
+            assert line.startswith("WARNING") and "│" not in line, line
+    assert re.search(r"failed: port sim://\?vanish_s=2&wires=sma1 vanished: ", text)
+    assert "could NOT command the heaters off" in text
+    assert "warning: could not command the heaters off; the firmware watchdog zeroes them" in text
+
+
+def test_plain_view_names_the_tripped_interlock(capsys, tmp_path):
+    from smarig.cli import main
+
+    rc = main(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out",
+               str(tmp_path / "i"), "--set", "controller.heat_s=10",
+               "--set", "interlocks.max_full_power_s=3"])
+    cap = capsys.readouterr()
+    assert rc == 1
+    assert "interlock tripped: interlock max_full_power" in cap.err
+    assert "status: failed (interlock max_full_power: sma1 heated at duty >= 230 for 3.1 s" in cap.out
