@@ -12,12 +12,20 @@ DT = 0.05
 
 
 def piecewise(t: np.ndarray, knots: list[tuple[float, float]]) -> np.ndarray:
-    ts, ys = zip(*knots)
+    ts, ys = zip(*knots, strict=True)
     return np.interp(t, ts, ys)
 
 
 def synthetic(
-    heat_on=5.0, b=6.8, c=10.0, d=23.0, f=59.0, dip=-0.08, top=0.84, offset=0.03, end=90.0,
+    heat_on=5.0,
+    b=6.8,
+    c=10.0,
+    d=23.0,
+    f=59.0,
+    dip=-0.08,
+    top=0.84,
+    offset=0.03,
+    end=90.0,
     base=0.2,
 ):
     """Baseline, a linear dip to its bottom at b, a linear rise to top at c, flat until d,
@@ -99,7 +107,9 @@ def test_max_after_heat_off_creep():
     # Displacement keeps creeping up after heating off (thermal contraction): the 90 %
     # rule is applied after the maximum.
     t = np.arange(0.0, 100.0, DT)
-    y = piecewise(t, [(0, 0), (5, 0), (7, 0), (10, 0.81), (20, 0.9), (35, 0.9), (70, 0.0), (100, 0.0)])
+    y = piecewise(
+        t, [(0, 0), (5, 0), (7, 0), (10, 0.81), (20, 0.9), (35, 0.9), (70, 0.0), (100, 0.0)]
+    )
     fig = cycle_figures(t, y, 5.0, 10.0, smooth_samples=1)
     assert fig.max_disp_mm == pytest.approx(0.9, abs=1e-9)
     assert fig.ms_s == pytest.approx(35.0 + 0.09 / 0.9 * 35.0, abs=DT)

@@ -21,9 +21,13 @@ def test_matches_wiresim_on_random_duties():
     sims = [WireSim(w, params) for w in wires]
     worst_t = worst_x = 0.0
     for k in range(4000):
-        d = rng.uniform(0, 1, len(wires)) if (k // 150) % 2 == 0 else rng.uniform(0, 0.2, len(wires))
+        d = (
+            rng.uniform(0, 1, len(wires))
+            if (k // 150) % 2 == 0
+            else rng.uniform(0, 0.2, len(wires))
+        )
         batch.step(0.05, d)
-        for s, dd in zip(sims, d):
+        for s, dd in zip(sims, d, strict=True):
             s.advance(0.05, float(dd))
         worst_t = max(worst_t, np.abs(np.array([s.t_c for s in sims]) - batch.temperature_c).max())
         worst_x = max(worst_x, np.abs(np.array([s.xi for s in sims]) - batch.xi).max())

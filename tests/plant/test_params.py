@@ -8,7 +8,15 @@ import pytest
 import yaml
 
 from smarig.errors import PlantError
-from smarig.plant import PRESETS, RIG_PRESETS, RigParams, WireParams, load_preset_file, preset, rig_preset
+from smarig.plant import (
+    PRESETS,
+    RIG_PRESETS,
+    RigParams,
+    WireParams,
+    load_preset_file,
+    preset,
+    rig_preset,
+)
 from smarig.plant.params import wire_to_dict
 
 

@@ -17,8 +17,9 @@ def max_slope(name: str) -> float:
     """Largest |dxi/dT| any branch of the model can have, 1/K."""
     w = PRESETS[name]
     slopes = [math.pi / 2 / (w.af_c - w.as_c), math.pi / 2 / (w.ms_c - w.mf_c)]
-    for j0, j1, d0, d1 in zip(w.increase_j, w.increase_j[1:], w.increase_drop_k,
-                              w.increase_drop_k[1:]):
+    for j0, j1, d0, d1 in zip(
+        w.increase_j, w.increase_j[1:], w.increase_drop_k, w.increase_drop_k[1:], strict=False
+    ):
         for a in np.linspace(0.0, 1.0, 101):
             j, d = j0 + a * (j1 - j0), d0 + a * (d1 - d0)
             if d > 0:
@@ -50,7 +51,7 @@ def test_fraction_bounded_continuous_and_temperature_above_ambient(segs, dt):
     rig = Rig([PRESETS[n] for n in NAMES], RigParams(), noise=False)
     states = drive(rig, segs, dt)
     k_max = [max_slope(n) for n in NAMES]
-    for a, b in zip(states, states[1:]):
+    for a, b in zip(states, states[1:], strict=False):
         for k, name in enumerate(NAMES):
             assert 0.0 <= b.xi[k] <= 1.0
             d_temp = abs(b.temperature_c[k] - a.temperature_c[k])
@@ -70,8 +71,14 @@ def test_same_seed_same_output(segs, seed):
         for d0, d1, n in segs:
             for _ in range(n):
                 rig.step(0.05, [d0, d1])
-                out.append((rig.taps_volts(0, True), rig.taps_volts(1, d1 > 0.5),
-                            rig.displacement_volts(), rig.load_volts()))
+                out.append(
+                    (
+                        rig.taps_volts(0, True),
+                        rig.taps_volts(1, d1 > 0.5),
+                        rig.displacement_volts(),
+                        rig.load_volts(),
+                    )
+                )
         return out
 
     assert record(seed) == record(seed)

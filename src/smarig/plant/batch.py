@@ -112,14 +112,17 @@ class BatchWires:
         self.r_ohm = self._resistance(self.temperature_c, self.xi)
 
     @classmethod
-    def from_preset(cls, name: str, n: int, params: RigParams | None = None,
-                    **overrides: Any) -> BatchWires:
+    def from_preset(
+        cls, name: str, n: int, params: RigParams | None = None, **overrides: Any
+    ) -> BatchWires:
         """``n`` copies of preset ``name``; each override is a scalar or a length-``n`` sequence.
 
         Example: ``BatchWires.from_preset("sma1", 50, ambient_c=np.linspace(15, 35, 50))``.
         """
         if name not in PRESETS:
-            raise PlantError(f"BatchWires.from_preset: expected one of {sorted(PRESETS)}, got {name!r}")
+            raise PlantError(
+                f"BatchWires.from_preset: expected one of {sorted(PRESETS)}, got {name!r}"
+            )
         base = preset(name)
         cols: dict[str, np.ndarray] = {}
         for key, value in overrides.items():
@@ -163,8 +166,9 @@ class BatchWires:
             self._stage[k] = INCREASE if t_ii < t_peak else MAINTAIN
             self._engaged[k] = False
 
-    def _kinetics(self, t_new: np.ndarray, heating: np.ndarray, cooling: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _kinetics(
+        self, t_new: np.ndarray, heating: np.ndarray, cooling: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(xi, stage, engaged) at ``t_new`` without committing (see smarig.plant.kinetics)."""
         xi = self.xi
         xh = _cosfrac((t_new - self._as) * self._inv_daf)
@@ -194,7 +198,9 @@ class BatchWires:
     def step(self, dt_s: float, duties: np.ndarray | Sequence[float]) -> None:
         """Advance every wire ``dt_s`` seconds at its MOSFET on-fraction ``duties[k]`` in [0, 1]."""
         if not (dt_s > 0.0 and np.isfinite(dt_s)):
-            raise PlantError(f"BatchWires.step: dt_s: expected a positive finite time in s, got {dt_s!r}")
+            raise PlantError(
+                f"BatchWires.step: dt_s: expected a positive finite time in s, got {dt_s!r}"
+            )
         d = np.asarray(duties, dtype=float)
         if d.shape != (self.n,):
             raise PlantError(f"BatchWires.step: duties: expected shape ({self.n},), got {d.shape}")

@@ -42,18 +42,44 @@ THESIS_LATENCY_SMA1: dict[float, tuple[float, float]] = {
 
 #: Digest section 3: cycle breakdown at the chosen heating times.
 THESIS_CYCLE: dict[str, dict[str, float]] = {
-    "sma1": {"heat_s": 5.0, "T_ab_s": 1.8, "T_bc_s": 3.2, "T_cd_s": 13.0, "T_df_s": 36.0,
-             "cycle_s": 54.0, "max_disp_mm": 0.84},
-    "sma2": {"heat_s": 3.0, "T_ab_s": 1.7, "T_bc_s": 1.3, "T_cd_s": 14.0, "T_df_s": 37.0,
-             "cycle_s": 55.0, "max_disp_mm": 0.71},
+    "sma1": {
+        "heat_s": 5.0,
+        "T_ab_s": 1.8,
+        "T_bc_s": 3.2,
+        "T_cd_s": 13.0,
+        "T_df_s": 36.0,
+        "cycle_s": 54.0,
+        "max_disp_mm": 0.84,
+    },
+    "sma2": {
+        "heat_s": 3.0,
+        "T_ab_s": 1.7,
+        "T_bc_s": 1.3,
+        "T_cd_s": 14.0,
+        "T_df_s": 37.0,
+        "cycle_s": 55.0,
+        "max_disp_mm": 0.71,
+    },
 }
 
 #: Digest section 4: corner resistances (ohm) and the loop's displacement extremes (mm).
 THESIS_CORNERS: dict[str, dict[str, float]] = {
-    "sma1": {"R_mf": 1.515, "R_as": 1.535, "R_af": 1.480, "R_ms": 1.470, "max_mm": 0.84,
-             "min_mm": -0.08},
-    "sma2": {"R_mf": 1.413, "R_as": 1.445, "R_af": 1.390, "R_ms": 1.360, "max_mm": 0.71,
-             "min_mm": -0.02},
+    "sma1": {
+        "R_mf": 1.515,
+        "R_as": 1.535,
+        "R_af": 1.480,
+        "R_ms": 1.470,
+        "max_mm": 0.84,
+        "min_mm": -0.08,
+    },
+    "sma2": {
+        "R_mf": 1.413,
+        "R_as": 1.445,
+        "R_af": 1.390,
+        "R_ms": 1.360,
+        "max_mm": 0.71,
+        "min_mm": -0.02,
+    },
 }
 
 WIRES = ("sma1", "sma2")
@@ -87,9 +113,15 @@ class Row:
         return self.simulated - self.thesis
 
 
-def run_binary(wire: str, heat_s: float, seed: int = 1, noise: bool = True,
-               pulse_s: float = DEFAULT_PULSE_S, wires: dict[str, WireParams] | None = None,
-               post_s: float = 110.0) -> CycleRun:
+def run_binary(
+    wire: str,
+    heat_s: float,
+    seed: int = 1,
+    noise: bool = True,
+    pulse_s: float = DEFAULT_PULSE_S,
+    wires: dict[str, WireParams] | None = None,
+    post_s: float = 110.0,
+) -> CycleRun:
     """A 5 V binary cycle of ``wire`` ("sma1" or "sma2") on the two-wire rig, analysed."""
     ws = {n: (wires or {}).get(n, preset(n)) for n in WIRES}
     rig = Rig([ws[n] for n in WIRES], RIG_PRESETS["sma1"], seed=seed, noise=noise)
@@ -129,8 +161,9 @@ def corner_resistances(run: CycleRun) -> dict[str, float]:
     return out
 
 
-def solve_resistance_lines(wire: WireParams, run: CycleRun,
-                           targets: dict[str, float]) -> WireParams:
+def solve_resistance_lines(
+    wire: WireParams, run: CycleRun, targets: dict[str, float]
+) -> WireParams:
     """R(T, xi) lines through the four target corners at the simulated corner states.
 
     Reads the model's temperature and fraction at the corner times of ``run``
@@ -150,8 +183,13 @@ def solve_resistance_lines(wire: WireParams, run: CycleRun,
         rows.append([1.0 - xi, (1.0 - xi) * d, xi, xi * d])
         rhs.append(targets[key])
     r_m, s_m, r_a, s_a = np.linalg.solve(np.array(rows), np.array(rhs))
-    return replace(wire, r_m_ohm=float(r_m), r_m_slope_ohm_k=float(s_m), r_a_ohm=float(r_a),
-                   r_a_slope_ohm_k=float(s_a))
+    return replace(
+        wire,
+        r_m_ohm=float(r_m),
+        r_m_slope_ohm_k=float(s_m),
+        r_a_ohm=float(r_a),
+        r_a_slope_ohm_k=float(s_a),
+    )
 
 
 def calibrate_resistance(wire_name: str, iterations: int = 4) -> WireParams:
@@ -173,32 +211,90 @@ def calibration_rows(seed: int = 1) -> list[Row]:
     rows: list[Row] = []
     for heat, (t_cd, d_max) in sorted(THESIS_LATENCY_SMA1.items()):
         f = run_binary("sma1", heat, seed=seed).figures
-        rows.append(_row(f"1. SMA1 {heat:g} s", "T_cd (s)", t_cd, f.T_cd_s, "25 %",
-                         abs(f.T_cd_s - t_cd) <= 0.25 * t_cd))
-        rows.append(_row(f"1. SMA1 {heat:g} s", "max displacement (mm)", d_max, f.max_disp_mm,
-                         "0.05 mm", abs(f.max_disp_mm - d_max) <= 0.05))
+        rows.append(
+            _row(
+                f"1. SMA1 {heat:g} s",
+                "T_cd (s)",
+                t_cd,
+                f.T_cd_s,
+                "25 %",
+                abs(f.T_cd_s - t_cd) <= 0.25 * t_cd,
+            )
+        )
+        rows.append(
+            _row(
+                f"1. SMA1 {heat:g} s",
+                "max displacement (mm)",
+                d_max,
+                f.max_disp_mm,
+                "0.05 mm",
+                abs(f.max_disp_mm - d_max) <= 0.05,
+            )
+        )
     for wire, row in THESIS_CYCLE.items():
         run = run_binary(wire, row["heat_s"], seed=seed)
         f = run.figures
         label = f"2. {wire.upper()} {row['heat_s']:g} s"
         for key in ("T_ab_s", "T_bc_s", "T_cd_s", "T_df_s"):
             sim = getattr(f, key)
-            rows.append(_row(label, key[:-2] + " (s)", row[key], sim, "25 %",
-                             abs(sim - row[key]) <= 0.25 * row[key]))
-        rows.append(_row(label, "cycle (s)", row["cycle_s"], f.cycle_s, "10 %",
-                         abs(f.cycle_s - row["cycle_s"]) <= 0.10 * row["cycle_s"]))
-        rows.append(_row(label, "max displacement (mm)", row["max_disp_mm"], f.max_disp_mm,
-                         "0.05 mm", abs(f.max_disp_mm - row["max_disp_mm"]) <= 0.05))
+            rows.append(
+                _row(
+                    label,
+                    key[:-2] + " (s)",
+                    row[key],
+                    sim,
+                    "25 %",
+                    abs(sim - row[key]) <= 0.25 * row[key],
+                )
+            )
+        rows.append(
+            _row(
+                label,
+                "cycle (s)",
+                row["cycle_s"],
+                f.cycle_s,
+                "10 %",
+                abs(f.cycle_s - row["cycle_s"]) <= 0.10 * row["cycle_s"],
+            )
+        )
+        rows.append(
+            _row(
+                label,
+                "max displacement (mm)",
+                row["max_disp_mm"],
+                f.max_disp_mm,
+                "0.05 mm",
+                abs(f.max_disp_mm - row["max_disp_mm"]) <= 0.05,
+            )
+        )
         corners = corner_resistances(run)
         target = THESIS_CORNERS[wire]
         for key in ("R_mf", "R_as", "R_af", "R_ms"):
-            rows.append(_row(f"3. {wire.upper()} corners", f"{key} (ohm)", target[key],
-                             corners[key], "5 mohm", abs(corners[key] - target[key]) <= 0.005))
+            rows.append(
+                _row(
+                    f"3. {wire.upper()} corners",
+                    f"{key} (ohm)",
+                    target[key],
+                    corners[key],
+                    "5 mohm",
+                    abs(corners[key] - target[key]) <= 0.005,
+                )
+            )
         t = run.trace.t_s
-        dip = float(np.min(run.trace.disp_mm[(t >= f.heat_on_s) & (t <= f.b_s + 0.5)])
-                    - np.median(run.trace.disp_mm[t < f.heat_on_s]))
-        rows.append(_row(f"3. {wire.upper()} corners", "displacement min (mm)", target["min_mm"],
-                         dip, "(not required)", abs(dip - target["min_mm"]) <= 0.03))
+        dip = float(
+            np.min(run.trace.disp_mm[(t >= f.heat_on_s) & (t <= f.b_s + 0.5)])
+            - np.median(run.trace.disp_mm[t < f.heat_on_s])
+        )
+        rows.append(
+            _row(
+                f"3. {wire.upper()} corners",
+                "displacement min (mm)",
+                target["min_mm"],
+                dip,
+                "(not required)",
+                abs(dip - target["min_mm"]) <= 0.03,
+            )
+        )
     return rows
 
 
@@ -211,9 +307,12 @@ def calibration_markdown(rows: list[Row] | None = None) -> str:
     ]
     for r in rows:
         digits = 3 if ("ohm" in r.quantity or "mm" in r.quantity) else 2
-        err = (f"{r.error * 1000:+.1f} mohm" if "ohm" in r.quantity else
-               f"{r.error:+.{digits}f}" + ("" if "mm" in r.quantity else
-                                          f" ({100 * r.error / r.thesis:+.0f} %)"))
+        err = (
+            f"{r.error * 1000:+.1f} mohm"
+            if "ohm" in r.quantity
+            else f"{r.error:+.{digits}f}"
+            + ("" if "mm" in r.quantity else f" ({100 * r.error / r.thesis:+.0f} %)")
+        )
         lines.append(
             f"| {r.item} | {r.quantity} | {r.thesis:.{digits}f} | {r.simulated:.{digits}f} | "
             f"{err} | {r.tolerance} | {'yes' if r.ok else 'NO'} |"

@@ -68,7 +68,9 @@ def run_schedule(
     ``pulse_s`` = 0 disables the measurement pulse (taps then read with the MOSFET off).
     """
     if not (0.0 <= pulse_s < sample_s):
-        raise PlantError(f"run_schedule: pulse_s: expected 0 <= pulse_s < {sample_s}, got {pulse_s}")
+        raise PlantError(
+            f"run_schedule: pulse_s: expected 0 <= pulse_s < {sample_s}, got {pulse_s}"
+        )
     p = rig.params
     n = int(round(duration_s / sample_s)) + 1
     w = rig.n_wires
@@ -114,8 +116,9 @@ def run_schedule(
     return Trace(t, duty, taps, r_meas, disp_c, load_c, disp_mm, force, temp, xi, r, true_d)
 
 
-def settle(rig: Rig, duration_s: float, sample_s: float = 0.05,
-           pulse_s: float = DEFAULT_PULSE_S) -> None:
+def settle(
+    rig: Rig, duration_s: float, sample_s: float = 0.05, pulse_s: float = DEFAULT_PULSE_S
+) -> None:
     """Idle ``rig`` for ``duration_s`` with duty 0 and the measurement pulse (no record)."""
     if duration_s <= 0.0:
         return

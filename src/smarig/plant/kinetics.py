@@ -126,8 +126,20 @@ class PhaseState:
     """
 
     __slots__ = (
-        "wire", "xi", "t_c", "engaged", "stage", "t_i", "xi_r", "j", "t_ii", "ms_eff", "xi_top",
-        "_as", "_daf", "_mf",
+        "wire",
+        "xi",
+        "t_c",
+        "engaged",
+        "stage",
+        "t_i",
+        "xi_r",
+        "j",
+        "t_ii",
+        "ms_eff",
+        "xi_top",
+        "_as",
+        "_daf",
+        "_mf",
     )
 
     def __init__(self, wire: WireParams, t_c: float, xi: float = 0.0) -> None:
@@ -164,11 +176,31 @@ class PhaseState:
 
     def evaluate(self, t_new: float) -> float:
         """Fraction at ``t_new`` without changing the state (used by the latent-heat solver)."""
-        saved = (self.xi, self.t_c, self.engaged, self.stage, self.t_i, self.xi_r, self.j,
-                 self.t_ii, self.ms_eff, self.xi_top)
+        saved = (
+            self.xi,
+            self.t_c,
+            self.engaged,
+            self.stage,
+            self.t_i,
+            self.xi_r,
+            self.j,
+            self.t_ii,
+            self.ms_eff,
+            self.xi_top,
+        )
         xi = self.update(t_new)
-        (self.xi, self.t_c, self.engaged, self.stage, self.t_i, self.xi_r, self.j,
-         self.t_ii, self.ms_eff, self.xi_top) = saved
+        (
+            self.xi,
+            self.t_c,
+            self.engaged,
+            self.stage,
+            self.t_i,
+            self.xi_r,
+            self.j,
+            self.t_ii,
+            self.ms_eff,
+            self.xi_top,
+        ) = saved
         return xi
 
     def update(self, t_new: float) -> float:
@@ -199,8 +231,12 @@ class PhaseState:
                 stage = DECREASE
             if stage == DECREASE:
                 y = (t_new - self._mf) / (self.ms_eff - self._mf)
-                target = 0.0 if y <= 0.0 else (
-                    self.xi_top if y >= 1.0 else self.xi_top * 0.5 * (1.0 - math.cos(_PI * y))
+                target = (
+                    0.0
+                    if y <= 0.0
+                    else (
+                        self.xi_top if y >= 1.0 else self.xi_top * 0.5 * (1.0 - math.cos(_PI * y))
+                    )
                 )
                 if target < xi:
                     xi = target

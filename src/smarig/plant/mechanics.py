@@ -42,11 +42,13 @@ def series_output(
     xis: Sequence[float],
 ) -> tuple[float, float, tuple[float, ...]]:
     """(displacement m, spring force N, per-wire contraction m) of wires in series."""
-    us = [free_contraction_m(w, t, x) for w, t, x in zip(wires, temps_c, xis)]
-    cs = [compliance_m_per_n(w, x) for w, x in zip(wires, xis)]
+    us = [free_contraction_m(w, t, x) for w, t, x in zip(wires, temps_c, xis, strict=True)]
+    cs = [compliance_m_per_n(w, x) for w, x in zip(wires, xis, strict=True)]
     c0 = [compliance_m_per_n(w, 0.0) for w in wires]
     f0, k = rig.pretension_n, rig.spring_n_per_m
     d = (sum(us) - f0 * (sum(cs) - sum(c0))) / (1.0 + k * sum(cs))
     force = f0 + k * d
-    contractions = tuple(u - (force - f0) * c - f0 * (c - ci) for u, c, ci in zip(us, cs, c0))
+    contractions = tuple(
+        u - (force - f0) * c - f0 * (c - ci) for u, c, ci in zip(us, cs, c0, strict=True)
+    )
     return d, force, contractions

@@ -161,10 +161,14 @@ class WireParams:
                 f"{where}: increase_nt, increase_j, increase_drop_k: expected equal lengths >= 2, "
                 f"got {len(self.increase_nt)}, {len(self.increase_j)}, {len(self.increase_drop_k)}"
             )
-        if any(b <= a for a, b in zip(self.increase_nt, self.increase_nt[1:])):
-            raise PlantError(f"{where}: increase_nt: expected increasing values, got {self.increase_nt}")
+        if any(b <= a for a, b in zip(self.increase_nt, self.increase_nt[1:], strict=False)):
+            raise PlantError(
+                f"{where}: increase_nt: expected increasing values, got {self.increase_nt}"
+            )
         if len(self.ms_poly) != 5:
-            raise PlantError(f"{where}: ms_poly: expected 5 coefficients m4..m0, got {self.ms_poly}")
+            raise PlantError(
+                f"{where}: ms_poly: expected 5 coefficients m4..m0, got {self.ms_poly}"
+            )
         if not 0.0 <= self.xi0 <= 1.0:
             raise PlantError(f"{where}: xi0: expected a fraction in [0, 1], got {self.xi0}")
 
@@ -248,13 +252,26 @@ class RigParams:
     max_substep_s: float = 0.05
 
     def __post_init__(self) -> None:
-        for key in ("supply_v", "r_shunt_ohm", "adc_vref_v", "laser_mm_per_v", "load_n_per_v",
-                    "max_substep_s"):
+        for key in (
+            "supply_v",
+            "r_shunt_ohm",
+            "adc_vref_v",
+            "laser_mm_per_v",
+            "load_n_per_v",
+            "max_substep_s",
+        ):
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise PlantError(f"RigParams: {key}: expected a positive number, got {value!r}")
-        for key in ("r_ds_on_ohm", "r_series_ohm", "spring_n_per_m", "pretension_n",
-                    "tap_noise_v", "laser_noise_v", "load_noise_v"):
+        for key in (
+            "r_ds_on_ohm",
+            "r_series_ohm",
+            "spring_n_per_m",
+            "pretension_n",
+            "tap_noise_v",
+            "laser_noise_v",
+            "load_noise_v",
+        ):
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise PlantError(f"RigParams: {key}: expected a number >= 0, got {value!r}")
@@ -371,9 +388,7 @@ def preset(name: str, **overrides: Any) -> WireParams:
     try:
         base = PRESETS[name]
     except KeyError:
-        raise PlantError(
-            f"preset: expected one of {sorted(PRESETS)}, got {name!r}"
-        ) from None
+        raise PlantError(f"preset: expected one of {sorted(PRESETS)}, got {name!r}") from None
     unknown = sorted(set(overrides) - set(_WIRE_FIELDS))
     if unknown:
         hint = " (a RigParams field: use rig_preset)" if set(unknown) <= set(_RIG_FIELDS) else ""
@@ -386,7 +401,9 @@ def rig_preset(name: str, **overrides: Any) -> RigParams:
     try:
         base = RIG_PRESETS[name]
     except KeyError:
-        raise PlantError(f"rig_preset: expected one of {sorted(RIG_PRESETS)}, got {name!r}") from None
+        raise PlantError(
+            f"rig_preset: expected one of {sorted(RIG_PRESETS)}, got {name!r}"
+        ) from None
     unknown = sorted(set(overrides) - set(_RIG_FIELDS))
     if unknown:
         raise PlantError(f"rig_preset({name!r}): unknown RigParams field(s) {unknown}")
@@ -432,7 +449,9 @@ def load_preset_file(path: str | Path) -> WireParams:
     except yaml.YAMLError as exc:
         raise PlantError(f"{path}: not valid YAML: {exc}") from exc
     if not isinstance(data, dict):
-        raise PlantError(f"{path}: expected a mapping of WireParams fields, got {type(data).__name__}")
+        raise PlantError(
+            f"{path}: expected a mapping of WireParams fields, got {type(data).__name__}"
+        )
     data = dict(data)
     base_name = data.pop("base", None)
     if base_name is not None and base_name not in PRESETS:

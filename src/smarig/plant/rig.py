@@ -58,8 +58,26 @@ class WireSim:
     """
 
     __slots__ = (
-        "wire", "phase", "t_c", "r_ohm", "_v", "_rs", "_amb", "_h0", "_hs", "_hmin", "_area",
-        "_cap", "_lm", "_rm", "_sm", "_ra", "_sa", "_rref", "_sub", "_rlead",
+        "wire",
+        "phase",
+        "t_c",
+        "r_ohm",
+        "_v",
+        "_rs",
+        "_amb",
+        "_h0",
+        "_hs",
+        "_hmin",
+        "_area",
+        "_cap",
+        "_lm",
+        "_rm",
+        "_sm",
+        "_ra",
+        "_sa",
+        "_rref",
+        "_sub",
+        "_rlead",
     )
 
     def __init__(self, wire: WireParams, rig: RigParams, t_c: float | None = None) -> None:
@@ -146,8 +164,9 @@ class Rig:
     >>> v1, v2, v3 = rig.taps_volts(0, mosfet_on=True)
     """
 
-    def __init__(self, wires: Sequence[WireParams], params: RigParams, seed: int = 0,
-                 noise: bool = True) -> None:
+    def __init__(
+        self, wires: Sequence[WireParams], params: RigParams, seed: int = 0, noise: bool = True
+    ) -> None:
         if len(wires) == 0:
             raise PlantError("Rig: expected at least one WireParams, got none")
         for k, w in enumerate(wires):
@@ -163,15 +182,22 @@ class Rig:
         self._k = params.spring_n_per_m
         self._f0 = params.pretension_n
         self._c0 = [w.length_m / (w.area_m2 * w.youngs_m_pa) for w in self.wires]
-        self._cdiff = [w.length_m / w.area_m2 * (1.0 / w.youngs_a_pa - 1.0 / w.youngs_m_pa)
-                       for w in self.wires]
+        self._cdiff = [
+            w.length_m / w.area_m2 * (1.0 / w.youngs_a_pa - 1.0 / w.youngs_m_pa) for w in self.wires
+        ]
         self._disp_m = 0.0
         self._force_n = params.pretension_n
         self._update_mechanics()
 
     @classmethod
-    def from_presets(cls, names: Sequence[str], ambient_c: float | None = None, seed: int = 0,
-                     noise: bool = True, **rig_overrides: float) -> Rig:
+    def from_presets(
+        cls,
+        names: Sequence[str],
+        ambient_c: float | None = None,
+        seed: int = 0,
+        noise: bool = True,
+        **rig_overrides: float,
+    ) -> Rig:
         """Build a rig from preset names, e.g. ``["sma1", "sma2"]``.
 
         ``ambient_c`` (°C) replaces every wire's ambient when given; the rig
@@ -209,13 +235,13 @@ class Rig:
             raise PlantError(f"Rig.step: dt_s: expected a positive finite time in s, got {dt_s!r}")
         sims = self._sims
         if len(duties) != len(sims):
-            raise PlantError(
-                f"Rig.step: duties: expected {len(sims)} values, got {len(duties)}"
-            )
-        for sim, d in zip(sims, duties):
+            raise PlantError(f"Rig.step: duties: expected {len(sims)} values, got {len(duties)}")
+        for sim, d in zip(sims, duties, strict=True):
             d = float(d)
             if d != d:
-                raise PlantError(f"Rig.step: duties: expected numbers in [0, 1], got {list(duties)}")
+                raise PlantError(
+                    f"Rig.step: duties: expected numbers in [0, 1], got {list(duties)}"
+                )
             sim.advance(dt_s, 0.0 if d < 0.0 else (1.0 if d > 1.0 else d))
         self.t_s += dt_s
         self._update_mechanics()
@@ -224,7 +250,7 @@ class Rig:
         su = 0.0
         sc = 0.0
         sdc = 0.0
-        for sim, c0, cd in zip(self._sims, self._c0, self._cdiff):
+        for sim, c0, cd in zip(self._sims, self._c0, self._cdiff, strict=True):
             w = sim.wire
             xi = sim.phase.xi
             alpha = w.alpha_m_per_k * (1.0 - xi) + w.alpha_a_per_k * xi
@@ -260,7 +286,11 @@ class Rig:
     def displacement_volts(self) -> float:
         """Laser output at its ADC pin, V: laser_zero_v + D / laser_mm_per_v, noisy, clipped to 0..3 V."""
         p = self.params
-        v = p.laser_zero_v + self._disp_m * 1e3 / p.laser_mm_per_v + p.laser_noise_v * self._noise.draw()
+        v = (
+            p.laser_zero_v
+            + self._disp_m * 1e3 / p.laser_mm_per_v
+            + p.laser_noise_v * self._noise.draw()
+        )
         return p.laser_min_v if v < p.laser_min_v else (p.laser_max_v if v > p.laser_max_v else v)
 
     def load_volts(self) -> float:
@@ -283,7 +313,7 @@ class Rig:
         f0 = self._f0
         df = self._force_n - f0
         contr = []
-        for sim, c0, cd in zip(self._sims, self._c0, self._cdiff):
+        for sim, c0, cd in zip(self._sims, self._c0, self._cdiff, strict=True):
             w = sim.wire
             xi = sim.phase.xi
             alpha = w.alpha_m_per_k * (1.0 - xi) + w.alpha_a_per_k * xi
