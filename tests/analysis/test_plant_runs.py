@@ -116,3 +116,44 @@ def test_identify_refuses_short_and_overheated_pulses(name, tmp_path):
         )
         with pytest.raises(AnalysisError, match=why):
             identify_run(read_run(d))
+
+
+@pytest.fixture(scope="module")
+def sequential(tmp_path_factory):
+    """One run heating sma1, then sma2 once sma1 has cooled: the fragment PRFC includes."""
+    from smarig.plant.experiments import run_schedule, settle
+
+    rig = Rig.from_presets(list(WIRES), ambient_c=24.0, seed=9, noise=True)
+    settle(rig, 90.0)  # as binary_cycle: start from the measurement pulse's steady state
+    h1, h2 = major_heat_s("sma1"), major_heat_s("sma2")
+    on2 = 110.0
+
+    def duties(t: float) -> list[float]:
+        return [
+            1.0 if PRE_S - 1e-9 <= t < PRE_S + h1 - 1e-9 else 0.0,
+            1.0 if on2 - 1e-9 <= t < on2 + h2 - 1e-9 else 0.0,
+        ]
+
+    tr = run_schedule(rig, duties, on2 + h2 + POST_S)
+    ev = [(PRE_S, "sma1", "heat_on"), (PRE_S + h1, "sma1", "heat_off"), (on2, "sma2", "heat_on"),
+          (on2 + h2, "sma2", "heat_off")]  # fmt: skip
+    d = trace_run(tmp_path_factory.mktemp("seq") / "run", tr, list(WIRES), ev)
+    return read_run(d), tr, {"sma1": (PRE_S, PRE_S + h1), "sma2": (on2, on2 + h2)}
+
+
+def test_identify_both_wires_of_one_sequential_run(sequential):
+    run, tr, heat = sequential
+    got = {p.wire: p.as_json() for p in identify_run(run)}
+    assert set(got) == set(WIRES)
+    for k, w in enumerate(WIRES):
+        t, xi, r = tr.t_s, tr.xi[:, k], tr.r_ohm[:, k]
+        on, off = heat[w]
+        mine = (t >= on - PRE_S) & (t < (heat["sma2"][0] if w == "sma1" else t[-1] + 1))
+        xmax = float(xi[mine].max())
+        i_as = int(np.argmax(mine & (xi > 0.0)))
+        i_af = int(np.argmax(mine & (xi >= xmax - 1e-3)))
+        i_d = int(np.argmax(mine & (t > off) & (xi < 0.9 * xmax)))
+        truth = {"R_mf_ohm": r[np.searchsorted(t, on)], "R_as_ohm": r[i_as], "R_af_ohm": r[i_af],
+                 "R_ms_ohm": r[i_d]}  # fmt: skip
+        for key, value in truth.items():
+            assert got[w][key] == pytest.approx(value, abs=0.005), (w, key)

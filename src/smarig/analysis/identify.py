@@ -6,10 +6,12 @@ On the resistance-displacement loop of one binary cycle (``smarig identify``):
   ``pre_s`` seconds before heating on (10 % trimmed: the ADC steps are
   dithered by the noise, so a mean resolves below one step where a median
   cannot);
-- ``R_as`` (austenite start): the highest resistance while heating (R rises
-  with temperature in martensite, then falls once the wire contracts);
-- ``R_af`` (austenite finish): the lowest resistance between R_as and
-  heating off (the end of the fall on contraction);
+- ``R_as`` (austenite start): the peak of the resistance while heating (R
+  rises with temperature in martensite, then falls once the wire contracts):
+  the running maximum when the resistance first falls ``3 tol`` below it;
+- ``R_af`` (austenite finish): the lowest resistance after R_as while
+  heating, up to where it rises ``3 tol`` above its running minimum (an
+  overheated wire's resistance rises again, possibly above R_as);
 - ``R_ms`` (martensite start): the resistance at point d, where the
   displacement has fallen to 90 % of its maximum on cooling (the thesis's
   criterion, :func:`smarig.analysis.cycle.cycle_figures`);
@@ -127,6 +129,26 @@ def zero_phase_r(
     return filtfilt(b, a, r)
 
 
+def _peak_and_trough(r: np.ndarray, drop_ohm: float) -> tuple[int | None, int | None]:
+    """Indices of R_as and R_af in the resistance while heating.
+
+    R_as is the running maximum at the first sample ``drop_ohm`` below it (the fall on
+    contraction has begun); R_af is the lowest value after it, up to the first sample
+    ``drop_ohm`` above the running minimum (an overheated wire's resistance rises again) or the
+    end of heating. (None, None) if the resistance never falls by ``drop_ohm``.
+    """
+    peak = np.maximum.accumulate(r)
+    falls = np.nonzero(r < peak - drop_ohm)[0]
+    if len(falls) == 0:
+        return None, None
+    i_as = int(np.argmax(r[: falls[0] + 1]))
+    tail = r[i_as:]
+    low = np.minimum.accumulate(tail)
+    rises = np.nonzero(tail > low + drop_ohm)[0]
+    stop = int(rises[0]) if len(rises) else len(tail)
+    return i_as, i_as + int(np.argmin(tail[:stop]))
+
+
 def _cutoff(run: RunData, rules: MajorLoopRules) -> float:
     if rules.cutoff_hz is not None:
         return rules.cutoff_hz
@@ -166,16 +188,17 @@ def phase_resistances(
     heat = np.nonzero((t >= c.heat_on_s) & (t <= c.heat_off_s))[0]
     if len(heat) < 5:
         raise AnalysisError(f"{where}: expected at least 5 samples while heating, got {len(heat)}")
-    i_as = int(heat[int(np.argmax(rf[heat]))])
-    fall = heat[heat >= i_as]
-    i_af = int(fall[int(np.argmin(rf[fall]))])
-    r_as, r_af = float(rf[i_as]), float(rf[i_af])
-    if r_as - r_af < 2.0 * tol:
+    i_pk, i_lo = _peak_and_trough(rf[heat], 3.0 * tol)
+    if i_pk is None or i_lo is None:
+        fell = float(np.max(np.maximum.accumulate(rf[heat]) - rf[heat]))
         raise AnalysisError(
-            f"{where}: resistance fell only {1e3 * (r_as - r_af):.1f} mOhm while heating "
-            f"(expected a fall of at least {2e3 * tol:.1f} mOhm): no transformation, "
+            f"{where}: resistance fell only {1e3 * fell:.1f} mOhm while heating "
+            f"(expected a fall of at least {3e3 * tol:.1f} mOhm): no transformation, "
             "heating too weak or too short"
         )
+    i_as, i_af = int(heat[i_pk]), int(heat[i_lo])
+    fall = heat[(heat >= i_as) & (heat <= i_af)]
+    r_as, r_af = float(rf[i_as]), float(rf[i_af])
     i_end = int(fall[int(np.argmax(rf[fall] <= r_af + tol))])
     t_end = float(t[i_end])
     mean_rate = (r_as - r_af) / max(t_end - float(t[i_as]), float(np.median(np.diff(t))))
@@ -193,6 +216,12 @@ def phase_resistances(
             f"{where}: not a major loop: overheated: heating went on {c.heat_off_s - t_end:.2f} s after the "
             f"resistance stopped falling at {t_end:.2f} s (at most {rules.overheat_s:g} s allowed); "
             f"shorten the pulse to about {t_end - c.heat_on_s + 0.5:.1f} s"
+        )
+    near_d = (np.abs(t - fig.ms_s) <= 1.0) & np.isfinite(r_raw)
+    if np.count_nonzero(near_d) < 5:
+        raise AnalysisError(
+            f"{where}: expected resistance readings within 1 s of martensite start at {fig.ms_s:.2f} s, "
+            f"got {np.count_nonzero(near_d)} (measurement pulse off while cooling?)"
         )
     r_ms = float(np.interp(fig.ms_s, t, rf))
     return PhaseResistances(
