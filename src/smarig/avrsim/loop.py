@@ -76,9 +76,7 @@ class FirmwareInTheLoop:
     machine : AvrMachine
     plant : PlantLike
     plant_steps : int
-        How many times the plant was stepped.
-    on_time_s : list of float, s
-        Total MOSFET on-time per wire since power-up.
+        How many times the plant was updated.
     """
 
     def __init__(self, plant: PlantLike, elf: str | Path, stale_s: float = 5e-3,
@@ -90,7 +88,7 @@ class FirmwareInTheLoop:
         self._max_step = int(max_step_s * F_CPU)
         self._substep = plant_substep_s
         self.plant_steps = 0
-        self.on_time_s = [0.0] * self._n
+        self._on_time_s = [0.0] * self._n
         self._refresh()
 
     def close(self) -> None:
@@ -100,6 +98,12 @@ class FirmwareInTheLoop:
     def t_s(self) -> float:
         """Simulated time since power-up, s."""
         return self.machine.t_s
+
+    @property
+    def on_time_s(self) -> list[float]:
+        """Total MOSFET on-time per wire since power-up, s (the plant is synced first)."""
+        self.sync()
+        return list(self._on_time_s)
 
     # ------------------------------------------------------------------
     def advance(self, dt_s: float, until_rx: int = 0) -> RunStop:
@@ -153,7 +157,7 @@ class FirmwareInTheLoop:
         on = m.take_on_cycles()
         duties = [min(max(c / dc, 0.0), 1.0) for c in on]
         for k in range(self._n):
-            self.on_time_s[k] += on[k] / F_CPU
+            self._on_time_s[k] += on[k] / F_CPU
         dt = dc / F_CPU
         n = max(1, math.ceil(dt / self._substep - 1e-9))
         for _ in range(n):
