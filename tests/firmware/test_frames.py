@@ -56,7 +56,7 @@ def test_sample_period_error_below_one_percent(open_session, elf2, hz):
 
 def test_duty_and_pulse_reach_the_plant_as_on_time(open_session, elf2):
     s = open_session(URL)
-    s.run_frames(1)
+    s.run_frames(1, each=lambda f: SetDuties((128, 0)))  # in effect ~1 ms after t0
     bench = s.port.bench
     on0 = list(bench.on_time_s)
     t0 = bench.t_s
@@ -69,7 +69,7 @@ def test_duty_and_pulse_reach_the_plant_as_on_time(open_session, elf2):
     assert per_pulse == pytest.approx(1.1e-3, abs=0.01e-3)  # held to pulse_us = 1100 us
     # wire 1: PWM 128/255 plus its pulse's extra on-time
     expect = 128 / 255 * dt + n_pulses * per_pulse * (1 - 128 / 255)
-    assert on[0] == pytest.approx(expect, rel=0.03)
+    assert on[0] == pytest.approx(expect, rel=0.005)
 
 
 def test_pulse_off_reads_taps_at_the_pwm_phase(open_session, elf2):
