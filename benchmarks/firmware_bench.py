@@ -56,13 +56,23 @@ def session(elf: Path, hz: int, seconds: float) -> dict:
     overrun = sum(bool(f.flags & Flags.OVERRUN) for f in frames)
     t = [f.t_ms for f in frames]
     period = (t[-1] - t[0]) / (len(t) - 1) if len(t) > 1 else float("nan")
-    echo = sum(b.duties[0] == a.seq % 256 for a, b in zip(frames, frames[1:], strict=False)) / max(len(frames) - 1, 1)
+    echo = sum(b.duties[0] == a.seq % 256 for a, b in zip(frames, frames[1:], strict=False)) / max(
+        len(frames) - 1, 1
+    )
     err = abs(period - 1000 / hz) / (1000 / hz)
     port.bench.close()
-    return {"hz": hz, "frames": len(frames), "seq_ok": seq_ok, "overrun": overrun,
-            "period_ms": period, "period_err": err, "echo_next": echo,
-            "speed": dev / wall, "stream_ok": seq_ok and overrun == 0 and err < 0.01,
-            "ok": seq_ok and overrun == 0 and err < 0.01 and echo > 0.99}
+    return {
+        "hz": hz,
+        "frames": len(frames),
+        "seq_ok": seq_ok,
+        "overrun": overrun,
+        "period_ms": period,
+        "period_err": err,
+        "echo_next": echo,
+        "speed": dev / wall,
+        "stream_ok": seq_ok and overrun == 0 and err < 0.01,
+        "ok": seq_ok and overrun == 0 and err < 0.01 and echo > 0.99,
+    }
 
 
 def main() -> None:
@@ -72,21 +82,28 @@ def main() -> None:
     stock = build_firmware(2)
     for hz in (20, 100):
         r = session(stock, hz, args.seconds)
-        print(f"stock firmware {hz:3d} Hz: {r['speed']:.1f}x real time, period {r['period_ms']:.3f} ms "
-              f"(error {100 * r['period_err']:.3f} %), sustained={r['ok']}")
+        print(
+            f"stock firmware {hz:3d} Hz: {r['speed']:.1f}x real time, period {r['period_ms']:.3f} ms "
+            f"(error {100 * r['period_err']:.3f} %), sustained={r['ok']}"
+        )
     fast = build_firmware(2, max_rate_hz=400)
     best_loop = best_stream = None
     for hz in (100, 110, 125, 150, 175, 200, 225, 250):
         r = session(fast, hz, min(args.seconds, 3.0))
-        print(f"MAX_RATE_HZ=400 build {hz:3d} Hz: overrun {r['overrun']}, seq ok {r['seq_ok']}, "
-              f"period {r['period_ms']:.3f} ms, D echoed in the next frame {100 * r['echo_next']:.0f} %, "
-              f"streaming={r['stream_ok']}, closed loop={r['ok']}")
+        print(
+            f"MAX_RATE_HZ=400 build {hz:3d} Hz: overrun {r['overrun']}, seq ok {r['seq_ok']}, "
+            f"period {r['period_ms']:.3f} ms, D echoed in the next frame {100 * r['echo_next']:.0f} %, "
+            f"streaming={r['stream_ok']}, closed loop={r['ok']}"
+        )
         if r["ok"]:
             best_loop = hz
         if r["stream_ok"]:
             best_stream = hz
-    print(f"highest sustainable frame rate, two wires, 115200 baud: {best_stream} Hz streaming "
-          f"(every tick a frame, no OVERRUN), {best_loop} Hz closed loop (each D in the next frame)")
+    print(
+        f"highest sustainable frame rate, two wires, 115200 baud: {best_stream} Hz streaming "
+        f"(every tick a frame, no OVERRUN), {best_loop} Hz closed loop (each D in the next frame)"
+    )
+
 
 if __name__ == "__main__":
     main()

@@ -35,7 +35,8 @@ def test_three_wire_build_compiles(tmp_path):
     out = tmp_path / "build3"
     res = subprocess.run(
         ["make", "-C", str(firmware_dir()), "WIRES=3", f"OBJDIR={out}"],
-        capture_output=True, text=True,
+        capture_output=True,
+        text=True,
     )
     assert res.returncode == 0, res.stderr[-2000:]
     assert (out / "smarig.hex").stat().st_size > 1000

@@ -66,7 +66,7 @@ def _random_garbage(seed: int, n: int) -> list[bytes]:
     for _ in range(n):
         body = bytes(rng.choice(alphabet) for _ in range(rng.randint(1, 30)))
         body = body.replace(b"\n", b"")
-        line = (sealed(body) if rng.random() < 0.5 else body + b"\n")
+        line = sealed(body) if rng.random() < 0.5 else body + b"\n"
         try:
             parse_command(line, n_wires=2)
         except CommandRejected:

@@ -72,15 +72,26 @@ def _flags(frames, mask=~Flags.BOOT):
 
 
 def _r_ohm(frames, k):
-    r = [R_SHUNT * (f.taps[k][0] - f.taps[k][1]) / (f.taps[k][1] - f.taps[k][2])
-         for f in frames if f.taps[k][1] - f.taps[k][2] > 20]
+    r = [
+        R_SHUNT * (f.taps[k][0] - f.taps[k][1]) / (f.taps[k][1] - f.taps[k][2])
+        for f in frames
+        if f.taps[k][1] - f.taps[k][2] > 20
+    ]
     return float(np.mean(r))
 
 
 def test_same_hello_and_answers(both):
     a, b = both["avrsim"], both["sim"]
     ha, hb = a["hello"], b["hello"]
-    for key in ("protocol_version", "n_wires", "rate_hz", "watchdog_ms", "pulse", "pulse_us", "pins"):
+    for key in (
+        "protocol_version",
+        "n_wires",
+        "rate_hz",
+        "watchdog_ms",
+        "pulse",
+        "pulse_us",
+        "pins",
+    ):
         assert getattr(ha, key) == getattr(hb, key), key
     assert a["acks"] == b["acks"] == [("P", 0), ("P", 1), ("R", 100), ("R", 20)]
     assert a["errors"] == b["errors"] == ["CRC"]

@@ -29,15 +29,30 @@ DURATION_S = 80
 
 def _smarig(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "smarig", *args], capture_output=True, text=True, cwd=ROOT,
-        timeout=300, env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
+        [sys.executable, "-m", "smarig", *args],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+        env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
     )
 
 
 def _run_and_analyze(url: str, out: Path) -> tuple[dict, dict]:
     pytest.importorskip("smarig.cli")
-    res = _smarig("run", "binary", "--port", url, "--recipe", str(ROOT / "configs" / "binary.yaml"),
-                  "--out", str(out), "--quiet", "--duration", str(DURATION_S))
+    res = _smarig(
+        "run",
+        "binary",
+        "--port",
+        url,
+        "--recipe",
+        str(ROOT / "configs" / "binary.yaml"),
+        "--out",
+        str(out),
+        "--quiet",
+        "--duration",
+        str(DURATION_S),
+    )
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     summary = json.loads((out / "summary.json").read_text())
     res = _smarig("analyze", str(out), "--json")

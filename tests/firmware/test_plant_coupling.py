@@ -17,7 +17,9 @@ HEAT_ON_S, HEAT_OFF_S, END_S = 1.0, 6.0, 36.0
 PULSE_S = 1.1e-3
 
 
-def _reference(ticks_s: list[float], heat_on: float, heat_off: float, end: float, h: float) -> float:
+def _reference(
+    ticks_s: list[float], heat_on: float, heat_off: float, end: float, h: float
+) -> float:
     """Lone plant: heating interval plus a 1.1 ms pulse at each tick, steps of ``h`` s."""
     rig = Rig.from_presets(["sma1"], ambient_c=24.0, seed=0, noise=False)
     pulses = iter(ticks_s)
@@ -81,6 +83,8 @@ def test_cooling_matches_a_converged_reference():
     on, off = sent["on"] + 9 * byte_s, sent["off"] + 9 * byte_s  # "D,255*XXXX\n" on the wire
     fine = _reference(ticks, on, off, end, 1e-3)
     split = _split_reference(ticks, on, off, end)
-    print(f"avrsim {disp:.4f} mm, 1 ms reference {fine:.4f} mm, split-step reference {split:.4f} mm")
+    print(
+        f"avrsim {disp:.4f} mm, 1 ms reference {fine:.4f} mm, split-step reference {split:.4f} mm"
+    )
     assert disp == pytest.approx(fine, abs=0.02)
     assert abs(split - fine) > 0.05  # the check tells an unconverged integration apart

@@ -31,7 +31,11 @@ class AvrSimError(SmarigError):
 def cache_dir() -> Path:
     """Folder for run-time build products (harness library)."""
     root = os.environ.get("SMARIG_CACHE_DIR")
-    base = Path(root) if root else Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "smarig"
+    base = (
+        Path(root)
+        if root
+        else Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "smarig"
+    )
     return base / "avrsim"
 
 
@@ -62,11 +66,24 @@ def build_library() -> Path:
         )
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(f".{os.getpid()}.tmp")
-    cmd = ["cc", "-O2", "-shared", "-fPIC", "-Wall", "-o", str(tmp), str(_SOURCE), "-lsimavr", "-lelf"]
+    cmd = [
+        "cc",
+        "-O2",
+        "-shared",
+        "-fPIC",
+        "-Wall",
+        "-o",
+        str(tmp),
+        str(_SOURCE),
+        "-lsimavr",
+        "-lelf",
+    ]
     log.info("building simavr harness: %s", " ".join(cmd))
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
-        raise AvrSimError(f"compiling {_SOURCE} failed (exit {res.returncode}): {res.stderr.strip()[-2000:]}")
+        raise AvrSimError(
+            f"compiling {_SOURCE} failed (exit {res.returncode}): {res.stderr.strip()[-2000:]}"
+        )
     os.replace(tmp, out)
     return out
 

@@ -79,8 +79,14 @@ class FirmwareInTheLoop:
         How many times the plant was updated.
     """
 
-    def __init__(self, plant: PlantLike, elf: str | Path, stale_s: float = 5e-3,
-                 max_step_s: float = 0.2, plant_substep_s: float = 0.005) -> None:
+    def __init__(
+        self,
+        plant: PlantLike,
+        elf: str | Path,
+        stale_s: float = 5e-3,
+        max_step_s: float = 0.2,
+        plant_substep_s: float = 0.005,
+    ) -> None:
         self.plant = plant
         self.machine = AvrMachine(elf, plant.n_wires, stale_s=stale_s)
         self._n = plant.n_wires

@@ -112,7 +112,9 @@ class AvrMachine:
         self.elf = path
         for k in range(n_wires):
             w = MEGA_WIRES[k]
-            self._lib.hx_config_wire(self._h, k, w.tccra, w.com_bit, w.ocr, w.port, w.ddr, w.bit, *w.taps)
+            self._lib.hx_config_wire(
+                self._h, k, w.tccra, w.com_bit, w.ocr, w.port, w.ddr, w.bit, *w.taps
+            )
         self._lib.hx_set_stale_cycles(self._h, int(stale_s * F_CPU))
         self._on = (ctypes.c_double * n_wires)()
         self._table = (ctypes.c_uint16 * (N_CHANNELS * 2 * RING))()

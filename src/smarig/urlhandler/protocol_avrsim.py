@@ -81,10 +81,13 @@ def _build(opts: dict[str, Any]) -> Any:
             f"{', '.join(PRESETS)}, comma separated"
         )
     if len(names) > MAX_FIRMWARE_WIRES:
-        raise UrlError(f"wires: {len(names)} wires given; the firmware drives 1..{MAX_FIRMWARE_WIRES}")
+        raise UrlError(
+            f"wires: {len(names)} wires given; the firmware drives 1..{MAX_FIRMWARE_WIRES}"
+        )
     elf = opts["elf"] or build_firmware(len(names))
-    rig = Rig.from_presets(list(names), ambient_c=opts["ambient"], seed=opts["seed"],
-                           noise=opts["noise"])
+    rig = Rig.from_presets(
+        list(names), ambient_c=opts["ambient"], seed=opts["seed"], noise=opts["noise"]
+    )
     return FirmwareInTheLoop(rig, elf)
 
 
@@ -264,8 +267,9 @@ class Serial(SerialBase):
         try:
             self._catch_up()
         except SerialException:
-            raise SerialException("write failed: [Errno 5] Input/output error "
-                                  "(avrsim:// port vanished)") from None
+            raise SerialException(
+                "write failed: [Errno 5] Input/output error (avrsim:// port vanished)"
+            ) from None
         data = bytes(data)
         queued = self._bench.write(data)
         if queued < len(data):
