@@ -107,7 +107,7 @@ class AvrMachine:
         h = self._lib.hx_new(str(path).encode(), F_CPU, err, len(err))
         if not h:
             raise AvrSimError(f"AvrMachine: {err.value.decode(errors='replace')}")
-        self._h = ctypes.c_void_p(h)
+        self._h: ctypes.c_void_p | None = ctypes.c_void_p(h)
         self.n_wires = n_wires
         self.elf = path
         for k in range(n_wires):

@@ -94,6 +94,8 @@ def _build(opts: dict[str, Any]) -> Any:
 class Serial(SerialBase):
     """The real firmware on a simulated Mega behind a pyserial port (see the module docstring)."""
 
+    is_open: bool
+
     BAUDRATES = (9600, 19200, 38400, 57600, 115200, 230400, 250000, 500000, 1000000)
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
