@@ -177,7 +177,7 @@ class BatchWires:
         stage = self._stage
         xc = xi
         inc = cooling & (stage == INCREASE)
-        if inc.any():
+        if np.count_nonzero(inc):
             above = t_new > self._t_ii
             tgt_inc = self._xi_r + self._j * (self._t_i - t_new) * self._inv_span
             xc = np.where(inc & above, np.maximum(xi, tgt_inc), xi)
@@ -185,7 +185,7 @@ class BatchWires:
             xc = np.where(to_maint, np.maximum(xc, self._xi_top), xc)
             stage = np.where(to_maint, MAINTAIN, stage).astype(np.int8)
         to_dec = cooling & (stage == MAINTAIN) & (t_new < self._ms_eff)
-        if to_dec.any():
+        if np.count_nonzero(to_dec):
             stage = np.where(to_dec, DECREASE, stage).astype(np.int8)
         dec = cooling & (stage == DECREASE)
         tgt = _cosfrac((t_new - self._mf) * self._inv_dmsf)
@@ -224,13 +224,13 @@ class BatchWires:
             e -= ha
             heating = e > 0.0
             cooling = e < 0.0
-            if (cooling & self._engaged).any():
+            if np.count_nonzero(cooling & self._engaged):
                 self._reversals(cooling)
             t1 = t + e * self._inv_cap
             xi1, stage, engaged = self._kinetics(t1, heating, cooling)
             dx = xi1 - self.xi
             moved = dx != 0.0
-            if self._any_latent and moved.any():
+            if self._any_latent and np.count_nonzero(moved):
                 with np.errstate(divide="ignore", invalid="ignore"):
                     s = np.where(moved, dx / (t1 - t), 0.0)
                 s = np.maximum(s, 0.0)
