@@ -89,3 +89,17 @@ def test_pulse_off_reads_taps_at_the_pwm_phase(open_session, elf2):
     assert 0.2 < on.mean() < 0.8
     on_b = s.port.bench.on_time_s
     assert on_b[1] < 0.01  # no pulse heating of the idle wire
+
+
+def test_three_wire_build_drives_oc1c(open_session):
+    """The WIRES=3 build: three duties, wire 3 on D13 (OC1C). Its taps (A8-A10)
+    read 0 in simavr 1.6, which does not model ADC8..ADC15."""
+    s = open_session("avrsim://?wires=sma1,sma2,sma1&seed=1")
+    s.send(HelloRequest())
+    frames = s.run_frames(6, each=lambda f: SetDuties((10, 20, 200)))
+    assert s.hellos[0].n_wires == 3 and s.hellos[0].pins["pwm"] == "11:12:13"
+    assert all(len(f.taps) == 3 for f in frames) and frames[-1].duties == (10, 20, 200)
+    m = s.port.bench.machine
+    assert (m.level(0), m.level(1), m.level(2)) == (10, 20, 200)
+    assert frames[-1].taps[2] == (0, 0, 0)
+    assert frames[-1].taps[0][0] > 1000 and frames[-1].taps[1][0] > 1000
