@@ -92,8 +92,8 @@ def test_pulse_off_reads_taps_at_the_pwm_phase(open_session, elf2):
 
 
 def test_three_wire_build_drives_oc1c(open_session):
-    """The WIRES=3 build: three duties, wire 3 on D13 (OC1C). Its taps (A8-A10)
-    read 0 in simavr 1.6, which does not model ADC8..ADC15."""
+    """The WIRES=3 build: three duties, wire 3 on D13 (OC1C), its taps on A8-A10
+    (simavr 1.6 does not model ADC8..ADC15; the harness supplies them)."""
     s = open_session("avrsim://?wires=sma1,sma2,sma1&seed=1")
     s.send(HelloRequest())
     frames = s.run_frames(6, each=lambda f: SetDuties((10, 20, 200)))
@@ -101,5 +101,8 @@ def test_three_wire_build_drives_oc1c(open_session):
     assert all(len(f.taps) == 3 for f in frames) and frames[-1].duties == (10, 20, 200)
     m = s.port.bench.machine
     assert (m.level(0), m.level(1), m.level(2)) == (10, 20, 200)
-    assert frames[-1].taps[2] == (0, 0, 0)
-    assert frames[-1].taps[0][0] > 1000 and frames[-1].taps[1][0] > 1000
+    for k in range(3):  # every wire conducts during its pulse: a drop across wire and shunt
+        v1, v2, v3 = frames[-1].taps[k]
+        assert v1 > 1000 and v1 - v2 > 100 and v2 - v3 > 100, (k, frames[-1].taps[k])
+    r = [1.1 * (t[0] - t[1]) / (t[1] - t[2]) for t in frames[-1].taps]
+    assert r[2] == pytest.approx(r[0], rel=0.03)  # wires 1 and 3 are both sma1

@@ -3,7 +3,9 @@
  * from Python through ctypes (smarig/avrsim/_lib.py compiles it at run time).
  *
  * It runs an ATmega2560 ELF and
- *   - feeds ADC conversions from per-channel voltage tables that Python fills
+ *   - feeds ADC conversions (ADC0..ADC15; simavr 1.6 models only ADC0..7,
+ *     so results of ADC8..15 are written over ADCL/ADCH when the firmware
+ *     reads them) from per-channel voltage tables that Python fills
  *     from the plant model (two tables per tap channel: MOSFET off / on, each a
  *     ring of three noisy values, one per conversion); the table is chosen at
  *     conversion start from the wire's instantaneous MOSFET state;
@@ -63,6 +65,10 @@ typedef struct {
 	int rx_full;
 	uint16_t ucsrb;                 /* UCSR0B, for the RXEN0 bit */
 	avr_uart_t *uart;               /* UART0's simavr state */
+	avr_io_read_t adcl_read;        /* simavr's ADCL read handler, wrapped */
+	void *adcl_param;
+	int hi_pending;                 /* a conversion of ADC8..15 awaits its ADCL read */
+	uint16_t hi_count;              /* ... and its result, 0..1023 */
 	uint32_t uart_cpb_set;          /* cycles per byte we last set */
 } hx_t;
 
@@ -121,7 +127,35 @@ static void hx_feed_channel(hx_t *h, int ch, int state)
 {
 	uint8_t i = h->ring[ch];
 	h->ring[ch] = (uint8_t)((i + 1) % HX_RING);
-	avr_raise_irq(h->adc_irq + ADC_IRQ_ADC0 + ch, h->mv[ch][state][i]);
+	uint16_t mv = h->mv[ch][state][i];
+	if (ch < 8) {
+		h->hi_pending = 0;
+		avr_raise_irq(h->adc_irq + ADC_IRQ_ADC0 + ch, mv);
+	} else {
+		/* simavr 1.6 keeps values for ADC0..7 only; ADC8..15 results are
+		 * written over the data registers when the firmware reads ADCL */
+		uint32_t c = (uint32_t)mv * 1023u / 5000u;
+		h->hi_count = (uint16_t)(c > 1023 ? 1023 : c);
+		h->hi_pending = 1;
+	}
+}
+
+#define HX_ADCL 0x78
+#define HX_ADCH 0x79
+
+/* Wraps simavr's ADCL read: simavr computes the result, then a pending
+ * ADC8..15 result replaces it (right-adjusted, as the firmware reads it). */
+static uint8_t hx_adcl_read(struct avr_t *avr, avr_io_addr_t addr, void *param)
+{
+	hx_t *h = (hx_t *)param;
+	uint8_t v = h->adcl_read(avr, addr, h->adcl_param);
+	if (h->hi_pending) {
+		h->hi_pending = 0;
+		avr->data[HX_ADCL] = (uint8_t)h->hi_count;
+		avr->data[HX_ADCH] = (uint8_t)(h->hi_count >> 8);
+		v = avr->data[HX_ADCL];
+	}
+	return v;
 }
 
 static void hx_adc_trigger(struct avr_irq_t *irq, uint32_t value, void *param)
@@ -221,6 +255,13 @@ hx_t *hx_new(const char *elf_path, uint32_t frequency, char *err, int errlen)
 	avr_irq_register_notify(h->uart_irq + UART_IRQ_OUTPUT, hx_uart_out, h);
 	avr_irq_register_notify(h->uart_irq + UART_IRQ_OUT_XOFF, hx_uart_xoff, h);
 	avr_irq_register_notify(h->uart_irq + UART_IRQ_OUT_XON, hx_uart_xon, h);
+	avr_io_addr_t a = AVR_DATA_TO_IO(HX_ADCL);
+	h->adcl_read = avr->io[a].r.c;
+	h->adcl_param = avr->io[a].r.param;
+	if (h->adcl_read) {
+		avr->io[a].r.c = hx_adcl_read;
+		avr->io[a].r.param = h;
+	}
 	for (avr_io_t *io = avr->io_port; io; io = io->next) {
 		if (io->kind && strcmp(io->kind, "uart") == 0 && ((avr_uart_t *)io)->name == '0')
 			h->uart = (avr_uart_t *)io;
