@@ -173,7 +173,8 @@ def test_prfc_pattern_uses_each_wires_own_stroke(tmp_path):
     """PRFC timing: A heats and is held while B heats; A is released when B reaches R_af.
 
     A's maximum is its own stroke (B's contraction during A's hold is left out), T_cd counts
-    from the release, and A's cycle ends at A's next heating.
+    from the release, B's extension during A's next hold is left out of B's cycle, and A's cycle
+    ends at A's next heating.
     """
     t = np.round(np.arange(0.0, 70.0 + DT / 2, DT), 6)
     a_on, a_off, b_on, b_off, a_on2 = 5.0, 10.0, 15.0, 20.0, 50.0
@@ -183,12 +184,16 @@ def test_prfc_pattern_uses_each_wires_own_stroke(tmp_path):
         [0, a_on, 6.8, 7.8, a_off, 12.0, fall_a[0], fall_a[1]],
         [0, 0, DIP, PEAK, PEAK, hold_a, hold_a, OFFSET],
     )
-    a = np.where(t >= a_on2, OFFSET, a)
-    b = np.interp(t, [0, b_on, 16.8, 17.8], [0, 0, DIP, 0.7])
+    second_rise = np.interp(t, [a_on2, a_on2 + 1.8, a_on2 + 2.8], [OFFSET, OFFSET + DIP, PEAK])
+    a = np.where(t >= a_on2, second_rise, a)
+    b_rel, b_fall = a_on2 + 5.0, (56.0, 57.5)  # B is released when A reaches R_af again
+    b = np.interp(t, [0, b_on, 16.8, 17.8, b_fall[0], b_fall[1]], [0, 0, DIP, 0.7, 0.7, OFFSET])
     duty = np.stack(
         [
-            duty_of(t, a_on, a_off) + np.where((t >= 12.0) & (t < b_off), 40, 0),
-            duty_of(t, b_on, b_off) + np.where(t >= 22.0, 40, 0),
+            duty_of(t, a_on, a_off)
+            + np.where((t >= 12.0) & (t < b_off), 40, 0)
+            + duty_of(t, a_on2, b_rel),
+            duty_of(t, b_on, b_off) + np.where((t >= 22.0) & (t < b_rel), 40, 0),
         ],
         axis=1,
     )
@@ -202,6 +207,7 @@ def test_prfc_pattern_uses_each_wires_own_stroke(tmp_path):
         (22.0, "sma2", "hold"),
         (a_on2, "sma1", "heat_on"),
         (a_on2 + 5.0, "sma1", "heat_off"),
+        (b_rel, "sma2", "release"),
     ]
     d = write_run(
         tmp_path / "run",
@@ -217,10 +223,23 @@ def test_prfc_pattern_uses_each_wires_own_stroke(tmp_path):
     first = next(c for c in doc["cycles"] if c["wire"] == "sma1" and c["heat_on_s"] == a_on)
     assert first["release_s"] == b_off
     assert first["max_disp_mm"] == pytest.approx(PEAK, abs=2e-3)
-    ms = fall_a[0] + (hold_a - 0.9 * PEAK) / (hold_a - OFFSET) * (fall_a[1] - fall_a[0])
+    # The settling from the peak to the held level happens during the hold, when the other wire
+    # moves too: it is left out, so after the release the trace falls from the peak by the wire's
+    # own extension and the offset carries the settling drop (docs/analysis.md).
+    drop = PEAK - hold_a
+    ms = fall_a[0] + 0.1 * PEAK / (hold_a - OFFSET) * (fall_a[1] - fall_a[0])
     assert first["ms_s"] == pytest.approx(ms, abs=DT)
+    assert first["T_cd_s"] == pytest.approx(ms - b_off, abs=DT)
+    assert first["offset_mm"] == pytest.approx(OFFSET + drop, abs=2e-3)
     assert first["mf_s"] == pytest.approx(f_a, abs=DT)
     assert first["cycle_s"] == pytest.approx((a_off - a_on) + (f_a - b_off), abs=DT)
+    (second,) = [c for c in doc["cycles"] if c["wire"] == "sma2"]
+    assert second["release_s"] == b_rel
+    assert second["max_disp_mm"] == pytest.approx(
+        0.7, abs=2e-3
+    )  # A's extension in B's hold left out
+    assert second["mf_s"] == pytest.approx(b_fall[1], abs=DT)
+    assert second["offset_mm"] == pytest.approx(OFFSET, abs=2e-3)
     # energy: 5 s at full duty plus the hold at 40/255 from 12 s to the release
     assert first["energy_j"] == pytest.approx(
         6.0 * (5.0 + 40 / 255 * (b_off - 12.0)), abs=1e-3

@@ -18,12 +18,18 @@ off where it returns to 0 (not for ``profile`` runs, whose waveforms touch
 
 The displacement sensor sees the sum of all wires. For a run with several
 wires, the trace handed to :func:`smarig.analysis.cycle.cycle_figures` for a
-wire is the total displacement with the increments that happened while
-*another* wire was heating (and this one was not) removed: in binary runs
-heated one after the other and in PRFC (the other wires are held or cold
-while one heats) that leaves the wire's own motion. Wires heated at the same
-time cannot be separated; their figures are then those of the total
-displacement (logged as a warning).
+wire is the total displacement with some increments left out: those made
+while *another* wire was heating, and those made while this wire was *held*
+(from its heating off to its release), unless this wire was heating at the
+same time. In binary runs heated one after the other and in PRFC (the other
+wires are cold or held while one heats; while a wire is held, the others
+heat, settle and extend) that leaves the wire's own rise and its extension
+after release. Its settling from R_af to R_ms during the hold is not visible
+on the total (another wire moves at the same time), so the held level counts
+as the cycle's maximum, and the other wire's settling right after a release
+(a few hundredths of a mm) is counted with this wire's extension. Wires
+heated at the same time cannot be separated; their figures are then those of
+the total displacement (logged as a warning).
 """
 
 from __future__ import annotations
@@ -149,11 +155,18 @@ def _active_intervals(cycles: list[HeatingCycle], wire: str) -> list[tuple[float
 def wire_displacement(
     t: np.ndarray, disp: np.ndarray, cycles: list[HeatingCycle], wire: str
 ) -> np.ndarray:
-    """Total displacement minus the increments made while another wire heated and ``wire`` did not, mm."""
+    """The part of the total displacement attributed to ``wire``, mm (module docstring).
+
+    Increments are dropped while another wire heats, and while ``wire`` itself is held
+    (heating off to release), unless ``wire`` is heating at the same time.
+    """
     others = [(c.heat_on_s, c.heat_off_s) for c in cycles if c.wire != wire]
     if not others:
         return disp
     own = _active_intervals(cycles, wire)
+    held = [
+        (c.heat_off_s, c.release_s) for c in cycles if c.wire == wire and c.release_s > c.heat_off_s
+    ]
     mid = 0.5 * (t[1:] + t[:-1])
 
     def inside(ivs: list[tuple[float, float]]) -> np.ndarray:
@@ -162,8 +175,9 @@ def wire_displacement(
             m |= (mid >= a) & (mid < b)
         return m
 
-    mask = inside(others) & ~inside(own)
-    if np.any(inside(others) & inside(own)):
+    own_heat = inside(own)
+    mask = (inside(others) | inside(held)) & ~own_heat
+    if np.any(inside(others) & own_heat):
         log.warning(
             "wire %s heated while another wire heated: its figures use the total displacement "
             "over those periods",
