@@ -85,3 +85,24 @@ def test_dtr_pulse_resets_the_board():
         assert s.port.bench.machine.level(0) == 0  # the reset switched the heater off
     finally:
         close(s)
+
+
+def test_read_timeouts_are_device_time():
+    port = serial.serial_for_url("avrsim://?wires=sma1,sma2", timeout=0.2)
+    try:
+        t0 = port.device_time_s
+        data = port.read(10**6)  # cannot be filled: returns after 0.2 s of device time
+        assert port.device_time_s - t0 == pytest.approx(0.2, abs=0.01)
+        assert data.count(b"\r\n") in (3, 4)  # frames at 50, 100, 150 (, 200) ms
+        assert port.in_waiting == 0
+        port.timeout = 0
+        line = port.read(10**6)  # empty buffer: runs to the end of the next line
+        assert line.endswith(b"\r\n") and line.count(b"\n") == 1 and line.startswith(b"F,")
+        head = port.read(10)  # empty again: the next line is run for, 10 bytes of it returned
+        t = port.device_time_s
+        rest = port.read(10**6)  # buffered bytes only: no device time passes
+        assert port.device_time_s == t and (head + rest).endswith(b"\r\n")
+        assert (head + rest).count(b"\n") == 1
+    finally:
+        port.close()
+        port.bench.close()
