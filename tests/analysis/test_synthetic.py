@@ -244,3 +244,14 @@ def test_prfc_pattern_uses_each_wires_own_stroke(tmp_path):
     assert first["energy_j"] == pytest.approx(
         6.0 * (5.0 + 40 / 255 * (b_off - 12.0)), abs=1e-3
     )  # JSON: 3 decimals
+
+
+def test_identify_refuses_a_held_wire(tmp_path, t):
+    from smarig.analysis.identify import identify_run
+    from smarig.errors import AnalysisError
+
+    d = write_run(tmp_path / "run", t, ["sma1"], taps_v=taps(len(t), 1), duty_cmd=duty_of(t, ON, OFF)[:, None],
+                  disp_mm=cycle_trace(t, ON), events=[(ON, "sma1", "heat_on"), (OFF, "sma1", "heat_off"),
+                                                     (16.0, "sma1", "release")])  # fmt: skip
+    with pytest.raises(AnalysisError, match="expected a binary cycle"):
+        identify_run(read_run(d))

@@ -172,6 +172,11 @@ def phase_resistances(
     where = f"{run.path}: wire {c.wire}, cycle heated at {c.heat_on_s:.2f} s"
     if fig is None:
         raise AnalysisError(f"{where}: cannot read a loop: {result.error}")
+    if c.release_s > c.heat_off_s + 1e-6:
+        raise AnalysisError(
+            f"{where}: expected a binary cycle (power cut at heating off, {c.heat_off_s:.2f} s), got a wire "
+            f"held until {c.release_s:.2f} s: identify phase resistances on a binary run"
+        )
     t = run.t
     r_raw = run.wire(c.wire, "r_raw_ohm")
     pre = (t >= c.heat_on_s - rules.pre_s) & (t < c.heat_on_s) & np.isfinite(r_raw)
