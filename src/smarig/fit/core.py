@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from smarig.fit.data import FitData, FitError
+from smarig.fit.data import FitData, FitError, first_cycle_end_s, window
 from smarig.fit.replay import replay, replay_many
 from smarig.fit.space import Coordinates, ParamSpec, apply, default_free, expand, get_value, parse_name, spec_for
 from smarig.plant import WireParams
@@ -45,6 +45,8 @@ FD_STEP = 1e-3  # finite-difference step, in units of each parameter's scale
 # A parameter is "dead" when moving it by one scale unit changes the normalised residual
 # vector by less than this (the sum of squares by less than its square): fixed before fitting.
 SCREEN_EFFECT = 0.5
+# Fields of the minor-loop relations (fitted in stage 2 only).
+MINOR_LOOP_FIELDS = ("q_c", "e_c", "ms_s_c", "ms_f_c", "ms_poly", "increase_j", "increase_drop_k")
 
 
 @dataclass(frozen=True)
@@ -277,17 +279,32 @@ def _yardstick(spec: ParamSpec, value: float) -> float:
 
 
 def _solve(prob: _Problem, starts: list[np.ndarray], max_nfev: int) -> tuple[np.ndarray, list[float]]:
+    """least_squares from each start; the best point and every start's final cost.
+
+    The optimiser sees v = (x - start) / scale, so every variable is in units of
+    its scale and starts at 0: TRF's first trust region is then one scale unit
+    (10 K, 10 % of h0, ...) instead of the size of the whole vector, and a weakly
+    seen parameter cannot jump across its range on the first step.
+    """
     lo, hi = prob.bounds()
+    sc = prob.scales()
     best_x, best_cost, costs = None, np.inf, []
     for k, x0 in enumerate(starts):
-        x0 = np.clip(x0, lo, hi)
-        sol = least_squares(prob.residuals, x0, jac=prob.jacobian, bounds=(lo, hi),
-                            x_scale=prob.scales(), method="trf", xtol=1e-8, ftol=1e-8,
-                            max_nfev=max_nfev)
+        span = hi - lo
+        x0 = np.clip(x0, lo + 1e-9 * span, hi - 1e-9 * span)
+
+        def fun(v: np.ndarray, x0: np.ndarray = x0) -> np.ndarray:
+            return prob.residuals(x0 + v * sc)
+
+        def jac(v: np.ndarray, x0: np.ndarray = x0) -> np.ndarray:
+            return prob.jacobian(x0 + v * sc) * sc
+
+        sol = least_squares(fun, np.zeros_like(x0), jac=jac, bounds=((lo - x0) / sc, (hi - x0) / sc),
+                            method="trf", xtol=1e-8, ftol=1e-8, max_nfev=max_nfev)
         log.info("start %d: cost %.6g after %d evaluations (%s)", k, sol.cost, sol.nfev, sol.message)
         costs.append(float(sol.cost))
         if sol.cost < best_cost:
-            best_x, best_cost = sol.x, float(sol.cost)
+            best_x, best_cost = x0 + sol.x * sc, float(sol.cost)
     assert best_x is not None
     return best_x, costs
 
@@ -368,46 +385,88 @@ def fit(
     return _fit(runs, base, names, n_starts, seed, rel_tol, fix_undetermined, max_nfev, None, 1, t0)
 
 
+def _subproblem(prob: _Problem, x: np.ndarray, keep: list[str]) -> tuple[_Problem, np.ndarray]:
+    """The problem with only ``keep`` free, and the point carried over in optimiser coordinates.
+
+    Carrying u (not x) matters when h0 is dropped: the transformation temperatures then
+    become those of the equivalent wire at the base h0 (module Coordinates)."""
+    new = _Problem(prob.base, keep, prob.runs, prob.pool, prob.workers)
+    u = np.array([x[prob.names.index(n)] for n in keep])
+    return new, np.concatenate([u, x[prob.p :]])
+
+
+def _fix_undetermined(prob: _Problem, x: np.ndarray, rel_tol: float, fix: bool, max_nfev: int,
+                      warnings: list[str], fixed: list[str], stage: str, restart: bool = False
+                      ) -> tuple[_Problem, np.ndarray, list[ParamEstimate], np.ndarray, float, int]:
+    """Assess; while a parameter is undetermined, fix the worst one (all unseen ones at once) and refit.
+
+    The refit starts from the current point and, with ``restart``, also from the base (a
+    fit that wandered along a valley of an undetermined parameter may have left the
+    others somewhere odd); the better one is kept."""
+    nfev = 0
+    while True:
+        est, cov, s2, ratio = _assess(prob, x, rel_tol)
+        bad = [e for e in est if not e.determined and not e.at_bound]
+        if not (fix and bad):
+            return prob, x, est, cov, s2, nfev
+        unseen = [e for e in bad if not np.isfinite(e.sigma)]
+        if unseen:
+            drop = unseen
+        else:
+            drop = [est[int(np.argmax(ratio))]]
+        for e in drop:
+            warnings.append(f"{e.name}: undetermined by these runs ({stage}: standard error {e.sigma:.3g} "
+                            f"on {e.value:.4g}); fixed at the base value {e.base:.4g}")
+        fixed += [e.name for e in drop]
+        prob, x = _subproblem(prob, x, [n for n in prob.names if n not in fixed])
+        x, _ = _solve(prob, [x, prob.x0()] if restart else [x], max_nfev)
+        nfev += prob.nfev
+
+
 def _fit(runs: Sequence[FitData], base: WireParams, names: list[str], n_starts: int, seed: int,
          rel_tol: float, fix_undetermined: bool, max_nfev: int, pool: Executor | None,
          workers: int, t0: float) -> FitResult:
-    prob = _Problem(base, names, runs, pool, workers)
     warnings: list[str] = []
     fixed: list[str] = []
+    nfev = 0
+    # Stage 1: the major-loop parameters on each run's first heating cycle (from rest; a
+    # major loop when the run was designed well). Loop memory makes the full run's cost
+    # jump with small parameter changes (which later loops "engage" flips), so stage 2
+    # must start close; the first cycle has no memory and gives that start. What the first
+    # cycles cannot determine (h0 on a slow profile, say) is fixed here already.
+    prob = _Problem(base, names, runs, pool, workers)
+    x_start = prob.x0()
+    major = [n for n in names if parse_name(n)[0] not in MINOR_LOOP_FIELDS]
+    cycles = [window(d, float(d.t_s[0]), first_cycle_end_s(d)) for d in runs]
+    if major and sum(c.n for c in cycles) < 0.8 * sum(d.n for d in runs):
+        p1 = _Problem(base, major, cycles)
+        x1, c1 = _solve(p1, [p1.x0()], max_nfev)
+        # What the first cycles alone cannot pin down goes back to the base for the start
+        # (the full runs may well determine it; nothing is fixed for good here).
+        p1, x1, _, _, _, n1 = _fix_undetermined(p1, x1, rel_tol, True, max_nfev, [], [],
+                                                "first cycle", restart=True)
+        nfev += p1.nfev + n1
+        log.info("stage 1 (first cycles, %d of %d parameters): cost %.6g", p1.p, len(major), c1[0])
+        u1 = dict(zip(p1.names, x1[: p1.p]))
+        for j, n in enumerate(prob.names):
+            if n in u1:
+                x_start[j] = u1[n]
     # Screen: a parameter that moves no residual at the start has nothing to be fitted to.
-    x0 = prob.x0()
-    jac0 = prob.jacobian(x0)
-    screen_nfev = 0
+    jac0 = prob.jacobian(x_start)
     effect = np.linalg.norm(jac0[:, : prob.p], axis=0) * prob.scales()[: prob.p]
     dead = [n for n, e in zip(prob.names, effect) if e < SCREEN_EFFECT]
+    for n in dead:
+        warnings.append(f"{n}: no effect on these runs at the base value {get_value(base, n):.4g} "
+                        "(e.g. no loop reaches the range it acts on); fixed at the base value")
     if dead:
-        for n in dead:
-            warnings.append(f"{n}: no effect on these runs at the base value {get_value(base, n):.4g} "
-                            "(e.g. no loop reaches the range it acts on); fixed at the base value")
         fixed += dead
-        screen_nfev = prob.nfev
-        prob = _Problem(base, [n for n in prob.names if n not in dead], runs, pool, workers)
-    x, costs = _solve(prob, _starts(prob, prob.x0(), n_starts, seed), max_nfev)
-    nfev = prob.nfev + screen_nfev
-    rounds = 0
-    while True:
-        est, cov, s2 = _assess(prob, x, rel_tol)
-        bad = [e.name for e in est if not e.determined and not e.at_bound]
-        if not (fix_undetermined and bad) or rounds >= 3:
-            break
-        rounds += 1
-        for e in est:
-            if e.name in bad:
-                warnings.append(f"{e.name}: undetermined by these runs (standard error {e.sigma:.3g} "
-                                f"on {e.value:.4g}); fixed at the base value {e.base:.4g}")
-        fixed += bad
-        keep = [n for n in prob.names if n not in bad]
-        phys = prob.physical(x)
-        new = _Problem(base, keep, runs, pool, workers)
-        x_keep = new.internal(np.array([phys[prob.names.index(n)] for n in keep]), x[prob.p :])
-        prob = new
-        x, _ = _solve(prob, [x_keep], max_nfev)
         nfev += prob.nfev
+        prob, x_start = _subproblem(prob, x_start, [n for n in prob.names if n not in dead])
+    x, costs = _solve(prob, _starts(prob, x_start, n_starts, seed), max_nfev)
+    nfev += prob.nfev
+    prob, x, est, cov, s2, n2 = _fix_undetermined(prob, x, rel_tol, fix_undetermined, max_nfev,
+                                                  warnings, fixed, "full runs")
+    nfev += n2
     for e in est:
         if e.at_bound:
             warnings.append(f"{e.name}: at its bound ({e.value:.4g}, bounds {e.lower:.4g}..{e.upper:.4g}); "
@@ -437,7 +496,11 @@ def _with_ambient(base: WireParams, ambient_c: float) -> WireParams:
     return base if base.ambient_c == ambient_c else replace(base, ambient_c=ambient_c)
 
 
-def _assess(prob: _Problem, x: np.ndarray, rel_tol: float) -> tuple[list[ParamEstimate], np.ndarray, float]:
+def _assess(prob: _Problem, x: np.ndarray, rel_tol: float
+            ) -> tuple[list[ParamEstimate], np.ndarray, float, np.ndarray]:
+    """Estimates in field units, their covariance, s^2, and each parameter's standard error in
+    optimiser coordinates over its yardstick (the choice of what to fix first: there h0 and
+    the temperatures are decoupled)."""
     f = prob.residuals(x)
     jac = prob.jacobian(x)
     dof = max(len(f) - prob.n_params, 1)
@@ -462,7 +525,10 @@ def _assess(prob: _Problem, x: np.ndarray, rel_tol: float) -> tuple[list[ParamEs
         det = bool(np.isfinite(sig[j]) and sig[j] <= rel_tol * _yardstick(spec, xp[j]) and not at_b)
         est.append(ParamEstimate(n, float(xp[j]), get_value(prob.base, n), float(sig[j]), spec.lower,
                                  spec.upper, det, at_b, False))
-    return est, cov, s2
+    sig_u = np.sqrt(np.clip(np.diag(cov_u), 0.0, np.inf))
+    ratio = np.array([sig_u[j] / (1.0 if prob.coords._kind(j) == "log" else _yardstick(spec, x[j]))
+                      for j, spec in enumerate(prob.specs)])
+    return est, cov, s2, ratio
 
 
 def _correlations(prob: _Problem, cov: np.ndarray) -> tuple[tuple[str, str, float], ...]:

@@ -241,3 +241,33 @@ def load_run(path: str | Path, wire: str | None = None, *, ambient_c: float | No
              pulse_us)
     return from_arrays(run.t, run.wire(wire, "duty"), run.col("disp_mm"), r, ambient_c=amb,
                        rig=rig, pulse=pulse, pulse_us=pulse_us, source=str(path), wire=wire)
+
+
+def window(data: FitData, t0_s: float, t1_s: float) -> FitData:
+    """The frames of ``data`` with t0_s <= t <= t1_s (noise levels kept)."""
+    from dataclasses import replace
+
+    keep = (data.t_s >= t0_s) & (data.t_s <= t1_s)
+    idx = np.nonzero(keep)[0]
+    if len(idx) < 20:
+        raise FitError(f"{data.source}: window {t0_s:g}..{t1_s:g} s holds {len(idx)} frames, expected >= 20")
+    a, b = int(idx[0]), int(idx[-1]) + 1
+    return replace(data, t_s=data.t_s[a:b], duty_eff=data.duty_eff[a : b - 1],
+                   duty_pwm=data.duty_pwm[a:b], disp_mm=data.disp_mm[a:b] - data.disp_mm[a],
+                   r_ohm=data.r_ohm[a:b], source=f"{data.source}[{t0_s:g}:{t1_s:g} s]")
+
+
+def first_cycle_end_s(data: FitData) -> float:
+    """End of the first heating cycle: the first time, after the duty first rose, that it
+    rises again from its lowest value (the next pulse or triangle); the run's end if never."""
+    d = data.duty_pwm
+    on = np.nonzero(d > d.min())[0]
+    if len(on) == 0:
+        return float(data.t_s[-1])
+    i = int(on[0])
+    low = np.nonzero(d[i:] == d.min())[0]
+    if len(low) == 0:
+        return float(data.t_s[-1])
+    j = i + int(low[0])
+    again = np.nonzero(d[j:] > d.min())[0]
+    return float(data.t_s[j + int(again[0]) - 1]) if len(again) else float(data.t_s[-1])
