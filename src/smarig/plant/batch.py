@@ -227,15 +227,22 @@ class BatchWires:
             if np.count_nonzero(cooling & self._engaged):
                 self._reversals(cooling)
             t1 = t + e * self._inv_cap
+            if self._any_latent:
+                # latent heat: dxi/dT from the secant over a trial step along the branch
+                xi0 = self.xi
+                xh = _cosfrac((t1 - self._as) * self._inv_daf)
+                tgt = _cosfrac((t1 - self._mf) * self._inv_dmsf)
+                tgt *= self._xi_top
+                np.minimum(tgt, xi0, out=tgt)
+                np.maximum(tgt, xh, out=tgt)
+                np.maximum(xh, xi0, out=xh)
+                dx = np.where(heating, xh, np.where(cooling, tgt, xi0))
+                dx -= xi0
+                s = np.divide(dx, t1 - t, out=np.zeros_like(dx), where=(dx != 0.0) & (t1 != t))
+                np.maximum(s, 0.0, out=s)
+                if np.count_nonzero(s):
+                    t1 = t + e / (self._cap + self._lm * s)
             xi1, stage, engaged = self._kinetics(t1, heating, cooling)
-            dx = xi1 - self.xi
-            moved = dx != 0.0
-            if self._any_latent and np.count_nonzero(moved):
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    s = np.where(moved, dx / (t1 - t), 0.0)
-                s = np.maximum(s, 0.0)
-                t1 = t + e / (self._cap + self._lm * s)
-                xi1, stage, engaged = self._kinetics(t1, heating, cooling)
             self.xi = xi1
             self._stage = stage
             self._engaged = engaged

@@ -174,34 +174,32 @@ class PhaseState:
         self.ms_eff = max(min(ms, self.t_ii), wire.ms_c)
         self.stage = INCREASE if self.t_ii < t_peak else MAINTAIN
 
-    def evaluate(self, t_new: float) -> float:
-        """Fraction at ``t_new`` without changing the state (used by the latent-heat solver)."""
-        saved = (
-            self.xi,
-            self.t_c,
-            self.engaged,
-            self.stage,
-            self.t_i,
-            self.xi_r,
-            self.j,
-            self.t_ii,
-            self.ms_eff,
-            self.xi_top,
+    def begin_cooling(self) -> None:
+        """Start the loop of an engaged heating phase at the current point (T turns down here)."""
+        if self.engaged:
+            self._new_loop(self.t_c, self.xi)
+            self.engaged = False
+
+    def branch_fraction(self, t_new: float, heating: bool) -> float:
+        """Fraction at ``t_new`` along the current heating or cosine cooling branch, no state change.
+
+        The latent-heat trial step uses it: the increase and maintaining stages never
+        lower xi on cooling, so only these two branches give a positive dxi/dT. Call
+        :meth:`begin_cooling` first when the temperature turns down.
+        """
+        xi = self.xi
+        x = (t_new - self._as) / self._daf
+        xh = 0.0 if x <= 0.0 else (1.0 if x >= 1.0 else 0.5 * (1.0 - math.cos(_PI * x)))
+        if heating:
+            return xh if xh > xi else xi
+        y = (t_new - self._mf) / (self.ms_eff - self._mf)
+        tgt = (
+            0.0
+            if y <= 0.0
+            else (self.xi_top if y >= 1.0 else self.xi_top * 0.5 * (1.0 - math.cos(_PI * y)))
         )
-        xi = self.update(t_new)
-        (
-            self.xi,
-            self.t_c,
-            self.engaged,
-            self.stage,
-            self.t_i,
-            self.xi_r,
-            self.j,
-            self.t_ii,
-            self.ms_eff,
-            self.xi_top,
-        ) = saved
-        return xi
+        v = tgt if tgt < xi else xi
+        return xh if xh > v else v
 
     def update(self, t_new: float) -> float:
         """Move to temperature ``t_new`` (°C) and return the new austenite fraction."""

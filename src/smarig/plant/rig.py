@@ -132,8 +132,11 @@ class WireSim:
             e = h * (p - hc * self._area * dtk)
             t1 = t + e / cap
             if lm > 0.0 and t1 != t:
+                heating = t1 > t
+                if not heating:
+                    phase.begin_cooling()
                 xi0 = phase.xi
-                xi1 = phase.evaluate(t1)
+                xi1 = phase.branch_fraction(t1, heating)
                 if xi1 != xi0:
                     s = (xi1 - xi0) / (t1 - t)
                     if s > 0.0:
