@@ -18,6 +18,12 @@ from smarig.plots.common import (
 )
 from smarig.record import RunData
 
+STATE_COLOURS = {
+    "heating": "tab:red", "settling": "tab:orange", "holding": "tab:purple", "released": "tab:cyan",
+    "cooling": "tab:blue", "martensite": "tab:gray", "wait": "lightgray", "idle": "silver",
+    "off": "gainsboro", "done": "black", "cut": "darkred", "profile": "tab:green",
+}  # fmt: skip
+
 
 def plot_time_series(run: RunData, path: str | Path, cycles: list[dict] | None = None) -> Path:
     """Four stacked panels against time: heating voltage (V, eq. 4-7), resistance (ohm),
@@ -122,25 +128,25 @@ def plot_states(run: RunData, path: str | Path) -> Path:
     if "state" in run.columns:
         rows.append(("controller", run.columns["state"]))
     names = sorted({str(s) for _, lab in rows for s in lab if str(s)})
-    cmap = {n: f"C{i % 10}" for i, n in enumerate(names)}
-    fig = new_figure(10, 1.0 + 0.55 * len(rows))
+    spare = iter(f"C{i}" for i in range(20))
+    cmap = {n: STATE_COLOURS.get(n) or next(spare) for n in names}
+    fig = new_figure(10, 1.6 + 0.55 * len(rows))
     ax = fig.subplots()
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.05
     for row, (_name, lab) in enumerate(rows):
-        bars = [(float(t[a]), float(t[b - 1] - t[a] + dt)) for a, b, s in _segments(lab) if s]
-        cols = [cmap[s] for a, b, s in _segments(lab) if s]
-        ax.broken_barh(bars, (row - 0.4, 0.8), facecolors=cols)
+        segs = [seg for seg in _segments(lab) if seg[2]]
+        bars = [(float(t[a]), float(t[b - 1] - t[a] + dt)) for a, b, _s in segs]
+        ax.broken_barh(bars, (row - 0.4, 0.8), facecolors=[cmap[s] for _a, _b, s in segs])
     ax.set_yticks(range(len(rows)), [n for n, _ in rows])
     ax.set_ylim(-0.6, len(rows) - 0.4)
     ax.invert_yaxis()
     ax.set_xlabel("time (s)")
     ax.set_xlim(float(t[0]), float(t[-1]) + dt)
     ax.grid(True, axis="x", alpha=0.3)
-    ax.legend(
+    fig.legend(
         handles=[Patch(color=cmap[n], label=n) for n in names],
-        loc="upper center",
-        bbox_to_anchor=(0.5, -0.35 if len(rows) < 3 else -0.2),
-        ncols=min(6, max(1, len(names))),
+        loc="outside lower center",
+        ncols=min(8, max(1, len(names))),
         fontsize=8,
         frameon=False,
     )
