@@ -3,12 +3,16 @@
 #
 #   make -C firmware/arduino_mega                 # ELF and HEX in build-mega2560-2w/
 #   make -C firmware/arduino_mega WIRES=3         # three-wire build in build-mega2560-3w/
+#   make -C firmware/arduino_mega TX_BUFFER=64 RX_BUFFER=64 OBJDIR=/tmp/ide  # IDE-like buffers
 #   make -C firmware/arduino_mega upload MONITOR_PORT=/dev/ttyACM0   # flash a board (avrdude)
 #
 # Outputs: $(OBJDIR)/smarig.elf and $(OBJDIR)/smarig.hex (ignored by git).
 
 WIRES ?= 2
 MAX_RATE_HZ ?= 100
+# serial buffers, bytes (the Arduino IDE's default is 64 each)
+TX_BUFFER ?= 256
+RX_BUFFER ?= 128
 
 ARDUINO_DIR   ?= /usr/share/arduino
 ARDMK_DIR     ?= /usr/share/arduino
@@ -32,6 +36,6 @@ endif
 
 # DECIMAL_DIG: Debian's core WString.cpp needs it with this avr-libc.
 CPPFLAGS += -DDECIMAL_DIG=9 -DSMARIG_N_WIRES=$(WIRES) -DSMARIG_MAX_RATE_HZ=$(MAX_RATE_HZ) \
-            -DSERIAL_TX_BUFFER_SIZE=256 -DSERIAL_RX_BUFFER_SIZE=128
+            -DSERIAL_TX_BUFFER_SIZE=$(TX_BUFFER) -DSERIAL_RX_BUFFER_SIZE=$(RX_BUFFER)
 
 include $(ARDMK_DIR)/Arduino.mk

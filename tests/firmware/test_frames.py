@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import subprocess
+
 import numpy as np
 import pytest
 
+from smarig.avrsim import firmware_dir
 from smarig.protocol import HelloRequest, SetDuties, SetPulse, SetRate, SetWatchdog
 from smarig.types import Flags
 
@@ -106,3 +109,23 @@ def test_three_wire_build_drives_oc1c(open_session):
         assert v1 > 1000 and v1 - v2 > 100 and v2 - v3 > 100, (k, frames[-1].taps[k])
     r = [1.1 * (t[0] - t[1]) / (t[1] - t[2]) for t in frames[-1].taps]
     assert r[2] == pytest.approx(r[0], rel=0.03)  # wires 1 and 3 are both sma1
+
+
+def test_ide_default_serial_buffers_work_without_overrun(open_session, tmp_path):
+    """Built as the Arduino IDE would (64-byte serial buffers, frames longer
+    than the TX queue): no OVERRUN at 100 Hz, every D obeyed."""
+    out = tmp_path / "ide"
+    res = subprocess.run(
+        ["make", "-C", str(firmware_dir()), "TX_BUFFER=64", "RX_BUFFER=64", f"OBJDIR={out}"],
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 0, res.stderr[-2000:]
+    s = open_session(f"{URL}&elf={out / 'smarig.elf'}")
+    s.run_frames(2)
+    s.send(SetRate(100))
+    frames = s.run_frames(200, each=lambda f: SetDuties((f.seq % 200 + 10, 255)))[5:]
+    assert not any(f.flags & (Flags.OVERRUN | Flags.CMD_ERROR) for f in frames)
+    assert all(b.duties[0] == a.seq % 200 + 10 for a, b in zip(frames, frames[1:], strict=False))
+    t = np.array([f.t_ms for f in frames], dtype=float)
+    assert np.max(np.abs(np.diff(t) - 10)) <= 1

@@ -210,8 +210,8 @@ ISR(TIMER5_COMPA_vect) {
 
 static const char HEX_DIGITS[] = "0123456789ABCDEF";
 
-/* Append "*XXXX\r\n" to line (of length n) and queue it. */
-static void send_line(char *line, uint8_t n) {
+/* Append "*XXXX\r\n" to line (of length n) and queue it; returns its length. */
+static uint8_t send_line(char *line, uint8_t n) {
   uint16_t crc = 0;
   for (uint8_t i = 0; i < n; i++) crc = _crc_xmodem_update(crc, (uint8_t)line[i]);
   line[n++] = '*';
@@ -221,8 +221,8 @@ static void send_line(char *line, uint8_t n) {
   line[n++] = HEX_DIGITS[crc & 15];
   line[n++] = '\r';
   line[n++] = '\n';
-  if (Serial.availableForWrite() < n) overrun = true;
   Serial.write((const uint8_t *)line, n);
+  return n;
 }
 
 static uint8_t put_str(char *buf, uint8_t n, const char *s) {
@@ -553,6 +553,9 @@ static void sample(uint32_t t_ms, uint8_t missed) {
 
   char line[128];
   uint8_t n = put_str(line, 0, "F,");
+  /* OVERRUN for the next frame if the transmit queue cannot take this one
+   * (at most a whole empty queue) without blocking: the link is behind */
+  uint8_t room = (uint8_t)Serial.availableForWrite();
   n = put_uint(line, n, seq);
   line[n++] = ',';
   n = put_uint(line, n, t_ms);
@@ -572,7 +575,8 @@ static void sample(uint32_t t_ms, uint8_t missed) {
     line[n++] = ',';
     n = put_uint(line, n, duty[k]);
   }
-  send_line(line, n);
+  n = send_line(line, n);
+  if (room < n && room < SERIAL_TX_BUFFER_SIZE - 1) overrun = true;
   seq++;
 }
 
