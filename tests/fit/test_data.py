@@ -1,0 +1,79 @@
+"""Loading a run for fitting, and the replay's agreement with the recorded signal path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from smarig.fit import FitError, load_run, replay
+from smarig.fit.data import first_cycle_end_s, from_arrays, window
+from smarig.fit.synth import binary_duty, synth_run
+from smarig.plant import RigParams, preset, rig_preset
+
+
+def test_load_run_folds_the_pulse_into_the_duty(binary_run):
+    d = load_run(binary_run(5.0))
+    assert d.wire == "sma1" and d.ambient_c == 24.0
+    assert d.n == 3001 and d.duty_eff.shape == (3000,)
+    pulse = 1100e-6 / 0.05
+    # off: only the pulse's on-time; full heating: 1.0
+    assert d.duty_eff[0] == pytest.approx(pulse, rel=1e-9)
+    assert d.duty_eff.max() == pytest.approx(1.0)
+    # heating from t = 5 s for 5 s: intervals 100..199 are on (the duty echoed at frame i+1)
+    on = np.nonzero(d.duty_eff > 0.5)[0]
+    assert on[0] == 100 and on[-1] == 199
+
+
+def test_noise_levels_are_those_of_the_sensors(binary_run):
+    d = load_run(binary_run(5.0))
+    # laser noise 1.5 µm plus the 4.9 µm ADC step: between 1 and 3 µm
+    assert 0.001 < d.sigma_disp_mm < 0.003
+    # resistance from three-count-averaged taps: a few milliohm
+    assert 0.001 < d.sigma_r_ohm < 0.008
+
+
+def test_replay_reproduces_a_noise_free_run(tmp_path):
+    wire = preset("sma1")
+    path = synth_run(tmp_path / "run", wire, rig_preset("sma1"), binary_duty(5.0, 5.0), 80.0,
+                     noise=False, preset_name="sma1")
+    d = load_run(path)
+    rp = replay(wire, d)
+    step_mm = 5.0 / 1023  # one laser ADC count
+    assert np.max(np.abs(rp.disp_mm - d.disp_mm)) <= step_mm
+    m = np.isfinite(d.r_ohm)
+    assert m.all()
+    assert np.max(np.abs(rp.r_ohm - d.r_ohm)) < 0.006  # tap quantisation
+    assert d.disp_mm.max() > 0.5
+
+
+def test_two_heated_wires_are_refused(tmp_path):
+    from smarig.record.writer import RunWriter
+
+    w = RunWriter(tmp_path / "run", ["a", "b"])
+    for i in range(30):
+        row = {c: "" for c in w.columns}
+        row.update({"t_s": i * 0.05, "a_duty": 100, "b_duty": 50, "disp_mm": 0.0, "flags": 2,
+                    "a_r_raw_ohm": 1.5, "b_r_raw_ohm": 1.5, "a_r_ohm": 1.5, "b_r_ohm": 1.5})
+        w.row([row[c] for c in w.columns])
+    w.close({"status": "success"})
+    with pytest.raises(FitError, match="heated"):
+        load_run(tmp_path / "run")
+    with pytest.raises(FitError, match="were heated too"):
+        load_run(tmp_path / "run", wire="a")
+
+
+def test_from_arrays_checks_its_input():
+    t = np.arange(40) * 0.05
+    with pytest.raises(FitError, match="0..255"):
+        from_arrays(t, np.full(40, 300.0), np.zeros(40), np.ones(40), ambient_c=24, rig=RigParams())
+    with pytest.raises(FitError, match="at least 20"):
+        from_arrays(t[:10], np.zeros(10), np.zeros(10), np.ones(10), ambient_c=24, rig=RigParams())
+
+
+def test_first_cycle_and_window(ch6_profile_run):
+    d = load_run(ch6_profile_run)
+    end = first_cycle_end_s(d)
+    # first triangle: 5 s idle, then 2 * 2.35 / 0.0235 = 200 s
+    assert end == pytest.approx(205.0, abs=0.5)
+    w = window(d, 0.0, end)
+    assert w.n == int(round(end / 0.05)) + 1 and w.duty_eff.shape == (w.n - 1,)
