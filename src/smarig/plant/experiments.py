@@ -33,7 +33,7 @@ class Trace:
     t_s : (n,) s
     duty : (n, w) commanded duty in [0, 1] after the sample
     taps_counts : (n, w, 3) v1, v2, v3 counts
-    r_meas_ohm : (n, w) eq. 3-1 from the counts (nan without a pulse)
+    r_meas_ohm : (n, w) ohm, eq. 3-1 from the counts (nan when read without the pulse)
     disp_counts, load_counts : (n,) counts
     disp_mm : (n,) mm, from the counts (zero at the laser's zero volts)
     force_n : (n,) N, from the counts
@@ -113,6 +113,8 @@ def run_schedule(
     v1, v2, v3 = (taps[..., j].astype(float) for j in range(3))
     with np.errstate(divide="ignore", invalid="ignore"):
         r_meas = np.where(v2 - v3 > 0, p.r_shunt_ohm * (v1 - v2) / (v2 - v3), np.nan)
+    if not pulse:
+        r_meas[:] = np.nan  # taps read with the MOSFET off: no current, no resistance
     return Trace(t, duty, taps, r_meas, disp_c, load_c, disp_mm, force, temp, xi, r, true_d)
 
 
