@@ -77,3 +77,25 @@ def test_first_cycle_and_window(ch6_profile_run):
     assert end == pytest.approx(205.0, abs=0.5)
     w = window(d, 0.0, end)
     assert w.n == int(round(end / 0.05)) + 1 and w.duty_eff.shape == (w.n - 1,)
+
+
+def test_fast_replay_equals_the_rig():
+    from smarig.plant import Rig
+
+    wire = preset("sma1")
+    rig_p = rig_preset("sma1")
+    t = np.arange(1200) * 0.05
+    duty = np.where((t >= 5) & (t < 9), 255.0, 0.0)
+    d = from_arrays(t, duty, np.zeros_like(t), np.ones_like(t), ambient_c=24.0, rig=rig_p)
+    rp = replay(wire, d, full=True)
+    rig = Rig([wire], rig_p, noise=False)
+    ref_d, ref_r = [], []
+    for i in range(d.n):
+        tr = rig.truth()
+        ref_d.append(tr.displacement_mm)
+        ref_r.append(tr.r_ohm[0])
+        if i < d.n - 1:
+            rig.step(0.05, [d.duty_eff[i]])
+    assert np.max(np.abs(rp.disp_mm - (np.array(ref_d) - ref_d[0]))) < 1e-9
+    assert np.max(np.abs(rp.r_ohm - np.array(ref_r))) < 1e-12
+    assert rp.temperature_c.max() > 60.0 and rp.xi.max() > 0.3  # it did transform
