@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from smarig.errors import PlantError
+from smarig.plant.rig import MAX_REFINE
 from smarig.plant.kinetics import DECREASE, INCREASE, MAINTAIN, loop_increase, loop_ms
 from smarig.plant.params import PRESETS, RIG_PRESETS, RigParams, WireParams, preset
 
@@ -195,6 +196,76 @@ class BatchWires:
         out = np.where(up, xh, np.where(cooling, xc, xi))
         return out, stage, engaged
 
+    def _branch(self, tt: np.ndarray, xi0: np.ndarray, heating: np.ndarray,
+                cooling: np.ndarray) -> np.ndarray:
+        """Fraction at temperatures ``tt`` along each wire's current branch (no state change)."""
+        xh = _cosfrac((tt - self._as) * self._inv_daf)
+        tgt = _cosfrac((tt - self._mf) * self._inv_dmsf)
+        tgt *= self._xi_top
+        np.minimum(tgt, xi0, out=tgt)
+        np.maximum(tgt, xh, out=tgt)
+        np.maximum(xh, xi0, out=xh)
+        return np.where(heating, xh, np.where(cooling, tgt, xi0))
+
+    def _enthalpy_root(self, t: np.ndarray, t1: np.ndarray, e: np.ndarray,
+                       heating: np.ndarray, cooling: np.ndarray) -> np.ndarray:
+        """Vectorised twin of :func:`smarig.plant.rig._enthalpy_root` (same iterations).
+
+        Solves ``cap (T1 - t) + lm (xi(T1) - xi) = e`` per wire: the secant
+        heat capacity over the trial step is the first guess for every wire;
+        only the wires whose energy residual then exceeds the tolerance (a
+        branch that bends or starts inside the step) are refined by Illinois
+        regula falsi between ``t`` and the trial ``t1``.
+        """
+        xi0 = self.xi
+        cap, lm = self._cap, self._lm
+        dx = self._branch(t1, xi0, heating, cooling) - xi0
+        span = t1 - t
+        sl = np.divide(dx, span, out=np.zeros_like(dx), where=(dx > 0.0) & (span != 0.0))
+        c = t + e / (cap + lm * sl)
+        gc = cap * (c - t) + lm * (self._branch(c, xi0, heating, cooling) - xi0) - e
+        tol = 1e-4 * (np.abs(e) + 1e-12)
+        g1 = cap * span + lm * dx - e
+        need = (np.abs(gc) > tol) & (np.abs(g1) > tol) & (e != 0.0) & ((g1 > 0.0) == (e > 0.0))
+        if not np.count_nonzero(need):
+            return c
+        idx = np.flatnonzero(need)
+        tt0, ee, xx0 = t[idx], e[idx], xi0[idx]
+        capi, lmi, toli = cap[idx], lm[idx], tol[idx]
+        hi, co = heating[idx], cooling[idx]
+        a, b = tt0.copy(), t1[idx].copy()
+        ga, gb = -ee, g1[idx].copy()
+        ci, gci = c[idx], gc[idx]
+        side = np.zeros(idx.size, dtype=np.int8)
+        live = np.ones(idx.size, dtype=bool)
+        for _ in range(MAX_REFINE):
+            mb = live & ((gci > 0.0) == (gb > 0.0))
+            ma = live & ~mb
+            ga = np.where(mb & (side == -1), ga * 0.5, ga)
+            gb = np.where(ma & (side == 1), gb * 0.5, gb)
+            b = np.where(mb, ci, b)
+            gb = np.where(mb, gci, gb)
+            a = np.where(ma, ci, a)
+            ga = np.where(ma, gci, ga)
+            side = np.where(mb, -1, np.where(ma, 1, side)).astype(np.int8)
+            ci = np.where(live, (a * gb - b * ga) / (gb - ga), ci)
+            gci = capi * (ci - tt0) + lmi * (self._branch_at(ci, xx0, hi, co, idx) - xx0) - ee
+            live &= ~((np.abs(gci) <= toli) | (np.abs(b - a) < 1e-9))
+            if not np.count_nonzero(live):
+                break
+        c[idx] = ci
+        return c
+
+    def _branch_at(self, tt: np.ndarray, xi0: np.ndarray, heating: np.ndarray,
+                   cooling: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        xh = _cosfrac((tt - self._as[idx]) * self._inv_daf[idx])
+        tgt = _cosfrac((tt - self._mf[idx]) * self._inv_dmsf[idx])
+        tgt *= self._xi_top[idx]
+        np.minimum(tgt, xi0, out=tgt)
+        np.maximum(tgt, xh, out=tgt)
+        np.maximum(xh, xi0, out=xh)
+        return np.where(heating, xh, np.where(cooling, tgt, xi0))
+
     def step(self, dt_s: float, duties: np.ndarray | Sequence[float]) -> None:
         """Advance every wire ``dt_s`` seconds at its MOSFET on-fraction ``duties[k]`` in [0, 1]."""
         if not (dt_s > 0.0 and np.isfinite(dt_s)):
@@ -228,20 +299,7 @@ class BatchWires:
                 self._reversals(cooling)
             t1 = t + e * self._inv_cap
             if self._any_latent:
-                # latent heat: dxi/dT from the secant over a trial step along the branch
-                xi0 = self.xi
-                xh = _cosfrac((t1 - self._as) * self._inv_daf)
-                tgt = _cosfrac((t1 - self._mf) * self._inv_dmsf)
-                tgt *= self._xi_top
-                np.minimum(tgt, xi0, out=tgt)
-                np.maximum(tgt, xh, out=tgt)
-                np.maximum(xh, xi0, out=xh)
-                dx = np.where(heating, xh, np.where(cooling, tgt, xi0))
-                dx -= xi0
-                s = np.divide(dx, t1 - t, out=np.zeros_like(dx), where=(dx != 0.0) & (t1 != t))
-                np.maximum(s, 0.0, out=s)
-                if np.count_nonzero(s):
-                    t1 = t + e / (self._cap + self._lm * s)
+                t1 = self._enthalpy_root(t, t1, e, heating, cooling)
             xi1, stage, engaged = self._kinetics(t1, heating, cooling)
             self.xi = xi1
             self._stage = stage

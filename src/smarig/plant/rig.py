@@ -112,9 +112,13 @@ class WireSim:
     def advance(self, dt_s: float, duty: float) -> None:
         """Integrate ``dt_s`` seconds at MOSFET on-fraction ``duty``.
 
-        Explicit Euler on the enthalpy; in the transformation range the
-        latent heat enters as an extra heat capacity L m dxi/dT, dxi/dT from
-        the secant over a trial step (so the energy balance holds to second order).
+        Explicit Euler on the enthalpy H = C T + L m xi: the step's heat ``e``
+        is split between sensible and latent heat by solving
+        ``C (T1 - T) + L m (xi(T1) - xi) = e`` for T1 along the current branch
+        (:func:`_enthalpy_root`). Solving it, rather than using a secant heat
+        capacity, keeps the result independent of how a sample is cut into
+        steps (a 1.1 ms measurement pulse followed by 48.9 ms of cooling gives
+        the same trace as the mean duty over 50 ms).
         """
         n = 1 if dt_s <= self._sub else int(math.ceil(dt_s / self._sub))
         h = dt_s / n
@@ -135,15 +139,63 @@ class WireSim:
                 heating = t1 > t
                 if not heating:
                     phase.begin_cooling()
-                xi0 = phase.xi
-                xi1 = phase.branch_fraction(t1, heating)
-                if xi1 != xi0:
-                    s = (xi1 - xi0) / (t1 - t)
-                    if s > 0.0:
-                        t1 = t + e / (cap + lm * s)
+                t1 = _enthalpy_root(phase, t, t1, e, cap, lm, heating)
             xi = phase.update(t1)
             self.t_c = t1
             self.r_ohm = self._resistance(t1, xi)
+
+
+#: Regula-falsi refinements of the latent-heat split after the secant first
+#: guess (both kernels). Two bring the energy residual of a step that starts a
+#: branch (just after a measurement pulse) well under 1e-3 of the step's heat.
+MAX_REFINE = 2
+
+
+def _enthalpy_root(
+    phase: PhaseState, t: float, t1: float, e: float, cap: float, lm: float, heating: bool
+) -> float:
+    """Temperature T1 with ``cap (T1 - t) + lm (xi(T1) - xi) = e`` on the current branch.
+
+    ``xi(T)`` (:meth:`PhaseState.branch_fraction`) is non-decreasing in T on
+    both heating and cooling branches, so the left side is strictly
+    increasing and the root lies between ``t`` (no sensible heat) and the
+    trial ``t1`` (no latent heat). The first guess is the secant heat
+    capacity ``cap + lm dxi/dT`` over the trial step (exact where the branch
+    is straight); where its energy residual exceeds 1e-4 of the step's heat
+    (the branch bends or starts inside the step, e.g. just after a 1.1 ms
+    measurement pulse), Illinois regula falsi refines it. The batch kernel
+    runs the same iterations.
+    """
+    xi0 = phase.xi
+    branch = phase.branch_fraction
+    dx = branch(t1, heating) - xi0
+    span = t1 - t
+    sl = dx / span if (dx > 0.0 and span != 0.0) else 0.0
+    c = t + e / (cap + lm * sl)
+    gc = cap * (c - t) + lm * (branch(c, heating) - xi0) - e
+    tol = 1e-4 * (abs(e) + 1e-12)
+    g1 = cap * span + lm * dx - e
+    if not (abs(gc) > tol and abs(g1) > tol and e != 0.0 and (g1 > 0.0) == (e > 0.0)):
+        return c
+    a, ga = t, -e  # at T = t the branch gives xi0
+    b, gb = t1, g1
+    side = 0
+    for _ in range(MAX_REFINE):
+        if (gc > 0.0) == (gb > 0.0):
+            b, gb = c, gc
+            if side == -1:
+                ga *= 0.5
+            side = -1
+        else:
+            a, ga = c, gc
+            if side == 1:
+                gb *= 0.5
+            side = 1
+        c = (a * gb - b * ga) / (gb - ga)
+        gc = cap * (c - t) + lm * (branch(c, heating) - xi0) - e
+        if abs(gc) <= tol or abs(b - a) < 1e-9:
+            break
+    return c
 
 
 class Rig:
