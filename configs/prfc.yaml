@@ -35,10 +35,12 @@ controller:
     ki: 200             # PWM counts per (ohm s), tuned on sim:// (docs/prfc.md)
     kd: 0
     max_duty: 60        # hard cap of the hold duty, counts
+    max_duty_per_wire: {sma2: 11}   # tuned on sim://: more lets SMA2's hold creep warmer (docs/prfc.md)
     learn_s: 10         # catch window the hold's duty ceiling is learned from, s
-    ceiling_factor: 1.3
-    ramp_ohm_s: 0.0002  # the hold reference approaches R_ms from below, ohm/s
+    ceiling_factor: 1.1
+    ramp_ohm_s: 0.001   # the hold reference approaches R_ms from below, ohm/s
     warm_start: true
+    update_s: 0         # commanded hold duty changes every frame
   hysteresis_ohm: 0.002
   settle_timeout_s: 40
   martensite_fraction: 0.9   # R recovered 90 % of the way back to R_mf ...

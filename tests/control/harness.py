@@ -53,17 +53,28 @@ class Trace:
 
 
 def run_closed_loop(controller, presets=("sma1", "sma2"), duration_s=60.0, ambient_c=24.0,
-                    seed=1, noise=True, stop_when_done=True) -> Trace:
-    """Run ``controller`` against a fresh simulated rig for ``duration_s`` of device time."""
+                    seed=1, noise=True, stop_when_done=True, split_pulse=False) -> Trace:
+    """Run ``controller`` against a fresh simulated rig for ``duration_s`` of device time.
+
+    With ``split_pulse`` a tick whose duties changed is stepped in two pieces,
+    the measurement pulses (every wire fully on for its 1.1 ms) and the rest
+    at the commanded duties, as the emulated firmware does (it steps the plant
+    at every duty change).
+    """
     rig = Rig.from_presets(list(presets), ambient_c=ambient_c, seed=seed, noise=noise)
     n = rig.n_wires
     filters = [StreamingButter(3, 2.0, 20.0) for _ in range(n)]
     tr = Trace(wires=list(presets))
     duties = (0,) * n
+    prev = duties
     zero_v: float | None = None
     steps = int(round(duration_s / DT_S))
     for i in range(steps + 1):
-        if i:
+        if i and split_pulse and duties != prev:
+            span = n * PULSE_S
+            rig.step(span, [d / 255 + (1 - d / 255) / n for d in duties])
+            rig.step(DT_S - span, [d / 255 for d in duties])
+        elif i:
             rig.step(DT_S, [d / 255 + (1 - d / 255) * PULSE_S / DT_S for d in duties])
         t = i * DT_S
         r_raw = []
@@ -77,6 +88,7 @@ def run_closed_loop(controller, presets=("sma1", "sma2"), duration_s=60.0, ambie
             zero_v = dv
         disp = dv - zero_v
         out = controller.update(Sample(t, r_f, tuple(r_raw), disp, 3.27, duties))
+        prev = duties
         duties = tuple(max(0, min(255, int(d))) for d in out.duties)
         truth = rig.truth()
         tr.t.append(t)

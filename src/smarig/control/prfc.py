@@ -26,7 +26,8 @@ States of one wire (``<wire>_state`` in frames.csv):
     and the fall from cooling cancel. Its turn comes when it is the next in
     the ring and no other wire is heating or settling.
 ``heating``
-    Full heating voltage. Ends (``heat_off`` event) when R <= R_af, or when R
+    Full heating voltage. Once R has risen half way from R_af to R_as (the
+    martensite rise), heating ends (``heat_off`` event) when R <= R_af, or when R
     has fallen at least half way from R_as to R_af and then stopped falling
     (turned up by ``hysteresis_ohm``: the contraction is over, more heat would
     only overheat). If neither happens within ``max_heat_s``, a safety cut
@@ -39,8 +40,9 @@ States of one wire (``<wire>_state`` in frames.csv):
     ``hysteresis_ohm`` from its minimum: the reverse transformation has begun.
     Its reference then ramps from there up to R_ms (from below, see
     :class:`ResistanceHold`); if the minimum lies above R_ms (the wire passed
-    its martensite start above the identified R_ms), it holds just above the
-    minimum instead. After ``settle_timeout_s`` the hold starts whatever R
+    its martensite start above the identified R_ms: a turn of ``3
+    hysteresis_ohm``, at least ``3 detect_tau_s`` after heating off), it holds
+    just above the minimum instead. After ``settle_timeout_s`` the hold starts whatever R
     does. The event's detail names the case.
 ``holding``
     Resistance PI at the reference.
@@ -137,7 +139,7 @@ class ResistanceHold:
     """
 
     def __init__(self, gains: PIGains, max_duty: float = 60.0, learn_s: float = 10.0,
-                 ceiling_factor: float = 1.3, ramp_ohm_s: float = 2e-4,
+                 ceiling_factor: float = 1.1, ramp_ohm_s: float = 1e-3,
                  keep_gains: PIGains | None = None, keep_margin_ohm: float = 5e-4,
                  guard_ohm: float = 3e-3) -> None:
         self.gains = gains
@@ -307,6 +309,9 @@ class PRFCSettings:
         Keep reference above the resistance reached by the catch.
     warm_start : bool
         Start each catch from the previous hold's keep duty of that wire.
+    hold_update_s : float, s
+        The commanded hold duty changes at most this often (0: every frame);
+        the PI itself runs every frame.
     names : tuple of str
         Wire names, for event details.
     """
@@ -332,17 +337,18 @@ class PRFCSettings:
     order: tuple[int, ...] = ()
     hold_max_duty: tuple[float, ...] = ()
     hold_learn_s: float = 10.0
-    hold_ceiling_factor: float = 1.3
-    hold_ramp_ohm_s: float = 2e-4
+    hold_ceiling_factor: float = 1.1
+    hold_ramp_ohm_s: float = 1e-3
     keep_gains: PIGains | None = None
     keep_margin_ohm: float = 5e-4
     warm_start: bool = True
+    hold_update_s: float = 0.0
     names: tuple[str, ...] = ()
 
 
 class _Wire:
     __slots__ = ("state", "since", "cycles", "r_min", "ref", "hold", "duty", "released_at",
-                 "ema", "t_ema", "r_peak", "hist", "d_ema")
+                 "ema", "t_ema", "r_peak", "hist", "d_ema", "sent", "sent_t")
 
     def __init__(self, hold: ResistanceHold) -> None:
         self.state = WireState.MARTENSITE
@@ -358,6 +364,8 @@ class _Wire:
         self.r_peak = -math.inf
         self.hist: deque[tuple[float, float]] = deque()
         self.d_ema = math.nan
+        self.sent = -1
+        self.sent_t = -math.inf
 
 
 class PRFCController:
@@ -481,7 +489,7 @@ class PRFCController:
                     self._set(k, WireState.MARTENSITE, t)
             if not self._done:
                 self._schedule(sample)
-        return self._output()
+        return self._output(t)
 
     def _heating_done(self, k: int, r: float, t: float) -> str:
         """Why heating wire k ends now ('' if it goes on): R_af reached, or R has
@@ -490,12 +498,18 @@ class PRFCController:
         w, p, s = self._w[k], self.s.phase[k], self.s
         if not math.isfinite(r):
             return ""
-        if r <= p.r_af_ohm:
-            return f"R_af reached: R {r:.4f} <= {p.r_af_ohm:.4f} ohm"
         w.ema = r if not math.isfinite(w.ema) else w.ema + (r - w.ema) * self._alpha(t, w, 0.25)
         w.t_ema = t
-        w.r_peak = max(w.r_peak, w.ema)
+        if w.ema > w.r_peak:
+            w.r_peak = w.r_min = w.ema  # the fall is measured from the peak on
         w.r_min = min(w.r_min, w.ema)
+        # Armed once R has risen towards R_as: a wire heated before it recovered
+        # (cooling timeout) may start below R_af.
+        armed = w.r_peak >= p.r_af_ohm + 0.5 * (p.r_as_ohm - p.r_af_ohm)
+        if not armed:
+            return ""
+        if r <= p.r_af_ohm:
+            return f"R_af reached: R {r:.4f} <= {p.r_af_ohm:.4f} ohm"
         fell = w.r_peak - w.r_min >= 0.4 * (p.r_as_ohm - p.r_af_ohm)
         if fell and w.ema >= w.r_min + s.hysteresis_ohm:
             return (f"R stopped falling at {w.r_min:.4f} ohm, above R_af {p.r_af_ohm:.4f} ohm: "
@@ -529,7 +543,8 @@ class PRFCController:
             if w.r_min > p.r_ms_ohm - s.hysteresis_ohm:
                 target = max(p.r_ms_ohm, w.r_min + s.hysteresis_ohm)
                 why = f"R turned up at {w.r_min:.4f} ohm, near R_ms {p.r_ms_ohm:.4f}: holding at {target:.4f} ohm"
-        elif w.ema >= w.r_min + s.hysteresis_ohm:
+        elif w.ema >= w.r_min + 3 * s.hysteresis_ohm and t - w.since >= 3 * s.detect_tau_s:
+            # A clear turn far above R_ms (not the noise of a slowly cooling wire).
             target = w.r_min + s.hysteresis_ohm
             why = f"R turned up at {w.r_min:.4f} ohm, above R_ms {p.r_ms_ohm:.4f} ohm: holding there"
         elif t - w.since >= s.settle_timeout_s:
@@ -581,8 +596,17 @@ class PRFCController:
         if all(w.state is WireState.MARTENSITE for w in self._w):
             self._done = True
 
-    def _output(self) -> Output:
-        duties = tuple(int(round(w.duty)) for w in self._w)
+    def _output(self, t: float) -> Output:
+        duties = []
+        for w in self._w:
+            d = int(round(w.duty))
+            if (w.state is WireState.HOLDING and self.s.hold_update_s > 0
+                    and t - w.sent_t < self.s.hold_update_s and w.sent >= 0):
+                d = w.sent  # zero-order hold of the hold duty between updates
+            elif d != w.sent:
+                w.sent, w.sent_t = d, t
+            duties.append(d)
+        duties = tuple(duties)
         states = tuple(w.state.value for w in self._w)
         if self._cut_reason:
             overall = "cut"

@@ -56,13 +56,15 @@ class HoldCfg(Strict):
     max_duty: Annotated[float, Field(gt=0, le=255)] = Field(60.0, description="hard cap, counts")
     max_duty_per_wire: dict[str, Annotated[float, Field(gt=0, le=255)]] = Field(default_factory=dict)
     learn_s: Annotated[float, Field(gt=0, le=120)] = 10.0
-    ceiling_factor: Annotated[float, Field(ge=0, le=10)] = 1.3
-    ramp_ohm_s: Annotated[float, Field(ge=0)] = 2e-4
+    ceiling_factor: Annotated[float, Field(ge=0, le=10)] = 1.1
+    ramp_ohm_s: Annotated[float, Field(ge=0)] = 1e-3
     keep: GainsCfg | None = Field(
         None, description="gains of the thermometer keep loop after the catch (counts/ohm)"
     )
     keep_margin_ohm: Annotated[float, Field(ge=0, le=0.05)] = 5e-4
     warm_start: bool = True
+    update_s: Annotated[float, Field(ge=0, le=10)] = Field(
+        0.0, description="the commanded hold duty changes at most this often, s (0: every frame)")
 
 
 class HeatingCfg(Strict):

@@ -31,6 +31,7 @@ def hold_kwargs(hold, names: list[str]) -> dict:  # noqa: ANN001 - HoldCfg
         "keep_gains": PIGains(hold.keep.kp, hold.keep.ki, hold.keep.kd) if hold.keep else None,
         "keep_margin_ohm": hold.keep_margin_ohm,
         "warm_start": hold.warm_start,
+        "hold_update_s": hold.update_s,
     }
 
 

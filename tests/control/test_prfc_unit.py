@@ -1,0 +1,151 @@
+"""PRFC pieces on scripted signals: hold PI units and hand-over, state machine, safety cut."""
+
+import math
+
+import pytest
+
+from smarig.control import Sample
+from smarig.control.pi import PIGains
+from smarig.control.prfc import PhaseResistances, PRFCController, PRFCSettings, ResistanceHold
+
+P = PhaseResistances(r_mf_ohm=1.515, r_as_ohm=1.535, r_af_ohm=1.480, r_ms_ohm=1.470, stroke_mm=0.84)
+
+
+def test_hold_output_is_counts_per_ohm_and_heats_when_r_is_above():
+    h = ResistanceHold(PIGains(4000.0, 0.0), max_duty=255, ceiling_factor=0)
+    h.start(1.470, 1.470, 0.0, 0.0)
+    assert h.update(1.472, 0.05) == pytest.approx(4000 * 0.002)  # 8 counts for 2 mOhm above
+    assert h.update(1.468, 0.10) == 0.0  # below the reference: no heat
+
+
+def test_hold_integral_units_are_counts_per_ohm_second():
+    h = ResistanceHold(PIGains(0.0, 500.0), max_duty=255, ceiling_factor=0)
+    h.start(1.470, 1.470, 0.0, 0.0)
+    out = 0.0
+    for i in range(1, 41):  # 2 s at 1 mOhm above: 500 * 0.001 * 2 = 1 count
+        out = h.update(1.471, i * 0.05)
+    assert out == pytest.approx(1.0, rel=0.03)
+
+
+def test_hold_start_is_bumpless():
+    h = ResistanceHold(PIGains(4000.0, 200.0), max_duty=60, ceiling_factor=0)
+    h.start(1.470, 1.473, 10.0, 37.0)
+    assert h.update(1.473, 10.05) == pytest.approx(37.0, abs=0.05)
+
+
+def test_hold_reference_ramps_up_from_below():
+    h = ResistanceHold(PIGains(4000.0, 0.0), ramp_ohm_s=1e-3, ceiling_factor=0)
+    h.start(1.470, 1.466, 0.0, 0.0, start_ohm=1.466)
+    h.update(1.466, 1.0)
+    assert h.reference == pytest.approx(1.467)
+    h.update(1.466, 10.0)
+    assert h.reference == pytest.approx(1.470)
+
+
+def test_hold_learns_its_ceiling_from_the_catch():
+    h = ResistanceHold(PIGains(4000.0, 0.0), max_duty=60, learn_s=2.0, ceiling_factor=1.5)
+    h.start(1.470, 1.4725, 0.0, 0.0)
+    for i in range(1, 41):  # 2 s at 2.5 mOhm above: 10 counts
+        h.update(1.4725, i * 0.05)
+    assert h.ceiling == pytest.approx(15.0, rel=0.01)
+    assert h.update(1.480, 2.1) == pytest.approx(15.0)  # 40 counts asked, 15 allowed
+
+
+def _run(ctrl, r_of_t, t_end, dt=0.05):
+    outs = []
+    for i in range(int(t_end / dt) + 1):
+        t = i * dt
+        r = tuple(r_of_t(k, t, outs) for k in range(ctrl.n_wires))
+        out = ctrl.update(Sample(t, r, r, 0.0, 3.0, (0,) * ctrl.n_wires))
+        outs.append((t, out))
+    return outs
+
+
+def _plant(phase):
+    """A caricature of the R trajectory: heating R_mf -> R_as -> below R_af in 4 s;
+    off: R falls to R_ms - 6 mOhm in 5 s, then rises back to R_mf over 30 s."""
+    state = {}
+
+    def r_of_t(k, t, outs):
+        p = phase[k]
+        duty = outs[-1][1].duties[k] if outs else 0
+        st = outs[-1][1].states[k] if outs else "martensite"
+        mode = "heat" if duty == 255 else ("hold" if st == "holding" else "cool")
+        last = state.get(k)
+        if last is None or last[0] != mode:
+            state[k] = (mode, t)
+        t0 = state[k][1]
+        s = t - t0
+        if mode == "heat":
+            if s < 1.5:
+                return p.r_mf_ohm + (p.r_as_ohm - p.r_mf_ohm) * s / 1.5
+            return p.r_as_ohm - (p.r_as_ohm - p.r_af_ohm + 0.002) * min(1.0, (s - 1.5) / 2.5)
+        if mode == "hold":
+            return p.r_ms_ohm
+        lo = p.r_ms_ohm - 0.006
+        if s < 5:
+            return p.r_af_ohm - (p.r_af_ohm - lo) * s / 5
+        return min(p.r_mf_ohm, lo + (p.r_mf_ohm - lo) * (s - 5) / 30)
+
+    return r_of_t
+
+
+def _settings(n=2, **kw):
+    base = dict(phase=(P,) * n, hold_gains=PIGains(4000.0, 200.0), cycles=2, max_heat_s=(8.0,) * n,
+                min_cool_s=1.0, flat_mm=1.0, flat_s=1.0)
+    base.update(kw)
+    return PRFCSettings(**base)
+
+
+def test_two_wires_take_turns_and_release_on_the_others_r_af():
+    c = PRFCController(_settings())
+    _run(c, _plant((P, P)), 400)
+    ev = [(e["wire"], e["kind"]) for e in c.events()]
+    assert ev[:4] == [(0, "heat_on"), (0, "heat_off"), (0, "hold"), (1, "heat_on")]
+    # Wire 0 is released at the very sample wire 1 reaches R_af.
+    t_off1 = next(e["t_s"] for e in c.events() if e["wire"] == 1 and e["kind"] == "heat_off")
+    t_rel0 = next(e["t_s"] for e in c.events() if e["wire"] == 0 and e["kind"] == "release")
+    assert t_rel0 == t_off1
+    assert sum(1 for w, k in ev if k == "heat_on") == 4  # 2 cycles x 2 wires
+    assert sum(1 for w, k in ev if k == "release") == 4
+    assert not [e for e in c.events() if e["kind"] == "cut"]
+
+
+def test_never_two_wires_heating_and_at_most_max_held_held():
+    c = PRFCController(_settings(n=3, cycles=2))
+    outs = _run(c, _plant((P, P, P)), 600)
+    for _, o in outs:
+        assert sum(s == "heating" for s in o.states) <= 1
+        assert sum(s in ("settling", "holding") for s in o.states) <= 1
+    heat_order = [e["wire"] for e in c.events() if e["kind"] == "heat_on"]
+    assert heat_order == [0, 1, 2, 0, 1, 2]
+    assert outs[-1][1].done and outs[-1][1].state == "done"
+
+
+def test_heating_that_never_reaches_r_af_is_cut_with_the_reason():
+    c = PRFCController(_settings(max_heat_s=(3.0, 3.0)))
+    stuck = lambda k, t, outs: P.r_mf_ohm + 0.01  # noqa: E731 - never falls
+    outs = _run(c, stuck, 20)
+    cut = [e for e in c.events() if e["kind"] == "cut"]
+    assert len(cut) == 1 and cut[0]["wire"] == 0
+    assert cut[0]["t_s"] == pytest.approx(2.0 + 3.0, abs=0.051)
+    assert "R_af not reached within 3 s" in cut[0]["detail"]
+    last = outs[-1][1]
+    assert last.done and last.state == "cut" and set(last.duties) == {0}
+    assert c.cut_reason.startswith("R_af not reached")
+
+
+def test_output_carries_references_and_states():
+    c = PRFCController(_settings())
+    outs = _run(c, _plant((P, P)), 30)
+    heating = [o for _, o in outs if o.states[0] == "heating"]
+    assert heating and all(o.r_ref_ohm[0] == P.r_af_ohm and o.duties[0] == 255 for o in heating)
+    holding = [o for _, o in outs if o.states[0] == "holding"]
+    assert holding and all(o.r_ref_ohm[0] <= P.r_ms_ohm + 1e-12 for o in holding)
+    assert all(math.isclose(o.r_ref_ohm[1] or P.r_af_ohm, P.r_af_ohm) or o.states[1] != "heating"
+               for _, o in outs)
+
+
+def test_fewer_than_two_wires_is_refused():
+    with pytest.raises(ValueError, match="at least 2 wires"):
+        PRFCController(_settings(n=1))
