@@ -105,3 +105,68 @@ def test_a_drawer_that_dies_is_logged_and_the_run_goes_on(tmp_path, caplog):
     lp.on_end({"status": "success", "reason": "test"})
     assert lp._dead
     assert any("live plot closed" in r.getMessage() for r in caplog.records)
+
+
+def _wait_for_display(timeout_s: float = 15.0) -> None:
+    """Xvfb names its display before it takes connections: wait until it does."""
+    from matplotlib import _c_internal_utils
+
+    end = time.monotonic() + timeout_s
+    ok = 0
+    while ok < 3:
+        assert time.monotonic() < end, "Xvfb did not take connections"
+        ok = ok + 1 if _c_internal_utils.display_is_valid() else 0
+        time.sleep(0.1)
+
+
+def test_plot_window_on_a_virtual_display(tmp_path, capfd, monkeypatch):
+    """With a display the drawing process opens a window (TkAgg on Xvfb here), keeps
+    drawing while rows stream in, and keeps the window open after the run."""
+    import os
+    import shutil
+    import subprocess
+
+    import pytest
+
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb not installed (apt-get install xvfb)")
+    r, w = os.pipe()
+    xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(w), "-screen", "0", "1024x768x24",
+                             "-nolisten", "tcp"], pass_fds=(w,), stderr=subprocess.DEVNULL)
+    os.close(w)
+    try:
+        got = b""
+        while not got.endswith(b"\n"):  # Xvfb writes the number, then the newline:
+            chunk = os.read(r, 16)     # closing early would kill it (EPIPE)
+            if not chunk:
+                break
+            got += chunk
+        os.close(r)
+        display = got.decode().strip()
+        assert display.isdigit()
+        monkeypatch.setenv("DISPLAY", f":{display}")
+        _wait_for_display()
+        monkeypatch.delenv("MPLBACKEND", raising=False)
+        assert interactive_display()
+        lp = LivePlot(send_every_s=0.05)
+        lp.on_start({"run_dir": str(tmp_path), "wires": ["sma1", "sma2"], "mode": "binary"})
+        assert lp.target == "window"
+        try:
+            for k in range(300):
+                lp.on_frame(_snap(k / 20))
+                time.sleep(0.005)
+            time.sleep(1.5)
+            assert lp.proc.poll() is None, "the window process died while drawing"
+            lp.on_end({"status": "success", "reason": "test"})
+            time.sleep(1.0)
+            assert lp.proc.poll() is None, "the window must stay open after the run"
+            assert lp.dropped == 0 and lp.sent_rows == 300
+            assert not list(tmp_path.glob("*.png"))  # drawn in the window, not to a file
+        finally:
+            lp.proc.kill()
+            lp.proc.wait()
+        err = capfd.readouterr().err
+        assert "Traceback" not in err, err
+    finally:
+        xvfb.kill()
+        xvfb.wait()
