@@ -30,6 +30,7 @@ import math
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from collections import deque
 from pathlib import Path
@@ -94,6 +95,7 @@ class LivePlot:
         self._fd = -1
         self._next_send = 0.0
         self._dead = False
+        self._stderr: Any = None
 
     # ------------------------------------------------------------ callbacks
 
@@ -114,8 +116,10 @@ class LivePlot:
             env["MPLBACKEND"] = "Agg"
         # own session: the terminal's Ctrl-C reaches the run, not the plot; a window
         # outlives the run until the operator closes it
+        # its stderr goes to a file, not over the status panel; errors are logged from it
+        self._stderr = tempfile.TemporaryFile()
         self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                                     env=env, start_new_session=True)
+                                     stderr=self._stderr, env=env, start_new_session=True)
         assert self.proc.stdin is not None
         self._fd = self.proc.stdin.fileno()
         self._write_line({"wires": list(info.get("wires", [])), "mode": info.get("mode", ""),
@@ -152,6 +156,22 @@ class LivePlot:
                 log.warning("live plot process %d still drawing; left running", self.proc.pid)
         if self.dropped:
             log.info("live plot: %d rows dropped (drawing fell behind)", self.dropped)
+        err = self.child_errors()
+        if err:
+            log.warning("live plot process: %s", err)
+
+    def child_errors(self, max_chars: int = 2000) -> str:
+        """The drawing process's stderr so far (its last ``max_chars``), stripped."""
+        f = self._stderr
+        if f is None:
+            return ""
+        try:
+            f.flush()
+            size = f.seek(0, os.SEEK_END)
+            f.seek(max(0, size - max_chars))
+            return f.read().decode("utf-8", "replace").strip()
+        except (OSError, ValueError):
+            return ""
 
     # ------------------------------------------------------------ plumbing
 
@@ -192,7 +212,8 @@ class LivePlot:
             except (BrokenPipeError, OSError) as exc:
                 self._dead = True
                 self._pending = b""
-                log.warning("live plot closed (%s); the run goes on", exc)
+                log.warning("live plot closed (%s); the run goes on. %s", exc,
+                            self.child_errors(500))
                 return
             self._pending = self._pending[n:]
 

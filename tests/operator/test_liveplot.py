@@ -96,7 +96,7 @@ def test_a_stuck_drawer_never_slows_the_loop(tmp_path):
 
 def test_a_drawer_that_dies_is_logged_and_the_run_goes_on(tmp_path, caplog):
     caplog.set_level(logging.WARNING)
-    dead = [sys.executable, "-c", "import sys; sys.stdin.close()"]
+    dead = [sys.executable, "-c", "import sys; sys.stdin.close(); sys.exit('no display here')"]
     lp = LivePlot(png=tmp_path / "x.png", send_every_s=0.0, command=dead)
     lp.on_start({"run_dir": str(tmp_path), "wires": ["sma1", "sma2"], "mode": "binary"})
     lp.proc.wait(timeout=10)
@@ -104,7 +104,9 @@ def test_a_drawer_that_dies_is_logged_and_the_run_goes_on(tmp_path, caplog):
         lp.on_frame(_snap(k / 20))
     lp.on_end({"status": "success", "reason": "test"})
     assert lp._dead
-    assert any("live plot closed" in r.getMessage() for r in caplog.records)
+    msgs = [r.getMessage() for r in caplog.records]
+    assert any("live plot closed" in m and "no display here" in m for m in msgs), msgs
+    assert any(m == "live plot process: no display here" for m in msgs), msgs
 
 
 def _wait_for_display(timeout_s: float = 15.0) -> None:
@@ -119,7 +121,7 @@ def _wait_for_display(timeout_s: float = 15.0) -> None:
         time.sleep(0.1)
 
 
-def test_plot_window_on_a_virtual_display(tmp_path, capfd, monkeypatch):
+def test_plot_window_on_a_virtual_display(tmp_path, monkeypatch):
     """With a display the drawing process opens a window (TkAgg on Xvfb here), keeps
     drawing while rows stream in, and keeps the window open after the run."""
     import os
@@ -165,8 +167,7 @@ def test_plot_window_on_a_virtual_display(tmp_path, capfd, monkeypatch):
         finally:
             lp.proc.kill()
             lp.proc.wait()
-        err = capfd.readouterr().err
-        assert "Traceback" not in err, err
+        assert lp.child_errors() == ""
     finally:
         xvfb.kill()
         xvfb.wait()

@@ -204,8 +204,9 @@ def run(args: argparse.Namespace) -> int:
             print("warning: could not command the heaters off; the firmware watchdog zeroes "
                   "them after watchdog_ms without commands: check the rig", file=sys.stderr)
         print(f"results: {result.run_dir}")
-        if plot is not None and plot.target != "window":
-            print(f"live plot: {plot.target}")
+        if plot is not None:
+            print("live plot: the window stays open until you close it" if plot.target == "window"
+                  else f"live plot: {plot.target}")
         if result.status == "success":
             print(f"next: smarig analyze {result.run_dir}")
             return EXIT_OK
