@@ -173,6 +173,15 @@ class LivePlot:
         except (OSError, ValueError):
             return ""
 
+    def close(self) -> None:
+        """End of input for the drawing process if :meth:`on_end` never came; idempotent."""
+        proc = self.proc
+        if proc is not None and proc.stdin is not None and not proc.stdin.closed:
+            try:
+                proc.stdin.close()
+            except OSError:
+                pass
+
     # ------------------------------------------------------------ plumbing
 
     def _send_rows(self) -> None:

@@ -239,3 +239,25 @@ def test_plain_view_names_the_tripped_interlock(capsys, tmp_path):
     assert rc == 1
     assert "interlock tripped: interlock max_full_power" in cap.err
     assert "status: failed (interlock max_full_power: sma1 heated at duty >= 230 for 3.1 s" in cap.out
+
+
+def test_rich_view_restores_everything_even_without_on_end():
+    import logging
+    import sys
+
+    switch = sys.getswitchinterval()
+    handler = logging.StreamHandler(sys.stderr)
+    root = logging.getLogger()
+    root.addHandler(handler)
+    try:
+        view = RichStatus(console=Console(file=io.StringIO(), force_terminal=True, width=100))
+        view.on_start({"mode": "binary", "port": "sim://", "run_dir": "r", "wires": ["sma1"],
+                       "duration_s": 10})
+        assert sys.getswitchinterval() <= 0.0005  # short while drawing
+        assert handler.stream is not view._rehomed[0][1]  # logs go above the panel
+        Fanout(view).close()  # as cmd_run does when the run raised before on_end
+        assert sys.getswitchinterval() == switch and handler.stream is sys.stderr
+        assert view._live is None
+        view.close()  # idempotent
+    finally:
+        root.removeHandler(handler)

@@ -167,12 +167,18 @@ def run(args: argparse.Namespace) -> int:
     from smarig.cli import EXIT_ABORTED, EXIT_DEVICE, EXIT_FAILED, EXIT_OK
     from smarig.cli.status import Fanout, make_observer
     from smarig.recipe import load_recipe
+    from smarig.errors import SmarigError
     from smarig.record import new_run_dir
+    from smarig.record.writer import check_run_dir
     from smarig.runner import Runner, StopFlag
 
     recipe_path = Path(args.recipe) if args.recipe else default_recipe(args.mode)
     loaded = load_recipe(recipe_path, mode=args.mode, overrides=args.overrides)
     run_dir = Path(args.out) if args.out else new_run_dir("runs", args.mode)
+    try:
+        check_run_dir(run_dir)  # a run never overwrites recorded data
+    except SmarigError as exc:
+        raise RecipeError(str(exc)) from None
     stop = StopFlag()
     plot = None
     if args.plot or args.plot_file:
@@ -196,6 +202,7 @@ def run(args: argparse.Namespace) -> int:
             result = runner.run()
         finally:
             sig.finished = True  # from here on, presses cannot interrupt the report
+            observer.close()  # the live views end even if the run raised
         s = result.summary
         print(f"status: {result.status} ({result.reason})")
         print(f"frames: {s['frames']} ({s['bad_frames']} bad), device time {s['duration_s']:.1f} s, "

@@ -173,6 +173,16 @@ class RichStatus:
         if live is None:
             return
         live.stop()  # one last draw, with the final numbers and the status
+        self._restore()
+
+    def close(self) -> None:
+        """Stop drawing if :meth:`on_end` never came (the run raised); idempotent."""
+        live, self._live = self._live, None
+        if live is not None:
+            live.stop()
+            self._restore()
+
+    def _restore(self) -> None:
         sys.setswitchinterval(self._switch)
         for h, stream in self._rehomed:
             h.setStream(stream)
@@ -297,6 +307,13 @@ class Fanout:
     def on_end(self, summary: dict[str, Any]) -> None:
         for o in self.observers:
             o.on_end(summary)
+
+    def close(self) -> None:
+        """Call ``close()`` on each observer that has one (after the run, on every path)."""
+        for o in self.observers:
+            close = getattr(o, "close", None)
+            if close is not None:
+                close()
 
 
 def use_rich(stream: Any = None) -> bool:
