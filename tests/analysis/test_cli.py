@@ -98,16 +98,6 @@ def test_analyze_json_contract(runs, capsys):
     assert c["ms_disp_mm"] == pytest.approx(0.9 * c["max_disp_mm"], abs=1e-3)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "known sim:// vs plant.experiments gaps (reported to the lead): binary_cycle starts from the "
-        "steady state the measurement pulse keeps the wire in, sim:// from ambient (T_ab ~0.2 s "
-        "longer); sim:// applies the pulse as a real 1.1 ms full-on window each sample, binary_cycle "
-        "as a mean duty, and the plant's kinetics treat each pulse's micro-reheat as a new loop "
-        "(T_df ~40 % longer through the full stack)"
-    ),
-)
 def test_analyze_agrees_with_the_plant_directly(runs, capsys):
     d, heat = runs["major"]
     c = json.loads(run_cli(capsys, "analyze", str(d), "--json")[1])["cycles"][0]

@@ -6,7 +6,15 @@ from smarig.errors import RecipeError
 from smarig.recipe import load_recipe
 
 ROOT = Path(__file__).resolve().parents[2]
-CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
+def _is_recipe(path):
+    """Recipes have a rig (fragments such as phase_resistances.yaml are included by them)."""
+    import yaml
+
+    data = yaml.safe_load(path.read_text()) or {}
+    return "rig" in data or "include" in data
+
+
+CONFIGS = sorted(p for p in (ROOT / "configs").glob("*.yaml") if _is_recipe(p))
 
 
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.name)

@@ -376,7 +376,8 @@ def preset(name: str, **overrides: Any) -> WireParams:
     Parameters
     ----------
     name : str
-        One of ``PRESETS`` (``sma1``, ``sma2``, ``ch6``).
+        One of ``PRESETS`` (``sma1``, ``sma2``, ``ch6``), or ``file:PATH`` for a
+        preset file written by ``smarig fit`` (read by :func:`load_preset_file`).
     **overrides
         WireParams fields, e.g. ``ambient_c=22`` (°C).
 
@@ -385,10 +386,15 @@ def preset(name: str, **overrides: Any) -> WireParams:
     PlantError
         Unknown preset or field.
     """
-    try:
-        base = PRESETS[name]
-    except KeyError:
-        raise PlantError(f"preset: expected one of {sorted(PRESETS)}, got {name!r}") from None
+    if name.startswith("file:"):
+        base = load_preset_file(name[len("file:"):])
+    else:
+        try:
+            base = PRESETS[name]
+        except KeyError:
+            raise PlantError(
+                f"preset: expected one of {sorted(PRESETS)} or file:PATH, got {name!r}"
+            ) from None
     unknown = sorted(set(overrides) - set(_WIRE_FIELDS))
     if unknown:
         hint = " (a RigParams field: use rig_preset)" if set(unknown) <= set(_RIG_FIELDS) else ""

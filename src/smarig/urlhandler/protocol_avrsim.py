@@ -10,6 +10,7 @@ URL grammar (docs/firmware.md)::
     noise     sensor noise 0/1                       default 1
     realtime  0 = virtual time, 1 = wall clock       default 0
     vanish_s  device time (s) after which the port vanishes   default none
+    settle_s  idle time with measurement pulses before power-up, s   default 90
     elf       firmware ELF path                      default: the build for the
                                                      wire count, made with make if missing
 
@@ -61,6 +62,7 @@ ACCEPTED: dict[str, Param] = {
     "noise": Param(boolean, True, "<0 or 1>"),
     "realtime": Param(boolean, False, "<0 or 1>"),
     "vanish_s": Param(optional(float_range(0.0, 1e9)), None, "<seconds of device time>"),
+    "settle_s": Param(float_range(0.0, 3600.0), 90.0, "<s, 0..3600>"),
     "elf": Param(optional(str), None, "<path of a firmware ELF>"),
 }
 
@@ -74,11 +76,11 @@ def _build(opts: dict[str, Any]) -> Any:
     from smarig.plant import PRESETS, Rig
 
     names = opts["wires"]
-    unknown = [n for n in names if n not in PRESETS]
+    unknown = [n for n in names if n not in PRESETS and not n.startswith("file:")]
     if unknown:
         raise UrlError(
             f"wires: unknown preset {', '.join(map(repr, unknown))}; expected names among "
-            f"{', '.join(PRESETS)}, comma separated"
+            f"{', '.join(PRESETS)} or file:PATH (a fitted preset), comma separated"
         )
     if len(names) > MAX_FIRMWARE_WIRES:
         raise UrlError(
@@ -88,6 +90,9 @@ def _build(opts: dict[str, Any]) -> Any:
     rig = Rig.from_presets(
         list(names), ambient_c=opts["ambient"], seed=opts["seed"], noise=opts["noise"]
     )
+    from smarig.urlhandler.protocol_sim import settle_rig
+
+    settle_rig(rig, opts["settle_s"], 0.05, True)  # the firmware boots at 20 Hz, pulse on
     return FirmwareInTheLoop(rig, elf)
 
 

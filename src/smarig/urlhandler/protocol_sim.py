@@ -11,6 +11,7 @@ URL grammar (docs/simulated-rig.md)::
     pulse     measurement pulse at power-up 0/1    default 1
     realtime  0 = virtual time, 1 = wall clock     default 0
     vanish_s  device time (s) after which the port vanishes   default none
+    settle_s  idle time with measurement pulses before power-up, s   default 90
     firmware  smarig | legacy                      default smarig
     rate      power-up sample rate, 10..100 Hz     default 20
     substep_ms  longest plant integration step, ms  default: the plant's own (50 ms)
@@ -62,10 +63,24 @@ ACCEPTED: dict[str, Param] = {
     "pulse": Param(boolean, True, "<0 or 1>"),
     "realtime": Param(boolean, False, "<0 or 1>"),
     "vanish_s": Param(optional(float_range(0.0, 1e9)), None, "<seconds of device time>"),
+    "settle_s": Param(float_range(0.0, 3600.0), 90.0, "<s, 0..3600>"),
     "firmware": Param(choice(("smarig", "legacy")), "smarig", "<smarig or legacy>"),
     "rate": Param(int_range(10, 100), 20, "<Hz, 10..100>"),
     "substep_ms": Param(optional(float_range(0.1, 50.0)), None, "<ms, 0.1..50>"),
 }
+
+
+def settle_rig(rig: Any, settle_s: float, period_s: float, pulse: bool,
+               pulse_s: float = 1.1e-3) -> None:
+    """Idle the plant ``settle_s`` at duty 0 with the measurement pulse (if on), then
+    restart its clock: a bench that has been streaming for a while starts its
+    runs from that steady state, not from ambient (docs/simulated-rig.md)."""
+    if settle_s <= 0.0 or not pulse:
+        return
+    from smarig.plant.experiments import settle
+
+    settle(rig, settle_s, period_s, pulse_s)
+    rig.t_s = 0.0
 
 
 def _build_device(opts: dict[str, Any]) -> Any:
@@ -75,11 +90,11 @@ def _build_device(opts: dict[str, Any]) -> Any:
     from smarig.sim.legacy import LegacySketch
 
     names = opts["wires"]
-    unknown = [n for n in names if n not in PRESETS]
+    unknown = [n for n in names if n not in PRESETS and not n.startswith("file:")]
     if unknown:
         raise UrlError(
             f"wires: unknown preset {', '.join(map(repr, unknown))}; expected names among "
-            f"{', '.join(PRESETS)}, comma separated"
+            f"{', '.join(PRESETS)} or file:PATH (a fitted preset), comma separated"
         )
     legacy = opts["firmware"] == "legacy"
     limit = 3 if legacy else MAX_WIRES
@@ -91,6 +106,8 @@ def _build_device(opts: dict[str, Any]) -> Any:
     rig = Rig.from_presets(
         list(names), ambient_c=opts["ambient"], seed=opts["seed"], noise=opts["noise"], **over
     )
+    pulse_on = legacy or opts["pulse"]
+    settle_rig(rig, opts["settle_s"], 0.040 if legacy else 1.0 / opts["rate"], pulse_on)
     if legacy:
         return LegacySketch(rig, seed=opts["seed"])
     return SmarigFirmware(rig, rate_hz=opts["rate"], pulse=opts["pulse"], seed=opts["seed"])
