@@ -136,3 +136,34 @@ def test_ch6_profile_fit_reproduces_the_nested_loops(ch6_profile_run, tmp_path):
                                triangles_duty(peaks, slope), triangles_duration_s(peaks, slope) + 5,
                                seed=9, preset_name="ch6"))
     assert rmse(replay(res.wire, other).disp_mm, other.disp_mm) < 0.03
+
+
+@pytest.mark.slow
+def test_triangles_with_rests_identify_the_minor_loop_relations(tmp_path):
+    """Peaks inside the chapter 6 polynomial range (T_i 60.8..75.9 °C) with 120 s at 0 V after
+    each, so every loop starts from martensite: the minor-loop relations become visible."""
+    from smarig.fit.synth import synth_run, triangles_duration_s, triangles_duty
+    from smarig.plant import rig_preset
+
+    truth = preset("ch6")
+    peaks, slope, rest = (1.9, 1.75, 1.65, 1.55), CH6_SLOPE, 120.0
+    data = load_run(synth_run(tmp_path / "run", truth, rig_preset("ch6"),
+                              triangles_duty(peaks, slope, rest_s=rest),
+                              triangles_duration_s(peaks, slope, rest_s=rest) + 5, seed=4,
+                              preset_name="ch6"))
+    base = preset("ch6", as_c=52.0, af_c=78.0, ms_c=29.0, mf_c=23.0, ms_s_c=49.0, ms_f_c=30.0,
+                  increase_j=(0.0, 0.1, 0.25, 0.15, 0.0), stroke_m=truth.stroke_m * 0.95)
+    res = fit([data], base, n_starts=1)
+    for n, tol in (("ms_s_c", 1.5), ("ms_f_c", 1.0), ("increase_j[2]", 0.03),
+                   ("increase_j[3]", 0.03), ("as_c", 1.0), ("af_c", 1.0), ("ms_c", 1.0)):
+        e = res.estimate(n)
+        assert e.determined and abs(e.value - get_value(truth, n)) <= tol, (n, e.value)
+    # no loop peaks near NT = 0.15 (63 °C): that table point is reported, not invented
+    assert not res.estimate("increase_j[1]").determined
+    # a profile it was not fitted on, inside the range of peaks the fit saw
+    peaks2, slope2, rest2 = (1.85, 1.7, 1.6), 0.03, 100.0
+    other = load_run(synth_run(tmp_path / "other", truth, rig_preset("ch6"),
+                               triangles_duty(peaks2, slope2, rest_s=rest2),
+                               triangles_duration_s(peaks2, slope2, rest_s=rest2) + 5, seed=8,
+                               preset_name="ch6"))
+    assert rmse(replay(res.wire, other).disp_mm, other.disp_mm) < 0.03

@@ -42,6 +42,8 @@ def text_report(result: FitResult) -> str:
         out.append(f"  correlated: {a} ~ {b} ({rho:+.3f})")
     for w in result.warnings:
         out.append(f"  warning: {w}")
+    out.append("  (standard errors are local, from the Jacobian at this optimum: equally good fits "
+               "with other parameters may exist; see docs/fitting.md, Limits)")
     return "\n".join(out)
 
 

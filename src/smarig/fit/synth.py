@@ -40,8 +40,9 @@ def binary_duty(heat_on_s: float, heat_s: float, volts: float = 5.0,
 
 
 def triangles_duty(peaks_v: Sequence[float], slope_v_s: float, start_s: float = 5.0,
-                   supply_v: float = 5.0) -> DutyFn:
-    """Duty of a train of triangles from 0 V to each peak and back at ``slope_v_s`` (V/s)."""
+                   supply_v: float = 5.0, rest_s: float = 0.0) -> DutyFn:
+    """Duty of a train of triangles from 0 V to each peak and back at ``slope_v_s`` (V/s),
+    each followed by ``rest_s`` seconds at 0 V (time for the wire to cool back to martensite)."""
     halves = [p / slope_v_s for p in peaks_v]
 
     def f(t: float) -> float:
@@ -52,15 +53,18 @@ def triangles_duty(peaks_v: Sequence[float], slope_v_s: float, start_s: float = 
             if x < 2 * half:
                 v = slope_v_s * x if x < half else peak - slope_v_s * (x - half)
                 return max(v, 0.0) / supply_v
-            x -= 2 * half
+            x -= 2 * half + rest_s
+            if x < 0:
+                return 0.0
         return 0.0
 
     return f
 
 
-def triangles_duration_s(peaks_v: Sequence[float], slope_v_s: float, start_s: float = 5.0) -> float:
+def triangles_duration_s(peaks_v: Sequence[float], slope_v_s: float, start_s: float = 5.0,
+                         rest_s: float = 0.0) -> float:
     """Length of :func:`triangles_duty`'s input, s."""
-    return start_s + sum(2 * p / slope_v_s for p in peaks_v)
+    return start_s + sum(2 * p / slope_v_s + rest_s for p in peaks_v)
 
 
 def synth_run(
