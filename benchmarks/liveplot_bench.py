@@ -23,6 +23,7 @@ is ``smarig bench``'s: host processing p99 under 1 ms per frame.
 Usage::
 
     PYTHONPATH=src python benchmarks/liveplot_bench.py [--duration 600] [--repeats 3] [--json]
+    PYTHONPATH=src python benchmarks/liveplot_bench.py --realtime --duration 20 --repeats 1
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ def _recipe(duration_s: float) -> Any:
         "duration_s": duration_s,
         "rig": {"wires": [{"name": "w1", "preset": "sma1"}, {"name": "w2", "preset": "sma2"}]},
         "controller": {"heat_start_s": 5, "heat_s": 4, "period_s": 60,
-                       "cycles": int(duration_s // 60)},
+                       "cycles": max(1, int(duration_s // 60))},
     }
     return load_recipe(None, data=data)
 
@@ -80,13 +81,14 @@ def _observer(name: str, tmp: Path) -> tuple[Any, list[Any]]:
     raise ValueError(name)
 
 
-def one_run(name: str, duration_s: float) -> dict[str, float]:
+def one_run(name: str, duration_s: float, realtime: bool = False) -> dict[str, float]:
     from smarig.runner import Runner
 
     loaded = _recipe(duration_s)
+    url = "sim://?wires=sma1,sma2&seed=1" + ("&realtime=1" if realtime else "")
     with tempfile.TemporaryDirectory() as tmp:
         observer, keep = _observer(name, Path(tmp))
-        runner = Runner(loaded, "sim://?wires=sma1,sma2&seed=1", Path(tmp) / "run",
+        runner = Runner(loaded, url, Path(tmp) / "run",
                         observer=observer, timing=True, command_line=["liveplot_bench"])
         t0, c0 = time.perf_counter(), time.thread_time()
         res = runner.run()
@@ -106,12 +108,12 @@ def one_run(name: str, duration_s: float) -> dict[str, float]:
 
 def bench(duration_s: float, repeats: int,
           configs: tuple[str, ...] = ("none", "plain", "rich", "plot", "rich+plot"),
-          ) -> dict[str, Any]:
+          realtime: bool = False) -> dict[str, Any]:
     runs: dict[str, list[dict[str, float]]] = {c: [] for c in configs}
     for _ in range(repeats):
         for c in configs:  # interleaved, so machine load drifts hit every configuration
-            runs[c].append(one_run(c, duration_s))
-    out: dict[str, Any] = {"duration_s": duration_s, "repeats": repeats,
+            runs[c].append(one_run(c, duration_s, realtime))
+    out: dict[str, Any] = {"duration_s": duration_s, "repeats": repeats, "realtime": realtime,
                            "budget_p99_us": BUDGET_P99_US, "configs": {}}
     for c, rs in runs.items():
         out["configs"][c] = {k: statistics.median(r[k] for r in rs) for k in (*_KEYS, "frames")}
@@ -130,13 +132,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--configs", default="none,plain,rich,plot,rich+plot",
                     help="comma separated, 'none' first (the baseline)")
+    ap.add_argument("--realtime", action="store_true",
+                    help="pace sim:// to the wall clock (frames at 20 Hz, as on the bench) "
+                         "instead of virtual time; use a short --duration")
     a = ap.parse_args(argv)
-    res = bench(a.duration, a.repeats, tuple(a.configs.split(",")))
+    res = bench(a.duration, a.repeats, tuple(a.configs.split(",")), a.realtime)
     if a.json:
         print(json.dumps(res, indent=2))
         return 0
     frames = int(res["configs"]["none"]["frames"])
-    print(f"two-wire binary on sim://, {a.duration:g} s device time ({frames} frames), "
+    clock = "real time" if a.realtime else "virtual time"
+    print(f"two-wire binary on sim:// ({clock}), {a.duration:g} s device time ({frames} frames), "
           f"median of {a.repeats}; budget: p99 < {BUDGET_P99_US:g} us per frame")
     print(f"load average at the end: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     head = "".join(f"{k.replace('_us', ' us').replace('_per_frame', '/frame'):>18}{'x':>6}"
