@@ -156,15 +156,36 @@ def _check_heat_limit(h: HeatingCfg, recipe: Recipe, where: str) -> None:
                 )
 
 
+_NEEDS = {
+    "step": ("level_mm", "duration_s"),
+    "ramp": ("level_mm", "rise_s", "duration_s"),
+    "square": ("level_mm", "period_s"),
+    "triangle": ("level_mm", "period_s"),
+    "staircase": ("level_mm", "steps", "step_s"),
+    "sine": ("offset_mm", "amplitude_mm", "period_s"),
+    "table": ("csv",),
+    "segments": ("segments",),
+}
+
+
 class RefCfg(Strict):
-    """A displacement reference in mm (:mod:`smarig.control.references`)."""
+    """A displacement reference in mm (:mod:`smarig.control.references`).
+
+    ``step``: level_mm for duration_s; ``ramp``: up to level_mm in rise_s, held
+    duration_s; ``square``: cycles periods of period_s between level_mm and
+    low_mm (duty: fraction high); ``triangle``: cycles rises to level_mm over
+    period_s; ``staircase``: steps steps of step_s up to level_mm and back;
+    ``sine``: offset_mm + amplitude_mm sin(2 pi t / period_s); ``table``: a CSV
+    file of ``t_s,mm`` (relative to the recipe file); ``segments``: waveform
+    segments in mm. All start at start_s and end back at 0 mm.
+    """
 
     kind: Literal["step", "ramp", "square", "triangle", "staircase", "sine", "table", "segments"]
     start_s: Annotated[float, Field(ge=0)] = 5.0
-    level_mm: float | None = None
-    low_mm: float = 0.0
+    level_mm: Annotated[float, Field(ge=0, le=10)] | None = None
+    low_mm: Annotated[float, Field(ge=0, le=10)] = 0.0
     duration_s: Annotated[float, Field(gt=0)] | None = None
-    rise_s: Annotated[float, Field(ge=0)] | None = None
+    rise_s: Annotated[float, Field(gt=0)] | None = None
     period_s: Annotated[float, Field(gt=0)] | None = None
     cycles: Annotated[int, Field(ge=1)] = 1
     duty: Annotated[float, Field(gt=0, lt=1)] = 0.5
@@ -174,3 +195,141 @@ class RefCfg(Strict):
     offset_mm: float | None = None
     csv: str | None = Field(None, description="CSV file t_s,mm (relative to the recipe)")
     segments: list[Segment] | None = None
+
+    @model_validator(mode="after")
+    def _needs(self) -> RefCfg:
+        missing = [f for f in _NEEDS[self.kind] if getattr(self, f) is None]
+        if missing:
+            raise ValueError(f"a {self.kind} reference needs {', '.join(missing)}")
+        return self
+
+    def peak_mm(self) -> float | None:
+        """Largest reference value, when it follows from the fields (not for tables)."""
+        if self.kind in ("table", "segments"):
+            return None
+        if self.kind == "sine":
+            return (self.offset_mm or 0.0) + abs(self.amplitude_mm or 0.0)
+        return max(self.level_mm or 0.0, self.low_mm)
+
+
+class DispGainsCfg(Strict):
+    kp: Annotated[float, Field(ge=0)] = Field(1000.0, description="PWM counts per mm (thesis 1000)")
+    ki: Annotated[float, Field(ge=0)] = Field(300.0, description="PWM counts per (mm s)")
+    kd: Annotated[float, Field(ge=0)] = Field(0.0, description="PWM counts s per mm")
+
+
+@register_controller("displacement")
+class DisplacementCfg(Strict):
+    """Traditional displacement PI, the same duty on every wire (thesis eq. 5-1)."""
+
+    reference: RefCfg
+    gains: DispGainsCfg = DispGainsCfg()
+    wires: list[str] | None = Field(None, description="wires driven (default: all)")
+    cool_s: Annotated[float, Field(ge=0, le=3600)] = 60.0
+    phase_resistances: dict[str, PhaseResCfg] = Field(
+        default_factory=dict, description="optional: only used to warn about the stroke asked"
+    )
+
+    def check_against(self, recipe: Recipe, where: str) -> None:
+        _check_duration(self.reference, self.cool_s, recipe, where)
+
+    def warnings(self) -> list[str]:
+        peak = self.reference.peak_mm()
+        total = sum(p.stroke_mm or 0.0 for p in self.phase_resistances.values())
+        if peak is not None and total and peak > total:
+            return [f"reference peaks at {peak:.3f} mm, the wires' identified strokes add up to "
+                    f"{total:.3f} mm"]
+        return []
+
+
+def reference_of(ref: RefCfg, points: tuple[list[float], list[float]] | None = None):
+    """The :class:`smarig.control.references.Reference` of a recipe section (tables: ``points``)."""
+    from smarig.control.references import from_fields
+
+    d = ref.model_dump(exclude={"kind", "csv", "segments"})
+    segs = [sg.model_dump() for sg in ref.segments] if ref.segments else None
+    return from_fields(ref.kind, segs=segs, points=points, **d)
+
+
+def _check_duration(ref: RefCfg, cool_s: float, recipe: Recipe, where: str) -> None:
+    if ref.kind in ("table", "segments"):
+        return
+    end = reference_of(ref).end_s + cool_s
+    if recipe.duration_s < end:
+        raise RecipeError(
+            f"{where}: duration_s: {recipe.duration_s:g} s ends before the reference and its "
+            f"cooling ({end:g} s = reference end + cool_s)"
+        )
+
+
+@register_controller("prdfc")
+class PRDFCCfg(Strict):
+    """Phase resistance with displacement feedback control (thesis chapter 5)."""
+
+    reference: RefCfg
+    gains: DispGainsCfg = DispGainsCfg()
+    order: list[str] | None = Field(None, description="wire of each part, first to last")
+    phase_resistances: dict[str, PhaseResCfg]
+    margin_mm: Annotated[float, Field(ge=0, le=5)] = Field(
+        0.05, description="each part is the wire's identified stroke minus this"
+    )
+    parts_mm: dict[str, Annotated[float, Field(gt=0, le=20)]] = Field(
+        default_factory=dict, description="explicit part sizes by wire (default: stroke - margin)"
+    )
+    hold: HoldCfg = HoldCfg()
+    handover_tol_mm: Annotated[float, Field(ge=0, le=1)] = 0.01
+    handover_s: Annotated[float, Field(ge=0, le=60)] = 2.0
+    hysteresis_ohm: Annotated[float, Field(ge=0, le=0.05)] = 0.002
+    detect_tau_s: Annotated[float, Field(gt=0, le=10)] = 1.0
+    settle_timeout_s: Annotated[float, Field(gt=0, le=600)] = 40.0
+    cool_s: Annotated[float, Field(ge=0, le=3600)] = 60.0
+
+    def part_sizes(self, names: list[str]) -> dict[str, float]:
+        out = {}
+        for n in names:
+            if n in self.parts_mm:
+                out[n] = self.parts_mm[n]
+            else:
+                stroke = self.phase_resistances[n].stroke_mm
+                out[n] = max(0.0, (stroke or 0.0) - self.margin_mm)
+        return out
+
+    def check_against(self, recipe: Recipe, where: str) -> None:
+        names = recipe.wire_names()
+        if len(names) < 2:
+            raise RecipeError(f"{where}: rig.wires: PRDFC splits the reference over at least 2 "
+                              f"wires, got {len(names)}")
+        _check_wires(names, self.phase_resistances, where, "phase_resistances")
+        if self.order is not None and sorted(self.order) != sorted(names):
+            raise RecipeError(f"{where}: controller.order: expected each of {', '.join(names)} "
+                              f"once, got {', '.join(self.order)}")
+        for n, p in self.phase_resistances.items():
+            if n not in self.parts_mm and p.stroke_mm is None:
+                raise RecipeError(f"{where}: controller.phase_resistances.{n}.stroke_mm: needed "
+                                  "for the part split (or give controller.parts_mm)")
+        sizes = self.part_sizes(names)
+        bad = [n for n, v in sizes.items() if v <= 0]
+        if bad:
+            raise RecipeError(f"{where}: controller.margin_mm: {self.margin_mm:g} mm leaves no "
+                              f"part for {', '.join(bad)}")
+        _check_duration(self.reference, self.cool_s, recipe, where)
+
+    def warnings(self) -> list[str]:
+        out = []
+        names = self.order or list(self.phase_resistances)
+        sizes = self.part_sizes(names)
+        for n in names:
+            stroke = self.phase_resistances[n].stroke_mm
+            if stroke is not None and sizes[n] > stroke:
+                out.append(f"{n}: part {sizes[n]:.3f} mm exceeds its identified stroke "
+                           f"{stroke:.3f} mm: the wire overheats and the total overshoots")
+        peak = self.reference.peak_mm()
+        total = sum(sizes.values())
+        if peak is not None and peak > total:
+            last = names[-1]
+            stroke = self.phase_resistances[last].stroke_mm or 0.0
+            need = peak - (total - sizes[last])
+            out.append(f"reference peaks at {peak:.3f} mm, the parts add up to {total:.3f} mm: "
+                       f"{last} (last) is asked for {need:.3f} mm, its identified stroke is "
+                       f"{stroke:.3f} mm")
+        return out

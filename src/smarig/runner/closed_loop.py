@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
+import csv
+from pathlib import Path
+
 from smarig.control.base import Controller
+from smarig.control.displacement import DisplacementController
 from smarig.control.pi import PIGains
+from smarig.control.prdfc import PRDFCController, PRDFCSettings
 from smarig.control.prfc import PhaseResistances, PRFCController, PRFCSettings
+from smarig.control.references import Reference
+from smarig.errors import RecipeError
 from smarig.recipe import LoadedRecipe
+from smarig.recipe.closed_loop import reference_of
 from smarig.runner.modes import register_mode
 
 
@@ -64,3 +72,83 @@ def _prfc(loaded: LoadedRecipe) -> Controller:
         **hold_kwargs(c.hold, names),  # type: ignore[attr-defined]
     )
     return PRFCController(settings)
+
+
+def read_table_csv(path: Path) -> tuple[list[float], list[float]]:
+    """Points of a ``t_s,mm`` CSV reference table (a header line is allowed).
+
+    Raises
+    ------
+    RecipeError
+        The file is missing, a line is not two numbers, or the times decrease.
+    """
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise RecipeError(f"{path}: cannot read the reference table: {exc.strerror or exc}") from None
+    ts: list[float] = []
+    vs: list[float] = []
+    for i, row in enumerate(csv.reader(text.splitlines()), 1):
+        if not row or row[0].lstrip().startswith("#"):
+            continue
+        try:
+            t, v = float(row[0]), float(row[1])
+        except (ValueError, IndexError):
+            if i == 1:
+                continue  # header
+            raise RecipeError(f"{path}:{i}: expected two numbers 't_s,mm', got {','.join(row)!r}") from None
+        if ts and t < ts[-1]:
+            raise RecipeError(f"{path}:{i}: times must not decrease ({t:g} s after {ts[-1]:g} s)")
+        ts.append(t)
+        vs.append(v)
+    if len(ts) < 2:
+        raise RecipeError(f"{path}: expected at least 2 points 't_s,mm', got {len(ts)}")
+    return ts, vs
+
+
+def build_reference(loaded: LoadedRecipe) -> Reference:
+    ref = loaded.controller.reference  # type: ignore[attr-defined]
+    points = None
+    if ref.kind == "table":
+        base = loaded.path.parent if loaded.path is not None else Path.cwd()
+        points = read_table_csv(base / ref.csv)
+    return reference_of(ref, points)
+
+
+@register_mode("displacement")
+def _displacement(loaded: LoadedRecipe) -> Controller:
+    c = loaded.controller
+    names = loaded.recipe.wire_names()
+    g = c.gains  # type: ignore[attr-defined]
+    driven = tuple(c.wires is None or n in c.wires for n in names)  # type: ignore[attr-defined]
+    return DisplacementController(build_reference(loaded), PIGains(g.kp, g.ki, g.kd), len(names),
+                                  driven, c.cool_s)  # type: ignore[attr-defined]
+
+
+@register_mode("prdfc")
+def _prdfc(loaded: LoadedRecipe) -> Controller:
+    c = loaded.controller
+    names = loaded.recipe.wire_names()
+    order_names = c.order or names  # type: ignore[attr-defined]
+    sizes = c.part_sizes(order_names)  # type: ignore[attr-defined]
+    g = c.gains  # type: ignore[attr-defined]
+    hk = hold_kwargs(c.hold, names)  # type: ignore[attr-defined]
+    settings = PRDFCSettings(
+        reference=build_reference(loaded),
+        parts_mm=tuple(sizes[n] for n in order_names),
+        phase=phase_of(loaded),
+        disp_gains=PIGains(g.kp, g.ki, g.kd),
+        hold_gains=hk["hold_gains"],
+        order=tuple(names.index(n) for n in order_names),
+        handover_tol_mm=c.handover_tol_mm,  # type: ignore[attr-defined]
+        handover_s=c.handover_s,  # type: ignore[attr-defined]
+        hysteresis_ohm=c.hysteresis_ohm,  # type: ignore[attr-defined]
+        detect_tau_s=c.detect_tau_s,  # type: ignore[attr-defined]
+        settle_timeout_s=c.settle_timeout_s,  # type: ignore[attr-defined]
+        hold_max_duty=hk["hold_max_duty"],
+        hold_learn_s=hk["hold_learn_s"],
+        hold_ceiling_factor=hk["hold_ceiling_factor"],
+        hold_ramp_ohm_s=hk["hold_ramp_ohm_s"],
+        cool_s=c.cool_s,  # type: ignore[attr-defined]
+    )
+    return PRDFCController(settings)

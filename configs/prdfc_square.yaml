@@ -1,0 +1,36 @@
+# PRDFC (thesis chapter 5): square wave 0.2 to 1.2 mm, 80 s period, 3 cycles (the thesis's suggested next test).
+# SMA1 tracks the reference up to its part (identified stroke - margin_mm), then
+# is held at R_ms while SMA2 tracks the rest; when the reference falls, the held
+# wire is released and extends without latency.
+#   smarig run prdfc --port sim:// --recipe configs/prdfc_square.yaml
+# Compare: smarig run displacement --port sim:// --recipe configs/displacement_square.yaml
+mode: prdfc
+description: PRDFC, square wave 0.2 to 1.2 mm, 80 s period, 3 cycles (the thesis's suggested next test)
+duration_s: 420
+include: phase_resistances.yaml
+
+rig:
+  wires:
+    - {name: sma1, preset: sma1, r_shunt_ohm: 1.1}
+    - {name: sma2, preset: sma2, r_shunt_ohm: 1.1}
+  sample_rate_hz: 20
+  ambient_c: 24
+
+filter: {order: 3, cutoff_hz: 2.0}
+interlocks: {max_full_power_s: 15}
+
+controller:
+  reference: {kind: square, level_mm: 1.2, low_mm: 0.2, start_s: 5, period_s: 80, cycles: 3, duty: 0.5}   # 0.2 <-> 1.2 mm, 3 periods
+  gains: {kp: 1000, ki: 300, kd: 0}   # counts/mm, counts/(mm s); the same in displacement_square.yaml
+  order: [sma1, sma2]
+  margin_mm: 0.05
+  handover_s: 2
+  hold:
+    kp: 4000
+    ki: 200
+    max_duty: 60
+    max_duty_per_wire: {sma2: 11}
+    learn_s: 10
+    ceiling_factor: 1.1
+    ramp_ohm_s: 0.001
+  cool_s: 160

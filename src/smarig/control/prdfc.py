@@ -1,0 +1,227 @@
+"""PRDFC: phase resistance with displacement feedback control (thesis chapter 5).
+
+One displacement sensor sees the sum of the wires, so one wire moves at a
+time. The reference is split into one part per wire, in order: wire k covers
+``B_k < ref <= B_(k+1)`` with ``B_(k+1) - B_k`` its part (its identified
+stroke minus a margin). Per wire:
+
+``waiting``
+    Off, above the part the reference is in.
+``tracking``
+    Displacement PI on the total displacement against ``min(ref, B_(k+1))``
+    (the last wire against ``ref``). Started bumplessly from the wire's duty.
+``settling``, ``holding``
+    When the reference asks for more than this wire's part and the total
+    has reached ``B_(k+1)``, the wire hands over: its duty ramps down to 0
+    over ``handover_s`` (no jump), it cools through its no-strain range, and
+    from its martensite start it is held at R_ms by the resistance hold of
+    PRFC (:class:`smarig.control.prfc.ResistanceHold`, same catch rule). The
+    next wire starts tracking at that sample, bumplessly from duty 0.
+``released``
+    When the reference falls below a held wire's part, the wires above the
+    new part are released (power off) and the held wire of the new part
+    tracks again, bumplessly from its hold duty. Held at R_ms, it extends at
+    once (no cooling latency); a wire that was tracking keeps its loop until
+    the error has taken its duty to 0.
+
+Events: ``handover`` (a wire passes the loop to the next), ``hold``,
+``release`` (with ``t_s`` and the wire), for ``smarig analyze``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from smarig.control.base import Output, Sample
+from smarig.control.pi import PIGains, PILoop
+from smarig.control.prfc import PhaseResistances, ResistanceHold
+from smarig.control.references import Reference
+
+
+@dataclass(frozen=True, slots=True)
+class PRDFCSettings:
+    """Settings of PRDFC.
+
+    Parameters
+    ----------
+    reference : Reference
+        mm against device time.
+    parts_mm : tuple of float, mm
+        Part of the reference per wire, in ``order``.
+    phase : tuple of PhaseResistances
+        Per wire (channel order).
+    disp_gains : PIGains
+        Displacement PI: counts/mm (thesis 1000), counts/(mm s).
+    hold_gains : PIGains
+        Resistance hold, counts/ohm and counts/(ohm s).
+    order : tuple of int
+        Wire indices from the first part to the last.
+    handover_tol_mm : float, mm
+        The total counts as at ``B_(k+1)`` within this.
+    handover_s : float, s
+        Duty ramp-down of the handing-over wire.
+    hysteresis_ohm, detect_tau_s, settle_timeout_s :
+        Catch rule of the hold (as in PRFC).
+    hold_max_duty : tuple of float, PWM counts
+    hold_learn_s, hold_ceiling_factor, hold_ramp_ohm_s :
+        See :class:`smarig.control.prfc.ResistanceHold`.
+    cool_s : float, s
+        The run goes on this long after the reference ends.
+    """
+
+    reference: Reference
+    parts_mm: tuple[float, ...]
+    phase: tuple[PhaseResistances, ...]
+    disp_gains: PIGains
+    hold_gains: PIGains
+    order: tuple[int, ...] = ()
+    handover_tol_mm: float = 0.01
+    handover_s: float = 2.0
+    hysteresis_ohm: float = 0.002
+    detect_tau_s: float = 1.0
+    settle_timeout_s: float = 40.0
+    hold_max_duty: tuple[float, ...] = ()
+    hold_learn_s: float = 10.0
+    hold_ceiling_factor: float = 1.1
+    hold_ramp_ohm_s: float = 1e-3
+    cool_s: float = 60.0
+
+
+class _W:
+    __slots__ = ("mode", "pi", "hold", "duty", "since", "ramp_from", "ema", "t_ema", "r_min")
+
+    def __init__(self, gains: PIGains, hold: ResistanceHold) -> None:
+        self.mode = "waiting"
+        self.pi = PILoop(gains, direction=1)
+        self.hold = hold
+        self.duty = 0.0
+        self.since = 0.0
+        self.ramp_from = 0.0
+        self.ema = math.nan
+        self.t_ema = math.nan
+        self.r_min = math.inf
+
+
+class PRDFCController:
+    """Tracks a displacement reference with one wire at a time (module docstring)."""
+
+    def __init__(self, s: PRDFCSettings) -> None:
+        n = len(s.phase)
+        self.s = s
+        self.n_wires = n
+        self.order = s.order or tuple(range(n))
+        if sorted(self.order) != list(range(n)) or len(s.parts_mm) != n:
+            raise ValueError(f"order and parts_mm must cover the {n} wires once, got "
+                             f"{self.order} and {s.parts_mm}")
+        bounds = [0.0]
+        for p in s.parts_mm:
+            bounds.append(bounds[-1] + p)
+        self.bounds = tuple(bounds)  # bounds[i] .. bounds[i+1]: part of self.order[i]
+        cap = s.hold_max_duty or (60.0,) * n
+        self._w = [_W(s.disp_gains, ResistanceHold(s.hold_gains, cap[k], s.hold_learn_s,
+                                                   s.hold_ceiling_factor, s.hold_ramp_ohm_s))
+                   for k in range(n)]
+        self._active = 0  # position in order of the tracking wire
+        self._t_last = math.nan
+        self._events: list[dict] = []
+
+    def _ev(self, k: int, kind: str, t: float, detail: str = "") -> None:
+        self._events.append({"wire": k, "kind": kind, "t_s": t, "detail": detail})
+
+    def part_of(self, ref_mm: float) -> int:
+        """Position in ``order`` of the part that contains ``ref_mm``."""
+        for i in range(self.n_wires - 1):
+            if ref_mm <= self.bounds[i + 1]:
+                return i
+        return self.n_wires - 1
+
+    def _target(self, i: int, ref: float) -> float:
+        return ref if i == self.n_wires - 1 else min(ref, self.bounds[i + 1])
+
+    def update(self, sample: Sample) -> Output:
+        t, s = sample.t_s, self.s
+        ref = s.reference(t)
+        dt = t - self._t_last if math.isfinite(self._t_last) else 1e-6
+        dt = max(dt, 1e-6)
+        self._t_last = t
+        disp = sample.disp_mm
+        a = self._active
+        ka = self.order[a]
+        wa = self._w[ka]
+        if t >= s.reference.start_s and wa.mode == "waiting":
+            wa.mode = "tracking"
+            wa.pi.start(self._target(a, ref), disp, wa.duty)
+        # Hand over upwards: the reference is beyond this part and the part is full.
+        if (a < self.n_wires - 1 and wa.mode == "tracking" and ref > self.bounds[a + 1]
+                and disp >= self.bounds[a + 1] - s.handover_tol_mm):
+            wa.mode, wa.since, wa.ramp_from = "settling", t, wa.duty
+            wa.ema, wa.t_ema, wa.r_min = math.nan, math.nan, math.inf
+            nxt = self.order[a + 1]
+            self._ev(ka, "handover", t, f"part full at {disp:.3f} mm: {self.bounds[a + 1]:.3f} mm")
+            self._active = a = a + 1
+            wn = self._w[nxt]
+            wn.mode = "tracking"
+            wn.pi.start(self._target(a, ref), disp, wn.duty)
+        # Reference fell into a lower part: release above, the held wire tracks again.
+        p = self.part_of(ref)
+        if p < a:
+            for i in range(p + 1, a + 1):
+                k = self.order[i]
+                w = self._w[k]
+                if w.mode in ("settling", "holding"):
+                    w.mode, w.duty = "released", 0.0
+                    self._ev(k, "release", t, f"reference {ref:.3f} mm below {self.bounds[i]:.3f} mm")
+            kp = self.order[p]
+            wp = self._w[kp]
+            if wp.mode in ("settling", "holding"):
+                self._ev(kp, "release", t, f"reference {ref:.3f} mm: tracking again")
+                wp.mode = "tracking"
+                wp.pi.start(self._target(p, ref), disp, wp.duty)
+            self._active = a = p
+        # Per-wire outputs.
+        states, refs = [], []
+        for i, k in enumerate(self.order):
+            w = self._w[k]
+            r = sample.r_ohm[k]
+            if w.mode == "tracking":
+                w.duty = w.pi.update(self._target(i, ref), disp, dt)
+                if i > a and w.duty <= 0.0:
+                    w.mode = "released"
+            elif w.mode == "settling":
+                ramp = max(0.0, 1.0 - (t - w.since) / s.handover_s) if s.handover_s > 0 else 0.0
+                w.duty = w.ramp_from * ramp
+                self._catch(k, w, r, t)
+            elif w.mode == "holding":
+                w.duty = w.hold.update(r, t)
+            else:
+                w.duty = 0.0
+        for k, w in enumerate(self._w):
+            states.append(w.mode)
+            refs.append(w.hold.reference if w.mode == "holding" else
+                        (self.s.phase[k].r_ms_ohm if w.mode == "settling" else None))
+        done = t >= s.reference.end_s + s.cool_s
+        return Output(tuple(int(round(w.duty)) for w in self._w), tuple(states),
+                      "tracking" if t <= s.reference.end_s else "cooling", tuple(refs), ref, done)
+
+    def _catch(self, k: int, w: _W, r: float, t: float) -> None:
+        """Settling -> holding at the martensite start (the PRFC catch rule)."""
+        s, p = self.s, self.s.phase[k]
+        if not math.isfinite(r):
+            return
+        a = 1.0 - math.exp(-max(t - w.t_ema, 0.0) / s.detect_tau_s) if math.isfinite(w.t_ema) else 1.0
+        w.ema = r if not math.isfinite(w.ema) else w.ema + (r - w.ema) * a
+        w.t_ema = t
+        w.r_min = min(w.r_min, w.ema)
+        turned = w.ema >= w.r_min + s.hysteresis_ohm and t - w.since >= s.handover_s
+        timeout = t - w.since >= s.settle_timeout_s
+        if not (turned or timeout):
+            return
+        target = p.r_ms_ohm if w.r_min < p.r_ms_ohm - s.hysteresis_ohm else w.r_min + s.hysteresis_ohm
+        w.hold.start(target, r, t, w.duty, start_ohm=min(r, w.r_min + s.hysteresis_ohm))
+        w.mode = "holding"
+        self._ev(k, "hold", t, ("settle timeout" if timeout and not turned else
+                                f"R turned up at {w.r_min:.4f} ohm") + f": holding at {target:.4f} ohm")
+
+    def events(self) -> list[dict]:
+        return list(self._events)

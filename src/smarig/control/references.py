@@ -1,0 +1,140 @@
+"""Displacement references (mm) for the tracking controllers: pure functions of time.
+
+Every generator returns a :class:`Reference`, a piecewise-linear function of
+device time (s) built on :mod:`smarig.control.waveform`: 0 mm before
+``start_s``, its shape, then 0 mm again after its end (the final fall, where
+the cooling comparison of the thesis's chapter 5 starts).
+
+Generators (all displacements in mm, times in s):
+
+- :func:`step`: ``level`` for ``duration_s`` (the thesis's step to 1.4 mm);
+- :func:`ramp`: rise to ``level`` in ``rise_s``, hold ``hold_s``;
+- :func:`square`: ``cycles`` periods between ``high`` and ``low``, ``duty``
+  the fraction of each period at ``high`` (the thesis's suggested next test);
+- :func:`triangle`: ``cycles`` rises to ``level`` and falls to ``low``, each
+  taking half of ``period_s``;
+- :func:`staircase`: ``steps`` equal steps up to ``level``, each held ``step_s``,
+  then the same steps down;
+- :func:`sine`: ``offset + amplitude sin(2 pi t / period_s)`` for ``cycles`` periods;
+- :func:`table`: linear interpolation of (time, mm) points, times relative to ``start_s``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+from smarig.control.waveform import Waveform, build
+
+
+@dataclass(frozen=True, slots=True)
+class Reference:
+    """A displacement reference: ``ref(t_s) -> mm``.
+
+    Attributes
+    ----------
+    wave : Waveform
+    start_s, end_s : float, s
+        First rise and the end of the final fall.
+    peak_mm : float, mm
+        Largest value (what the wires must deliver together).
+    """
+
+    wave: Waveform
+    start_s: float
+    end_s: float
+    peak_mm: float
+
+    def __call__(self, t_s: float) -> float:
+        return self.wave(t_s)
+
+
+def _make(segments: Iterable[dict], start_s: float) -> Reference:
+    segs = [dict(kind="hold", value=0.0, duration_s=0.0), *segments,
+            dict(kind="hold", value=0.0, duration_s=0.0)]
+    w = build(segs, start_s=start_s, initial=0.0)
+    return Reference(w, start_s, w.end_s, max(w.values))
+
+
+def step(level: float, duration_s: float, start_s: float = 5.0) -> Reference:
+    return _make([dict(kind="hold", value=level, duration_s=duration_s)], start_s)
+
+
+def ramp(level: float, rise_s: float, hold_s: float, start_s: float = 5.0) -> Reference:
+    return _make([dict(kind="ramp", to=level, duration_s=rise_s),
+                  dict(kind="hold", value=level, duration_s=hold_s)], start_s)
+
+
+def square(high: float, period_s: float, cycles: int = 1, low: float = 0.0, duty: float = 0.5,
+           start_s: float = 5.0) -> Reference:
+    return _make([dict(kind="square", high=high, low=low, period_s=period_s, cycles=cycles,
+                       duty=duty)], start_s)
+
+
+def triangle(level: float, period_s: float, cycles: int = 1, low: float = 0.0,
+             start_s: float = 5.0) -> Reference:
+    slope = 2 * abs(level - low) / period_s
+    return _make([dict(kind="triangles", peaks=[level] * cycles, trough=low, slope_per_s=slope)],
+                 start_s)
+
+
+def staircase(level: float, steps: int, step_s: float, start_s: float = 5.0) -> Reference:
+    up = [dict(kind="hold", value=level * (i + 1) / steps, duration_s=step_s) for i in range(steps)]
+    down = [dict(kind="hold", value=level * i / steps, duration_s=step_s)
+            for i in range(steps - 1, 0, -1)]
+    return _make(up + down, start_s)
+
+
+def sine(offset: float, amplitude: float, period_s: float, cycles: int = 1,
+         start_s: float = 5.0) -> Reference:
+    return _make([dict(kind="hold", value=offset, duration_s=0.0),
+                  dict(kind="sine", offset=offset, amplitude=amplitude, period_s=period_s,
+                       cycles=cycles)], start_s)
+
+
+def table(times_s: Sequence[float], values_mm: Sequence[float], start_s: float = 0.0) -> Reference:
+    return _make([dict(kind="table", times_s=list(times_s), values=list(values_mm))], start_s)
+
+
+def segments(segs: Iterable[dict], start_s: float = 5.0) -> Reference:
+    """Any :func:`smarig.control.waveform.build` segments, in mm."""
+    return _make(list(segs), start_s)
+
+
+def from_fields(kind: str, start_s: float = 5.0, level_mm: float | None = None,
+                low_mm: float = 0.0, duration_s: float | None = None, rise_s: float | None = None,
+                period_s: float | None = None, cycles: int = 1, duty: float = 0.5,
+                steps: int | None = None, step_s: float | None = None,
+                amplitude_mm: float | None = None, offset_mm: float | None = None,
+                segs: Sequence[dict] | None = None,
+                points: tuple[Sequence[float], Sequence[float]] | None = None) -> Reference:
+    """The reference a recipe's ``reference:`` section names (fields as in the recipe).
+
+    Raises
+    ------
+    ValueError
+        ``kind`` is unknown or a field it needs is missing.
+    """
+    need = {"step": (level_mm, duration_s), "ramp": (level_mm, rise_s, duration_s),
+            "square": (level_mm, period_s), "triangle": (level_mm, period_s),
+            "staircase": (level_mm, steps, step_s), "sine": (offset_mm, amplitude_mm, period_s),
+            "table": (points,), "segments": (segs,)}
+    if kind not in need:
+        raise ValueError(f"unknown reference kind {kind!r} (known: {', '.join(need)})")
+    if any(v is None for v in need[kind]):
+        raise ValueError(f"a {kind} reference misses a field it needs")
+    if kind == "step":
+        return step(level_mm, duration_s, start_s)  # type: ignore[arg-type]
+    if kind == "ramp":
+        return ramp(level_mm, rise_s, duration_s, start_s)  # type: ignore[arg-type]
+    if kind == "square":
+        return square(level_mm, period_s, cycles, low_mm, duty, start_s)  # type: ignore[arg-type]
+    if kind == "triangle":
+        return triangle(level_mm, period_s, cycles, low_mm, start_s)  # type: ignore[arg-type]
+    if kind == "staircase":
+        return staircase(level_mm, steps, step_s, start_s)  # type: ignore[arg-type]
+    if kind == "sine":
+        return sine(offset_mm, amplitude_mm, period_s, cycles, start_s)  # type: ignore[arg-type]
+    if kind == "table":
+        return table(points[0], points[1], start_s)  # type: ignore[index]
+    return segments(segs, start_s)  # type: ignore[arg-type]
