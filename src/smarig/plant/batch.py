@@ -196,8 +196,9 @@ class BatchWires:
         out = np.where(up, xh, np.where(cooling, xc, xi))
         return out, stage, engaged
 
-    def _branch(self, tt: np.ndarray, xi0: np.ndarray, heating: np.ndarray,
-                cooling: np.ndarray) -> np.ndarray:
+    def _branch(
+        self, tt: np.ndarray, xi0: np.ndarray, heating: np.ndarray, cooling: np.ndarray
+    ) -> np.ndarray:
         """Fraction at temperatures ``tt`` along each wire's current branch (no state change)."""
         xh = _cosfrac((tt - self._as) * self._inv_daf)
         tgt = _cosfrac((tt - self._mf) * self._inv_dmsf)
@@ -207,15 +208,17 @@ class BatchWires:
         np.maximum(xh, xi0, out=xh)
         return np.where(heating, xh, np.where(cooling, tgt, xi0))
 
-    def _enthalpy_root(self, t: np.ndarray, t1: np.ndarray, e: np.ndarray,
-                       heating: np.ndarray, cooling: np.ndarray) -> np.ndarray:
+    def _enthalpy_root(
+        self, t: np.ndarray, t1: np.ndarray, e: np.ndarray, heating: np.ndarray, cooling: np.ndarray
+    ) -> np.ndarray:
         """Vectorised twin of :func:`smarig.plant.rig._enthalpy_root` (same iterations).
 
         Solves ``cap (T1 - t) + lm (xi(T1) - xi) = e`` per wire: the secant
         heat capacity over the trial step is the first guess for every wire;
         only the wires whose energy residual then exceeds the tolerance (a
         branch that bends or starts inside the step) are refined by Illinois
-        regula falsi between ``t`` and the trial ``t1``.
+        regula falsi between ``t`` and the trial ``t1``. The candidates are
+        gathered once and every later operation runs on that subset.
         """
         xi0 = self.xi
         cap, lm = self._cap, self._lm
@@ -223,48 +226,56 @@ class BatchWires:
         span = t1 - t
         sl = np.divide(dx, span, out=np.zeros_like(dx), where=(dx > 0.0) & (span != 0.0))
         c = t + e / (cap + lm * sl)
-        gc = cap * (c - t) + lm * (self._branch(c, xi0, heating, cooling) - xi0) - e
         tol = 1e-4 * (np.abs(e) + 1e-12)
         g1 = cap * span + lm * dx - e
-        need = (np.abs(gc) > tol) & (np.abs(g1) > tol) & (e != 0.0) & ((g1 > 0.0) == (e > 0.0))
-        if not np.count_nonzero(need):
+        cand = (np.abs(g1) > tol) & (e != 0.0) & ((g1 > 0.0) == (e > 0.0))
+        if not np.count_nonzero(cand):
             return c
-        idx = np.flatnonzero(need)
+        idx = np.flatnonzero(cand)
         tt0, ee, xx0 = t[idx], e[idx], xi0[idx]
         capi, lmi, toli = cap[idx], lm[idx], tol[idx]
         hi, co = heating[idx], cooling[idx]
-        a, b = tt0.copy(), t1[idx].copy()
-        ga, gb = -ee, g1[idx].copy()
-        ci, gci = c[idx], gc[idx]
-        side = np.zeros(idx.size, dtype=np.int8)
-        live = np.ones(idx.size, dtype=bool)
-        for _ in range(MAX_REFINE):
-            mb = live & ((gci > 0.0) == (gb > 0.0))
-            ma = live & ~mb
-            ga = np.where(mb & (side == -1), ga * 0.5, ga)
-            gb = np.where(ma & (side == 1), gb * 0.5, gb)
-            b = np.where(mb, ci, b)
-            gb = np.where(mb, gci, gb)
-            a = np.where(ma, ci, a)
-            ga = np.where(ma, gci, ga)
-            side = np.where(mb, -1, np.where(ma, 1, side)).astype(np.int8)
-            ci = np.where(live, (a * gb - b * ga) / (gb - ga), ci)
-            gci = capi * (ci - tt0) + lmi * (self._branch_at(ci, xx0, hi, co, idx) - xx0) - ee
-            live &= ~((np.abs(gci) <= toli) | (np.abs(b - a) < 1e-9))
-            if not np.count_nonzero(live):
-                break
-        c[idx] = ci
-        return c
+        p_as, p_ida = self._as[idx], self._inv_daf[idx]
+        p_mf, p_idm, p_top = self._mf[idx], self._inv_dmsf[idx], self._xi_top[idx]
 
-    def _branch_at(self, tt: np.ndarray, xi0: np.ndarray, heating: np.ndarray,
-                   cooling: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        xh = _cosfrac((tt - self._as[idx]) * self._inv_daf[idx])
-        tgt = _cosfrac((tt - self._mf[idx]) * self._inv_dmsf[idx])
-        tgt *= self._xi_top[idx]
-        np.minimum(tgt, xi0, out=tgt)
-        np.maximum(tgt, xh, out=tgt)
-        np.maximum(xh, xi0, out=xh)
-        return np.where(heating, xh, np.where(cooling, tgt, xi0))
+        def residual(x: np.ndarray) -> np.ndarray:
+            xh = _cosfrac((x - p_as) * p_ida)
+            tgt = _cosfrac((x - p_mf) * p_idm)
+            tgt *= p_top
+            np.minimum(tgt, xx0, out=tgt)
+            np.maximum(tgt, xh, out=tgt)
+            np.maximum(xh, xx0, out=xh)
+            xs = np.where(hi, xh, np.where(co, tgt, xx0))
+            return capi * (x - tt0) + lmi * (xs - xx0) - ee
+
+        x = c[idx]
+        g = residual(x)
+        live = np.abs(g) > toli
+        if not np.count_nonzero(live):
+            return c
+        a, ga = tt0, -ee
+        b, gb = t1[idx], g1[idx]
+        side = np.zeros(idx.size, dtype=np.int8)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for it in range(MAX_REFINE):
+                mb = (g > 0.0) == (gb > 0.0)
+                if it:
+                    ga = np.where(mb & (side == -1), ga * 0.5, ga)
+                    gb = np.where(~mb & (side == 1), gb * 0.5, gb)
+                b = np.where(mb, x, b)
+                gb = np.where(mb, g, gb)
+                a = np.where(mb, a, x)
+                ga = np.where(mb, ga, g)
+                side = np.where(mb, -1, 1).astype(np.int8)
+                x = np.where(live, (a * gb - b * ga) / (gb - ga), x)
+                if it == MAX_REFINE - 1:
+                    break  # the residual of the last iterate is not needed
+                g = residual(x)
+                live &= ~((np.abs(g) <= toli) | (np.abs(b - a) < 1e-9))
+                if not np.count_nonzero(live):
+                    break
+        c[idx] = x
+        return c
 
     def step(self, dt_s: float, duties: np.ndarray | Sequence[float]) -> None:
         """Advance every wire ``dt_s`` seconds at its MOSFET on-fraction ``duties[k]`` in [0, 1]."""

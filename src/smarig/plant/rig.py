@@ -180,7 +180,7 @@ def _enthalpy_root(
     a, ga = t, -e  # at T = t the branch gives xi0
     b, gb = t1, g1
     side = 0
-    for _ in range(MAX_REFINE):
+    for k in range(MAX_REFINE):
         if (gc > 0.0) == (gb > 0.0):
             b, gb = c, gc
             if side == -1:
@@ -192,6 +192,8 @@ def _enthalpy_root(
                 gb *= 0.5
             side = 1
         c = (a * gb - b * ga) / (gb - ga)
+        if k == MAX_REFINE - 1:
+            break  # the residual of the last iterate is not needed
         gc = cap * (c - t) + lm * (branch(c, heating) - xi0) - e
         if abs(gc) <= tol or abs(b - a) < 1e-9:
             break
