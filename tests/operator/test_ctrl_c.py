@@ -159,3 +159,21 @@ def test_signal_handler_state_machine(capsys):
     # after the run, presses right after the last one are swallowed
     sig2.finished = True
     sig2._int(signal.SIGINT, None)
+
+
+def test_a_press_after_the_record_closed_stops_waiting_for_the_views():
+    from smarig.cli.cmd_run import _Signals, _StartWatch
+    from smarig.runner import StopFlag
+
+    sig = _Signals(StopFlag())
+    watch = _StartWatch(sig)
+    watch.on_start({})
+    sig.safe_stop_begun = True
+    sig._int(signal.SIGINT, None)  # during the safe stop: ignored
+    watch.on_end({"status": "aborted"})  # record closed, heaters off
+    try:
+        sig._int(signal.SIGINT, None)
+    except KeyboardInterrupt:
+        pass
+    else:
+        raise AssertionError("once the record is closed a press must not wait for the views")

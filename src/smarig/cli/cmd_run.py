@@ -69,6 +69,7 @@ class _Signals:
         self.hard = False
         self.finished = False
         self.safe_stop_begun = False  # set by _GuardedLink when the runner sends its S
+        self.record_closed = False  # set by _StartWatch.on_end: heaters off, record closed
 
     def __enter__(self):
         self._old_int = signal.signal(signal.SIGINT, self._int)
@@ -92,6 +93,11 @@ class _Signals:
                 self._old_int(signum, frame)
             return
         self.last = now
+        if self.record_closed:
+            # heaters off and record closed: only the live views are finishing (the
+            # plot's last PNG); a press stops waiting for them
+            print("record closed, heaters off: not waiting for the live views", file=sys.stderr)
+            raise KeyboardInterrupt
         if self.hard or self.safe_stop_begun:
             print("already stopping: the heaters are being commanded off", file=sys.stderr)
             return
@@ -133,10 +139,12 @@ class _GuardedLink:
 
 class _StartWatch:
     """Remembers whether the run got past connecting (``on_start``): a failure before
-    that is a port or device problem (exit 3), after it a failed run (exit 1)."""
+    that is a port or device problem (exit 3), after it a failed run (exit 1). Its
+    ``on_end`` (called first, once the record is closed) tells :class:`_Signals`."""
 
-    def __init__(self) -> None:
+    def __init__(self, sig: _Signals | None = None) -> None:
         self.started = False
+        self.sig = sig
 
     def on_start(self, info: dict[str, Any]) -> None:
         self.started = True
@@ -145,7 +153,8 @@ class _StartWatch:
         pass
 
     def on_end(self, summary: dict[str, Any]) -> None:
-        pass
+        if self.sig is not None:
+            self.sig.record_closed = True
 
 
 def _is_device_path(port: str) -> bool:
@@ -166,8 +175,8 @@ def _print_ports_help(port: str) -> None:
 def run(args: argparse.Namespace) -> int:
     from smarig.cli import EXIT_ABORTED, EXIT_DEVICE, EXIT_FAILED, EXIT_OK
     from smarig.cli.status import Fanout, make_observer
-    from smarig.recipe import load_recipe
     from smarig.errors import SmarigError
+    from smarig.recipe import load_recipe
     from smarig.record import new_run_dir
     from smarig.record.writer import check_run_dir
     from smarig.runner import Runner, StopFlag
@@ -185,10 +194,10 @@ def run(args: argparse.Namespace) -> int:
         from smarig.liveplot import LivePlot
 
         plot = LivePlot(png=args.plot_file)
-    watch = _StartWatch()
+    sig = _Signals(stop)
+    watch = _StartWatch(sig)
     status = make_observer(quiet=args.quiet, plain=True if args.plain else None)
     observer = Fanout(watch, status, plot)
-    sig = _Signals(stop)
 
     def open_guarded(url: str, **kw: Any) -> _GuardedLink:
         from smarig.transport import open_link
