@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 
 from smarig.errors import PlantError
-from smarig.plant.rig import MAX_REFINE
 from smarig.plant.kinetics import DECREASE, INCREASE, MAINTAIN, loop_increase, loop_ms
 from smarig.plant.params import PRESETS, RIG_PRESETS, RigParams, WireParams, preset
+from smarig.plant.rig import MAX_REFINE
 
 
 def _cosfrac(x: np.ndarray) -> np.ndarray:
