@@ -113,6 +113,10 @@ def _loops(t, volts, disp):
 
 @pytest.mark.slow
 def test_ch6_profile_fit_reproduces_the_nested_loops(ch6_profile_run, tmp_path):
+    """The chapter 6 decaying triangles (configs/profile_ch6.yaml), default free set, h0 10 % low.
+
+    With the current ch6 preset the wire stays mostly contracted between these triangles
+    (docs/fitting.md), so the loops are checked triangle by triangle, as measured."""
     from smarig.fit.synth import synth_run, triangles_duration_s, triangles_duty
     from smarig.plant import rig_preset
 

@@ -26,8 +26,8 @@ import logging
 import multiprocessing
 import os
 import time
-from concurrent.futures import Executor, ProcessPoolExecutor
 from collections.abc import Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,47 +35,32 @@ from scipy.optimize import least_squares
 
 from smarig.fit.data import FitData, FitError, first_cycle_end_s, window
 from smarig.fit.replay import replay, replay_many
-from smarig.fit.space import Coordinates, ParamSpec, apply, default_free, expand, get_value, parse_name, spec_for
+from smarig.fit.space import (
+    Coordinates,
+    apply,
+    default_free,
+    expand,
+    get_value,
+    parse_name,
+    spec_for,
+)
+from smarig.fit.uncertainty import (
+    ParamEstimate,
+    _assess,
+    _correlations,
+    _flag_spread,
+    _start_spread,
+)
 from smarig.plant import WireParams
 
 log = logging.getLogger(__name__)
 
-_TEMPERATURE_FIELDS = ("as_c", "af_c", "ms_c", "mf_c", "ms_s_c", "ms_f_c", "e_c", "q_c")
 FD_STEP = 1e-3  # finite-difference step, in units of each parameter's scale
 # A parameter is "dead" when moving it by one scale unit changes the normalised residual
 # vector by less than this (the sum of squares by less than its square): fixed before fitting.
 SCREEN_EFFECT = 0.5
 # Fields of the minor-loop relations (fitted in stage 2 only).
 MINOR_LOOP_FIELDS = ("q_c", "e_c", "ms_s_c", "ms_f_c", "ms_poly", "increase_j", "increase_drop_k")
-
-
-@dataclass(frozen=True)
-class ParamEstimate:
-    """One free parameter after the fit.
-
-    Attributes
-    ----------
-    name : str
-    value, base, sigma : float
-        Fitted value, base-preset value, standard error (inf: not seen by the data), field units.
-    lower, upper : float
-        Bounds.
-    determined : bool
-        sigma within ``rel_tol`` of the yardstick and not at a bound.
-    at_bound : bool
-    fixed : bool
-        Undetermined, so put back to the base value (``value == base``).
-    """
-
-    name: str
-    value: float
-    base: float
-    sigma: float
-    lower: float
-    upper: float
-    determined: bool
-    at_bound: bool
-    fixed: bool
 
 
 @dataclass(frozen=True)
@@ -148,6 +133,7 @@ class _Problem:
         self.coords = Coordinates(tuple(names), base.ambient_c, base.h0_w_m2k, tuple(self.specs))
         self.masks = [np.isfinite(d.r_ohm) for d in self.runs]
         self.nfev = 0
+        self.solutions: list[tuple[float, np.ndarray]] = []
         self._cache: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
@@ -255,29 +241,6 @@ def _replay_chunk(wires: list[WireParams]) -> list[tuple[np.ndarray, np.ndarray]
     return [replay_many(wires, d) for d in _WORKER_RUNS]
 
 
-def _covariance(jac: np.ndarray, scales: np.ndarray, s2: float) -> np.ndarray:
-    """s2 (J^T J)^-1 in physical units, via the SVD of the scaled Jacobian (inf where unseen)."""
-    js = jac * scales
-    _, sv, vt = np.linalg.svd(js, full_matrices=False)
-    tol = sv[0] * 1e-9 if len(sv) else 0.0
-    good = sv > tol
-    inv = np.where(good, 1.0 / np.where(good, sv, 1.0) ** 2, 0.0)
-    cov_s = (vt.T * inv) @ vt * s2
-    cov = cov_s * np.outer(scales, scales)
-    if not np.all(good):
-        blind = np.abs(vt[~good]).max(axis=0) > 1e-3
-        cov[blind, :] = np.inf
-        cov[:, blind] = np.inf
-    return cov
-
-
-def _yardstick(spec: ParamSpec, value: float) -> float:
-    field, _ = parse_name(spec.name)
-    if field in _TEMPERATURE_FIELDS:
-        return spec.scale
-    return max(abs(value), 0.1 * spec.scale)
-
-
 def _solve(prob: _Problem, starts: list[np.ndarray], max_nfev: int) -> tuple[np.ndarray, list[float]]:
     """least_squares from each start; the best point and every start's final cost.
 
@@ -289,6 +252,7 @@ def _solve(prob: _Problem, starts: list[np.ndarray], max_nfev: int) -> tuple[np.
     lo, hi = prob.bounds()
     sc = prob.scales()
     best_x, best_cost, costs = None, np.inf, []
+    prob.solutions = []
     for k, x0 in enumerate(starts):
         span = hi - lo
         x0 = np.clip(x0, lo + 1e-9 * span, hi - 1e-9 * span)
@@ -303,6 +267,7 @@ def _solve(prob: _Problem, starts: list[np.ndarray], max_nfev: int) -> tuple[np.
                             method="trf", xtol=1e-8, ftol=1e-8, max_nfev=max_nfev)
         log.info("start %d: cost %.6g after %d evaluations (%s)", k, sol.cost, sol.nfev, sol.message)
         costs.append(float(sol.cost))
+        prob.solutions.append((float(sol.cost), x0 + sol.x * sc))
         if sol.cost < best_cost:
             best_x, best_cost = x0 + sol.x * sc, float(sol.cost)
     assert best_x is not None
@@ -447,14 +412,14 @@ def _fit(runs: Sequence[FitData], base: WireParams, names: list[str], n_starts: 
                                                 "first cycle", restart=True)
         nfev += p1.nfev + n1
         log.info("stage 1 (first cycles, %d of %d parameters): cost %.6g", p1.p, len(major), c1[0])
-        u1 = dict(zip(p1.names, x1[: p1.p]))
+        u1 = dict(zip(p1.names, x1[: p1.p], strict=True))
         for j, n in enumerate(prob.names):
             if n in u1:
                 x_start[j] = u1[n]
     # Screen: a parameter that moves no residual at the start has nothing to be fitted to.
     jac0 = prob.jacobian(x_start)
     effect = np.linalg.norm(jac0[:, : prob.p], axis=0) * prob.scales()[: prob.p]
-    dead = [n for n, e in zip(prob.names, effect) if e < SCREEN_EFFECT]
+    dead = [n for n, e in zip(prob.names, effect, strict=True) if e < SCREEN_EFFECT]
     for n in dead:
         warnings.append(f"{n}: no effect on these runs at the base value {get_value(base, n):.4g} "
                         "(e.g. no loop reaches the range it acts on); fixed at the base value")
@@ -464,14 +429,16 @@ def _fit(runs: Sequence[FitData], base: WireParams, names: list[str], n_starts: 
         prob, x_start = _subproblem(prob, x_start, [n for n in prob.names if n not in dead])
     x, costs = _solve(prob, _starts(prob, x_start, n_starts, seed), max_nfev)
     nfev += prob.nfev
+    spread = _start_spread(prob, x, rel_tol)
     prob, x, est, cov, s2, n2 = _fix_undetermined(prob, x, rel_tol, fix_undetermined, max_nfev,
                                                   warnings, fixed, "full runs")
     nfev += n2
+    est = [_flag_spread(e, spread.get(e.name), warnings) for e in est]
     for e in est:
         if e.at_bound:
             warnings.append(f"{e.name}: at its bound ({e.value:.4g}, bounds {e.lower:.4g}..{e.upper:.4g}); "
                             "its uncertainty is not meaningful")
-        elif not e.determined:
+        elif not e.determined and e.name not in spread:
             warnings.append(f"{e.name}: undetermined by these runs (standard error {e.sigma:.3g} on "
                             f"{e.value:.4g}); kept as fitted")
     all_specs = {n: spec_for(n, base) for n in names}
@@ -494,53 +461,6 @@ def _with_ambient(base: WireParams, ambient_c: float) -> WireParams:
     from dataclasses import replace
 
     return base if base.ambient_c == ambient_c else replace(base, ambient_c=ambient_c)
-
-
-def _assess(prob: _Problem, x: np.ndarray, rel_tol: float
-            ) -> tuple[list[ParamEstimate], np.ndarray, float, np.ndarray]:
-    """Estimates in field units, their covariance, s^2, and each parameter's standard error in
-    optimiser coordinates over its yardstick (the choice of what to fix first: there h0 and
-    the temperatures are decoupled)."""
-    f = prob.residuals(x)
-    jac = prob.jacobian(x)
-    dof = max(len(f) - prob.n_params, 1)
-    s2 = float(np.sum(f**2) / dof)
-    cov_u = _covariance(jac, prob.scales(), s2)[: prob.p, : prob.p]
-    m = prob.coords.jacobian(x[: prob.p])
-    blind = ~np.isfinite(np.diag(cov_u))
-    cov = m @ np.where(np.isfinite(cov_u), cov_u, 0.0) @ m.T
-    if blind.any():
-        seen_blind = (np.abs(m[:, blind]) > 0).any(axis=1)
-        cov[seen_blind, :] = np.inf
-        cov[:, seen_blind] = np.inf
-    sig = np.sqrt(np.clip(np.diag(cov), 0.0, np.inf))
-    lo, hi = prob.bounds()
-    _, _, usc = prob.coords.bounds_scales()
-    xp = prob.physical(x)
-    est = []
-    for j, (n, spec) in enumerate(zip(prob.names, prob.specs)):
-        at_b = bool(abs(x[j] - lo[j]) < 1e-6 * usc[j] or abs(x[j] - hi[j]) < 1e-6 * usc[j]
-                    or abs(xp[j] - spec.lower) < 1e-9 * spec.scale
-                    or abs(xp[j] - spec.upper) < 1e-9 * spec.scale)
-        det = bool(np.isfinite(sig[j]) and sig[j] <= rel_tol * _yardstick(spec, xp[j]) and not at_b)
-        est.append(ParamEstimate(n, float(xp[j]), get_value(prob.base, n), float(sig[j]), spec.lower,
-                                 spec.upper, det, at_b, False))
-    sig_u = np.sqrt(np.clip(np.diag(cov_u), 0.0, np.inf))
-    ratio = np.array([sig_u[j] / (1.0 if prob.coords._kind(j) == "log" else _yardstick(spec, x[j]))
-                      for j, spec in enumerate(prob.specs)])
-    return est, cov, s2, ratio
-
-
-def _correlations(prob: _Problem, cov: np.ndarray) -> tuple[tuple[str, str, float], ...]:
-    out = []
-    d = np.sqrt(np.diag(cov))
-    for i in range(prob.p):
-        for j in range(i + 1, prob.p):
-            if np.isfinite(d[i]) and np.isfinite(d[j]) and d[i] > 0 and d[j] > 0:
-                rho = cov[i, j] / (d[i] * d[j])
-                if abs(rho) > 0.95:
-                    out.append((prob.names[i], prob.names[j], float(rho)))
-    return tuple(out)
 
 
 def _run_fits(prob: _Problem, x: np.ndarray) -> tuple[RunFit, ...]:

@@ -61,7 +61,7 @@ def figure(result: FitResult, runs: Sequence[FitData], path: str | Path) -> Path
     path = Path(path)
     n = len(runs)
     fig, axes = plt.subplots(n, 4, figsize=(18, 3.6 * n), squeeze=False)
-    for k, (d, rf) in enumerate(zip(runs, result.runs)):
+    for k, (d, rf) in enumerate(zip(runs, result.runs, strict=True)):
         rp = replay(result.wire, d, full=True)
         dm = rp.disp_mm + rf.offset_mm
         m = np.isfinite(d.r_ohm)

@@ -190,7 +190,7 @@ def apply(base: WireParams, names: list[str], values: Any) -> WireParams:
     """
     scalars: dict[str, float] = {}
     tuples: dict[str, list[float]] = {}
-    for n, v in zip(names, values):
+    for n, v in zip(names, values, strict=True):
         field, idx = parse_name(n)
         if idx is None:
             scalars[field] = float(v)

@@ -49,7 +49,7 @@ def triangles_duty(peaks_v: Sequence[float], slope_v_s: float, start_s: float = 
         x = t - start_s
         if x < 0:
             return 0.0
-        for peak, half in zip(peaks_v, halves):
+        for peak, half in zip(peaks_v, halves, strict=True):
             if x < 2 * half:
                 v = slope_v_s * x if x < half else peak - slope_v_s * (x - half)
                 return max(v, 0.0) / supply_v
