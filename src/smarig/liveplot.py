@@ -28,6 +28,7 @@ import json
 import logging
 import math
 import os
+import select
 import subprocess
 import sys
 import tempfile
@@ -74,11 +75,14 @@ class LivePlot:
     command : list of str or None
         The drawing process (default ``[sys.executable, "-m", "smarig.liveplot"]``);
         its options are appended.
+    end_wait_s : float, s
+        After the run, how long to wait for the last PNG (file mode only).
     """
 
     def __init__(self, png: str | Path | None = None, fallback_png: str | Path | None = None,
                  window_s: float = 30.0, send_every_s: float = 0.1, max_rows: int = 400,
-                 max_pending: int = 1 << 20, command: list[str] | None = None) -> None:
+                 max_pending: int = 1 << 20, command: list[str] | None = None,
+                 end_wait_s: float = 10.0) -> None:
         self.png = Path(png) if png else None
         self.fallback_png = Path(fallback_png) if fallback_png else None
         self.window_s = window_s
@@ -86,6 +90,7 @@ class LivePlot:
         self.max_rows = max_rows
         self.max_pending = max_pending
         self.command = command or [sys.executable, "-m", "smarig.liveplot"]
+        self.end_wait_s = end_wait_s
         self.proc: subprocess.Popen[bytes] | None = None
         self.target = ""  # "window" or the PNG path, for the CLI to tell the operator
         self.dropped = 0
@@ -122,9 +127,9 @@ class LivePlot:
                                      stderr=self._stderr, env=env, start_new_session=True)
         assert self.proc.stdin is not None
         self._fd = self.proc.stdin.fileno()
+        os.set_blocking(self._fd, False)  # never wait on the pipe (see _write_line)
         self._write_line({"wires": list(info.get("wires", [])), "mode": info.get("mode", ""),
-                          "run_dir": str(info.get("run_dir", ""))}, blocking=True)
-        os.set_blocking(self._fd, False)
+                          "run_dir": str(info.get("run_dir", ""))}, wait_s=2.0)
         log.info("live plot: %s (pid %d)", self.target, self.proc.pid)
 
     def on_frame(self, snap: Any) -> None:
@@ -143,15 +148,15 @@ class LivePlot:
             return
         self._send_rows()
         self._write_line({"end": summary.get("status", ""), "reason": summary.get("reason", "")},
-                         blocking=True)
+                         wait_s=2.0)
         try:
             assert self.proc.stdin is not None
             self.proc.stdin.close()
         except OSError:
             pass
-        if self.target != "window":
+        if self.target != "window" and not self._pending:
             try:
-                self.proc.wait(timeout=15.0)  # the last PNG is drawn after the run
+                self.proc.wait(timeout=self.end_wait_s)  # the last PNG is drawn after the run
             except subprocess.TimeoutExpired:
                 log.warning("live plot process %d still drawing; left running", self.proc.pid)
         if self.dropped:
@@ -196,20 +201,23 @@ class LivePlot:
             self._flush()
             return
         self.sent_rows += len(rows)
-        self._write_line({"rows": rows}, blocking=False)
+        self._write_line({"rows": rows})
 
-    def _write_line(self, obj: dict[str, Any], blocking: bool) -> None:
+    def _write_line(self, obj: dict[str, Any], wait_s: float = 0.0) -> None:
+        """Queue one JSON line and write what the pipe takes now; with ``wait_s``, keep
+        trying that long (outside the loop only: start and end of the run), never more."""
         if self._dead:
             return
         self._pending += json.dumps(obj, separators=(",", ":")).encode() + b"\n"
-        if blocking:
-            os.set_blocking(self._fd, True)
-            try:
-                self._flush()
-            finally:
-                if not self._dead:
-                    os.set_blocking(self._fd, False)
-        else:
+        self._flush()
+        end = time.monotonic() + wait_s
+        while self._pending and not self._dead:
+            left = end - time.monotonic()
+            if left <= 0:
+                log.info("live plot: drawing process not reading; %d bytes not sent",
+                         len(self._pending))
+                return
+            select.select([], [self._fd], [], left)
             self._flush()
 
     def _flush(self) -> None:

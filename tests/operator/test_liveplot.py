@@ -87,11 +87,12 @@ def test_a_stuck_drawer_never_slows_the_loop(tmp_path):
         assert len(lp._pending) <= 256 * 1024 + 64 * 1024
         assert mean_us < 100, mean_us
         assert worst < 0.05, worst  # never blocked on the full pipe
+        t0 = time.monotonic()
+        lp.on_end({"status": "success", "reason": "test"})  # the end line cannot go: gives up
+        assert 1.9 < time.monotonic() - t0 < 3.0  # 2 s for the end line, then no PNG wait
     finally:
         lp.proc.kill()
         lp.proc.wait()
-        lp._dead = True
-        lp.on_end({"status": "success", "reason": "test"})
 
 
 def test_a_drawer_that_dies_is_logged_and_the_run_goes_on(tmp_path, caplog):
