@@ -133,3 +133,24 @@ def test_noise_is_seeded():
     assert ra != [c.taps_volts(0, True) for _ in range(10)]
     quiet = Rig.from_presets(["sma1", "sma2"], noise=False)
     assert quiet.taps_volts(0, True) == quiet.taps_volts(0, True)
+
+
+def test_pulse_split_equals_mean_duty():
+    # The emulated firmware steps a sample as a 1.1 ms pulse at full power and the rest
+    # at the commanded duty; the plant must give the same trace as the mean duty.
+    split = Rig.from_presets(["sma1", "sma2"], noise=False)
+    mean = Rig.from_presets(["sma1", "sma2"], noise=False)
+    p, period = 0.0011, 0.05
+    worst_d = worst_t = 0.0
+    for k in range(int(120 / period)):
+        d = [1.0, 0.0] if 5.0 <= k * period < 10.0 else [0.0, 0.0]
+        split.step(p, [1.0, 1.0])
+        split.step(period - p, d)
+        mean.step(period, [(x * (period - p) + p) / period for x in d])
+        a, b = split.truth(), mean.truth()
+        worst_d = max(worst_d, abs(a.displacement_mm - b.displacement_mm))
+        worst_t = max(
+            worst_t, max(abs(x - y) for x, y in zip(a.temperature_c, b.temperature_c, strict=True))
+        )
+    assert worst_d < 0.005  # mm
+    assert worst_t < 0.2  # K
