@@ -18,7 +18,7 @@ from conftest import BINARY, ROOT, cli_env, smarig_argv
 from fakedev import PtyDevice
 
 from smarig.cli import main
-from smarig.protocol import HelloRequest
+from smarig.protocol import HelloRequest, SetDuties, Stop
 from smarig.record import read_run
 
 
@@ -158,3 +158,28 @@ def test_sim_port_vanishing(capsys, caplog, tmp_path):
     assert len(attempts) == 2  # S and D,0
     assert s["duties_zeroed"] is False
     assert "warning: could not command the heaters off; the firmware watchdog zeroes them" in err
+
+
+def _two_wire_run(capsys, tmp_path):
+    with PtyDevice(wires=("sma1",)) as dev:
+        rc, out, err = _run(capsys, dev.path, tmp_path / "c", "--duration", "5", "--set",
+                            "rig.wires=[{name: sma1, preset: sma1}, {name: sma2, preset: sma2}]")
+        dev.wait_for(lambda: dev.sent(Stop) and (dev.rejected or dev.zeroed_after()), 3)
+    return rc, err, dev
+
+
+def test_too_few_wire_channels(capsys, tmp_path):
+    rc, err, dev = _two_wire_run(capsys, tmp_path)
+    assert rc == 3
+    assert f"error: {dev.path}: the device has 1 wire channel(s), the recipe names 2 (sma1, sma2)" in err
+    assert dev.sent(Stop)  # S: every duty 0 on the board
+    assert not any(any(d.duties) for d in dev.sent(SetDuties))  # nothing was heated
+
+
+@pytest.mark.xfail(strict=True, reason="RUNNER (not operator code): _safe_stop sends D with the "
+                   "recipe's wire count when the hello's n_wires check fails, before n_dev is set; "
+                   "the board rejects D,0,0 (E,COUNT). Fix: set self.n_dev = hello.n_wires before "
+                   "the checks in Runner._connect. S still zeroes the duties.")
+def test_too_few_wire_channels_still_gets_a_valid_duties_zero(capsys, tmp_path):
+    rc, err, dev = _two_wire_run(capsys, tmp_path)
+    assert dev.rejected == [] and dev.zeroed_after()

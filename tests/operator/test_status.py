@@ -261,3 +261,16 @@ def test_rich_view_restores_everything_even_without_on_end():
         view.close()  # idempotent
     finally:
         root.removeHandler(handler)
+
+
+def test_panel_and_plot_file_together_under_a_terminal(pty_run, tmp_path):
+    png = tmp_path / "live.png"
+    r = pty_run(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out",
+                 str(tmp_path / "p"), "--duration", "15", "--plot-file", str(png)])
+    rc = r.finish()
+    text = r.text
+    assert rc == 0, text
+    assert "success: completed 15 s; heaters commanded off" in text
+    assert f"live plot: {png}" in text
+    assert png.stat().st_size > 10000
+    assert "Traceback" not in text and "Warning" not in text  # the plot process kept quiet
