@@ -387,7 +387,7 @@ def preset(name: str, **overrides: Any) -> WireParams:
         Unknown preset or field.
     """
     if name.startswith("file:"):
-        base = load_preset_file(name[len("file:"):])
+        base = load_preset_file(name[len("file:") :])
     else:
         try:
             base = PRESETS[name]
