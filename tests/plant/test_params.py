@@ -93,3 +93,13 @@ def test_yaml_preset_file_errors_name_the_file(tmp_path, text, message):
     with pytest.raises(PlantError, match=message) as info:
         load_preset_file(path)
     assert "bad.yaml" in str(info.value)
+
+
+def test_file_preset_name(tmp_path):
+    path = tmp_path / "fitted.yaml"
+    path.write_text("base: sma1\nms_c: 56.0\nq_c: -18.5\n")
+    w = preset(f"file:{path}", ambient_c=21.0)
+    assert (w.ms_c, w.q_c, w.ambient_c) == (56.0, -18.5, 21.0)
+    assert w.as_c == PRESETS["sma1"].as_c
+    with pytest.raises(PlantError, match="file:PATH"):
+        preset("fitted.yaml")
