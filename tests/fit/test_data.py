@@ -86,7 +86,8 @@ def test_fast_replay_equals_the_rig():
     rig_p = rig_preset("sma1")
     t = np.arange(1200) * 0.05
     duty = np.where((t >= 5) & (t < 9), 255.0, 0.0)
-    d = from_arrays(t, duty, np.zeros_like(t), np.ones_like(t), ambient_c=24.0, rig=rig_p)
+    d = from_arrays(t, duty, np.zeros_like(t), np.ones_like(t), ambient_c=24.0, rig=rig_p,
+                    settle_s=0.0)
     rp = replay(wire, d, full=True)
     rig = Rig([wire], rig_p, noise=False)
     ref_d, ref_r = [], []

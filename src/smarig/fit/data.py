@@ -14,6 +14,12 @@ full-power on-time (``pulse_us`` from the hello reply, 1100 µs by default):
     d_eff = d + (1 - d) pulse_s / dt
 
 which is what the simulated rig does (:mod:`smarig.sim.firmware`).
+
+Before the first frame the wire is not at ambient: the firmware has been
+sampling, with its pulses, since power-up. The replay therefore idles the
+plant ``settle_s`` seconds at the pulse-only duty first (the sim's
+``settle_s``, 90 s by default, read from the port URL in run.yaml; 90 s for
+any other run recorded with the pulse on; 0 with the pulse off).
 """
 
 from __future__ import annotations
@@ -33,6 +39,7 @@ log = logging.getLogger(__name__)
 
 PULSE_FLAG = 2  # docs/protocol.md, flags bit 1
 DEFAULT_PULSE_US = 1100
+DEFAULT_SETTLE_S = 90.0
 
 
 class FitError(AnalysisError):
@@ -65,6 +72,10 @@ class FitData:
         Circuit, spring and sensor constants the run was recorded with.
     sigma_disp_mm, sigma_r_ohm : float
         Noise level of each measurement (robust estimate, floored at the ADC step / sqrt 12).
+    settle_s : float, s
+        Idle time with measurement pulses before the first frame (replayed first).
+    settle_duty : float
+        Mean on-fraction during that idle time (the pulse's share of a sample period).
     """
 
     source: str
@@ -78,6 +89,8 @@ class FitData:
     rig: RigParams
     sigma_disp_mm: float
     sigma_r_ohm: float
+    settle_s: float = 0.0
+    settle_duty: float = 0.0
 
     @property
     def n(self) -> int:
@@ -126,6 +139,23 @@ def run_ambient_c(meta: dict[str, Any], wire: str, fallback_c: float) -> float:
     return float(fallback_c)
 
 
+def run_settle_s(meta: dict[str, Any]) -> float | None:
+    """Pre-run idle time: run.yaml ``settle_s``, else the sim URL's ``settle_s``, else None (default)."""
+    if meta.get("settle_s") is not None:
+        return float(meta["settle_s"])
+    port = str(meta.get("port") or "")
+    if port.startswith(("sim:", "avrsim:")) and "?" in port:
+        from urllib.parse import parse_qs
+
+        q = parse_qs(port.split("?", 1)[1])
+        if q.get("settle_s"):
+            try:
+                return float(q["settle_s"][0])
+            except ValueError:
+                return None
+    return None
+
+
 def run_rig_params(meta: dict[str, Any], wire: str, base: RigParams) -> RigParams:
     """Rig constants of a run: the base with the recipe's shunt (and the preset's pretension)."""
     from dataclasses import replace
@@ -150,6 +180,7 @@ def from_arrays(
     pulse_us: float = DEFAULT_PULSE_US,
     source: str = "arrays",
     wire: str = "wire",
+    settle_s: float | None = None,
 ) -> FitData:
     """Build :class:`FitData` from per-frame arrays (duty in effect at each frame, 0..255).
 
@@ -183,7 +214,12 @@ def from_arrays(
     q_disp = rig.adc_vref_v / rig.adc_max_count * rig.laser_mm_per_v
     sig_d = noise_level(y, q_disp / math.sqrt(12.0))
     sig_r = noise_level(r, 1e-4) if np.any(np.isfinite(r)) else 1e-3
-    return FitData(source, wire, t, duty_eff, d, y, r, float(ambient_c), rig, sig_d, sig_r)
+    period = float(np.median(dt))
+    pulsed = bool(pulse_arr[0])
+    settle = (DEFAULT_SETTLE_S if settle_s is None else float(settle_s)) if pulsed else 0.0
+    settle_duty = min(pulse_us * 1e-6 / period, 1.0) if pulsed else 0.0
+    return FitData(source, wire, t, duty_eff, d, y, r, float(ambient_c), rig, sig_d, sig_r,
+                   settle, settle_duty)
 
 
 def load_run(path: str | Path, wire: str | None = None, *, ambient_c: float | None = None,
@@ -237,10 +273,12 @@ def load_run(path: str | Path, wire: str | None = None, *, ambient_c: float | No
     else:
         pulse = bool(((meta.get("recipe") or {}).get("rig") or {}).get("pulse", True))
     r = run.wire(wire, "r_raw_ohm")
+    settle = run_settle_s(meta)
     log.info("%s: wire %s, %d frames, ambient %.1f °C, pulse_us %g", where, wire, len(run.t), amb,
              pulse_us)
     return from_arrays(run.t, run.wire(wire, "duty"), run.col("disp_mm"), r, ambient_c=amb,
-                       rig=rig, pulse=pulse, pulse_us=pulse_us, source=str(path), wire=wire)
+                       rig=rig, pulse=pulse, pulse_us=pulse_us, source=str(path), wire=wire,
+                       settle_s=settle)
 
 
 def window(data: FitData, t0_s: float, t1_s: float) -> FitData:

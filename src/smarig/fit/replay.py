@@ -1,7 +1,8 @@
 """Replay a recorded run's heating input through the plant and return what the sensors would see.
 
-The plant is the one-wire :class:`smarig.plant.Rig` (its WireSim and series mechanics), noise off. Sample i of
-the replay is the state at frame time t_i (the firmware reads the taps and
+The plant is the one-wire :class:`smarig.plant.Rig` (its WireSim and series mechanics), noise off. The plant first idles
+``FitData.settle_s`` at the pulse-only duty (the bench streams before a run);
+sample i of the replay is then the state at frame time t_i (the firmware reads the taps and
 the laser at the tick, before that tick's pulse heats the wire); the plant
 then steps to t_i+1 with ``FitData.duty_eff[i]``.
 
@@ -80,6 +81,10 @@ def replay(wire: WireParams, data: FitData, *, full: bool = False) -> Replay:
     cd = w.length_m / w.area_m2 * (1.0 / w.youngs_a_pa - 1.0 / w.youngs_m_pa)
     stroke, length, amb = w.stroke_m, w.length_m, w.ambient_c
     am, aa = w.alpha_m_per_k, w.alpha_a_per_k
+    if data.settle_s > 0.0:
+        period = float(np.median(dts)) if dts else 0.05
+        for _ in range(int(round(data.settle_s / period))):
+            advance(period, data.settle_duty)
     for i in range(n):
         xi = phase.xi
         t = sim.t_c

@@ -80,6 +80,7 @@ def synth_run(
     pulse_us: float = DEFAULT_PULSE_US,
     preset_name: str | None = None,
     mode: str = "synthetic",
+    settle_s: float = 90.0,
 ) -> Path:
     """Simulate ``wire`` under ``duty(t)`` and write a run directory to ``out_dir``.
 
@@ -103,6 +104,9 @@ def synth_run(
         Recorded as the recipe's wire preset (rig constants then follow that preset).
     mode : str
         Recorded run mode.
+    settle_s : float, s
+        Idle time with measurement pulses before the first frame (as ``sim://``; recorded
+        in run.yaml).
 
     Returns
     -------
@@ -118,6 +122,7 @@ def synth_run(
         "smarig_version": __version__,
         "mode": mode,
         "port": "synth (smarig.fit.synth)",
+        "settle_s": settle_s if pulse else 0.0,
         "wires": [name],
         "hello": {"pulse": pulse, "pulse_us": pulse_us, "rate_hz": round(1 / sample_s)},
         "recipe": {"mode": mode, "duration_s": duration_s,
@@ -129,6 +134,9 @@ def synth_run(
     scale = rig.adc_vref_v / rig.adc_max_count
     n = int(round(duration_s / sample_s)) + 1
     frac = pulse_us * 1e-6 / sample_s
+    if pulse and settle_s > 0:
+        for _ in range(int(round(settle_s / sample_s))):
+            plant.step(sample_s, [frac])
     applied = 0
     zero_v = None
     for i in range(n):
