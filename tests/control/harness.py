@@ -53,7 +53,8 @@ class Trace:
 
 
 def run_closed_loop(controller, presets=("sma1", "sma2"), duration_s=60.0, ambient_c=24.0,
-                    seed=1, noise=True, stop_when_done=True, split_pulse=False) -> Trace:
+                    seed=1, noise=True, stop_when_done=True, split_pulse=False,
+                    settle_s=90.0) -> Trace:
     """Run ``controller`` against a fresh simulated rig for ``duration_s`` of device time.
 
     With ``split_pulse`` a tick whose duties changed is stepped in two pieces,
@@ -63,6 +64,8 @@ def run_closed_loop(controller, presets=("sma1", "sma2"), duration_s=60.0, ambie
     """
     rig = Rig.from_presets(list(presets), ambient_c=ambient_c, seed=seed, noise=noise)
     n = rig.n_wires
+    if settle_s > 0:  # as sim:// does: the wires warm up under the measurement pulses
+        rig.step(settle_s, [PULSE_S / DT_S] * n)
     filters = [StreamingButter(3, 2.0, 20.0) for _ in range(n)]
     tr = Trace(wires=list(presets))
     duties = (0,) * n

@@ -30,7 +30,9 @@ def phase_json(phase) -> str:
 
 @dataclass(frozen=True)
 class HoldStats:
-    """One hold of one wire, from when its reference reached R_ms, over ``window_s``."""
+    """One hold of one wire, from when its reference reached its final value (R_ms, or
+    just above the minimum when that lies above R_ms), over ``window_s``; errors
+    against R_ms."""
 
     wire: int
     t0_s: float
@@ -47,7 +49,12 @@ def hold_stats(tr: Trace, phase, window_s: float = 60.0) -> list[HoldStats]:
     out = []
     for k, p in enumerate(phase):
         st = np.array([s[k] for s in tr.states])
-        at_ref = (st == "holding") & np.isclose(a["r_ref"][:, k], p.r_ms_ohm)
+        held = st == "holding"
+        starts = np.nonzero(held & ~np.r_[False, held[:-1]])[0]
+        ends = np.nonzero(held & ~np.r_[held[1:], False])[0]
+        at_ref = np.zeros(len(t), dtype=bool)
+        for i0, i1 in zip(starts, ends, strict=True):  # the hold's final reference reached
+            at_ref[i0:i1 + 1] = np.isclose(a["r_ref"][i0:i1 + 1, k], a["r_ref"][i1, k])
         for i0 in np.nonzero(at_ref & ~np.r_[False, at_ref[:-1]])[0]:
             t0 = t[i0]
             m = (t >= t0) & (t <= t0 + window_s) & (st == "holding")
