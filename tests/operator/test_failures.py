@@ -53,6 +53,7 @@ def test_held_port_is_reported_busy(capsys, tmp_path):
         assert rc == 3
         assert f"error: {dev.path}: port busy; another program has it open" in err
         assert "close it and retry" in err
+        assert "smarig ports" not in err.split("close it and retry", 1)[1]  # right port: no table
         assert dev.commands == []  # never opened: nothing sent, nothing heated
 
 
@@ -106,7 +107,7 @@ def test_no_hello_at_all(capsys, tmp_path):
     assert rc == 3
     assert f"error: {dev.path}: no hello reply and no frames: is this a smarig rig " \
            "(firmware flashed, right port, 115200 baud)?" in err
-    assert "serial ports present now (smarig ports):" in err  # maybe it is the wrong port
+    assert "is it the right port? serial ports present now (smarig ports):" in err
     assert len(dev.sent(HelloRequest)) >= 3  # H was asked again (every 0.5 s for 2 s)
 
 

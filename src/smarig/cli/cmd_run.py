@@ -161,13 +161,17 @@ def _is_device_path(port: str) -> bool:
     return "://" not in port
 
 
-def _print_ports_help(port: str) -> None:
+def _print_ports_help(port: str, opened_no_hello: bool) -> None:
+    """The ``smarig ports`` table when the port may be the wrong one: it does not exist,
+    or it opened and nothing answered the hello."""
     from smarig.cli.cmd_ports import port_lines
 
     if not os.path.exists(port):
         print(f"{port} does not exist; serial ports present now (smarig ports):", file=sys.stderr)
+    elif opened_no_hello:
+        print("is it the right port? serial ports present now (smarig ports):", file=sys.stderr)
     else:
-        print("serial ports present now (smarig ports):", file=sys.stderr)
+        return
     for line in port_lines():
         print(f"  {line}", file=sys.stderr)
 
@@ -231,6 +235,6 @@ def run(args: argparse.Namespace) -> int:
         if not watch.started:
             print(f"error: {result.reason}", file=sys.stderr)
             if _is_device_path(args.port):
-                _print_ports_help(args.port)
+                _print_ports_help(args.port, runner.link is not None and runner.hello is None)
             return EXIT_DEVICE
         return EXIT_FAILED
