@@ -274,3 +274,41 @@ def test_panel_and_plot_file_together_under_a_terminal(pty_run, tmp_path):
     assert f"live plot: {png}" in text
     assert png.stat().st_size > 10000
     assert "Traceback" not in text and "Warning" not in text  # the plot process kept quiet
+
+
+def test_a_broken_view_never_ends_the_experiment(tmp_path, caplog):
+    import logging
+
+    from smarig.recipe import load_recipe
+    from smarig.runner import Runner
+
+    class Broken:
+        def __init__(self):
+            self.frames = 0
+
+        def on_start(self, info):
+            pass
+
+        def on_frame(self, snap):
+            self.frames += 1
+            if self.frames == 50:
+                raise ZeroDivisionError("a bug in a view")
+
+        def on_end(self, summary):
+            raise AssertionError("dropped views are not called again")
+
+    class Count(Broken):
+        def on_frame(self, snap):
+            self.frames += 1
+
+        def on_end(self, summary):
+            self.summary = summary
+
+    caplog.set_level(logging.WARNING)
+    broken, count = Broken(), Count()
+    res = Runner(load_recipe(BINARY), "sim://", tmp_path / "r", duration_s=10,
+                 observer=Fanout(broken, count)).run()
+    assert res.status == "success" and res.summary["frames"] == 201
+    assert broken.frames == 50 and count.frames >= 200 and count.summary["status"] == "success"
+    assert any("live view Broken failed in on_frame (ZeroDivisionError: a bug in a view)"
+               in r.getMessage() for r in caplog.records)

@@ -28,6 +28,8 @@ from typing import Any
 
 from smarig.runner import Snapshot
 
+log = logging.getLogger(__name__)
+
 __all__ = ["Fanout", "PlainStatus", "RichStatus", "make_observer", "use_rich"]
 
 VOLTS_PER_DUTY = 5.0 / 255.0  # the thesis's heating voltage scale (docs/architecture.md)
@@ -291,29 +293,53 @@ class RichStatus:
 
 
 class Fanout:
-    """Forward every callback to each observer in turn (e.g. status, then live plot)."""
+    """Forward every callback to each observer in turn (e.g. status, then live plot).
+
+    A view must never end an experiment: an observer that raises is logged once and
+    dropped, and the run goes on without it.
+    """
 
     def __init__(self, *observers: Any) -> None:
         self.observers = [o for o in observers if o is not None]
+        self._frame = [o.on_frame for o in self.observers]
+
+    def _drop(self, o: Any, where: str, exc: Exception) -> None:
+        log.warning("live view %s failed in %s (%s: %s); the run goes on without it",
+                    type(o).__name__, where, type(exc).__name__, exc)
+        self.observers = [x for x in self.observers if x is not o]
+        self._frame = [x.on_frame for x in self.observers]
 
     def on_start(self, info: dict[str, Any]) -> None:
-        for o in self.observers:
-            o.on_start(info)
+        for o in list(self.observers):
+            try:
+                o.on_start(info)
+            except Exception as exc:  # noqa: BLE001 - see the class docstring
+                self._drop(o, "on_start", exc)
 
     def on_frame(self, snap: Snapshot) -> None:
-        for o in self.observers:
-            o.on_frame(snap)
+        for i, f in enumerate(self._frame):
+            try:
+                f(snap)
+            except Exception as exc:  # noqa: BLE001 - see the class docstring
+                self._drop(self.observers[i], "on_frame", exc)
+                return  # the list changed; the others see the next frame
 
     def on_end(self, summary: dict[str, Any]) -> None:
-        for o in self.observers:
-            o.on_end(summary)
+        for o in list(self.observers):
+            try:
+                o.on_end(summary)
+            except Exception as exc:  # noqa: BLE001 - see the class docstring
+                self._drop(o, "on_end", exc)
 
     def close(self) -> None:
         """Call ``close()`` on each observer that has one (after the run, on every path)."""
         for o in self.observers:
             close = getattr(o, "close", None)
             if close is not None:
-                close()
+                try:
+                    close()
+                except Exception as exc:  # noqa: BLE001
+                    log.warning("closing live view %s: %s", type(o).__name__, exc)
 
 
 def use_rich(stream: Any = None) -> bool:
