@@ -312,3 +312,10 @@ def test_a_broken_view_never_ends_the_experiment(tmp_path, caplog):
     assert broken.frames == 50 and count.frames >= 200 and count.summary["status"] == "success"
     assert any("live view Broken failed in on_frame (ZeroDivisionError: a bug in a view)"
                in r.getMessage() for r in caplog.records)
+
+
+def test_a_drawing_error_shows_in_the_panel_instead_of_killing_rich():
+    view = RichStatus(console=Console(file=io.StringIO()))
+    view._info = {"mode": "binary", "port": "sim://", "run_dir": "r", "wires": ["sma1"]}
+    view.on_frame(_snap(wires=["sma1"], duties=("not a number",)))
+    assert "(status view error: ValueError" in _render(view)

@@ -193,6 +193,14 @@ class RichStatus:
     # ------------------------------------------------------------ drawing
 
     def __rich__(self) -> Any:
+        try:
+            return self._panel()
+        except Exception as exc:  # noqa: BLE001 - drawn from rich's thread: never let it die
+            from rich.text import Text
+
+            return Text(f"(status view error: {type(exc).__name__}: {exc})", style="yellow")
+
+    def _panel(self) -> Any:
         from rich.console import Group
         from rich.panel import Panel
 
