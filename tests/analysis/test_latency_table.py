@@ -39,7 +39,7 @@ def table(tmp_path_factory):
                     "run",
                     "binary",
                     "--port",
-                    "sim://?wires=sma1&ambient=24",
+                    "sim://?wires=sma1,sma2&ambient=24",  # the thesis bench: SMA2 idle in series
                     "--recipe",
                     str(BINARY),
                     "--out",
