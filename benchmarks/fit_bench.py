@@ -41,12 +41,27 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     truth = preset("ch6")
-    base = preset("ch6", h0_w_m2k=148.5, as_c=52.0, af_c=78.0, ms_c=29.0, mf_c=23.0,
-                  stroke_m=truth.stroke_m * 0.95)
+    base = preset(
+        "ch6",
+        h0_w_m2k=148.5,
+        as_c=52.0,
+        af_c=78.0,
+        ms_c=29.0,
+        mf_c=23.0,
+        stroke_m=truth.stroke_m * 0.95,
+    )
     with tempfile.TemporaryDirectory() as tmp:
         dur = triangles_duration_s(PEAKS, SLOPE) + 15.0
-        path = synth_run(Path(tmp) / "run", truth, rig_preset("ch6"), triangles_duty(PEAKS, SLOPE),
-                         dur, seed=3, preset_name="ch6", mode="profile")
+        path = synth_run(
+            Path(tmp) / "run",
+            truth,
+            rig_preset("ch6"),
+            triangles_duty(PEAKS, SLOPE),
+            dur,
+            seed=3,
+            preset_name="ch6",
+            mode="profile",
+        )
         data = load_run(path)
         load0 = os.getloadavg()[0]
         t0 = time.perf_counter()
@@ -64,19 +79,29 @@ def main() -> int:
         "noise_disp_mm": round(res.runs[0].sigma_disp_mm, 5),
         "load_average_1min": round(load0, 2),
         "cpus": os.cpu_count(),
-        "params": {e.name: {"fit": e.value, "sigma": e.sigma, "truth": get_value(truth, e.name),
-                            "status": "fixed" if e.fixed else ("ok" if e.determined else "undetermined")}
-                   for e in res.estimates},
+        "params": {
+            e.name: {
+                "fit": e.value,
+                "sigma": e.sigma,
+                "truth": get_value(truth, e.name),
+                "status": "fixed" if e.fixed else ("ok" if e.determined else "undetermined"),
+            }
+            for e in res.estimates
+        },
     }
     if args.json:
         print(json.dumps(out, indent=2, default=str))
     else:
-        print(f"fit of a {out['duration_s']} s profile run ({data.n} frames): {elapsed:.1f} s "
-              f"({'within' if out['within_target'] else 'OVER'} the {TARGET_S:.0f} s target), "
-              f"{res.nfev} evaluations, {args.starts} start(s), load average {load0:.2f} "
-              f"on {os.cpu_count()} CPUs")
-        print(f"RMS displacement {res.runs[0].rms_disp_mm * 1e3:.2f} µm "
-              f"(noise {res.runs[0].sigma_disp_mm * 1e3:.2f} µm)")
+        print(
+            f"fit of a {out['duration_s']} s profile run ({data.n} frames): {elapsed:.1f} s "
+            f"({'within' if out['within_target'] else 'OVER'} the {TARGET_S:.0f} s target), "
+            f"{res.nfev} evaluations, {args.starts} start(s), load average {load0:.2f} "
+            f"on {os.cpu_count()} CPUs"
+        )
+        print(
+            f"RMS displacement {res.runs[0].rms_disp_mm * 1e3:.2f} µm "
+            f"(noise {res.runs[0].sigma_disp_mm * 1e3:.2f} µm)"
+        )
         for n, p in out["params"].items():
             print(f"  {n:<18} fit {p['fit']:<12.6g} truth {p['truth']:<12.6g} {p['status']}")
     return 0

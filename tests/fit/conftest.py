@@ -2,29 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import pytest
+from fitcases import CH6_PEAKS, CH6_SLOPE, sma1_truth
 
 from smarig.fit.synth import binary_duty, synth_run, triangles_duration_s, triangles_duty
 from smarig.plant import preset, rig_preset
-
-CH6_PEAKS = (2.35, 2.174, 1.998, 1.822, 1.646, 1.47)
-CH6_SLOPE = 0.0235
-
-
-def sma1_truth():
-    return preset("sma1")
-
-
-def sma1_base():
-    """sma1 with the parameters a fit frees moved off the truth (q + e = Ms kept as in the truth)."""
-    t = sma1_truth()
-    ms, q = t.ms_c - 2.0, t.q_c * 0.8
-    return replace(t, h0_w_m2k=t.h0_w_m2k * 1.1, latent_heat_j_kg=t.latent_heat_j_kg * 0.85,
-                   as_c=t.as_c + 2.0, af_c=t.af_c - 2.0, ms_c=ms, mf_c=t.mf_c + 2.0, q_c=q,
-                   e_c=t.e_c + (ms - t.ms_c) - (q - t.q_c), stroke_m=t.stroke_m * 0.95,
-                   r_m_ohm=t.r_m_ohm + 0.005, r_a_ohm=t.r_a_ohm - 0.005)
 
 
 @pytest.fixture(scope="session")
@@ -36,9 +18,16 @@ def binary_run(tmp_path_factory):
         key = (heat_s, duration_s, seed)
         if key not in cache:
             out = tmp_path_factory.mktemp(f"binary_{heat_s:g}s")
-            cache[key] = synth_run(out / "run", sma1_truth(), rig_preset("sma1"),
-                                   binary_duty(5.0, heat_s), duration_s, seed=seed,
-                                   preset_name="sma1", mode="binary")
+            cache[key] = synth_run(
+                out / "run",
+                sma1_truth(),
+                rig_preset("sma1"),
+                binary_duty(5.0, heat_s),
+                duration_s,
+                seed=seed,
+                preset_name="sma1",
+                mode="binary",
+            )
         return cache[key]
 
     return make
@@ -49,6 +38,13 @@ def ch6_profile_run(tmp_path_factory):
     """The chapter 6 decaying triangles on the ch6 truth (about 985 s)."""
     out = tmp_path_factory.mktemp("ch6_profile")
     dur = triangles_duration_s(CH6_PEAKS, CH6_SLOPE) + 5.0
-    return synth_run(out / "run", preset("ch6"), rig_preset("ch6"),
-                     triangles_duty(CH6_PEAKS, CH6_SLOPE), dur, seed=7, preset_name="ch6",
-                     mode="profile")
+    return synth_run(
+        out / "run",
+        preset("ch6"),
+        rig_preset("ch6"),
+        triangles_duty(CH6_PEAKS, CH6_SLOPE),
+        dur,
+        seed=7,
+        preset_name="ch6",
+        mode="profile",
+    )

@@ -34,8 +34,15 @@ def test_noise_levels_are_those_of_the_sensors(binary_run):
 
 def test_replay_reproduces_a_noise_free_run(tmp_path):
     wire = preset("sma1")
-    path = synth_run(tmp_path / "run", wire, rig_preset("sma1"), binary_duty(5.0, 5.0), 80.0,
-                     noise=False, preset_name="sma1")
+    path = synth_run(
+        tmp_path / "run",
+        wire,
+        rig_preset("sma1"),
+        binary_duty(5.0, 5.0),
+        80.0,
+        noise=False,
+        preset_name="sma1",
+    )
     d = load_run(path)
     rp = replay(wire, d)
     step_mm = 5.0 / 1023  # one laser ADC count
@@ -52,8 +59,19 @@ def test_two_heated_wires_are_refused(tmp_path):
     w = RunWriter(tmp_path / "run", ["a", "b"])
     for i in range(30):
         row = {c: "" for c in w.columns}
-        row.update({"t_s": i * 0.05, "a_duty": 100, "b_duty": 50, "disp_mm": 0.0, "flags": 2,
-                    "a_r_raw_ohm": 1.5, "b_r_raw_ohm": 1.5, "a_r_ohm": 1.5, "b_r_ohm": 1.5})
+        row.update(
+            {
+                "t_s": i * 0.05,
+                "a_duty": 100,
+                "b_duty": 50,
+                "disp_mm": 0.0,
+                "flags": 2,
+                "a_r_raw_ohm": 1.5,
+                "b_r_raw_ohm": 1.5,
+                "a_r_ohm": 1.5,
+                "b_r_ohm": 1.5,
+            }
+        )
         w.row([row[c] for c in w.columns])
     w.close({"status": "success"})
     with pytest.raises(FitError, match="heated"):
@@ -86,8 +104,9 @@ def test_fast_replay_equals_the_rig():
     rig_p = rig_preset("sma1")
     t = np.arange(1200) * 0.05
     duty = np.where((t >= 5) & (t < 9), 255.0, 0.0)
-    d = from_arrays(t, duty, np.zeros_like(t), np.ones_like(t), ambient_c=24.0, rig=rig_p,
-                    settle_s=0.0)
+    d = from_arrays(
+        t, duty, np.zeros_like(t), np.ones_like(t), ambient_c=24.0, rig=rig_p, settle_s=0.0
+    )
     rp = replay(wire, d, full=True)
     rig = Rig([wire], rig_p, noise=False)
     ref_d, ref_r = [], []

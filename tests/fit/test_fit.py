@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import CH6_PEAKS, CH6_SLOPE, sma1_base, sma1_truth
+from fitcases import CH6_PEAKS, CH6_SLOPE, sma1_base, sma1_truth
 
 from smarig.analysis.cycle import cycle_figures
 from smarig.fit import fit, load_run, replay
@@ -20,11 +20,20 @@ from smarig.plant import preset
 
 # docs/fitting.md, "Tolerances": what a fit of simulated runs recovers.
 TOL = {
-    "h0_w_m2k": ("rel", 0.05), "h_slope_w_m2k2": ("rel", 0.35), "latent_heat_j_kg": ("rel", 0.05),
-    "as_c": ("abs", 1.0), "af_c": ("abs", 1.0), "ms_c": ("abs", 1.0), "mf_c": ("abs", 1.0),
-    "q_c": ("abs", 3.0), "stroke_m": ("rel", 0.01), "alpha_m_per_k": ("rel", 0.05),
-    "r_m_ohm": ("abs", 0.002), "r_a_ohm": ("abs", 0.002),
-    "r_m_slope_ohm_k": ("abs", 5e-5), "r_a_slope_ohm_k": ("abs", 5e-5),
+    "h0_w_m2k": ("rel", 0.05),
+    "h_slope_w_m2k2": ("rel", 0.35),
+    "latent_heat_j_kg": ("rel", 0.05),
+    "as_c": ("abs", 1.0),
+    "af_c": ("abs", 1.0),
+    "ms_c": ("abs", 1.0),
+    "mf_c": ("abs", 1.0),
+    "q_c": ("abs", 3.0),
+    "stroke_m": ("rel", 0.01),
+    "alpha_m_per_k": ("rel", 0.05),
+    "r_m_ohm": ("abs", 0.002),
+    "r_a_ohm": ("abs", 0.002),
+    "r_m_slope_ohm_k": ("abs", 5e-5),
+    "r_a_slope_ohm_k": ("abs", 5e-5),
 }
 
 
@@ -84,8 +93,16 @@ def test_default_fit_of_two_binary_runs_recovers_sma1(binary_run):
     res = fit(runs, base, n_starts=2)
     determined = [e.name for e in res.estimates if e.determined]
     # 3 s heating stops short of Af: the loop relation q is seen too
-    assert {"h0_w_m2k", "latent_heat_j_kg", "as_c", "af_c", "ms_c", "mf_c", "q_c",
-            "stroke_m"} <= set(determined)
+    assert {
+        "h0_w_m2k",
+        "latent_heat_j_kg",
+        "as_c",
+        "af_c",
+        "ms_c",
+        "mf_c",
+        "q_c",
+        "stroke_m",
+    } <= set(determined)
     assert_recovered(res, sma1_truth(), determined)
     for heat_s, seed in ((4.0, 11), (7.0, 12)):
         other = load_run(binary_run(heat_s, seed=seed))
@@ -122,8 +139,15 @@ def test_ch6_profile_fit_reproduces_the_nested_loops(ch6_profile_run, tmp_path):
 
     truth = preset("ch6")
     data = load_run(ch6_profile_run)
-    base = preset("ch6", h0_w_m2k=150.0, as_c=52.0, af_c=78.0, ms_c=29.0, mf_c=23.0,
-                  stroke_m=truth.stroke_m * 0.95)
+    base = preset(
+        "ch6",
+        h0_w_m2k=150.0,
+        as_c=52.0,
+        af_c=78.0,
+        ms_c=29.0,
+        mf_c=23.0,
+        stroke_m=truth.stroke_m * 0.95,
+    )
     res = fit([data], base, n_starts=1)
     assert_recovered(res, truth, ["h0_w_m2k", "as_c", "af_c", "ms_c", "mf_c", "stroke_m"])
     # what this profile cannot identify is reported, not returned as precise numbers
@@ -136,9 +160,17 @@ def test_ch6_profile_fit_reproduces_the_nested_loops(ch6_profile_run, tmp_path):
     assert len(meas) == len(CH6_PEAKS) and np.max(np.abs(meas - model)) < 0.01
     # a profile it was not fitted on: five faster triangles
     peaks, slope = (2.2, 1.9, 1.7, 1.6, 1.5), 0.03
-    other = load_run(synth_run(tmp_path / "other", truth, rig_preset("ch6"),
-                               triangles_duty(peaks, slope), triangles_duration_s(peaks, slope) + 5,
-                               seed=9, preset_name="ch6"))
+    other = load_run(
+        synth_run(
+            tmp_path / "other",
+            truth,
+            rig_preset("ch6"),
+            triangles_duty(peaks, slope),
+            triangles_duration_s(peaks, slope) + 5,
+            seed=9,
+            preset_name="ch6",
+        )
+    )
     assert rmse(replay(res.wire, other).disp_mm, other.disp_mm) < 0.03
 
 
@@ -151,23 +183,53 @@ def test_triangles_with_rests_identify_the_minor_loop_relations(tmp_path):
 
     truth = preset("ch6")
     peaks, slope, rest = (1.9, 1.75, 1.65, 1.55), CH6_SLOPE, 120.0
-    data = load_run(synth_run(tmp_path / "run", truth, rig_preset("ch6"),
-                              triangles_duty(peaks, slope, rest_s=rest),
-                              triangles_duration_s(peaks, slope, rest_s=rest) + 5, seed=4,
-                              preset_name="ch6"))
-    base = preset("ch6", as_c=52.0, af_c=78.0, ms_c=29.0, mf_c=23.0, ms_s_c=49.0, ms_f_c=30.0,
-                  increase_j=(0.0, 0.1, 0.25, 0.15, 0.0), stroke_m=truth.stroke_m * 0.95)
+    data = load_run(
+        synth_run(
+            tmp_path / "run",
+            truth,
+            rig_preset("ch6"),
+            triangles_duty(peaks, slope, rest_s=rest),
+            triangles_duration_s(peaks, slope, rest_s=rest) + 5,
+            seed=4,
+            preset_name="ch6",
+        )
+    )
+    base = preset(
+        "ch6",
+        as_c=52.0,
+        af_c=78.0,
+        ms_c=29.0,
+        mf_c=23.0,
+        ms_s_c=49.0,
+        ms_f_c=30.0,
+        increase_j=(0.0, 0.1, 0.25, 0.15, 0.0),
+        stroke_m=truth.stroke_m * 0.95,
+    )
     res = fit([data], base, n_starts=1)
-    for n, tol in (("ms_s_c", 1.5), ("ms_f_c", 1.0), ("increase_j[2]", 0.03),
-                   ("increase_j[3]", 0.03), ("as_c", 1.0), ("af_c", 1.0), ("ms_c", 1.0)):
+    for n, tol in (
+        ("ms_s_c", 1.5),
+        ("ms_f_c", 1.0),
+        ("increase_j[2]", 0.03),
+        ("increase_j[3]", 0.03),
+        ("as_c", 1.0),
+        ("af_c", 1.0),
+        ("ms_c", 1.0),
+    ):
         e = res.estimate(n)
         assert e.determined and abs(e.value - get_value(truth, n)) <= tol, (n, e.value)
     # no loop peaks near NT = 0.15 (63 °C): that table point is reported, not invented
     assert not res.estimate("increase_j[1]").determined
     # a profile it was not fitted on, inside the range of peaks the fit saw
     peaks2, slope2, rest2 = (1.85, 1.7, 1.6), 0.03, 100.0
-    other = load_run(synth_run(tmp_path / "other", truth, rig_preset("ch6"),
-                               triangles_duty(peaks2, slope2, rest_s=rest2),
-                               triangles_duration_s(peaks2, slope2, rest_s=rest2) + 5, seed=8,
-                               preset_name="ch6"))
+    other = load_run(
+        synth_run(
+            tmp_path / "other",
+            truth,
+            rig_preset("ch6"),
+            triangles_duty(peaks2, slope2, rest_s=rest2),
+            triangles_duration_s(peaks2, slope2, rest_s=rest2) + 5,
+            seed=8,
+            preset_name="ch6",
+        )
+    )
     assert rmse(replay(res.wire, other).disp_mm, other.disp_mm) < 0.03

@@ -50,8 +50,19 @@ def test_text_report_lists_every_free_parameter(small_fit):
 
 def test_cli_writes_preset_report_and_figure(binary_run, tmp_path, capsys):
     out = tmp_path / "w.yaml"
-    code = main(["fit", str(binary_run(5.0)), "--out", str(out), "--free", "h0_w_m2k,as_c",
-                 "--starts", "1", "--json"])
+    code = main(
+        [
+            "fit",
+            str(binary_run(5.0)),
+            "--out",
+            str(out),
+            "--free",
+            "h0_w_m2k,as_c",
+            "--starts",
+            "1",
+            "--json",
+        ]
+    )
     assert code == 0
     prov = json.loads(capsys.readouterr().out)
     assert prov["out"] == str(out) and set(prov["free"]) == {"h0_w_m2k", "as_c"}

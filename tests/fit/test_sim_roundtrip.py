@@ -16,8 +16,22 @@ RECIPE = Path(__file__).resolve().parents[2] / "configs" / "binary.yaml"
 
 
 def record(out: Path, heat_s: float, port: str = "sim://") -> Path:
-    code = main(["run", "binary", "--port", port, "--recipe", str(RECIPE), "--out", str(out),
-                 "--set", "duration_s=150", "--set", f"controller.heat_s={heat_s:g}"])
+    code = main(
+        [
+            "run",
+            "binary",
+            "--port",
+            port,
+            "--recipe",
+            str(RECIPE),
+            "--out",
+            str(out),
+            "--set",
+            "duration_s=150",
+            "--set",
+            f"controller.heat_s={heat_s:g}",
+        ]
+    )
     assert code == 0
     return out
 
@@ -30,8 +44,12 @@ def test_sim_run_replays_at_noise_level_and_fitted_file_runs_on_sim(tmp_path):
     assert np.sqrt(np.mean((resid - resid.mean()) ** 2)) < 2.5 * run5.sigma_disp_mm
 
     names = ["h0_w_m2k", "as_c", "af_c", "stroke_m"]
-    res = fit([run5], preset("sma1", h0_w_m2k=52.0, as_c=63.0, af_c=78.0, stroke_m=0.8e-3),
-              names, n_starts=1)
+    res = fit(
+        [run5],
+        preset("sma1", h0_w_m2k=52.0, as_c=63.0, af_c=78.0, stroke_m=0.8e-3),
+        names,
+        n_starts=1,
+    )
     path = write_preset(res, tmp_path / "fitted.yaml", base_name="sma1")
     truth7 = load_run(record(tmp_path / "t7", 7.0))
     fit7 = load_run(record(tmp_path / "f7", 7.0, port=f"sim://?wires=file:{path}"))

@@ -26,8 +26,19 @@ def test_names_and_indices():
 
 def test_default_free_follows_the_base():
     sma1 = default_free(preset("sma1"))
-    for n in ("h0_w_m2k", "latent_heat_j_kg", "as_c", "af_c", "ms_c", "mf_c", "q_c", "stroke_m",
-              "r_m_ohm", "r_a_ohm", "r_m_slope_ohm_k"):
+    for n in (
+        "h0_w_m2k",
+        "latent_heat_j_kg",
+        "as_c",
+        "af_c",
+        "ms_c",
+        "mf_c",
+        "q_c",
+        "stroke_m",
+        "r_m_ohm",
+        "r_a_ohm",
+        "r_m_slope_ohm_k",
+    ):
         assert n in sma1
     assert "specific_heat_j_kgk" not in sma1  # the hidden-temperature scale stays fixed
     ch6 = default_free(preset("ch6"))

@@ -18,19 +18,34 @@ from pathlib import Path
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fit", help="fit the plant parameters of one wire to recorded runs")
     p.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run directories of the same wire")
-    p.add_argument("--base", default=None,
-                   help="preset (sma1, sma2, ch6) or preset YAML file to start from and take fixed "
-                        "parameters from (default: the runs' recipe preset, else sma1)")
+    p.add_argument(
+        "--base",
+        default=None,
+        help="preset (sma1, sma2, ch6) or preset YAML file to start from and take fixed "
+        "parameters from (default: the runs' recipe preset, else sma1)",
+    )
     p.add_argument("--out", required=True, metavar="WIRE.yaml", help="fitted preset file to write")
-    p.add_argument("--free", default=None, metavar="A,B,C",
-                   help="free parameters, WireParams names (field[k] for table entries); "
-                        "default: see docs/fitting.md; '+name' adds to and '-name' removes from it")
+    p.add_argument(
+        "--free",
+        default=None,
+        metavar="A,B,C",
+        help="free parameters, WireParams names (field[k] for table entries); "
+        "default: see docs/fitting.md; '+name' adds to and '-name' removes from it",
+    )
     p.add_argument("--wire", default=None, help="wire to fit (default: the only heated wire)")
-    p.add_argument("--ambient", type=float, default=None, metavar="C",
-                   help="ambient temperature of the runs, °C (default: from run.yaml)")
+    p.add_argument(
+        "--ambient",
+        type=float,
+        default=None,
+        metavar="C",
+        help="ambient temperature of the runs, °C (default: from run.yaml)",
+    )
     p.add_argument("--starts", type=int, default=2, help="optimiser starts (default 2)")
-    p.add_argument("--keep-undetermined", action="store_true",
-                   help="keep fitted values of undetermined parameters (default: fix them at the base)")
+    p.add_argument(
+        "--keep-undetermined",
+        action="store_true",
+        help="keep fitted values of undetermined parameters (default: fix them at the base)",
+    )
     p.add_argument("--no-figure", action="store_true", help="skip the PNG report")
     p.add_argument("--json", action="store_true", help="print the provenance as JSON on stdout")
     p.set_defaults(func=run_fit)
@@ -75,7 +90,9 @@ def _base(arg: str | None, runs: list[str]):  # type: ignore[no-untyped-def]
 
         data = yaml.safe_load(Path(arg).read_text(encoding="utf-8")) or {}
         return (data.get("base") if isinstance(data, dict) else None), wire
-    raise FitError(f"--base: expected a preset name {sorted(PRESETS)} or a preset file, got {arg!r}")
+    raise FitError(
+        f"--base: expected a preset name {sorted(PRESETS)} or a preset file, got {arg!r}"
+    )
 
 
 def run_fit(args: argparse.Namespace) -> int:
@@ -87,8 +104,13 @@ def run_fit(args: argparse.Namespace) -> int:
     base_name, base = _base(args.base, args.runs)
     base_rig = rig_preset(base_name) if base_name else None
     data = [load_run(r, args.wire, ambient_c=args.ambient, base_rig=base_rig) for r in args.runs]
-    result = fit(data, base, _free(args.free, base), n_starts=args.starts,
-                 fix_undetermined=not args.keep_undetermined)
+    result = fit(
+        data,
+        base,
+        _free(args.free, base),
+        n_starts=args.starts,
+        fix_undetermined=not args.keep_undetermined,
+    )
     out = Path(args.out)
     write_preset(result, out, base_name=base_name, command=["smarig", *sys.argv[1:]])
     stem = out.with_suffix("")
@@ -99,9 +121,16 @@ def run_fit(args: argparse.Namespace) -> int:
     if args.json:
         prov = provenance(result, base_name)
         prov["out"] = str(out)
-        print(json.dumps(prov, indent=2, default=lambda v: None if isinstance(v, float)
-                         and not math.isfinite(v) else str(v)))
+        print(
+            json.dumps(
+                prov,
+                indent=2,
+                default=lambda v: None if isinstance(v, float) and not math.isfinite(v) else str(v),
+            )
+        )
     else:
         print(txt)
-        print(f"wrote {out}, {stem}.report.txt" + ("" if args.no_figure else f", {stem}.report.png"))
+        print(
+            f"wrote {out}, {stem}.report.txt" + ("" if args.no_figure else f", {stem}.report.png")
+        )
     return 0

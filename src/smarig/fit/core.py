@@ -123,8 +123,14 @@ class FitResult:
 class _Problem:
     """Residuals and Jacobian of the stacked runs for one set of free parameter names."""
 
-    def __init__(self, base: WireParams, names: list[str], runs: Sequence[FitData],
-                 pool: Executor | None = None, workers: int = 1) -> None:
+    def __init__(
+        self,
+        base: WireParams,
+        names: list[str],
+        runs: Sequence[FitData],
+        pool: Executor | None = None,
+        workers: int = 1,
+    ) -> None:
         self.base, self.names, self.runs = base, names, list(runs)
         self.pool, self.workers = pool, workers
         self._jcache: tuple[np.ndarray, np.ndarray] | None = None
@@ -241,7 +247,9 @@ def _replay_chunk(wires: list[WireParams]) -> list[tuple[np.ndarray, np.ndarray]
     return [replay_many(wires, d) for d in _WORKER_RUNS]
 
 
-def _solve(prob: _Problem, starts: list[np.ndarray], max_nfev: int) -> tuple[np.ndarray, list[float]]:
+def _solve(
+    prob: _Problem, starts: list[np.ndarray], max_nfev: int
+) -> tuple[np.ndarray, list[float]]:
     """least_squares from each start; the best point and every start's final cost.
 
     The optimiser sees v = (x - start) / scale, so every variable is in units of
@@ -263,9 +271,19 @@ def _solve(prob: _Problem, starts: list[np.ndarray], max_nfev: int) -> tuple[np.
         def jac(v: np.ndarray, x0: np.ndarray = x0) -> np.ndarray:
             return prob.jacobian(x0 + v * sc) * sc
 
-        sol = least_squares(fun, np.zeros_like(x0), jac=jac, bounds=((lo - x0) / sc, (hi - x0) / sc),
-                            method="trf", xtol=1e-8, ftol=1e-8, max_nfev=max_nfev)
-        log.info("start %d: cost %.6g after %d evaluations (%s)", k, sol.cost, sol.nfev, sol.message)
+        sol = least_squares(
+            fun,
+            np.zeros_like(x0),
+            jac=jac,
+            bounds=((lo - x0) / sc, (hi - x0) / sc),
+            method="trf",
+            xtol=1e-8,
+            ftol=1e-8,
+            max_nfev=max_nfev,
+        )
+        log.info(
+            "start %d: cost %.6g after %d evaluations (%s)", k, sol.cost, sol.nfev, sol.message
+        )
         costs.append(float(sol.cost))
         prob.solutions.append((float(sol.cost), x0 + sol.x * sc))
         if sol.cost < best_cost:
@@ -343,10 +361,22 @@ def fit(
         workers = min(2, os.cpu_count() or 1) if sum(d.n for d in runs) >= 4000 else 1
     if workers > 1:
         ctx = multiprocessing.get_context("fork" if os.name == "posix" else "spawn")
-        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
-                                 initargs=(list(runs),)) as pool:
-            return _fit(runs, base, names, n_starts, seed, rel_tol, fix_undetermined, max_nfev,
-                        pool, workers, t0)
+        with ProcessPoolExecutor(
+            workers, mp_context=ctx, initializer=_init_worker, initargs=(list(runs),)
+        ) as pool:
+            return _fit(
+                runs,
+                base,
+                names,
+                n_starts,
+                seed,
+                rel_tol,
+                fix_undetermined,
+                max_nfev,
+                pool,
+                workers,
+                t0,
+            )
     return _fit(runs, base, names, n_starts, seed, rel_tol, fix_undetermined, max_nfev, None, 1, t0)
 
 
@@ -360,9 +390,17 @@ def _subproblem(prob: _Problem, x: np.ndarray, keep: list[str]) -> tuple[_Proble
     return new, np.concatenate([u, x[prob.p :]])
 
 
-def _fix_undetermined(prob: _Problem, x: np.ndarray, rel_tol: float, fix: bool, max_nfev: int,
-                      warnings: list[str], fixed: list[str], stage: str, restart: bool = False
-                      ) -> tuple[_Problem, np.ndarray, list[ParamEstimate], np.ndarray, float, int]:
+def _fix_undetermined(
+    prob: _Problem,
+    x: np.ndarray,
+    rel_tol: float,
+    fix: bool,
+    max_nfev: int,
+    warnings: list[str],
+    fixed: list[str],
+    stage: str,
+    restart: bool = False,
+) -> tuple[_Problem, np.ndarray, list[ParamEstimate], np.ndarray, float, int]:
     """Assess; while a parameter is undetermined, fix the worst one (all unseen ones at once) and refit.
 
     The refit starts from the current point and, with ``restart``, also from the base (a
@@ -380,17 +418,29 @@ def _fix_undetermined(prob: _Problem, x: np.ndarray, rel_tol: float, fix: bool, 
         else:
             drop = [est[int(np.argmax(ratio))]]
         for e in drop:
-            warnings.append(f"{e.name}: undetermined by these runs ({stage}: standard error {e.sigma:.3g} "
-                            f"on {e.value:.4g}); fixed at the base value {e.base:.4g}")
+            warnings.append(
+                f"{e.name}: undetermined by these runs ({stage}: standard error {e.sigma:.3g} "
+                f"on {e.value:.4g}); fixed at the base value {e.base:.4g}"
+            )
         fixed += [e.name for e in drop]
         prob, x = _subproblem(prob, x, [n for n in prob.names if n not in fixed])
         x, _ = _solve(prob, [x, prob.x0()] if restart else [x], max_nfev)
         nfev += prob.nfev
 
 
-def _fit(runs: Sequence[FitData], base: WireParams, names: list[str], n_starts: int, seed: int,
-         rel_tol: float, fix_undetermined: bool, max_nfev: int, pool: Executor | None,
-         workers: int, t0: float) -> FitResult:
+def _fit(
+    runs: Sequence[FitData],
+    base: WireParams,
+    names: list[str],
+    n_starts: int,
+    seed: int,
+    rel_tol: float,
+    fix_undetermined: bool,
+    max_nfev: int,
+    pool: Executor | None,
+    workers: int,
+    t0: float,
+) -> FitResult:
     warnings: list[str] = []
     fixed: list[str] = []
     nfev = 0
@@ -408,8 +458,9 @@ def _fit(runs: Sequence[FitData], base: WireParams, names: list[str], n_starts: 
         x1, c1 = _solve(p1, [p1.x0()], max_nfev)
         # What the first cycles alone cannot pin down goes back to the base for the start
         # (the full runs may well determine it; nothing is fixed for good here).
-        p1, x1, _, _, _, n1 = _fix_undetermined(p1, x1, rel_tol, True, max_nfev, [], [],
-                                                "first cycle", restart=True)
+        p1, x1, _, _, _, n1 = _fix_undetermined(
+            p1, x1, rel_tol, True, max_nfev, [], [], "first cycle", restart=True
+        )
         nfev += p1.nfev + n1
         log.info("stage 1 (first cycles, %d of %d parameters): cost %.6g", p1.p, len(major), c1[0])
         u1 = dict(zip(p1.names, x1[: p1.p], strict=True))
@@ -421,8 +472,10 @@ def _fit(runs: Sequence[FitData], base: WireParams, names: list[str], n_starts: 
     effect = np.linalg.norm(jac0[:, : prob.p], axis=0) * prob.scales()[: prob.p]
     dead = [n for n, e in zip(prob.names, effect, strict=True) if e < SCREEN_EFFECT]
     for n in dead:
-        warnings.append(f"{n}: no effect on these runs at the base value {get_value(base, n):.4g} "
-                        "(e.g. no loop reaches the range it acts on); fixed at the base value")
+        warnings.append(
+            f"{n}: no effect on these runs at the base value {get_value(base, n):.4g} "
+            "(e.g. no loop reaches the range it acts on); fixed at the base value"
+        )
     if dead:
         fixed += dead
         nfev += prob.nfev
@@ -430,21 +483,36 @@ def _fit(runs: Sequence[FitData], base: WireParams, names: list[str], n_starts: 
     x, costs = _solve(prob, _starts(prob, x_start, n_starts, seed), max_nfev)
     nfev += prob.nfev
     spread = _start_spread(prob, x, rel_tol)
-    prob, x, est, cov, s2, n2 = _fix_undetermined(prob, x, rel_tol, fix_undetermined, max_nfev,
-                                                  warnings, fixed, "full runs")
+    prob, x, est, cov, s2, n2 = _fix_undetermined(
+        prob, x, rel_tol, fix_undetermined, max_nfev, warnings, fixed, "full runs"
+    )
     nfev += n2
     est = [_flag_spread(e, spread.get(e.name), warnings) for e in est]
     for e in est:
         if e.at_bound:
-            warnings.append(f"{e.name}: at its bound ({e.value:.4g}, bounds {e.lower:.4g}..{e.upper:.4g}); "
-                            "its uncertainty is not meaningful")
+            warnings.append(
+                f"{e.name}: at its bound ({e.value:.4g}, bounds {e.lower:.4g}..{e.upper:.4g}); "
+                "its uncertainty is not meaningful"
+            )
         elif not e.determined and e.name not in spread:
-            warnings.append(f"{e.name}: undetermined by these runs (standard error {e.sigma:.3g} on "
-                            f"{e.value:.4g}); kept as fitted")
+            warnings.append(
+                f"{e.name}: undetermined by these runs (standard error {e.sigma:.3g} on "
+                f"{e.value:.4g}); kept as fitted"
+            )
     all_specs = {n: spec_for(n, base) for n in names}
     out_est = list(est) + [
-        ParamEstimate(n, get_value(base, n), get_value(base, n), float("inf"), all_specs[n].lower,
-                      all_specs[n].upper, False, False, True) for n in fixed
+        ParamEstimate(
+            n,
+            get_value(base, n),
+            get_value(base, n),
+            float("inf"),
+            all_specs[n].lower,
+            all_specs[n].upper,
+            False,
+            False,
+            True,
+        )
+        for n in fixed
     ]
     out_est.sort(key=lambda e: names.index(e.name))
     corr = _correlations(prob, cov)
@@ -453,8 +521,19 @@ def _fit(runs: Sequence[FitData], base: WireParams, names: list[str], n_starts: 
     elapsed = time.perf_counter() - t0
     for w in warnings:
         log.warning("%s", w)
-    return FitResult(wire, base, tuple(out_est), run_fits, float(0.5 * np.sum(prob.residuals(x) ** 2)),
-                     s2, tuple(costs), nfev, elapsed, tuple(warnings), corr)
+    return FitResult(
+        wire,
+        base,
+        tuple(out_est),
+        run_fits,
+        float(0.5 * np.sum(prob.residuals(x) ** 2)),
+        s2,
+        tuple(costs),
+        nfev,
+        elapsed,
+        tuple(warnings),
+        corr,
+    )
 
 
 def _with_ambient(base: WireParams, ambient_c: float) -> WireParams:
@@ -471,6 +550,8 @@ def _run_fits(prob: _Problem, x: np.ndarray) -> tuple[RunFit, ...]:
         off = float(x[prob.p + k])
         m = prob.masks[k]
         rms_d = float(np.sqrt(np.mean((rp.disp_mm + off - d.disp_mm) ** 2)))
-        rms_r = float(np.sqrt(np.mean((rp.r_ohm[m] - d.r_ohm[m]) ** 2))) if m.any() else float("nan")
+        rms_r = (
+            float(np.sqrt(np.mean((rp.r_ohm[m] - d.r_ohm[m]) ** 2))) if m.any() else float("nan")
+        )
         out.append(RunFit(d.source, off, rms_d, rms_r, d.sigma_disp_mm, d.sigma_r_ohm, d.n))
     return tuple(out)

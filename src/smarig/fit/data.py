@@ -196,13 +196,17 @@ def from_arrays(
     r = np.asarray(r_ohm, dtype=float)
     where = f"{source}: wire {wire!r}"
     if not (t.shape == d.shape == y.shape == r.shape and t.ndim == 1):
-        raise FitError(f"{where}: expected equal-length 1-D t, duty, disp, r; got "
-                       f"{t.shape}, {d.shape}, {y.shape}, {r.shape}")
+        raise FitError(
+            f"{where}: expected equal-length 1-D t, duty, disp, r; got "
+            f"{t.shape}, {d.shape}, {y.shape}, {r.shape}"
+        )
     pulse_arr = np.broadcast_to(np.asarray(pulse, dtype=bool), t.shape)
     keep = np.isfinite(t) & np.isfinite(d) & np.isfinite(y)
     t, d, y, r, pulse_arr = t[keep], d[keep], y[keep], r[keep], pulse_arr[keep]
     if len(t) < 20:
-        raise FitError(f"{where}: expected at least 20 frames with time, duty and displacement, got {len(t)}")
+        raise FitError(
+            f"{where}: expected at least 20 frames with time, duty and displacement, got {len(t)}"
+        )
     if np.any(np.diff(t) <= 0):
         raise FitError(f"{where}: expected strictly increasing t_s")
     if d.min() < 0 or d.max() > 255:
@@ -218,12 +222,18 @@ def from_arrays(
     pulsed = bool(pulse_arr[0])
     settle = (DEFAULT_SETTLE_S if settle_s is None else float(settle_s)) if pulsed else 0.0
     settle_duty = min(pulse_us * 1e-6 / period, 1.0) if pulsed else 0.0
-    return FitData(source, wire, t, duty_eff, d, y, r, float(ambient_c), rig, sig_d, sig_r,
-                   settle, settle_duty)
+    return FitData(
+        source, wire, t, duty_eff, d, y, r, float(ambient_c), rig, sig_d, sig_r, settle, settle_duty
+    )
 
 
-def load_run(path: str | Path, wire: str | None = None, *, ambient_c: float | None = None,
-             base_rig: RigParams | None = None) -> FitData:
+def load_run(
+    path: str | Path,
+    wire: str | None = None,
+    *,
+    ambient_c: float | None = None,
+    base_rig: RigParams | None = None,
+) -> FitData:
     """Read a run directory for fitting ``wire`` (default: the only heated wire).
 
     Parameters
@@ -252,21 +262,28 @@ def load_run(path: str | Path, wire: str | None = None, *, ambient_c: float | No
     heated = [w for w in run.wires if np.nanmax(run.wire(w, "duty"), initial=0.0) > 0]
     if wire is None:
         if len(heated) != 1:
-            raise FitError(f"{where}: expected exactly one heated wire to fit (or --wire NAME), "
-                           f"got {heated or 'none'} among {run.wires}")
+            raise FitError(
+                f"{where}: expected exactly one heated wire to fit (or --wire NAME), "
+                f"got {heated or 'none'} among {run.wires}"
+            )
         wire = heated[0]
     if wire not in run.wires:
         raise FitError(f"{where}: expected wire one of {run.wires}, got {wire!r}")
     others = [w for w in heated if w != wire]
     if others:
-        raise FitError(f"{where}: wire(s) {others} were heated too; their stroke adds to the "
-                       f"displacement, so this run cannot identify {wire!r} alone")
+        raise FitError(
+            f"{where}: wire(s) {others} were heated too; their stroke adds to the "
+            f"displacement, so this run cannot identify {wire!r} alone"
+        )
     meta = run.meta
     rig = run_rig_params(meta, wire, base_rig or RigParams())
     amb = ambient_c if ambient_c is not None else run_ambient_c(meta, wire, 24.0)
     hello = meta.get("hello") or {}
-    pulse_us = float(hello.get("pulse_us") or DEFAULT_PULSE_US) if isinstance(hello, dict) \
+    pulse_us = (
+        float(hello.get("pulse_us") or DEFAULT_PULSE_US)
+        if isinstance(hello, dict)
         else DEFAULT_PULSE_US
+    )
     flags = run.columns.get("flags")
     if flags is not None and np.all(np.isfinite(flags)):
         pulse = (flags.astype(np.int64) & PULSE_FLAG) != 0
@@ -274,11 +291,27 @@ def load_run(path: str | Path, wire: str | None = None, *, ambient_c: float | No
         pulse = bool(((meta.get("recipe") or {}).get("rig") or {}).get("pulse", True))
     r = run.wire(wire, "r_raw_ohm")
     settle = run_settle_s(meta)
-    log.info("%s: wire %s, %d frames, ambient %.1f °C, pulse_us %g", where, wire, len(run.t), amb,
-             pulse_us)
-    return from_arrays(run.t, run.wire(wire, "duty"), run.col("disp_mm"), r, ambient_c=amb,
-                       rig=rig, pulse=pulse, pulse_us=pulse_us, source=str(path), wire=wire,
-                       settle_s=settle)
+    log.info(
+        "%s: wire %s, %d frames, ambient %.1f °C, pulse_us %g",
+        where,
+        wire,
+        len(run.t),
+        amb,
+        pulse_us,
+    )
+    return from_arrays(
+        run.t,
+        run.wire(wire, "duty"),
+        run.col("disp_mm"),
+        r,
+        ambient_c=amb,
+        rig=rig,
+        pulse=pulse,
+        pulse_us=pulse_us,
+        source=str(path),
+        wire=wire,
+        settle_s=settle,
+    )
 
 
 def window(data: FitData, t0_s: float, t1_s: float) -> FitData:
@@ -288,11 +321,19 @@ def window(data: FitData, t0_s: float, t1_s: float) -> FitData:
     keep = (data.t_s >= t0_s) & (data.t_s <= t1_s)
     idx = np.nonzero(keep)[0]
     if len(idx) < 20:
-        raise FitError(f"{data.source}: window {t0_s:g}..{t1_s:g} s holds {len(idx)} frames, expected >= 20")
+        raise FitError(
+            f"{data.source}: window {t0_s:g}..{t1_s:g} s holds {len(idx)} frames, expected >= 20"
+        )
     a, b = int(idx[0]), int(idx[-1]) + 1
-    return replace(data, t_s=data.t_s[a:b], duty_eff=data.duty_eff[a : b - 1],
-                   duty_pwm=data.duty_pwm[a:b], disp_mm=data.disp_mm[a:b] - data.disp_mm[a],
-                   r_ohm=data.r_ohm[a:b], source=f"{data.source}[{t0_s:g}:{t1_s:g} s]")
+    return replace(
+        data,
+        t_s=data.t_s[a:b],
+        duty_eff=data.duty_eff[a : b - 1],
+        duty_pwm=data.duty_pwm[a:b],
+        disp_mm=data.disp_mm[a:b] - data.disp_mm[a],
+        r_ohm=data.r_ohm[a:b],
+        source=f"{data.source}[{t0_s:g}:{t1_s:g} s]",
+    )
 
 
 def first_cycle_end_s(data: FitData) -> float:

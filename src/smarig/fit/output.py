@@ -33,7 +33,9 @@ def _num(v: float) -> float | str:
     return v if math.isfinite(v) else ("inf" if v > 0 else "-inf") if not math.isnan(v) else "nan"
 
 
-def provenance(result: FitResult, base_name: str | None, command: list[str] | None = None) -> dict[str, Any]:
+def provenance(
+    result: FitResult, base_name: str | None, command: list[str] | None = None
+) -> dict[str, Any]:
     """The provenance mapping of a fit (what :func:`write_preset` puts in the comment block)."""
     return {
         "smarig_version": __version__,
@@ -41,17 +43,27 @@ def provenance(result: FitResult, base_name: str | None, command: list[str] | No
         "command": command or [],
         "base": base_name,
         "runs": [
-            {"path": r.source, "frames": r.n_frames, "rms_disp_mm": round(r.rms_disp_mm, 6),
-             "rms_r_ohm": round(r.rms_r_ohm, 7) if math.isfinite(r.rms_r_ohm) else None,
-             "noise_disp_mm": round(r.sigma_disp_mm, 6), "noise_r_ohm": round(r.sigma_r_ohm, 7),
-             "disp_offset_mm": round(r.offset_mm, 6)}
+            {
+                "path": r.source,
+                "frames": r.n_frames,
+                "rms_disp_mm": round(r.rms_disp_mm, 6),
+                "rms_r_ohm": round(r.rms_r_ohm, 7) if math.isfinite(r.rms_r_ohm) else None,
+                "noise_disp_mm": round(r.sigma_disp_mm, 6),
+                "noise_r_ohm": round(r.sigma_r_ohm, 7),
+                "disp_offset_mm": round(r.offset_mm, 6),
+            }
             for r in result.runs
         ],
         "reduced_chi2": round(result.reduced_chi2, 4),
         "free": {
-            e.name: {"value": e.value, "sigma": _num(e.sigma), "base": e.base,
-                     "status": "fixed (undetermined)" if e.fixed else
-                     ("at bound" if e.at_bound else ("ok" if e.determined else "undetermined"))}
+            e.name: {
+                "value": e.value,
+                "sigma": _num(e.sigma),
+                "base": e.base,
+                "status": "fixed (undetermined)"
+                if e.fixed
+                else ("at bound" if e.at_bound else ("ok" if e.determined else "undetermined")),
+            }
             for e in result.estimates
         },
         "correlated": [[a, b, round(r, 4)] for a, b, r in result.correlations],
@@ -60,8 +72,14 @@ def provenance(result: FitResult, base_name: str | None, command: list[str] | No
     }
 
 
-def write_preset(result: FitResult, path: str | Path, *, base_name: str | None = None,
-                 name: str | None = None, command: list[str] | None = None) -> Path:
+def write_preset(
+    result: FitResult,
+    path: str | Path,
+    *,
+    base_name: str | None = None,
+    name: str | None = None,
+    command: list[str] | None = None,
+) -> Path:
     """Write ``result.wire`` to ``path`` (YAML) with the provenance comment block.
 
     Parameters

@@ -24,26 +24,43 @@ def _fmt(v: float) -> str:
 
 def text_report(result: FitResult) -> str:
     """Human-readable summary: per-run residuals, each free parameter, warnings."""
-    out = [f"fit of {len(result.runs)} run(s): reduced chi-square {result.reduced_chi2:.3f}, "
-           f"{result.nfev} evaluations, {result.elapsed_s:.1f} s; start costs "
-           + ", ".join(f"{c:.5g}" for c in result.start_costs)]
+    out = [
+        f"fit of {len(result.runs)} run(s): reduced chi-square {result.reduced_chi2:.3f}, "
+        f"{result.nfev} evaluations, {result.elapsed_s:.1f} s; start costs "
+        + ", ".join(f"{c:.5g}" for c in result.start_costs)
+    ]
     for r in result.runs:
-        out.append(f"  {r.source}: {r.n_frames} frames, RMS displacement {r.rms_disp_mm * 1e3:.2f} µm "
-                   f"(noise {r.sigma_disp_mm * 1e3:.2f} µm), RMS resistance {r.rms_r_ohm * 1e3:.2f} mohm "
-                   f"(noise {r.sigma_r_ohm * 1e3:.2f} mohm), offset {r.offset_mm * 1e3:+.2f} µm")
-    out.append(f"  {'parameter':<20} {'fitted':>12} {'std error':>11} {'rel':>7} {'base':>12}  status")
+        out.append(
+            f"  {r.source}: {r.n_frames} frames, RMS displacement {r.rms_disp_mm * 1e3:.2f} µm "
+            f"(noise {r.sigma_disp_mm * 1e3:.2f} µm), RMS resistance {r.rms_r_ohm * 1e3:.2f} mohm "
+            f"(noise {r.sigma_r_ohm * 1e3:.2f} mohm), offset {r.offset_mm * 1e3:+.2f} µm"
+        )
+    out.append(
+        f"  {'parameter':<20} {'fitted':>12} {'std error':>11} {'rel':>7} {'base':>12}  status"
+    )
     for e in result.estimates:
         rel = e.sigma / abs(e.value) if e.value != 0 and math.isfinite(e.sigma) else math.inf
-        status = ("FIXED (undetermined)" if e.fixed else "at bound" if e.at_bound
-                  else "ok" if e.determined else "UNDETERMINED")
-        out.append(f"  {e.name:<20} {_fmt(e.value):>12} {_fmt(e.sigma):>11} {rel:7.1%} "
-                   f"{_fmt(e.base):>12}  {status}")
+        status = (
+            "FIXED (undetermined)"
+            if e.fixed
+            else "at bound"
+            if e.at_bound
+            else "ok"
+            if e.determined
+            else "UNDETERMINED"
+        )
+        out.append(
+            f"  {e.name:<20} {_fmt(e.value):>12} {_fmt(e.sigma):>11} {rel:7.1%} "
+            f"{_fmt(e.base):>12}  {status}"
+        )
     for a, b, rho in result.correlations:
         out.append(f"  correlated: {a} ~ {b} ({rho:+.3f})")
     for w in result.warnings:
         out.append(f"  warning: {w}")
-    out.append("  (standard errors are local, from the Jacobian at this optimum: equally good fits "
-               "with other parameters may exist; see docs/fitting.md, Limits)")
+    out.append(
+        "  (standard errors are local, from the Jacobian at this optimum: equally good fits "
+        "with other parameters may exist; see docs/fitting.md, Limits)"
+    )
     return "\n".join(out)
 
 
@@ -68,24 +85,34 @@ def figure(result: FitResult, runs: Sequence[FitData], path: str | Path) -> Path
         a = axes[k]
         a[0].plot(d.t_s, d.disp_mm, ".", ms=1.5, color="0.5", label="measured")
         a[0].plot(d.t_s, dm, "-", lw=1.0, color="C0", label="fitted")
-        a[0].set(xlabel="t (s)", ylabel="displacement (mm)",
-                 title=f"{Path(d.source).name}: RMS {rf.rms_disp_mm * 1e3:.1f} µm")
+        a[0].set(
+            xlabel="t (s)",
+            ylabel="displacement (mm)",
+            title=f"{Path(d.source).name}: RMS {rf.rms_disp_mm * 1e3:.1f} µm",
+        )
         a[0].legend(loc="upper right", fontsize=8)
         a[1].plot(d.t_s[m], d.r_ohm[m], ".", ms=1.5, color="0.5", label="measured")
         a[1].plot(d.t_s, rp.r_ohm, "-", lw=1.0, color="C1", label="fitted")
-        a[1].set(xlabel="t (s)", ylabel="resistance (ohm)",
-                 title=f"RMS {rf.rms_r_ohm * 1e3:.2f} mohm")
+        a[1].set(
+            xlabel="t (s)", ylabel="resistance (ohm)", title=f"RMS {rf.rms_r_ohm * 1e3:.2f} mohm"
+        )
         a[1].legend(loc="upper right", fontsize=8)
         v = d.volts
         a[2].plot(v, d.disp_mm, ".", ms=1.5, color="0.5", label="measured")
         a[2].plot(v, dm, "-", lw=0.8, color="C0", label="fitted")
-        a[2].set(xlabel="heating voltage 5 duty/255 (V)", ylabel="displacement (mm)",
-                 title="displacement-voltage loops")
+        a[2].set(
+            xlabel="heating voltage 5 duty/255 (V)",
+            ylabel="displacement (mm)",
+            title="displacement-voltage loops",
+        )
         a[2].legend(loc="upper left", fontsize=8)
         a[3].plot(d.disp_mm[m], d.r_ohm[m], ".", ms=1.5, color="0.5", label="measured")
         a[3].plot(dm, rp.r_ohm, "-", lw=0.8, color="C1", label="fitted")
-        a[3].set(xlabel="displacement (mm)", ylabel="resistance (ohm)",
-                 title="resistance-displacement loop")
+        a[3].set(
+            xlabel="displacement (mm)",
+            ylabel="resistance (ohm)",
+            title="resistance-displacement loop",
+        )
         a[3].legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     try:

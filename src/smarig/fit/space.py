@@ -33,8 +33,17 @@ from smarig.plant import WireParams
 TUPLE_FIELDS = ("ms_poly", "increase_nt", "increase_j", "increase_drop_k")
 _NAME = re.compile(r"^([a-z_0-9]+)(?:\[(\d+|\*)\])?$")
 _FIELDS = {f.name for f in fields(WireParams)}
-_NOT_FITTABLE = {"name", "xi0", "ambient_c", "r_ref_c", "increase_nt", "t_minor_s_c",
-                 "t_minor_f_c", "diameter_m", "length_m"}
+_NOT_FITTABLE = {
+    "name",
+    "xi0",
+    "ambient_c",
+    "r_ref_c",
+    "increase_nt",
+    "t_minor_s_c",
+    "t_minor_f_c",
+    "diameter_m",
+    "length_m",
+}
 
 
 @dataclass(frozen=True)
@@ -114,15 +123,21 @@ def parse_name(name: str) -> tuple[str, int | None]:
     """``"increase_j[2]"`` -> ("increase_j", 2); ``"h0_w_m2k"`` -> ("h0_w_m2k", None)."""
     m = _NAME.match(name.strip())
     if not m or m.group(1) not in _FIELDS:
-        raise FitError(f"free parameter {name!r}: expected a WireParams field name "
-                       f"(or field[k] for {', '.join(TUPLE_FIELDS)})")
+        raise FitError(
+            f"free parameter {name!r}: expected a WireParams field name "
+            f"(or field[k] for {', '.join(TUPLE_FIELDS)})"
+        )
     field, idx = m.group(1), m.group(2)
     if field in _NOT_FITTABLE:
-        raise FitError(f"free parameter {name!r}: {field} is measured or structural, not fitted "
-                       f"(set it in the base preset instead)")
+        raise FitError(
+            f"free parameter {name!r}: {field} is measured or structural, not fitted "
+            f"(set it in the base preset instead)"
+        )
     if (idx is None) != (field not in TUPLE_FIELDS):
-        raise FitError(f"free parameter {name!r}: expected an index [k] exactly for tuple fields "
-                       f"{', '.join(TUPLE_FIELDS)}")
+        raise FitError(
+            f"free parameter {name!r}: expected an index [k] exactly for tuple fields "
+            f"{', '.join(TUPLE_FIELDS)}"
+        )
     if idx == "*":
         return field, -1
     return field, (None if idx is None else int(idx))
@@ -135,21 +150,31 @@ def expand(names: list[str], base: WireParams) -> list[str]:
         field, idx = parse_name(n)
         if idx == -1:
             k = len(getattr(base, field))
-            items = [f"{field}[{i}]" for i in range(1, k - 1)] if field != "ms_poly" else \
-                [f"{field}[{i}]" for i in range(k)]
+            items = (
+                [f"{field}[{i}]" for i in range(1, k - 1)]
+                if field != "ms_poly"
+                else [f"{field}[{i}]" for i in range(k)]
+            )
         else:
             items = [n.strip()]
             if idx is not None and not 0 <= idx < len(getattr(base, field)):
-                raise FitError(f"free parameter {n!r}: index out of range 0..{len(getattr(base, field)) - 1}")
+                raise FitError(
+                    f"free parameter {n!r}: index out of range 0..{len(getattr(base, field)) - 1}"
+                )
         for it in items:
             if it not in out:
                 out.append(it)
     if base.t_minor_s_c is None:
-        bad = [n for n in out if parse_name(n)[0] in ("ms_s_c", "ms_f_c", "ms_poly", "increase_j",
-                                                      "increase_drop_k")]
+        bad = [
+            n
+            for n in out
+            if parse_name(n)[0] in ("ms_s_c", "ms_f_c", "ms_poly", "increase_j", "increase_drop_k")
+        ]
         if bad:
-            raise FitError(f"free parameters {bad}: the base wire has no minor-loop polynomial range "
-                           f"(t_minor_s_c is None), so they have no effect")
+            raise FitError(
+                f"free parameters {bad}: the base wire has no minor-loop polynomial range "
+                f"(t_minor_s_c is None), so they have no effect"
+            )
     return out
 
 
@@ -220,11 +245,19 @@ def apply(base: WireParams, names: list[str], values: Any) -> WireParams:
 # Kind of each field under the hidden-temperature scaling (module Coordinates).
 _SCALING = {
     "h0_w_m2k": "log",
-    "as_c": "temp", "af_c": "temp", "ms_c": "temp", "mf_c": "temp", "ms_s_c": "temp",
-    "ms_f_c": "temp", "e_c": "temp",
-    "q_c": "mul", "increase_drop_k": "mul",
+    "as_c": "temp",
+    "af_c": "temp",
+    "ms_c": "temp",
+    "mf_c": "temp",
+    "ms_s_c": "temp",
+    "ms_f_c": "temp",
+    "e_c": "temp",
+    "q_c": "mul",
+    "increase_drop_k": "mul",
     "h_slope_w_m2k2": "div2",
-    "r_m_slope_ohm_k": "div", "r_a_slope_ohm_k": "div", "alpha_m_per_k": "div",
+    "r_m_slope_ohm_k": "div",
+    "r_a_slope_ohm_k": "div",
+    "alpha_m_per_k": "div",
     "alpha_a_per_k": "div",
 }
 

@@ -28,8 +28,9 @@ from smarig.signal.filters import StreamingButter
 DutyFn = Callable[[float], float]
 
 
-def binary_duty(heat_on_s: float, heat_s: float, volts: float = 5.0,
-                supply_v: float = 5.0) -> DutyFn:
+def binary_duty(
+    heat_on_s: float, heat_s: float, volts: float = 5.0, supply_v: float = 5.0
+) -> DutyFn:
     """Duty in [0, 1]: ``volts`` (PWM average of ``supply_v``) from ``heat_on_s`` for ``heat_s``."""
     eps = 1e-9
 
@@ -39,8 +40,13 @@ def binary_duty(heat_on_s: float, heat_s: float, volts: float = 5.0,
     return f
 
 
-def triangles_duty(peaks_v: Sequence[float], slope_v_s: float, start_s: float = 5.0,
-                   supply_v: float = 5.0, rest_s: float = 0.0) -> DutyFn:
+def triangles_duty(
+    peaks_v: Sequence[float],
+    slope_v_s: float,
+    start_s: float = 5.0,
+    supply_v: float = 5.0,
+    rest_s: float = 0.0,
+) -> DutyFn:
     """Duty of a train of triangles from 0 V to each peak and back at ``slope_v_s`` (V/s),
     each followed by ``rest_s`` seconds at 0 V (time for the wire to cool back to martensite)."""
     halves = [p / slope_v_s for p in peaks_v]
@@ -61,8 +67,9 @@ def triangles_duty(peaks_v: Sequence[float], slope_v_s: float, start_s: float = 
     return f
 
 
-def triangles_duration_s(peaks_v: Sequence[float], slope_v_s: float, start_s: float = 5.0,
-                         rest_s: float = 0.0) -> float:
+def triangles_duration_s(
+    peaks_v: Sequence[float], slope_v_s: float, start_s: float = 5.0, rest_s: float = 0.0
+) -> float:
     """Length of :func:`triangles_duty`'s input, s."""
     return start_s + sum(2 * p / slope_v_s + rest_s for p in peaks_v)
 
@@ -118,18 +125,27 @@ def synth_run(
     plant = Rig([wire], rig, seed=seed, noise=noise)
     writer = RunWriter(out, [name])
     pulse = pulse_us > 0
-    writer.write_meta({
-        "smarig_version": __version__,
-        "mode": mode,
-        "port": "synth (smarig.fit.synth)",
-        "settle_s": settle_s if pulse else 0.0,
-        "wires": [name],
-        "hello": {"pulse": pulse, "pulse_us": pulse_us, "rate_hz": round(1 / sample_s)},
-        "recipe": {"mode": mode, "duration_s": duration_s,
-                   "rig": {"wires": [{"name": name, "preset": preset_name,
-                                      "r_shunt_ohm": rig.r_shunt_ohm}],
-                           "ambient_c": wire.ambient_c, "pulse": pulse}},
-    })
+    writer.write_meta(
+        {
+            "smarig_version": __version__,
+            "mode": mode,
+            "port": "synth (smarig.fit.synth)",
+            "settle_s": settle_s if pulse else 0.0,
+            "wires": [name],
+            "hello": {"pulse": pulse, "pulse_us": pulse_us, "rate_hz": round(1 / sample_s)},
+            "recipe": {
+                "mode": mode,
+                "duration_s": duration_s,
+                "rig": {
+                    "wires": [
+                        {"name": name, "preset": preset_name, "r_shunt_ohm": rig.r_shunt_ohm}
+                    ],
+                    "ambient_c": wire.ambient_c,
+                    "pulse": pulse,
+                },
+            },
+        }
+    )
     filt = StreamingButter(3, 2.0, 1.0 / sample_s)
     scale = rig.adc_vref_v / rig.adc_max_count
     n = int(round(duration_s / sample_s)) + 1
@@ -153,15 +169,42 @@ def synth_run(
         disp_mm = (disp_c * scale - zero_v) * rig.laser_mm_per_v
         force = (load_c * scale - rig.load_zero_v) * rig.load_n_per_v
         cmd = int(round(255 * min(max(duty(t), 0.0), 1.0)))
-        writer.row([
-            round(t, 6), i, int(round(t * 1000)), PULSE_FLAG if pulse else 0,
-            *counts, v1, v2, v3, r_raw, r_f, applied, cmd, 5.0 * applied / 255, "", None,
-            disp_c, disp_mm, load_c, force, None, "",
-        ])
+        writer.row(
+            [
+                round(t, 6),
+                i,
+                int(round(t * 1000)),
+                PULSE_FLAG if pulse else 0,
+                *counts,
+                v1,
+                v2,
+                v3,
+                r_raw,
+                r_f,
+                applied,
+                cmd,
+                5.0 * applied / 255,
+                "",
+                None,
+                disp_c,
+                disp_mm,
+                load_c,
+                force,
+                None,
+                "",
+            ]
+        )
         applied = cmd
         if i < n - 1:
             d = cmd / 255.0
             plant.step(sample_s, [d + (1.0 - d) * frac if pulse else d])
-    writer.close({"status": "success", "reason": "synthetic", "frames": n, "bad_frames": 0,
-                  "duration_s": duration_s})
+    writer.close(
+        {
+            "status": "success",
+            "reason": "synthetic",
+            "frames": n,
+            "bad_frames": 0,
+            "duration_s": duration_s,
+        }
+    )
     return out

@@ -77,8 +77,9 @@ def _yardstick(spec: ParamSpec, value: float) -> float:
     return max(abs(value), 0.1 * spec.scale)
 
 
-def _assess(prob: _Problem, x: np.ndarray, rel_tol: float
-            ) -> tuple[list[ParamEstimate], np.ndarray, float, np.ndarray]:
+def _assess(
+    prob: _Problem, x: np.ndarray, rel_tol: float
+) -> tuple[list[ParamEstimate], np.ndarray, float, np.ndarray]:
     """Estimates in field units, their covariance, s^2, and each parameter's standard error in
     optimiser coordinates over its yardstick (the choice of what to fix first: there h0 and
     the temperatures are decoupled)."""
@@ -100,15 +101,33 @@ def _assess(prob: _Problem, x: np.ndarray, rel_tol: float
     xp = prob.physical(x)
     est = []
     for j, (n, spec) in enumerate(zip(prob.names, prob.specs, strict=True)):
-        at_b = bool(abs(x[j] - lo[j]) < 1e-6 * usc[j] or abs(x[j] - hi[j]) < 1e-6 * usc[j]
-                    or abs(xp[j] - spec.lower) < 1e-9 * spec.scale
-                    or abs(xp[j] - spec.upper) < 1e-9 * spec.scale)
+        at_b = bool(
+            abs(x[j] - lo[j]) < 1e-6 * usc[j]
+            or abs(x[j] - hi[j]) < 1e-6 * usc[j]
+            or abs(xp[j] - spec.lower) < 1e-9 * spec.scale
+            or abs(xp[j] - spec.upper) < 1e-9 * spec.scale
+        )
         det = bool(np.isfinite(sig[j]) and sig[j] <= rel_tol * _yardstick(spec, xp[j]) and not at_b)
-        est.append(ParamEstimate(n, float(xp[j]), get_value(prob.base, n), float(sig[j]), spec.lower,
-                                 spec.upper, det, at_b, False))
+        est.append(
+            ParamEstimate(
+                n,
+                float(xp[j]),
+                get_value(prob.base, n),
+                float(sig[j]),
+                spec.lower,
+                spec.upper,
+                det,
+                at_b,
+                False,
+            )
+        )
     sig_u = np.sqrt(np.clip(np.diag(cov_u), 0.0, np.inf))
-    ratio = np.array([sig_u[j] / (1.0 if prob.coords._kind(j) == "log" else _yardstick(spec, x[j]))
-                      for j, spec in enumerate(prob.specs)])
+    ratio = np.array(
+        [
+            sig_u[j] / (1.0 if prob.coords._kind(j) == "log" else _yardstick(spec, x[j]))
+            for j, spec in enumerate(prob.specs)
+        ]
+    )
     return est, cov, s2, ratio
 
 
@@ -144,9 +163,13 @@ def _start_spread(prob: _Problem, x: np.ndarray, rel_tol: float) -> dict[str, tu
     return out
 
 
-def _flag_spread(e: ParamEstimate, alt: tuple[float, float] | None, warnings: list[str]) -> ParamEstimate:
+def _flag_spread(
+    e: ParamEstimate, alt: tuple[float, float] | None, warnings: list[str]
+) -> ParamEstimate:
     if alt is None or e.fixed:
         return e
-    warnings.append(f"{e.name}: another start fitted equally well (cost {alt[1]:.6g}) with "
-                    f"{alt[0]:.4g} against {e.value:.4g}: not pinned by these runs; kept the best")
+    warnings.append(
+        f"{e.name}: another start fitted equally well (cost {alt[1]:.6g}) with "
+        f"{alt[0]:.4g} against {e.value:.4g}: not pinned by these runs; kept the best"
+    )
     return replace(e, determined=False)
