@@ -164,6 +164,7 @@ class ResistanceHold:
         self._ema = math.nan
         self._keep_sum, self._keep_n = 0.0, 0
         self.last_keep_duty = math.nan
+        self.warm_fraction = 1.0
 
     def start(self, target_ohm: float, r_ohm: float, t_s: float, current_duty: float,
               start_ohm: float | None = None, warm: bool = False) -> None:
@@ -171,12 +172,15 @@ class ResistanceHold:
 
         The catch reference ramps from ``start_ohm`` (default: the target) up
         to ``target_ohm``; a start above the target starts at the target.
-        With ``warm``, the catch starts instead from the mean duty of the
-        previous hold after its catch (when there was one): the duty that
-        held this wire at its transformation front last time.
+        With ``warm``, the catch starts instead from ``warm_fraction`` (1.0)
+        times the mean duty of the previous hold after its catch (when there
+        was one): the duty that held this wire at its transformation front
+        last time. (0.85 was tried against the ceiling's creep from cycle to
+        cycle on sim://; it lengthened SMA1's latency, docs/prfc.md.)
         """
         self.target = target_ohm
-        duty = self.last_keep_duty if warm and math.isfinite(self.last_keep_duty) else current_duty
+        duty = (self.warm_fraction * self.last_keep_duty if warm and math.isfinite(self.last_keep_duty)
+                else current_duty)
         self._catch(r_ohm, t_s, duty, start_ohm)
         self.ceiling = self.max_duty
         self._keep_sum, self._keep_n = 0.0, 0
@@ -286,7 +290,8 @@ class PRFCSettings:
     start_s : float, s
         Device time of the first heating (filter and displacement zero settle).
     final_hold_s : float, s
-        Hold of the last wire after the last heating, before its release.
+        Hold of the last wire after the last heating, before its release (which
+        also waits until the other wires have finished extending).
     max_held : int
         Wires kept contracted at once (1 for the thesis's scheme).
     dwell_s : float, s
@@ -589,9 +594,13 @@ class PRFCController:
         if not self._all_cycles_started():
             self._turn = (self._turn + 1) % self.n_wires
             return
-        # Programme over: release what is held after final_hold_s, then wait for martensite.
+        # Programme over: release what is held once the other wires have finished
+        # extending (so their tails are not mixed with its own) and it has been held
+        # final_hold_s, then wait for martensite.
+        others_done = all(w.state in (WireState.MARTENSITE, WireState.HOLDING) for w in self._w)
         for j in list(self._held):
-            if self._w[j].state is WireState.HOLDING and t - self._w[j].since >= self.s.final_hold_s:
+            if (others_done and self._w[j].state is WireState.HOLDING
+                    and t - self._w[j].since >= self.s.final_hold_s):
                 self._release(j, t, "programme finished")
         if all(w.state is WireState.MARTENSITE for w in self._w):
             self._done = True
