@@ -95,8 +95,6 @@ def held_step(runs):
     return a["t"][held] - t0, a["contraction"][held, 0], loaded.controller.hold.learn_s
 
 
-@pytest.mark.xfail(strict=False, reason="issue 6 asks < 0.05 mm; the catch of the first hold "
-                   "costs about 0.06 mm on the sim wires (docs/prdfc.md)")
 def test_held_wire_drifts_less_than_0_05_mm_while_the_other_tracks(held_step):
     _, c, _ = held_step
     assert c.max() - c.min() < 0.05, (c.min(), c.max())
