@@ -28,7 +28,9 @@ class DisplacementController:
     driven : tuple of bool or None
         Wires the loop drives (default all); the others stay off.
     cool_s : float, s
-        How long the run goes on after the reference's end (to record the cooling).
+        How long the run goes on after the reference's end, every wire off (the
+        cooling is recorded, the loop does not chase the few hundredths of a mm
+        the wires end below their start).
     """
 
     def __init__(self, reference: Reference, gains: PIGains, n_wires: int,
@@ -45,7 +47,8 @@ class DisplacementController:
         ref = self.reference(t)
         dt = t - self._t_last if math.isfinite(self._t_last) else 1e-6
         self._t_last = t
-        u = self.loop.update(ref, sample.disp_mm, max(dt, 1e-6)) if t >= self.reference.start_s else 0.0
+        active = self.reference.start_s <= t < self.reference.end_s
+        u = self.loop.update(ref, sample.disp_mm, max(dt, 1e-6)) if active else 0.0
         d = int(round(u))
         duties = tuple(d if drv else 0 for drv in self.driven)
         states = tuple(("tracking" if d else "cooling") if drv else "off" for drv in self.driven)

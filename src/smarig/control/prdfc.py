@@ -67,7 +67,7 @@ class PRDFCSettings:
     hold_learn_s, hold_ceiling_factor, hold_ramp_ohm_s :
         See :class:`smarig.control.prfc.ResistanceHold`.
     cool_s : float, s
-        The run goes on this long after the reference ends.
+        The run goes on this long after the reference ends, every wire off.
     """
 
     reference: Reference
@@ -196,6 +196,12 @@ class PRDFCController:
                 w.duty = w.hold.update(r, t)
             else:
                 w.duty = 0.0
+        if t >= s.reference.end_s:  # the reference is over: everything off, record the cooling
+            for k, w in enumerate(self._w):
+                if w.mode in ("settling", "holding"):
+                    self._ev(k, "release", t, "reference ended")
+                if w.mode != "released":
+                    w.mode, w.duty = "released", 0.0
         for k, w in enumerate(self._w):
             states.append(w.mode)
             refs.append(w.hold.reference if w.mode == "holding" else
