@@ -149,3 +149,53 @@ def test_output_carries_references_and_states():
 def test_fewer_than_two_wires_is_refused():
     with pytest.raises(ValueError, match="at least 2 wires"):
         PRFCController(_settings(n=1))
+
+
+# ---------------------------------------------------------------- recipe checks
+
+def _prfc_recipe(**controller):
+    from smarig.recipe import load_recipe
+
+    base = {
+        "mode": "prfc", "duration_s": 600,
+        "rig": {"wires": [{"name": "a"}, {"name": "b"}]},
+        "controller": {"phase_resistances": {
+            "a": {"r_mf_ohm": 1.515, "r_as_ohm": 1.535, "r_af_ohm": 1.48, "r_ms_ohm": 1.47},
+            "b": {"r_mf_ohm": 1.413, "r_as_ohm": 1.445, "r_af_ohm": 1.39, "r_ms_ohm": 1.36}}},
+    }
+    base["controller"].update(controller)
+    return load_recipe(None, data=base)
+
+
+def test_recipe_needs_every_wires_phase_resistances():
+    from smarig.errors import RecipeError
+
+    with pytest.raises(RecipeError, match=r"controller.phase_resistances: no entry for wire\(s\) b"):
+        _prfc_recipe(phase_resistances={"a": {"r_mf_ohm": 1.5, "r_as_ohm": 1.53, "r_af_ohm": 1.48,
+                                              "r_ms_ohm": 1.47}})
+
+
+def test_recipe_refuses_a_heating_limit_beyond_the_interlock_and_a_wrong_corner_order():
+    from smarig.errors import RecipeError
+
+    with pytest.raises(RecipeError, match=r"max_heat_s \(all\): 20 s reaches the interlock"):
+        _prfc_recipe(heating={"max_heat_s": 20})
+    with pytest.raises(RecipeError, match=r"r_as_ohm \(1.4\) must exceed r_af_ohm"):
+        _prfc_recipe(phase_resistances={
+            "a": {"r_mf_ohm": 1.5, "r_as_ohm": 1.4, "r_af_ohm": 1.48, "r_ms_ohm": 1.47},
+            "b": {"r_mf_ohm": 1.4, "r_as_ohm": 1.44, "r_af_ohm": 1.39, "r_ms_ohm": 1.36}})
+
+
+def test_recipe_builds_the_controller_with_units_and_warns_on_an_overheated_identification():
+    from smarig.runner.modes import build_controller
+
+    loaded = _prfc_recipe(hold={"kp": 3000, "ki": 150, "max_duty_per_wire": {"b": 11}},
+                          order=["b", "a"])
+    c = build_controller(loaded)
+    assert c.s.hold_gains == PIGains(3000, 150, 0) and c.s.hold_max_duty == (60.0, 11.0)
+    assert c.order == (1, 0) and c.s.names == ("a", "b")
+    assert loaded.controller.warnings() == []
+    hot = _prfc_recipe(phase_resistances={
+        "a": {"r_mf_ohm": 1.515, "r_as_ohm": 1.535, "r_af_ohm": 1.465, "r_ms_ohm": 1.47},
+        "b": {"r_mf_ohm": 1.413, "r_as_ohm": 1.445, "r_af_ohm": 1.39, "r_ms_ohm": 1.36}})
+    assert [w for w in hot.controller.warnings() if w.startswith("a: R_ms 1.4700")]
