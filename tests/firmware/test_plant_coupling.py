@@ -1,7 +1,9 @@
 """The plant behind avrsim:// is integrated to convergence: the same heating
 (5 s at full power, then the measurement pulses only) given to a lone plant in
-1 ms steps ends in the same state, while stepping each pulse apart and the rest
-of the period in one step (as the pure-Python emulator does) would not."""
+1 ms steps ends in the same state, and so does stepping each pulse apart and
+the rest of the period in one step (as the pure-Python emulator does): the
+plant solves each step's latent-heat split, so how a sample is cut into steps
+does not matter."""
 
 from __future__ import annotations
 
@@ -44,7 +46,7 @@ def _reference(
 
 def _split_reference(ticks_s: list[float], heat_on: float, heat_off: float, end: float) -> float:
     """Lone plant stepped as the emulator does: each pulse its own step, the rest
-    of the sample period one step (not converged for this plant)."""
+    of the sample period one step."""
     rig = Rig.from_presets(["sma1"], ambient_c=24.0, seed=0, noise=False)
     t = 0.0
     for tick in [*ticks_s, end]:
@@ -59,7 +61,7 @@ def _split_reference(ticks_s: list[float], heat_on: float, heat_off: float, end:
 
 
 def test_cooling_matches_a_converged_reference():
-    s = open_port("avrsim://?wires=sma1&ambient=24&noise=0")
+    s = open_port("avrsim://?wires=sma1&ambient=24&noise=0&settle_s=0")  # cold, as the references
     try:
         sent = {}
 
@@ -87,4 +89,4 @@ def test_cooling_matches_a_converged_reference():
         f"avrsim {disp:.4f} mm, 1 ms reference {fine:.4f} mm, split-step reference {split:.4f} mm"
     )
     assert disp == pytest.approx(fine, abs=0.02)
-    assert abs(split - fine) > 0.05  # the check tells an unconverged integration apart
+    assert split == pytest.approx(fine, abs=0.005)  # cutting the sample differently changes nothing

@@ -247,7 +247,8 @@ class Serial(SerialBase):
         if timeout == 0:
             if not self._buf:
                 while b"\n" not in self._buf:
-                    self._advance(_SLICE_S, until_rx=1)
+                    # one more byte each time: a slice may end inside a line
+                    self._advance(_SLICE_S, until_rx=len(self._buf) + 1)
             return
         end = None if timeout is None else self.device_time_s + timeout
         while len(self._buf) < size:
