@@ -1,20 +1,26 @@
 # Chapter 6 identification experiment: a slow triangular heating voltage whose
-# peaks decay from 2.35 V to 1.47 V, each triangle returning to 0 V, on the
-# chapter 6 wire (preset ch6, 22 °C, pretension 2.75 N). The displacement-
-# voltage plot shows the major loop and the nested minor loops.
-# The digest's slope (5.88e-3 V/s) and total (~1000 s) do not fit six full
-# triangles to 0 V; we keep the peaks and the ~1000 s duration (slope
-# 2.35e-2 V/s, still quasi-static next to the wire's ~4 s thermal time
-# constant). See docs/recipes.md.
+# peaks decay from 2.35 V to 1.47 V, each triangle returning to 0 V, slopes
+# +-5.88e-3 V/s (the digest's), on the chapter 6 wire (preset ch6, 22 °C,
+# pretension 2.75 N). The displacement-voltage plot shows the major loop and
+# the nested minor loops (smarig plot RUN_DIR).
+#
+# Two choices, explained in docs/recipes.md:
+# - six full triangles at that slope last about 3900 s, not the digest's
+#   "about 1000 s" (the two figures cannot both hold);
+# - the measurement pulse is off: the ch6 wire's Mf (22 °C) equals the
+#   ambient, so the pulse's ~3 K of idle heating would keep about half of the
+#   wire austenitic at 0 V and no loop would close. Resistance is then only
+#   read when a sample falls in the PWM on-time.
 mode: profile
-description: Chapter 6 decaying triangles, 2.35 V to 1.47 V peaks
-duration_s: 1010
+description: Chapter 6 decaying triangles, 2.35 V to 1.47 V peaks, 5.88e-3 V/s
+duration_s: 3910
 
 rig:
   wires:
     - name: ch6
       preset: ch6
   ambient_c: 22
+  pulse: false
 
 controller:
   start_s: 5
@@ -22,7 +28,7 @@ controller:
     - kind: triangles
       peaks: [2.35, 2.174, 1.998, 1.822, 1.646, 1.47]
       trough: 0.0
-      slope_per_s: 0.0235
+      slope_per_s: 0.00588
 
 interlocks:
   max_full_power_s: 15
