@@ -18,6 +18,8 @@ port vanished).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import errno
 import logging
 import re
@@ -222,10 +224,13 @@ class Link:
             raise self._vanished(exc) from exc
         self.bytes_sent += len(data)
 
-    def hello(self, timeout_s: float = 2.0) -> Hello | None:
+    def hello(
+        self, timeout_s: float = 2.0, abort: Callable[[], bool] | None = None
+    ) -> Hello | None:
         """Ask for the hello line; for the legacy sketch, synthesise one from its frames.
 
-        Sends ``H`` (again every 0.5 s or 10 frames), reads until the reply;
+        Sends ``H`` (again every 0.5 s or 10 frames), reads until the reply
+        (or until ``abort()`` returns True, e.g. the operator pressed Ctrl-C);
         items read meanwhile are dropped (they are counted in :attr:`stats`).
 
         Returns
@@ -252,6 +257,8 @@ class Link:
                     if self.reader.mode is ProtocolMode.LEGACY:
                         return self._legacy_hello()
                     frames_since_h += 1
+            if abort is not None and abort():
+                return None
             if time.monotonic() >= deadline:
                 log.warning("no hello from %s within %.1f s", self.url, timeout_s)
                 return None

@@ -61,18 +61,16 @@ def test_first_ctrl_c_stops_gracefully_with_heaters_off(tmp_path):
     assert "status: aborted (interrupted by Ctrl-C)" in stdout
 
 
-def test_second_ctrl_c_stops_at_once_still_commanding_duties_zero(tmp_path):
-    # A board that never answers the hello keeps the runner in its 2 s hello wait,
-    # where the graceful flag is not looked at: only the second press gets it out.
+def test_ctrl_c_during_the_hello_wait_aborts_at_once_with_heaters_off(tmp_path):
+    # A board that never answers the hello keeps the runner in its 2 s hello wait;
+    # the wait watches the stop flag, so one press ends the run there (aborted,
+    # exit 130) instead of running out into "no hello" (failed, exit 3).
     out = tmp_path / "h"
     with PtyDevice(answer_hello=False) as dev:
         p, err = _start(dev, out, tmp_path)
         try:
             assert dev.wait_for(lambda: dev.sent(HelloRequest), 15)
-            t_first_h = time.monotonic()
-            p.send_signal(signal.SIGINT)
-            time.sleep(0.3)
-            t_second = time.monotonic()
+            t_press = time.monotonic()
             p.send_signal(signal.SIGINT)
             rc = p.wait(timeout=5)
             t_exit = time.monotonic()
@@ -82,14 +80,11 @@ def test_second_ctrl_c_stops_at_once_still_commanding_duties_zero(tmp_path):
             err.close()
         assert dev.wait_for(lambda: dev.zeroed_after(), 2)
     assert rc == 130
-    # without the second press the hello wait would have run out (2 s) and failed (exit 3)
-    assert t_exit - t_second < 1.5, (t_exit - t_second, t_exit - t_first_h)
+    assert t_exit - t_press < 1.5, t_exit - t_press
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "aborted" and summary["reason"] == "interrupted (Ctrl-C)"
+    assert summary["status"] == "aborted" and summary["reason"] == "interrupted by Ctrl-C"
     assert summary["duties_zeroed"] is True
-    stderr = (tmp_path / "stderr.txt").read_text()
-    assert "stopping at once (heaters off)" in stderr
-    assert "status: aborted (interrupted (Ctrl-C))" in stdout
+    assert "status: aborted (interrupted by Ctrl-C)" in stdout
 
 
 def test_a_burst_of_presses_while_heating_still_ends_with_heaters_off(tmp_path):

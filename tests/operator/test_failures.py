@@ -94,7 +94,7 @@ def test_wrong_protocol_version_from_the_hello(capsys, tmp_path):
     line = err.splitlines()[0]
     assert line.startswith(f"error: {dev.path}: firmware smarig-sim ")
     assert "speaks protocol 99, this smarig" in line and "speaks 1" in line
-    assert "flash firmware/arduino_mega (make -C firmware/arduino_mega upload)" in line
+    assert "flash firmware/arduino_mega (make -C firmware/arduino_mega upload MONITOR_PORT=" in line
     assert dev.zeroed_after()
     meta_hello = read_run(tmp_path / "w").meta["hello"]
     assert meta_hello["protocol_version"] == 99  # the reply is kept for the record
@@ -177,10 +177,6 @@ def test_too_few_wire_channels(capsys, tmp_path):
     assert not any(any(d.duties) for d in dev.sent(SetDuties))  # nothing was heated
 
 
-@pytest.mark.xfail(strict=True, reason="RUNNER (not operator code): _safe_stop sends D with the "
-                   "recipe's wire count when the hello's n_wires check fails, before n_dev is set; "
-                   "the board rejects D,0,0 (E,COUNT). Fix: set self.n_dev = hello.n_wires before "
-                   "the checks in Runner._connect. S still zeroes the duties.")
 def test_too_few_wire_channels_still_gets_a_valid_duties_zero(capsys, tmp_path):
     rc, err, dev = _two_wire_run(capsys, tmp_path)
     assert dev.rejected == [] and dev.zeroed_after()

@@ -44,6 +44,14 @@ log = logging.getLogger(__name__)
 SIM_SCHEMES = ("sim", "avrsim")
 
 
+#: Controller end states that mean the programme was stopped for safety.
+FAILED_STATES = ("cut", "failed")
+
+
+class _Stopped(Exception):
+    """The stop flag was set before the loop started (e.g. Ctrl-C during the hello)."""
+
+
 class Status:
     SUCCESS = "success"
     ABORTED = "aborted"
@@ -189,8 +197,12 @@ class Runner:
             self._open_link = open_link
         rig = self.recipe.rig
         self.link = self._open_link(self.port_url, protocol=rig.protocol, n_wires=self.n)
-        hello = self.link.hello(timeout_s=2.0)
+        hello = self.link.hello(timeout_s=2.0, abort=self.stop.is_set)
         self.hello = hello
+        if self.stop.is_set():
+            raise _Stopped(self.stop.reason)
+        if hello is not None:
+            self.n_dev = hello.n_wires  # _safe_stop's D command must match the device
         if hello is None:
             raise DeviceError(
                 f"{self.port_url}: no hello reply and no frames: is this a smarig rig "
@@ -200,14 +212,14 @@ class Runner:
             raise DeviceError(
                 f"{self.port_url}: firmware {hello.firmware} {hello.firmware_version} speaks "
                 f"protocol {hello.protocol_version}, this smarig {__version__} speaks "
-                f"{PROTOCOL_VERSION}: flash firmware/arduino_mega (make -C firmware/arduino_mega upload)"
+                f"{PROTOCOL_VERSION}: flash firmware/arduino_mega "
+                f"(make -C firmware/arduino_mega upload MONITOR_PORT={self.port_url})"
             )
         if hello.n_wires < self.n:
             raise DeviceError(
                 f"{self.port_url}: the device has {hello.n_wires} wire channel(s), the recipe "
                 f"names {self.n} ({', '.join(self.wires)})"
             )
-        self.n_dev = hello.n_wires
         if not hello.legacy:
             if hello.rate_hz != rig.sample_rate_hz:
                 self.link.send(SetRate(rig.sample_rate_hz))
@@ -266,6 +278,8 @@ class Runner:
             status, reason = self._loop()
         except KeyboardInterrupt:
             status, reason = Status.ABORTED, "interrupted (Ctrl-C)"
+        except _Stopped as exc:
+            status, reason = Status.ABORTED, str(exc)
         except InterlockTripped as exc:
             status, reason, interlock = Status.FAILED, str(exc), str(exc).split(":")[0]
             self.snapshot.interlock = interlock
@@ -321,11 +335,11 @@ class Runner:
             try:
                 link.send(cmd)
                 ok = True
-            except Exception as exc:  # noqa: BLE001
+            except BaseException as exc:  # noqa: BLE001 - even a Ctrl-C must not skip D,0
                 log.warning("could not command duties 0 on %s: %s", self.port_url, exc)
         try:
             link.close()
-        except Exception as exc:  # noqa: BLE001
+        except BaseException as exc:  # noqa: BLE001
             log.warning("closing %s: %s", self.port_url, exc)
         return ok
 
@@ -456,6 +470,10 @@ class Runner:
                 if t_s >= duration:
                     return Status.SUCCESS, f"completed {duration:g} s"
                 if out.done:
+                    if out.state in FAILED_STATES:
+                        cuts = [e for e in controller.events() if e.get("kind") == "cut"]
+                        why = str(cuts[-1].get("detail", "")) if cuts else ""
+                        return Status.FAILED, f"controller cut the heating ({out.state}): {why}".rstrip(": ")
                     return Status.SUCCESS, f"controller finished ({out.state})"
                 if math.isnan(t_s):  # pragma: no cover - defensive
                     raise DeviceError("device clock is not a number")
