@@ -207,3 +207,16 @@ def test_legacy_sketch_is_detected_and_driven(tmp_path):
     assert rc == 0 and run.meta["hello"]["legacy"] is True
     assert (run.wire("sma1", "duty")[run.t > 6] == 255).any()  # the sketch applied our duties
     assert run.col("disp_mm").max() > 0.3
+
+
+def test_a_controller_safety_cut_fails_the_run_with_its_reason(tmp_path):
+    out = tmp_path / "cut"
+    rc = main(["run", "prfc", "--port", "sim://", "--recipe", str(ROOT / "configs/prfc.yaml"),
+               "--out", str(out), "--quiet", "--duration", "60",
+               "--set", "controller.heating.max_heat_s=2"])
+    run = read_run(out)
+    assert rc == 1 and run.summary["status"] == "failed"
+    assert "R_af not reached within 2 s" in run.summary["reason"]
+    assert run.summary["duties_zeroed"] is True
+    assert run.wire("sma1", "duty_cmd")[-1] == 0
+    assert [e["kind"] for e in run.events][-1] == "cut"
