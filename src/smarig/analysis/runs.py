@@ -134,11 +134,17 @@ def find_cycles(run: RunData) -> list[HeatingCycle]:
             rel = next((x for x in releases if off <= x <= nxt), off)
             out.append(HeatingCycle(w, on, off, rel, nxt, source))
     # A cycle also ends where another wire starts heating after this one was released
-    # (binary runs heating wires one after the other); PRFC heats the released wire first.
+    # (binary runs heating wires one after the other; PRFC heats the released wire
+    # first), or where another wire is released (the end of a PRFC programme releases
+    # the last held wire, whose extension must not be read as this wire's tail).
     ends = []
     for c in out:
         later = [
             o.heat_on_s for o in out if o.wire != c.wire and c.release_s < o.heat_on_s < c.end_s
+        ] + [
+            o.release_s
+            for o in out
+            if o.wire != c.wire and o.release_s > o.heat_off_s and c.release_s < o.release_s < c.end_s
         ]
         ends.append(
             HeatingCycle(
