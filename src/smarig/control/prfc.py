@@ -63,6 +63,7 @@ from collections import deque
 from dataclasses import dataclass
 
 from smarig.control.base import Output, Sample, volts_to_duty
+from smarig.control.hold import BalanceHold
 from smarig.control.pi import PIGains, PILoop
 
 
@@ -319,6 +320,20 @@ class PRFCSettings:
         the PI itself runs every frame.
     names : tuple of str
         Wire names, for event details.
+    hold_mode : str
+        ``"balance"``: :class:`smarig.control.hold.BalanceHold` (catch, then
+        the learned balance duty); ``"catch"``: :class:`ResistanceHold`.
+    hold_keep_factor : float
+        Balance hold: keep duty over the learned balance duty.
+    hold_balance_fraction, hold_balance_weight : float
+        Balance hold: the last fraction of the catch averaged, and the weight
+        of a new catch in the learned balance.
+    hold_first_duty : tuple of float
+        Balance hold, per wire: balance duty assumed before the first hold
+        (counts; NaN or empty: learned by the first catch).
+    hold_dither : bool
+        Hold duties are dithered between neighbouring counts so that their mean
+        is the fractional duty (one count is 4-9 % of a hold duty of 11-25).
     """
 
     phase: tuple[PhaseResistances, ...]
@@ -349,13 +364,19 @@ class PRFCSettings:
     warm_start: bool = True
     hold_update_s: float = 0.0
     names: tuple[str, ...] = ()
+    hold_mode: str = "catch"
+    hold_keep_factor: float = 1.05
+    hold_balance_fraction: float = 0.5
+    hold_balance_weight: float = 1.0
+    hold_first_duty: tuple[float, ...] = ()
+    hold_dither: bool = False
 
 
 class _Wire:
     __slots__ = ("state", "since", "cycles", "r_min", "ref", "hold", "duty", "released_at",
-                 "ema", "t_ema", "r_peak", "hist", "d_ema", "sent", "sent_t")
+                 "ema", "t_ema", "r_peak", "hist", "d_ema", "sent", "sent_t", "carry")
 
-    def __init__(self, hold: ResistanceHold) -> None:
+    def __init__(self, hold: ResistanceHold | BalanceHold) -> None:
         self.state = WireState.MARTENSITE
         self.since = 0.0
         self.cycles = 0
@@ -371,6 +392,7 @@ class _Wire:
         self.d_ema = math.nan
         self.sent = -1
         self.sent_t = -math.inf
+        self.carry = 0.0
 
 
 class PRFCController:
@@ -388,17 +410,24 @@ class PRFCController:
         self.max_heat = settings.max_heat_s or (10.0,) * n
         self._heat_duty = volts_to_duty(settings.heat_volts)
         cap = settings.hold_max_duty or (60.0,) * n
-        self._w = [
-            _Wire(ResistanceHold(settings.hold_gains, cap[k], settings.hold_learn_s,
-                                 settings.hold_ceiling_factor, settings.hold_ramp_ohm_s,
-                                 settings.keep_gains, settings.keep_margin_ohm))
-            for k in range(n)
-        ]
+        if settings.hold_mode not in ("catch", "balance"):
+            raise ValueError(f"hold_mode must be 'catch' or 'balance', got {settings.hold_mode!r}")
+        self._w = [_Wire(self._hold(k, cap[k])) for k in range(n)]
         self._turn = 0  # position in self.order of the next wire to heat
         self._held: list[int] = []  # contracted wires, oldest first
         self._events: list[dict] = []
         self._done = False
         self._cut_reason = ""
+
+    def _hold(self, k: int, cap: float) -> ResistanceHold | BalanceHold:
+        s = self.s
+        if s.hold_mode == "balance":
+            first = s.hold_first_duty[k] if k < len(s.hold_first_duty) else math.nan
+            return BalanceHold(s.hold_gains, cap, s.hold_learn_s, s.hold_keep_factor,
+                               s.hold_ramp_ohm_s, s.hold_balance_fraction, s.hold_balance_weight,
+                               None if not math.isfinite(first) else first)
+        return ResistanceHold(s.hold_gains, cap, s.hold_learn_s, s.hold_ceiling_factor,
+                              s.hold_ramp_ohm_s, s.keep_gains, s.keep_margin_ohm)
 
     # -------------------------------------------------------------- helpers
 
@@ -609,6 +638,14 @@ class PRFCController:
         duties = []
         for w in self._w:
             d = int(round(w.duty))
+            if w.state is WireState.HOLDING and self.s.hold_dither:
+                # First-order error feedback: the mean of the integer duties is the
+                # fractional hold duty (the wire's thermal time constant, ~14 s,
+                # averages the one-count steps).
+                d = int(math.floor(w.duty + w.carry + 0.5))
+                w.carry += w.duty - d
+            else:
+                w.carry = 0.0
             if (w.state is WireState.HOLDING and self.s.hold_update_s > 0
                     and t - w.sent_t < self.s.hold_update_s and w.sent >= 0):
                 d = w.sent  # zero-order hold of the hold duty between updates

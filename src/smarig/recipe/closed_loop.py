@@ -67,6 +67,25 @@ class HoldCfg(Strict):
         0.0, description="the commanded hold duty changes at most this often, s (0: every frame)")
 
 
+class PRFCHoldCfg(HoldCfg):
+    """PRFC's resistance hold: the keys of :class:`HoldCfg` plus the balance hold's
+    (:class:`smarig.control.hold.BalanceHold`)."""
+
+    mode: Literal["catch", "balance"] = Field(
+        "catch", description="balance: PI catch, then the learned balance duty; "
+        "catch: the PI with a learned ceiling throughout")
+    keep_factor: Annotated[float, Field(gt=0, le=3)] = Field(
+        1.05, description="balance hold: keep duty over the learned balance duty")
+    balance_fraction: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.5, description="balance hold: last fraction of the catch averaged for the balance")
+    balance_weight: Annotated[float, Field(gt=0, le=1)] = Field(
+        1.0, description="balance hold: weight of a new catch in the learned balance")
+    first_duty_per_wire: dict[str, Annotated[float, Field(ge=0, le=255)]] = Field(
+        default_factory=dict,
+        description="balance hold: balance duty (counts) before a wire's first hold")
+    dither: bool = Field(False, description="hold duties dithered to their fractional mean")
+
+
 class HeatingCfg(Strict):
     volts: Annotated[float, Field(gt=0, le=5.0)] = 5.0
     max_heat_s: Annotated[float, Field(gt=0, le=600)] = Field(
@@ -100,7 +119,7 @@ class PRFCCfg(Strict):
     cycles: Annotated[int, Field(ge=1, le=10000)] = 5
     order: list[str] | None = Field(None, description="heating order (default: rig order)")
     phase_resistances: dict[str, PhaseResCfg]
-    hold: HoldCfg = HoldCfg()
+    hold: PRFCHoldCfg = PRFCHoldCfg()
     heating: HeatingCfg = HeatingCfg()
     hysteresis_ohm: Annotated[float, Field(ge=0, le=0.05)] = 0.002
     detect_tau_s: Annotated[float, Field(gt=0, le=10)] = 1.0
@@ -173,11 +192,12 @@ class RefCfg(Strict):
 
     ``step``: level_mm for duration_s; ``ramp``: up to level_mm in rise_s, held
     duration_s; ``square``: cycles periods of period_s between level_mm and
-    low_mm (duty: fraction high); ``triangle``: cycles rises to level_mm over
-    period_s; ``staircase``: steps steps of step_s up to level_mm and back;
-    ``sine``: offset_mm + amplitude_mm sin(2 pi t / period_s); ``table``: a CSV
-    file of ``t_s,mm`` (relative to the recipe file); ``segments``: waveform
-    segments in mm. All start at start_s and end back at 0 mm.
+    low_mm (duty: fraction high; first: the level each period starts at);
+    ``triangle``: cycles rises to level_mm over period_s; ``staircase``: steps
+    steps of step_s up to level_mm and back; ``sine``: offset_mm + amplitude_mm
+    sin(2 pi t / period_s); ``table``: a CSV file of ``t_s,mm`` (relative to
+    the recipe file); ``segments``: waveform segments in mm. All start at
+    start_s and end back at 0 mm.
     """
 
     kind: Literal["step", "ramp", "square", "triangle", "staircase", "sine", "table", "segments"]
@@ -189,6 +209,8 @@ class RefCfg(Strict):
     period_s: Annotated[float, Field(gt=0)] | None = None
     cycles: Annotated[int, Field(ge=1)] = 1
     duty: Annotated[float, Field(gt=0, lt=1)] = 0.5
+    first: Literal["high", "low"] = Field(
+        "high", description="square: level each period starts at (low: the final fall is from high)")
     steps: Annotated[int, Field(ge=1)] | None = None
     step_s: Annotated[float, Field(gt=0)] | None = None
     amplitude_mm: float | None = None
@@ -279,6 +301,9 @@ class PRDFCCfg(Strict):
     hold: HoldCfg = HoldCfg()
     handover_tol_mm: Annotated[float, Field(ge=0, le=1)] = 0.01
     handover_s: Annotated[float, Field(ge=0, le=60)] = 2.0
+    approach: Literal["reference", "part_end"] = Field(
+        "reference", description="target of a wire whose part the reference exceeds: the "
+        "reference (hands over with any Kp, also Ki = 0) or the end of its part")
     hysteresis_ohm: Annotated[float, Field(ge=0, le=0.05)] = 0.002
     detect_tau_s: Annotated[float, Field(gt=0, le=10)] = 1.0
     settle_timeout_s: Annotated[float, Field(gt=0, le=600)] = 40.0

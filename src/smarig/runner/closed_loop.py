@@ -43,6 +43,18 @@ def hold_kwargs(hold, names: list[str]) -> dict:  # noqa: ANN001 - HoldCfg
     }
 
 
+def _balance_kwargs(hold, names: list[str]) -> dict:  # noqa: ANN001 - PRFCHoldCfg
+    """PRFCSettings keyword arguments of the balance hold's keys."""
+    return {
+        "hold_mode": hold.mode,
+        "hold_keep_factor": hold.keep_factor,
+        "hold_balance_fraction": hold.balance_fraction,
+        "hold_balance_weight": hold.balance_weight,
+        "hold_first_duty": tuple(hold.first_duty_per_wire.get(n, float("nan")) for n in names),
+        "hold_dither": hold.dither,
+    }
+
+
 @register_mode("prfc")
 def _prfc(loaded: LoadedRecipe) -> Controller:
     c = loaded.controller
@@ -70,6 +82,7 @@ def _prfc(loaded: LoadedRecipe) -> Controller:
         order=order,
         names=tuple(names),
         **hold_kwargs(c.hold, names),  # type: ignore[attr-defined]
+        **_balance_kwargs(c.hold, names),  # type: ignore[attr-defined]
     )
     return PRFCController(settings)
 
@@ -142,6 +155,7 @@ def _prdfc(loaded: LoadedRecipe) -> Controller:
         order=tuple(names.index(n) for n in order_names),
         handover_tol_mm=c.handover_tol_mm,  # type: ignore[attr-defined]
         handover_s=c.handover_s,  # type: ignore[attr-defined]
+        approach=c.approach,  # type: ignore[attr-defined]
         hysteresis_ohm=c.hysteresis_ohm,  # type: ignore[attr-defined]
         detect_tau_s=c.detect_tau_s,  # type: ignore[attr-defined]
         settle_timeout_s=c.settle_timeout_s,  # type: ignore[attr-defined]
