@@ -401,7 +401,7 @@ def _fix_undetermined(
     stage: str,
     restart: bool = False,
 ) -> tuple[_Problem, np.ndarray, list[ParamEstimate], np.ndarray, float, int]:
-    """Assess; while a parameter is undetermined, fix the worst one (all unseen ones at once) and refit.
+    """Assess; while a parameter is undetermined, fix the worst one (all dead ones at once) and refit.
 
     The refit starts from the current point and, with ``restart``, also from the base (a
     fit that wandered along a valley of an undetermined parameter may have left the
@@ -414,7 +414,14 @@ def _fix_undetermined(
             return prob, x, est, cov, s2, nfev
         unseen = [e for e in bad if not np.isfinite(e.sigma)]
         if unseen:
-            drop = unseen
+            # Parameters that move no residual go together; parameters that do, but only in
+            # a combination (two table points of the one loop between them), one at a time,
+            # the weakest first: the others then carry the combination.
+            effect = np.linalg.norm(prob.jacobian(x)[:, : prob.p], axis=0) * prob.scales()[: prob.p]
+            eff = {e.name: float(effect[prob.names.index(e.name)]) for e in unseen}
+            drop = [e for e in unseen if eff[e.name] < SCREEN_EFFECT]
+            if not drop:
+                drop = [min(unseen, key=lambda e: eff[e.name])]
         else:
             drop = [est[int(np.argmax(ratio))]]
         for e in drop:
@@ -467,6 +474,13 @@ def _fit(
         for j, n in enumerate(prob.names):
             if n in u1:
                 x_start[j] = u1[n]
+    # Stage 1b: the minor-loop relations alone on the full runs, the major loop held at the
+    # stage 1 point. Started from the base's loop relations with everything free, the full
+    # fit trades the major loop against them and stops in a false minimum (docs/fitting.md).
+    minor = [n for n in names if parse_name(n)[0] in MINOR_LOOP_FIELDS]
+    if minor and major:
+        x_start = _minor_stage(prob, x_start, minor, max_nfev)
+        nfev += prob.nfev
     # Screen: a parameter that moves no residual at the start has nothing to be fitted to.
     jac0 = prob.jacobian(x_start)
     effect = np.linalg.norm(jac0[:, : prob.p], axis=0) * prob.scales()[: prob.p]
@@ -534,6 +548,31 @@ def _fit(
         tuple(warnings),
         corr,
     )
+
+
+def _minor_stage(prob: _Problem, x: np.ndarray, minor: list[str], max_nfev: int) -> np.ndarray:
+    """``x`` with the ``minor`` parameters fitted on the full runs, every other one held.
+
+    The held wire is ``prob``'s at ``x`` (physical values), so the sub-problem needs no
+    hidden-temperature coordinates; what it cannot see keeps its value at ``x``."""
+    held = prob.wire(x)
+    sub = _Problem(held, minor, prob.runs, prob.pool, prob.workers)
+    jac0 = sub.jacobian(np.concatenate([sub.x0()[: sub.p], x[prob.p :]]))
+    effect = np.linalg.norm(jac0[:, : sub.p], axis=0) * sub.scales()[: sub.p]
+    seen = [n for n, e in zip(minor, effect, strict=True) if e >= SCREEN_EFFECT]
+    if not seen:
+        prob.nfev += sub.nfev
+        return x
+    sub = _Problem(held, seen, prob.runs, prob.pool, prob.workers)
+    xs, _ = _solve(sub, [np.concatenate([sub.x0()[: sub.p], x[prob.p :]])], max_nfev)
+    prob.nfev += sub.nfev
+    log.info("stage 1b (minor loops, %d parameters): cost %.6g", sub.p, sub.solutions[0][0])
+    phys = prob.physical(x)
+    got = dict(zip(seen, sub.physical(xs), strict=True))
+    for j, n in enumerate(prob.names):
+        if n in got:
+            phys[j] = got[n]
+    return prob.internal(phys, xs[sub.p :])
 
 
 def _with_ambient(base: WireParams, ambient_c: float) -> WireParams:

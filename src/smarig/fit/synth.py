@@ -3,7 +3,10 @@
 :func:`synth_run` steps a :class:`smarig.plant.Rig` the way the emulated
 firmware does (:mod:`smarig.sim.firmware`: taps as the rounded mean of three
 10-bit conversions during the measurement pulse, the pulse's on-time folded
-into the duty, the laser read at the tick) with a command that takes effect at
+into the duty, the laser read at the tick; with the pulse off, the taps read
+with the MOSFET on with probability duty / 255, the PWM phase the tick falls
+on, seeded, so the resistance is measured only then and is nan otherwise, as
+eq. 3-1 by :class:`smarig.signal.calibration.Calibration`) with a command that takes effect at
 the tick it was computed for, and writes frames.csv / run.yaml like the host
 (:mod:`smarig.record`), with the resistance filtered by the thesis's 3rd-order
 2 Hz Butterworth. It is what ``smarig run ... --port sim://`` records, minus
@@ -15,7 +18,7 @@ Heating inputs: :func:`binary_duty` (chapter 3) and :func:`triangles_duty`
 
 from __future__ import annotations
 
-import math
+import random
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -23,6 +26,7 @@ from smarig import __version__
 from smarig.fit.data import DEFAULT_PULSE_US, PULSE_FLAG
 from smarig.plant import Rig, RigParams, WireParams
 from smarig.record.writer import RunWriter
+from smarig.signal.calibration import Calibration
 from smarig.signal.filters import StreamingButter
 
 DutyFn = Callable[[float], float]
@@ -106,7 +110,8 @@ def synth_run(
     sample_s : float, s
         Sample period.
     pulse_us : float, µs
-        Measurement pulse per sample (0 = pulse off: taps read with the MOSFET at its duty).
+        Measurement pulse per sample (0 = pulse off: the taps are read with the MOSFET on
+        with probability duty / 255, as the sim's firmware; the resistance is nan otherwise).
     preset_name : str, optional
         Recorded as the recipe's wire preset (rig constants then follow that preset).
     mode : str
@@ -155,14 +160,16 @@ def synth_run(
             plant.step(sample_s, [frac])
     applied = 0
     zero_v = None
+    phase = random.Random(seed + 7919)  # PWM phase of each tick with the pulse off
     for i in range(n):
         t = i * sample_s
-        reads = [plant.taps_volts(0, mosfet_on=pulse) for _ in range(3)]
+        on = pulse or applied >= 255 or (applied > 0 and phase.random() * 255.0 < applied)
+        reads = [plant.taps_volts(0, mosfet_on=on) for _ in range(3)]
         counts = [(sum(plant.adc(v[j]) for v in reads) + 1) // 3 for j in range(3)]
         disp_c = plant.adc(plant.displacement_volts())
         load_c = plant.adc(plant.load_volts())
         v1, v2, v3 = (c * scale for c in counts)
-        r_raw = rig.r_shunt_ohm * (v1 - v2) / (v2 - v3) if v2 - v3 > 0 else math.nan
+        r_raw = Calibration.resistance(v1, v2, v3, rig.r_shunt_ohm)
         r_f = filt(r_raw)
         if zero_v is None:
             zero_v = disp_c * scale
