@@ -5,7 +5,8 @@
 # sudo when available.
 set -eu
 
-PACKAGES="make gcc gcc-avr avr-libc binutils-avr arduino-core-avr arduino-mk simavr libsimavr-dev libelf-dev"
+# xvfb: a virtual display for the live-plot window test (tests/operator/test_liveplot.py)
+PACKAGES="make gcc gcc-avr avr-libc binutils-avr arduino-core-avr arduino-mk simavr libsimavr-dev libelf-dev xvfb"
 
 missing=""
 for p in $PACKAGES; do
