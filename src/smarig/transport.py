@@ -18,12 +18,11 @@ port vanished).
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import errno
 import logging
 import re
 import time
+from collections.abc import Callable
 from typing import Any
 
 import serial

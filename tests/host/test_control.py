@@ -22,7 +22,7 @@ def test_binary_single_pulse_timing():
     c = BinaryController((BinaryPlan(heat_start_s=5.0, heat_s=5.0),))
     ts = [i * 0.05 for i in range(400)]
     duties = [c.update(sample(t)).duties[0] for t in ts]
-    on = [t for t, d in zip(ts, duties) if d]
+    on = [t for t, d in zip(ts, duties, strict=True) if d]
     assert on[0] == pytest.approx(5.0) and on[-1] == pytest.approx(9.95)
     assert set(duties) == {0, 255}
     kinds = [(e["kind"], round(e["t_s"], 2)) for e in c.events()]

@@ -87,7 +87,7 @@ class PILoop:
         """One step; returns the duty (float, clamped to the output range)."""
         e = self.error(reference, measurement)
         # simple-pid computes P and D on the error signal (setpoint 0, input -e).
-        pd = self._pid(-e, dt=dt)
+        pd = float(self._pid(-e, dt=dt) or 0.0)
         candidate = pd + self._integral + self.gains.ki * e * dt
         saturated_high = candidate > self.out_max and e > 0
         saturated_low = candidate < self.out_min and e < 0

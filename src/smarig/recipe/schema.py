@@ -60,16 +60,16 @@ class FilterCfg(Strict):
 
 class InterlockCfg(Strict):
     max_full_power_s: Annotated[float, Field(gt=0, le=600)] = Field(
-        15.0, description="longest continuous heating at >= full_power_duty per wire, s"
+        default=15.0, description="longest continuous heating at >= full_power_duty per wire, s"
     )
     full_power_duty: Annotated[int, Field(ge=1, le=255)] = 230
     silence_timeout_s: Annotated[float, Field(gt=0, le=60)] = Field(
-        2.0, description="wall-clock seconds without a valid frame before the run fails"
+        default=2.0, description="wall-clock seconds without a valid frame before the run fails"
     )
     r_min_ohm: Annotated[float, Field(ge=0)] = 0.5
     r_max_ohm: Annotated[float, Field(gt=0)] = 5.0
     r_out_of_range_s: Annotated[float, Field(gt=0)] = Field(
-        1.0, description="how long a measurable resistance may stay out of range, s"
+        default=1.0, description="how long a measurable resistance may stay out of range, s"
     )
 
     @model_validator(mode="after")

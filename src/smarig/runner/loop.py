@@ -308,7 +308,7 @@ class Runner:
         writer.close(summary)
         if self.observer:
             self.observer.on_end(summary)
-        return RunResult(status, summary["reason"], self.run_dir, summary)
+        return RunResult(status, str(summary["reason"]), self.run_dir, summary)
 
     def _bad_frames(self) -> int:
         st = getattr(self.link, "stats", None)

@@ -47,7 +47,7 @@ def _selected(loaded: LoadedRecipe, chosen: list[str] | None) -> list[bool]:
 @register_mode("binary")
 def _binary(loaded: LoadedRecipe) -> Controller:
     c = loaded.controller
-    plans = []
+    plans: list[BinaryPlan | None] = []
     for name, on in zip(loaded.recipe.wire_names(), _selected(loaded, c.wires), strict=True):  # type: ignore[attr-defined]
         if not on:
             plans.append(None)
