@@ -2,10 +2,18 @@
 
 Same equations and the same step rules as :class:`smarig.plant.rig.WireSim`
 (thermal balance with latent heat, modified Liang-Rogers kinetics, R(T, xi)),
-written with numpy over arrays of wires; the tests hold the two to agreement.
+written with numpy over arrays of wires, in the same floating-point order as
+the scalar kernel; the tests hold the two to agreement.
 Each wire here works alone against its own bias spring (a one-wire rig), so
 ``displacement_mm`` is that wire's output. Use it for sweeps and parameter
 fitting; use :class:`~smarig.plant.Rig` for the two-wire bench with sensors.
+
+How a step is organised (for speed): the heat balance and the trial
+temperature are computed for every wire; the wires whose phase branch is flat
+over the step (below As while heating, fully austenitic, or above the start
+of their cooling cosine) move without latent heat, exactly as the scalar
+kernel finds them to. Only the others (typically a fifth of a sweep) are
+gathered once and go through the latent-heat solve and the kinetics.
 """
 
 from __future__ import annotations
@@ -21,15 +29,24 @@ from smarig.plant.kinetics import DECREASE, INCREASE, MAINTAIN, loop_increase, l
 from smarig.plant.params import PRESETS, RIG_PRESETS, RigParams, WireParams, preset
 from smarig.plant.rig import MAX_REFINE
 
+# Rows of the per-wire parameter matrix ``BatchWires._p`` (constants, then the
+# current loop of the kinetics, which changes only at a reversal).
+# _AS, _MF and _DAF, _DMS are adjacent so that both branch cosines are evaluated at once.
+_AS, _MF, _DAF, _DMS, _CAP, _LM, _TI, _XIR, _J, _TII, _TOP, _MSE = range(12)
+
 
 def _cosfrac(x: np.ndarray) -> np.ndarray:
-    """0.5 (1 - cos(pi x)) with x clipped to [0, 1] (in place on ``x``)."""
+    """0.5 (1 - cos(pi x)) with x clipped to [0, 1], in place on ``x``.
+
+    Same operations in the same order as :func:`smarig.plant.kinetics.cosine_fraction`
+    (at the clipped ends it gives exactly 0 and 1).
+    """
     np.maximum(x, 0.0, out=x)
     np.minimum(x, 1.0, out=x)
     x *= np.pi
     np.cos(x, out=x)
-    x *= -0.5
-    x += 0.5
+    np.subtract(1.0, x, out=x)
+    x *= 0.5
     return x
 
 
@@ -48,7 +65,8 @@ class BatchWires:
     ----------
     t_s : float, s
     temperature_c, xi, r_ohm : ndarray (n,)
-        State per wire (°C, austenite fraction, tap-to-tap ohm).
+        State per wire (°C, austenite fraction, tap-to-tap ohm). Each step
+        binds new arrays (arrays read before a step keep their values).
     """
 
     def __init__(self, wires: Sequence[WireParams], params: RigParams | None = None) -> None:
@@ -67,17 +85,13 @@ class BatchWires:
         self._amb = arr("ambient_c")
         self._h0 = arr("h0_w_m2k")
         self._hs = arr("h_slope_w_m2k2")
+        self._hmin = 0.5 * self._h0
         self._area = np.array([w.surface_m2 for w in self.wires])
-        self._cap = np.array([w.heat_capacity_j_k for w in self.wires])
-        self._lm = np.array([w.latent_heat_j_kg * w.mass_kg for w in self.wires])
         self._rm, self._sm = arr("r_m_ohm"), arr("r_m_slope_ohm_k")
         self._ra, self._sa = arr("r_a_ohm"), arr("r_a_slope_ohm_k")
         self._rref = arr("r_ref_c")
         self._rlead = arr("r_lead_ohm")
-        self._as = arr("as_c")
-        self._daf = arr("af_c") - self._as
-        self._mf = arr("mf_c")
-        self._dms = arr("ms_c") - self._mf
+        self._ms = arr("ms_c")
         # mechanics (one wire against its spring)
         self._stroke = arr("stroke_m")
         self._len = arr("length_m")
@@ -86,31 +100,41 @@ class BatchWires:
         self._c0 = la / arr("youngs_m_pa")
         self._cd = la * (1.0 / arr("youngs_a_pa") - 1.0 / arr("youngs_m_pa"))
         self._rs = params.r_shunt_ohm + params.r_ds_on_ohm + params.r_series_ohm
-        self._ha0 = self._h0 * self._area
-        self._has = self._hs * self._area
-        self._hamin = 0.5 * self._ha0
-        self._inv_cap = 1.0 / self._cap
-        self._inv_daf = 1.0 / self._daf
-        self._any_latent = bool(np.any(self._lm > 0.0))
         self.t_s = 0.0
         # state
         t0 = self._amb.copy()
         xi0 = arr("xi0")
-        lo = _cosfrac((t0 - self._as) / self._daf)
-        hi = _cosfrac((t0 - self._mf) / self._dms)
+        as_ = arr("as_c")
+        daf = arr("af_c") - as_
+        mf = arr("mf_c")
+        lo = _cosfrac((t0 - as_) / daf)
+        hi = _cosfrac((t0 - mf) / (self._ms - mf))
+        xi = np.minimum(np.maximum(xi0, lo), hi)
         self.temperature_c = t0
-        self.xi = np.minimum(np.maximum(xi0, lo), hi)
+        self.xi = xi
+        # Per-wire parameters gathered together for the transforming subset:
+        # one row per quantity (see _AS ... _DMS); the loop rows start as the
+        # scalar PhaseState's initial branch (the major cooling curve from xi).
+        p = np.empty((12, n))
+        p[_AS], p[_DAF], p[_MF] = as_, daf, mf
+        p[_CAP] = [w.heat_capacity_j_k for w in self.wires]
+        p[_LM] = [w.latent_heat_j_kg * w.mass_kg for w in self.wires]
+        p[_TI] = t0
+        p[_XIR] = xi
+        p[_J] = 0.0
+        p[_TII] = t0
+        p[_TOP] = np.where(xi > 0.0, xi, 1.0)
+        p[_MSE] = self._ms
+        p[_DMS] = self._ms - mf
+        self._p = p
         self._engaged = np.zeros(n, dtype=bool)
         self._stage = np.full(n, DECREASE, dtype=np.int8)
-        self._t_i = t0.copy()
-        self._xi_r = self.xi.copy()
-        self._j = np.zeros(n)
-        self._t_ii = t0.copy()
-        self._ms_eff = arr("ms_c")
-        self._inv_dmsf = 1.0 / (self._ms_eff - self._mf)
-        self._inv_span = np.zeros(n)
-        self._xi_top = np.where(self.xi > 0.0, self.xi, 1.0)
-        self.r_ohm = self._resistance(self.temperature_c, self.xi)
+        # The flat-branch shortcut for cooling relies on xi >= xi_h(T), which
+        # every step re-establishes; a wire that starts below the major
+        # heating curve is solved in full until it has moved once.
+        below = xi < lo
+        self._unsettled: np.ndarray | None = below if np.count_nonzero(below) else None
+        self.r_ohm = self._resistance(t0, xi)
 
     @classmethod
     def from_preset(
@@ -140,142 +164,260 @@ class BatchWires:
 
     # ------------------------------------------------------------------
     def _resistance(self, t: np.ndarray, xi: np.ndarray) -> np.ndarray:
+        """xi (R_a + s_a d) + (1 - xi) (R_m + s_m d), d = T - T_ref (the scalar kernel's order)."""
         d = t - self._rref
-        r_m = self._rm + self._sm * d
-        return r_m + xi * (self._ra + self._sa * d - r_m)
+        r_a = self._sa * d
+        r_a += self._ra
+        r_a *= xi
+        r_m = self._sm * d
+        r_m += self._rm
+        r_m *= 1.0 - xi
+        r_a += r_m
+        return r_a
 
-    def _reversals(self, cooling: np.ndarray) -> None:
-        """Start a new loop at the current (T, xi) for wires that turn from engaged heating to cooling."""
-        rev = np.nonzero(cooling & self._engaged)[0]
-        for k in rev:
+    def _reversals(self, rev: np.ndarray) -> None:
+        """Start a new loop at the current (T, xi) for the wires ``rev`` (engaged heating turned to cooling)."""
+        p = self._p
+        temps = self.temperature_c[rev].tolist()
+        xis = self.xi[rev].tolist()
+        cols = []
+        for k, t_peak, xi_peak in zip(rev.tolist(), temps, xis, strict=True):
             w = self.wires[k]
-            t_peak = float(self.temperature_c[k])
-            xi_peak = float(self.xi[k])
             ms = loop_ms(w, t_peak)
             j, drop = loop_increase(w, t_peak)
             j = min(j, 1.0 - xi_peak)
             t_ii = t_peak - drop if (j > 0.0 and drop > 0.0) else t_peak
             ms_eff = max(min(ms, t_ii), w.ms_c)
-            self._t_i[k] = t_peak
-            self._xi_r[k] = xi_peak
-            self._j[k] = j
-            self._t_ii[k] = t_ii
-            self._xi_top[k] = xi_peak + j
-            self._ms_eff[k] = ms_eff
-            self._inv_dmsf[k] = 1.0 / (ms_eff - w.mf_c)
-            self._inv_span[k] = 1.0 / (t_peak - t_ii) if t_peak > t_ii else 0.0
-            self._stage[k] = INCREASE if t_ii < t_peak else MAINTAIN
-            self._engaged[k] = False
+            cols.append((t_peak, xi_peak, j, t_ii, xi_peak + j, ms_eff))
+        p[_TI : _MSE + 1, rev] = np.array(cols).T
+        p[_DMS, rev] = p[_MSE, rev] - p[_MF, rev]
+        self._stage[rev] = np.where(p[_TII, rev] < p[_TI, rev], INCREASE, MAINTAIN)
+        self._engaged[rev] = False
 
-    def _kinetics(
-        self, t_new: np.ndarray, heating: np.ndarray, cooling: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(xi, stage, engaged) at ``t_new`` without committing (see smarig.plant.kinetics)."""
-        xi = self.xi
-        xh = _cosfrac((t_new - self._as) * self._inv_daf)
-        up = heating & (xh > xi)
-        engaged = self._engaged | up
-        stage = self._stage
-        xc = xi
-        inc = cooling & (stage == INCREASE)
-        if np.count_nonzero(inc):
-            above = t_new > self._t_ii
-            tgt_inc = self._xi_r + self._j * (self._t_i - t_new) * self._inv_span
-            xc = np.where(inc & above, np.maximum(xi, tgt_inc), xi)
-            to_maint = inc & ~above
-            xc = np.where(to_maint, np.maximum(xc, self._xi_top), xc)
-            stage = np.where(to_maint, MAINTAIN, stage).astype(np.int8)
-        to_dec = cooling & (stage == MAINTAIN) & (t_new < self._ms_eff)
-        if np.count_nonzero(to_dec):
-            stage = np.where(to_dec, DECREASE, stage).astype(np.int8)
-        dec = cooling & (stage == DECREASE)
-        tgt = _cosfrac((t_new - self._mf) * self._inv_dmsf)
-        tgt *= self._xi_top
-        xc = np.where(dec, np.minimum(xc, tgt), xc)
-        np.maximum(xc, xh, out=xc)
-        out = np.where(up, xh, np.where(cooling, xc, xi))
-        return out, stage, engaged
+    @staticmethod
+    def _parts(x: np.ndarray, sub: np.ndarray, big: np.ndarray) -> np.ndarray:
+        """Both branch cosines at ``x`` for the gathered wires ``sub`` (rows of ``_p``), shape (2, m).
 
-    def _branch(
-        self, tt: np.ndarray, xi0: np.ndarray, heating: np.ndarray, cooling: np.ndarray
-    ) -> np.ndarray:
-        """Fraction at temperatures ``tt`` along each wire's current branch (no state change)."""
-        xh = _cosfrac((tt - self._as) * self._inv_daf)
-        tgt = _cosfrac((tt - self._mf) * self._inv_dmsf)
-        tgt *= self._xi_top
-        np.minimum(tgt, xi0, out=tgt)
-        np.maximum(tgt, xh, out=tgt)
-        np.maximum(xh, xi0, out=xh)
-        return np.where(heating, xh, np.where(cooling, tgt, xi0))
+        Row 0 is xi_h(x); row 1 the cooling target xi_top * cosfrac((x - Mf) / (MS_i - Mf)),
+        raised to ``big`` (+inf for a heating wire, -inf for a cooling one), so that
+        ``max(min(row 1, xi0), row 0)`` is PhaseState.branch_fraction for both.
+        """
+        q = x - sub[_AS : _MF + 1]
+        q /= sub[_DAF : _DMS + 1]
+        _cosfrac(q)
+        tg = q[1]
+        tg *= sub[_TOP]
+        np.maximum(tg, big, out=tg)
+        return q
+
+    @staticmethod
+    def _branch(q: np.ndarray, xi0: np.ndarray) -> np.ndarray:
+        """Fraction on the current branch from :meth:`_parts` (no state change)."""
+        out = np.minimum(q[1], xi0)
+        np.maximum(out, q[0], out=out)
+        return out
 
     def _enthalpy_root(
-        self, t: np.ndarray, t1: np.ndarray, e: np.ndarray, heating: np.ndarray, cooling: np.ndarray
-    ) -> np.ndarray:
-        """Vectorised twin of :func:`smarig.plant.rig._enthalpy_root` (same iterations).
+        self,
+        sub: np.ndarray,
+        t: np.ndarray,
+        t1: np.ndarray,
+        e: np.ndarray,
+        xi0: np.ndarray,
+        big: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised twin of :func:`smarig.plant.rig._enthalpy_root` (same iterations, same order).
 
-        Solves ``cap (T1 - t) + lm (xi(T1) - xi) = e`` per wire: the secant
-        heat capacity over the trial step is the first guess for every wire;
-        only the wires whose energy residual then exceeds the tolerance (a
-        branch that bends or starts inside the step) are refined by Illinois
-        regula falsi between ``t`` and the trial ``t1``. The candidates are
-        gathered once and every later operation runs on that subset.
+        Runs on the gathered wires (rows ``sub`` of ``_p``; all of them move
+        this step). Solves ``cap (T1 - t) + lm (xi(T1) - xi) = e`` per wire:
+        the secant heat capacity over the trial step is the first guess; the
+        wires whose energy residual there and at the trial step exceed the
+        tolerance (a branch that bends or starts inside the step; on cooling,
+        where the scalar kernel's guess is the trial step, nearly all) are
+        refined by Illinois regula falsi between ``t`` and ``t1``, under a
+        mask. Returns the root and :meth:`_parts` at it, for the kinetics.
         """
-        xi0 = self.xi
-        cap, lm = self._cap, self._lm
-        dx = self._branch(t1, xi0, heating, cooling) - xi0
+        cap, lm = sub[_CAP], sub[_LM]
+        dx = self._branch(self._parts(t1, sub, big), xi0)
+        dx -= xi0
         span = t1 - t
-        sl = np.divide(dx, span, out=np.zeros_like(dx), where=(dx > 0.0) & (span != 0.0))
-        c = t + e / (cap + lm * sl)
-        tol = 1e-4 * (np.abs(e) + 1e-12)
-        g1 = cap * span + lm * dx - e
-        cand = (np.abs(g1) > tol) & (e != 0.0) & ((g1 > 0.0) == (e > 0.0))
+        # dx / span where dx > 0, else 0 (a signed zero adds nothing to cap)
+        sl = np.maximum(dx, 0.0)
+        sl /= span
+        sl *= lm
+        sl += cap
+        c = e / sl
+        c += t
+        g1 = cap * span
+        g1 += lm * dx
+        g1 -= e
+        q = self._parts(c, sub, big)
+        tol = np.abs(e)
+        tol += 1e-12
+        tol *= 1e-4
+        cand = np.abs(g1) > tol
+        cand &= (g1 > 0.0) == (e > 0.0)
         if not np.count_nonzero(cand):
-            return c
-        idx = np.flatnonzero(cand)
-        tt0, ee, xx0 = t[idx], e[idx], xi0[idx]
-        capi, lmi, toli = cap[idx], lm[idx], tol[idx]
-        hi, co = heating[idx], cooling[idx]
-        p_as, p_ida = self._as[idx], self._inv_daf[idx]
-        p_mf, p_idm, p_top = self._mf[idx], self._inv_dmsf[idx], self._xi_top[idx]
+            return c, q
 
-        def residual(x: np.ndarray) -> np.ndarray:
-            xh = _cosfrac((x - p_as) * p_ida)
-            tgt = _cosfrac((x - p_mf) * p_idm)
-            tgt *= p_top
-            np.minimum(tgt, xx0, out=tgt)
-            np.maximum(tgt, xh, out=tgt)
-            np.maximum(xh, xx0, out=xh)
-            xs = np.where(hi, xh, np.where(co, tgt, xx0))
-            return capi * (x - tt0) + lmi * (xs - xx0) - ee
+        def residual(x: np.ndarray, q: np.ndarray) -> np.ndarray:
+            g = x - t
+            g *= cap
+            xs = self._branch(q, xi0)
+            xs -= xi0
+            xs *= lm
+            g += xs
+            g -= e
+            return g
 
-        x = c[idx]
-        g = residual(x)
-        live = np.abs(g) > toli
+        g = residual(c, q)
+        live = np.abs(g) > tol
+        live &= cand
         if not np.count_nonzero(live):
-            return c
-        a, ga = tt0, -ee
-        b, gb = t1[idx], g1[idx]
-        side = np.zeros(idx.size, dtype=np.int8)
+            return c, q
+        x = c
+        a, ga = t, -e  # at T = t the branch gives xi0
+        b, gb = t1, g1
+        side = None
         with np.errstate(divide="ignore", invalid="ignore"):
             for it in range(MAX_REFINE):
                 mb = (g > 0.0) == (gb > 0.0)
-                if it:
-                    ga = np.where(mb & (side == -1), ga * 0.5, ga)
-                    gb = np.where(~mb & (side == 1), gb * 0.5, gb)
+                if side is not None:
+                    ga = np.where(mb & side, ga * 0.5, ga)
+                    gb = np.where(~(mb | side), gb * 0.5, gb)
                 b = np.where(mb, x, b)
                 gb = np.where(mb, g, gb)
                 a = np.where(mb, a, x)
                 ga = np.where(mb, ga, g)
-                side = np.where(mb, -1, 1).astype(np.int8)
-                x = np.where(live, (a * gb - b * ga) / (gb - ga), x)
+                side = mb  # True: the last move replaced b (side -1 of the scalar kernel)
+                xn = a * gb
+                xn -= b * ga
+                xn /= gb - ga
+                x = np.where(live, xn, x)
                 if it == MAX_REFINE - 1:
                     break  # the residual of the last iterate is not needed
-                g = residual(x)
-                live &= ~((np.abs(g) <= toli) | (np.abs(b - a) < 1e-9))
+                q = self._parts(x, sub, big)
+                g = residual(x, q)
+                live &= np.abs(g) > tol
+                live &= np.abs(b - a) >= 1e-9
                 if not np.count_nonzero(live):
-                    break
-        c[idx] = x
-        return c
+                    return x, q
+        return x, self._parts(x, sub, big)
+
+    def _kinetics(
+        self,
+        sub: np.ndarray,
+        t: np.ndarray,
+        t_new: np.ndarray,
+        xi: np.ndarray,
+        q: np.ndarray,
+        stage: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """PhaseState.update from ``t`` to ``t_new`` on the gathered wires: (xi, engaged now).
+
+        ``q`` is :meth:`_parts` at ``t_new`` (its cooling row is +inf for the
+        wires that heat, so the cooling rules leave them alone and the final
+        ``max(xi, xi_h)`` is their heating rule); ``stage`` is updated in place.
+        """
+        xh, tg = q[0], q[1]
+        up = t_new > t
+        up &= xh > xi
+        cooling = t_new < t
+        xc = xi.copy()
+        inc = stage == INCREASE
+        inc &= cooling
+        if np.count_nonzero(inc):
+            t_i, t_ii = sub[_TI], sub[_TII]
+            above = t_new > t_ii
+            k = np.flatnonzero(inc & above)
+            if k.size:
+                tgt = sub[_XIR, k] + sub[_J, k] * (t_i[k] - t_new[k]) / (t_i[k] - t_ii[k])
+                xc[k] = np.maximum(xc[k], tgt)
+            to_maint = inc & ~above
+            xc[to_maint] = np.maximum(xc[to_maint], sub[_TOP][to_maint])
+            stage[to_maint] = MAINTAIN
+        to_dec = t_new < sub[_MSE]
+        to_dec &= cooling
+        to_dec &= stage == MAINTAIN
+        stage[to_dec] = DECREASE
+        np.minimum(xc, tg, out=xc, where=stage == DECREASE)
+        np.maximum(xc, xh, out=xc)
+        still = t_new == t
+        if np.count_nonzero(still):
+            np.copyto(xc, xi, where=still)
+        return xc, up
+
+    def _substep(self, h: float, d: np.ndarray) -> None:
+        t = self.temperature_c
+        r = self.r_ohm
+        xi = self.xi
+        p = self._p
+        # heat of the step, in the scalar kernel's order:
+        # e = h (d i^2 (R - R_lead) - max(h0 + hs dT, hmin) A dT)
+        dtk = t - self._amb
+        loss = self._hs * dtk
+        loss += self._h0
+        np.maximum(loss, self._hmin, out=loss)
+        loss *= self._area
+        loss *= dtk
+        i = r + self._rs
+        np.divide(self.params.supply_v, i, out=i)
+        e = d * i
+        e *= i
+        e *= r - self._rlead
+        e -= loss
+        e *= h
+        t1 = e / p[_CAP]
+        t1 += t
+        heating = t1 > t
+        cooling = t1 < t
+        rev = cooling & self._engaged
+        if np.count_nonzero(rev):
+            self._reversals(np.flatnonzero(rev))
+        # Wires whose branch is flat over [t, t1] (the scalar kernel's root is
+        # then t1 and xi does not change): heating at or below As or with
+        # xi = 1; cooling with xi = 0 or above the top of its cooling cosine
+        # (target xi_top >= xi there), unless in an increase stage. Cooling
+        # also needs xi >= xi_h(t) >= xi_h(t1), true after any step.
+        act = t1 > p[_AS]
+        act &= xi < 1.0
+        act &= heating
+        y1 = t1 - p[_MF]
+        y1 /= p[_DMS]
+        flat_c = y1 >= 1.0
+        flat_c &= p[_TOP] >= xi
+        flat_c |= xi <= 0.0
+        stage = self._stage
+        flat_c &= stage != INCREASE
+        unsettled = self._unsettled
+        if unsettled is not None:
+            flat_c &= ~unsettled
+            unsettled = unsettled & ~(heating | cooling)
+            self._unsettled = unsettled if np.count_nonzero(unsettled) else None
+        act |= np.greater(cooling, flat_c)
+        # flat wires in a maintaining stage that cool below their MS_i
+        mdec = t1 < p[_MSE]
+        mdec &= cooling
+        mdec &= stage == MAINTAIN
+        mdec = np.greater(mdec, act)
+        if np.count_nonzero(mdec):
+            stage[mdec] = DECREASE
+        xi_new = xi.copy()
+        idx = np.flatnonzero(act)
+        if idx.size:
+            sub = p.take(idx, axis=1)
+            ts, t1s, es, xs = t[idx], t1[idx], e[idx], xi[idx]
+            st = stage[idx]
+            big = np.where(t1s > ts, np.inf, -np.inf)
+            tf, q = self._enthalpy_root(sub, ts, t1s, es, xs, big)
+            xn, up = self._kinetics(sub, ts, tf, xs, q, st)
+            t1[idx] = tf
+            xi_new[idx] = xn
+            stage[idx] = st
+            self._engaged[idx] |= up
+        self.temperature_c = t1
+        self.xi = xi_new
+        self.r_ohm = self._resistance(t1, xi_new)
 
     def step(self, dt_s: float, duties: np.ndarray | Sequence[float]) -> None:
         """Advance every wire ``dt_s`` seconds at its MOSFET on-fraction ``duties[k]`` in [0, 1]."""
@@ -286,37 +428,14 @@ class BatchWires:
         d = np.asarray(duties, dtype=float)
         if d.shape != (self.n,):
             raise PlantError(f"BatchWires.step: duties: expected shape ({self.n},), got {d.shape}")
-        if np.isnan(d).any():
+        d = np.minimum(np.maximum(d, 0.0), 1.0)  # nan passes through both
+        if np.isnan(np.add.reduce(d)):
             raise PlantError("BatchWires.step: duties: expected numbers in [0, 1], got nan")
-        d = np.clip(d, 0.0, 1.0)
         sub = self.params.max_substep_s
         n = 1 if dt_s <= sub else int(np.ceil(dt_s / sub))
         h = dt_s / n
-        v = self.params.supply_v
-        hd = h * d
         for _ in range(n):
-            t = self.temperature_c
-            r = self.r_ohm
-            i = v / (r + self._rs)
-            dtk = t - self._amb
-            ha = np.maximum(self._ha0 + self._has * dtk, self._hamin)
-            ha *= dtk
-            ha *= h
-            e = hd * i * i * (r - self._rlead)
-            e -= ha
-            heating = e > 0.0
-            cooling = e < 0.0
-            if np.count_nonzero(cooling & self._engaged):
-                self._reversals(cooling)
-            t1 = t + e * self._inv_cap
-            if self._any_latent:
-                t1 = self._enthalpy_root(t, t1, e, heating, cooling)
-            xi1, stage, engaged = self._kinetics(t1, heating, cooling)
-            self.xi = xi1
-            self._stage = stage
-            self._engaged = engaged
-            self.temperature_c = t1
-            self.r_ohm = self._resistance(t1, xi1)
+            self._substep(h, d)
         self.t_s += dt_s
 
     # ------------------------------------------------------------------
