@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import pytest
-from fitcases import CH6_PEAKS, CH6_SLOPE, sma1_truth
+from fitcases import CH6_PEAKS, CH6_PULSE, CH6_SHORT_PEAKS, CH6_SLOPE, CH6_START_S, sma1_truth
 
+from smarig.fit.data import DEFAULT_PULSE_US
 from smarig.fit.synth import binary_duty, synth_run, triangles_duration_s, triangles_duty
 from smarig.plant import preset, rig_preset
 
@@ -33,18 +34,28 @@ def binary_run(tmp_path_factory):
     return make
 
 
-@pytest.fixture(scope="session")
-def ch6_profile_run(tmp_path_factory):
-    """The chapter 6 decaying triangles on the ch6 truth (about 985 s)."""
-    out = tmp_path_factory.mktemp("ch6_profile")
-    dur = triangles_duration_s(CH6_PEAKS, CH6_SLOPE) + 5.0
+def _ch6_run(out, peaks, seed):
+    dur = triangles_duration_s(peaks, CH6_SLOPE, start_s=CH6_START_S) + 5.0
     return synth_run(
         out / "run",
         preset("ch6"),
         rig_preset("ch6"),
-        triangles_duty(CH6_PEAKS, CH6_SLOPE),
+        triangles_duty(peaks, CH6_SLOPE, start_s=CH6_START_S),
         dur,
-        seed=7,
+        seed=seed,
+        pulse_us=DEFAULT_PULSE_US if CH6_PULSE else 0.0,
         preset_name="ch6",
         mode="profile",
     )
+
+
+@pytest.fixture(scope="session")
+def ch6_profile_run(tmp_path_factory):
+    """configs/profile_ch6.yaml on the ch6 truth: six triangles, about 3910 s, pulse off."""
+    return _ch6_run(tmp_path_factory.mktemp("ch6_profile"), CH6_PEAKS, 7)
+
+
+@pytest.fixture(scope="session")
+def ch6_short_run(tmp_path_factory):
+    """Three of the recipe's triangles (2.35, 1.822, 1.47 V) at its slope, pulse off: 1930 s."""
+    return _ch6_run(tmp_path_factory.mktemp("ch6_short"), CH6_SHORT_PEAKS, 5)

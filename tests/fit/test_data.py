@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fitcases import CH6_PEAKS, CH6_SLOPE, CH6_START_S
 
 from smarig.fit import FitError, load_run, replay
 from smarig.fit.data import first_cycle_end_s, from_arrays, window
@@ -88,11 +89,31 @@ def test_from_arrays_checks_its_input():
         from_arrays(t[:10], np.zeros(10), np.zeros(10), np.ones(10), ambient_c=24, rig=RigParams())
 
 
-def test_first_cycle_and_window(ch6_profile_run):
-    d = load_run(ch6_profile_run)
+def test_a_run_without_the_pulse(ch6_short_run):
+    """configs/profile_ch6.yaml runs with the pulse off: no PULSE flag, so the duty is the
+    recorded one alone, no pre-run settle, and a resistance only where the tick fell in the
+    PWM on-time (the sim's firmware: probability duty / 255)."""
+    d = load_run(ch6_short_run)
+    assert d.settle_s == 0.0 and d.settle_duty == 0.0
+    assert np.array_equal(d.duty_eff, d.duty_pwm[1:] / 255.0)
+    have_r = np.isfinite(d.r_ohm)
+    assert not have_r[d.duty_pwm == 0].any()
+    # the share of frames with a reading follows the duty (binomial, 38 000 frames: 1 %)
+    assert have_r.mean() == pytest.approx(np.mean(d.duty_pwm / 255.0), abs=0.01)
+    # ch6's R is 1 ohm in both phases: the readings scatter about it by the tap noise
+    assert np.median(d.r_ohm[have_r]) == pytest.approx(1.0, abs=0.01)
+    # replaying the truth leaves the sensor noise (ADC step 4.9 µm) once the laser zero,
+    # taken on one noisy frame, is removed
+    res = replay(preset("ch6"), d).disp_mm - d.disp_mm
+    assert np.std(res) < 2.5 * d.sigma_disp_mm and abs(np.mean(res)) < 0.006
+
+
+def test_first_cycle_and_window(ch6_short_run):
+    d = load_run(ch6_short_run)
     end = first_cycle_end_s(d)
-    # first triangle: 5 s idle, then 2 * 2.35 / 0.0235 = 200 s
-    assert end == pytest.approx(205.0, abs=0.5)
+    # first triangle: 5 s idle, then 2 * 2.35 / 5.88e-3 = 799.3 s; the duty rounds to 0 for
+    # the last 0.5 count (0.0098 V / slope = 1.7 s) and rises again 1.7 s later
+    assert end == pytest.approx(CH6_START_S + 2 * CH6_PEAKS[0] / CH6_SLOPE, abs=2.0)
     w = window(d, 0.0, end)
     assert w.n == int(round(end / 0.05)) + 1 and w.duty_eff.shape == (w.n - 1,)
 

@@ -7,16 +7,19 @@ Tolerances are those of docs/fitting.md.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 
 import numpy as np
 import pytest
-from fitcases import CH6_PEAKS, CH6_SLOPE, sma1_base, sma1_truth
+from fitcases import CH6_PEAKS, ch6_base, sma1_base, sma1_truth
 
 from smarig.analysis.cycle import cycle_figures
 from smarig.fit import fit, load_run, replay
+from smarig.fit.loops import heating_spread, triangle_loops
 from smarig.fit.space import get_value
 from smarig.plant import preset
+from smarig.plant.kinetics import loop_increase
 
 # docs/fitting.md, "Tolerances": what a fit of simulated runs recovers.
 TOL = {
@@ -34,6 +37,12 @@ TOL = {
     "r_a_ohm": ("abs", 0.002),
     "r_m_slope_ohm_k": ("abs", 5e-5),
     "r_a_slope_ohm_k": ("abs", 5e-5),
+    # minor-loop relations, on the chapter 6 recipe (configs/profile_ch6.yaml)
+    "ms_s_c": ("abs", 0.5),
+    "ms_f_c": ("abs", 0.2),
+    "increase_j[1]": ("abs", 0.01),
+    "increase_j[2]": ("abs", 0.01),
+    "increase_j[3]": ("abs", 0.01),
 }
 
 
@@ -113,52 +122,121 @@ def test_default_fit_of_two_binary_runs_recovers_sma1(binary_run):
         assert f_pred.T_cd_s == pytest.approx(f_meas.T_cd_s, rel=0.15)
 
 
-def _loops(t, volts, disp):
-    """Per triangle (split where the voltage returns to 0): peak displacement and the
-    displacement at half the peak voltage on the way down (the cooling branch)."""
-    zero = np.nonzero((volts[1:] <= 1e-9) & (volts[:-1] > 1e-9))[0]
-    out, start = [], 0
-    for z in zero:
-        seg = slice(start, z + 1)
-        v, d = volts[seg], disp[seg]
-        ip = int(np.argmax(v))
-        down = np.nonzero(v[ip:] <= 0.5 * v[ip])[0]
-        out.append((float(d.max()), float(d[ip + int(down[0])])))
-        start = z + 1
-    return np.array(out)
+# The chapter 6 figure (configs/profile_ch6.yaml): tolerances measured on the runs below
+# (docs/fitting.md, "The nested loops"); the displacement's ADC step is 4.89 µm.
+ADC_MM = 5.0 / 1023
+HEATING_SPREAD_FIT_MM = 0.005  # fitted model: 1.9 µm measured
+HEATING_SPREAD_MEAS_MM = 3 * ADC_MM  # recorded: 2 ADC steps measured
+CLOSE_MM = 0.025  # loop end - start: 0.0147 mm recorded (the first loop starts cold)
+COOL_ORDER_SLACK_MM = 0.003  # higher peak's cooling branch below the lower one's: 0.8 µm measured
+COOL_GAP_MM = 0.05  # partial loops: 0.087 mm smallest measured gap to the next higher peak
+INCREASE_SMALL_MM = 0.1  # small peaks: 0.159 mm measured
+FIT_VS_MEAS_RMS_MM, FIT_VS_MEAS_MAX_MM = 0.004, 3 * ADC_MM  # 2.6 µm and 8.3 µm measured
+
+
+def _branch_diffs(a, b):
+    return np.array(
+        [a.heating[k] - b.heating[k] for k in a.heating if k in b.heating]
+        + [a.cooling[k] - b.cooling[k] for k in a.cooling if k in b.cooling]
+    )
+
+
+def assert_chapter_figure(meas_loops, fit_loops, n_loops, small_peaks):
+    """The chapter 6 figure on the fitted model, and the fitted loops against the recorded ones.
+
+    ``small_peaks``: how many of the last loops peak low enough for a large increase stage."""
+    assert len(meas_loops) == len(fit_loops) == n_loops
+    for loops, spread in ((fit_loops, HEATING_SPREAD_FIT_MM), (meas_loops, HEATING_SPREAD_MEAS_MM)):
+        floor = max(lp.d_start_mm for lp in loops) + 0.02
+        # heating branches coincide (eq. 6-6) above the residual austenite of each start
+        for a, b in itertools.combinations(loops, 2):
+            assert heating_spread(a, b, floor) < spread, (a.peak_v, b.peak_v)
+        # each loop closes near its start, near 0 mm
+        for lp in loops:
+            assert abs(lp.d_end_mm - lp.d_start_mm) < CLOSE_MM and lp.d_end_mm < CLOSE_MM, lp
+    major = fit_loops[0].d_max_mm
+    for a, b in itertools.pairwise(fit_loops):
+        assert a.peak_v > b.peak_v
+        diff = np.array([a.cooling[k] - b.cooling[k] for k in a.cooling if k in b.cooling])
+        # cooling branches in the order of the peaks: a higher peak's lies above ...
+        assert diff.min() > -COOL_ORDER_SLACK_MM, (a.peak_v, b.peak_v)
+        # ... and clearly so once the lower loop is partial (its own MS_i, eq. 6-13)
+        if b.d_max_mm < 0.97 * major:
+            assert diff.max() > COOL_GAP_MM, (a.peak_v, b.peak_v)
+    # the increase stage after the small peaks (eqs. 6-7, 6-8); none after a full loop
+    for lp in fit_loops[-small_peaks:]:
+        assert lp.increase_mm > INCREASE_SMALL_MM, lp
+    assert fit_loops[0].increase_mm < 0.002
+    # fitted against recorded, loop by loop
+    for m, f in zip(meas_loops, fit_loops, strict=True):
+        dd = _branch_diffs(m, f)
+        assert (
+            np.sqrt(np.mean(dd**2)) < FIT_VS_MEAS_RMS_MM and np.abs(dd).max() < FIT_VS_MEAS_MAX_MM
+        )
+        assert abs(m.increase_mm - f.increase_mm) < 3 * ADC_MM
+        assert abs(m.d_end_mm - f.d_end_mm) < 2 * ADC_MM
+
+
+def _loop_peaks_c(truth, data):
+    """The true wire's peak temperature of each triangle (for the increase-stage check)."""
+    rp = replay(truth, data, full=True)
+    return [
+        float(rp.temperature_c[(data.t_s >= lp.t0_s) & (data.t_s <= lp.t1_s)].max())
+        for lp in triangle_loops(data.t_s, data.duty_pwm, rp.disp_mm)
+    ]
+
+
+def test_ch6_recipe_slope_fit_reproduces_the_nested_loops(ch6_short_run):
+    """Three of configs/profile_ch6.yaml's triangles (2.35, 1.822, 1.47 V) at its slope and with
+    its pulse off; default free set from a base with every free parameter off the truth."""
+    truth = preset("ch6")
+    data = load_run(ch6_short_run)
+    res = fit([data], ch6_base(), n_starts=1)
+    assert_recovered(res, truth, ["h0_w_m2k", "as_c", "af_c", "ms_c", "mf_c", "stroke_m"])
+    assert_recovered(res, truth, ["ms_s_c", "ms_f_c", "increase_j[3]"])
+    # one loop between the table points NT 0.15 and 0.51: only their interpolated j is seen,
+    # so one of the two is fixed with a warning and the other carries the combination
+    unseen = [n for n in ("increase_j[1]", "increase_j[2]") if res.estimate(n).fixed]
+    assert len(unseen) == 1 and any(w.startswith(unseen[0] + ":") for w in res.warnings)
+    t_small = _loop_peaks_c(truth, data)[-1]
+    assert loop_increase(res.wire, t_small)[0] == pytest.approx(
+        loop_increase(truth, t_small)[0], abs=0.005
+    )
+    # no loop peaks outside the polynomial range below Af: eq. 6-14's q is not seen
+    assert res.estimate("q_c").fixed and not res.estimate("q_c").determined
+    fit_d = replay(res.wire, data).disp_mm + res.runs[0].offset_mm
+    assert rmse(fit_d, data.disp_mm) < 2.0 * data.sigma_disp_mm
+    assert_chapter_figure(
+        triangle_loops(data.t_s, data.duty_pwm, data.disp_mm),
+        triangle_loops(data.t_s, data.duty_pwm, fit_d),
+        n_loops=3,
+        small_peaks=1,
+    )
 
 
 @pytest.mark.slow
-def test_ch6_profile_fit_reproduces_the_nested_loops(ch6_profile_run, tmp_path):
-    """The chapter 6 decaying triangles (configs/profile_ch6.yaml), default free set, h0 10 % low.
-
-    With the current ch6 preset the wire stays mostly contracted between these triangles
-    (docs/fitting.md), so the loops are checked triangle by triangle, as measured."""
+def test_ch6_recipe_fit_identifies_the_minor_loops(ch6_profile_run, tmp_path):
+    """configs/profile_ch6.yaml itself (six triangles, 3910 s, pulse off): the chapter's figure,
+    every polynomial-range relation determined, and a profile it was not fitted on."""
     from smarig.fit.synth import synth_run, triangles_duration_s, triangles_duty
     from smarig.plant import rig_preset
 
     truth = preset("ch6")
     data = load_run(ch6_profile_run)
-    base = preset(
-        "ch6",
-        h0_w_m2k=150.0,
-        as_c=52.0,
-        af_c=78.0,
-        ms_c=29.0,
-        mf_c=23.0,
-        stroke_m=truth.stroke_m * 0.95,
-    )
-    res = fit([data], base, n_starts=1)
+    res = fit([data], ch6_base(), n_starts=1)
     assert_recovered(res, truth, ["h0_w_m2k", "as_c", "af_c", "ms_c", "mf_c", "stroke_m"])
-    # what this profile cannot identify is reported, not returned as precise numbers
-    for e in res.estimates:
-        if e.name in ("q_c", "ms_s_c", "ms_f_c") or e.name.startswith("increase_j"):
-            assert e.fixed or not e.determined, e.name
+    names = ["ms_s_c", "ms_f_c", "increase_j[1]", "increase_j[2]", "increase_j[3]"]
+    assert_recovered(res, truth, names)
+    assert res.estimate("q_c").fixed and any(w.startswith("q_c:") for w in res.warnings)
     fit_d = replay(res.wire, data).disp_mm + res.runs[0].offset_mm
-    assert rmse(fit_d, data.disp_mm) < 0.005
-    meas, model = _loops(data.t_s, data.volts, data.disp_mm), _loops(data.t_s, data.volts, fit_d)
-    assert len(meas) == len(CH6_PEAKS) and np.max(np.abs(meas - model)) < 0.01
-    # a profile it was not fitted on: five faster triangles
+    assert rmse(fit_d, data.disp_mm) < 2.0 * data.sigma_disp_mm
+    assert_chapter_figure(
+        triangle_loops(data.t_s, data.duty_pwm, data.disp_mm),
+        triangle_loops(data.t_s, data.duty_pwm, fit_d),
+        n_loops=len(CH6_PEAKS),
+        small_peaks=2,
+    )
+    # a profile it was not fitted on: five faster triangles, pulse off
     peaks, slope = (2.2, 1.9, 1.7, 1.6, 1.5), 0.03
     other = load_run(
         synth_run(
@@ -168,6 +246,7 @@ def test_ch6_profile_fit_reproduces_the_nested_loops(ch6_profile_run, tmp_path):
             triangles_duty(peaks, slope),
             triangles_duration_s(peaks, slope) + 5,
             seed=9,
+            pulse_us=0.0,
             preset_name="ch6",
         )
     )
@@ -182,7 +261,7 @@ def test_triangles_with_rests_identify_the_minor_loop_relations(tmp_path):
     from smarig.plant import rig_preset
 
     truth = preset("ch6")
-    peaks, slope, rest = (1.9, 1.75, 1.65, 1.55), CH6_SLOPE, 120.0
+    peaks, slope, rest = (1.9, 1.75, 1.65, 1.55), 0.0235, 120.0
     data = load_run(
         synth_run(
             tmp_path / "run",
