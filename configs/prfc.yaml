@@ -30,14 +30,21 @@ controller:
     volts: 5.0
     max_heat_s: 10      # safety: a wire not at R_af after 10 s of heating is cut
     min_heat_s: 0.5
+    smoothed_end: true  # R_af tested on R smoothed 0.25 s: one noisy frame no longer ends heating early
   hold:
-    kp: 4000            # PWM counts per ohm (thesis)
+    mode: balance       # PI catch, then the learned balance duty as a constant (docs/prfc.md)
+    kp: 4000            # PWM counts per ohm (thesis), catch loop
     ki: 200             # PWM counts per (ohm s), tuned on sim:// (docs/prfc.md)
     kd: 0
     max_duty: 60        # hard cap of the hold duty, counts
-    max_duty_per_wire: {sma2: 11}   # tuned on sim://: more lets SMA2's hold creep warmer (docs/prfc.md)
-    learn_s: 10         # catch window the hold's duty ceiling is learned from, s
-    ceiling_factor: 1.1
+    learn_s: 10         # catch window the balance duty is learned from, s
+    ceiling_factor: 1.1 # (mode catch only)
+    keep_factor: 1.02   # keep duty over the balance duty: the wire sits just warmer than its front
+    # Balance duties before a wire's first hold, counts: measured on sim:// (a cold
+    # catch learned 24-25 and 11-11.6; docs/prfc.md). A real rig: remove, so
+    # the first hold learns them, or set your own.
+    first_duty_per_wire: {sma1: 23.5, sma2: 11.2}
+    dither: true        # hold duty dithered between counts to its fractional mean
     ramp_ohm_s: 0.001   # the hold reference approaches R_ms from below, ohm/s
     warm_start: true
     update_s: 0         # commanded hold duty changes every frame

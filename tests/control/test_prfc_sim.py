@@ -100,9 +100,9 @@ def _handed(tuned):
     return {k: lv[:-1] for k, lv in held_levels(tuned).items()}
 
 
-@pytest.mark.xfail(strict=False, reason="issue 5: no drift beyond 0.05 mm over five cycles; "
-                   "the first (cold-started) hold of a wire sits lower (docs/prfc.md)")
 def test_held_level_does_not_drift_over_five_cycles(tuned):
+    # Issue 5: at least five consecutive cycles without drift of the held level beyond
+    # 0.05 mm (measured 0.014 mm for both wires, 0.003-0.027 mm over plant seeds 1-5).
     for k, lv in _handed(tuned).items():
         assert len(lv) >= 4
         assert max(lv) - min(lv) <= 0.05, (k, lv)
@@ -156,14 +156,12 @@ def test_held_60_s_without_extending_far(holds):
         assert drift < 0.1, (w, drift)
 
 
-@pytest.mark.xfail(strict=False, reason="issue 5 asks < 0.03 mm over 60 s; 0.03-0.08 mm "
-                   "measured on the sim wires (docs/prfc.md)")
 def test_held_60_s_drift_below_0_03_mm(holds):
     assert max(d for _, d in holds.values()) < 0.03, holds
 
 
-@pytest.mark.xfail(strict=False, reason="issue 5 asks 3 mOhm RMS; the hold sits a few mOhm "
-                   "above R_ms on the sim wires (docs/prfc.md)")
+@pytest.mark.xfail(strict=False, reason="issue 5 asks 3 mOhm RMS; SMA2 meets it (1.4-2.1), "
+                   "SMA1 does not (3.2-6.0): its front lies above its identified R_ms (docs/prfc.md)")
 def test_held_60_s_within_3_mohm_rms(holds):
     assert max(rms for rms, _ in holds.values()) <= 3.0, holds
 
@@ -175,9 +173,12 @@ def test_thesis_findings_p_alone_extends_too_much_ki_overheats(chain):
     runs = {}
     for name, ov in {
         "tuned": [],
-        "p_only": ["controller.hold.kp=500", "controller.hold.ki=0",
+        # The thesis's structure for the two counter-examples: the PI on R for the
+        # whole hold (mode catch), no learned ceiling.
+        "p_only": ["controller.hold.mode=catch", "controller.hold.kp=500", "controller.hold.ki=0",
                    "controller.hold.ceiling_factor=0", "controller.hold.max_duty=255"],
-        "hot": ["controller.hold.ki=20000", "controller.hold.ceiling_factor=0",
+        "hot": ["controller.hold.mode=catch", "controller.hold.ki=20000",
+                "controller.hold.ceiling_factor=0",
                 "controller.hold.max_duty=255"],
     }.items():
         tr, ph = long_holds([*base, *ov], cycles=1)

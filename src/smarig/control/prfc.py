@@ -331,6 +331,11 @@ class PRFCSettings:
     hold_first_duty : tuple of float
         Balance hold, per wire: balance duty assumed before the first hold
         (counts; NaN or empty: learned by the first catch).
+    heat_end_smoothed : bool
+        R_af is tested on R smoothed once more (0.25 s), not on the filtered R:
+        a single noisy frame (about 1 mOhm) no longer ends the heating 2-3 K
+        early, which scattered the stroke, and so the held level, by up to
+        0.04 mm (SMA2 on sim://).
     hold_dither : bool
         Hold duties are dithered between neighbouring counts so that their mean
         is the fractional duty (one count is 4-9 % of a hold duty of 11-25).
@@ -370,6 +375,7 @@ class PRFCSettings:
     hold_balance_weight: float = 1.0
     hold_first_duty: tuple[float, ...] = ()
     hold_dither: bool = False
+    heat_end_smoothed: bool = False
 
 
 class _Wire:
@@ -542,8 +548,9 @@ class PRFCController:
         armed = w.r_peak >= p.r_af_ohm + 0.5 * (p.r_as_ohm - p.r_af_ohm)
         if not armed:
             return ""
-        if r <= p.r_af_ohm:
-            return f"R_af reached: R {r:.4f} <= {p.r_af_ohm:.4f} ohm"
+        r_end = w.ema if s.heat_end_smoothed else r
+        if r_end <= p.r_af_ohm:
+            return f"R_af reached: R {r_end:.4f} <= {p.r_af_ohm:.4f} ohm"
         fell = w.r_peak - w.r_min >= 0.4 * (p.r_as_ohm - p.r_af_ohm)
         if fell and w.ema >= w.r_min + s.hysteresis_ohm:
             return (f"R stopped falling at {w.r_min:.4f} ohm, above R_af {p.r_af_ohm:.4f} ohm: "

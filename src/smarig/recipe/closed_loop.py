@@ -95,6 +95,8 @@ class HeatingCfg(Strict):
         default_factory=dict
     )
     min_heat_s: Annotated[float, Field(ge=0, le=60)] = 0.5
+    smoothed_end: bool = Field(
+        False, description="PRFC: R_af tested on R smoothed once more (0.25 s), not on one frame")
 
 
 def _check_wires(names: list[str], given: dict, where: str, what: str) -> None:
@@ -304,6 +306,11 @@ class PRDFCCfg(Strict):
     approach: Literal["reference", "part_end"] = Field(
         "reference", description="target of a wire whose part the reference exceeds: the "
         "reference (hands over with any Kp, also Ki = 0) or the end of its part")
+    hold_start_duty: dict[str, Annotated[float, Field(ge=0, le=255)]] = Field(
+        default_factory=dict, description="duty a wire's first hold starts from, counts "
+        "(default: 0, the duty at the catch)")
+    hold_warm_start: bool = Field(True, description="later holds start from the previous "
+                                  "hold's mean duty")
     hysteresis_ohm: Annotated[float, Field(ge=0, le=0.05)] = 0.002
     detect_tau_s: Annotated[float, Field(gt=0, le=10)] = 1.0
     settle_timeout_s: Annotated[float, Field(gt=0, le=600)] = 40.0

@@ -67,6 +67,7 @@ def _prfc(loaded: LoadedRecipe) -> Controller:
         heat_volts=h.volts,
         max_heat_s=tuple(h.max_heat_s_per_wire.get(n, h.max_heat_s) for n in names),
         min_heat_s=h.min_heat_s,
+        heat_end_smoothed=h.smoothed_end,
         hysteresis_ohm=c.hysteresis_ohm,  # type: ignore[attr-defined]
         detect_tau_s=c.detect_tau_s,  # type: ignore[attr-defined]
         settle_timeout_s=c.settle_timeout_s,  # type: ignore[attr-defined]
@@ -156,6 +157,9 @@ def _prdfc(loaded: LoadedRecipe) -> Controller:
         handover_tol_mm=c.handover_tol_mm,  # type: ignore[attr-defined]
         handover_s=c.handover_s,  # type: ignore[attr-defined]
         approach=c.approach,  # type: ignore[attr-defined]
+        hold_start_duty=tuple(c.hold_start_duty.get(n, float("nan"))  # type: ignore[attr-defined]
+                              for n in names),
+        hold_warm_start=c.hold_warm_start,  # type: ignore[attr-defined]
         hysteresis_ohm=c.hysteresis_ohm,  # type: ignore[attr-defined]
         detect_tau_s=c.detect_tau_s,  # type: ignore[attr-defined]
         settle_timeout_s=c.settle_timeout_s,  # type: ignore[attr-defined]
