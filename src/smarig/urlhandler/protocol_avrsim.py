@@ -36,7 +36,7 @@ import logging
 import time
 from typing import Any
 
-from serial.serialutil import PortNotOpenError, SerialBase, SerialException
+from serial.serialutil import PortNotOpenError, SerialException
 
 from smarig.errors import SmarigError
 from smarig.sim.url import (  # the URL parser shared with sim://
@@ -47,8 +47,8 @@ from smarig.sim.url import (  # the URL parser shared with sim://
     int_range,
     name_list,
     optional,
-    parse_query,
 )
+from smarig.urlhandler._virtual import VirtualSerial
 
 __all__ = ["ACCEPTED", "Serial"]
 
@@ -96,23 +96,16 @@ def _build(opts: dict[str, Any]) -> Any:
     return FirmwareInTheLoop(rig, elf)
 
 
-class Serial(SerialBase):
+class Serial(VirtualSerial):
     """The real firmware on a simulated Mega behind a pyserial port (see the module docstring)."""
 
-    is_open: bool
-
-    BAUDRATES = (9600, 19200, 38400, 57600, 115200, 230400, 250000, 500000, 1000000)
+    SCHEME = "avrsim"
+    ACCEPTED = ACCEPTED
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
-        self._bench: Any = None
-        self._opts: dict[str, Any] = {}
         self._buf = bytearray()
         self._vanish_s: float | None = None
-        self._vanished = False
-        self._realtime = False
-        self._wall0 = 0.0
         self._dev0_s = 0.0
-        self._last_dtr = True
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------- open/close
@@ -125,7 +118,7 @@ class Serial(SerialBase):
             raise SerialException("Port must be configured before it can be used.")
         self._opts = self.from_url(self._port)
         try:
-            self._bench = _build(self._opts)
+            self._dev = _build(self._opts)
         except SmarigError as exc:
             raise SerialException(f"{self._port}: {exc}") from exc
         self._buf = bytearray()
@@ -133,58 +126,48 @@ class Serial(SerialBase):
         self._vanished = False
         self._realtime = self._opts["realtime"]
         self._wall0 = time.monotonic()
-        self._dev0_s = self._bench.t_s
+        self._dev0_s = self._dev.t_s
         self._last_dtr = True
         self.is_open = True
-        log.info("avrsim:// opened: %s, firmware %s", self._opts, self._bench.machine.elf)
+        log.info("avrsim:// opened: %s, firmware %s", self._opts, self._dev.machine.elf)
 
     def close(self) -> None:
         """Close the port (the bench is kept for inspection: :attr:`bench`)."""
         self.is_open = False
-
-    def from_url(self, url: str) -> dict[str, Any]:
-        """Options of an ``avrsim://`` URL; raises ``SerialException`` naming the accepted keys."""
-        try:
-            return parse_query(url, "avrsim", ACCEPTED)
-        except UrlError as exc:
-            raise SerialException(str(exc)) from exc
-
-    def _reconfigure_port(self) -> None:
-        """Settings (baud rate, parity, ...) are accepted and have no effect."""
 
     # ----------------------------------------------------------- inspection
 
     @property
     def bench(self) -> Any:
         """The :class:`~smarig.avrsim.FirmwareInTheLoop` behind the port."""
-        return self._bench
+        return self._dev
 
     @property
     def plant(self) -> Any:
         """The plant model, stepped up to the device time now (``plant.truth()`` for tests)."""
-        if self._bench is None:
+        if self._dev is None:
             return None
-        self._bench.sync()
-        return self._bench.plant
+        self._dev.sync()
+        return self._dev.plant
 
     @property
     def device_time_s(self) -> float:
         """Simulated time since the port was opened, s."""
-        return 0.0 if self._bench is None else self._bench.t_s - self._dev0_s
+        return 0.0 if self._dev is None else self._dev.t_s - self._dev0_s
 
     def reset_device(self) -> None:
         """Reset the simulated board (as a DTR pulse does to a Mega)."""
         if not self.is_open:
             raise PortNotOpenError()
         self._catch_up()
-        self._bench.machine.reset()
+        self._dev.machine.reset()
 
     # ------------------------------------------------------------------ time
 
     def _advance(self, dt_s: float, until_rx: int = 0) -> None:
         """Run the board ``dt_s`` seconds (or until ``until_rx`` bytes are buffered),
         stopping at the vanish time."""
-        b = self._bench
+        b = self._dev
         if self._vanish_s is not None:
             left = self._vanish_s - self.device_time_s
             if left <= 0:
@@ -198,15 +181,6 @@ class Serial(SerialBase):
             return
         b.advance(dt_s, until_rx=need)
         self._buf += b.read()
-
-    def _vanish(self) -> None:
-        if not self._vanished:
-            self._vanished = True
-            log.info("avrsim:// port vanished at device time %.3f s", self.device_time_s)
-        raise SerialException(
-            "device reports readiness to read but returned no data (device disconnected or "
-            f"multiple access on port?): avrsim:// vanished at vanish_s={self._opts['vanish_s']}"
-        )
 
     def _catch_up(self) -> None:
         """Realtime mode: bring the board's clock to the wall clock. Vanished: raise."""
@@ -275,11 +249,9 @@ class Serial(SerialBase):
         try:
             self._catch_up()
         except SerialException:
-            raise SerialException(
-                "write failed: [Errno 5] Input/output error (avrsim:// port vanished)"
-            ) from None
+            raise self._write_vanished() from None
         data = bytes(data)
-        queued = self._bench.write(data)
+        queued = self._dev.write(data)
         if queued < len(data):
             raise SerialException(
                 f"write failed: avrsim:// receive queue full ({queued} of {len(data)} bytes queued)"
@@ -295,43 +267,8 @@ class Serial(SerialBase):
             raise PortNotOpenError()
         self._catch_up()
         self._buf.clear()
-        self._bench.read()
-
-    def reset_output_buffer(self) -> None:
-        """Bytes already queued to the simulated UART cannot be recalled."""
-        if not self.is_open:
-            raise PortNotOpenError()
+        self._dev.read()
 
     @property
     def out_waiting(self) -> int:
-        return 0 if self._bench is None else self._bench.machine.uart_pending_in()
-
-    # --------------------------------------------------------- modem lines
-
-    def _update_dtr_state(self) -> None:
-        """Asserting DTR again after releasing it resets the board, as on an Arduino Mega."""
-        if self.is_open and self._bench is not None and self._dtr_state and not self._last_dtr:
-            self.reset_device()
-        self._last_dtr = bool(self._dtr_state)
-
-    def _update_rts_state(self) -> None:
-        """RTS has no effect."""
-
-    def _update_break_state(self) -> None:
-        """Break has no effect."""
-
-    @property
-    def cts(self) -> bool:
-        return True
-
-    @property
-    def dsr(self) -> bool:
-        return True
-
-    @property
-    def ri(self) -> bool:
-        return False
-
-    @property
-    def cd(self) -> bool:
-        return True
+        return 0 if self._dev is None else self._dev.machine.uart_pending_in()

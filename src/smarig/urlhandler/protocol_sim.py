@@ -36,7 +36,7 @@ import logging
 import time
 from typing import Any
 
-from serial.serialutil import PortNotOpenError, SerialBase, SerialException
+from serial.serialutil import PortNotOpenError, SerialException
 
 from smarig.errors import SmarigError
 from smarig.sim.url import (
@@ -48,8 +48,8 @@ from smarig.sim.url import (
     int_range,
     name_list,
     optional,
-    parse_query,
 )
+from smarig.urlhandler._virtual import VirtualSerial
 
 __all__ = ["ACCEPTED", "Serial"]
 
@@ -113,22 +113,15 @@ def _build_device(opts: dict[str, Any]) -> Any:
     return SmarigFirmware(rig, rate_hz=opts["rate"], pulse=opts["pulse"], seed=opts["seed"])
 
 
-class Serial(SerialBase):
+class Serial(VirtualSerial):
     """A simulated smarig rig behind a pyserial port (see the module docstring)."""
 
-    is_open: bool
-
-    BAUDRATES = (9600, 19200, 38400, 57600, 115200, 230400, 250000, 500000, 1000000)
+    SCHEME = "sim"
+    ACCEPTED = ACCEPTED
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
-        self._dev: Any = None
-        self._opts: dict[str, Any] = {}
         self._vanish_us: int | None = None
-        self._vanished = False
-        self._realtime = False
-        self._wall0 = 0.0
         self._dev0_us = 0
-        self._last_dtr = True
         super().__init__(*args, **kwargs)
 
     # ------------------------------------------------------------- open/close
@@ -157,16 +150,6 @@ class Serial(SerialBase):
     def close(self) -> None:
         """Close the port (the emulated device is kept for inspection: :attr:`device`)."""
         self.is_open = False
-
-    def from_url(self, url: str) -> dict[str, Any]:
-        """Options of a ``sim://`` URL; raises ``SerialException`` naming the accepted keys."""
-        try:
-            return parse_query(url, "sim", ACCEPTED)
-        except UrlError as exc:
-            raise SerialException(str(exc)) from exc
-
-    def _reconfigure_port(self) -> None:
-        """Settings (baud rate, parity, ...) are accepted and have no effect."""
 
     # ----------------------------------------------------------- inspection
 
@@ -201,15 +184,6 @@ class Serial(SerialBase):
             self._dev.run_until(v + self._dev0_us)
             self._vanish()
         self._dev.run_until(t_us)
-
-    def _vanish(self) -> None:
-        if not self._vanished:
-            self._vanished = True
-            log.info("sim:// port vanished at device time %.3f s", self.device_time_s)
-        raise SerialException(
-            "device reports readiness to read but returned no data (device disconnected or "
-            f"multiple access on port?): sim:// vanished at vanish_s={self._opts['vanish_s']}"
-        )
 
     def _catch_up(self) -> None:
         """Realtime mode: bring the device clock to the wall clock. Vanished: raise."""
@@ -284,9 +258,7 @@ class Serial(SerialBase):
         try:
             self._catch_up()
         except SerialException:
-            raise SerialException(
-                "write failed: [Errno 5] Input/output error (sim:// port vanished)"
-            ) from None
+            raise self._write_vanished() from None
         data = bytes(data)
         self._dev.receive(data)
         return len(data)
@@ -301,41 +273,6 @@ class Serial(SerialBase):
         self._catch_up()
         self._dev.out.clear()
 
-    def reset_output_buffer(self) -> None:
-        """Nothing is ever queued on the host side."""
-        if not self.is_open:
-            raise PortNotOpenError()
-
     @property
     def out_waiting(self) -> int:
         return 0
-
-    # --------------------------------------------------------- modem lines
-
-    def _update_dtr_state(self) -> None:
-        """Asserting DTR again after releasing it resets the board, as on an Arduino Mega."""
-        if self.is_open and self._dev is not None and self._dtr_state and not self._last_dtr:
-            self.reset_device()
-        self._last_dtr = bool(self._dtr_state)
-
-    def _update_rts_state(self) -> None:
-        """RTS has no effect."""
-
-    def _update_break_state(self) -> None:
-        """Break has no effect."""
-
-    @property
-    def cts(self) -> bool:
-        return True
-
-    @property
-    def dsr(self) -> bool:
-        return True
-
-    @property
-    def ri(self) -> bool:
-        return False
-
-    @property
-    def cd(self) -> bool:
-        return True
