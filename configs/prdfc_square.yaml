@@ -1,11 +1,11 @@
-# PRDFC (thesis chapter 5): square wave 0.2 to 1.2 mm, 80 s period, 3 cycles (the thesis's suggested next test).
+# PRDFC (thesis chapter 5): square wave 0.2 to 1.2 mm, 80 s period (40 s low, then 40 s high), 3 cycles (the thesis's suggested next test).
 # SMA1 tracks the reference up to its part (identified stroke - margin_mm), then
 # is held at R_ms while SMA2 tracks the rest; when the reference falls, the held
 # wire is released and extends without latency.
 #   smarig run prdfc --port sim:// --recipe configs/prdfc_square.yaml
 # Compare: smarig run displacement --port sim:// --recipe configs/displacement_square.yaml
 mode: prdfc
-description: PRDFC, square wave 0.2 to 1.2 mm, 80 s period, 3 cycles (the thesis's suggested next test)
+description: PRDFC, square wave 0.2 to 1.2 mm, 80 s period (40 s low, then 40 s high), 3 cycles (the thesis's suggested next test)
 duration_s: 420
 include: phase_resistances.yaml
 
@@ -20,7 +20,7 @@ filter: {order: 3, cutoff_hz: 2.0}
 interlocks: {max_full_power_s: 15}
 
 controller:
-  reference: {kind: square, level_mm: 1.2, low_mm: 0.2, start_s: 5, period_s: 80, cycles: 3, duty: 0.5}   # 0.2 <-> 1.2 mm, 3 periods
+  reference: {kind: square, level_mm: 1.2, low_mm: 0.2, first: low, start_s: 5, period_s: 80, cycles: 3, duty: 0.5}   # 0.2 <-> 1.2 mm, 3 periods, each low then high: the final fall is from 1.2 mm
   gains: {kp: 1000, ki: 300, kd: 0}   # counts/mm, counts/(mm s); the same in displacement_square.yaml
   order: [sma1, sma2]
   margin_mm: 0.05
@@ -33,4 +33,8 @@ controller:
     learn_s: 10
     ceiling_factor: 1.1
     ramp_ohm_s: 0.001
+  # SMA1's first hold starts from about the duty that holds it (sim://: 20-24 counts
+  # after the catch, docs/prdfc.md); from 0 the catch lets it extend about 0.05 mm.
+  # A real rig: remove (the first hold starts from 0) or measure your own.
+  hold_start_duty: {sma1: 22}
   cool_s: 160

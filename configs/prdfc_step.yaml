@@ -33,4 +33,8 @@ controller:
     learn_s: 10
     ceiling_factor: 1.1
     ramp_ohm_s: 0.001
+  # SMA1's first hold starts from about the duty that holds it (sim://: 20-24 counts
+  # after the catch, docs/prdfc.md); from 0 the catch lets it extend about 0.05 mm.
+  # A real rig: remove (the first hold starts from 0) or measure your own.
+  hold_start_duty: {sma1: 22}
   cool_s: 100

@@ -8,14 +8,21 @@ stroke minus a margin). Per wire:
 ``waiting``
     Off, above the part the reference is in.
 ``tracking``
-    Displacement PI on the total displacement against ``min(ref, B_(k+1))``
-    (the last wire against ``ref``). Started bumplessly from the wire's duty.
+    Displacement PI on the total displacement against ``ref`` (``approach``
+    ``"reference"``, the default) or ``min(ref, B_(k+1))`` (``"part_end"``;
+    the last wire always against ``ref``). Started bumplessly from the
+    wire's duty. Against ``ref``, a wire whose part the reference exceeds
+    keeps a positive error until the total reaches ``B_(k+1)``, so the
+    hand-over needs no integral action (Ki = 0 works); against the part's
+    end, a proportional loop settles short of it and never hands over.
 ``settling``, ``holding``
     When the reference asks for more than this wire's part and the total
-    has reached ``B_(k+1)``, the wire hands over: its duty ramps down to 0
+    has reached ``B_(k+1) - handover_tol_mm``, the wire hands over: its duty ramps down to 0
     over ``handover_s`` (no jump), it cools through its no-strain range, and
     from its martensite start it is held at R_ms by the resistance hold of
-    PRFC (:class:`smarig.control.prfc.ResistanceHold`, same catch rule). The
+    PRFC (:class:`smarig.control.prfc.ResistanceHold`, same catch rule),
+    started from ``hold_start_duty`` (first hold) or the previous hold's
+    mean duty. The
     next wire starts tracking at that sample, bumplessly from duty 0.
 ``released``
     When the reference falls below a held wire's part, the wires above the
@@ -61,6 +68,9 @@ class PRDFCSettings:
         The total counts as at ``B_(k+1)`` within this.
     handover_s : float, s
         Duty ramp-down of the handing-over wire.
+    approach : {"reference", "part_end"}
+        What a wire other than the last tracks: the reference, or the
+        reference capped at the end of its part (module docstring).
     hysteresis_ohm, detect_tau_s, settle_timeout_s :
         Catch rule of the hold (as in PRFC).
     hold_max_duty : tuple of float, PWM counts
@@ -68,6 +78,15 @@ class PRDFCSettings:
         See :class:`smarig.control.prfc.ResistanceHold`.
     cool_s : float, s
         The run goes on this long after the reference ends, every wire off.
+    hold_start_duty : tuple of float, PWM counts
+        Per wire (channel order; nan or absent: the duty at the catch, 0):
+        the duty a wire's first hold starts from, about the duty that
+        balances the wire's heat loss at its transformation front. Started
+        from 0, the catch lets the wire re-transform (extend) until its
+        integral has built that duty up.
+    hold_warm_start : bool
+        Later holds start from the mean duty of the wire's previous hold
+        after its ``hold_learn_s`` catch.
     """
 
     reference: Reference
@@ -86,10 +105,14 @@ class PRDFCSettings:
     hold_ceiling_factor: float = 1.1
     hold_ramp_ohm_s: float = 1e-3
     cool_s: float = 60.0
+    approach: str = "reference"
+    hold_start_duty: tuple[float, ...] = ()
+    hold_warm_start: bool = True
 
 
 class _W:
-    __slots__ = ("mode", "pi", "hold", "duty", "since", "ramp_from", "ema", "t_ema", "r_min")
+    __slots__ = ("mode", "pi", "hold", "duty", "since", "ramp_from", "ema", "t_ema", "r_min",
+                 "r_max", "fell", "held_at", "h_sum", "h_n", "warm")
 
     def __init__(self, gains: PIGains, hold: ResistanceHold) -> None:
         self.mode = "waiting"
@@ -101,6 +124,11 @@ class _W:
         self.ema = math.nan
         self.t_ema = math.nan
         self.r_min = math.inf
+        self.r_max = -math.inf
+        self.fell = False
+        self.held_at = math.nan
+        self.h_sum, self.h_n = 0.0, 0
+        self.warm = math.nan  # mean duty of the last hold after its catch
 
 
 class PRDFCController:
@@ -114,6 +142,8 @@ class PRDFCController:
         if sorted(self.order) != list(range(n)) or len(s.parts_mm) != n:
             raise ValueError(f"order and parts_mm must cover the {n} wires once, got "
                              f"{self.order} and {s.parts_mm}")
+        if s.approach not in ("reference", "part_end"):
+            raise ValueError(f"approach must be 'reference' or 'part_end', got {s.approach!r}")
         bounds = [0.0]
         for p in s.parts_mm:
             bounds.append(bounds[-1] + p)
@@ -137,7 +167,9 @@ class PRDFCController:
         return self.n_wires - 1
 
     def _target(self, i: int, ref: float) -> float:
-        return ref if i == self.n_wires - 1 else min(ref, self.bounds[i + 1])
+        if i == self.n_wires - 1 or self.s.approach == "reference":
+            return ref
+        return min(ref, self.bounds[i + 1])
 
     def update(self, sample: Sample) -> Output:
         t, s = sample.t_s, self.s
@@ -156,7 +188,7 @@ class PRDFCController:
         if (a < self.n_wires - 1 and wa.mode == "tracking" and ref > self.bounds[a + 1]
                 and disp >= self.bounds[a + 1] - s.handover_tol_mm):
             wa.mode, wa.since, wa.ramp_from = "settling", t, wa.duty
-            wa.ema, wa.t_ema, wa.r_min = math.nan, math.nan, math.inf
+            wa.ema, wa.t_ema, wa.r_min, wa.r_max, wa.fell = math.nan, math.nan, math.inf, -math.inf, False
             nxt = self.order[a + 1]
             self._ev(ka, "handover", t, f"part full at {disp:.3f} mm: {self.bounds[a + 1]:.3f} mm")
             self._active = a = a + 1
@@ -194,6 +226,10 @@ class PRDFCController:
                 self._catch(k, w, r, t)
             elif w.mode == "holding":
                 w.duty = w.hold.update(r, t)
+                if t - w.held_at >= s.hold_learn_s:
+                    w.h_sum += w.duty
+                    w.h_n += 1
+                    w.warm = w.h_sum / w.h_n
             else:
                 w.duty = 0.0
         if t >= s.reference.end_s:  # the reference is over: everything off, record the cooling
@@ -218,14 +254,25 @@ class PRDFCController:
         a = 1.0 - math.exp(-max(t - w.t_ema, 0.0) / s.detect_tau_s) if math.isfinite(w.t_ema) else 1.0
         w.ema = r if not math.isfinite(w.ema) else w.ema + (r - w.ema) * a
         w.t_ema = t
-        w.r_min = min(w.r_min, w.ema)
-        turned = w.ema >= w.r_min + s.hysteresis_ohm and t - w.since >= s.handover_s
         timeout = t - w.since >= s.settle_timeout_s
+        if t - w.since < s.handover_s and not timeout:
+            return  # still ramping down: R is not yet the cooling wire's
+        # Martensite start: R falls while the austenite cools (R a thermometer),
+        # then turns up as martensite forms. A rise with no fall before it is the
+        # heat of the ramp-down still arriving (the filtered R lags), not a turn.
+        w.r_max = max(w.r_max, w.ema)
+        if w.ema < w.r_min:
+            w.r_min = w.ema
+            w.fell = w.fell or w.r_max - w.r_min >= s.hysteresis_ohm
+        turned = w.fell and w.ema >= w.r_min + s.hysteresis_ohm
         if not (turned or timeout):
             return
         target = p.r_ms_ohm if w.r_min < p.r_ms_ohm - s.hysteresis_ohm else w.r_min + s.hysteresis_ohm
-        w.hold.start(target, r, t, w.duty, start_ohm=min(r, w.r_min + s.hysteresis_ohm))
-        w.mode = "holding"
+        first = s.hold_start_duty[k] if k < len(s.hold_start_duty) else math.nan
+        duty0 = (w.warm if s.hold_warm_start and math.isfinite(w.warm) else
+                 first if math.isfinite(first) else w.duty)
+        w.hold.start(target, r, t, duty0, start_ohm=min(r, w.r_min + s.hysteresis_ohm))
+        w.mode, w.held_at, w.h_sum, w.h_n = "holding", t, 0.0, 0
         self._ev(k, "hold", t, ("settle timeout" if timeout and not turned else
                                 f"R turned up at {w.r_min:.4f} ohm") + f": holding at {target:.4f} ohm")
 

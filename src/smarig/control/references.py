@@ -11,6 +11,8 @@ Generators (all displacements in mm, times in s):
 - :func:`ramp`: rise to ``level`` in ``rise_s``, hold ``hold_s``;
 - :func:`square`: ``cycles`` periods between ``high`` and ``low``, ``duty``
   the fraction of each period at ``high`` (the thesis's suggested next test);
+  ``first`` the level each period starts at (``"low"``: the last half-period
+  is high, so the final fall comes from ``high``);
 - :func:`triangle`: ``cycles`` rises to ``level`` and falls to ``low``, each
   taking half of ``period_s``;
 - :func:`staircase`: ``steps`` equal steps up to ``level``, each held ``step_s``,
@@ -66,9 +68,18 @@ def ramp(level: float, rise_s: float, hold_s: float, start_s: float = 5.0) -> Re
 
 
 def square(high: float, period_s: float, cycles: int = 1, low: float = 0.0, duty: float = 0.5,
-           start_s: float = 5.0) -> Reference:
-    return _make([dict(kind="square", high=high, low=low, period_s=period_s, cycles=cycles,
-                       duty=duty)], start_s)
+           start_s: float = 5.0, first: str = "high") -> Reference:
+    if first == "high":
+        return _make([dict(kind="square", high=high, low=low, period_s=period_s, cycles=cycles,
+                           duty=duty)], start_s)
+    if first != "low":
+        raise ValueError(f"square: first must be 'high' or 'low', got {first!r}")
+    high_s = period_s * duty
+    segs = []
+    for _ in range(cycles):
+        segs += [dict(kind="hold", value=low, duration_s=period_s - high_s),
+                 dict(kind="hold", value=high, duration_s=high_s)]
+    return _make(segs, start_s)
 
 
 def triangle(level: float, period_s: float, cycles: int = 1, low: float = 0.0,
@@ -104,6 +115,7 @@ def segments(segs: Iterable[dict], start_s: float = 5.0) -> Reference:
 def from_fields(kind: str, start_s: float = 5.0, level_mm: float | None = None,
                 low_mm: float = 0.0, duration_s: float | None = None, rise_s: float | None = None,
                 period_s: float | None = None, cycles: int = 1, duty: float = 0.5,
+                first: str = "high",
                 steps: int | None = None, step_s: float | None = None,
                 amplitude_mm: float | None = None, offset_mm: float | None = None,
                 segs: Sequence[dict] | None = None,
@@ -128,7 +140,7 @@ def from_fields(kind: str, start_s: float = 5.0, level_mm: float | None = None,
     if kind == "ramp":
         return ramp(level_mm, rise_s, duration_s, start_s)  # type: ignore[arg-type]
     if kind == "square":
-        return square(level_mm, period_s, cycles, low_mm, duty, start_s)  # type: ignore[arg-type]
+        return square(level_mm, period_s, cycles, low_mm, duty, start_s, first)  # type: ignore[arg-type]
     if kind == "triangle":
         return triangle(level_mm, period_s, cycles, low_mm, start_s)  # type: ignore[arg-type]
     if kind == "staircase":
