@@ -18,6 +18,7 @@ gathered once and go through the latent-heat solve and the kinetics.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
@@ -31,8 +32,20 @@ from smarig.plant.rig import MAX_REFINE
 
 # Rows of the per-wire parameter matrix ``BatchWires._p`` (constants, then the
 # current loop of the kinetics, which changes only at a reversal).
-# _AS, _MF and _DAF, _DMS are adjacent so that both branch cosines are evaluated at once.
-_AS, _MF, _DAF, _DMS, _CAP, _LM, _TI, _XIR, _J, _TII, _TOP, _MSE = range(12)
+# _AS, _MF / _DAF, _DMS / _HALF, _HTOP are adjacent so that both branch
+# cosines are evaluated at once; _HTOP is 0.5 xi_top, _CTH the cooling-flat
+# threshold (_cool_threshold, +inf in an increase stage).
+_AS, _MF, _DAF, _DMS, _HALF, _HTOP, _CAP, _LM, _TI, _XIR, _J, _TII, _TOP, _MSE, _CTH = range(15)
+_NROWS = 15
+
+# 0-d constants: a ufunc takes them faster than Python floats (same float64 values).
+_ZERO, _ONE, _HALF0, _PI = np.array(0.0), np.array(1.0), np.array(0.5), np.array(np.pi)
+_TOL_ABS, _TOL_REL, _BRACKET_MIN = np.array(1e-12), np.array(1e-4), np.array(1e-9)
+
+
+def _cool_threshold(ms_eff: np.ndarray | float) -> np.ndarray | float:
+    """A temperature from which (T - Mf) / (MS_i - Mf) >= 1 holds after rounding (1e-9 K margin)."""
+    return ms_eff + 1e-9 * (1.0 + np.abs(ms_eff))
 
 
 def _cosfrac(x: np.ndarray) -> np.ndarray:
@@ -41,12 +54,18 @@ def _cosfrac(x: np.ndarray) -> np.ndarray:
     Same operations in the same order as :func:`smarig.plant.kinetics.cosine_fraction`
     (at the clipped ends it gives exactly 0 and 1).
     """
-    np.maximum(x, 0.0, out=x)
-    np.minimum(x, 1.0, out=x)
-    x *= np.pi
-    np.cos(x, out=x)
-    np.subtract(1.0, x, out=x)
+    _one_minus_cos(x)
     x *= 0.5
+    return x
+
+
+def _one_minus_cos(x: np.ndarray) -> np.ndarray:
+    """1 - cos(pi x) with x clipped to [0, 1], in place (:func:`_cosfrac` without the halving)."""
+    np.maximum(x, _ZERO, out=x)
+    np.minimum(x, _ONE, out=x)
+    x *= _PI
+    np.cos(x, out=x)
+    np.subtract(_ONE, x, out=x)
     return x
 
 
@@ -100,6 +119,7 @@ class BatchWires:
         self._c0 = la / arr("youngs_m_pa")
         self._cd = la * (1.0 / arr("youngs_a_pa") - 1.0 / arr("youngs_m_pa"))
         self._rs = params.r_shunt_ohm + params.r_ds_on_ohm + params.r_series_ohm
+        self._v = np.array(params.supply_v)
         self.t_s = 0.0
         # state
         t0 = self._amb.copy()
@@ -115,7 +135,7 @@ class BatchWires:
         # Per-wire parameters gathered together for the transforming subset:
         # one row per quantity (see _AS ... _DMS); the loop rows start as the
         # scalar PhaseState's initial branch (the major cooling curve from xi).
-        p = np.empty((12, n))
+        p = np.empty((_NROWS, n))
         p[_AS], p[_DAF], p[_MF] = as_, daf, mf
         p[_CAP] = [w.heat_capacity_j_k for w in self.wires]
         p[_LM] = [w.latent_heat_j_kg * w.mass_kg for w in self.wires]
@@ -124,8 +144,11 @@ class BatchWires:
         p[_J] = 0.0
         p[_TII] = t0
         p[_TOP] = np.where(xi > 0.0, xi, 1.0)
+        p[_HALF] = 0.5
+        p[_HTOP] = 0.5 * p[_TOP]
         p[_MSE] = self._ms
         p[_DMS] = self._ms - mf
+        p[_CTH] = _cool_threshold(self._ms)
         self._p = p
         self._engaged = np.zeros(n, dtype=bool)
         self._stage = np.full(n, DECREASE, dtype=np.int8)
@@ -171,7 +194,7 @@ class BatchWires:
         r_a *= xi
         r_m = self._sm * d
         r_m += self._rm
-        r_m *= 1.0 - xi
+        r_m *= np.subtract(_ONE, xi)
         r_a += r_m
         return r_a
 
@@ -190,41 +213,38 @@ class BatchWires:
             ms_eff = max(min(ms, t_ii), w.ms_c)
             cols.append((t_peak, xi_peak, j, t_ii, xi_peak + j, ms_eff))
         p[_TI : _MSE + 1, rev] = np.array(cols).T
-        p[_DMS, rev] = p[_MSE, rev] - p[_MF, rev]
-        self._stage[rev] = np.where(p[_TII, rev] < p[_TI, rev], INCREASE, MAINTAIN)
+        ms_eff = p[_MSE, rev]
+        p[_DMS, rev] = ms_eff - p[_MF, rev]
+        p[_HTOP, rev] = 0.5 * p[_TOP, rev]
+        inc = p[_TII, rev] < p[_TI, rev]
+        p[_CTH, rev] = np.where(inc, np.inf, _cool_threshold(ms_eff))
+        self._stage[rev] = np.where(inc, INCREASE, MAINTAIN)
         self._engaged[rev] = False
 
     @staticmethod
-    def _parts(x: np.ndarray, sub: np.ndarray, big: np.ndarray) -> np.ndarray:
+    def _parts(x: np.ndarray, sub: np.ndarray) -> np.ndarray:
         """Both branch cosines at ``x`` for the gathered wires ``sub`` (rows of ``_p``), shape (2, m).
 
-        Row 0 is xi_h(x); row 1 the cooling target xi_top * cosfrac((x - Mf) / (MS_i - Mf)),
-        raised to ``big`` (+inf for a heating wire, -inf for a cooling one), so that
-        ``max(min(row 1, xi0), row 0)`` is PhaseState.branch_fraction for both.
+        Row 0 is xi_h(x); row 1 the cooling target xi_top * cosfrac((x - Mf) / (MS_i - Mf)).
+        The caller sets ``sub[_HTOP]`` to +inf for the wires that heat, which makes
+        their row 1 +inf or nan (0 inf); ``fmin`` ignores both, so that
+        ``max(fmin(row 1, xi0), row 0)`` is PhaseState.branch_fraction for every wire.
         """
         q = x - sub[_AS : _MF + 1]
         q /= sub[_DAF : _DMS + 1]
-        _cosfrac(q)
-        tg = q[1]
-        tg *= sub[_TOP]
-        np.maximum(tg, big, out=tg)
+        _one_minus_cos(q)
+        q *= sub[_HALF : _HTOP + 1]  # 0.5 (1 - cos) and (0.5 xi_top) (1 - cos): exact halvings
         return q
 
     @staticmethod
     def _branch(q: np.ndarray, xi0: np.ndarray) -> np.ndarray:
         """Fraction on the current branch from :meth:`_parts` (no state change)."""
-        out = np.minimum(q[1], xi0)
+        out = np.fmin(q[1], xi0)
         np.maximum(out, q[0], out=out)
         return out
 
     def _enthalpy_root(
-        self,
-        sub: np.ndarray,
-        t: np.ndarray,
-        t1: np.ndarray,
-        e: np.ndarray,
-        xi0: np.ndarray,
-        big: np.ndarray,
+        self, sub: np.ndarray, t: np.ndarray, t1: np.ndarray, e: np.ndarray, xi0: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Vectorised twin of :func:`smarig.plant.rig._enthalpy_root` (same iterations, same order).
 
@@ -236,27 +256,38 @@ class BatchWires:
         where the scalar kernel's guess is the trial step, nearly all) are
         refined by Illinois regula falsi between ``t`` and ``t1``, under a
         mask. Returns the root and :meth:`_parts` at it, for the kinetics.
+
+        Sign tests of the scalar kernel, ``(u > 0) == (v > 0)``, are written
+        ``u v > 0``: the same wherever they decide anything (both factors are
+        then at least the tolerance, ~1e-16 J, in size, so the product neither
+        is zero nor underflows).
         """
         cap, lm = sub[_CAP], sub[_LM]
-        dx = self._branch(self._parts(t1, sub, big), xi0)
+        q1 = self._parts(t1, sub)
+        dx = self._branch(q1, xi0)
         dx -= xi0
         span = t1 - t
-        # dx / span where dx > 0, else 0 (a signed zero adds nothing to cap)
-        sl = np.maximum(dx, 0.0)
-        sl /= span
-        sl *= lm
-        sl += cap
-        c = e / sl
-        c += t
         g1 = cap * span
         g1 += lm * dx
         g1 -= e
-        q = self._parts(c, sub, big)
         tol = np.abs(e)
-        tol += 1e-12
-        tol *= 1e-4
+        tol += _TOL_ABS
+        tol *= _TOL_REL
         cand = np.abs(g1) > tol
-        cand &= (g1 > 0.0) == (e > 0.0)
+        cand &= (g1 * e) > _ZERO
+        # dx / span where dx > 0, else 0 (a signed zero adds nothing to cap);
+        # where dx <= 0 (every cooling wire) the guess is the trial step itself
+        sl = np.maximum(dx, _ZERO)
+        secant = np.count_nonzero(sl)
+        if secant:
+            sl /= span
+            sl *= lm
+            sl += cap
+            c = e / sl
+            c += t
+            q = self._parts(c, sub)
+        else:
+            c, q = t1, q1
         if not np.count_nonzero(cand):
             return c, q
 
@@ -270,7 +301,7 @@ class BatchWires:
             g -= e
             return g
 
-        g = residual(c, q)
+        g = residual(c, q) if secant else g1  # at c = t1 the residual is g1, in the same order
         live = np.abs(g) > tol
         live &= cand
         if not np.count_nonzero(live):
@@ -279,12 +310,12 @@ class BatchWires:
         a, ga = t, -e  # at T = t the branch gives xi0
         b, gb = t1, g1
         side = None
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             for it in range(MAX_REFINE):
-                mb = (g > 0.0) == (gb > 0.0)
+                mb = (g * gb) > _ZERO
                 if side is not None:
-                    ga = np.where(mb & side, ga * 0.5, ga)
-                    gb = np.where(~(mb | side), gb * 0.5, gb)
+                    ga = np.where(mb & side, ga * _HALF0, ga)
+                    gb = np.where(mb | side, gb, gb * _HALF0)
                 b = np.where(mb, x, b)
                 gb = np.where(mb, g, gb)
                 a = np.where(mb, a, x)
@@ -296,13 +327,13 @@ class BatchWires:
                 x = np.where(live, xn, x)
                 if it == MAX_REFINE - 1:
                     break  # the residual of the last iterate is not needed
-                q = self._parts(x, sub, big)
+                q = self._parts(x, sub)
                 g = residual(x, q)
                 live &= np.abs(g) > tol
-                live &= np.abs(b - a) >= 1e-9
+                live &= np.abs(b - a) >= _BRACKET_MIN
                 if not np.count_nonzero(live):
                     return x, q
-        return x, self._parts(x, sub, big)
+        return x, self._parts(x, sub)
 
     def _kinetics(
         self,
@@ -312,12 +343,15 @@ class BatchWires:
         xi: np.ndarray,
         q: np.ndarray,
         stage: np.ndarray,
+        idx: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """PhaseState.update from ``t`` to ``t_new`` on the gathered wires: (xi, engaged now).
 
-        ``q`` is :meth:`_parts` at ``t_new`` (its cooling row is +inf for the
-        wires that heat, so the cooling rules leave them alone and the final
-        ``max(xi, xi_h)`` is their heating rule); ``stage`` is updated in place.
+        ``q`` is :meth:`_parts` at ``t_new`` (its cooling row is +inf or nan
+        for the wires that heat, which ``fmin`` ignores, so the cooling rules
+        leave them alone and the final ``max(xi, xi_h)`` is their heating
+        rule); ``stage`` is updated in place
+        (``idx``: the wires' indices, for the rows of ``_p`` a stage change moves).
         """
         xh, tg = q[0], q[1]
         up = t_new > t
@@ -336,11 +370,12 @@ class BatchWires:
             to_maint = inc & ~above
             xc[to_maint] = np.maximum(xc[to_maint], sub[_TOP][to_maint])
             stage[to_maint] = MAINTAIN
+            self._p[_CTH, idx[to_maint]] = _cool_threshold(sub[_MSE][to_maint])
         to_dec = t_new < sub[_MSE]
         to_dec &= cooling
         to_dec &= stage == MAINTAIN
         stage[to_dec] = DECREASE
-        np.minimum(xc, tg, out=xc, where=stage == DECREASE)
+        xc = np.where(stage == DECREASE, np.fmin(xc, tg), xc)
         np.maximum(xc, xh, out=xc)
         still = t_new == t
         if np.count_nonzero(still):
@@ -361,7 +396,7 @@ class BatchWires:
         loss *= self._area
         loss *= dtk
         i = r + self._rs
-        np.divide(self.params.supply_v, i, out=i)
+        np.divide(self._v, i, out=i)
         e = d * i
         e *= i
         e *= r - self._rlead
@@ -380,15 +415,12 @@ class BatchWires:
         # (target xi_top >= xi there), unless in an increase stage. Cooling
         # also needs xi >= xi_h(t) >= xi_h(t1), true after any step.
         act = t1 > p[_AS]
-        act &= xi < 1.0
+        act &= xi < _ONE
         act &= heating
-        y1 = t1 - p[_MF]
-        y1 /= p[_DMS]
-        flat_c = y1 >= 1.0
+        flat_c = t1 >= p[_CTH]  # +inf in an increase stage (where xi > 0)
         flat_c &= p[_TOP] >= xi
-        flat_c |= xi <= 0.0
+        flat_c |= xi <= _ZERO
         stage = self._stage
-        flat_c &= stage != INCREASE
         unsettled = self._unsettled
         if unsettled is not None:
             flat_c &= ~unsettled
@@ -408,9 +440,9 @@ class BatchWires:
             sub = p.take(idx, axis=1)
             ts, t1s, es, xs = t[idx], t1[idx], e[idx], xi[idx]
             st = stage[idx]
-            big = np.where(t1s > ts, np.inf, -np.inf)
-            tf, q = self._enthalpy_root(sub, ts, t1s, es, xs, big)
-            xn, up = self._kinetics(sub, ts, tf, xs, q, st)
+            np.copyto(sub[_HTOP], np.inf, where=t1s > ts)  # see _parts
+            tf, q = self._enthalpy_root(sub, ts, t1s, es, xs)
+            xn, up = self._kinetics(sub, ts, tf, xs, q, st, idx)
             t1[idx] = tf
             xi_new[idx] = xn
             stage[idx] = st
@@ -421,15 +453,15 @@ class BatchWires:
 
     def step(self, dt_s: float, duties: np.ndarray | Sequence[float]) -> None:
         """Advance every wire ``dt_s`` seconds at its MOSFET on-fraction ``duties[k]`` in [0, 1]."""
-        if not (dt_s > 0.0 and np.isfinite(dt_s)):
+        if not (dt_s > 0.0 and math.isfinite(dt_s)):
             raise PlantError(
                 f"BatchWires.step: dt_s: expected a positive finite time in s, got {dt_s!r}"
             )
         d = np.asarray(duties, dtype=float)
         if d.shape != (self.n,):
             raise PlantError(f"BatchWires.step: duties: expected shape ({self.n},), got {d.shape}")
-        d = np.minimum(np.maximum(d, 0.0), 1.0)  # nan passes through both
-        if np.isnan(np.add.reduce(d)):
+        d = np.minimum(np.maximum(d, _ZERO), _ONE)  # nan passes through both
+        if math.isnan(np.add.reduce(d)):
             raise PlantError("BatchWires.step: duties: expected numbers in [0, 1], got nan")
         sub = self.params.max_substep_s
         n = 1 if dt_s <= sub else int(np.ceil(dt_s / sub))
