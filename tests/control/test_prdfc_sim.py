@@ -11,8 +11,15 @@ from harness import run_closed_loop
 from sim_runs import CONFIGS, identify_wires, phase_override, run
 
 from smarig.analysis.tracking import tracking_figures
+from smarig.control import Sample
+from smarig.control.pi import PIGains
+from smarig.control.prdfc import PRDFCController, PRDFCSettings
+from smarig.control.prfc import PhaseResistances
+from smarig.control.references import step
 from smarig.errors import RecipeError
 from smarig.recipe import load_recipe
+from smarig.record import read_run
+from smarig.runner.loop import Runner
 from smarig.runner.modes import build_controller
 
 KINDS = ("step", "ramp", "square")
@@ -37,12 +44,7 @@ def test_tracking_within_1_5_times_the_traditional_rmse(runs, kind):
     assert p.rmse_mm <= 1.5 * d.rmse_mm, (kind, p.rmse_mm, d.rmse_mm)
 
 
-@pytest.mark.parametrize("kind", [
-    "step", "ramp",
-    pytest.param("square", marks=pytest.mark.xfail(
-        strict=False, reason="on sim:// the square's last fall leaves SMA2 hot from tracking; "
-        "the shared-duty wires are only partly transformed and cool sooner (docs/prdfc.md)")),
-])
+@pytest.mark.parametrize("kind", KINDS)
 def test_prdfc_finishes_cooling_earlier(runs, kind):
     p, d = runs["prdfc", kind][1], runs["displacement", kind][1]
     assert p.cooling_done_s is not None, p.cooling_error
@@ -130,3 +132,88 @@ def test_recipe_errors_name_the_key():
     with pytest.raises(RecipeError, match=r"a step reference needs duration_s"):
         load_recipe(CONFIGS / "displacement_step.yaml",
                     overrides=["controller.reference={kind: step, level_mm: 1.0}"])
+
+
+SEEDS = (1, 2, 3)
+
+
+@pytest.fixture(scope="module")
+def square_seeds(runs, tmp_path_factory):
+    """The square recipes on sim:// with other noise and jitter seeds (the runs above: seed 0)."""
+    tmp = tmp_path_factory.mktemp("prdfc_seeds")
+    out = {}
+    for seed in SEEDS:
+        for mode in ("prdfc", "displacement"):
+            loaded = load_recipe(CONFIGS / f"{mode}_square.yaml", overrides=[runs["override"]])
+            res = Runner(loaded, f"sim://?ambient=24&seed={seed}", tmp / f"{mode}_{seed}",
+                         command_line=["test"]).run()
+            assert res.status == "success", res.reason
+            r = read_run(tmp / f"{mode}_{seed}")
+            out[mode, seed] = tracking_figures(r.t, r.col("disp_mm"), r.col("ref_mm"))
+    return out
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_square_floors_hold_on_other_seeds(square_seeds, seed):
+    p, d = square_seeds["prdfc", seed], square_seeds["displacement", seed]
+    assert p.rmse_mm <= 1.5 * d.rmse_mm, (seed, p.rmse_mm, d.rmse_mm)
+    assert p.cooling_done_s is not None and d.cooling_done_s is not None, (p, d)
+    assert p.cooling_done_s < d.cooling_done_s - 5.0, (seed, p.cooling_done_s, d.cooling_done_s)
+
+
+def _handovers(loaded):
+    tr = run_closed_loop(build_controller(loaded), duration_s=80, stop_when_done=False)
+    return [ev for ev in tr.events if ev["kind"] == "handover"], tr
+
+
+def test_proportional_loop_hands_over(runs):
+    """Ki = 0: tracking the reference (approach: reference) reaches the part's end and hands
+    over; capped at the part's end (approach: part_end) the P loop settles short of it."""
+    base = [runs["override"], "controller.gains.ki=0"]
+    hv, tr = _handovers(load_recipe(CONFIGS / "prdfc_step.yaml", overrides=base))
+    assert len(hv) == 1 and hv[0]["wire"] == 0, hv
+    a = tr.arrays()
+    late = (a["t"] > 40) & (a["t"] < 65)  # SMA2 tracks the rest of the 1.4 mm with P alone
+    assert np.all(np.abs(a["disp"][late] - 1.4) < 0.1), (a["disp"][late].min(), a["disp"][late].max())
+    hv, tr = _handovers(load_recipe(CONFIGS / "prdfc_step.yaml",
+                                    overrides=[*base, "controller.approach=part_end"]))
+    assert hv == [], hv
+    a = tr.arrays()
+    assert np.max(a["disp"][a["t"] < 65]) < 0.825 - 0.01
+
+
+def _sample(t, r1, disp):
+    return Sample(t, (r1, 1.40), (r1, 1.40), disp, 3.3, (0, 0))
+
+
+def test_catch_waits_for_a_fall_of_r_after_the_ramp_down():
+    """A rise of R with no fall before it (the ramp-down's heat still arriving) is not the
+    martensite start; the fall then the turn is."""
+    ph = PhaseResistances(1.514, 1.533, 1.475, 1.465, 0.875)
+    s = PRDFCSettings(reference=step(1.4, 60.0, start_s=0.0), parts_mm=(0.8, 0.8),
+                      phase=(ph, ph), disp_gains=PIGains(1000, 300), hold_gains=PIGains(4000, 200),
+                      handover_s=1.0, hold_start_duty=(22.0, float("nan")))
+    c = PRDFCController(s)
+    t = 0.0
+    c.update(_sample(t, 1.50, 0.0))
+    t += 0.05
+    c.update(_sample(t, 1.48, 0.80))  # part full: hand-over
+    assert [e["kind"] for e in c.events()] == ["handover"]
+    for r in np.linspace(1.478, 1.486, 60):  # R rising for 3 s after the ramp: no catch
+        t += 0.05
+        out = c.update(_sample(t, float(r), 0.85))
+    assert out.states[0] == "settling"
+    for r in np.linspace(1.486, 1.466, 100):  # austenite cooling: R falls
+        t += 0.05
+        out = c.update(_sample(t, float(r), 0.85))
+    assert out.states[0] == "settling"
+    for _ in range(100):  # martensite forms: R turns up, the hold catches it
+        t += 0.05
+        out = c.update(_sample(t, 1.474, 0.84))
+        if out.states[0] == "holding":
+            break
+    assert out.states[0] == "holding", out.states
+    hold = [e for e in c.events() if e["kind"] == "hold"]
+    assert len(hold) == 1 and "turned up" in hold[0]["detail"], hold
+    out = c.update(_sample(t + 0.05, 1.474, 0.84))
+    assert out.duties[0] >= 20  # started from hold_start_duty, not from 0

@@ -19,6 +19,12 @@ def test_square_triangle_staircase_sine():
     q = R.square(1.2, 80.0, cycles=2, low=0.2, start_s=5.0)
     assert q(10) == pytest.approx(1.2) and q(50) == pytest.approx(0.2) and q(90) == pytest.approx(1.2)
     assert q(170) == 0.0 and q.end_s == pytest.approx(165.0)
+    lo = R.square(1.2, 80.0, cycles=2, low=0.2, start_s=5.0, first="low")
+    assert lo(10) == pytest.approx(0.2) and lo(50) == pytest.approx(1.2) and lo(90) == pytest.approx(0.2)
+    assert lo(164) == pytest.approx(1.2) and lo(166) == 0.0 and lo.end_s == pytest.approx(165.0)
+    assert R.from_fields("square", level_mm=1.2, low_mm=0.2, period_s=80.0, first="low")(10) == 0.2
+    with pytest.raises(ValueError, match="first must be"):
+        R.square(1.2, 80.0, first="middle")
     tr = R.triangle(1.0, 20.0, cycles=1, start_s=0.0)
     assert tr(5.0) == pytest.approx(0.5) and tr(10.0) == pytest.approx(1.0) and tr(15.0) == pytest.approx(0.5)
     st = R.staircase(1.2, 3, 10.0, start_s=0.0)
