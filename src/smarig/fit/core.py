@@ -460,7 +460,8 @@ def _fit(
     x_start = prob.x0()
     major = [n for n in names if parse_name(n)[0] not in MINOR_LOOP_FIELDS]
     cycles = [window(d, float(d.t_s[0]), first_cycle_end_s(d)) for d in runs]
-    if major and sum(c.n for c in cycles) < 0.8 * sum(d.n for d in runs):
+    staged = bool(major) and sum(c.n for c in cycles) < 0.8 * sum(d.n for d in runs)
+    if staged:
         p1 = _Problem(base, major, cycles)
         x1, c1 = _solve(p1, [p1.x0()], max_nfev)
         # What the first cycles alone cannot pin down goes back to the base for the start
@@ -477,8 +478,9 @@ def _fit(
     # Stage 1b: the minor-loop relations alone on the full runs, the major loop held at the
     # stage 1 point. Started from the base's loop relations with everything free, the full
     # fit trades the major loop against them and stops in a false minimum (docs/fitting.md).
+    # Only after stage 1: without it the major loop is still at the base.
     minor = [n for n in names if parse_name(n)[0] in MINOR_LOOP_FIELDS]
-    if minor and major:
+    if minor and staged:
         x_start = _minor_stage(prob, x_start, minor, max_nfev)
         nfev += prob.nfev
     # Screen: a parameter that moves no residual at the start has nothing to be fitted to.
