@@ -331,6 +331,11 @@ class PRFCSettings:
     hold_first_duty : tuple of float
         Balance hold, per wire: balance duty assumed before the first hold
         (counts; NaN or empty: learned by the first catch).
+    hold_early_ohm : float, ohm
+        Balance hold: a wire whose balance duty is known and whose last settling
+        minimum lay within ``hysteresis_ohm`` of its R_ms starts its hold when
+        the smoothed R has fallen to R_ms + this (0: off), i.e. just above its
+        front instead of after the turn-up.
     heat_end_smoothed : bool
         R_af is tested on R smoothed once more (0.25 s), not on the filtered R:
         a single noisy frame (about 1 mOhm) no longer ends the heating 2-3 K
@@ -376,11 +381,13 @@ class PRFCSettings:
     hold_first_duty: tuple[float, ...] = ()
     hold_dither: bool = False
     heat_end_smoothed: bool = False
+    hold_early_ohm: float = 0.0
 
 
 class _Wire:
     __slots__ = ("state", "since", "cycles", "r_min", "ref", "hold", "duty", "released_at",
-                 "ema", "t_ema", "r_peak", "hist", "d_ema", "sent", "sent_t", "carry")
+                 "ema", "t_ema", "r_peak", "hist", "d_ema", "sent", "sent_t", "carry",
+                 "last_min")
 
     def __init__(self, hold: ResistanceHold | BalanceHold) -> None:
         self.state = WireState.MARTENSITE
@@ -399,6 +406,7 @@ class _Wire:
         self.sent = -1
         self.sent_t = -math.inf
         self.carry = 0.0
+        self.last_min = math.nan
 
 
 class PRFCController:
@@ -579,7 +587,15 @@ class PRFCController:
         w.t_ema = t
         w.r_min = min(w.r_min, w.ema)
         target, why = p.r_ms_ohm, ""
-        if w.ema >= w.r_min + s.hysteresis_ohm and w.r_min < p.r_ms_ohm + s.hysteresis_ohm:
+        early = (s.hold_early_ohm > 0 and isinstance(w.hold, BalanceHold)
+                 and math.isfinite(w.hold.balance) and abs(w.last_min - p.r_ms_ohm) <= s.hysteresis_ohm
+                 and t - w.since >= s.detect_tau_s)
+        if early and w.ema <= p.r_ms_ohm + s.hold_early_ohm:
+            # The balance duty is known and this wire's front starts at its R_ms (its last
+            # settling minimum was there): hold from above the front, before it transforms.
+            why = (f"R fell to {w.ema:.4f} ohm, within {1e3 * s.hold_early_ohm:.1f} mOhm of R_ms "
+                   f"{p.r_ms_ohm:.4f} ohm: balance duty before the front")
+        elif w.ema >= w.r_min + s.hysteresis_ohm and w.r_min < p.r_ms_ohm + s.hysteresis_ohm:
             why = f"R turned up at {w.r_min:.4f} ohm: ramping to R_ms {p.r_ms_ohm:.4f} ohm"
             if w.r_min > p.r_ms_ohm - s.hysteresis_ohm:
                 target = max(p.r_ms_ohm, w.r_min + s.hysteresis_ohm)
@@ -592,6 +608,7 @@ class PRFCController:
             why = f"settle timeout {s.settle_timeout_s:g} s: R {r:.4f} ohm"
         else:
             return
+        w.last_min = w.r_min
         w.hold.start(target, r, t, w.duty, start_ohm=min(r, w.r_min + s.hysteresis_ohm),
                      warm=s.warm_start)
         w.ref = w.hold.reference

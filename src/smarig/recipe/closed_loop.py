@@ -84,6 +84,9 @@ class PRFCHoldCfg(HoldCfg):
         default_factory=dict,
         description="balance hold: balance duty (counts) before a wire's first hold")
     dither: bool = Field(False, description="hold duties dithered to their fractional mean")
+    early_ohm: Annotated[float, Field(ge=0, le=0.05)] = Field(
+        0.0, description="balance hold: start at R_ms + this while R still falls, for a wire "
+        "whose front starts at its R_ms, ohm (0: off)")
 
 
 class HeatingCfg(Strict):

@@ -52,6 +52,7 @@ def _balance_kwargs(hold, names: list[str]) -> dict:  # noqa: ANN001 - PRFCHoldC
         "hold_balance_weight": hold.balance_weight,
         "hold_first_duty": tuple(hold.first_duty_per_wire.get(n, float("nan")) for n in names),
         "hold_dither": hold.dither,
+        "hold_early_ohm": hold.early_ohm,
     }
 
 
