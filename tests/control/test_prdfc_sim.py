@@ -85,11 +85,12 @@ def test_square_wave_hands_over_and_releases_each_period(runs):
     assert kinds.count(("sma1", "hold")) >= 2
 
 
-@pytest.fixture(scope="module")
-def held_step(runs):
-    """In-process rig (true contraction per wire), PRDFC step: SMA1's contraction while held."""
+@pytest.fixture(scope="module", params=(1, 2, 3))
+def held_step(runs, request):
+    """In-process rig (true contraction per wire), PRDFC step: SMA1's contraction while held
+    (noise seeds 1-3)."""
     loaded = load_recipe(CONFIGS / "prdfc_step.yaml", overrides=[runs["override"]])
-    tr = run_closed_loop(build_controller(loaded), duration_s=160)
+    tr = run_closed_loop(build_controller(loaded), duration_s=160, seed=request.param)
     a = tr.arrays()
     held = np.array([s[0] == "holding" for s in tr.states])
     assert held.sum() > 20 * 20  # held for more than 20 s while SMA2 tracks
