@@ -1,8 +1,9 @@
 """The fit recovers known wires from synthetic runs and predicts runs it was not fitted on.
 
-Fast tests free a few parameters on one 150 s binary run; the ``slow`` ones run
-the default free set (two binary runs of sma1, the chapter 6 profile of ch6).
-Tolerances are those of docs/fitting.md.
+Fast tests free a few parameters on one 150 s binary run, or the default set on
+three of the chapter 6 recipe's triangles (configs/profile_ch6.yaml's slope, pulse
+off); the ``slow`` ones run the default free set on two binary runs of sma1 and on
+the full recipe. Tolerances are those of docs/fitting.md.
 """
 
 from __future__ import annotations
