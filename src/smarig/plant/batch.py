@@ -33,10 +33,12 @@ from smarig.plant.rig import MAX_REFINE
 # Rows of the per-wire parameter matrix ``BatchWires._p`` (constants, then the
 # current loop of the kinetics, which changes only at a reversal).
 # _AS, _MF / _DAF, _DMS / _HALF, _HTOP are adjacent so that both branch
-# cosines are evaluated at once; _HTOP is 0.5 xi_top, _CTH the cooling-flat
-# threshold (_cool_threshold, +inf in an increase stage).
-_AS, _MF, _DAF, _DMS, _HALF, _HTOP, _CAP, _LM, _TI, _XIR, _J, _TII, _TOP, _MSE, _CTH = range(15)
-_NROWS = 15
+# cosines are evaluated at once; _HTOP is 0.5 xi_top. The rows from _TI on are
+# not gathered with the others (_NSUB): the increase stage (_TI.._TII) is rare
+# and _CTH, the cooling-flat threshold (_cool_threshold, +inf in an increase
+# stage), is only read over all wires.
+_AS, _MF, _DAF, _DMS, _HALF, _HTOP, _CAP, _LM, _TOP, _MSE, _TI, _XIR, _J, _TII, _CTH = range(15)
+_NROWS, _NSUB = 15, 10
 
 # 0-d constants: a ufunc takes them faster than Python floats (same float64 values).
 _ZERO, _ONE, _HALF0, _PI = np.array(0.0), np.array(1.0), np.array(0.5), np.array(np.pi)
@@ -152,11 +154,10 @@ class BatchWires:
         self._p = p
         self._engaged = np.zeros(n, dtype=bool)
         self._stage = np.full(n, DECREASE, dtype=np.int8)
-        # The flat-branch shortcut for cooling relies on xi >= xi_h(T), which
-        # every step re-establishes; a wire that starts below the major
-        # heating curve is solved in full until it has moved once.
-        below = xi < lo
-        self._unsettled: np.ndarray | None = below if np.count_nonzero(below) else None
+        # The flat-branch shortcut for cooling relies on xi >= xi_h(T). Here
+        # xi >= lo, since WireParams holds ms_c <= as_c (so the major cooling
+        # curve is 1 wherever the heating curve is above 0), and every step
+        # keeps it (xi = max(..., xi_h(T1)) on both branches).
         self.r_ohm = self._resistance(t0, xi)
 
     @classmethod
@@ -212,7 +213,9 @@ class BatchWires:
             t_ii = t_peak - drop if (j > 0.0 and drop > 0.0) else t_peak
             ms_eff = max(min(ms, t_ii), w.ms_c)
             cols.append((t_peak, xi_peak, j, t_ii, xi_peak + j, ms_eff))
-        p[_TI : _MSE + 1, rev] = np.array(cols).T
+        cols = np.array(cols).T
+        p[_TI, rev], p[_XIR, rev], p[_J, rev], p[_TII, rev] = cols[0], cols[1], cols[2], cols[3]
+        p[_TOP, rev], p[_MSE, rev] = cols[4], cols[5]
         ms_eff = p[_MSE, rev]
         p[_DMS, rev] = ms_eff - p[_MF, rev]
         p[_HTOP, rev] = 0.5 * p[_TOP, rev]
@@ -309,18 +312,24 @@ class BatchWires:
         x = c
         a, ga = t, -e  # at T = t the branch gives xi0
         b, gb = t1, g1
-        side = None
+        side: np.ndarray | bool | None = None  # None before the first move, True: all replaced b
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             for it in range(MAX_REFINE):
-                mb = (g * gb) > _ZERO
-                if side is not None:
-                    ga = np.where(mb & side, ga * _HALF0, ga)
-                    gb = np.where(mb | side, gb, gb * _HALF0)
-                b = np.where(mb, x, b)
-                gb = np.where(mb, g, gb)
-                a = np.where(mb, a, x)
-                ga = np.where(mb, ga, g)
-                side = mb  # True: the last move replaced b (side -1 of the scalar kernel)
+                if it == 0 and not secant:
+                    # g is g1 = gb: every live wire replaces b by x (= t1, so b, gb stay)
+                    side = True
+                else:
+                    mb = (g * gb) > _ZERO
+                    if side is True:
+                        ga = np.where(mb, ga * _HALF0, ga)
+                    elif side is not None:
+                        ga = np.where(mb & side, ga * _HALF0, ga)
+                        gb = np.where(mb | side, gb, gb * _HALF0)
+                    b = np.where(mb, x, b)
+                    gb = np.where(mb, g, gb)
+                    a = np.where(mb, a, x)
+                    ga = np.where(mb, ga, g)
+                    side = mb  # True: the last move replaced b (side -1 of the scalar kernel)
                 xn = a * gb
                 xn -= b * ga
                 xn /= gb - ga
@@ -357,15 +366,17 @@ class BatchWires:
         up = t_new > t
         up &= xh > xi
         cooling = t_new < t
-        xc = xi.copy()
+        xc = xi
         inc = stage == INCREASE
         inc &= cooling
         if np.count_nonzero(inc):
-            t_i, t_ii = sub[_TI], sub[_TII]
+            xc = xi.copy()
+            p = self._p
+            t_i, t_ii = p[_TI, idx], p[_TII, idx]
             above = t_new > t_ii
             k = np.flatnonzero(inc & above)
             if k.size:
-                tgt = sub[_XIR, k] + sub[_J, k] * (t_i[k] - t_new[k]) / (t_i[k] - t_ii[k])
+                tgt = p[_XIR, idx[k]] + p[_J, idx[k]] * (t_i[k] - t_new[k]) / (t_i[k] - t_ii[k])
                 xc[k] = np.maximum(xc[k], tgt)
             to_maint = inc & ~above
             xc[to_maint] = np.maximum(xc[to_maint], sub[_TOP][to_maint])
@@ -404,7 +415,6 @@ class BatchWires:
         e *= h
         t1 = e / p[_CAP]
         t1 += t
-        heating = t1 > t
         cooling = t1 < t
         rev = cooling & self._engaged
         if np.count_nonzero(rev):
@@ -414,30 +424,21 @@ class BatchWires:
         # xi = 1; cooling with xi = 0 or above the top of its cooling cosine
         # (target xi_top >= xi there), unless in an increase stage. Cooling
         # also needs xi >= xi_h(t) >= xi_h(t1), true after any step.
-        act = t1 > p[_AS]
+        act = np.maximum(t, p[_AS])
+        act = t1 > act  # heating (t1 > t) above As
         act &= xi < _ONE
-        act &= heating
         flat_c = t1 >= p[_CTH]  # +inf in an increase stage (where xi > 0)
         flat_c &= p[_TOP] >= xi
         flat_c |= xi <= _ZERO
         stage = self._stage
-        unsettled = self._unsettled
-        if unsettled is not None:
-            flat_c &= ~unsettled
-            unsettled = unsettled & ~(heating | cooling)
-            self._unsettled = unsettled if np.count_nonzero(unsettled) else None
         act |= np.greater(cooling, flat_c)
-        # flat wires in a maintaining stage that cool below their MS_i
-        mdec = t1 < p[_MSE]
-        mdec &= cooling
-        mdec &= stage == MAINTAIN
-        mdec = np.greater(mdec, act)
-        if np.count_nonzero(mdec):
-            stage[mdec] = DECREASE
+        # No flat wire changes stage: an increase stage is always solved, and a
+        # maintaining one has xi = xi_top > 0 (the loop began at an engaged
+        # peak), so it is flat only above _CTH > MS_i, where it stays.
         xi_new = xi.copy()
         idx = np.flatnonzero(act)
         if idx.size:
-            sub = p.take(idx, axis=1)
+            sub = p[:_NSUB].take(idx, axis=1)
             ts, t1s, es, xs = t[idx], t1[idx], e[idx], xi[idx]
             st = stage[idx]
             np.copyto(sub[_HTOP], np.inf, where=t1s > ts)  # see _parts
