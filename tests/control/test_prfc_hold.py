@@ -131,3 +131,24 @@ def test_early_hold_starts_above_the_front_of_a_wire_whose_front_starts_at_r_ms(
     assert P.r_ms_ohm < started < P.r_ms_ohm + 0.002  # the smoothed R (1 s) lags the falling R
     assert t < 105.0  # before R reached its minimum (at 105 s): above the front
     assert "before the front" in ctrl.events()[-1]["detail"]
+
+
+@pytest.mark.parametrize("smoothed, ends_at_the_spike", [(False, True), (True, False)])
+def test_one_noisy_frame_below_r_af_ends_the_heating_only_unsmoothed(smoothed, ends_at_the_spike):
+    ctrl = PRFCController(_settings(heat_end_smoothed=smoothed))
+
+    def r0(t):
+        if t < 1.0:
+            return 1.515 + 0.020 * t  # martensite rise to R_as
+        r = 1.535 - 0.020 * (t - 1.0)  # contraction: 1.481 at 3.7 s, R_af 1.480 at 3.75 s
+        return r - 0.006 if abs(t - 3.5) < 0.01 else r  # one frame 6 mOhm low: 1.479 < R_af
+    off = None
+    for i in range(120):
+        t = i * 0.05
+        ctrl.update(Sample(t, (r0(t), 1.515), (r0(t), 1.515), 0.0, 3.0, (0, 0)))
+        if off is None and any(e["kind"] == "heat_off" for e in ctrl.events()):
+            off = t
+    assert off is not None
+    assert (abs(off - 3.5) < 0.01) is ends_at_the_spike
+    if smoothed:
+        assert 3.75 <= off <= 4.2  # R_af reached, plus the 0.25 s smoothing

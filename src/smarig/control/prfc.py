@@ -337,7 +337,8 @@ class PRFCSettings:
         the smoothed R has fallen to R_ms + this (0: off), i.e. just above its
         front instead of after the turn-up.
     heat_end_smoothed : bool
-        R_af is tested on R smoothed once more (0.25 s), not on the filtered R:
+        R_af is tested on R smoothed once more (time constant ``heat_end_tau_s``),
+        not on the filtered R:
         a single noisy frame (about 1 mOhm) no longer ends the heating 2-3 K
         early, which scattered the stroke, and so the held level, by up to
         0.04 mm (SMA2 on sim://).
@@ -381,13 +382,14 @@ class PRFCSettings:
     hold_first_duty: tuple[float, ...] = ()
     hold_dither: bool = False
     heat_end_smoothed: bool = False
+    heat_end_tau_s: float = 0.25
     hold_early_ohm: float = 0.0
 
 
 class _Wire:
     __slots__ = ("state", "since", "cycles", "r_min", "ref", "hold", "duty", "released_at",
                  "ema", "t_ema", "r_peak", "hist", "d_ema", "sent", "sent_t", "carry",
-                 "last_min")
+                 "last_min", "end_ema")
 
     def __init__(self, hold: ResistanceHold | BalanceHold) -> None:
         self.state = WireState.MARTENSITE
@@ -407,6 +409,7 @@ class _Wire:
         self.sent_t = -math.inf
         self.carry = 0.0
         self.last_min = math.nan
+        self.end_ema = math.nan
 
 
 class PRFCController:
@@ -546,6 +549,8 @@ class PRFCController:
         w, p, s = self._w[k], self.s.phase[k], self.s
         if not math.isfinite(r):
             return ""
+        a_end = self._alpha(t, w, s.heat_end_tau_s) if s.heat_end_tau_s > 0 else 1.0
+        w.end_ema = r if not math.isfinite(w.end_ema) else w.end_ema + (r - w.end_ema) * a_end
         w.ema = r if not math.isfinite(w.ema) else w.ema + (r - w.ema) * self._alpha(t, w, 0.25)
         w.t_ema = t
         if w.ema > w.r_peak:
@@ -556,7 +561,7 @@ class PRFCController:
         armed = w.r_peak >= p.r_af_ohm + 0.5 * (p.r_as_ohm - p.r_af_ohm)
         if not armed:
             return ""
-        r_end = w.ema if s.heat_end_smoothed else r
+        r_end = w.end_ema if s.heat_end_smoothed else r
         if r_end <= p.r_af_ohm:
             return f"R_af reached: R {r_end:.4f} <= {p.r_af_ohm:.4f} ohm"
         fell = w.r_peak - w.r_min >= 0.4 * (p.r_as_ohm - p.r_af_ohm)
@@ -638,6 +643,7 @@ class PRFCController:
             if w.state is WireState.MARTENSITE:
                 w.cycles += 1
                 w.r_peak, w.r_min, w.ema, w.t_ema = -math.inf, math.inf, math.nan, math.nan
+                w.end_ema = math.nan
                 w.duty = float(self._heat_duty)
                 w.ref = self.s.phase[k].r_af_ohm
                 self._set(k, WireState.HEATING, t)

@@ -99,7 +99,9 @@ class HeatingCfg(Strict):
     )
     min_heat_s: Annotated[float, Field(ge=0, le=60)] = 0.5
     smoothed_end: bool = Field(
-        False, description="PRFC: R_af tested on R smoothed once more (0.25 s), not on one frame")
+        False, description="PRFC: R_af tested on R smoothed once more, not on one frame")
+    smoothed_end_tau_s: Annotated[float, Field(gt=0, le=5)] = Field(
+        0.25, description="PRFC: time constant of that smoothing, s")
 
 
 def _check_wires(names: list[str], given: dict, where: str, what: str) -> None:
@@ -312,8 +314,8 @@ class PRDFCCfg(Strict):
     hold_start_duty: dict[str, Annotated[float, Field(ge=0, le=255)]] = Field(
         default_factory=dict, description="duty a wire's first hold starts from, counts "
         "(default: 0, the duty at the catch)")
-    hold_warm_start: bool = Field(True, description="later holds start from the previous "
-                                  "hold's mean duty")
+    hold_warm_start: bool = Field(False, description="later holds start from the previous "
+                                  "hold's mean duty (off: from hold_start_duty)")
     hysteresis_ohm: Annotated[float, Field(ge=0, le=0.05)] = 0.002
     detect_tau_s: Annotated[float, Field(gt=0, le=10)] = 1.0
     settle_timeout_s: Annotated[float, Field(gt=0, le=600)] = 40.0

@@ -69,6 +69,7 @@ def _prfc(loaded: LoadedRecipe) -> Controller:
         max_heat_s=tuple(h.max_heat_s_per_wire.get(n, h.max_heat_s) for n in names),
         min_heat_s=h.min_heat_s,
         heat_end_smoothed=h.smoothed_end,
+        heat_end_tau_s=h.smoothed_end_tau_s,
         hysteresis_ohm=c.hysteresis_ohm,  # type: ignore[attr-defined]
         detect_tau_s=c.detect_tau_s,  # type: ignore[attr-defined]
         settle_timeout_s=c.settle_timeout_s,  # type: ignore[attr-defined]
