@@ -21,8 +21,8 @@ stroke minus a margin). Per wire:
     over ``handover_s`` (no jump), it cools through its no-strain range, and
     from its martensite start it is held at R_ms by the resistance hold of
     PRFC (:class:`smarig.control.prfc.ResistanceHold`, same catch rule),
-    started from ``hold_start_duty`` (first hold) or the previous hold's
-    mean duty. The
+    started from ``hold_start_duty`` (or, with ``hold_warm_start``, the
+    previous hold's mean duty). The
     next wire starts tracking at that sample, bumplessly from duty 0.
 ``released``
     When the reference falls below a held wire's part, the wires above the
@@ -86,7 +86,10 @@ class PRDFCSettings:
         integral has built that duty up.
     hold_warm_start : bool
         Later holds start from the mean duty of the wire's previous hold
-        after its ``hold_learn_s`` catch.
+        after its ``hold_learn_s`` catch instead of ``hold_start_duty``. Off
+        by default: on sim:// each hold ends warmer than it started (R a
+        thermometer under the catch loop), so warm starts creep up from hold
+        to hold (SMA1 on the square: 25, 38, 47 counts) and the wire cools later.
     """
 
     reference: Reference
@@ -107,7 +110,7 @@ class PRDFCSettings:
     cool_s: float = 60.0
     approach: str = "reference"
     hold_start_duty: tuple[float, ...] = ()
-    hold_warm_start: bool = True
+    hold_warm_start: bool = False
 
 
 class _W:
