@@ -418,7 +418,7 @@ class BatchWires:
         cooling = t1 < t
         rev = cooling & self._engaged
         if np.count_nonzero(rev):
-            self._reversals(np.flatnonzero(rev))
+            self._reversals(rev.nonzero()[0])
         # Wires whose branch is flat over [t, t1] (the scalar kernel's root is
         # then t1 and xi does not change): heating at or below As or with
         # xi = 1; cooling with xi = 0 or above the top of its cooling cosine
@@ -436,7 +436,7 @@ class BatchWires:
         # maintaining one has xi = xi_top > 0 (the loop began at an engaged
         # peak), so it is flat only above _CTH > MS_i, where it stays.
         xi_new = xi.copy()
-        idx = np.flatnonzero(act)
+        idx = act.nonzero()[0]
         if idx.size:
             sub = p[:_NSUB].take(idx, axis=1)
             ts, t1s, es, xs = t[idx], t1[idx], e[idx], xi[idx]
