@@ -160,8 +160,9 @@ def test_held_60_s_drift_below_0_03_mm(holds):
     assert max(d for _, d in holds.values()) < 0.03, holds
 
 
-@pytest.mark.xfail(strict=False, reason="issue 5 asks 3 mOhm RMS; SMA2 meets it (1.4-2.1), "
-                   "SMA1 does not (3.2-6.0): its front lies above its identified R_ms (docs/prfc.md)")
+@pytest.mark.xfail(strict=False, reason="issue 5 asks 3 mOhm RMS; SMA2 meets it (2.5 on sim://), "
+                   "SMA1 does not (5.5): its hold sits ~4 mOhm above its identified R_ms, "
+                   "at the bottom of its settling (docs/prfc.md)")
 def test_held_60_s_within_3_mohm_rms(holds):
     assert max(rms for rms, _ in holds.values()) <= 3.0, holds
 
