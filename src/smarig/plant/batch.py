@@ -43,6 +43,10 @@ _NROWS, _NSUB = 15, 10
 # 0-d constants: a ufunc takes them faster than Python floats (same float64 values).
 _ZERO, _ONE, _HALF0, _PI = np.array(0.0), np.array(1.0), np.array(0.5), np.array(np.pi)
 _TOL_ABS, _TOL_REL, _BRACKET_MIN = np.array(1e-12), np.array(1e-4), np.array(1e-9)
+# Written into the rows (_MF, _HTOP) of the gathered wires that heat: their
+# cooling target becomes (1 - cos(pi)) * inf = +inf (see BatchWires._parts).
+_HEATING_FILL = np.array([[-np.inf], [np.inf]])
+_MF_HTOP = slice(_MF, _HTOP + 1, _HTOP - _MF)
 
 
 def _cool_threshold(ms_eff: np.ndarray | float) -> np.ndarray | float:
@@ -229,9 +233,9 @@ class BatchWires:
         """Both branch cosines at ``x`` for the gathered wires ``sub`` (rows of ``_p``), shape (2, m).
 
         Row 0 is xi_h(x); row 1 the cooling target xi_top * cosfrac((x - Mf) / (MS_i - Mf)).
-        The caller sets ``sub[_HTOP]`` to +inf for the wires that heat, which makes
-        their row 1 +inf or nan (0 inf); ``fmin`` ignores both, so that
-        ``max(fmin(row 1, xi0), row 0)`` is PhaseState.branch_fraction for every wire.
+        The caller sets Mf to -inf and 0.5 xi_top to +inf for the wires that
+        heat, which makes their row 1 +inf, so that ``max(min(row 1, xi0), row 0)``
+        is PhaseState.branch_fraction for every wire.
         """
         q = x - sub[_AS : _MF + 1]
         q /= sub[_DAF : _DMS + 1]
@@ -242,7 +246,7 @@ class BatchWires:
     @staticmethod
     def _branch(q: np.ndarray, xi0: np.ndarray) -> np.ndarray:
         """Fraction on the current branch from :meth:`_parts` (no state change)."""
-        out = np.fmin(q[1], xi0)
+        out = np.minimum(q[1], xi0)
         np.maximum(out, q[0], out=out)
         return out
 
@@ -356,9 +360,8 @@ class BatchWires:
     ) -> tuple[np.ndarray, np.ndarray]:
         """PhaseState.update from ``t`` to ``t_new`` on the gathered wires: (xi, engaged now).
 
-        ``q`` is :meth:`_parts` at ``t_new`` (its cooling row is +inf or nan
-        for the wires that heat, which ``fmin`` ignores, so the cooling rules
-        leave them alone and the final ``max(xi, xi_h)`` is their heating
+        ``q`` is :meth:`_parts` at ``t_new`` (its cooling row is +inf for the
+        wires that heat, so the cooling rules leave them alone and the final ``max(xi, xi_h)`` is their heating
         rule); ``stage`` is updated in place
         (``idx``: the wires' indices, for the rows of ``_p`` a stage change moves).
         """
@@ -386,7 +389,7 @@ class BatchWires:
         to_dec &= cooling
         to_dec &= stage == MAINTAIN
         stage[to_dec] = DECREASE
-        xc = np.where(stage == DECREASE, np.fmin(xc, tg), xc)
+        xc = np.where(stage == DECREASE, np.minimum(xc, tg), xc)
         np.maximum(xc, xh, out=xc)
         still = t_new == t
         if np.count_nonzero(still):
@@ -441,7 +444,7 @@ class BatchWires:
             sub = p[:_NSUB].take(idx, axis=1)
             ts, t1s, es, xs = t[idx], t1[idx], e[idx], xi[idx]
             st = stage[idx]
-            np.copyto(sub[_HTOP], np.inf, where=t1s > ts)  # see _parts
+            np.copyto(sub[_MF_HTOP], _HEATING_FILL, where=t1s > ts)  # see _parts
             tf, q = self._enthalpy_root(sub, ts, t1s, es, xs)
             xn, up = self._kinetics(sub, ts, tf, xs, q, st, idx)
             t1[idx] = tf
