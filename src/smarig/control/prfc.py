@@ -45,7 +45,10 @@ States of one wire (``<wire>_state`` in frames.csv):
     just above the minimum instead. After ``settle_timeout_s`` the hold starts whatever R
     does. The event's detail names the case.
 ``holding``
-    Resistance PI at the reference.
+    The resistance hold: :class:`ResistanceHold` (``hold_mode`` "catch", PI at
+    the reference throughout) or :class:`smarig.control.hold.BalanceHold`
+    ("balance": a PI catch while the wire's balance duty is unknown, then a
+    constant duty just above that balance).
 ``released``
     Power off (``release`` event), extending; becomes ``martensite`` again by
     the rule above.
