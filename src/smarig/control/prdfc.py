@@ -209,7 +209,7 @@ class PRDFCController:
                     self._ev(k, "release", t, f"reference {ref:.3f} mm below {self.bounds[i]:.3f} mm")
             kp = self.order[p]
             wp = self._w[kp]
-            if wp.mode in ("settling", "holding"):
+            if wp.mode in ("settling", "holding") and t < s.reference.end_s:
                 self._ev(kp, "release", t, f"reference {ref:.3f} mm: tracking again")
                 wp.mode = "tracking"
                 wp.pi.start(self._target(p, ref), disp, wp.duty)
