@@ -130,6 +130,8 @@ def test_recipe_errors_name_the_key():
                     overrides=["controller.phase_resistances=" + json.dumps(ph)])
     with pytest.raises(RecipeError, match=r"duration_s: 50 s ends before the reference"):
         load_recipe(CONFIGS / "prdfc_step.yaml", overrides=["duration_s=50"])
+    with pytest.raises(RecipeError, match=r"hold_start_duty: unknown wire\(s\) sma3"):
+        load_recipe(CONFIGS / "prdfc_step.yaml", overrides=["controller.hold_start_duty={sma3: 20}"])
     with pytest.raises(RecipeError, match=r"a step reference needs duration_s"):
         load_recipe(CONFIGS / "displacement_step.yaml",
                     overrides=["controller.reference={kind: step, level_mm: 1.0}"])

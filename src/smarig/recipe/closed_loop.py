@@ -337,6 +337,10 @@ class PRDFCCfg(Strict):
             raise RecipeError(f"{where}: rig.wires: PRDFC splits the reference over at least 2 "
                               f"wires, got {len(names)}")
         _check_wires(names, self.phase_resistances, where, "phase_resistances")
+        extra = [n for n in self.hold_start_duty if n not in names]
+        if extra:
+            raise RecipeError(f"{where}: controller.hold_start_duty: unknown wire(s) "
+                              f"{', '.join(extra)} (rig.wires has {', '.join(names)})")
         if self.order is not None and sorted(self.order) != sorted(names):
             raise RecipeError(f"{where}: controller.order: expected each of {', '.join(names)} "
                               f"once, got {', '.join(self.order)}")
