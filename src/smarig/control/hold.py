@@ -14,23 +14,28 @@ loss, P = h A (T - T_amb).
 
 :class:`BalanceHold` therefore works in two phases:
 
-*catch* (the thesis's loop, ``learn_s`` long): PI on the filtered resistance,
-more heat when R is above the reference (direction -1), output in PWM counts,
-clamping anti-windup, bumpless start. While the wire sits on its front this is
-negative feedback and finds the balance duty. The reference ramps from where
-the transformation was caught up to the target at ``ramp_ohm_s`` (from below:
-an overshoot of R costs stroke for good). The catch starts from the wire's
-learned balance duty when it has one (warm start), else from the duty it
-takes over.
+*catch* (the thesis's loop, ``learn_s`` long, only while the wire's balance
+duty is unknown): PI on the filtered resistance, more heat when R is above
+the reference (direction -1), output in PWM counts, clamping anti-windup,
+bumpless start from the duty it takes over. While the wire sits on its front
+this is negative feedback and finds the balance duty. The reference ramps
+from where the transformation was caught up to the target at ``ramp_ohm_s``
+(from below: an overshoot of R costs stroke for good). The balance duty is
+the mean catch output over its last ``balance_fraction`` (after the start
+transient).
 
 *keep*: a constant duty, ``keep_factor`` times the balance duty, slightly
 above the balance so the wire warms a little off its front, where the
-transformation is frozen, instead of creeping down it. The balance duty is
-the mean catch output over its second half (``balance_fraction`` of the
-window: after the start transient) and is carried to the next hold of the
-same wire; a following catch updates it with weight ``balance_weight``, so
-the learned value does not compound from cycle to cycle (which a warm start
-from the keep duty did: 20 -> 45 counts over five SMA1 cycles on sim://).
+transformation is frozen, instead of creeping down it.
+
+A warm start (the balance known, from an earlier hold of the wire or from
+``first_duty``) goes straight to *keep*. With ``catch_when_warm`` it runs a
+catch from the balance duty instead and blends its mean in with weight
+``balance_weight``; on sim:// that let the catch's positive feedback off the
+front push SMA2 to the duty cap by its third cycle, so the PRFC recipe does
+not use it. Either way the learned value does not compound from cycle to
+cycle (which the previous hold's warm start from its keep duty did: 20 -> 45
+counts over five SMA1 cycles on sim://).
 """
 
 from __future__ import annotations
@@ -64,6 +69,9 @@ class BalanceHold:
     first_duty : float or None, PWM counts
         Balance duty assumed before this wire has been held once (None: the
         first catch starts from the duty it takes over, usually 0).
+    catch_when_warm : bool
+        Run a catch (from the balance duty) on warm starts too, and update the
+        balance from it.
     """
 
     def __init__(self, gains: PIGains, max_duty: float = 60.0, learn_s: float = 10.0,
