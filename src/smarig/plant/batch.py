@@ -282,6 +282,7 @@ class BatchWires:
         tol *= _TOL_REL
         cand = np.abs(g1) > tol
         cand &= (g1 * e) > _ZERO
+        cand &= lm > _ZERO  # the scalar kernel solves nothing without latent heat
         # dx / span where dx > 0, else 0 (a signed zero adds nothing to cap);
         # where dx <= 0 (every cooling wire) the guess is the trial step itself
         sl = np.maximum(dx, _ZERO)
