@@ -668,7 +668,7 @@ class PRFCController:
             self._done = True
 
     def _output(self, t: float) -> Output:
-        duties = []
+        out: list[int] = []
         for w in self._w:
             d = int(round(w.duty))
             if w.state is WireState.HOLDING and self.s.hold_dither:
@@ -684,8 +684,8 @@ class PRFCController:
                 d = w.sent  # zero-order hold of the hold duty between updates
             elif d != w.sent:
                 w.sent, w.sent_t = d, t
-            duties.append(d)
-        duties = tuple(duties)
+            out.append(d)
+        duties = tuple(out)
         states = tuple(w.state.value for w in self._w)
         if self._cut_reason:
             overall = "cut"
