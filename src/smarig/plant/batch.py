@@ -10,10 +10,12 @@ fitting; use :class:`~smarig.plant.Rig` for the two-wire bench with sensors.
 
 How a step is organised (for speed): the heat balance and the trial
 temperature are computed for every wire; the wires whose phase branch is flat
-over the step (below As while heating, fully austenitic, or above the start
-of their cooling cosine) move without latent heat, exactly as the scalar
-kernel finds them to. Only the others (typically a fifth of a sweep) are
-gathered once and go through the latent-heat solve and the kinetics.
+over the step (heating below As or fully austenitic; cooling fully
+martensitic or above the top of their cooling cosine) move without latent
+heat, as the scalar kernel finds them to (it differs only near thermal
+equilibrium, by refining a flat branch on rounding noise: ~1e-13 K). Only the
+others (typically a fifth of a sweep) are gathered once and go through the
+latent-heat solve and the kinetics.
 """
 
 from __future__ import annotations
@@ -30,8 +32,9 @@ from smarig.plant.kinetics import DECREASE, INCREASE, MAINTAIN, loop_increase, l
 from smarig.plant.params import PRESETS, RIG_PRESETS, RigParams, WireParams, preset
 from smarig.plant.rig import MAX_REFINE
 
-# Rows of the per-wire parameter matrix ``BatchWires._p`` (constants, then the
-# current loop of the kinetics, which changes only at a reversal).
+# Rows of the per-wire parameter matrix ``BatchWires._p``: constants and the
+# current loop of the kinetics (_DMS, _HTOP, _TOP, _MSE, _TI.._CTH), which
+# changes only at a reversal.
 # _AS, _MF / _DAF, _DMS / _HALF, _HTOP are adjacent so that both branch
 # cosines are evaluated at once; _HTOP is 0.5 xi_top. The rows from _TI on are
 # not gathered with the others (_NSUB): the increase stage (_TI.._TII) is rare
