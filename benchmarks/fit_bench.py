@@ -1,6 +1,7 @@
 """Fit benchmark: one wire fitted to a 1000 s chapter 6 profile run (target: under 60 s on two cores).
 
-    PYTHONPATH=src python3 benchmarks/fit_bench.py [--full] [--starts 2] [--workers 2] [--json]
+    PYTHONPATH=src python3 benchmarks/fit_bench.py [--full] [--starts 2] [--workers 2]
+        [--free-also 'increase_drop_k[*]'] [--json]
 
 The run is synthetic (:func:`smarig.fit.synth.synth_run`, sensor noise on, the
 ch6 preset, 20 Hz frames) and, as configs/profile_ch6.yaml, has the measurement
@@ -17,8 +18,9 @@ pulse off. Its input:
 
 The fit starts from ch6 with every default-free parameter off the truth (h0
 -9 %, transformation temperatures 1-2 K, stroke -5 %, MS_s / MS_f, the
-increase-stage table, q; tests/fit/fitcases.py ``ch6_base``) and frees the
-default set (docs/fitting.md). Reported: wall time of :func:`smarig.fit.fit`
+increase-stage table, q; tests/fit/fitcases.py ``ch6_base``; the increase
+drops T_i - T_ii 1 K off too) and frees the default set (docs/fitting.md),
+plus ``--free-also``. Reported: wall time of :func:`smarig.fit.fit`
 alone, residual evaluations, the displacement RMS, and each parameter against
 the truth. The machine's load average is printed too: other jobs on the two
 cores slow the fit in proportion.
@@ -36,7 +38,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from smarig.fit import fit, load_run  # noqa: E402
+from smarig.fit import default_free, fit, load_run  # noqa: E402
 from smarig.fit.data import DEFAULT_PULSE_US  # noqa: E402
 from smarig.fit.space import get_value  # noqa: E402
 from smarig.fit.synth import synth_run, triangles_duty  # noqa: E402
@@ -66,6 +68,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help="the full recipe run (3910 s)")
     ap.add_argument("--starts", type=int, default=2, help="optimiser starts (CLI default 2)")
+    ap.add_argument(
+        "--free-also",
+        default="",
+        help="comma-separated parameters freed besides the default set, e.g. 'increase_drop_k[*]'",
+    )
     ap.add_argument("--workers", type=int, default=None, help="processes (default: fit's choice)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
@@ -83,8 +90,10 @@ def main() -> int:
         ms_s_c=49.0,
         ms_f_c=30.0,
         increase_j=(0.0, 0.1, 0.25, 0.15, 0.0),
+        increase_drop_k=(0.0, 2.9, 8.4, 7.3, 0.0),  # T_i - T_ii, 1 K off (fixed by default)
         stroke_m=truth.stroke_m * 0.95,
     )
+    free = default_free(base) + [n for n in args.free_also.split(",") if n.strip()]
     peaks, slope, start, dur, pulse = recipe_profile()
     if not args.full:
         dur = DURATION_S  # the recipe's first 1000 s
@@ -103,7 +112,7 @@ def main() -> int:
         data = load_run(path)
         load0 = os.getloadavg()[0]
         t0 = time.perf_counter()
-        res = fit([data], base, n_starts=args.starts, workers=args.workers)
+        res = fit([data], base, free, n_starts=args.starts, workers=args.workers)
         elapsed = time.perf_counter() - t0
     out = {
         "profile": "configs/profile_ch6.yaml" if args.full else "its first 1000 s",

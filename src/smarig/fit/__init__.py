@@ -12,7 +12,9 @@ Modules: :mod:`~smarig.fit.data` (run -> FitData), :mod:`~smarig.fit.replay`
 (duties through the plant), :mod:`~smarig.fit.space` (free parameters, bounds,
 default set), :mod:`~smarig.fit.core` (least squares, uncertainties),
 :mod:`~smarig.fit.output` (preset file with provenance), :mod:`~smarig.fit.report`
-(text and figure), :mod:`~smarig.fit.synth` (synthetic run directories). See docs/fitting.md.
+(text and figure), :mod:`~smarig.fit.synth` (synthetic run directories),
+:mod:`~smarig.fit.loops` (the loops of a triangle profile as comparable figures).
+See docs/fitting.md.
 """
 
 from smarig.fit.core import FitResult, ParamEstimate, RunFit, fit

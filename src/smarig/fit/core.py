@@ -12,12 +12,18 @@ reflective, bounds from :mod:`smarig.fit.space`) and a forward-difference
 Jacobian computed by replaying perturbed parameter sets
 (:func:`smarig.fit.replay.replay_many`); it restarts from ``n_starts - 1``
 further points (the best of a seeded random screen around the base) and keeps
-the lowest cost. Uncertainties come from the Jacobian at the optimum:
+the lowest cost. Before that, when the runs are more than their first heating
+cycle, the major-loop parameters are fitted on the first cycles alone (stage 1)
+and then the minor-loop relations alone on the full runs with the major loop
+held there (stage 1b): the full fit then starts close enough for the loop
+memory's jumps not to trap it (docs/fitting.md, "How the fit runs"). Uncertainties come from the Jacobian at the optimum:
 cov = s^2 (J^T J)^-1 with s^2 the reduced chi-square (a pseudo-inverse: a
 direction the data does not see gets an infinite variance). A parameter whose
 standard error exceeds ``rel_tol`` of its yardstick (its value, or its scale for
 temperatures, whose zero is arbitrary) is "undetermined": by default it is put
-back to the base value and the fit is redone without it, with a warning.
+back to the base value and the fit is redone without it, with a warning; of
+parameters the data sees only in a combination (two table points of the one
+loop between them), one at a time, the weakest first, so the others carry it.
 """
 
 from __future__ import annotations
