@@ -220,9 +220,9 @@ class BatchWires:
             t_ii = t_peak - drop if (j > 0.0 and drop > 0.0) else t_peak
             ms_eff = max(min(ms, t_ii), w.ms_c)
             cols.append((t_peak, xi_peak, j, t_ii, xi_peak + j, ms_eff))
-        cols = np.array(cols).T
-        p[_TI, rev], p[_XIR, rev], p[_J, rev], p[_TII, rev] = cols[0], cols[1], cols[2], cols[3]
-        p[_TOP, rev], p[_MSE, rev] = cols[4], cols[5]
+        loop = np.array(cols).T
+        p[_TI, rev], p[_XIR, rev], p[_J, rev], p[_TII, rev] = loop[0], loop[1], loop[2], loop[3]
+        p[_TOP, rev], p[_MSE, rev] = loop[4], loop[5]
         ms_eff = p[_MSE, rev]
         p[_DMS, rev] = ms_eff - p[_MF, rev]
         p[_HTOP, rev] = 0.5 * p[_TOP, rev]
