@@ -67,3 +67,16 @@ def test_no_reference_refused():
     t = np.arange(0, 10, DT)
     with pytest.raises(AnalysisError, match="reference"):
         tracking_figures(t, np.zeros_like(t), np.full_like(t, np.nan))
+
+
+def test_trace_that_never_reaches_the_reference_has_no_settling_time():
+    """A loop that stalls at 30 % of its step (python-control's step_info cannot
+    place its rise band): the figures are still reported, settling time None."""
+    t = np.round(np.arange(0.0, 90.0 + DT / 2, DT), 6)
+    ref = np.where((t >= UP) & (t < DOWN), 1.0, 0.0)
+    y = np.where(t >= UP, 0.3 * (1 - np.exp(-(t - UP))), 0.0)
+    y = np.where(t >= COOL_START, np.interp(t, [COOL_START, COOL_END], [0.3, 0.003]), y)
+    f = tracking_figures(t, y, ref)
+    assert f.settling_s is None
+    assert f.max_err_mm == pytest.approx(1.0, abs=0.01)
+    assert f.overshoot_mm == pytest.approx(0.0, abs=1e-9)

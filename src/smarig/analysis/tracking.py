@@ -106,10 +106,17 @@ def tracking_figures(t_s: np.ndarray, disp_mm: np.ndarray, ref_mm: np.ndarray) -
     good = np.isfinite(yw)
     err = yw[good] - rw[good]
     yfinal = float(rw[-1])
-    info = control.step_info(yw[good], timepts=tw[good] - tw[0], final_output=yfinal)
     step = abs(yfinal - float(yw[good][0])) or 1.0
-    overshoot = max(0.0, float(info["Overshoot"]) / 100.0 * step)
-    settling = float(info["SettlingTime"])
+    try:
+        info = control.step_info(yw[good], timepts=tw[good] - tw[0], final_output=yfinal)
+        overshoot = max(0.0, float(info["Overshoot"]) / 100.0 * step)
+        settling = float(info["SettlingTime"])
+    except (IndexError, ValueError) as exc:
+        # step_info needs the trace to enter its rise band; a trace that never gets
+        # there has no settling time, and its overshoot is what rises above the end value
+        log.info("tracking: step_info not applicable (%s): no settling time", exc)
+        overshoot = max(0.0, float(np.max(yw[good]) - yfinal))
+        settling = float("nan")
     settling_v: float | None = settling if np.isfinite(settling) else None
 
     cooling: float | None = None
