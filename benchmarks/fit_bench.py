@@ -1,7 +1,7 @@
 """Fit benchmark: one wire fitted to a 1000 s chapter 6 profile run (target: under 60 s on two cores).
 
-    PYTHONPATH=src python3 benchmarks/fit_bench.py [--full] [--starts 2] [--workers 2]
-        [--free-also 'increase_drop_k[*]'] [--json]
+    PYTHONPATH=src python3 benchmarks/fit_bench.py [--profile 1000s|short|full] [--starts 2]
+        [--workers 2] [--free-also 'increase_drop_k[*]'] [--seed 3] [--loops] [--json]
 
 The run is synthetic (:func:`smarig.fit.synth.synth_run`, sensor noise on, the
 ch6 preset, 20 Hz frames) and, as configs/profile_ch6.yaml, has the measurement
@@ -14,7 +14,13 @@ pulse off. Its input:
   the wire is then still half austenite (25 °C) at every trough, no loop
   closes, and the fit was measured to stop at 9.8 µm RMS (noise 1.4 µm) with
   MS_s 9 K off, in 61 s: docs/fitting.md;
-- ``--full``: configs/profile_ch6.yaml itself (5.88e-3 V/s, 3910 s, 78 000 frames).
+- ``--profile short``: three of the recipe's triangles (2.35, 1.822, 1.47 V) at its
+  slope, 1930 s (the fast test's input, tests/fit/test_fit.py);
+- ``--profile full``: configs/profile_ch6.yaml itself (5.88e-3 V/s, 3910 s, 78 000 frames).
+
+``--loops`` also prints the displacement-voltage loops of the recorded and the
+fitted displacement (:func:`smarig.fit.loops.triangle_loops`): the numbers the
+nested-loop tests assert.
 
 The fit starts from ch6 with every default-free parameter off the truth (h0
 -9 %, transformation temperatures 1-2 K, stroke -5 %, MS_s / MS_f, the
@@ -41,7 +47,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 from smarig.fit import default_free, fit, load_run  # noqa: E402
 from smarig.fit.data import DEFAULT_PULSE_US  # noqa: E402
 from smarig.fit.space import get_value  # noqa: E402
-from smarig.fit.synth import synth_run, triangles_duty  # noqa: E402
+from smarig.fit.synth import synth_run, triangles_duration_s, triangles_duty  # noqa: E402
 from smarig.plant import preset, rig_preset  # noqa: E402
 
 RECIPE = Path(__file__).resolve().parents[1] / "configs" / "profile_ch6.yaml"
@@ -64,9 +70,56 @@ def recipe_profile() -> tuple[tuple[float, ...], float, float, float, bool]:
     )
 
 
+def print_loops(data, res) -> None:
+    """The loop figures of the recorded and the fitted displacement (tests/fit/test_fit.py)."""
+    import itertools
+
+    import numpy as np
+
+    from smarig.fit import replay
+    from smarig.fit.loops import heating_spread, triangle_loops
+
+    fit_d = replay(res.wire, data).disp_mm + res.runs[0].offset_mm
+    rec = triangle_loops(data.t_s, data.duty_pwm, data.disp_mm)
+    fit_l = triangle_loops(data.t_s, data.duty_pwm, fit_d)
+    for name, loops in (("recorded", rec), ("fitted", fit_l)):
+        floor = max(lp.d_start_mm for lp in loops) + 0.02
+        spread = max(
+            (heating_spread(a, b, floor) for a, b in itertools.combinations(loops, 2)),
+            default=float("nan"),
+        )
+        print(
+            f"{name}: heating branches within {spread * 1e3:.1f} µm of each other; "
+            f"largest |end - start| {max(abs(lp.d_end_mm - lp.d_start_mm) for lp in loops) * 1e3:.1f} µm"
+        )
+        for lp in loops:
+            print(
+                f"  peak {lp.peak_v:.3f} V: start {lp.d_start_mm:.4f} end {lp.d_end_mm:.4f} "
+                f"max {lp.d_max_mm:.4f} mm, increase {lp.increase_mm:.4f} mm, "
+                f"cooling half-way at {lp.v_half_cooling_v:.3f} V"
+            )
+    for a, b in itertools.pairwise(fit_l):
+        diff = [a.cooling[k] - b.cooling[k] for k in a.cooling if k in b.cooling]
+        print(
+            f"fitted cooling branches {a.peak_v:.3f} V over {b.peak_v:.3f} V: "
+            f"{min(diff) * 1e3:+.2f} .. {max(diff) * 1e3:+.1f} µm"
+        )
+    for m, f in zip(rec, fit_l, strict=True):
+        dd = np.array(
+            [m.heating[k] - f.heating[k] for k in m.heating if k in f.heating]
+            + [m.cooling[k] - f.cooling[k] for k in m.cooling if k in f.cooling]
+        )
+        print(
+            f"fitted - recorded, loop {m.peak_v:.3f} V: branches RMS {np.sqrt(np.mean(dd**2)) * 1e3:.2f} µm, "
+            f"max {np.abs(dd).max() * 1e3:.2f} µm; increase {(f.increase_mm - m.increase_mm) * 1e3:+.1f} µm"
+        )
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--full", action="store_true", help="the full recipe run (3910 s)")
+    ap.add_argument("--profile", choices=("1000s", "short", "full"), default="1000s")
+    ap.add_argument("--seed", type=int, default=3, help="sensor noise seed")
+    ap.add_argument("--loops", action="store_true", help="print the loop figures")
     ap.add_argument("--starts", type=int, default=2, help="optimiser starts (CLI default 2)")
     ap.add_argument(
         "--free-also",
@@ -95,8 +148,11 @@ def main() -> int:
     )
     free = default_free(base) + [n for n in args.free_also.split(",") if n.strip()]
     peaks, slope, start, dur, pulse = recipe_profile()
-    if not args.full:
+    if args.profile == "1000s":
         dur = DURATION_S  # the recipe's first 1000 s
+    elif args.profile == "short":
+        peaks = (peaks[0], peaks[3], peaks[5])
+        dur = triangles_duration_s(peaks, slope, start) + 5.0
     with tempfile.TemporaryDirectory() as tmp:
         path = synth_run(
             Path(tmp) / "run",
@@ -104,7 +160,7 @@ def main() -> int:
             rig_preset("ch6"),
             triangles_duty(peaks, slope, start_s=start),
             dur,
-            seed=3,
+            seed=args.seed,
             pulse_us=DEFAULT_PULSE_US if pulse else 0.0,
             preset_name="ch6",
             mode="profile",
@@ -115,7 +171,11 @@ def main() -> int:
         res = fit([data], base, free, n_starts=args.starts, workers=args.workers)
         elapsed = time.perf_counter() - t0
     out = {
-        "profile": "configs/profile_ch6.yaml" if args.full else "its first 1000 s",
+        "profile": {
+            "1000s": "configs/profile_ch6.yaml, its first 1000 s",
+            "short": "three of configs/profile_ch6.yaml's triangles",
+            "full": "configs/profile_ch6.yaml",
+        }[args.profile],
         "slope_v_s": round(slope, 6),
         "pulse": pulse,
         "duration_s": round(data.duration_s, 1),
@@ -158,6 +218,8 @@ def main() -> int:
                 f"  {n:<18} fit {p['fit']:<12.6g} +- {p['sigma']:<10.3g} "
                 f"truth {p['truth']:<12.6g} {p['status']}"
             )
+    if args.loops:
+        print_loops(data, res)
     return 0
 
 

@@ -36,7 +36,7 @@ class Loop:
     peak_v : float, V
         Highest heating voltage.
     d_start_mm, d_end_mm : float, mm
-        Displacement at the first and the last frame.
+        Displacement at the first and the last frame (both at 0 V).
     d_at_peak_v_mm : float, mm
         Displacement at the last frame of the highest voltage.
     d_max_mm : float, mm
@@ -80,21 +80,20 @@ def triangle_loops(
 ) -> list[Loop]:
     """Split a triangle-profile run into its loops (module docstring).
 
-    A loop runs from the first frame with a duty above 0 after a frame at 0
-    to the next frame at 0 (included); a trailing loop that never returns to 0
-    is left out.
+    A loop runs from the last frame at duty 0 before a rise to the last frame at
+    0 before the next rise (the run's last frame for the last loop): its start
+    and end are the wire at rest at 0 V, so a closed loop has ``d_end_mm`` near
+    ``d_start_mm``. A trailing triangle that never returns to 0 is left out.
     """
     t = np.asarray(t_s, dtype=float)
     d = np.asarray(duty_pwm, dtype=float)
     y = np.asarray(disp_mm, dtype=float)
     rise = np.nonzero((d[1:] > 0) & (d[:-1] <= 0))[0]
-    fall = np.nonzero((d[1:] <= 0) & (d[:-1] > 0))[0] + 1
+    # each loop ends on the last frame at 0 before the next rise (or the run's last frame)
+    ends = [int(r) for r in rise[1:]] + ([len(d) - 1] if len(d) and d[-1] <= 0 else [])
     loops = []
-    for r in rise:
-        ends = fall[fall > r]
-        if len(ends) == 0:
-            break
-        a, b = int(r), int(ends[0])
+    for a, b in zip(rise, ends, strict=False):
+        a = int(a)
         dd, yy = d[a : b + 1], y[a : b + 1]
         top = int(np.max(dd))
         ip = int(np.nonzero(dd == top)[0][-1])
