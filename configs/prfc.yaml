@@ -29,6 +29,10 @@ controller:
   heating:
     volts: 5.0
     max_heat_s: 10      # safety: a wire not at R_af after 10 s of heating is cut
+    # Heating time (thesis: "5 V for its heating time, until R_af"): heating also ends
+    # after this long once the wire contracts; the thesis's 5 s (SMA1) and 3 s (SMA2).
+    # A real rig: the binary heating times that do not overheat your wires.
+    heat_s_per_wire: {sma1: 5, sma2: 3}
     min_heat_s: 0.5
     smoothed_end: true  # R_af tested on R smoothed 0.25 s: one noisy frame no longer ends heating early
   hold:

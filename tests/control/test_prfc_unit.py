@@ -135,6 +135,38 @@ def test_heating_that_never_reaches_r_af_is_cut_with_the_reason():
     assert c.cut_reason.startswith("R_af not reached")
 
 
+def test_heating_time_ends_heating_of_a_contracting_wire_and_releases_the_other():
+    # The caricature's R crosses R_af 3.9 s into heating; a heating time of 3 s ends it
+    # first (R has then fallen 60 % of the way from R_as), as a normal heat-off.
+    c = PRFCController(_settings(heat_s=(3.0, 3.0)))
+    _run(c, _plant((P, P)), 400)
+    offs = [e for e in c.events() if e["kind"] == "heat_off"]
+    ons = [e for e in c.events() if e["kind"] == "heat_on"]
+    assert len(offs) == len(ons) == 4
+    for on, off in zip(ons, offs, strict=True):
+        assert off["t_s"] - on["t_s"] == pytest.approx(3.0, abs=0.051)
+        assert off["detail"] == "heating time 3 s"
+    t_off1 = offs[1]["t_s"]
+    assert next(e["t_s"] for e in c.events() if e["wire"] == 0 and e["kind"] == "release") == t_off1
+    assert not [e for e in c.events() if e["kind"] == "cut"]
+    # Without a heating time the same wires heat until R_af (3.9 s, 4.0 with the 0.05 s frames).
+    c = PRFCController(_settings())
+    _run(c, _plant((P, P)), 60)
+    on, off = (next(e["t_s"] for e in c.events() if e["kind"] == k) for k in ("heat_on", "heat_off"))
+    assert off - on == pytest.approx(4.0, abs=0.051)
+
+
+def test_a_wire_not_contracting_by_its_heating_time_is_cut_with_the_reason():
+    c = PRFCController(_settings(heat_s=(3.0, 3.0), max_heat_s=(8.0, 8.0)))
+    stuck = lambda k, t, outs: P.r_mf_ohm + 0.01  # noqa: E731 - never falls
+    outs = _run(c, stuck, 20)
+    cut = [e for e in c.events() if e["kind"] == "cut"]
+    assert len(cut) == 1 and cut[0]["wire"] == 0
+    assert cut[0]["t_s"] == pytest.approx(2.0 + 3.0, abs=0.051)
+    assert "not contracting after its heating time of 3 s" in cut[0]["detail"]
+    assert outs[-1][1].state == "cut" and set(outs[-1][1].duties) == {0}
+
+
 def test_output_carries_references_and_states():
     c = PRFCController(_settings())
     outs = _run(c, _plant((P, P)), 30)
@@ -184,6 +216,20 @@ def test_recipe_refuses_a_heating_limit_beyond_the_interlock_and_a_wrong_corner_
         _prfc_recipe(phase_resistances={
             "a": {"r_mf_ohm": 1.5, "r_as_ohm": 1.4, "r_af_ohm": 1.48, "r_ms_ohm": 1.47},
             "b": {"r_mf_ohm": 1.4, "r_as_ohm": 1.44, "r_af_ohm": 1.39, "r_ms_ohm": 1.36}})
+
+
+def test_recipe_heating_times_name_rig_wires_and_stay_below_the_safety_limit():
+    from smarig.errors import RecipeError
+    from smarig.runner.modes import build_controller
+
+    c = build_controller(_prfc_recipe(heating={"heat_s_per_wire": {"b": 3}}))
+    assert c.s.heat_s == (math.inf, 3.0)
+    c = build_controller(_prfc_recipe(heating={"heat_s": 5, "heat_s_per_wire": {"b": 3}}))
+    assert c.s.heat_s == (5.0, 3.0)
+    with pytest.raises(RecipeError, match=r"heating.heat_s_per_wire: unknown wire\(s\) c"):
+        _prfc_recipe(heating={"heat_s_per_wire": {"c": 3}})
+    with pytest.raises(RecipeError, match=r"heating.heat_s a: 9 s is not below its safety limit"):
+        _prfc_recipe(heating={"heat_s": 9, "max_heat_s": 8})
 
 
 def test_recipe_builds_the_controller_with_units_and_warns_on_an_overheated_identification():

@@ -273,6 +273,12 @@ class PRFCSettings:
         Heating voltage (PWM average of the 5 V supply, eq. 4-7).
     max_heat_s : tuple of float, s
         Per wire: the longest heating allowed to reach R_af before the safety cut.
+    heat_s : tuple of float, s
+        Per wire: the heating time (the thesis's "5 V for its heating time, until
+        its resistance reaches R_af"): heating also ends when it has lasted this
+        long, provided R has fallen at least 40 % of the way from R_as to R_af
+        (the wire is contracting); a wire not contracting by then is cut.
+        Empty or ``inf``: no heating time, heating ends at R_af only.
     min_heat_s : float, s
         R_af is not tested before this much heating (the filter's delay).
     hysteresis_ohm : float, ohm
@@ -355,6 +361,7 @@ class PRFCSettings:
     cycles: int = 5
     heat_volts: float = 5.0
     max_heat_s: tuple[float, ...] = ()
+    heat_s: tuple[float, ...] = ()
     min_heat_s: float = 0.5
     hysteresis_ohm: float = 0.002
     detect_tau_s: float = 1.0
@@ -428,6 +435,9 @@ class PRFCController:
         if sorted(self.order) != list(range(n)):
             raise ValueError(f"order must list each of the {n} wires once, got {self.order}")
         self.max_heat = settings.max_heat_s or (10.0,) * n
+        self.heat_time = settings.heat_s or (math.inf,) * n
+        if len(self.heat_time) != n:
+            raise ValueError(f"heat_s needs one value per wire ({n}), got {len(self.heat_time)}")
         self._heat_duty = volts_to_duty(settings.heat_volts)
         cap = settings.hold_max_duty or (60.0,) * n
         if settings.hold_mode not in ("catch", "balance"):
@@ -523,6 +533,18 @@ class PRFCController:
                 if w.state is WireState.HEATING:
                     heated = t - w.since
                     done = self._heating_done(k, r, t) if heated >= s.min_heat_s else ""
+                    if not done and heated >= self.heat_time[k]:
+                        if self._contracting(k):
+                            done = f"heating time {self.heat_time[k]:g} s"
+                        else:
+                            self._event(k, "heat_off", t, "heating time")
+                            self._cut_all(
+                                k, t,
+                                f"not contracting after its heating time of {self.heat_time[k]:g} s: "
+                                f"R {r:.4f} ohm has not fallen from R_as {p.r_as_ohm:.4f} "
+                                f"towards R_af {p.r_af_ohm:.4f} ohm",
+                            )
+                            break
                     if done:
                         self._event(k, "heat_off", t, done)
                         self._settle(k, t)
@@ -572,6 +594,13 @@ class PRFCController:
             return (f"R stopped falling at {w.r_min:.4f} ohm, above R_af {p.r_af_ohm:.4f} ohm: "
                     "contraction over")
         return ""
+
+    def _contracting(self, k: int) -> bool:
+        """Heating wire k has risen towards R_as and R has since fallen at least
+        40 % of the way from R_as to R_af (smoothed R, :meth:`_heating_done`)."""
+        w, p = self._w[k], self.s.phase[k]
+        armed = w.r_peak >= p.r_af_ohm + 0.5 * (p.r_as_ohm - p.r_af_ohm)
+        return armed and w.r_peak - w.r_min >= 0.4 * (p.r_as_ohm - p.r_af_ohm)
 
     def _settle(self, k: int, t: float) -> None:
         w = self._w[k]

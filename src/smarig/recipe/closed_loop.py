@@ -97,6 +97,12 @@ class HeatingCfg(Strict):
     max_heat_s_per_wire: dict[str, Annotated[float, Field(gt=0, le=600)]] = Field(
         default_factory=dict
     )
+    heat_s: Annotated[float, Field(gt=0, le=600)] | None = Field(
+        None, description="PRFC: heating time, s: heating also ends after this long once the "
+        "wire contracts (R fell 40 % of R_as - R_af), as a binary pulse of that length; "
+        "a wire not contracting by then is cut (None: heating ends at R_af only)")
+    heat_s_per_wire: dict[str, Annotated[float, Field(gt=0, le=600)]] = Field(
+        default_factory=dict, description="PRFC: heating time per wire, s (overrides heat_s)")
     min_heat_s: Annotated[float, Field(ge=0, le=60)] = 0.5
     smoothed_end: bool = Field(
         False, description="PRFC: R_af tested on R smoothed once more, not on one frame")
@@ -157,6 +163,23 @@ class PRFCCfg(Strict):
                 f"got {self.max_held}"
             )
         _check_heat_limit(self.heating, recipe, where)
+        h = self.heating
+        for what, per in (("max_heat_s_per_wire", h.max_heat_s_per_wire),
+                          ("heat_s_per_wire", h.heat_s_per_wire)):
+            extra = [n for n in per if n not in names]
+            if extra:
+                raise RecipeError(
+                    f"{where}: controller.heating.{what}: unknown wire(s) {', '.join(extra)} "
+                    f"(rig.wires has {', '.join(names)})"
+                )
+        for n in names:
+            hs = h.heat_s_per_wire.get(n, h.heat_s)
+            lim = h.max_heat_s_per_wire.get(n, h.max_heat_s)
+            if hs is not None and hs >= lim:
+                raise RecipeError(
+                    f"{where}: controller.heating.heat_s {n}: {hs:g} s is not below its safety "
+                    f"limit max_heat_s ({lim:g} s)"
+                )
 
     def warnings(self) -> list[str]:
         out = []
