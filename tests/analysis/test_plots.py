@@ -118,3 +118,28 @@ def test_follow_redraws_until_summary(tmp_path):
     assert "redrawn" in out
     assert png.stat().st_mtime >= first_mtime
     assert_png(png, (1000, 900))
+
+
+
+def _save_many(path: str) -> int:
+    from smarig.plots.common import new_figure, save
+
+    for k in range(10):
+        fig = new_figure(3, 2)
+        fig.add_subplot().plot([0, k])
+        save(fig, path)
+    return 0
+
+
+def test_figures_written_at_once_to_one_path_do_not_collide(tmp_path):
+    # Two `smarig compare` in one directory write compare.png at the same time: each
+    # save uses its own temporary file, so both succeed and one whole PNG remains.
+    import multiprocessing as mp
+
+    out = tmp_path / "compare.png"
+    with mp.get_context("fork").Pool(4) as pool:
+        assert pool.map(_save_many, [str(out)] * 4) == [0] * 4
+    assert [p.name for p in tmp_path.iterdir()] == ["compare.png"]
+    with Image.open(out) as im:
+        assert im.format == "PNG"
+    assert out.stat().st_mode & 0o044 == 0o044  # readable by the lab, not mkstemp's 0600

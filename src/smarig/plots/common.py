@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -36,9 +38,18 @@ def new_figure(width_in: float, height_in: float) -> Figure:
 def save(fig: Figure, path: str | Path) -> Path:
     """Write ``fig`` as PNG (atomically: a reader never sees half a file) and return the path."""
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=DPI, format="png")
-    tmp.replace(path)
+    # A unique temporary name: two commands writing the same figure at once must not
+    # take each other's temporary file (the last replace wins, both succeed).
+    fd, name = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp.png", dir=path.parent or ".")
+    tmp = Path(name)
+    try:
+        os.fchmod(fd, 0o644)  # mkstemp's 0600 would hide the figure from the other lab users
+        with os.fdopen(fd, "wb") as f:
+            fig.savefig(f, dpi=DPI, format="png")
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return path
 
 
