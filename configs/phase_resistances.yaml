@@ -5,7 +5,8 @@
 #   smarig run binary --port 'sim://?ambient=24' --recipe configs/binary.yaml --set "$W" \
 #     --set 'controller.wires=[sma1]' --set controller.heat_s=5 --set duration_s=120 --out /tmp/id_sma1
 #   smarig identify /tmp/id_sma1 --wire sma1 --write /tmp/ph_sma1.yaml   (and the same for sma2)
-# then the two fragments merged (2026-12-13, plant as of git 02b728d).
+# then the two fragments merged (sma1 2026-12-13; sma2 re-identified 2026-12-17 after its
+# recalibration, docs/simulator.md: its 3 s loop is now complete, identify still asks 3.5 s).
 # A real rig needs its own file: identify your wires and include that instead.
 controller:
   phase_resistances:
@@ -17,7 +18,7 @@ controller:
       stroke_mm: 0.8749
     sma2:
       r_mf_ohm: 1.41310
-      r_as_ohm: 1.44747
-      r_af_ohm: 1.38931
-      r_ms_ohm: 1.35070
-      stroke_mm: 0.7859
+      r_as_ohm: 1.44653
+      r_af_ohm: 1.39161
+      r_ms_ohm: 1.35874
+      stroke_mm: 0.7263

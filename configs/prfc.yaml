@@ -47,7 +47,7 @@ controller:
     # Balance duties before a wire's first hold, counts: measured on sim:// (a cold
     # catch learned 24-25 and 11-11.6; docs/prfc.md). A real rig: remove, so
     # the first hold learns them, or set your own.
-    first_duty_per_wire: {sma1: 23.5, sma2: 11.2}
+    first_duty_per_wire: {sma1: 23.0, sma2: 12.4}
     dither: true        # hold duty dithered between counts to its fractional mean
     ramp_ohm_s: 0.001   # the hold reference approaches R_ms from below, ohm/s
     warm_start: true

@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 from harness import run_closed_loop
 from prfc_runs import controller, held_levels, hold_stats, long_holds
-from sim_runs import CONFIGS, cycles_of, identify_wires, phase_override, run
+from sim_runs import CONFIGS, binary_run, cycles_of, identify_wires, phase_override, run
 
 from smarig.recipe import load_recipe
 from smarig.runner.loop import complete_sim_url
 
 WIRES = ("sma1", "sma2")
+THESIS_HEAT_S = {"sma1": 5, "sma2": 3}  # digest section 3; configs/prfc.yaml heating.heat_s_per_wire
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +27,15 @@ def chain(tmp_path_factory):
     ident = identify_wires(tmp)
     ov = phase_override(ident)
     prfc = run(CONFIGS / "prfc.yaml", tmp / "prfc", [ov])
-    binary = {w: cycles_of(r)[w][0].figures for w, (_, r, _) in ident.items()}
+    # The baseline: binary control at the thesis's heating times (5 s SMA1, 3 s SMA2), the
+    # heating times of configs/prfc.yaml. identify refuses SMA2's 3 s loop on the
+    # simulated wire (its R still falls at heating off) and takes 3.5 s for the phase
+    # resistances; the comparison stays at the thesis's 3 s (docs/prfc.md).
+    binary = {}
+    for w, (hs, r, _) in ident.items():
+        if hs != THESIS_HEAT_S[w]:
+            r = binary_run(w, THESIS_HEAT_S[w], tmp / f"baseline_{w}")
+        binary[w] = cycles_of(r)[w][0].figures
     return {"ident": ident, "override": ov, "prfc": prfc, "cycles": cycles_of(prfc),
             "binary": binary}
 
@@ -80,12 +89,14 @@ def _means(chain):
 def test_cycle_time_at_least_20_percent_shorter_than_binary(chain):
     m = _means(chain)
     gains = {w: 100 * (b - p) / b for w, (b, p, _) in m.items()}
+    print("PRFC cycle time improvement over binary, %:", gains)
     assert all(g >= 20.0 for g in gains.values()), gains
 
 
 def test_cycle_time_near_the_latency_free_bound(chain):
     m = _means(chain)
     rel = {w: abs(p - bound) / bound for w, (_, p, bound) in m.items()}
+    print("PRFC cycle against the latency-free bound T_ab + T_bc + T_df:", rel)
     assert all(r <= 0.10 for r in rel.values()), rel
 
 
@@ -102,7 +113,7 @@ def _handed(tuned):
 
 def test_held_level_does_not_drift_over_five_cycles(tuned):
     # Issue 5: at least five consecutive cycles without drift of the held level beyond
-    # 0.05 mm (measured 0.014 mm for both wires, 0.003-0.027 mm over plant seeds 1-5).
+    # 0.05 mm (measured 0.028 / 0.026 mm, seed 1, 2026-12-17; docs/prfc.md).
     for k, lv in _handed(tuned).items():
         assert len(lv) >= 4
         assert max(lv) - min(lv) <= 0.05, (k, lv)
@@ -160,8 +171,8 @@ def test_held_60_s_drift_below_0_03_mm(holds):
     assert max(d for _, d in holds.values()) < 0.03, holds
 
 
-@pytest.mark.xfail(strict=False, reason="issue 5 asks 3 mOhm RMS; SMA2 meets it (2.5 on sim://), "
-                   "SMA1 does not (5.5): its hold sits ~4 mOhm above its identified R_ms, "
+@pytest.mark.xfail(strict=False, reason="issue 5 asks 3 mOhm RMS; SMA2 meets it (1.5 on sim://), "
+                   "SMA1 does not (4.6): its hold sits ~4 mOhm above its identified R_ms, "
                    "at the bottom of its settling (docs/prfc.md)")
 def test_held_60_s_within_3_mohm_rms(holds):
     assert max(rms for rms, _ in holds.values()) <= 3.0, holds

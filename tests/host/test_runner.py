@@ -213,7 +213,8 @@ def test_a_controller_safety_cut_fails_the_run_with_its_reason(tmp_path):
     out = tmp_path / "cut"
     rc = main(["run", "prfc", "--port", "sim://", "--recipe", str(ROOT / "configs/prfc.yaml"),
                "--out", str(out), "--quiet", "--duration", "60",
-               "--set", "controller.heating.max_heat_s=2"])
+               "--set", "controller.heating.max_heat_s=2",
+               "--set", "controller.heating.heat_s_per_wire={}"])  # no heating time before the cut
     run = read_run(out)
     assert rc == 1 and run.summary["status"] == "failed"
     assert "R_af not reached within 2 s" in run.summary["reason"]

@@ -312,18 +312,18 @@ SMA2 = replace(
     # with SMA1's values as prior (docs/simulator.md).
     name="sma2",
     as_c=70.9,
-    af_c=85.9,
-    ms_c=51.5,
+    af_c=80.0,
+    ms_c=53.5,
     mf_c=38.6,
-    q_c=51.5 - 79.4,
+    q_c=53.5 - 79.4,
     e_c=79.4,
-    stroke_m=0.76e-3,
+    stroke_m=0.70e-3,
     alpha_m_per_k=3.2e-6,
     r_lead_ohm=0.254,
-    r_m_ohm=1.4053,
-    r_m_slope_ohm_k=8.63e-4,
-    r_a_ohm=1.3121,
-    r_a_slope_ohm_k=1.205e-3,
+    r_m_ohm=1.4052,
+    r_m_slope_ohm_k=8.67e-4,
+    r_a_ohm=1.3196,
+    r_a_slope_ohm_k=1.239e-3,
 )
 
 _CH6_BASE = WireParams(
