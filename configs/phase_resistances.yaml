@@ -14,11 +14,11 @@ controller:
       r_mf_ohm: 1.51417
       r_as_ohm: 1.53340
       r_af_ohm: 1.47526
-      r_ms_ohm: 1.46531
+      r_ms_ohm: 1.46886
       stroke_mm: 0.8749
     sma2:
       r_mf_ohm: 1.41310
       r_as_ohm: 1.44653
       r_af_ohm: 1.39161
-      r_ms_ohm: 1.35874
+      r_ms_ohm: 1.35896
       stroke_mm: 0.7263

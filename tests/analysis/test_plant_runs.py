@@ -157,3 +157,22 @@ def test_identify_both_wires_of_one_sequential_run(sequential):
                  "R_ms_ohm": r[i_d]}  # fmt: skip
         for key, value in truth.items():
             assert got[w][key] == pytest.approx(value, abs=0.005), (w, key)
+
+
+@pytest.mark.parametrize("name", WIRES)
+def test_identify_reads_r_ms_within_noise_of_the_truth_on_every_seed(name, tmp_path):
+    # R_ms is the holds' set point, so it must not carry one sample's noise: over six
+    # noise seeds the local fit reads it within 2 mOhm of the model's R at point d
+    # (measured max 1.0 mOhm SMA1, 1.1 SMA2); the filtered sample at d, as read before,
+    # was off by up to 2.1 / 3.5 mOhm on these seeds, 4.7 on one sim:// SMA1 run.
+    hs = major_heat_s(name)
+    errs = []
+    for seed in range(1, 7):
+        rig = Rig.from_presets([name], ambient_c=24.0, seed=seed, noise=True)
+        tr = binary_cycle(rig, 0, hs, pre_s=PRE_S, post_s=POST_S)
+        d = trace_run(tmp_path / f"s{seed}", tr, [name],
+                      [(PRE_S, name, "heat_on"), (PRE_S + hs, name, "heat_off")])
+        (p,) = identify_run(read_run(d))
+        errs.append(p.r_ms_ohm - truth_points(tr, PRE_S + hs)["R_ms_ohm"])
+    print(name, "R_ms - truth (mOhm):", [round(1e3 * e, 2) for e in errs])
+    assert max(abs(e) for e in errs) <= 0.002, errs

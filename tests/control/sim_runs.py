@@ -35,19 +35,28 @@ def binary_run(wire: str, heat_s: float, out: Path):
 
 
 def identify_wires(tmp: Path, wires=("sma1", "sma2"), heat_times=(3, 3.5, 4, 4.5, 5, 5.5, 6)):
-    """Per wire: the shortest binary pulse identify accepts as a major loop, its run and values."""
+    """Per wire: the heating time of its major loop, its run and values.
+
+    As the thesis chose its heating times (digest section 3: the shortest pulse that
+    gives the full stroke): among the pulses identify accepts, the shortest whose
+    stroke is within 2 % of the largest accepted stroke. identify alone cannot tell
+    a pulse that stops just short of Af from a complete one when R flattens there
+    (SMA1 4 s on some noise seeds: stroke 0.74 mm against 0.875 mm); the stroke can.
+    """
     out = {}
     for w in wires:
+        accepted = []
         for hs in heat_times:
             r = binary_run(w, hs, tmp / f"binary_{w}_{hs}")
             try:
                 (ph,) = identify_run(r, wires=[w])
             except AnalysisError:
                 continue
-            out[w] = (hs, r, ph)
-            break
-        else:
+            accepted.append((hs, r, ph))
+        if not accepted:
             raise AssertionError(f"identify accepted no binary pulse of {w} among {heat_times} s")
+        full = max(ph.stroke_mm for _, _, ph in accepted)
+        out[w] = next(a for a in accepted if a[2].stroke_mm >= 0.98 * full)
     return out
 
 

@@ -2,8 +2,7 @@
 
 Phase resistances are identified at test time from binary runs on sim://
 (``smarig identify``'s code), so the tests follow the plant as it is calibrated.
-The issue's floors that the simulated wires do not reach yet are xfail tests
-that print the measured numbers (docs/prfc.md explains them).
+The tests print the measured figures (docs/prfc.md quotes them).
 """
 
 from __future__ import annotations
@@ -171,10 +170,11 @@ def test_held_60_s_drift_below_0_03_mm(holds):
     assert max(d for _, d in holds.values()) < 0.03, holds
 
 
-@pytest.mark.xfail(strict=False, reason="issue 5 asks 3 mOhm RMS; SMA2 meets it (1.5 on sim://), "
-                   "SMA1 does not (4.6): its hold sits ~4 mOhm above its identified R_ms, "
-                   "at the bottom of its settling (docs/prfc.md)")
 def test_held_60_s_within_3_mohm_rms(holds):
+    # Issue 5: measured 1.8 / 1.6 mOhm (SMA1 / SMA2); plant seeds 1-5: 1.6-2.9 / 1.4-2.0
+    # (docs/prfc.md). It hinges on identify reading R_ms from a local fit, not one
+    # filtered sample (4.7 mOhm low on this seed's SMA1 run before).
+    print("60 s holds (RMS from R_ms mOhm, drift mm):", holds)
     assert max(rms for rms, _ in holds.values()) <= 3.0, holds
 
 

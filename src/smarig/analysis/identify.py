@@ -14,7 +14,13 @@ On the resistance-displacement loop of one binary cycle (``smarig identify``):
   overheated wire's resistance rises again, possibly above R_as);
 - ``R_ms`` (martensite start): the resistance at point d, where the
   displacement has fallen to 90 % of its maximum on cooling (the thesis's
-  criterion, :func:`smarig.analysis.cycle.cycle_figures`);
+  criterion, :func:`smarig.analysis.cycle.cycle_figures`), read from a
+  least-squares quadratic through the raw resistance within ``ms_window_s``
+  of d (``numpy.polynomial.Polynomial.fit``). One sample of the zero-phase
+  filtered trace still carries about 1.5-2 mOhm of noise on the simulated
+  rig (the ADC step is 3 mOhm), and R_ms is the set point of the PRFC and
+  PRDFC holds: on one simulated SMA1 run the filtered value at d read
+  4.7 mOhm below the wire's true R there, the local fit 0.5 mOhm;
 - ``stroke_mm``: the cycle's maximum displacement above the pre-heating level.
 
 Resistances are read from the raw resistance passed forwards and backwards
@@ -39,6 +45,7 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.polynomial import Polynomial
 from scipy.signal import butter, filtfilt
 from scipy.stats import trim_mean
 
@@ -70,6 +77,8 @@ class MajorLoopRules:
         Window before heating off for that slope.
     overheat_s : float, s
         Longest heating after the end of the fall.
+    ms_window_s : float, s
+        Half-width of the window around point d of the quadratic fit that reads R_ms.
     """
 
     pre_s: float = 3.0
@@ -79,6 +88,7 @@ class MajorLoopRules:
     short_fraction: float = 0.5
     end_window_s: float = 0.5
     overheat_s: float = 1.5
+    ms_window_s: float = 1.5
 
 
 @dataclass(frozen=True)
@@ -222,13 +232,15 @@ def phase_resistances(
             f"resistance stopped falling at {t_end:.2f} s (at most {rules.overheat_s:g} s allowed); "
             f"shorten the pulse to about {t_end - c.heat_on_s + 0.5:.1f} s"
         )
-    near_d = (np.abs(t - fig.ms_s) <= 1.0) & np.isfinite(r_raw)
+    near_d = (np.abs(t - fig.ms_s) <= rules.ms_window_s) & np.isfinite(r_raw)
     if np.count_nonzero(near_d) < 5:
         raise AnalysisError(
-            f"{where}: expected resistance readings within 1 s of martensite start at {fig.ms_s:.2f} s, "
-            f"got {np.count_nonzero(near_d)} (measurement pulse off while cooling?)"
+            f"{where}: expected resistance readings within {rules.ms_window_s:g} s of martensite "
+            f"start at {fig.ms_s:.2f} s, got {np.count_nonzero(near_d)} (measurement pulse off "
+            "while cooling?)"
         )
-    r_ms = float(np.interp(fig.ms_s, t, rf))
+    local = Polynomial.fit(t[near_d], r_raw[near_d], 2 if np.count_nonzero(near_d) >= 8 else 1)
+    r_ms = float(local(fig.ms_s))
     return PhaseResistances(
         wire=c.wire,
         r_mf_ohm=r_mf,

@@ -270,7 +270,11 @@ class PRDFCController:
         turned = w.fell and w.ema >= w.r_min + s.hysteresis_ohm
         if not (turned or timeout):
             return
-        target = p.r_ms_ohm if w.r_min < p.r_ms_ohm - s.hysteresis_ohm else w.r_min + s.hysteresis_ohm
+        # Hold where the front was caught (the minimum plus the turn), never above R_ms:
+        # a target up at R_ms lets a wire whose front starts below R_ms extend down to it
+        # first (sim://, SMA1 with R_ms read 1.470 ohm at point d: 0.04-0.13 mm of drift
+        # over noise seeds 1-3; held at its catch: docs/prdfc.md).
+        target = min(p.r_ms_ohm, w.r_min + s.hysteresis_ohm)
         first = s.hold_start_duty[k] if k < len(s.hold_start_duty) else math.nan
         duty0 = (w.warm if s.hold_warm_start and math.isfinite(w.warm) else
                  first if math.isfinite(first) else w.duty)
