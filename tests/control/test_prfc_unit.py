@@ -122,17 +122,21 @@ def test_never_two_wires_heating_and_at_most_max_held_held():
     assert outs[-1][1].done and outs[-1][1].state == "done"
 
 
-def test_heating_that_never_reaches_r_af_is_cut_with_the_reason():
-    c = PRFCController(_settings(max_heat_s=(3.0, 3.0)))
+@pytest.mark.parametrize("settings, reason", [
+    ({"max_heat_s": (3.0, 3.0)}, "R_af not reached within 3 s"),
+    ({"heat_s": (3.0, 3.0), "max_heat_s": (8.0, 8.0)}, "not contracting after its heating time of 3 s"),
+], ids=["safety limit", "heating time"])
+def test_a_wire_that_never_contracts_is_cut_with_the_reason(settings, reason):
+    c = PRFCController(_settings(**settings))
     stuck = lambda k, t, outs: P.r_mf_ohm + 0.01  # noqa: E731 - never falls
     outs = _run(c, stuck, 20)
     cut = [e for e in c.events() if e["kind"] == "cut"]
     assert len(cut) == 1 and cut[0]["wire"] == 0
     assert cut[0]["t_s"] == pytest.approx(2.0 + 3.0, abs=0.051)
-    assert "R_af not reached within 3 s" in cut[0]["detail"]
+    assert reason in cut[0]["detail"]
     last = outs[-1][1]
     assert last.done and last.state == "cut" and set(last.duties) == {0}
-    assert c.cut_reason.startswith("R_af not reached")
+    assert c.cut_reason.startswith(reason)
 
 
 def test_heating_time_ends_heating_of_a_contracting_wire_and_releases_the_other():
@@ -154,17 +158,6 @@ def test_heating_time_ends_heating_of_a_contracting_wire_and_releases_the_other(
     _run(c, _plant((P, P)), 60)
     on, off = (next(e["t_s"] for e in c.events() if e["kind"] == k) for k in ("heat_on", "heat_off"))
     assert off - on == pytest.approx(4.0, abs=0.051)
-
-
-def test_a_wire_not_contracting_by_its_heating_time_is_cut_with_the_reason():
-    c = PRFCController(_settings(heat_s=(3.0, 3.0), max_heat_s=(8.0, 8.0)))
-    stuck = lambda k, t, outs: P.r_mf_ohm + 0.01  # noqa: E731 - never falls
-    outs = _run(c, stuck, 20)
-    cut = [e for e in c.events() if e["kind"] == "cut"]
-    assert len(cut) == 1 and cut[0]["wire"] == 0
-    assert cut[0]["t_s"] == pytest.approx(2.0 + 3.0, abs=0.051)
-    assert "not contracting after its heating time of 3 s" in cut[0]["detail"]
-    assert outs[-1][1].state == "cut" and set(outs[-1][1].duties) == {0}
 
 
 def test_output_carries_references_and_states():
