@@ -225,6 +225,19 @@ def test_recipe_heating_times_name_rig_wires_and_stay_below_the_safety_limit():
         _prfc_recipe(heating={"heat_s": 9, "max_heat_s": 8})
 
 
+@pytest.mark.parametrize("section, key", [
+    ("heating", "max_heat_s_per_wire"), ("hold", "max_duty_per_wire"), ("hold", "first_duty_per_wire"),
+])
+def test_recipe_per_wire_settings_must_name_rig_wires(section, key):
+    # A misspelt wire name must not be ignored: the setting would silently not apply.
+    from smarig.errors import RecipeError
+
+    _prfc_recipe(**{section: {key: {"b": 5}}})  # a rig wire: accepted
+    with pytest.raises(RecipeError, match=rf"controller.{section}.{key}: unknown wire\(s\) sma9 "
+                                          r"\(rig.wires has a, b\)"):
+        _prfc_recipe(**{section: {key: {"sma9": 5}}})
+
+
 def test_recipe_builds_the_controller_with_units_and_warns_on_an_overheated_identification():
     from smarig.runner.modes import build_controller
 

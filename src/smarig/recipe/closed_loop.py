@@ -110,6 +110,17 @@ class HeatingCfg(Strict):
         0.25, description="PRFC: time constant of that smoothing, s")
 
 
+def _check_known_wires(names: list[str], given: dict, where: str, what: str) -> None:
+    """A per-wire mapping at ``controller.<what>`` names only rig wires (a misspelt name
+    would otherwise be ignored without a word)."""
+    extra = [n for n in given if n not in names]
+    if extra:
+        raise RecipeError(
+            f"{where}: controller.{what}: unknown wire(s) {', '.join(extra)} "
+            f"(rig.wires has {', '.join(names)})"
+        )
+
+
 def _check_wires(names: list[str], given: dict, where: str, what: str) -> None:
     missing = [n for n in names if n not in given]
     if missing:
@@ -164,14 +175,11 @@ class PRFCCfg(Strict):
             )
         _check_heat_limit(self.heating, recipe, where)
         h = self.heating
-        for what, per in (("max_heat_s_per_wire", h.max_heat_s_per_wire),
-                          ("heat_s_per_wire", h.heat_s_per_wire)):
-            extra = [n for n in per if n not in names]
-            if extra:
-                raise RecipeError(
-                    f"{where}: controller.heating.{what}: unknown wire(s) {', '.join(extra)} "
-                    f"(rig.wires has {', '.join(names)})"
-                )
+        for what, per in (("heating.max_heat_s_per_wire", h.max_heat_s_per_wire),
+                          ("heating.heat_s_per_wire", h.heat_s_per_wire),
+                          ("hold.max_duty_per_wire", self.hold.max_duty_per_wire),
+                          ("hold.first_duty_per_wire", self.hold.first_duty_per_wire)):
+            _check_known_wires(names, per, where, what)
         for n in names:
             hs = h.heat_s_per_wire.get(n, h.heat_s)
             lim = h.max_heat_s_per_wire.get(n, h.max_heat_s)
@@ -360,10 +368,8 @@ class PRDFCCfg(Strict):
             raise RecipeError(f"{where}: rig.wires: PRDFC splits the reference over at least 2 "
                               f"wires, got {len(names)}")
         _check_wires(names, self.phase_resistances, where, "phase_resistances")
-        extra = [n for n in self.hold_start_duty if n not in names]
-        if extra:
-            raise RecipeError(f"{where}: controller.hold_start_duty: unknown wire(s) "
-                              f"{', '.join(extra)} (rig.wires has {', '.join(names)})")
+        _check_known_wires(names, self.hold_start_duty, where, "hold_start_duty")
+        _check_known_wires(names, self.hold.max_duty_per_wire, where, "hold.max_duty_per_wire")
         if self.order is not None and sorted(self.order) != sorted(names):
             raise RecipeError(f"{where}: controller.order: expected each of {', '.join(names)} "
                               f"once, got {', '.join(self.order)}")
