@@ -92,8 +92,8 @@ def triangle_loops(
     # each loop ends on the last frame at 0 before the next rise (or the run's last frame)
     ends = [int(r) for r in rise[1:]] + ([len(d) - 1] if len(d) and d[-1] <= 0 else [])
     loops = []
-    for a, b in zip(rise, ends, strict=False):
-        a = int(a)
+    for a_, b in zip(rise, ends, strict=False):
+        a = int(a_)
         dd, yy = d[a : b + 1], y[a : b + 1]
         top = int(np.max(dd))
         ip = int(np.nonzero(dd == top)[0][-1])

@@ -190,7 +190,8 @@ class BatchWires:
                     f"BatchWires.from_preset: {key}: expected a scalar or {n} values, got shape {a.shape}"
                 )
             cols[key] = a
-        wires = [replace(base, **{k: float(v[i]) for k, v in cols.items()}) for i in range(n)]
+        wires = [replace(base, **{k: float(v[i]) for k, v in cols.items()})  # type: ignore[arg-type]
+                 for i in range(n)]  # numeric WireParams fields; replace() rejects unknown names
         return cls(wires, params if params is not None else RIG_PRESETS[name])
 
     # ------------------------------------------------------------------

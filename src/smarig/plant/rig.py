@@ -267,7 +267,7 @@ class Rig:
         wires = [preset(n, **over) for n in names]
         base = RIG_PRESETS.get(names[0], RigParams())
         try:
-            params = replace(base, **rig_overrides)
+            params = replace(base, **rig_overrides)  # type: ignore[arg-type]  # names checked by replace
         except TypeError as exc:
             raise PlantError(f"Rig.from_presets: bad RigParams override: {exc}") from None
         return cls(wires, params, seed=seed, noise=noise)
