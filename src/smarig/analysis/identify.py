@@ -224,7 +224,8 @@ def phase_resistances(
             f"{where}: not a major loop: too short a pulse ({c.heat_off_s - c.heat_on_s:.2f} s): at heating "
             f"off the resistance still fell at {1e3 * end_rate:.1f} mOhm/s, more than "
             f"{rules.short_fraction:.0%} of its mean fall rate {1e3 * mean_rate:.1f} mOhm/s; "
-            "heat longer (thesis: 5 s for SMA1, 3 s for SMA2 at 5 V)"
+            f"heat longer: try {c.heat_off_s - c.heat_on_s + 0.5:.1f} s (the thesis's wires needed 5 s "
+            "(SMA1) and 3 s (SMA2) at 5 V; the simulated SMA2 needs 3.5 s for identify)"
         )
     if c.heat_off_s - t_end > rules.overheat_s:
         raise AnalysisError(
