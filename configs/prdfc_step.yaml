@@ -29,12 +29,17 @@ controller:
     kp: 4000
     ki: 200
     max_duty: 60
-    max_duty_per_wire: {sma2: 11}
+    # no per-wire cap: SMA2's former 11 counts is below its balance (12.4 counts since
+    # its recalibration, docs/prfc.md). SMA2, the last wire, is never held here (runs
+    # identical with and without the cap); held first (order [sma2, sma1], in-process
+    # step, seeds 1-3) the cap let it creep 0.08-0.13 mm down its front, max_duty 60
+    # 0.023-0.031 mm (docs/prdfc.md).
     learn_s: 10
     ceiling_factor: 1.1
     ramp_ohm_s: 0.001
-  # SMA1's first hold starts from about the duty that holds it (sim://: 20-24 counts
-  # after the catch, docs/prdfc.md); from 0 the catch lets it extend about 0.05 mm.
+  # SMA1's first hold starts from about the duty that holds it at its front (PRFC's
+  # balance: 23.0 counts; the catch's mean on sim:// 20-35 counts, docs/prdfc.md);
+  # from 0 the catch lets it extend about 0.05 mm.
   # A real rig: remove (the first hold starts from 0) or measure your own.
   hold_start_duty: {sma1: 22}
   cool_s: 100

@@ -40,12 +40,16 @@ def runs(tmp_path_factory):
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_tracking_within_1_5_times_the_traditional_rmse(runs, kind):
+    # Measured (docs/prdfc.md, seed 0, SMA2 recalibrated): ratios 1.23 / 1.36 / 0.92.
     p, d = runs["prdfc", kind][1], runs["displacement", kind][1]
     assert p.rmse_mm <= 1.5 * d.rmse_mm, (kind, p.rmse_mm, d.rmse_mm)
 
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_prdfc_finishes_cooling_earlier(runs, kind):
+    # Measured (docs/prdfc.md, seed 0): earlier by 5.6 / 12.4 / 12.6 s. The step's margin
+    # is the thinnest since SMA2's recalibration: 4.1, 2.1, 8.4 s at seeds 1-3 (not
+    # checked here; SMA2, released hot in both methods, ends the cooling).
     p, d = runs["prdfc", kind][1], runs["displacement", kind][1]
     assert p.cooling_done_s is not None, p.cooling_error
     d_done = d.cooling_done_s if d.cooling_done_s is not None else np.inf
@@ -99,13 +103,14 @@ def held_step(runs, request):
 
 
 def test_held_wire_drifts_less_than_0_05_mm_while_the_other_tracks(held_step):
+    # Measured: 0.010, 0.023, 0.029 mm at seeds 1-3 (0.049-0.057 without hold_start_duty).
     _, c, _ = held_step
     assert c.max() - c.min() < 0.05, (c.min(), c.max())
 
 
 def test_held_wire_is_steady_after_the_catch(held_step):
     t, c, learn_s = held_step
-    after = c[t >= learn_s]
+    after = c[t >= learn_s]  # measured: 0.003, 0.001, 0.013 mm at seeds 1-3
     assert after.max() - after.min() < 0.02, (after.min(), after.max())
 
 
@@ -158,6 +163,7 @@ def square_seeds(runs, tmp_path_factory):
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_square_floors_hold_on_other_seeds(square_seeds, seed):
+    # Measured: ratios 0.84 / 0.96 / 0.91, earlier by 11.4 / 8.6 / 11.5 s (seeds 1-3).
     p, d = square_seeds["prdfc", seed], square_seeds["displacement", seed]
     assert p.rmse_mm <= 1.5 * d.rmse_mm, (seed, p.rmse_mm, d.rmse_mm)
     assert p.cooling_done_s is not None and d.cooling_done_s is not None, (p, d)
