@@ -89,7 +89,9 @@ class PRDFCSettings:
         after its ``hold_learn_s`` catch instead of ``hold_start_duty``. Off
         by default: on sim:// each hold ends warmer than it started (R a
         thermometer under the catch loop), so warm starts creep up from hold
-        to hold (SMA1 on the square: 25, 38, 47 counts) and the wire cools later.
+        to hold (SMA1 on the square, sim:// 2026-12-17: 25, 31, 30 counts; 25, 38,
+        47 before the SMA2 recalibration) and the wire cools later (1.9 s on the
+        square, docs/prdfc.md).
     """
 
     reference: Reference
