@@ -137,6 +137,8 @@ def test_recipe_errors_name_the_key():
         load_recipe(CONFIGS / "prdfc_step.yaml", overrides=["duration_s=50"])
     with pytest.raises(RecipeError, match=r"hold_start_duty: unknown wire\(s\) sma3"):
         load_recipe(CONFIGS / "prdfc_step.yaml", overrides=["controller.hold_start_duty={sma3: 20}"])
+    with pytest.raises(RecipeError, match=r"hold.max_duty_per_wire: unknown wire\(s\) smaII"):
+        load_recipe(CONFIGS / "prdfc_step.yaml", overrides=["controller.hold.max_duty_per_wire={smaII: 20}"])
     with pytest.raises(RecipeError, match=r"a step reference needs duration_s"):
         load_recipe(CONFIGS / "displacement_step.yaml",
                     overrides=["controller.reference={kind: step, level_mm: 1.0}"])
