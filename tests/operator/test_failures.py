@@ -180,3 +180,29 @@ def test_too_few_wire_channels(capsys, tmp_path):
 def test_too_few_wire_channels_still_gets_a_valid_duties_zero(capsys, tmp_path):
     rc, err, dev = _two_wire_run(capsys, tmp_path)
     assert dev.rejected == [] and dev.zeroed_after()
+
+
+def test_a_real_port_run_warns_about_hold_duties_measured_on_the_simulator(capsys, tmp_path):
+    # configs/prfc.yaml carries the simulated wires' balance duties; on a real port the
+    # operator is told before anything heats (here the port is missing, so nothing does).
+    prfc = str(ROOT / "configs" / "prfc.yaml")
+    rc = main(["run", "prfc", "--port", "/dev/ttyNOPE", "--recipe", prfc, "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err
+    assert rc == 3
+    assert ("warning: controller.hold.first_duty_per_wire is set (sma1 23, sma2 12.4 counts): "
+            "holds start from these duties instead of learning them") in err
+    assert main(["run", "prfc", "--port", "sim://", "--recipe", prfc, "--out", str(tmp_path / "s"),
+                 "--duration", "1", "--quiet"]) == 0
+    assert "first_duty_per_wire" not in capsys.readouterr().err  # the simulator's own wires
+    rc = main(["run", "prfc", "--port", "/dev/ttyNOPE", "--recipe", prfc, "--out", str(tmp_path / "n"),
+               "--set", "controller.hold.first_duty_per_wire={}"])
+    assert "first_duty_per_wire" not in capsys.readouterr().err
+
+
+def test_run_prints_the_recipe_warnings_validate_prints(capsys, tmp_path):
+    rc = main(["run", "prdfc", "--port", "sim://", "--recipe", str(ROOT / "configs" / "prdfc_step.yaml"),
+               "--out", str(tmp_path / "r"), "--duration", "1", "--quiet",
+               "--set", "controller.reference.level_mm=2.5"])
+    assert rc == 0
+    assert re.search(r"warning: reference peaks at 2.500 mm, .* sma2 \(last\) is asked for",
+                     capsys.readouterr().err)

@@ -157,6 +157,31 @@ class _StartWatch:
             self.sig.record_closed = True
 
 
+def recipe_warnings(loaded: Any, port: str) -> list[str]:
+    """What ``smarig validate`` warns about, plus, on a real port, the hold duties that
+    skip learning: the shipped recipes carry the simulated wires' (docs/prfc.md,
+    docs/prdfc.md), and a real wire with another balance would creep or warm."""
+    from urllib.parse import urlsplit
+
+    from smarig.runner.loop import SIM_SCHEMES
+
+    out = list(getattr(loaded.controller, "warnings", lambda: [])())
+    if urlsplit(port).scheme in SIM_SCHEMES:
+        return out
+    hold = getattr(loaded.controller, "hold", None)
+    for key, duties in (("hold.first_duty_per_wire", getattr(hold, "first_duty_per_wire", {})),
+                        ("hold_start_duty", getattr(loaded.controller, "hold_start_duty", {}))):
+        if duties:
+            given = ", ".join(f"{n} {d:g}" for n, d in duties.items())
+            out.append(
+                f"controller.{key} is set ({given} counts): holds start from these duties "
+                "instead of learning them; the shipped recipes carry the simulated wires' "
+                "values, so on a real rig remove the key or set your wires' own "
+                "(docs/operating.md)"
+            )
+    return out
+
+
 def _is_device_path(port: str) -> bool:
     return "://" not in port
 
@@ -187,6 +212,8 @@ def run(args: argparse.Namespace) -> int:
 
     recipe_path = Path(args.recipe) if args.recipe else default_recipe(args.mode)
     loaded = load_recipe(recipe_path, mode=args.mode, overrides=args.overrides)
+    for w in recipe_warnings(loaded, args.port):
+        print(f"warning: {w}", file=sys.stderr)
     run_dir = Path(args.out) if args.out else new_run_dir("runs", args.mode)
     try:
         check_run_dir(run_dir)  # a run never overwrites recorded data
