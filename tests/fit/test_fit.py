@@ -84,6 +84,17 @@ def test_a_parameter_the_run_cannot_see_is_fixed_with_a_warning(binary_run):
     assert res.estimate("as_c").determined
 
 
+def test_a_fitted_q_with_e_tied_to_it_says_what_it_stands_for(binary_run):
+    # A 3 s pulse peaks below Af: its loop's MS_i (eq. 6-14) pins q given e's tie to it.
+    # The fit reports q "determined" and says that it is so only through the tie.
+    data = load_run(binary_run(3.0))
+    res = fit([data], replace(sma1_truth(), q_c=-20.0), ["q_c"], n_starts=1)
+    assert res.estimate("q_c").determined
+    assert any(w.startswith("q_c: fitted with e_c tied to it") for w in res.warnings), res.warnings
+    res = fit([data], replace(sma1_truth(), q_c=-20.0), ["q_c", "e_c"], n_starts=1)
+    assert not any("e_c tied" in w for w in res.warnings), res.warnings
+
+
 def test_fitted_wire_predicts_a_longer_heating_time(binary_run):
     """Fit the default free set on 5 s heating; predict 7 s heating (overheating: longer T_cd)."""
     fitted = fit([load_run(binary_run(5.0))], sma1_base(), n_starts=1).wire

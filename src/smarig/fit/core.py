@@ -521,6 +521,20 @@ def _fit(
                 f"{e.name}: undetermined by these runs (standard error {e.sigma:.3g} on "
                 f"{e.value:.4g}); kept as fitted"
             )
+    q = next((e for e in est if e.name == "q_c" and e.determined and not e.fixed), None)
+    if q is not None and "e_c" not in prob.names:
+        # Eq. 6-14 is a line MS_i = q xi_h + e; with e tied to q (space.with_values), a run
+        # whose loops outside the polynomial range all peak near one xi_h pins only the
+        # line's height there, and q then reads that height against the base's pinned
+        # end at xi_h = 1 (docs/fitting.md: q_c -14.3 +- 0.09 against the truth's -32.7).
+        pin = base.q_c + base.e_c - base.ms_c
+        warnings.append(
+            f"q_c: fitted with e_c tied to it (q + e - Ms kept at the base's {pin:.3g} K, so "
+            "MS_i = Ms + that at a full loop): q_c is the slope through that end and the "
+            "minor loops these runs hold outside the polynomial range; with one such loop "
+            "height it is right only if the base's end is; free e_c too (--free) when the "
+            "runs hold several"
+        )
     all_specs = {n: spec_for(n, base) for n in names}
     out_est = list(est) + [
         ParamEstimate(
