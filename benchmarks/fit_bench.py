@@ -11,9 +11,11 @@ pulse off. Its input:
   (its slope, 5.88e-3 V/s: the 2.35 V triangle and the 2.174 V one's rise to
   about 1.15 V; 20 000 frames). The digest's slope and its "about 1000 s"
   cannot both hold; at 4 x the slope the six triangles do fit in 1000 s, but
-  the wire is then still half austenite (25 °C) at every trough, no loop
-  closes, and the fit was measured to stop at 9.8 µm RMS (noise 1.4 µm) with
-  MS_s 9 K off, in 61 s: docs/fitting.md;
+  the wire is then still half austenite (25 °C) at the first troughs and no
+  loop closes: not the chapter's figure (docs/fitting.md: that fit reaches the
+  noise but returns q_c 18 K off, with a warning since 2026-12-17). This 1000 s
+  input holds no minor loop, so its minor-loop parameters come out "no effect"
+  (5.9 and 9.9 s at load 1.7, 2026-12-17);
 - ``--profile short``: three of the recipe's triangles (2.35, 1.822, 1.47 V) at its
   slope, 1930 s (the fast test's input, tests/fit/test_fit.py);
 - ``--profile full``: configs/profile_ch6.yaml itself (5.88e-3 V/s, 3910 s, 78 000 frames).
