@@ -3,6 +3,7 @@ with pydantic's plugin) over the code that ships (pyproject.toml configures both
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -33,3 +34,15 @@ def test_mypy_finds_nothing_in_src():
     r = subprocess.run([*_tool("mypy"), "src"], cwd=ROOT, capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_the_cli_starts_without_importing_scipy_or_matplotlib():
+    # Every command builds the whole parser; scipy.signal alone took 1-3 s to import on a
+    # slow machine (`smarig --help` 2.9 s, now 1.0 s). Heavy imports wait for the command.
+    code = ("import sys\nfrom smarig.cli import main\ntry:\n    main(['--help'])\n"
+            "except SystemExit:\n    pass\n"
+            "print(sorted(m for m in ('scipy', 'matplotlib') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                       timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT / "src")})
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "[]", r.stdout

@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import signal as sps
 
 from smarig.errors import SmarigError
 
@@ -47,6 +46,10 @@ class StreamingButter:
             )
         if order < 1:
             raise SmarigError(f"filter order must be >= 1, got {order}")
+        # scipy.signal is imported here, not at module level: it takes 1-3 s to import,
+        # and every smarig command (even --help) imports this module through the runner.
+        from scipy import signal as sps
+
         b, a = sps.butter(order, cutoff_hz, btype="low", fs=fs_hz)
         self.order = order
         self.cutoff_hz = cutoff_hz
