@@ -533,28 +533,23 @@ class PRFCController:
                 if w.state is WireState.HEATING:
                     heated = t - w.since
                     done = self._heating_done(k, r, t) if heated >= s.min_heat_s else ""
-                    if not done and heated >= self.heat_time[k]:
-                        if self._contracting(k):
-                            done = f"heating time {self.heat_time[k]:g} s"
-                        else:
-                            self._event(k, "heat_off", t, "heating time")
-                            self._cut_all(
-                                k, t,
-                                f"not contracting after its heating time of {self.heat_time[k]:g} s: "
-                                f"R {r:.4f} ohm has not fallen from R_as {p.r_as_ohm:.4f} "
-                                f"towards R_af {p.r_af_ohm:.4f} ohm",
-                            )
-                            break
+                    if not done and heated >= self.heat_time[k] and self._contracting(k):
+                        done = f"heating time {self.heat_time[k]:g} s"
                     if done:
                         self._event(k, "heat_off", t, done)
                         self._settle(k, t)
-                    elif heated >= self.max_heat[k]:
-                        self._event(k, "heat_off", t, "heating limit")
-                        self._cut_all(
-                            k, t,
-                            f"R_af not reached within {self.max_heat[k]:g} s of heating: "
-                            f"R {r:.4f} ohm, R_af {p.r_af_ohm:.4f} ohm",
-                        )
+                    elif heated >= min(self.heat_time[k], self.max_heat[k]):
+                        if heated >= self.heat_time[k]:
+                            kind, why = "heating time", (
+                                f"not contracting after its heating time of {self.heat_time[k]:g} s: "
+                                f"R {r:.4f} ohm has not fallen from R_as {p.r_as_ohm:.4f} "
+                                f"towards R_af {p.r_af_ohm:.4f} ohm")
+                        else:
+                            kind, why = "heating limit", (
+                                f"R_af not reached within {self.max_heat[k]:g} s of heating: "
+                                f"R {r:.4f} ohm, R_af {p.r_af_ohm:.4f} ohm")
+                        self._event(k, "heat_off", t, kind)
+                        self._cut_all(k, t, why)
                         break
                 elif w.state is WireState.SETTLING:
                     self._settling(k, r, t)
@@ -581,26 +576,28 @@ class PRFCController:
         if w.ema > w.r_peak:
             w.r_peak = w.r_min = w.ema  # the fall is measured from the peak on
         w.r_min = min(w.r_min, w.ema)
-        # Armed once R has risen towards R_as: a wire heated before it recovered
-        # (cooling timeout) may start below R_af.
-        armed = w.r_peak >= p.r_af_ohm + 0.5 * (p.r_as_ohm - p.r_af_ohm)
-        if not armed:
+        if not self._armed(k):
             return ""
         r_end = w.end_ema if s.heat_end_smoothed else r
         if r_end <= p.r_af_ohm:
             return f"R_af reached: R {r_end:.4f} <= {p.r_af_ohm:.4f} ohm"
-        fell = w.r_peak - w.r_min >= 0.4 * (p.r_as_ohm - p.r_af_ohm)
-        if fell and w.ema >= w.r_min + s.hysteresis_ohm:
+        if self._contracting(k) and w.ema >= w.r_min + s.hysteresis_ohm:
             return (f"R stopped falling at {w.r_min:.4f} ohm, above R_af {p.r_af_ohm:.4f} ohm: "
                     "contraction over")
         return ""
 
-    def _contracting(self, k: int) -> bool:
-        """Heating wire k has risen towards R_as and R has since fallen at least
-        40 % of the way from R_as to R_af (smoothed R, :meth:`_heating_done`)."""
+    def _armed(self, k: int) -> bool:
+        """Heating wire k's smoothed R has risen half way from R_af to R_as: only then
+        do the end tests apply (a wire heated before it recovered, after a cooling
+        timeout, may start below R_af)."""
         w, p = self._w[k], self.s.phase[k]
-        armed = w.r_peak >= p.r_af_ohm + 0.5 * (p.r_as_ohm - p.r_af_ohm)
-        return armed and w.r_peak - w.r_min >= 0.4 * (p.r_as_ohm - p.r_af_ohm)
+        return w.r_peak >= p.r_af_ohm + 0.5 * (p.r_as_ohm - p.r_af_ohm)
+
+    def _contracting(self, k: int) -> bool:
+        """Heating wire k is armed and its smoothed R has since fallen at least 40 % of
+        the way from R_as to R_af."""
+        w, p = self._w[k], self.s.phase[k]
+        return self._armed(k) and w.r_peak - w.r_min >= 0.4 * (p.r_as_ohm - p.r_af_ohm)
 
     def _settle(self, k: int, t: float) -> None:
         w = self._w[k]
