@@ -10,6 +10,7 @@ a recipe can ``include:`` that file::
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
@@ -109,6 +110,15 @@ class HeatingCfg(Strict):
     smoothed_end_tau_s: Annotated[float, Field(gt=0, le=5)] = Field(
         0.25, description="PRFC: time constant of that smoothing, s")
 
+    def max_heat_s_of(self, wire: str) -> float:
+        """Wire's safety limit, s (its per-wire entry, else ``max_heat_s``)."""
+        return self.max_heat_s_per_wire.get(wire, self.max_heat_s)
+
+    def heat_s_of(self, wire: str) -> float:
+        """Wire's heating time, s (its per-wire entry, else ``heat_s``; inf: none)."""
+        v = self.heat_s_per_wire.get(wire, self.heat_s)
+        return math.inf if v is None else float(v)
+
 
 def _check_known_wires(names: list[str], given: dict, where: str, what: str) -> None:
     """A per-wire mapping at ``controller.<what>`` names only rig wires (a misspelt name
@@ -128,12 +138,7 @@ def _check_wires(names: list[str], given: dict, where: str, what: str) -> None:
             f"{where}: controller.{what}: no entry for wire(s) {', '.join(missing)} "
             f"(rig.wires has {', '.join(names)}; include the file 'smarig identify --write' made)"
         )
-    extra = [n for n in given if n not in names]
-    if extra:
-        raise RecipeError(
-            f"{where}: controller.{what}: unknown wire(s) {', '.join(extra)} "
-            f"(rig.wires has {', '.join(names)})"
-        )
+    _check_known_wires(names, given, where, what)
 
 
 @register_controller("prfc")
@@ -181,9 +186,8 @@ class PRFCCfg(Strict):
                           ("hold.first_duty_per_wire", self.hold.first_duty_per_wire)):
             _check_known_wires(names, per, where, what)
         for n in names:
-            hs = h.heat_s_per_wire.get(n, h.heat_s)
-            lim = h.max_heat_s_per_wire.get(n, h.max_heat_s)
-            if hs is not None and hs >= lim:
+            hs, lim = h.heat_s_of(n), h.max_heat_s_of(n)
+            if math.isfinite(hs) and hs >= lim:
                 raise RecipeError(
                     f"{where}: controller.heating.heat_s {n}: {hs:g} s is not below its safety "
                     f"limit max_heat_s ({lim:g} s)"

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import math
 from pathlib import Path
 
 from smarig.control.base import Controller
@@ -67,11 +66,8 @@ def _prfc(loaded: LoadedRecipe) -> Controller:
         phase=phase_of(loaded),
         cycles=c.cycles,  # type: ignore[attr-defined]
         heat_volts=h.volts,
-        max_heat_s=tuple(h.max_heat_s_per_wire.get(n, h.max_heat_s) for n in names),
-        heat_s=tuple(
-            float(v) if (v := h.heat_s_per_wire.get(n, h.heat_s)) is not None else math.inf
-            for n in names
-        ),
+        max_heat_s=tuple(h.max_heat_s_of(n) for n in names),
+        heat_s=tuple(h.heat_s_of(n) for n in names),
         min_heat_s=h.min_heat_s,
         heat_end_smoothed=h.smoothed_end,
         heat_end_tau_s=h.smoothed_end_tau_s,
