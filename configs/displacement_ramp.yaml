@@ -5,7 +5,7 @@
 mode: displacement
 description: displacement PI, ramp to 1.4 mm in 30 s, held 30 s (thesis chapter 5)
 duration_s: 200
-include: phase_resistances.yaml   # only for the stroke warning of smarig validate
+include: rigs/phase_resistances.yaml   # only for the stroke warning of smarig validate
 
 rig:
   wires:

@@ -5,7 +5,7 @@
 mode: displacement
 description: displacement PI, step to 1.4 mm for 60 s (thesis chapter 5)
 duration_s: 200
-include: phase_resistances.yaml   # only for the stroke warning of smarig validate
+include: rigs/phase_resistances.yaml   # only for the stroke warning of smarig validate
 
 rig:
   wires:

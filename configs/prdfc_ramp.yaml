@@ -7,7 +7,7 @@
 mode: prdfc
 description: PRDFC, ramp to 1.4 mm in 30 s, held 30 s (thesis chapter 5)
 duration_s: 200
-include: phase_resistances.yaml
+include: rigs/phase_resistances.yaml
 
 rig:
   wires:

@@ -7,7 +7,7 @@
 mode: prdfc
 description: PRDFC, square wave 0.2 to 1.2 mm, 80 s period (40 s low, then 40 s high), 3 cycles (the thesis's suggested next test)
 duration_s: 420
-include: phase_resistances.yaml
+include: rigs/phase_resistances.yaml
 
 rig:
   wires:

@@ -7,7 +7,7 @@
 mode: prdfc
 description: PRDFC, step to 1.4 mm for 60 s (thesis chapter 5)
 duration_s: 200
-include: phase_resistances.yaml
+include: rigs/phase_resistances.yaml
 
 rig:
   wires:

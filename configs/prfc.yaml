@@ -8,7 +8,7 @@
 mode: prfc
 description: PRFC of SMA1 and SMA2, five cycles each (thesis section 4)
 duration_s: 1500
-include: phase_resistances.yaml
+include: rigs/phase_resistances.yaml
 
 rig:
   wires:

@@ -7,7 +7,7 @@ from smarig.recipe import load_recipe
 
 ROOT = Path(__file__).resolve().parents[2]
 def _is_recipe(path):
-    """Recipes have a rig (fragments such as phase_resistances.yaml are included by them)."""
+    """Recipes have a rig (fragments such as rigs/phase_resistances.yaml are included by them)."""
     import yaml
 
     data = yaml.safe_load(path.read_text()) or {}
