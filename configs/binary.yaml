@@ -3,7 +3,7 @@
 #   smarig run binary --port sim:// --recipe configs/binary.yaml
 mode: binary
 description: SMA1 binary heating, 5 V for 5 s (thesis table 3, cycle row SMA1)
-duration_s: 60
+duration_s: 90   # the cooling stroke ends ~59 s; smarig analyze needs 5 s of flat tail after it
 
 rig:
   wires:

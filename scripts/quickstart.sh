@@ -4,9 +4,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup-env.sh
 out="runs/quickstart-$(date -u +%Y%m%dT%H%M%SZ)-binary"
-# 90 s rather than the recipe's 60 s: the cooling tail must be flat for 5 s after
-# martensite finish (~59 s) for `smarig analyze` to place point f.
-.venv/bin/smarig run binary --port sim:// --recipe configs/binary.yaml --out "$out" --duration 90 "$@"
+# the recipe's 90 s: the cooling tail is flat for 5 s after martensite finish (~59 s),
+# so `smarig analyze` can place point f; `run` prints the headline figures itself
+.venv/bin/smarig run binary --port sim:// --recipe configs/binary.yaml --out "$out" "$@"
 if .venv/bin/smarig analyze --help >/dev/null 2>&1; then
   .venv/bin/smarig analyze "$out"
 fi

@@ -20,6 +20,7 @@ from smarig.runner.loop import complete_sim_url
 
 ROOT = Path(__file__).resolve().parents[2]
 BINARY = str(ROOT / "configs/binary.yaml")
+INTERLOCK = str(ROOT / "tests/data/interlock_profile.yaml")  # trips max_full_power_s on purpose
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +34,7 @@ def test_binary_run_end_to_end(binary_run):
     rc, run = binary_run
     assert rc == 0
     assert run.summary["status"] == "success" and run.summary["duties_zeroed"]
-    assert run.summary["frames"] == 1201 and run.summary["bad_frames"] == 0
+    assert run.summary["frames"] == 1801 and run.summary["bad_frames"] == 0
     t = run.t
     assert np.allclose(np.diff(t), 0.05)
     duty = run.wire("sma1", "duty_cmd")
@@ -73,8 +74,8 @@ def test_port_vanishing_mid_run_fails_and_keeps_frames(tmp_path):
 
 def test_interlock_trips_and_stops_heating(tmp_path):
     out = tmp_path / "i"
-    rc = main(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out", str(out), "--quiet",
-               "--set", "controller.heat_s=10", "--set", "interlocks.max_full_power_s=3"])
+    rc = main(["run", "profile", "--port", "sim://", "--recipe", INTERLOCK, "--out", str(out),
+               "--quiet"])
     run = read_run(out)
     assert rc == 1
     assert run.summary["interlock"] == "interlock max_full_power"

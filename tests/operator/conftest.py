@@ -17,6 +17,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 BINARY = str(ROOT / "configs" / "binary.yaml")
+INTERLOCK = str(ROOT / "tests" / "data" / "interlock_profile.yaml")  # trips max_full_power_s on purpose
 ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]|\x1b\][^\x07]*\x07")
 
 

@@ -34,7 +34,8 @@ def test_first_ctrl_c_stops_gracefully_with_heaters_off(tmp_path):
     out = tmp_path / "g"
     with PtyDevice() as dev:
         p, err = _start(dev, out, tmp_path, "--set", "controller.heat_start_s=0.3",
-                        "--set", "controller.heat_s=20")
+                        "--set", "controller.heat_s=20",
+                        "--set", "interlocks.max_full_power_s=30")
         try:
             assert dev.wait_for(lambda: _heating(dev), 15), "the run never started heating"
             time.sleep(0.3)
@@ -91,7 +92,8 @@ def test_a_burst_of_presses_while_heating_still_ends_with_heaters_off(tmp_path):
     out = tmp_path / "b"
     with PtyDevice() as dev:
         p, err = _start(dev, out, tmp_path, "--set", "controller.heat_start_s=0.2",
-                        "--set", "controller.heat_s=20")
+                        "--set", "controller.heat_s=20",
+                        "--set", "interlocks.max_full_power_s=30")
         try:
             assert dev.wait_for(lambda: _heating(dev), 15)
             t_int = dev._now()

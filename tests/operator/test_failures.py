@@ -40,7 +40,7 @@ def test_missing_port_names_it_and_lists_the_ports(capsys, tmp_path):
     assert "/dev/ttyNOPE does not exist; serial ports present now (smarig ports):" in err
     listing = err.split("serial ports present now (smarig ports):", 1)[1]
     assert "PORT" in listing or "(no serial ports found)" in listing
-    assert _summary(tmp_path / "m")["status"] == "failed"
+    assert not (tmp_path / "m").exists()  # the port never opened: no run directory left
 
 
 def test_held_port_is_reported_busy(capsys, tmp_path):
@@ -88,7 +88,7 @@ def test_permission_denied_names_the_group_fix(tmp_path):
 
 def test_wrong_protocol_version_from_the_hello(capsys, tmp_path):
     with PtyDevice(protocol_version=99) as dev:
-        rc, out, err = _run(capsys, dev.path, tmp_path / "w", "--duration", "5")
+        rc, out, err = _run(capsys, dev.path, tmp_path / "w", "--duration", "6")
         assert dev.wait_for(lambda: dev.zeroed_after(), 3)
     assert rc == 3
     line = err.splitlines()[0]
@@ -102,7 +102,7 @@ def test_wrong_protocol_version_from_the_hello(capsys, tmp_path):
 
 def test_no_hello_at_all(capsys, tmp_path):
     with PtyDevice(answer_hello=False) as dev:
-        rc, out, err = _run(capsys, dev.path, tmp_path / "n", "--duration", "5")
+        rc, out, err = _run(capsys, dev.path, tmp_path / "n", "--duration", "6")
         assert dev.wait_for(lambda: dev.zeroed_after(), 3)
     assert rc == 3
     assert f"error: {dev.path}: no hello reply and no frames: is this a smarig rig " \
@@ -163,7 +163,7 @@ def test_sim_port_vanishing(capsys, caplog, tmp_path):
 
 def _two_wire_run(capsys, tmp_path):
     with PtyDevice(wires=("sma1",)) as dev:
-        rc, out, err = _run(capsys, dev.path, tmp_path / "c", "--duration", "5", "--set",
+        rc, out, err = _run(capsys, dev.path, tmp_path / "c", "--duration", "6", "--set",
                             "rig.wires=[{name: sma1, preset: sma1}, {name: sma2, preset: sma2}]")
         dev.wait_for(lambda: dev.sent(Stop) and (dev.rejected or dev.zeroed_after()), 3)
     return rc, err, dev
@@ -201,8 +201,10 @@ def test_a_real_port_run_warns_about_hold_duties_measured_on_the_simulator(capsy
 
 def test_run_prints_the_recipe_warnings_validate_prints(capsys, tmp_path):
     rc = main(["run", "prdfc", "--port", "sim://", "--recipe", str(ROOT / "configs" / "prdfc_step.yaml"),
-               "--out", str(tmp_path / "r"), "--duration", "1", "--quiet",
-               "--set", "controller.reference.level_mm=2.5"])
+               "--out", str(tmp_path / "r"), "--quiet", "--duration", "8",
+               "--set", "controller.reference.level_mm=2.5",
+               # a short reference, so the run stays short (duration_s >= its end + cool_s)
+               "--set", "controller.reference.duration_s=1", "--set", "controller.cool_s=1"])
     assert rc == 0
     assert re.search(r"warning: reference peaks at 2.500 mm, .* sma2 \(last\) is asked for",
                      capsys.readouterr().err)

@@ -7,7 +7,7 @@ import json
 import re
 import subprocess
 
-from conftest import BINARY, ROOT, cli_env, smarig_argv, strip_ansi
+from conftest import BINARY, INTERLOCK, ROOT, cli_env, smarig_argv, strip_ansi
 from rich.console import Console
 
 from smarig.cli.status import Fanout, PlainStatus, RichStatus, make_observer
@@ -125,7 +125,8 @@ def test_ctrl_c_typed_at_the_terminal_aborts_with_heaters_off(pty_run, tmp_path)
     out = tmp_path / "c"
     r = pty_run(["run", "binary", "--port", "sim://?realtime=1", "--recipe", BINARY,
                  "--out", str(out), "--duration", "30",
-                 "--set", "controller.heat_start_s=0.3", "--set", "controller.heat_s=20"])
+                 "--set", "controller.heat_start_s=0.3", "--set", "controller.heat_s=20",
+                 "--set", "interlocks.max_full_power_s=30"])
     assert r.read_until(r"elapsed 1\.\d s of 30\.0 s", 30), r.text
     r.press_ctrl_c()
     rc = r.finish()
@@ -140,9 +141,8 @@ def test_ctrl_c_typed_at_the_terminal_aborts_with_heaters_off(pty_run, tmp_path)
 
 
 def test_cli_terminal_panel_shows_the_tripped_interlock(pty_run, tmp_path):
-    r = pty_run(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out",
-                 str(tmp_path / "i"), "--set", "controller.heat_s=10",
-                 "--set", "interlocks.max_full_power_s=3"])
+    r = pty_run(["run", "profile", "--port", "sim://", "--recipe", INTERLOCK, "--out",
+                 str(tmp_path / "i")])
     rc = r.finish()
     text = r.text
     assert rc == 1, text
@@ -232,13 +232,12 @@ def test_vanishing_port_under_a_terminal(pty_run, tmp_path):
 def test_plain_view_names_the_tripped_interlock(capsys, tmp_path):
     from smarig.cli import main
 
-    rc = main(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out",
-               str(tmp_path / "i"), "--set", "controller.heat_s=10",
-               "--set", "interlocks.max_full_power_s=3"])
+    rc = main(["run", "profile", "--port", "sim://", "--recipe", INTERLOCK, "--out",
+               str(tmp_path / "i")])
     cap = capsys.readouterr()
     assert rc == 1
     assert "interlock tripped: interlock max_full_power" in cap.err
-    assert "status: failed (interlock max_full_power: sma1 heated at duty >= 230 for 3.1 s" in cap.out
+    assert "status: failed (interlock max_full_power: sma1 heated at duty >= 230 for 3." in cap.out
 
 
 def test_rich_view_restores_everything_even_without_on_end():

@@ -29,15 +29,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=analyze)
 
 
-def format_table(rows: list[dict], columns=COLUMNS) -> str:
-    """Plain-text table of dict rows."""
+def format_table(rows: list[dict], columns=COLUMNS, left: bool = False) -> str:
+    """Plain-text table of dict rows (numbers right-aligned; ``left``: text columns
+    left-aligned)."""
     head = [c[1] for c in columns]
     body = [[("-" if r.get(k) is None else f.format(r[k])) for k, _, f in columns] for r in rows]
     widths = [
         max(len(h), *(len(b[i]) for b in body)) if body else len(h) for i, h in enumerate(head)
     ]
-    lines = ["  ".join(h.rjust(w) for h, w in zip(head, widths, strict=True))]
-    lines += ["  ".join(c.rjust(w) for c, w in zip(b, widths, strict=True)) for b in body]
+    def just(c: str, w: int) -> str:
+        return c.ljust(w) if left else c.rjust(w)
+
+    lines = ["  ".join(just(h, w) for h, w in zip(head, widths, strict=True)).rstrip()]
+    lines += ["  ".join(just(c, w) for c, w in zip(b, widths, strict=True)).rstrip() for b in body]
     return "\n".join(lines)
 
 

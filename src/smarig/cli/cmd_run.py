@@ -11,18 +11,32 @@ import time
 from pathlib import Path
 from typing import Any
 
+from smarig.cli.cmd_validate import SET_HELP
 from smarig.errors import RecipeError
+
+MODE_HELP = {
+    "binary": "on-off heating for a set time, then free cooling (cycle and latency figures)",
+    "profile": "open-loop heating-voltage waveform (loops of the plant model)",
+    "prfc": "phase resistance feedback: wires take turns, each held at R_ms",
+    "prdfc": "displacement tracking split over the wires, finished wires held at R_ms",
+    "displacement": "plain displacement PI, the same duty on every wire",
+}
 
 SECOND_PRESS_S = 3.0  # a second Ctrl-C within this many seconds stops at once
 
 
 def default_recipe(mode: str) -> Path:
-    """``configs/<mode>.yaml`` in the working directory, else in the source tree."""
+    """``configs/<mode>.yaml`` in the working directory, else in the source tree; without
+    one, the error lists the recipes of that mode (``smarig recipes``)."""
+    from smarig.cli.cmd_recipes import find_recipes
+
     for base in (Path.cwd(), Path(__file__).resolve().parents[3]):
         p = base / "configs" / f"{mode}.yaml"
         if p.exists():
             return p
-    raise RecipeError(f"no --recipe given and no configs/{mode}.yaml found")
+    same = [str(r.path) for r in find_recipes() if r.mode == mode]
+    hint = f"; {mode} recipes: {', '.join(same)}" if same else ""
+    raise RecipeError(f"no --recipe given and no configs/{mode}.yaml{hint} (smarig recipes)")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -31,15 +45,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "run",
         help="run an experiment on a rig (real port or sim://)",
-        description="Run an experiment. Every exit path commands the heaters off.",
+        description="Run an experiment. Every exit path commands the heaters off. After a "
+        "successful run it prints the headline figures (those of smarig analyze).",
     )
-    p.add_argument("mode", choices=known_run_modes(), help="controller to run")
+    p.add_argument("mode", choices=known_run_modes(), metavar="MODE",
+                   help="; ".join(f"{m}: {MODE_HELP.get(m, m)}" for m in known_run_modes()))
     p.add_argument("--port", required=True, help="serial port or URL: /dev/ttyACM0, sim://, avrsim://")
     p.add_argument("--recipe", help="YAML recipe (default: configs/<MODE>.yaml)")
     p.add_argument("--out", help="run directory (default: runs/<UTC timestamp>-<MODE>/)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a recipe key, e.g. --set controller.heat_s=4 (repeatable)")
-    p.add_argument("--duration", type=float, help="run length in s (overrides duration_s)")
+                   help=SET_HELP)
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="run length in s (overrides duration_s; run.yaml records it)")
     p.add_argument("--quiet", action="store_true", help="no live status, only the final lines")
     p.add_argument("--plain", action="store_true",
                    help="plain status lines even on a terminal (default: a live panel on a "
@@ -163,9 +180,10 @@ def recipe_warnings(loaded: Any, port: str) -> list[str]:
     docs/prdfc.md), and a real wire with another balance would creep or warm."""
     from urllib.parse import urlsplit
 
+    from smarig.recipe.checks import recipe_warnings as checked
     from smarig.runner.loop import SIM_SCHEMES
 
-    out = list(getattr(loaded.controller, "warnings", lambda: [])())
+    out = checked(loaded)
     if urlsplit(port).scheme in SIM_SCHEMES:
         return out
     hold = getattr(loaded.controller, "hold", None)
@@ -201,20 +219,43 @@ def _print_ports_help(port: str, opened_no_hello: bool) -> None:
         print(f"  {line}", file=sys.stderr)
 
 
+RECORD_FILES = ("frames.csv", "events.csv", "run.yaml", "summary.json")
+
+
+def _remove_empty_run_dir(run_dir: Path) -> None:
+    """Remove the directory of a run whose port never opened, if it holds only the
+    record's files and frames.csv has no frame (never anything else)."""
+    try:
+        names = {p.name for p in run_dir.iterdir()}
+        if not names <= set(RECORD_FILES):
+            return
+        frames = run_dir / "frames.csv"
+        if frames.exists() and len(frames.read_text().splitlines()) > 1:
+            return
+        for n in names:
+            (run_dir / n).unlink()
+        run_dir.rmdir()
+    except OSError:
+        pass
+
+
 def run(args: argparse.Namespace) -> int:
     from smarig.cli import EXIT_ABORTED, EXIT_DEVICE, EXIT_FAILED, EXIT_OK
     from smarig.cli.status import Fanout, make_observer
     from smarig.errors import SmarigError
     from smarig.recipe import load_recipe
+    from smarig.recipe.checks import duration_override
     from smarig.record import new_run_dir
     from smarig.record.writer import check_run_dir
     from smarig.runner import Runner, StopFlag
 
     recipe_path = Path(args.recipe) if args.recipe else default_recipe(args.mode)
-    loaded = load_recipe(recipe_path, mode=args.mode, overrides=args.overrides)
+    loaded = load_recipe(recipe_path, mode=args.mode,
+                         overrides=[*args.overrides, *duration_override(args.duration)])
     for w in recipe_warnings(loaded, args.port):
         print(f"warning: {w}", file=sys.stderr)
     run_dir = Path(args.out) if args.out else new_run_dir("runs", args.mode)
+    existed = run_dir.exists()
     try:
         check_run_dir(run_dir)  # a run never overwrites recorded data
     except SmarigError as exc:
@@ -235,7 +276,7 @@ def run(args: argparse.Namespace) -> int:
 
         return _GuardedLink(open_link(url, **kw), sig)
 
-    runner = Runner(loaded, args.port, run_dir, duration_s=args.duration, observer=observer,
+    runner = Runner(loaded, args.port, run_dir, duration_s=None, observer=observer,
                     stop=stop, open_link=open_guarded, command_line=["smarig", *sys.argv[1:]])
     with sig:
         try:
@@ -250,12 +291,18 @@ def run(args: argparse.Namespace) -> int:
         if result.status != "success" and not s.get("duties_zeroed") and runner.link is not None:
             print("warning: could not command the heaters off; the firmware watchdog zeroes "
                   "them after watchdog_ms without commands: check the rig", file=sys.stderr)
-        print(f"results: {result.run_dir}")
+        if (result.status == "failed" and runner.link is None and not s["frames"]
+                and not existed):
+            _remove_empty_run_dir(result.run_dir)  # the port never opened: nothing was recorded
+        else:
+            print(f"results: {result.run_dir}")
         if plot is not None:
             print("live plot: the window stays open until you close it" if plot.target == "window"
                   else f"live plot: {plot.target}")
         if result.status == "success":
-            print(f"next: smarig analyze {result.run_dir}")
+            from smarig.cli.summary import end_of_run
+
+            end_of_run(result.run_dir, loaded.mode)
             return EXIT_OK
         if result.status == "aborted":
             return EXIT_ABORTED

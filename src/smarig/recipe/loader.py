@@ -159,8 +159,14 @@ def _loc(loc: tuple, prefix: str = "") -> str:
 
 
 def format_validation_error(
-    where: str, exc: ValidationError, prefix: str = "", overridden: set[str] | None = None
+    where: str,
+    exc: ValidationError,
+    prefix: str = "",
+    overridden: set[str] | None = None,
+    model: type[BaseModel] | None = None,
 ) -> str:
+    from smarig.recipe.checks import suggest_key
+
     lines = []
     for err in exc.errors():
         loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p in _UNION_TAGS))
@@ -168,7 +174,7 @@ def format_validation_error(
         msg = err["msg"]
         kind = err["type"]
         if kind == "extra_forbidden":
-            msg = "unknown key"
+            msg = "unknown key" + suggest_key(model, loc)
         elif kind == "missing":
             msg = "required key is missing"
         got = ""
@@ -218,12 +224,16 @@ def load_recipe(
     try:
         recipe = Recipe.model_validate(data)
     except ValidationError as exc:
-        raise RecipeError(format_validation_error(where, exc, overridden=overridden)) from None
+        raise RecipeError(
+            format_validation_error(where, exc, overridden=overridden, model=Recipe)
+        ) from None
     try:
         controller = schema.model_validate(recipe.controller)
     except ValidationError as exc:
         raise RecipeError(
-            format_validation_error(where, exc, prefix="controller", overridden=overridden)
+            format_validation_error(
+                where, exc, prefix="controller", overridden=overridden, model=schema
+            )
         ) from None
     names = recipe.wire_names()
     for field in ("wires",):
@@ -238,6 +248,9 @@ def load_recipe(
     check = getattr(controller, "check_against", None)
     if check is not None:
         check(recipe, where)
+    from smarig.recipe.checks import check_recipe
+
+    check_recipe(mode, controller, recipe, where)
     data = dict(data)
     data["mode"] = mode
     return LoadedRecipe(p, mode, recipe, controller, data)

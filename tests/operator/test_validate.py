@@ -1,0 +1,101 @@
+"""smarig validate rejects what smarig run would reject, naming file and key (issue 16)."""
+
+from __future__ import annotations
+
+import yaml
+from conftest import BINARY, ROOT
+
+from smarig.cli import main
+
+PRFC = str(ROOT / "configs" / "prfc.yaml")
+
+
+def _validate(capsys, *args: str) -> tuple[int, str, str]:
+    rc = main(["validate", *args])
+    cap = capsys.readouterr()
+    return rc, cap.out, cap.err
+
+
+def test_unknown_preset_names_file_key_and_the_near_miss(capsys, tmp_path):
+    rc, _, err = _validate(capsys, BINARY, "--set", "rig.wires[0].preset=sma9")
+    assert rc == 2
+    assert f"{BINARY}: rig.wires[0].preset: unknown preset 'sma9' (did you mean 'sma2'?)" in err
+    assert "known: sma1, sma2, ch6" in err
+    # and run rejects it the same way before it opens anything: no run directory
+    out = tmp_path / "r"
+    assert main(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out", str(out),
+                 "--set", "rig.wires[0].preset=sma9"]) == 2
+    assert not out.exists()
+
+
+def test_binary_heating_reaching_the_interlock_is_rejected(capsys):
+    rc, _, err = _validate(capsys, BINARY, "--set", "controller.heat_s=20")
+    assert rc == 2
+    assert "controller.heat_s: 20 s at 5 V reaches the interlock interlocks.max_full_power_s " \
+           "(15 s)" in err
+    # below full power the interlock does not count: allowed
+    assert _validate(capsys, BINARY, "--set", "controller.heat_s=20",
+                     "--set", "controller.volts=3")[0] == 0
+
+
+def test_duration_checks(capsys):
+    for bad in ("0", "-5"):
+        rc, _, err = _validate(capsys, BINARY, "--duration", bad)
+        assert rc == 2 and "--duration: expected a positive number of seconds" in err
+    rc, out, _ = _validate(capsys, BINARY, "--duration", "3")
+    assert rc == 0
+    assert "warning: duration_s: the run ends at 3 s, before its heating starts at 5 s" in out
+
+
+def test_run_rejects_a_non_positive_duration_and_warns_before_heating(capsys, tmp_path):
+    assert main(["run", "binary", "--port", "sim://", "--recipe", BINARY,
+                 "--out", str(tmp_path / "a"), "--duration", "-5", "--quiet"]) == 2
+    assert not (tmp_path / "a").exists()
+    capsys.readouterr()
+    assert main(["run", "binary", "--port", "sim://", "--recipe", BINARY,
+                 "--out", str(tmp_path / "b"), "--duration", "3", "--quiet"]) == 0
+    assert "before its heating starts at 5 s: nothing will be heated" in capsys.readouterr().err
+
+
+def test_run_yaml_keeps_the_effective_duration(tmp_path):
+    out = tmp_path / "r"
+    assert main(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out", str(out),
+                 "--duration", "12", "--quiet"]) == 0
+    meta = yaml.safe_load((out / "run.yaml").read_text())
+    assert meta["recipe"]["duration_s"] == 12
+
+
+def test_print_gives_the_effective_recipe(capsys):
+    rc, out, err = _validate(capsys, PRFC, "--print", "--duration", "100",
+                             "--set", "controller.cycles=2")
+    assert rc == 0 and err.startswith("ok: ")
+    doc = yaml.safe_load(out)
+    assert doc["duration_s"] == 100 and doc["controller"]["cycles"] == 2
+    # the include is merged in: the phase resistances the run would use
+    assert doc["controller"]["phase_resistances"]["sma1"]["r_ms_ohm"] > 1.0
+    assert "include" not in doc
+
+
+def test_key_typo_gets_did_you_mean(capsys):
+    rc, _, err = _validate(capsys, BINARY, "--set", "controller.heat_sec=4")
+    assert rc == 2 and "controller.heat_sec (from --set): unknown key (did you mean 'heat_s'?)" in err
+    rc, _, err = _validate(capsys, PRFC, "--set", "controller.heating.volt=4")
+    assert "controller.heating.volt (from --set): unknown key (did you mean 'volts'?)" in err
+    rc, _, err = _validate(capsys, BINARY, "--set", "rig.sample_rate=20")
+    assert "rig.sample_rate (from --set): unknown key (did you mean 'sample_rate_hz'?)" in err
+    rc, _, err = _validate(capsys, BINARY, "--set", "controller.zzz=1")
+    assert "unknown key, got 1" in err  # nothing close: no suggestion
+
+
+def test_set_has_help_text(capsys):
+    import pytest
+
+    with pytest.raises(SystemExit):
+        main(["validate", "--help"])
+    out = capsys.readouterr().out
+    assert "override a recipe key" in out and "--print" in out and "--duration" in out
+
+
+def test_fragment_is_not_a_recipe_and_recipes_live_at_the_top():
+    assert not list((ROOT / "configs").glob("phase_resistances.yaml"))
+    assert (ROOT / "configs" / "rigs" / "phase_resistances.yaml").is_file()
