@@ -26,6 +26,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--json", action="store_true", help="print the JSON document (a stable contract)"
     )
+    p.add_argument(
+        "--cycles", action="store_true",
+        help="tracking runs (prdfc, displacement): also the per-cycle table and the heating "
+        "periods skipped (not binary cycles; hidden by default)",
+    )
     p.set_defaults(func=analyze)
 
 
@@ -47,31 +52,47 @@ def format_table(rows: list[dict], columns=COLUMNS, left: bool = False) -> str:
 
 def analyze(args: argparse.Namespace) -> int:
     from smarig.analysis.runs import analyze_run
+    from smarig.cli.summary import TRACKING_MODES, headline, quiet_analysis
     from smarig.errors import AnalysisError
     from smarig.record import read_run
 
-    doc = analyze_run(read_run(args.run_dir))
+    run = read_run(args.run_dir)
+    tracking_run = run.mode in TRACKING_MODES
+    # a tracking run's many short heating periods are not binary cycles: their per-cycle
+    # warnings are noise unless asked for (--cycles, or -v)
+    with quiet_analysis(tracking_run and not args.cycles and not args.verbose):
+        doc = analyze_run(run)
     if args.json:
         print(json.dumps(doc, indent=2))
     else:
         print(f"run {doc['run']}: mode {doc['mode']}, status {doc['status']}")
-        if doc["cycles"]:
+        show_cycles = not tracking_run or args.cycles
+        if doc["cycles"] and show_cycles:
             print(format_table(doc["cycles"]))
-        for s in doc["skipped"]:
-            print(f"skipped: {s['wire']} cycle heated at {s['heat_on_s']:.2f} s: {s['reason']}")
+        if show_cycles:
+            for s in doc["skipped"]:
+                print(f"skipped: {s['wire']} cycle heated at {s['heat_on_s']:.2f} s: "
+                      f"{s['reason']}")
         if doc["tracking"]:
             tr = doc["tracking"]
             print(
                 "tracking: " + ", ".join(f"{k} {v}" for k, v in tr.items() if v not in ("", None))
             )
+        if tracking_run and not args.cycles and (doc["cycles"] or doc["skipped"]):
+            n = len(doc["cycles"]) + len(doc["skipped"])
+            print(f"({n} heating periods of the tracking controller not tabled: they are not "
+                  "binary cycles; --cycles shows them)")
+        if doc["cycles"] or doc["tracking"]:
+            print("headline:")
+            for line in headline(doc, run):
+                print(f"  {line}")
     if not doc["cycles"] and not doc["tracking"]:
-        reasons = "; ".join(s["reason"] for s in doc["skipped"]) or (
-            "no heating cycle (heat_on/heat_off events or duty edges) and no displacement reference"
-            + (
-                f" (a {doc['mode']} run has no binary cycles: see smarig plot for its loops)"
-                if doc["mode"] == "profile"
-                else ""
+        if doc["mode"] == "profile":
+            reasons = (
+                "a profile run has no binary cycles (no heat_on/heat_off events); "
+                f"smarig plot {args.run_dir} draws its displacement-voltage loops"
             )
-        )
+        else:
+            reasons = "; ".join(headline(doc, run))
         raise AnalysisError(f"{args.run_dir}: nothing to analyse: {reasons}")
     return 0

@@ -1,0 +1,115 @@
+"""The everyday tools of issue 16: the end-of-run summary, smarig runs, smarig recipes."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+from conftest import BINARY, ROOT
+
+from smarig.cli import main
+
+PRDFC = str(ROOT / "configs" / "prdfc_step.yaml")
+
+
+@pytest.fixture(scope="module")
+def runs_dir(tmp_path_factory):
+    """Three runs on sim://: binary 90 s, binary 40 s (too short for figures), PRDFC step."""
+    import contextlib
+    import io
+
+    d = tmp_path_factory.mktemp("runs")
+    outs = {}
+    for name, argv in {
+        "b90": ["run", "binary", "--port", "sim://", "--recipe", BINARY],
+        "b40": ["run", "binary", "--port", "sim://", "--recipe", BINARY, "--duration", "40"],
+        "pd": ["run", "prdfc", "--port", "sim://", "--recipe", PRDFC],
+    }.items():
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            rc = main([*argv, "--out", str(d / name), "--quiet"])
+        outs[name] = (rc, buf.getvalue())
+    return d, outs
+
+
+def test_end_of_run_prints_the_analyze_headline(runs_dir):
+    d, outs = runs_dir
+    rc, out = outs["b90"]
+    assert rc == 0
+    m = re.search(r"sma1: cycle (\d+\.\d) s \(T_ab (\d\.\d\d), T_bc (\d\.\d\d), T_cd "
+                  r"(\d+\.\d\d), T_df (\d+\.\d\d) s\), stroke (\d\.\d{3}) mm", out)
+    assert m, out
+    # the same numbers as smarig analyze --json (one code path)
+    main(["analyze", str(d / "b90"), "--json"])
+    assert f"next: smarig analyze {d / 'b90'}; smarig plot {d / 'b90'}; smarig report" in out
+    cycle, tab, tbc, tcd, tdf, stroke = map(float, m.groups())
+    assert 45 < cycle < 65 and 0.5 < stroke < 1.2  # a 5 s SMA1 pulse (thesis 54 s, 0.84 mm)
+    assert cycle == pytest.approx(tab + tbc + tcd + tdf, abs=0.1)
+
+
+def test_end_of_run_of_a_too_short_run_says_why_and_how_long(runs_dir):
+    rc, out = runs_dir[1]["b40"]
+    assert rc == 0  # the run itself succeeded
+    assert "no cycle figures: cycle_figures: trace ends before the tail is flat" in out
+    assert "the run lasted 40 s: the wire had not finished extending; run at least 80 s" in out
+    assert "--duration 80" in out
+
+
+def test_end_of_run_of_a_tracking_run(runs_dir):
+    rc, out = runs_dir[1]["pd"]
+    assert rc == 0
+    m = re.search(r"tracking: RMSE (\d\.\d{3}) mm, max error (\d\.\d{3}) mm", out)
+    assert m, out
+    assert 0 < float(m.group(1)) < float(m.group(2))
+
+
+def test_analyze_of_a_tracking_run_is_quiet(runs_dir, capsys):
+    d, _ = runs_dir
+    assert main(["analyze", str(d / "pd")]) == 0
+    cap = capsys.readouterr()
+    assert "skipped:" not in cap.out and "WARNING" not in cap.err and "T_ab s" not in cap.out
+    assert cap.out.count("tracking: rmse_mm") == 1
+    assert main(["analyze", str(d / "pd"), "--cycles"]) == 0
+    assert "skipped:" in capsys.readouterr().out
+
+
+def test_runs_lists_filters_and_json(runs_dir, capsys):
+    d, _ = runs_dir
+    assert main(["runs", str(d)]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    assert lines[0].split()[:4] == ["start", "(UTC)", "mode", "port"]
+    assert len(lines) == 4  # header + 3 runs (the failed open left nothing)
+    assert re.search(r"binary\s+sim://\?wires=sma1\s+success\s+90\.0 s\s+cycle \d+\.\d s", out)
+    assert re.search(r"prdfc\s+sim://\S+\s+success\s+\d+\.\d s\s+RMSE \d\.\d{3} mm", out)
+    assert main(["runs", str(d), "--mode", "prdfc", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["mode"] for r in rows] == ["prdfc"] and rows[0]["figure"].startswith("RMSE ")
+    assert main(["runs", str(d), "--status", "failed"]) == 0
+    assert "no runs in" in capsys.readouterr().out
+    assert main(["runs", str(d), "--since", "1h", "--json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)) == 3
+    assert main(["runs", str(d), "--since", "2099-01-01", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == []
+    assert main(["runs", str(d), "--since", "yesterday"]) == 2
+
+
+def test_recipes_lists_configs_with_mode_and_description(capsys):
+    assert main(["recipes", str(ROOT / "configs")]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"binary\.yaml\s+binary\s+90 s\s+SMA1 binary heating", out)
+    assert "phase_resistances" not in out  # a fragment, in configs/rigs/
+    assert main(["recipes", str(ROOT / "configs"), "--mode", "prdfc", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert sorted(r["path"].rsplit("/", 1)[1] for r in rows) == [
+        "prdfc_ramp.yaml", "prdfc_square.yaml", "prdfc_step.yaml"]
+    assert all(r["description"] for r in rows)
+
+
+def test_run_without_recipe_names_the_recipes_of_the_mode(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # no configs/ here: the source tree's are used
+    assert main(["run", "prdfc", "--port", "sim://", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert "no --recipe given and no configs/prdfc.yaml; prdfc recipes:" in err
+    assert "prdfc_step.yaml" in err
