@@ -61,8 +61,8 @@ def _observer(name: str, tmp: Path) -> tuple[Any, list[Any]]:
     """The observer for configuration ``name`` and the things to clean up."""
     from rich.console import Console
 
-    from smarig.cli.status import Fanout, PlainStatus, RichStatus
-    from smarig.liveplot import LivePlot
+    from smarig.cli.ui.liveplot import LivePlot
+    from smarig.cli.ui.status import Fanout, PlainStatus, RichStatus
 
     devnull = open(os.devnull, "w")  # noqa: SIM115 - closed by the caller
     keep: list[Any] = [devnull]

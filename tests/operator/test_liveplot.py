@@ -10,7 +10,7 @@ import numpy as np
 from conftest import BINARY
 
 from smarig.cli import main
-from smarig.liveplot import LivePlot, interactive_display
+from smarig.cli.ui.liveplot import LivePlot, interactive_display
 from smarig.runner import Snapshot
 
 

@@ -9,7 +9,7 @@ import pytest
 import serial.tools.list_ports as lp
 
 from smarig.cli import main
-from smarig.portscan import _from_pyserial, board_name, format_ports, list_ports
+from smarig.cli.ui.portscan import _from_pyserial, board_name, format_ports, list_ports
 
 
 def _raw(device, description="n/a", vid=None, pid=None, serial_number=None, manufacturer=None):

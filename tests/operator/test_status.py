@@ -10,7 +10,7 @@ import subprocess
 from conftest import BINARY, INTERLOCK, ROOT, cli_env, smarig_argv, strip_ansi
 from rich.console import Console
 
-from smarig.cli.status import Fanout, PlainStatus, RichStatus, make_observer
+from smarig.cli.ui.status import Fanout, PlainStatus, RichStatus, make_observer
 from smarig.runner import Snapshot
 
 

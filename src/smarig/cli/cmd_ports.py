@@ -28,7 +28,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def port_lines(include_all: bool = False) -> list[str]:
     """The table ``smarig ports`` prints (also shown when ``smarig run`` finds no such port)."""
-    from smarig.portscan import format_ports, list_ports
+    from smarig.cli.ui.portscan import format_ports, list_ports
 
     ports = list_ports(include_all=include_all)
     lines = format_ports(ports)
@@ -38,7 +38,7 @@ def port_lines(include_all: bool = False) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from smarig.portscan import list_ports
+    from smarig.cli.ui.portscan import list_ports
 
     if args.json:
         ports = list_ports(include_all=args.all)

@@ -241,7 +241,7 @@ def _remove_empty_run_dir(run_dir: Path) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from smarig.cli import EXIT_ABORTED, EXIT_DEVICE, EXIT_FAILED, EXIT_OK
-    from smarig.cli.status import Fanout, make_observer
+    from smarig.cli.ui.status import Fanout, make_observer
     from smarig.errors import SmarigError
     from smarig.recipe import load_recipe
     from smarig.recipe.checks import duration_override
@@ -263,7 +263,7 @@ def run(args: argparse.Namespace) -> int:
     stop = StopFlag()
     plot = None
     if args.plot or args.plot_file:
-        from smarig.liveplot import LivePlot
+        from smarig.cli.ui.liveplot import LivePlot
 
         plot = LivePlot(png=args.plot_file)
     sig = _Signals(stop)

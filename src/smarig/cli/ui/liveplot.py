@@ -4,7 +4,7 @@ The control loop never waits for drawing. :class:`LivePlot` is a runner
 observer: its :meth:`~LivePlot.on_frame` appends one tuple to a list; about ten
 times a second it thins the list to at most ``max_rows`` rows and writes them,
 as one JSON line, to a pipe into a separate drawing process
-(``python -m smarig.liveplot``) through a non-blocking write. When the drawing
+(``python -m smarig.cli.ui.liveplot``) through a non-blocking write. When the drawing
 process falls behind and the pipe is full, new rows are dropped (counted in
 :attr:`LivePlot.dropped`), never waited for.
 
@@ -73,7 +73,7 @@ class LivePlot:
     max_pending : int, bytes
         Bytes kept while the pipe is full; beyond that new rows are dropped.
     command : list of str or None
-        The drawing process (default ``[sys.executable, "-m", "smarig.liveplot"]``);
+        The drawing process (default ``[sys.executable, "-m", "smarig.cli.ui.liveplot"]``);
         its options are appended.
     end_wait_s : float, s
         After the run, how long to wait for the last PNG (file mode only).
@@ -89,7 +89,7 @@ class LivePlot:
         self.send_every_s = send_every_s
         self.max_rows = max_rows
         self.max_pending = max_pending
-        self.command = command or [sys.executable, "-m", "smarig.liveplot"]
+        self.command = command or [sys.executable, "-m", "smarig.cli.ui.liveplot"]
         self.end_wait_s = end_wait_s
         self.proc: subprocess.Popen[bytes] | None = None
         self.target = ""  # "window" or the PNG path, for the CLI to tell the operator
@@ -309,11 +309,11 @@ def _save(fig: Any, png: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The drawing process: ``python -m smarig.liveplot [--png FILE] < pipe``."""
+    """The drawing process: ``python -m smarig.cli.ui.liveplot [--png FILE] < pipe``."""
     import signal
     import threading
 
-    ap = argparse.ArgumentParser(prog="python -m smarig.liveplot")
+    ap = argparse.ArgumentParser(prog="python -m smarig.cli.ui.liveplot")
     ap.add_argument("--png", help="render to this file (non-interactive backend)")
     ap.add_argument("--fallback-png", help="render here when no window can open")
     ap.add_argument("--window-s", type=float, default=30.0)

@@ -7,7 +7,7 @@ use (:data:`KNOWN_BOARDS`, :data:`KNOWN_VENDORS`).
 
 Example
 -------
->>> from smarig.portscan import list_ports
+>>> from smarig.cli.ui.portscan import list_ports
 >>> [p.device for p in list_ports() if p.board]   # doctest: +SKIP
 ['/dev/ttyACM0']
 """
