@@ -171,7 +171,7 @@ def test_dumb_terminal_and_plain_flag_fall_back_to_lines(pty_run, tmp_path):
     r = pty_run(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out",
                  str(tmp_path / "d"), "--duration", "6"], env=cli_env(TERM="dumb"))
     assert r.finish() == 0
-    assert re.search(r"^t=\s+5\.0/6s sma1\[heating", r.text, re.M), r.text
+    assert re.search(r"^t=\s+5\.0/6s pulse1of1 sma1\[heating", r.text, re.M), r.text
     assert "elapsed" not in r.text
     r = pty_run(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out",
                  str(tmp_path / "p"), "--duration", "6", "--plain"])

@@ -268,7 +268,10 @@ def run(args: argparse.Namespace) -> int:
         plot = LivePlot(png=args.plot_file)
     sig = _Signals(stop)
     watch = _StartWatch(sig)
-    status = make_observer(quiet=args.quiet, plain=True if args.plain else None)
+    from smarig.cli.ui.plan import RunPlan
+
+    status = make_observer(quiet=args.quiet, plain=True if args.plain else None,
+                           plan=RunPlan.of(loaded))
     observer = Fanout(watch, status, plot)
 
     def open_guarded(url: str, **kw: Any) -> _GuardedLink:

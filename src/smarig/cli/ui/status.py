@@ -75,16 +75,20 @@ class PlainStatus:
         t=   10.0/60s sma1[cooling R=1.4821 d=0] disp=+0.865mm F=3.83N frames=201 bad=0 rate=20.0Hz
     """
 
-    def __init__(self, every_s: float = 5.0, stream: Any = None) -> None:
+    def __init__(self, every_s: float = 5.0, stream: Any = None, plan: Any = None) -> None:
+        from smarig.cli.ui.plan import Progress
+
         self.every_s = every_s
         self.stream = stream or sys.stderr
         self._next = 0.0
+        self.progress = Progress(plan)
 
     def on_start(self, info: dict[str, Any]) -> None:
         print(f"run {info['mode']} on {info['port']} -> {info['run_dir']}", file=self.stream,
               flush=True)
 
     def on_frame(self, snap: Snapshot) -> None:
+        self.progress.feed(snap)
         if snap.t_s < self._next:
             return
         self._next = snap.t_s + self.every_s
@@ -97,8 +101,13 @@ class PlainStatus:
         )
         ref = "" if snap.ref_mm is None else f" ref={snap.ref_mm:+.3f}mm"
         dur = f"{snap.duration_s:g}" if _known_duration(snap.duration_s) else "-"
+        end, est = self.progress.expected_end_s(snap.t_s)
+        if end is not None and (est or end != snap.duration_s):
+            dur = f"{'~' if est else ''}{end:.0f}"
+        lab = self.progress.label()
+        lab = f" {lab.replace(' ', '')}" if lab else ""  # one token: turn3of10
         print(
-            f"t={snap.t_s:7.1f}/{dur}s {wires} disp={snap.disp_mm:+.3f}mm{ref} "
+            f"t={snap.t_s:7.1f}/{dur}s{lab} {wires} disp={snap.disp_mm:+.3f}mm{ref} "
             f"F={snap.force_n:.2f}N frames={snap.frames} bad={snap.bad_frames} "
             f"rate={_device_rate(snap):.1f}Hz",
             file=self.stream,
@@ -121,9 +130,12 @@ class RichStatus:
         Redraws per second.
     """
 
-    def __init__(self, console: Any = None, refresh_hz: float = 4.0) -> None:
+    def __init__(self, console: Any = None, refresh_hz: float = 4.0, plan: Any = None) -> None:
         from rich.console import Console
 
+        from smarig.cli.ui.plan import Progress
+
+        self.progress = Progress(plan)
         self.console = console or Console(stderr=True)
         self.refresh_hz = refresh_hz
         self._copy_every = 0.5 / refresh_hz
@@ -159,6 +171,7 @@ class RichStatus:
                 h.setStream(sys.stderr)
 
     def on_frame(self, snap: Snapshot) -> None:
+        self.progress.feed(snap)
         now = time.monotonic()
         if now >= self._next_copy:
             self._next_copy = now + self._copy_every
@@ -225,6 +238,19 @@ class RichStatus:
         wall = time.monotonic() - self._wall0
         if self._summary is not None:
             wall = float(self._summary.get("wall_s", wall))
+        if self.progress.plan is not None:
+            frac, line = self.progress.text(snap.t_s, _fmt_s)
+            if self._summary is not None and frac is not None:
+                frac = 1.0  # finished: the plan's estimate no longer matters
+            if frac is not None:
+                filled = round(BAR_WIDTH * frac)
+                bar = Text()
+                bar.append("━" * filled, style="bold magenta" if filled < BAR_WIDTH else "bold green")
+                bar.append("─" * (BAR_WIDTH - filled), style="grey42")
+                bar.append(f" {100 * frac:3.0f}%")
+                return Text.assemble(bar, f"\n{line} (device clock); wall {_fmt_s(wall)}")
+            return Text(f"{line} (device clock, no planned end: Ctrl-C to stop); "
+                        f"wall {_fmt_s(wall)}")
         d = snap.duration_s
         if not _known_duration(d):
             return Text(f"elapsed {_fmt_s(snap.t_s)} (device clock, no fixed duration: "
@@ -363,7 +389,7 @@ def use_rich(stream: Any = None) -> bool:
 
 
 def make_observer(quiet: bool = False, plain: bool | None = None, stream: Any = None,
-                  extra: Any = None) -> Any:
+                  extra: Any = None, plan: Any = None) -> Any:
     """The status observer for ``smarig run``.
 
     Parameters
@@ -377,6 +403,8 @@ def make_observer(quiet: bool = False, plain: bool | None = None, stream: Any = 
         Where the status goes (default stderr).
     extra : observer or None
         Another observer to feed as well (the live plot).
+    plan : smarig.cli.ui.plan.RunPlan or None
+        The recipe's plan, for progress and time left (default: against duration_s).
 
     Returns
     -------
@@ -388,11 +416,11 @@ def make_observer(quiet: bool = False, plain: bool | None = None, stream: Any = 
         if plain is None:
             plain = not use_rich(stream)
         if plain:
-            status = PlainStatus(stream=stream)
+            status = PlainStatus(stream=stream, plan=plan)
         else:
             from rich.console import Console
 
-            status = RichStatus(console=Console(file=stream))
+            status = RichStatus(console=Console(file=stream), plan=plan)
     if status is None:
         return extra
     if extra is None:
