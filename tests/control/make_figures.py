@@ -126,4 +126,7 @@ def main(runs: str, img: str, *override: str) -> None:
 
 
 if __name__ == "__main__":
+    if len(sys.argv) < 3:
+        sys.exit(f"usage: PYTHONPATH=src python {sys.argv[0]} RUNS_DIR IMG_DIR [KEY=VALUE ...]\n"
+                 "RUNS_DIR holds the runs named as in docs/prfc.md (prfc, prdfc_step, ...)")
     main(*sys.argv[1:])

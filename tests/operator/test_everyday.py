@@ -113,3 +113,23 @@ def test_run_without_recipe_names_the_recipes_of_the_mode(capsys, tmp_path, monk
     err = capsys.readouterr().err
     assert "no --recipe given and no configs/prdfc.yaml; prdfc recipes:" in err
     assert "prdfc_step.yaml" in err
+
+
+def test_bench_says_what_a_shortfall_means_and_check_fails_it(capsys, monkeypatch):
+    import smarig.bench
+
+    figures = {"loop_speedup": 120.0, "loop_wires": 2, "loop_frames": 201, "frame_p50_ms": 0.1,
+               "frame_p99_ms": 0.3, "parse_us_per_frame": 50.0, "plant_speedup": 2000.0,
+               "batch_wire_seconds_per_s": 4e5}
+    monkeypatch.setattr(smarig.bench, "run_all", lambda duration: dict(figures))
+    assert main(["bench"]) == 0
+    out = capsys.readouterr().out
+    assert "loop_speedup" in out and "NOT met" in out
+    assert "not met: loop_speedup: simulated runs take longer in wall time" in out
+    assert "not met: plant_speedup" not in out
+    assert "what to do: these are this machine's figures" in out and "--check exits 1" in out
+    assert main(["bench", "--check"]) == 1
+    capsys.readouterr()
+    figures["loop_speedup"] = 400.0
+    assert main(["bench", "--check"]) == 0
+    assert "what to do" not in capsys.readouterr().out

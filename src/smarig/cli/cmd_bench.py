@@ -1,4 +1,8 @@
-"""``smarig bench [--json] [--duration S]``: measure loop, frame and plant speed."""
+"""``smarig bench [--json] [--duration S] [--check]``: measure loop, frame and plant speed.
+
+A target not met is a property of this machine as much as of the code (docs/cli.md):
+the command says which, what each shortfall means for a run, and what to try; it
+exits 0 (a measurement) unless ``--check`` asks for exit 1 on a shortfall."""
 
 from __future__ import annotations
 
@@ -18,6 +22,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
     p.add_argument("--duration", type=float, default=600.0,
                    help="device seconds of the simulated loop run (default 600)")
+    p.add_argument("--check", action="store_true",
+                   help="exit 1 if a target is not met (for CI or a bench PC's acceptance)")
     p.set_defaults(func=bench)
 
 
@@ -39,4 +45,25 @@ def bench(args: argparse.Namespace) -> int:
             t = TARGETS.get(k)
             mark = "" if t is None else f"   (target {t[0]} {t[1]:g}: {'met' if met[k] else 'NOT met'})"
             print(f"{k:28s} {v:12.4g}{mark}")
-    return 0
+    missed = [k for k, ok in met.items() if not ok]
+    if not args.json:
+        for k in missed:
+            print(f"not met: {k}: {MEANING[k]}")
+        if missed:
+            print("what to do: these are this machine's figures; rerun on an idle machine "
+                  "(close other programs; the load average shows what competes), compare with "
+                  "the table in docs/cli.md, and only then suspect the code"
+                  + ("" if args.check else "; --check exits 1 on a shortfall"))
+    return 1 if missed and args.check else 0
+
+
+MEANING = {
+    "loop_speedup": "simulated runs take longer in wall time (a 60 s run takes 60/speedup s); "
+                    "a real rig runs at its own 20 Hz and is unaffected",
+    "frame_p99_ms": "the host's per-frame work occasionally exceeds 1 ms; at 20 Hz (50 ms a "
+                    "frame) a real rig still has ample margin unless this nears tens of ms",
+    "plant_speedup": "the plant model alone is slower than its target: simulated runs, fits and "
+                     "calibrations take longer",
+    "batch_wire_seconds_per_s": "the vectorised plant is slower: smarig fit and the "
+                                "calibration take longer",
+}
