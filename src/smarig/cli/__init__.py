@@ -1,3 +1,4 @@
+# PYTHON_ARGCOMPLETE_OK  (shell completion through argcomplete: docs/cli.md)
 """Command line: argument parsing and error-to-exit-code mapping only.
 
 Each module ``smarig/cli/cmd_<name>.py`` adds one subcommand through
@@ -12,6 +13,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import pkgutil
 import sys
 
@@ -44,8 +46,18 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def complete(parser: argparse.ArgumentParser, **kw) -> None:
+    """Answer a shell's completion request (argcomplete): subcommands, options, modes;
+    recipe and run directory arguments complete as file names."""
+    import argcomplete
+
+    argcomplete.autocomplete(parser, **kw)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
+    if "_ARGCOMPLETE" in os.environ:  # the shell asks for completions (argcomplete)
+        complete(parser)
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")

@@ -25,8 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--out",
-        default="compare.png",
-        help="PNG of the overlaid displacements (default compare.png)",
+        help="PNG of the overlaid displacements (default: compare-A-vs-B.png beside the runs, "
+        "in the first run's parent directory, e.g. runs/)",
     )
     p.add_argument("--json", action="store_true", help="print the comparison as JSON")
     p.set_defaults(func=compare)
@@ -38,6 +38,12 @@ def compare(args: argparse.Namespace) -> int:
     from smarig.record import read_run
 
     runs = [read_run(r) for r in args.runs]
+    if args.out is None:
+        first = Path(args.runs[0]).resolve()
+        names = "-vs-".join(Path(r).resolve().name for r in args.runs)
+        args.out = str(Path(args.runs[0]).parent / f"compare-{names}.png")
+        if len(args.out) > 200:  # many runs: keep the name short
+            args.out = str(first.parent / f"compare-{first.name}-and-{len(args.runs) - 1}.png")
     cmp = compare_runs(runs, args.baseline_runs)
     plot_compare(runs, [e["heat_start_s"] for e in cmp.runs], args.out)
     if args.json:
