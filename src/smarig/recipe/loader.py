@@ -17,6 +17,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from smarig.errors import RecipeError
+from smarig.recipe.rigfile import apply_commissioned
 from smarig.recipe.schema import Recipe, controller_schema, known_modes
 
 
@@ -215,6 +216,9 @@ def load_recipe(
         schema = controller_schema(mode)
     except KeyError as exc:
         raise RecipeError(f"{where}: mode: {exc.args[0]}") from None
+    # A rig fragment's per-wire sections fill the mode's keys the recipe leaves unset
+    # (smarig.recipe.rigfile); they stay in the recipe as run, for its provenance.
+    commissioned = apply_commissioned(data, mode, where)
     try:
         recipe = Recipe.model_validate(data)
     except ValidationError as exc:
@@ -240,6 +244,8 @@ def load_recipe(
         check(recipe, where)
     data = dict(data)
     data["mode"] = mode
+    if commissioned is not None:
+        data["commissioned"] = commissioned
     return LoadedRecipe(p, mode, recipe, controller, data)
 
 

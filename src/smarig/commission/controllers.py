@@ -1,0 +1,363 @@
+"""Pure controllers of the commissioning runs (one sample in, one output out).
+
+- :class:`CoolToFlatTail` wraps a binary pulse and ends the run once the heated
+  wire has cooled back to a flat displacement tail.
+- :class:`HoldScan` heats one wire, catches it at R_ms with the PRFC's balance
+  hold (:class:`smarig.control.hold.BalanceHold`), then lowers a constant hold
+  duty step by step until the wire creeps down its front, and reads the balance
+  duty off the creep speeds (:class:`ScanRules`; docs/operating.md, "Commissioning").
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+from smarig.control import Output, Sample
+from smarig.control.base import volts_to_duty
+from smarig.control.hold import BalanceHold
+from smarig.control.pi import PIGains
+
+
+@dataclass(frozen=True)
+class TailRules:
+    """When a cooling wire counts as back at its flat tail.
+
+    The displacement must have stayed within ``flat_mm`` over the last ``flat_s``
+    and have fallen back below ``recovered`` of the pulse's peak over the
+    pre-heating level (or the pulse moved less than ``min_stroke_mm``), at least
+    ``min_cool_s`` after heating off. ``max_cool_s`` after heating off the run
+    ends anyway, in state ``cool_timeout``.
+    """
+
+    min_cool_s: float = 5.0
+    flat_s: float = 5.0
+    flat_mm: float = 0.01
+    recovered: float = 0.05
+    min_stroke_mm: float = 0.02
+    max_cool_s: float = 150.0
+
+
+class _Tail:
+    """Tracks the displacement after heating off (shared by both controllers)."""
+
+    def __init__(self, rules: TailRules) -> None:
+        self.rules = rules
+        self.window: deque[tuple[float, float]] = deque()
+        self.base = math.nan
+        self.peak = -math.inf
+        self._pre: list[float] = []
+
+    def pre(self, d: float) -> None:
+        self._pre.append(d)
+        self._pre = self._pre[-60:]
+
+    def start(self) -> None:
+        self.base = sum(self._pre) / len(self._pre) if self._pre else 0.0
+
+    def update(self, t: float, d: float, t_off: float) -> str:
+        """'' while cooling, 'cooled' at the flat tail, 'cool_timeout' after max_cool_s."""
+        r = self.rules
+        self.peak = max(self.peak, d)
+        self.window.append((t, d))
+        while self.window and self.window[0][0] < t - r.flat_s:
+            self.window.popleft()
+        if t - t_off < r.min_cool_s:
+            return ""
+        vals = [v for _, v in self.window]
+        span = self.window[-1][0] - self.window[0][0] if self.window else 0.0
+        stroke = self.peak - self.base
+        back = stroke < r.min_stroke_mm or d - self.base <= r.recovered * stroke
+        if span >= 0.95 * r.flat_s and max(vals) - min(vals) <= r.flat_mm and back:
+            return "cooled"
+        if t - t_off >= r.max_cool_s:
+            return "cool_timeout"
+        return ""
+
+
+class CoolToFlatTail:
+    """A binary pulse controller that ends the run at the heated wire's flat tail.
+
+    Parameters
+    ----------
+    inner : controller
+        The binary controller (one heated wire).
+    wire : int
+        Index of the heated wire.
+    heat_off_s : float, s
+        End of its heating pulse.
+    rules : TailRules
+    """
+
+    def __init__(self, inner, wire: int, heat_off_s: float, rules: TailRules = TailRules()) -> None:
+        self.inner = inner
+        self.n_wires = inner.n_wires
+        self.k = wire
+        self.heat_off_s = heat_off_s
+        self.tail = _Tail(rules)
+        self._events: list[dict] = []
+        self._started = False
+        self.end = ""
+
+    def update(self, sample: Sample) -> Output:
+        out = self.inner.update(sample)
+        t, d = sample.t_s, sample.disp_mm
+        if t < self.heat_off_s - 1e-9:
+            if not any(out.duties):
+                self.tail.pre(d)
+            elif not self._started:
+                self._started = True
+                self.tail.start()
+            self.tail.peak = max(self.tail.peak, d)
+            return out
+        why = self.tail.update(t, d, self.heat_off_s)
+        if why and not self.end:
+            self.end = why
+            self._events.append({"wire": self.k, "kind": why, "t_s": t,
+                                 "detail": f"peak {self.tail.peak - self.tail.base:.4f} mm "
+                                           f"over the pre-heating level"})
+        if self.end:
+            return Output(duties=(0,) * self.n_wires, states=out.states, state=self.end,
+                          r_ref_ohm=out.r_ref_ohm, done=True)
+        return out
+
+    def events(self) -> list[dict]:
+        return self.inner.events() + self._events
+
+
+@dataclass(frozen=True)
+class ScanRules:
+    """The hold scan of :class:`HoldScan` (docs/operating.md, "Commissioning").
+
+    After the catch (``learn_s``, PRFC's catch, which learns the balance duty too
+    high: its positive feedback off the front inflates the mean) the hold duty
+    starts at the catch's balance and is multiplied by ``down`` every ``step_s``.
+    A step *creeps* when the displacement's least-squares slope over its last
+    ``fit_s`` falls below ``-creep_um_s``: the wire has cooled onto its front and
+    transforms back. On the front the wire's temperature is pinned, so the heat
+    balance makes the creep speed proportional to how far the duty lies below the
+    balance duty, with no thermal lag: after ``creep_steps`` creeping steps the
+    balance duty is where the straight line through their (duty, creep speed)
+    points reaches zero speed (clamped between the lowest creeping duty and the
+    catch's balance; the steps just above the first creep may have held only
+    because the wire had not yet cooled onto its front).
+    """
+
+    start_s: float = 5.0
+    learn_s: float = 10.0
+    step_s: float = 8.0
+    fit_s: float = 4.0
+    down: float = 0.88
+    creep_um_s: float = 0.25
+    creep_steps: int = 2
+    min_duty: float = 1.0
+    max_duty: float = 60.0
+    hysteresis_ohm: float = 0.002
+    settle_timeout_s: float = 40.0
+    detect_tau_s: float = 1.0
+
+
+class HoldScan:
+    """Heat one wire, catch it at R_ms, then find its balance duty (:class:`ScanRules`).
+
+    States of the scanned wire: ``wait``, ``heating``, ``settling``, ``catch``,
+    ``scan``, ``cooling``; the overall state ends ``scanned`` (a duty was found),
+    ``failed`` (no catch, or the wire crept at every duty) or ``cool_timeout``.
+    Results: :attr:`held_duty` (the balance duty, counts),
+    :attr:`catch_duty` (the catch's learned balance), :attr:`steps` (duty, start,
+    end, displacement slope in um/s, held).
+    """
+
+    def __init__(self, n_wires: int, wire: int, *, r_as: float, r_af: float, r_ms: float,
+                 heat_s: float, volts: float = 5.0, gains: PIGains | None = None,
+                 ramp_ohm_s: float = 1e-3, rules: ScanRules = ScanRules(),
+                 tail: TailRules = TailRules()) -> None:
+        self.n_wires = n_wires
+        self.k = wire
+        self.r_as, self.r_af, self.r_ms = r_as, r_af, r_ms
+        self.heat_s = heat_s
+        self.heat_duty = volts_to_duty(volts)
+        self.rules = rules
+        self.hold = BalanceHold(gains or PIGains(4000.0, 200.0), rules.max_duty, rules.learn_s, 1.0, ramp_ohm_s)
+        self.tail = _Tail(tail)
+        self.state = "wait"
+        self.since = 0.0
+        self.duty = 0.0
+        self._acc = 0.0  # dither error
+        self.ema = math.nan
+        self.t_ema = math.nan
+        self.peak = -math.inf
+        self.low = math.inf
+        self.recent: deque[tuple[float, float]] = deque()
+        self.steps: list[tuple[float, float, float, float, bool]] = []
+        self.catch_duty = math.nan
+        self.held_duty = math.nan
+        self.t_off = math.nan
+        self.result = ""
+        self._events: list[dict] = []
+
+    # ---------------------------------------------------------------- helpers
+    def _event(self, kind: str, t: float, detail: str = "") -> None:
+        self._events.append({"wire": self.k, "kind": kind, "t_s": t, "detail": detail})
+
+    def _set(self, state: str, t: float) -> None:
+        self.state, self.since = state, t
+
+    def _smooth(self, r: float, t: float, tau: float) -> float:
+        if math.isfinite(r):
+            dt = t - self.t_ema if math.isfinite(self.t_ema) else 0.0
+            a = 1.0 - math.exp(-max(dt, 0.0) / tau)
+            self.ema = r if not math.isfinite(self.ema) else self.ema + (r - self.ema) * a
+            self.t_ema = t
+        return self.ema
+
+    def _off(self, t: float, why: str, result: str) -> None:
+        self.duty = 0.0
+        self.result = result
+        self.t_off = t
+        self._set("cooling", t)
+        self._event("release", t, why)
+
+    def _slope_um_s(self, t: float) -> float:
+        pts = [(ts, d) for ts, d in self.recent if ts >= t - self.rules.fit_s]
+        if len(pts) < 5:
+            return 0.0
+        n = len(pts)
+        mt = sum(p[0] for p in pts) / n
+        md = sum(p[1] for p in pts) / n
+        var = sum((p[0] - mt) ** 2 for p in pts)
+        cov = sum((p[0] - mt) * (p[1] - md) for p in pts)
+        return 1e3 * cov / var if var > 0 else 0.0
+
+    def _next_step(self, t: float) -> None:
+        d = self.duty
+        slope = self._slope_um_s(t)
+        held = slope > -self.rules.creep_um_s
+        self.steps.append((d, self.since, t, slope, held))
+        self._event("scan_step", t, f"duty {d:.2f}: {'held' if held else 'crept'} "
+                                    f"({slope:+.2f} um/s)")
+        creeping: list[tuple[float, float]] = []  # the trailing creeping steps
+        for st in reversed(self.steps):
+            if st[4]:
+                break
+            creeping.insert(0, (st[0], -st[3]))
+        if len(creeping) >= self.rules.creep_steps:
+            self._finish(t, creeping)
+            return
+        nxt = d * self.rules.down
+        if nxt < self.rules.min_duty:
+            self.held_duty = math.nan
+            self._off(t, f"held down to {d:.2f} counts: no front found", "failed")
+            return
+        self.duty = nxt
+        self._set("scan", t)
+
+    def _finish(self, t: float, creeping: list[tuple[float, float]]) -> None:
+        # The steps above the first creeping one may have "held" only because the wire
+        # had not cooled onto its front yet (thermal lag): the estimate may lie above
+        # them, up to the catch's balance (learned too high, module docstring).
+        top = max(self.catch_duty, creeping[0][0])
+        lo = min(c[0] for c in creeping)
+        n = len(creeping)
+        md = sum(c[0] for c in creeping) / n
+        mc = sum(c[1] for c in creeping) / n
+        var = sum((c[0] - md) ** 2 for c in creeping)
+        k = -sum((c[0] - md) * (c[1] - mc) for c in creeping) / var if var > 0 else 0.0
+        if k > 0:
+            est = md + mc / k  # zero creep speed on the line c = k (d* - d)
+            how = f"creep speed {k:.2f} um/s per count"
+        else:
+            est = creeping[0][0] / self.rules.down
+            how = "creep speed did not grow as the duty fell: the step above the first creep"
+        self.held_duty = min(max(est, lo), top)
+        self._off(t, f"balance duty {self.held_duty:.2f} counts ({how}; crept at "
+                     f"{', '.join(f'{c[0]:.2f}' for c in creeping)})", "scanned")
+
+    # ---------------------------------------------------------------- update
+    def update(self, sample: Sample) -> Output:
+        t, d = sample.t_s, sample.disp_mm
+        r = sample.r_ohm[self.k]
+        self.recent.append((t, d))
+        while self.recent and self.recent[0][0] < t - self.rules.fit_s - 0.5:
+            self.recent.popleft()
+        st = self.state
+        if st == "wait":
+            self.tail.pre(d)
+            if t >= self.rules.start_s:
+                self.tail.start()
+                self.duty = float(self.heat_duty)
+                self._set("heating", t)
+                self._event("heat_on", t, "hold scan")
+        elif st == "heating":
+            self.tail.peak = max(self.tail.peak, d)
+            e = self._smooth(r, t, 0.25)
+            self.peak = max(self.peak, e)
+            armed = self.peak >= self.r_af + 0.5 * (self.r_as - self.r_af)
+            why = ""
+            if armed and math.isfinite(e) and e <= self.r_af:
+                why = f"R_af reached: R {e:.4f} <= {self.r_af:.4f} ohm"
+            elif t - self.since >= self.heat_s:
+                why = f"heating time {self.heat_s:g} s"
+            if why:
+                self.duty = 0.0
+                self._event("heat_off", t, why)
+                self.ema, self.t_ema, self.low = math.nan, math.nan, math.inf
+                self._set("settling", t)
+        elif st == "settling":
+            self.tail.peak = max(self.tail.peak, d)
+            e = self._smooth(r, t, self.rules.detect_tau_s)
+            if math.isfinite(e):
+                self.low = min(self.low, e)
+            h = self.rules.hysteresis_ohm
+            target = self.r_ms
+            go = ""
+            if math.isfinite(e) and e >= self.low + h and self.low < self.r_ms + h:
+                target = max(self.r_ms, self.low + h) if self.low > self.r_ms - h else self.r_ms
+                go = f"R turned up at {self.low:.4f} ohm: holding at {target:.4f} ohm"
+            elif t - self.since >= self.rules.settle_timeout_s:
+                self._off(t, f"no catch within {self.rules.settle_timeout_s:g} s of heating off "
+                             f"(R {e:.4f}, R_ms {self.r_ms:.4f} ohm)", "failed")
+            if go:
+                self.hold.start(target, r, t, 0.0, start_ohm=min(r, self.low + h), warm=False)
+                self._event("hold", t, go)
+                self._set("catch", t)
+        elif st == "catch":
+            self.tail.peak = max(self.tail.peak, d)
+            self.duty = self.hold.update(r, t)
+            if self.hold.phase == "keep":
+                self.catch_duty = self.hold.balance
+                self.duty = min(self.rules.max_duty, self.catch_duty)
+                self._event("scan_start", t, f"catch learned {self.catch_duty:.2f} counts")
+                self._set("scan", t)
+        elif st == "scan":
+            if t - self.since >= self.rules.step_s:
+                self._next_step(t)
+        if self.state == "cooling":
+            why = self.tail.update(t, d, self.t_off)
+            if why:
+                done = self.result if why == "cooled" else why
+                self._event(why, t, "")
+                return self._output(done, True)
+        return self._output(self.state, False)
+
+    def _output(self, state: str, done: bool) -> Output:
+        duties = [0] * self.n_wires
+        if not done and self.duty > 0:
+            if self.state in ("scan",):
+                self._acc += self.duty
+                q = int(math.floor(self._acc + 0.5))
+                self._acc -= q
+                duties[self.k] = max(0, min(255, q))
+            else:
+                duties[self.k] = max(0, min(255, int(round(self.duty))))
+        states = ["off"] * self.n_wires
+        states[self.k] = self.state
+        ref = [None] * self.n_wires
+        if self.state in ("catch", "scan"):
+            ref[self.k] = self.hold.reference  # type: ignore[call-overload]
+        return Output(duties=tuple(duties), states=tuple(states), state=state,
+                      r_ref_ohm=tuple(ref), done=done)
+
+    def events(self) -> list[dict]:
+        return list(self._events)

@@ -1,0 +1,111 @@
+"""The two run modes of commissioning, registered like any run mode.
+
+- ``pulse``: one full-voltage pulse of one wire (the binary controller), the run
+  ending once that wire has cooled to its flat displacement tail
+  (:class:`smarig.commission.controllers.CoolToFlatTail`);
+- ``hold_scan``: heat one wire, catch it at R_ms and bracket its lowest holding
+  duty (:class:`smarig.commission.controllers.HoldScan`).
+
+Both record like any run (run.yaml with this mode and its settings, events.csv),
+so ``smarig analyze`` and ``smarig identify`` read them.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import Field
+
+from smarig.commission.controllers import CoolToFlatTail, HoldScan, ScanRules, TailRules
+from smarig.control import BinaryController, BinaryPlan, Controller
+from smarig.control.pi import PIGains
+from smarig.recipe import LoadedRecipe
+from smarig.recipe.closed_loop import PhaseResCfg
+from smarig.recipe.schema import Strict, register_controller
+from smarig.runner.modes import register_mode
+
+Pos = Annotated[float, Field(gt=0)]
+
+
+class TailCfg(Strict):
+    min_cool_s: Annotated[float, Field(ge=0)] = 5.0
+    flat_s: Pos = 5.0
+    flat_mm: Pos = 0.01
+    recovered: Annotated[float, Field(gt=0, le=1)] = 0.05
+    min_stroke_mm: Pos = 0.02
+    max_cool_s: Pos = 150.0
+
+    def rules(self) -> TailRules:
+        return TailRules(**self.model_dump())
+
+
+@register_controller("pulse")
+class PulseCfg(Strict):
+    """One full-voltage pulse of one wire, then cooling to the flat tail."""
+
+    wire: str
+    heat_start_s: Annotated[float, Field(ge=0)] = 5.0
+    heat_s: Annotated[float, Field(gt=0, le=600)]
+    volts: Annotated[float, Field(gt=0, le=5.0)] = 5.0
+    tail: TailCfg = TailCfg()
+
+
+class ScanCfg(Strict):
+    start_s: Annotated[float, Field(ge=0)] = 5.0
+    learn_s: Pos = 10.0
+    step_s: Pos = 8.0
+    fit_s: Pos = 4.0
+    down: Annotated[float, Field(gt=0, lt=1)] = 0.88
+    creep_um_s: Pos = 0.25
+    creep_steps: Annotated[int, Field(ge=2, le=6)] = 2
+    min_duty: Pos = 1.0
+    max_duty: Annotated[float, Field(gt=0, le=255)] = 60.0
+    hysteresis_ohm: Annotated[float, Field(ge=0)] = 0.002
+    settle_timeout_s: Pos = 40.0
+    detect_tau_s: Pos = 1.0
+
+
+@register_controller("hold_scan")
+class HoldScanCfg(Strict):
+    """Heat one wire to R_af (at most ``heat_s``), catch it at R_ms, scan its hold duty."""
+
+    wire: str
+    heat_s: Annotated[float, Field(gt=0, le=600)]
+    volts: Annotated[float, Field(gt=0, le=5.0)] = 5.0
+    phase_resistances: PhaseResCfg
+    kp: Annotated[float, Field(ge=0)] = 4000.0
+    ki: Annotated[float, Field(ge=0)] = 200.0
+    ramp_ohm_s: Annotated[float, Field(ge=0)] = 1e-3
+    scan: ScanCfg = ScanCfg()
+    tail: TailCfg = TailCfg()
+
+
+def _index(loaded: LoadedRecipe, wire: str) -> int:
+    from smarig.errors import RecipeError
+
+    names = loaded.recipe.wire_names()
+    if wire not in names:
+        raise RecipeError(f"controller.wire: no wire named {wire!r} (rig.wires has "
+                          f"{', '.join(names)})")
+    return names.index(wire)
+
+
+@register_mode("pulse")
+def _pulse(loaded: LoadedRecipe) -> Controller:
+    c: PulseCfg = loaded.controller  # type: ignore[assignment]
+    k = _index(loaded, c.wire)
+    plans: list[BinaryPlan | None] = [None] * len(loaded.recipe.wire_names())
+    plans[k] = BinaryPlan(heat_start_s=c.heat_start_s, heat_s=c.heat_s, volts=c.volts)
+    return CoolToFlatTail(BinaryController(tuple(plans)), k, c.heat_start_s + c.heat_s,
+                          c.tail.rules())
+
+
+@register_mode("hold_scan")
+def _hold_scan(loaded: LoadedRecipe) -> Controller:
+    c: HoldScanCfg = loaded.controller  # type: ignore[assignment]
+    k = _index(loaded, c.wire)
+    p = c.phase_resistances
+    return HoldScan(len(loaded.recipe.wire_names()), k, r_as=p.r_as_ohm, r_af=p.r_af_ohm,
+                    r_ms=p.r_ms_ohm, heat_s=c.heat_s, volts=c.volts,
+                    gains=PIGains(c.kp, c.ki), ramp_ohm_s=c.ramp_ohm_s,
+                    rules=ScanRules(**c.scan.model_dump()), tail=c.tail.rules())

@@ -1,0 +1,368 @@
+"""``smarig commission``: from new wires to a rig fragment, through the ordinary runner.
+
+Per wire, one at a time (the others stay cold):
+
+1. checks before any heat (:mod:`smarig.commission.checks`), on a short run with
+   every duty 0;
+2. the pulse ladder (:mod:`smarig.commission.ladder`), each pulse a ``pulse``
+   run that ends at the wire's flat tail, never longer than
+   :func:`ladder_budget_s`;
+3. phase resistances of the chosen pulse by ``smarig identify``'s code;
+4. the hold duty from a ``hold_scan`` run;
+
+then the wire's section is merged into the rig fragment (the file is written
+after every wire, so an interrupted commissioning keeps its finished wires).
+
+Every run lives in the work directory (``WORK/<wire>/pulse-3.0s``,
+``WORK/<wire>/hold``); a run that finished successfully is read back instead of
+repeated, so the same command after a Ctrl-C continues where it stopped. An
+interrupted run is kept, renamed ``...-aborted-N``.
+"""
+
+from __future__ import annotations
+
+import copy
+import datetime as _dt
+import logging
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import smarig.commission.modes  # noqa: F401  (registers the pulse and hold_scan modes)
+from smarig import __version__
+from smarig.analysis.identify import PhaseResistances, identify_run
+from smarig.commission.checks import check_rig, displacement_alive
+from smarig.commission.ladder import LadderRules, PulseResult, decide, planned_pulses
+from smarig.errors import AnalysisError, SmarigError
+from smarig.recipe import LoadedRecipe, load_recipe
+from smarig.recipe.rigfile import merge_wire_sections, phase_dict, read_fragment, write_fragment
+from smarig.record import RunData, read_run
+from smarig.runner import Runner, StopFlag
+
+log = logging.getLogger(__name__)
+
+
+class CommissionError(SmarigError):
+    """Commissioning stopped: a check failed, the budget was reached, or a step failed."""
+
+
+class Interrupted(SmarigError):
+    """The operator stopped commissioning; heaters off, finished runs kept."""
+
+
+def ladder_budget_s(loaded: LoadedRecipe, wire: str) -> float:
+    """Longest heating the ladder may give ``wire`` at full voltage, s.
+
+    Today: the smallest of the rig recipe's own limits on continuous full heating,
+    the PRFC safety cut ``controller.heating.max_heat_s`` (its per-wire entry, if
+    any) when the recipe is a PRFC recipe, and ``interlocks.max_full_power_s``.
+    Every ladder pulse lies strictly below it (a PRFC recipe refuses a heating time
+    at its limit). This is the one place the heat budget comes from: the per-wire
+    heat-budget supervisor replaces it here.
+    """
+    limits = [float(loaded.recipe.interlocks.max_full_power_s)]
+    heating = getattr(loaded.controller, "heating", None)
+    if heating is not None and hasattr(heating, "max_heat_s_of"):
+        limits.append(float(heating.max_heat_s_of(wire)))
+    return min(limits)
+
+
+@dataclass
+class WireOutcome:
+    wire: str
+    pulses: list[tuple[PulseResult, Path]] = field(default_factory=list)
+    chosen: PulseResult | None = None
+    phase: PhaseResistances | None = None
+    hold_run: Path | None = None
+    hold_duty: float = math.nan
+    catch_duty: float = math.nan
+    scan_steps: list[dict] = field(default_factory=list)
+    section: dict[str, Any] = field(default_factory=dict)
+    device_s: float = 0.0
+    new_device_s: float = 0.0
+
+
+@dataclass
+class CommissionResult:
+    out: Path
+    wires: list[WireOutcome]
+    changes: list[str]
+    device_s: float
+    new_device_s: float
+    report: Path | None = None
+    fitted: dict[str, Path] = field(default_factory=dict)
+
+
+Progress = Callable[[str], None]
+
+
+def _stroke(run: RunData, wire: str) -> float:
+    """Peak displacement over the 3 s before heating on, mm (the pulse's heat_on event)."""
+    t, d = run.t, run.col("disp_mm")
+    ons = [float(e["t_s"]) for e in run.events if e["wire"] == wire and e["kind"] == "heat_on"]
+    t_on = ons[0] if ons else 0.0
+    pre = (t >= t_on - 3.0) & (t < t_on)
+    base = float(np.mean(d[pre])) if np.any(pre) else float(d[0])
+    return float(np.max(d[t >= t_on]) - base)
+
+
+def _finished(run_dir: Path) -> RunData | None:
+    """The run at ``run_dir`` if it finished successfully, else None (a partial run is
+    renamed aside, never deleted)."""
+    if not run_dir.exists():
+        return None
+    try:
+        run = read_run(run_dir)
+        ok = run.summary.get("status") == "success"
+    except (SmarigError, OSError, ValueError):
+        run, ok = None, False
+    if ok:
+        return run
+    k = 1
+    while run_dir.with_name(f"{run_dir.name}-aborted-{k}").exists():
+        k += 1
+    run_dir.rename(run_dir.with_name(f"{run_dir.name}-aborted-{k}"))
+    return None
+
+
+class Commissioner:
+    """Drives the commissioning of some wires of one rig on one port.
+
+    Parameters
+    ----------
+    port : str
+        Any port URL ``smarig run`` takes.
+    rig : LoadedRecipe
+        The recipe whose rig (wires, shunts, calibration, filter, interlocks) is
+        commissioned and whose limits give the heat budget (configs/prfc.yaml).
+    wires : list of str
+    work_dir : Path
+        Where every run is recorded (and found again on resume).
+    out : Path
+        The rig fragment, created or merged into.
+    """
+
+    def __init__(self, port: str, rig: LoadedRecipe, wires: list[str], work_dir: Path,
+                 out: Path, *, ladder: LadderRules | None = None, stop: StopFlag | None = None,
+                 progress: Progress = print, observer_factory: Callable[[str], Any] | None = None,
+                 budget: Callable[[LoadedRecipe, str], float] = ladder_budget_s,
+                 command: str = "smarig commission") -> None:
+        names = rig.recipe.wire_names()
+        unknown = [w for w in wires if w not in names]
+        if unknown:
+            raise CommissionError(f"--wires: no wire named {', '.join(unknown)} in the rig "
+                                  f"(rig.wires has {', '.join(names)})")
+        self.port, self.rig, self.wires = port, rig, list(wires)
+        self.work, self.out = Path(work_dir), Path(out)
+        self.ladder, self.progress = ladder or LadderRules(), progress
+        self.stop = stop or StopFlag()
+        self.observer_factory = observer_factory
+        self.budget = budget
+        self.command = command
+        self._device_s = 0.0
+        self._new_device_s = 0.0
+
+    # ----------------------------------------------------------------- runs
+    def _base(self, mode: str, duration_s: float, controller: dict[str, Any]) -> dict[str, Any]:
+        data = copy.deepcopy(self.rig.data)
+        for key in ("controller", "commissioned", "include", "description"):
+            data.pop(key, None)
+        data.update(mode=mode, duration_s=duration_s, controller=controller,
+                    description=f"smarig commission: {mode}")
+        return data
+
+    def _run(self, run_dir: Path, mode: str, duration_s: float, controller: dict[str, Any],
+             label: str) -> RunData:
+        found = _finished(run_dir)
+        if found is not None:
+            self._device_s += float(found.summary.get("duration_s", 0.0))
+            return found
+        run_dir.parent.mkdir(parents=True, exist_ok=True)
+        loaded = load_recipe(None, mode=mode, data=self._base(mode, duration_s, controller))
+        obs = self.observer_factory(label) if self.observer_factory else None
+        res = Runner(loaded, self.port, run_dir, observer=obs, stop=self.stop,
+                     command_line=[*self.command.split(), f"({label})"]).run()
+        if obs is not None and hasattr(obs, "close"):
+            obs.close()
+        d = float(res.summary.get("duration_s", 0.0))
+        self._device_s += d
+        self._new_device_s += d
+        if res.status == "aborted":
+            raise Interrupted(f"{label}: {res.reason}; heaters off, finished runs kept in "
+                              f"{self.work}: run the same command again to continue")
+        if res.status != "success":
+            raise CommissionError(f"{label}: run failed ({res.reason}); heaters off; "
+                                  f"record: {run_dir}")
+        return read_run(run_dir)
+
+    # ----------------------------------------------------------------- steps
+    def checks(self) -> RunData:
+        run_dir = self.work / "checks"
+        if run_dir.exists():  # checks are repeated every time: the rig may have changed
+            k = 1
+            while (self.work / f"checks-{k}").exists():
+                k += 1
+            run_dir.rename(self.work / f"checks-{k}")
+        run = self._run(run_dir, "binary", 3.0, {"wires": [], "heat_s": 1.0}, "checks")
+        return run
+
+    def _pulse(self, wire: str, heat_s: float, n: int, of: int, so_far: str) -> tuple[PulseResult, Path]:
+        run_dir = self.work / wire / f"pulse-{heat_s:04.1f}s"
+        label = f"{wire} pulse {n} of ~{of} ({heat_s:g} s)"
+        fresh = not run_dir.exists()
+        if fresh:
+            self.progress(f"{label} at 5 V{so_far}")
+        tail = {"max_cool_s": 150.0}
+        run = self._run(run_dir, "pulse", 5.0 + heat_s + tail["max_cool_s"] + 1.0,
+                        {"wire": wire, "heat_s": heat_s, "tail": tail}, label)
+        if any(e["kind"] == "cool_timeout" for e in run.events):
+            raise CommissionError(f"{label}: the wire did not cool to a flat displacement "
+                                  f"within {tail['max_cool_s']:g} s of heating off; record: {run_dir}")
+        stroke = _stroke(run, wire)
+        try:
+            identify_run(run, wires=[wire])
+            major, note = True, ""
+        except AnalysisError as exc:
+            major, note = False, str(exc).split(": ", 3)[-1]
+        r = PulseResult(heat_s, stroke, major, note)
+        self.progress(f"{label}: stroke {stroke:.3f} mm"
+                      f"{'' if major else ' (not a major loop: ' + note.split(':')[0] + ')'}")
+        alive = displacement_alive(run, wire)
+        if alive:
+            raise CommissionError(f"{wire}: {alive}; record: {run_dir}")
+        return r, run_dir
+
+    def ladder_of(self, wire: str, out: WireOutcome) -> None:
+        budget = self.budget(self.rig, wire)
+        self.progress(f"{wire}: pulse ladder at 5 V, heat budget {budget:g} s")
+        results: list[PulseResult] = []
+        dirs: dict[float, Path] = {}
+        while True:
+            dec = decide(results, budget, self.ladder)
+            if dec.kind == "next":
+                of = max(planned_pulses(results, budget, self.ladder), len(results) + 1)
+                so_far = (", stroke so far " + ", ".join(
+                    f"{r.heat_s:g} s {r.stroke_mm:.3f} mm" for r in sorted(results, key=lambda r: r.heat_s))
+                    if results else "")
+                mean = (self._device_s / max(1, len(results))) if results else 60.0
+                so_far += f"; about {mean * (of - len(results)) / 60:.0f} min of rig time left for the ladder"
+                r, d = self._pulse(wire, dec.heat_s, len(results) + 1, of, so_far)
+                results.append(r)
+                dirs[r.heat_s] = d
+                continue
+            if dec.kind in ("budget", "failed"):
+                out.pulses = [(r, dirs[r.heat_s]) for r in results]
+                raise CommissionError(f"{wire}: {dec.why}")
+            out.pulses = [(r, dirs[r.heat_s]) for r in sorted(results, key=lambda r: r.heat_s)]
+            out.chosen = next(r for r in results if r.heat_s == dec.heat_s)
+            self.progress(f"{wire}: heating time {dec.heat_s:g} s ({dec.why})")
+            return
+
+    def identify(self, wire: str, out: WireOutcome) -> None:
+        assert out.chosen is not None
+        run = read_run(dict((r.heat_s, d) for r, d in out.pulses)[out.chosen.heat_s])
+        (ph,) = identify_run(run, wires=[wire])
+        out.phase = ph
+        self.progress(f"{wire}: R_mf {ph.r_mf_ohm:.4f}  R_as {ph.r_as_ohm:.4f}  R_af "
+                      f"{ph.r_af_ohm:.4f}  R_ms {ph.r_ms_ohm:.4f} ohm  stroke {ph.stroke_mm:.3f} mm")
+
+    def hold(self, wire: str, out: WireOutcome) -> None:
+        assert out.phase is not None and out.chosen is not None
+        ph = out.phase
+        keep = float(getattr(getattr(self.rig.controller, "hold", None), "keep_factor", 1.0))
+        run_dir = self.work / wire / "hold"
+        if not run_dir.exists():
+            self.progress(f"{wire}: hold scan at R_ms {ph.r_ms_ohm:.4f} ohm (about 3 min of rig time)")
+        ctrl = {"wire": wire, "heat_s": out.chosen.heat_s, "phase_resistances": {
+            "r_mf_ohm": ph.r_mf_ohm, "r_as_ohm": ph.r_as_ohm, "r_af_ohm": ph.r_af_ohm,
+            "r_ms_ohm": ph.r_ms_ohm, "stroke_mm": ph.stroke_mm}}
+        run = self._run(run_dir, "hold_scan", 600.0, ctrl, f"{wire} hold scan")
+        end = [e for e in run.events if e["kind"] == "release"]
+        steps = [e for e in run.events if e["kind"] == "scan_step"]
+        start = [e for e in run.events if e["kind"] == "scan_start"]
+        out.hold_run = run_dir
+        out.scan_steps = [{"t_s": float(e["t_s"]), "detail": e["detail"]} for e in steps]
+        if run.summary.get("reason", "").find("scanned") < 0:
+            why = end[-1]["detail"] if end else run.summary.get("reason", "")
+            raise CommissionError(f"{wire}: hold scan found no holding duty: {why}; record: {run_dir}")
+        out.catch_duty = _number_after(start[0]["detail"], "catch learned") if start else math.nan
+        balance = _number_after(end[-1]["detail"], "balance duty")
+        out.hold_duty = balance
+        self.progress(f"{wire}: balance duty {balance:.2f} counts (PRFC keeps {keep:g} x it; "
+                      f"the catch alone learned {out.catch_duty:.2f}): {end[-1]['detail']}")
+
+    # ----------------------------------------------------------------- all
+    def run(self) -> CommissionResult:
+        self.work.mkdir(parents=True, exist_ok=True)
+        checks = self.checks()
+        outcomes: list[WireOutcome] = []
+        changes: list[str] = []
+        for i, wire in enumerate(self.wires, 1):
+            self.progress(f"== wire {wire} ({i} of {len(self.wires)})")
+            problem = check_rig(checks, wire, self.rig)
+            if problem:
+                raise CommissionError(f"{wire}: check before heating failed: {problem}; "
+                                      f"record: {checks.path}")
+            o = WireOutcome(wire)
+            d0, n0 = self._device_s, self._new_device_s
+            self.ladder_of(wire, o)
+            self.identify(wire, o)
+            self.hold(wire, o)
+            o.device_s, o.new_device_s = self._device_s - d0, self._new_device_s - n0
+            o.section = self.section(o, checks)
+            doc = read_fragment(self.out)
+            new, diff = merge_wire_sections(doc, {wire: o.section})
+            write_fragment(self.out, new, self.header(new))
+            changes += diff
+            self.progress(f"{wire}: written to {self.out}" + (
+                "" if diff else " (unchanged)"))
+            for line in diff:
+                self.progress(f"  {line}")
+            outcomes.append(o)
+        return CommissionResult(self.out, outcomes, changes, self._device_s, self._new_device_s)
+
+    def section(self, o: WireOutcome, checks: RunData) -> dict[str, Any]:
+        assert o.phase is not None and o.chosen is not None and o.hold_run is not None
+        ph = o.phase
+        hello = checks.meta.get("hello") or {}
+        return {
+            "heat_s": float(o.chosen.heat_s),
+            "phase_resistances": phase_dict(ph.r_mf_ohm, ph.r_as_ohm, ph.r_af_ohm, ph.r_ms_ohm,
+                                            ph.stroke_mm),
+            "hold_duty": round(o.hold_duty, 2),
+            "provenance": {
+                "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+                "port": str(checks.meta.get("port", self.port)),
+                "firmware": f"{hello.get('firmware', '?')} {hello.get('firmware_version', '')}".strip(),
+                "smarig_version": __version__,
+                "ambient_c": self.rig.recipe.rig.ambient_c,
+                "runs": {"pulses": [f"{r.heat_s:g} s: {d}" for r, d in o.pulses],
+                         "chosen": str(dict((r.heat_s, d) for r, d in o.pulses)[o.chosen.heat_s]),
+                         "hold": str(o.hold_run)},
+                "strokes_mm": {f"{r.heat_s:g}": round(r.stroke_mm, 4) for r, _ in o.pulses},
+                "catch_duty": round(o.catch_duty, 2),
+                "device_s": round(o.device_s, 1),
+            },
+        }
+
+    def header(self, doc: dict[str, Any]) -> str:
+        ports = sorted({str(s.get("provenance", {}).get("port", "?"))
+                        for s in (doc.get("commissioned") or {}).values() if isinstance(s, dict)})
+        return (
+            "Rig fragment produced by `smarig commission` (docs/operating.md, \"Commissioning\")\n"
+            f"on {', '.join(ports)}: measured on that rig, not typed by hand. A recipe uses it\n"
+            "with `include: <this file>`; each wire's section fills the recipe's per-wire keys\n"
+            "(heating time, phase resistances, hold duty) that the recipe does not set itself.\n"
+            "Re-run the command to update a wire; the other wires' sections are kept.\n")
+
+
+def _number_after(detail: str, key: str) -> float:
+    """The number after ``key`` in an event detail ("balance duty 12.34 counts (...)")."""
+    try:
+        return float(detail.split(key, 1)[1].split()[0])
+    except (IndexError, ValueError):
+        return math.nan
