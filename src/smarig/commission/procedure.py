@@ -146,6 +146,9 @@ class Commissioner:
         The rig fragment, created or merged into.
     """
 
+    #: rough device time of a hold scan run, s (progress estimate only)
+    HOLD_S = 150.0
+
     def __init__(self, port: str, rig: LoadedRecipe, wires: list[str], work_dir: Path,
                  out: Path, *, ladder: LadderRules | None = None, stop: StopFlag | None = None,
                  progress: Progress = print, observer_factory: Callable[[str], Any] | None = None,
@@ -165,6 +168,7 @@ class Commissioner:
         self.command = command
         self._device_s = 0.0
         self._new_device_s = 0.0
+        self._pulse_s: list[float] = []  # device time of each ladder pulse, s
 
     # ----------------------------------------------------------------- runs
     def _base(self, mode: str, duration_s: float, controller: dict[str, Any]) -> dict[str, Any]:
@@ -222,6 +226,7 @@ class Commissioner:
         if any(e["kind"] == "cool_timeout" for e in run.events):
             raise CommissionError(f"{label}: the wire did not cool to a flat displacement "
                                   f"within {tail['max_cool_s']:g} s of heating off; record: {run_dir}")
+        self._pulse_s.append(float(run.summary.get("duration_s", 0.0)))
         stroke = _stroke(run, wire)
         try:
             identify_run(run, wires=[wire])
@@ -248,8 +253,9 @@ class Commissioner:
                 so_far = (", stroke so far " + ", ".join(
                     f"{r.heat_s:g} s {r.stroke_mm:.3f} mm" for r in sorted(results, key=lambda r: r.heat_s))
                     if results else "")
-                mean = (self._device_s / max(1, len(results))) if results else 60.0
-                so_far += f"; about {mean * (of - len(results)) / 60:.0f} min of rig time left for the ladder"
+                mean = sum(self._pulse_s) / len(self._pulse_s) if self._pulse_s else 60.0
+                left = mean * (of - len(results)) + self.HOLD_S
+                so_far += f"; about {left / 60:.1f} min of rig time left for {wire}"
                 r, d = self._pulse(wire, dec.heat_s, len(results) + 1, of, so_far)
                 results.append(r)
                 dirs[r.heat_s] = d
@@ -276,7 +282,7 @@ class Commissioner:
         keep = float(getattr(getattr(self.rig.controller, "hold", None), "keep_factor", 1.0))
         run_dir = self.work / wire / "hold"
         if not run_dir.exists():
-            self.progress(f"{wire}: hold scan at R_ms {ph.r_ms_ohm:.4f} ohm (about 3 min of rig time)")
+            self.progress(f"{wire}: hold scan at R_ms {ph.r_ms_ohm:.4f} ohm (about {self.HOLD_S / 60:.1f} min of rig time)")
         ctrl = {"wire": wire, "heat_s": out.chosen.heat_s, "phase_resistances": {
             "r_mf_ohm": ph.r_mf_ohm, "r_as_ohm": ph.r_as_ohm, "r_af_ohm": ph.r_af_ohm,
             "r_ms_ohm": ph.r_ms_ohm, "stroke_mm": ph.stroke_mm}}

@@ -120,12 +120,19 @@ def read_fragment(path: Path) -> dict[str, Any]:
 
 def _fmt(v: Any) -> str:
     if isinstance(v, float):
-        return f"{v:.5g}" if abs(v) < 1e4 else f"{v:g}"
+        return f"{v:.6g}"
     return str(v)
 
 
 def _diff(prefix: str, old: Any, new: Any, out: list[str]) -> None:
-    if isinstance(old, Mapping) and isinstance(new, Mapping):
+    if prefix.endswith(".provenance") or prefix == "provenance":
+        if old != new:
+            date = new.get("date", "") if isinstance(new, Mapping) else ""
+            out.append(f"~ {prefix}: {'new runs' if old else 'recorded'}" + (f" ({date})" if date else ""))
+        return
+    if isinstance(old, Mapping) or isinstance(new, Mapping):
+        old = old if isinstance(old, Mapping) else {}
+        new = new if isinstance(new, Mapping) else {}
         for k in list(old) + [k for k in new if k not in old]:
             _diff(f"{prefix}.{k}" if prefix else str(k), old.get(k), new.get(k), out)
         return
@@ -148,8 +155,8 @@ def _diff(prefix: str, old: Any, new: Any, out: list[str]) -> None:
 
 def diff_lines(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[str]:
     """What changed from ``old`` to ``new``, one line per leaf: ``+`` new, ``-`` gone,
-    ``~`` changed (with the relative change of a number). Provenance lists are summarised
-    by their leaves too."""
+    ``~`` changed (with the relative change of a number); a changed ``provenance`` is one
+    line."""
     out: list[str] = []
     _diff("", dict(old), dict(new), out)
     return out
