@@ -211,7 +211,10 @@ class Commissioner:
             while (self.work / f"checks-{k}").exists():
                 k += 1
             run_dir.rename(self.work / f"checks-{k}")
-        run = self._run(run_dir, "binary", 3.0, {"wires": [], "heat_s": 1.0}, "checks")
+        # shorter than the resistance interlock's window, so a resistance out of range is
+        # diagnosed by check_rig (naming the shunt and taps) rather than tripping it
+        dur = max(0.6, min(3.0, 0.8 * self.rig.recipe.interlocks.r_out_of_range_s))
+        run = self._run(run_dir, "binary", dur, {"wires": [], "heat_s": 0.1}, "checks")
         return run
 
     def _pulse(self, wire: str, heat_s: float, n: int, of: int, so_far: str) -> tuple[PulseResult, Path]:

@@ -1,0 +1,100 @@
+"""The pulse ladder's decisions on scripted stroke curves (pure, no rig)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from smarig.commission.ladder import (
+    LadderRules,
+    PulseResult,
+    candidate,
+    decide,
+    longest_pulse_s,
+)
+
+RULES = LadderRules()
+
+
+def wire(full_s: float, stroke_mm: float = 0.8, onset_s: float = 1.5, overheat_s: float = 1.5):
+    """A scripted wire: stroke grows linearly from onset_s to full_s, then stays; identify
+    accepts pulses from full_s - 0.25 s (complete) to full_s + overheat_s."""
+
+    def pulse(h: float) -> PulseResult:
+        s = stroke_mm * float(np.clip((h - onset_s) / (full_s - onset_s), 0.0, 1.0))
+        major = full_s - 0.25 <= h <= full_s + overheat_s
+        return PulseResult(h, s, major, "" if major else "not a major loop")
+
+    return pulse
+
+
+def ladder(pulse, budget_s: float, rules: LadderRules = RULES, limit: int = 40):
+    results: list[PulseResult] = []
+    for _ in range(limit):
+        d = decide(results, budget_s, rules)
+        if d.kind != "next":
+            return d, results
+        assert all(abs(d.heat_s - r.heat_s) > 1e-9 for r in results), "pulse repeated"
+        results.append(pulse(d.heat_s))
+    raise AssertionError("the ladder did not end")
+
+
+def test_longest_pulse_lies_strictly_below_the_budget():
+    assert longest_pulse_s(10.0, RULES) == pytest.approx(9.5)
+    assert longest_pulse_s(9.7, RULES) == pytest.approx(9.5)
+    assert longest_pulse_s(0.5, RULES) == pytest.approx(0.0)
+
+
+def test_starts_short_and_stops_at_the_shortest_full_stroke_pulse():
+    d, results = ladder(wire(full_s=5.0), 10.0)
+    assert d.kind == "done"
+    assert results[0].heat_s == RULES.first_s
+    assert d.heat_s == pytest.approx(5.0)
+    # the ladder resolved it: the pulse 0.5 s shorter was tried and fell short of 2 %
+    assert any(abs(r.heat_s - 4.5) < 1e-9 for r in results)
+    # and the rule held: no shorter major pulse within 2 % of the largest stroke
+    full = max(r.stroke_mm for r in results)
+    assert not [r for r in results if r.heat_s < d.heat_s and r.major
+                and r.stroke_mm >= 0.98 * full]
+
+
+@pytest.mark.parametrize("full_s", [2.0, 3.5, 4.0, 6.5])
+def test_finds_the_heating_time_to_half_a_second(full_s):
+    d, results = ladder(wire(full_s=full_s), 10.0)
+    assert d.kind == "done"
+    assert d.heat_s == pytest.approx(full_s, abs=RULES.resolution_s / 2 + 1e-9)
+    assert len(results) <= 10
+
+
+def test_a_wire_needing_more_than_the_budget_stops_and_says_so():
+    d, results = ladder(wire(full_s=8.0), 5.0)
+    assert d.kind == "budget"
+    assert "budget" in d.why and "longer heating" in d.why
+    assert max(r.heat_s for r in results) < 5.0
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_never_a_pulse_at_or_beyond_the_budget(seed):
+    rng = np.random.default_rng(seed)
+    budget = float(rng.uniform(1.2, 15.0))
+    full = float(rng.uniform(1.0, 14.0))
+    d, results = ladder(wire(full_s=full, onset_s=min(0.5, full / 2)), budget)
+    assert all(r.heat_s < budget for r in results), (budget, [r.heat_s for r in results])
+    assert d.kind in ("done", "budget", "failed")
+    if d.kind == "done":
+        assert d.heat_s < budget
+
+
+def test_a_saturated_stroke_without_a_major_loop_fails_with_the_reasons():
+    def pulse(h):
+        return PulseResult(h, 0.8 * min(1.0, h / 2.0), False, "overheated")
+
+    d, _ = ladder(pulse, 4.0)
+    assert d.kind == "failed"
+    assert "overheated" in d.why
+
+
+def test_candidate_takes_the_shortest_major_within_2_percent():
+    res = [PulseResult(4.0, 0.744, False, "short"), PulseResult(4.5, 0.87, False, "short"),
+           PulseResult(5.0, 0.876, True), PulseResult(6.0, 0.877, True)]
+    assert candidate(res, RULES).heat_s == 5.0

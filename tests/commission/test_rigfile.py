@@ -1,0 +1,100 @@
+"""Rig fragments: per-wire sections fill the recipe's keys; merging keeps the other wires."""
+
+from __future__ import annotations
+
+import pytest
+import yaml
+from helpers import CONFIGS, prfc_recipe
+
+from smarig.errors import RecipeError
+from smarig.recipe import load_recipe
+from smarig.recipe.rigfile import (
+    diff_lines,
+    merge_phase_resistances,
+    merge_wire_sections,
+    read_fragment,
+    write_fragment,
+)
+
+PH1 = {"r_mf_ohm": 1.514, "r_as_ohm": 1.533, "r_af_ohm": 1.475, "r_ms_ohm": 1.469, "stroke_mm": 0.87}
+PH2 = {"r_mf_ohm": 1.413, "r_as_ohm": 1.447, "r_af_ohm": 1.392, "r_ms_ohm": 1.359, "stroke_mm": 0.72}
+
+
+def section(ph, heat_s, duty):
+    return {"heat_s": heat_s, "phase_resistances": ph, "hold_duty": duty,
+            "provenance": {"date": "2026-01-01T00:00:00Z", "runs": {}}}
+
+
+@pytest.fixture
+def fragment(tmp_path):
+    p = tmp_path / "rig.yaml"
+    write_fragment(p, {"commissioned": {"sma1": section(PH1, 4.5, 21.0),
+                                        "sma2": section(PH2, 3.0, 11.0),
+                                        "spare": section(PH2, 3.0, 11.0)}}, "test rig")
+    return p
+
+
+def test_prfc_takes_heating_time_phase_resistances_and_hold_duty_from_the_sections(tmp_path,
+                                                                                   fragment):
+    c = load_recipe(prfc_recipe(tmp_path, fragment)).controller
+    assert c.heating.heat_s_per_wire == {"sma1": 4.5, "sma2": 3.0}
+    assert c.hold.first_duty_per_wire == {"sma1": 21.0, "sma2": 11.0}
+    assert c.phase_resistances["sma2"].r_ms_ohm == pytest.approx(1.359)
+    assert "spare" not in c.phase_resistances  # a wire the rig does not name is ignored
+
+
+def test_the_recipe_and_set_win_over_the_fragment(tmp_path, fragment):
+    p = prfc_recipe(tmp_path, fragment)
+    doc = yaml.safe_load(p.read_text())
+    doc["controller"]["hold"]["first_duty_per_wire"] = {"sma1": 30.0}
+    p.write_text(yaml.safe_dump(doc))
+    loaded = load_recipe(p, overrides=["controller.heating.heat_s_per_wire.sma2=2.5"])
+    c = loaded.controller
+    assert c.hold.first_duty_per_wire == {"sma1": 30.0, "sma2": 11.0}
+    assert c.heating.heat_s_per_wire == {"sma1": 4.5, "sma2": 2.5}
+    assert set(loaded.data["commissioned"]) == {"sma1", "sma2", "spare"}  # kept for run.yaml
+
+
+def test_prdfc_takes_phase_resistances_and_the_hold_start_duty(tmp_path, fragment):
+    doc = yaml.safe_load((CONFIGS / "prdfc_step.yaml").read_text())
+    doc["include"] = str(fragment)
+    del doc["controller"]["hold_start_duty"]
+    p = tmp_path / "prdfc.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    c = load_recipe(p).controller
+    assert c.hold_start_duty == {"sma1": 21.0, "sma2": 11.0}
+    assert c.phase_resistances["sma1"].stroke_mm == pytest.approx(0.87)
+
+
+def test_a_malformed_section_names_its_key(tmp_path):
+    p = tmp_path / "bad.yaml"
+    p.write_text("commissioned:\n  sma1: 3\n")
+    with pytest.raises(RecipeError, match=r"commissioned\.sma1: expected a mapping"):
+        load_recipe(prfc_recipe(tmp_path, p))
+
+
+def test_merging_one_wire_keeps_the_others_and_shows_what_changed(fragment):
+    doc = read_fragment(fragment)
+    new, diff = merge_wire_sections(doc, {"sma2": section(dict(PH2, r_ms_ohm=1.362), 3.5, 11.0)})
+    assert new["commissioned"]["sma1"] == doc["commissioned"]["sma1"]
+    assert new["commissioned"]["sma2"]["heat_s"] == 3.5
+    assert "~ sma2.heat_s: 3 -> 3.5 (+16.7 %)" in diff
+    assert any(line.startswith("~ sma2.phase_resistances.r_ms_ohm: 1.359 -> 1.362") for line in diff)
+    assert not [line for line in diff if line.startswith(("~ sma1", "+ sma1", "- sma1"))]
+    assert merge_wire_sections(new, {"sma2": new["commissioned"]["sma2"]})[1] == []
+
+
+def test_identify_merge_updates_either_shape():
+    old = {"controller": {"phase_resistances": {"sma1": PH1}}}
+    new, diff = merge_phase_resistances(old, {"sma2": PH2})
+    assert new["controller"]["phase_resistances"] == {"sma1": PH1, "sma2": PH2}
+    assert diff[0].startswith("+ sma2.")
+    frag = {"commissioned": {"sma1": section(PH1, 4.5, 21.0)}}
+    new, diff = merge_phase_resistances(frag, {"sma1": dict(PH1, stroke_mm=0.9)})
+    assert new["commissioned"]["sma1"]["hold_duty"] == 21.0  # the rest of the section kept
+    assert diff == ["~ sma1.phase_resistances.stroke_mm: 0.87 -> 0.9 (+3.4 %)"]
+
+
+def test_diff_of_a_new_wire_lists_its_values():
+    d = diff_lines({}, {"sma1": {"heat_s": 5.0}})
+    assert d == ["+ sma1.heat_s: 5"]
