@@ -32,7 +32,9 @@ def figures(tmp: Path, wire: str, heat_s: float) -> dict:
     out = tmp / f"{wire}-{heat_s:g}"
     args = ["run", "binary", "--port", "sim://?wires=sma1,sma2&ambient=24", "--recipe", RECIPE,
             "--out", str(out), "--quiet", "--duration", "150", "--set", TWO,
-            "--set", f"controller.wires=[{wire}]", "--set", f"controller.heat_s={heat_s}"]
+            "--set", f"controller.wires=[{wire}]", "--set", f"controller.heat_s={heat_s}",
+            # the thesis's heating-time study overheats SMA1 on purpose (up to 10 s)
+            "--set", "rig.heat_budget.max_temp_c=200"]
     with contextlib.redirect_stdout(io.StringIO()):
         assert main(args) == 0
     buf = io.StringIO()

@@ -59,7 +59,7 @@ def loop_bench(duration_s: float = 600.0, wires: str = "sma1,sma2") -> dict[str,
         "mode": "binary",
         "duration_s": duration_s,
         "rig": {"wires": [{"name": f"w{i + 1}", "preset": p} for i, p in enumerate(wires.split(","))]},
-        "controller": {"heat_start_s": 5, "heat_s": 4, "period_s": 60,
+        "controller": {"heat_start_s": 5, "heat_s": 3, "period_s": 60,  # within both heat budgets
                        "cycles": max(1, int(duration_s // 60))},
     }
     loaded = load_recipe(None, data=data)

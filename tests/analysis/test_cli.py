@@ -74,6 +74,8 @@ def runs(tmp_path_factory):
                 str(DURATION_S),
                 "--set",
                 f"controller.heat_s={heat}",
+                "--set",  # the long run overheats on purpose: explicit heat-budget override
+                "rig.heat_budget.max_temp_c=200",
             ]
         )
         assert rc == 0

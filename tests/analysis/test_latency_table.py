@@ -49,6 +49,8 @@ def table(tmp_path_factory):
                     "150",
                     "--set",
                     f"controller.heat_s={hs}",
+                    "--set",  # the study overheats on purpose (up to 10 s): explicit override
+                    "rig.heat_budget.max_temp_c=200",
                 ]
             )
             == 0

@@ -31,7 +31,10 @@ def run(recipe: Path, out: Path, overrides=(), mode: str | None = None):
 
 def binary_run(wire: str, heat_s: float, out: Path):
     return run(CONFIGS / "binary.yaml", out, [TWO_WIRES, f"controller.wires=[{wire}]",
-                                               f"controller.heat_s={heat_s}", "duration_s=150"])
+                                               f"controller.heat_s={heat_s}", "duration_s=150",
+                                               # the sweep heats past the thesis's pulses on
+                                               # purpose: explicit heat-budget override
+                                               "rig.heat_budget.max_temp_c=200"])
 
 
 def identify_wires(tmp: Path, wires=("sma1", "sma2"), heat_times=(3, 3.5, 4, 4.5, 5, 5.5, 6)):

@@ -41,6 +41,7 @@ BAD_LINES = [
     sealed(b"R"),
     sealed(b"W,49"),
     sealed(b"W,10001"),
+    sealed(b"W,1001"),  # over the 1 s cap (docs/operating.md, "Safety")
     sealed(b"P,2"),
     sealed(b"S,1"),
     sealed(b"H,1"),

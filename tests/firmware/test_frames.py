@@ -79,9 +79,9 @@ def test_pulse_off_reads_taps_at_the_pwm_phase(open_session, elf2):
     s = open_session(URL)
     s.run_frames(1)
     s.send(SetPulse(False))
-    s.send(SetWatchdog(2000))
+    s.send(SetWatchdog(1000))
     s.wait_for(lambda: len(s.acks) >= 2, max_frames=3)
-    assert [(a.command, a.value) for a in s.acks] == [("P", 0), ("W", 2000)]
+    assert [(a.command, a.value) for a in s.acks] == [("P", 0), ("W", 1000)]
     frames = s.run_frames(60, each=lambda f: SetDuties((128, 0)))[2:]
     assert not any(f.flags & Flags.PULSE for f in frames)
     # wire 2 at duty 0: no current, v2 sits at v1 (no drop across the wire)

@@ -30,6 +30,8 @@ def record(out: Path, heat_s: float, port: str = "sim://") -> Path:
             "duration_s=150",
             "--set",
             f"controller.heat_s={heat_s:g}",
+            "--set",  # 7 s overheats SMA1 on purpose: explicit heat-budget override
+            "rig.heat_budget.max_temp_c=200",
         ]
     )
     assert code == 0

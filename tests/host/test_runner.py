@@ -47,7 +47,7 @@ def test_binary_run_end_to_end(binary_run):
     assert 1.35 < np.nanmin(r) and np.nanmax(r) < 1.65
     assert run.col("disp_mm").max() > 0.5  # the wire contracted
     kinds = [(e["kind"], e["t_s"]) for e in run.events]
-    assert kinds == [("heat_on", 5.0), ("heat_off", 10.0)]
+    assert kinds == [("heat_on", 5.0), ("heat_off", 10.0), ("safe_stop", 60.0)]
     assert run.meta["hello"]["protocol_version"] == 1
     assert run.meta["recipe"]["controller"]["heat_s"] == 5
     assert run.meta["port"].startswith("sim://") and "wires=sma1" in run.meta["port"]
@@ -199,11 +199,25 @@ def test_profile_ch6_runs_the_decaying_triangles(tmp_path):
     assert np.all(np.diff(v[peaks]) < 0)
 
 
-def test_legacy_sketch_is_detected_and_driven(tmp_path):
-    out = tmp_path / "l"
+def test_legacy_sketch_is_refused_without_the_explicit_opt_in(tmp_path, capsys):
+    out = tmp_path / "l0"
     rc = main(["run", "binary", "--port", "sim://?firmware=legacy", "--recipe", BINARY, "--out", str(out),
                "--quiet", "--duration", "15"])
+    err = capsys.readouterr().err
+    assert rc == 3 and "without a watchdog" in err and "--allow-no-watchdog" in err
     run = read_run(out)
+    assert run.t.size == 0 and run.summary["status"] == "failed"
+
+
+def test_legacy_sketch_is_detected_and_driven(tmp_path, capsys):
+    out = tmp_path / "l"
+    rc = main(["run", "binary", "--port", "sim://?firmware=legacy", "--recipe", BINARY, "--out", str(out),
+               "--quiet", "--duration", "15", "--allow-no-watchdog"])
+    run = read_run(out)
+    err = capsys.readouterr().err
+    assert "the heater stays on" in err  # said at start, in words an operator reads
+    assert run.summary["no_watchdog"] is True
+    assert [e["kind"] for e in run.events][0] == "no_watchdog"
     assert rc == 0 and run.meta["hello"]["legacy"] is True
     assert (run.wire("sma1", "duty")[run.t > 6] == 255).any()  # the sketch applied our duties
     assert run.col("disp_mm").max() > 0.3
@@ -220,4 +234,4 @@ def test_a_controller_safety_cut_fails_the_run_with_its_reason(tmp_path):
     assert "R_af not reached within 2 s" in run.summary["reason"]
     assert run.summary["duties_zeroed"] is True
     assert run.wire("sma1", "duty_cmd")[-1] == 0
-    assert [e["kind"] for e in run.events][-1] == "cut"
+    assert [e["kind"] for e in run.events][-2:] == ["cut", "safe_stop"]

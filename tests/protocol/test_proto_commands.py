@@ -46,7 +46,7 @@ def test_duties_round_trip(duties: list[int]) -> None:
         SetRate(10),
         SetRate(100),
         SetWatchdog(50),
-        SetWatchdog(10000),
+        SetWatchdog(1000),
         SetPulse(True),
         SetPulse(False),
         Stop(),

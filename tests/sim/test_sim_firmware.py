@@ -282,7 +282,7 @@ def test_any_host_bytes_get_valid_device_lines_only(chunks: list[bytes], frames:
         st.one_of(
             st.builds(SetDuties, st.tuples(st.integers(0, 255), st.integers(0, 255))),
             st.builds(SetRate, st.integers(10, 100)),
-            st.builds(SetWatchdog, st.integers(50, 10000)),
+            st.builds(SetWatchdog, st.integers(50, 1000)),
             st.builds(SetPulse, st.booleans()),
             st.just(Stop()),
             st.just(HelloRequest()),

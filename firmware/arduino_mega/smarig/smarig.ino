@@ -434,7 +434,7 @@ static void handle_line(char *line, uint8_t len) {
       send_ack('R', true, v);
       break;
     case 'W':
-      if (!one_value(starts, ends, count, 50, 10000, &v, "watchdog outside 50..10000 ms")) return;
+      if (!one_value(starts, ends, count, 50, 1000, &v, "watchdog outside 50..1000 ms")) return;
       watchdog_ms = v;
       send_ack('W', true, v);
       break;

@@ -5,15 +5,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import signal
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 from smarig.errors import RecipeError
+from smarig.runner.signals import SECOND_PRESS_S, RunSignals
 
-SECOND_PRESS_S = 3.0  # a second Ctrl-C within this many seconds stops at once
+__all__ = ["SECOND_PRESS_S", "register", "run"]
 
 
 def default_recipe(mode: str) -> Path:
@@ -49,70 +48,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "display, RUN_DIR/liveplot.png); the loop never waits for it")
     p.add_argument("--plot-file", metavar="PNG",
                    help="live plot rendered to this PNG file about once a second (implies --plot)")
+    p.add_argument("--allow-no-watchdog", action="store_true",
+                   help="drive a board without a watchdog (the thesis's legacy sketch): a host "
+                        "crash then leaves the heater on (also rig.allow_no_watchdog)")
     p.set_defaults(func=run)
 
 
-class _Signals:
-    """First Ctrl-C / SIGTERM: graceful stop. Second Ctrl-C within 3 s: stop at once
-    (KeyboardInterrupt; the runner still commands duties 0).
-
-    Once the immediate stop is under way, further presses are ignored, so they
-    cannot cut the heaters-off commands short. After the run, presses within 3 s
-    of the previous one are swallowed too (an operator hammering Ctrl-C must not
-    turn a clean abort into a traceback); later ones go to the previous handler.
-    """
-
-    def __init__(self, stop) -> None:
-        self.stop = stop
-        self.first = 0.0
-        self.last = 0.0
-        self.hard = False
-        self.finished = False
-        self.safe_stop_begun = False  # set by _GuardedLink when the runner sends its S
-        self.record_closed = False  # set by _StartWatch.on_end: heaters off, record closed
-
-    def __enter__(self):
-        self._old_int = signal.signal(signal.SIGINT, self._int)
-        self._old_term = signal.signal(signal.SIGTERM, self._term)
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.finished = True
-        signal.signal(signal.SIGTERM, self._old_term)
-        if not self.last:
-            signal.signal(signal.SIGINT, self._old_int)
-
-    def _int(self, signum, frame) -> None:
-        now = time.monotonic()
-        if self.finished:
-            if now - self.last < SECOND_PRESS_S:
-                self.last = now
-                return
-            signal.signal(signal.SIGINT, self._old_int)
-            if callable(self._old_int):
-                self._old_int(signum, frame)
-            return
-        self.last = now
-        if self.record_closed:
-            # heaters off and record closed: only the live views are finishing (the
-            # plot's last PNG); a press stops waiting for them
-            print("record closed, heaters off: not waiting for the live views", file=sys.stderr)
-            raise KeyboardInterrupt
-        if self.hard or self.safe_stop_begun:
-            print("already stopping: the heaters are being commanded off", file=sys.stderr)
-            return
-        if self.first and now - self.first < SECOND_PRESS_S:
-            self.hard = True
-            print("stopping at once (heaters off)", file=sys.stderr)
-            raise KeyboardInterrupt
-        self.first = now
-        print(f"\nstopping (heaters off)... press Ctrl-C again within {SECOND_PRESS_S:g} s "
-              "to stop at once", file=sys.stderr)
-        self.stop.set("interrupted by Ctrl-C")
-
-    def _term(self, signum, frame) -> None:
-        if not self.finished:
-            self.stop.set("terminated by SIGTERM")
+# The Ctrl-C / SIGTERM / SIGHUP / SIGQUIT protocol lives with the runner
+# (smarig.runner.signals); the name stays for the tests that drive it directly.
+_Signals = RunSignals
 
 
 class _GuardedLink:
@@ -148,6 +92,14 @@ class _StartWatch:
 
     def on_start(self, info: dict[str, Any]) -> None:
         self.started = True
+        if info.get("no_watchdog"):
+            from smarig.runner.loop import NO_WATCHDOG_WARNING
+
+            _say(f"WARNING: {NO_WATCHDOG_WARNING}. Stay at the bench and keep the supply "
+                 "switch in reach.", err=True)
+        for w in info.get("heat_budget_disabled", []):
+            _say(f"WARNING: the heat budget of {w} is disabled (rig.wires[].heat_budget.disable): "
+                 "nothing estimates its temperature in this run.", err=True)
 
     def on_frame(self, snap: Any) -> None:
         pass
@@ -155,6 +107,21 @@ class _StartWatch:
     def on_end(self, summary: dict[str, Any]) -> None:
         if self.sig is not None:
             self.sig.record_closed = True
+
+
+def _say(text: str, err: bool = False) -> None:
+    """print, but a closed stdout or stderr (``| head -2``, a closed terminal) is not a
+    failure of the run: the rest of the output goes to /dev/null."""
+    stream = sys.stderr if err else sys.stdout
+    try:
+        print(text, file=stream, flush=True)
+    except (BrokenPipeError, OSError, ValueError):
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, stream.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):
+            pass
 
 
 def recipe_warnings(loaded: Any, port: str) -> list[str]:
@@ -165,7 +132,10 @@ def recipe_warnings(loaded: Any, port: str) -> list[str]:
 
     from smarig.runner.loop import SIM_SCHEMES
 
+    from smarig.runner.interlocks import heat_warnings
+
     out = list(getattr(loaded.controller, "warnings", lambda: [])())
+    out += heat_warnings(loaded)
     if urlsplit(port).scheme in SIM_SCHEMES:
         return out
     hold = getattr(loaded.controller, "hold", None)
@@ -213,7 +183,7 @@ def run(args: argparse.Namespace) -> int:
     recipe_path = Path(args.recipe) if args.recipe else default_recipe(args.mode)
     loaded = load_recipe(recipe_path, mode=args.mode, overrides=args.overrides)
     for w in recipe_warnings(loaded, args.port):
-        print(f"warning: {w}", file=sys.stderr)
+        _say(f"warning: {w}", err=True)
     run_dir = Path(args.out) if args.out else new_run_dir("runs", args.mode)
     try:
         check_run_dir(run_dir)  # a run never overwrites recorded data
@@ -236,31 +206,35 @@ def run(args: argparse.Namespace) -> int:
         return _GuardedLink(open_link(url, **kw), sig)
 
     runner = Runner(loaded, args.port, run_dir, duration_s=args.duration, observer=observer,
-                    stop=stop, open_link=open_guarded, command_line=["smarig", *sys.argv[1:]])
+                    stop=stop, open_link=open_guarded, command_line=["smarig", *sys.argv[1:]],
+                    signals=sig, allow_no_watchdog=args.allow_no_watchdog)
     with sig:
         try:
             result = runner.run()
         finally:
             sig.finished = True  # from here on, presses cannot interrupt the report
             observer.close()  # the live views end even if the run raised
+        say = _say
         s = result.summary
-        print(f"status: {result.status} ({result.reason})")
-        print(f"frames: {s['frames']} ({s['bad_frames']} bad), device time {s['duration_s']:.1f} s, "
-              f"wall {s['wall_s']:.1f} s")
+        say(f"status: {result.status} ({result.reason})")
+        say(f"frames: {s['frames']} ({s['bad_frames']} bad), device time {s['duration_s']:.1f} s, "
+            f"wall {s['wall_s']:.1f} s")
+        if s.get("degraded"):
+            say("degraded: " + "; ".join(s.get("degraded_reasons", [])))
         if result.status != "success" and not s.get("duties_zeroed") and runner.link is not None:
-            print("warning: could not command the heaters off; the firmware watchdog zeroes "
-                  "them after watchdog_ms without commands: check the rig", file=sys.stderr)
-        print(f"results: {result.run_dir}")
+            _say("warning: could not command the heaters off; the firmware watchdog zeroes "
+                 "them after watchdog_ms without commands: check the rig", err=True)
+        say(f"results: {result.run_dir}")
         if plot is not None:
-            print("live plot: the window stays open until you close it" if plot.target == "window"
-                  else f"live plot: {plot.target}")
+            say("live plot: the window stays open until you close it" if plot.target == "window"
+                else f"live plot: {plot.target}")
         if result.status == "success":
-            print(f"next: smarig analyze {result.run_dir}")
+            say(f"next: smarig analyze {result.run_dir}")
             return EXIT_OK
         if result.status == "aborted":
             return EXIT_ABORTED
         if not watch.started:
-            print(f"error: {result.reason}", file=sys.stderr)
+            _say(f"error: {result.reason}", err=True)
             if _is_device_path(args.port):
                 _print_ports_help(args.port, runner.link is not None and runner.hello is None)
             return EXIT_DEVICE

@@ -23,6 +23,8 @@ def validate(args: argparse.Namespace) -> int:
     wires = ", ".join(f"{w.name} (preset {w.preset})" if w.preset else w.name for w in r.rig.wires)
     print(f"ok: {args.recipe}: mode {loaded.mode}, {len(r.rig.wires)} wire(s): {wires}; "
           f"{r.duration_s:g} s at {r.rig.sample_rate_hz} Hz")
-    for w in getattr(loaded.controller, "warnings", lambda: [])():
+    from smarig.runner.interlocks import heat_warnings
+
+    for w in [*getattr(loaded.controller, "warnings", lambda: [])(), *heat_warnings(loaded)]:
         print(f"warning: {w}")
     return 0

@@ -35,7 +35,7 @@ __all__ = [
 ]
 
 RATE_RANGE_HZ = (10, 100)
-WATCHDOG_RANGE_MS = (50, 10000)
+WATCHDOG_RANGE_MS = (50, 1000)  # 1 s at most: docs/operating.md, "Safety"
 _DIGITS = b"0123456789"
 _DIGITS_COMMA = b"0123456789,"
 
@@ -62,7 +62,7 @@ class SetRate:
 
 @dataclass(frozen=True, slots=True)
 class SetWatchdog:
-    """``W``: watchdog timeout, ``ms`` in 50..10000 ms."""
+    """``W``: watchdog timeout, ``ms`` in 50..1000 ms."""
 
     ms: int
 

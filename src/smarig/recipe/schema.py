@@ -13,7 +13,35 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # inf and nan are refused everywhere: every float of a recipe is a finite
+    # quantity or limit (an `.inf` limit would silently turn a check off)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+#: Longest accepted device watchdog, ms (docs/operating.md, "Safety"): after a host
+#: crash the heater stays at its last duty this long; 1 s at full power warms a
+#: 0.5 mm wire by about 20 K.
+MAX_WATCHDOG_MS = 1000
+
+
+class HeatBudgetCfg(Strict):
+    """The wire's heat budget (docs/operating.md, "Safety"): an estimated-temperature
+    limit the runner enforces in every mode."""
+
+    max_temp_c: Annotated[float, Field(gt=0, le=200)] = Field(
+        default=120.0, description="limit on the estimated wire temperature, °C"
+    )
+    ambient_c: Annotated[float, Field(ge=-30, le=80)] | None = Field(
+        None, description="air temperature around the wire, °C (default: rig.ambient_c, "
+        "else the preset's)"
+    )
+    supply_v: Annotated[float, Field(gt=0, le=48)] = Field(
+        default=5.0, description="heating supply, V"
+    )
+    disable: bool = Field(
+        False, description="turn this wire's heat budget off (logged in events.csv and "
+        "summary.json, warned at start)"
+    )
 
 
 class WireCfg(Strict):
@@ -24,13 +52,24 @@ class WireCfg(Strict):
         None, description="plant preset simulated for this wire on sim:// (e.g. sma1)"
     )
     r_shunt_ohm: Annotated[float, Field(gt=0, le=100)] = 1.1
+    heat_budget: HeatBudgetCfg | None = Field(
+        None, description="this wire's heat budget (default: rig.heat_budget)"
+    )
 
 
 class RigCfg(Strict):
     wires: Annotated[list[WireCfg], Field(min_length=1, max_length=8)]
     sample_rate_hz: Annotated[int, Field(ge=10, le=100)] = 20
     pulse: bool = Field(True, description="measurement pulse (MOSFET fully on while reading)")
-    watchdog_ms: Annotated[int, Field(ge=50, le=10000)] = 300
+    watchdog_ms: Annotated[int, Field(ge=50, le=MAX_WATCHDOG_MS)] = 300
+    heat_budget: HeatBudgetCfg = Field(
+        default_factory=HeatBudgetCfg,
+        description="heat budget of every wire without its own (docs/operating.md, \"Safety\")",
+    )
+    allow_no_watchdog: bool = Field(
+        False, description="run on a board without a watchdog (the thesis's legacy sketch): "
+        "a host crash then leaves the heater on"
+    )
     protocol: Literal["smarig", "legacy", "auto"] = "auto"
     ambient_c: float | None = Field(
         None, description="ambient temperature passed to a simulated rig (sim://) when its URL has none"

@@ -1,16 +1,33 @@
 """Live writer of a run directory (docs/architecture.md, "Run directory").
 
-Rows reach the operating system at least once per second of wall time
-(``flush`` + ``os.fsync``), so a ``kill -9`` or a power cut loses at most the
-last second and ``frames.csv`` stays a readable CSV (at worst a last,
-partial row, which the reader drops).
+The control loop never touches the disk: :meth:`RunWriter.row` and
+:meth:`RunWriter.event` queue lines in memory, and a writer thread appends
+them and calls ``os.fsync`` at least once per second of wall time. So a slow
+disk cannot starve the loop (the device watchdog would trip), and a
+``kill -9`` or a power cut loses at most the last second, while
+``frames.csv`` stays a readable CSV.
+
+Each flush writes whole lines. If a write fails (a full disk), the file is cut
+back to its last complete row, the error is kept in :attr:`RunWriter.error`
+(the runner stops the run) and :meth:`RunWriter.close` still writes the
+summary: in the run directory if it fits, else in the temporary directory,
+and on stderr, naming the last complete row.
+
+Run directories are claimed atomically: the directory is made with ``mkdir``
+(or an existing empty one is used) and ``frames.csv`` is created with
+``O_EXCL``, so of two runs started on one ``--out`` exactly one gets it.
 """
 
 from __future__ import annotations
 
+import collections
 import datetime as _dt
+import errno
 import json
 import os
+import sys
+import tempfile
+import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -42,16 +59,26 @@ def utc_now() -> _dt.datetime:
 
 
 def new_run_dir(base: str | Path, mode: str, when: _dt.datetime | None = None) -> Path:
-    """``base/<UTC timestamp>-<mode>/``, made unique with a suffix if it exists."""
+    """``base/<UTC timestamp>-<mode>/``, created (atomically, with ``mkdir``) and made
+    unique with a suffix ``-2``, ``-3``... when another run took the name, even in
+    the same second from another process."""
     when = when or utc_now()
     stamp = when.strftime("%Y%m%dT%H%M%SZ")
     base = Path(base)
-    path = base / f"{stamp}-{mode}"
-    n = 1
-    while path.exists():
-        n += 1
-        path = base / f"{stamp}-{mode}-{n}"
-    return path
+    try:
+        base.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SmarigError(f"{base}: cannot create the runs directory: {exc.strerror}") from None
+    for n in range(1, 10000):
+        path = base / (f"{stamp}-{mode}" if n == 1 else f"{stamp}-{mode}-{n}")
+        try:
+            path.mkdir()
+        except FileExistsError:
+            continue
+        except OSError as exc:
+            raise SmarigError(f"{path}: cannot create the run directory: {exc.strerror}") from None
+        return path
+    raise SmarigError(f"{base}: no free run directory name for {stamp}-{mode}")
 
 
 def check_run_dir(path: str | Path) -> None:
@@ -94,11 +121,20 @@ class RunWriter:
     Parameters
     ----------
     path : Path
-        Run directory (created).
+        Run directory (created, or an existing empty directory; claimed atomically).
     wires : sequence of str
         Wire names (column prefixes).
     flush_s : float, s
         Longest wall time between two flushes to disk.
+
+    Attributes
+    ----------
+    rows : int
+        Rows queued.
+    rows_written : int
+        Rows on disk (complete, flushed).
+    error : str or None
+        Why the record could not be written (e.g. the disk is full).
     """
 
     def __init__(self, path: str | Path, wires: Sequence[str], flush_s: float = 1.0) -> None:
@@ -110,44 +146,163 @@ class RunWriter:
             raise SmarigError(f"{self.path}: cannot create the run directory: {exc.strerror}") from None
         self.columns = frame_columns(wires)
         self.flush_s = flush_s
-        self._f = open(self.path / "frames.csv", "w", encoding="utf-8", newline="")  # noqa: SIM115
-        self._f.write(",".join(self.columns) + "\n")
-        self._ev = open(self.path / "events.csv", "w", encoding="utf-8", newline="")  # noqa: SIM115
-        self._ev.write("t_s,wire,kind,detail\n")
-        self._sync()
-        self._last_flush = time.monotonic()
+        flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+        try:
+            self._fd = os.open(self.path / "frames.csv", flags, 0o644)
+        except FileExistsError:
+            raise SmarigError(
+                f"{self.path}: another run claimed this directory at the same moment; a run "
+                "never overwrites recorded data: choose another --out"
+            ) from None
+        except OSError as exc:
+            raise SmarigError(f"{self.path}: cannot create frames.csv: {exc.strerror}") from None
+        self._evfd = os.open(self.path / "events.csv", flags, 0o644)
+        self._q: collections.deque[str] = collections.deque()
+        self._evq: collections.deque[str] = collections.deque()
+        self._q.append(",".join(self.columns) + "\n")
+        self._evq.append("t_s,wire,kind,detail\n")
+        self._off = [0, 0]
         self.rows = 0
+        self.rows_written = 0
+        self.last_row = ""
+        self.error: str | None = None
+        self.sync_s: list[float] = []  # wall time of each flush + fsync (for diagnostics)
+        self._wake = threading.Event()
+        self._done = False
+        self._lock = threading.Lock()  # one flush at a time (thread or close)
+        self._flush()
+        self._thread = threading.Thread(target=self._run, name="smarig-writer", daemon=True)
+        self._thread.start()
 
     def write_meta(self, meta: dict[str, Any]) -> None:
         """run.yaml: the recipe as run and where it ran."""
-        _dump_yaml(self.path / "run.yaml", meta)
+        try:
+            _dump_yaml(self.path / "run.yaml", meta)
+        except OSError as exc:
+            self._fail(f"run.yaml: {exc.strerror or exc}")
 
     def row(self, values: Sequence[Any]) -> None:
-        """Append one frame row (values in :attr:`columns` order)."""
-        self._f.write(",".join(map(_fmt, values)) + "\n")
+        """Queue one frame row (values in :attr:`columns` order); never blocks on the disk."""
+        self._q.append(",".join(map(_fmt, values)) + "\n")
         self.rows += 1
-        now = time.monotonic()
-        if now - self._last_flush >= self.flush_s:
-            self._sync()
-            self._last_flush = now
 
     def event(self, t_s: float, wire: str, kind: str, detail: str = "") -> None:
-        """Append a controller event (heat_on, heat_off, release, hold, interlock...)."""
+        """Queue a controller or runner event (heat_on, interlock, watchdog, safe_stop...)."""
         detail = detail.replace(",", ";").replace("\n", " ")
-        self._ev.write(f"{t_s:.3f},{wire},{kind},{detail}\n")
+        self._evq.append(f"{t_s:.3f},{wire},{kind},{detail}\n")
 
-    def _sync(self) -> None:
-        for f in (self._f, self._ev):
-            f.flush()
+    # ------------------------------------------------------------ writer thread
+
+    def _run(self) -> None:
+        while not self._done:
+            self._wake.wait(self.flush_s)
+            self._wake.clear()
+            if self._done:
+                return
+            self._flush()
+
+    def _fail(self, why: str) -> None:
+        if self.error is None:
+            self.error = why
+
+    def _drain(self, q: collections.deque[str]) -> tuple[bytes, int, str]:
+        lines = []
+        while q:
+            lines.append(q.popleft())
+        return "".join(lines).encode("utf-8"), len(lines), (lines[-1] if lines else "")
+
+    def _flush(self) -> None:
+        with self._lock:
+            t0 = time.monotonic()
+            for i, (fd, q) in enumerate(((self._fd, self._q), (self._evfd, self._evq))):
+                if self.error is not None and i == 0:
+                    q.clear()  # the record is already cut at its last complete row
+                    continue
+                data, n, last = self._drain(q)
+                if not data:
+                    continue
+                if not self._write_all(i, fd, data):
+                    continue
+                if i == 0:
+                    header = 1 if self._off[0] == len(data) else 0
+                    self.rows_written += n - header
+                    if n - header > 0:
+                        self.last_row = last
+            for fd in (self._fd, self._evfd):
+                try:
+                    os.fsync(fd)
+                except OSError as exc:
+                    if exc.errno not in (errno.EINVAL, errno.EROFS):  # a pipe, a special fs
+                        self._fail(f"fsync: {exc.strerror}")
+            self.sync_s.append(time.monotonic() - t0)
+
+    def _write_all(self, i: int, fd: int, data: bytes) -> bool:
+        """Append ``data`` (whole lines); on failure cut the file back to before it."""
+        start = self._off[i]
+        view = memoryview(data)
+        try:
+            while view:
+                k = os.write(fd, view)
+                view = view[k:]
+        except OSError as exc:
+            name = "frames.csv" if i == 0 else "events.csv"
+            self._fail(f"{name}: {exc.strerror or exc} after row {self.rows_written}")
             try:
-                os.fsync(f.fileno())
-            except OSError:  # pragma: no cover - e.g. a pipe or a special file system
+                os.ftruncate(fd, start)
+                os.lseek(fd, start, os.SEEK_SET)
+            except OSError:
                 pass
+            return False
+        self._off[i] = start + len(data)
+        return True
 
-    def close(self, summary: dict[str, Any]) -> None:
-        """Flush everything and write summary.json."""
-        if not self._f.closed:
-            self._sync()
-            self._f.close()
-            self._ev.close()
-        _dump_json(self.path / "summary.json", summary)
+    # ------------------------------------------------------------ close
+
+    def close(self, summary: dict[str, Any]) -> dict[str, Any]:
+        """Flush everything, close the files and write summary.json (never raises).
+
+        The summary gains ``record``: rows queued and written, the last complete
+        row's time, and the error if the record is incomplete. Returns it.
+        """
+        if not self._done:
+            self._done = True
+            self._wake.set()
+            self._thread.join(timeout=10.0)
+            self._flush()
+            for fd in (self._fd, self._evfd):
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
+        last_t = self.last_row.split(",", 1)[0] if self.last_row else ""
+        summary = dict(summary)
+        summary["record"] = {
+            "rows": self.rows,
+            "rows_written": self.rows_written,
+            "last_complete_row_t_s": float(last_t) if last_t else None,
+            "complete": self.error is None and self.rows_written == self.rows,
+            "error": self.error,
+        }
+        if self.error is not None:
+            where = self.write_summary_anywhere(summary)
+            print(f"error: the record of {self.path} is incomplete: {self.error}; frames.csv "
+                  f"ends at its last complete row ({self.rows_written} rows, t_s {last_t or '-'}); "
+                  f"summary {where}:\n{json.dumps(summary, default=str)}", file=sys.stderr)
+        else:
+            self.write_summary_anywhere(summary)
+        return summary
+
+    def write_summary_anywhere(self, summary: dict[str, Any]) -> str:
+        """summary.json in the run directory, else in the temporary directory; where it went."""
+        try:
+            _dump_json(self.path / "summary.json", summary)
+            return f"written to {self.path / 'summary.json'}"
+        except OSError as exc:
+            self._fail(f"summary.json: {exc.strerror or exc}")
+        try:
+            fd, name = tempfile.mkstemp(prefix=f"smarig-summary-{self.path.name}-", suffix=".json")
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(json.dumps(summary, indent=2, default=str) + "\n")
+            return f"written to {name} (no room in the run directory)"
+        except OSError:
+            return "not written anywhere (no room on disk): here it is"

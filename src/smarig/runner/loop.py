@@ -8,7 +8,6 @@ status ``success``, ``aborted`` or ``failed`` and a reason in summary.json.
 from __future__ import annotations
 
 import logging
-import math
 import sys
 import threading
 import time
@@ -20,6 +19,7 @@ from urllib.parse import parse_qsl, urlencode, urlsplit
 
 from smarig import __version__
 from smarig.control import Output, Sample, duty_to_volts
+from smarig.control.heat_budget import DEFAULT_MAX_TEMP_C, HeatSupervisor
 from smarig.errors import DeviceError, InterlockTripped, SmarigError, TransportError
 from smarig.protocol import (
     PROTOCOL_VERSION,
@@ -34,8 +34,9 @@ from smarig.protocol import (
 from smarig.recipe import LoadedRecipe
 from smarig.record import RunWriter
 from smarig.record.writer import utc_now
-from smarig.runner.interlocks import Interlocks
+from smarig.runner.interlocks import DeviceClock, Interlocks, heat_limits
 from smarig.runner.modes import build_controller
+from smarig.runner.signals import RunSignals
 from smarig.signal import Calibration, StreamingButter, WireCalibration
 from smarig.types import Flags, Frame, Hello
 
@@ -43,6 +44,12 @@ log = logging.getLogger(__name__)
 
 SIM_SCHEMES = ("sim", "avrsim")
 
+
+#: What the CLI and events.csv say when a board without a watchdog is driven.
+NO_WATCHDOG_WARNING = (
+    "this board has no watchdog: if the host crashes, hangs or loses the USB link "
+    "the heater stays on at its last duty until someone unplugs the supply"
+)
 
 #: Controller end states that mean the programme was stopped for safety.
 FAILED_STATES = ("cut", "failed")
@@ -139,6 +146,11 @@ class Runner:
     observer : Observer or None
         Live view (status, plot); called from the loop thread, must not block.
     stop : StopFlag or None
+    signals : RunSignals or None
+        Installed signal handlers to coordinate with (the CLI's); None: the
+        runner installs quiet ones on the main thread.
+    allow_no_watchdog : bool
+        Drive a board without a watchdog (also ``rig.allow_no_watchdog``).
     open_link : callable or None
         ``open_link(url, protocol, n_wires) -> link``; defaults to
         :func:`smarig.transport.open_link` (tests inject fakes).
@@ -155,6 +167,8 @@ class Runner:
         open_link: Callable[..., Any] | None = None,
         command_line: list[str] | None = None,
         timing: bool = False,
+        signals: RunSignals | None = None,
+        allow_no_watchdog: bool = False,
     ) -> None:
         self.loaded = loaded
         self.recipe = loaded.recipe
@@ -181,6 +195,13 @@ class Runner:
         self.filters = [StreamingButter(f.order, f.cutoff_hz, fs) for _ in self.wires]
         self.controller = build_controller(loaded)
         self.interlocks = Interlocks(self.recipe.interlocks, self.wires)
+        self.heat = HeatSupervisor(heat_limits(self.recipe), self.wires)
+        self.signals = signals
+        self.allow_no_watchdog = allow_no_watchdog or self.recipe.rig.allow_no_watchdog
+        self.no_watchdog = False
+        self.writer: RunWriter | None = None
+        self.degraded: dict[str, str] = {}
+        self.watchdog_trips = 0
         self.snapshot = Snapshot(duration_s=self.duration_s, wires=list(self.wires))
         self.hello: Hello | None = None
         self.link: Any = None
@@ -220,6 +241,16 @@ class Runner:
                 f"{self.port_url}: the device has {hello.n_wires} wire channel(s), the recipe "
                 f"names {self.n} ({', '.join(self.wires)})"
             )
+        if hello.legacy or hello.watchdog_ms <= 0:
+            if not self.allow_no_watchdog:
+                raise DeviceError(
+                    f"{self.port_url}: the board runs {hello.firmware or 'a firmware'} without a "
+                    "watchdog: if the host crashed the heater would stay on. Flash "
+                    "firmware/arduino_mega (make -C firmware/arduino_mega upload), or accept "
+                    "the risk explicitly with --allow-no-watchdog (rig.allow_no_watchdog: true)"
+                )
+            self.no_watchdog = True
+            log.warning("%s: %s", self.port_url, NO_WATCHDOG_WARNING)
         if not hello.legacy:
             if hello.rate_hz != rig.sample_rate_hz:
                 self.link.send(SetRate(rig.sample_rate_hz))
@@ -259,41 +290,68 @@ class Runner:
     # ------------------------------------------------------------------ run
 
     def run(self) -> RunResult:
+        """Run the experiment; always ends with the safe stop and a summary.
+
+        Signals (:mod:`smarig.runner.signals`): when no ``signals`` object was
+        given and this is the main thread, a quiet :class:`RunSignals` is
+        installed for the run, so SIGTERM, SIGHUP, SIGQUIT and Ctrl-C all end
+        in the safe stop. The body is wrapped twice: the one
+        :class:`KeyboardInterrupt` a second Ctrl-C may raise lands either in the
+        inner ``try`` or in the outer one, and both lead to the safe stop, which
+        no signal can interrupt (the handlers ignore everything once
+        ``safe_stop_begun`` is set).
+        """
+        own = None
+        if self.signals is None and RunSignals.can_install():
+            own = self.signals = RunSignals(self.stop, quiet=True)
+            own.install()
+        try:
+            return self._run()
+        finally:
+            if own is not None:
+                own.finished = True
+                own.restore()
+                self.signals = None
+
+    def _begin_safe_stop(self) -> None:
+        if self.signals is not None:
+            self.signals.safe_stop_begun = True
+
+    def _run(self) -> RunResult:
         start = utc_now()
         t_wall0 = time.monotonic()
-        writer = RunWriter(self.run_dir, self.wires)
-        self.writer = writer
-        status, reason, interlock = Status.SUCCESS, "", ""
+        status, reason, interlock = Status.FAILED, "internal error", ""
         self.frames = 0
         self.t_s = 0.0
         try:
-            try:
-                self._connect()
-            finally:
-                writer.write_meta(self._meta(start.isoformat()))
-            if self.observer:
-                self.observer.on_start({"run_dir": str(self.run_dir), "port": self.port_url,
-                                        "mode": self.loaded.mode, "wires": self.wires,
-                                        "duration_s": self.duration_s})
-            status, reason = self._loop()
+            status, reason, interlock = self._body(start)
+            self._begin_safe_stop()
         except KeyboardInterrupt:
-            status, reason = Status.ABORTED, "interrupted (Ctrl-C)"
-        except _Stopped as exc:
-            status, reason = Status.ABORTED, str(exc)
-        except InterlockTripped as exc:
-            status, reason, interlock = Status.FAILED, str(exc), str(exc).split(":")[0]
-            self.snapshot.interlock = interlock
-            writer.event(self.t_s, "", "interlock", str(exc))
-        except SmarigError as exc:
-            status, reason = Status.FAILED, str(exc)
-        except Exception as exc:  # noqa: BLE001 - any bug must still stop the heaters
-            log.exception("run failed")
-            status, reason = Status.FAILED, f"internal error: {type(exc).__name__}: {exc}"
-        finally:
-            zeroed = self._safe_stop()
+            self._begin_safe_stop()
+            status, reason, interlock = Status.ABORTED, "interrupted (Ctrl-C)", ""
+        except BaseException as exc:  # noqa: BLE001 - e.g. the writer could not claim the dir
+            self._begin_safe_stop()
+            if self.writer is None:
+                self._safe_stop()
+                raise
+            status, reason, interlock = Status.FAILED, f"internal error: {exc}", ""
+        zeroed = self._safe_stop()
+        writer = self.writer
+        if writer is None:  # pragma: no cover - the writer is made first
+            raise SmarigError(reason)
+        writer.event(self.t_s, "", "safe_stop",
+                     "heaters off (S and D 0 sent)" if zeroed
+                     else ("no port open" if self.link is None
+                           else "could not command the heaters off"))
+        if writer.error:
+            self._degrade("record", f"record incomplete: {writer.error}")
+            if status == Status.SUCCESS:
+                status, reason = Status.FAILED, f"record incomplete: {writer.error}"
         summary = {
             "status": status,
             "reason": reason or ("completed" if status == Status.SUCCESS else ""),
+            "degraded": bool(self.degraded),
+            "degraded_reasons": list(self.degraded.values()),
             "interlock": interlock or None,
             "frames": self.frames,
             "bad_frames": self._bad_frames(),
@@ -302,13 +360,105 @@ class Runner:
             "start_time": start.isoformat(),
             "end_time": utc_now().isoformat(),
             "duties_zeroed": zeroed,
+            "watchdog_trips": self.watchdog_trips,
+            "heat_budget": self._heat_summary(),
+            "no_watchdog": self.no_watchdog,
             "run_dir": str(self.run_dir),
             "reader": self._reader_stats(),
         }
-        writer.close(summary)
+        summary = writer.close(summary)
         if self.observer:
-            self.observer.on_end(summary)
+            try:
+                self.observer.on_end(summary)
+            except Exception:  # noqa: BLE001 - a display must not fail a finished run
+                log.exception("live view failed at the end of the run")
         return RunResult(status, str(summary["reason"]), self.run_dir, summary)
+
+    def _body(self, start: Any) -> tuple[str, str, str]:
+        """Connect and loop; every exception becomes a status (the caller stops safely)."""
+        self.writer = RunWriter(self.run_dir, self.wires)
+        writer = self.writer
+        try:
+            try:
+                self._connect()
+            finally:
+                writer.write_meta(self._meta(start.isoformat()))
+            self._announce()
+            status, reason = self._loop()
+            return status, reason, ""
+        except KeyboardInterrupt:
+            return Status.ABORTED, "interrupted (Ctrl-C)", ""
+        except _Stopped as exc:
+            return Status.ABORTED, str(exc), ""
+        except InterlockTripped as exc:
+            interlock = str(exc).split(":")[0]
+            self.snapshot.interlock = interlock
+            writer.event(self.t_s, self._trip_wire(str(exc)), "interlock", str(exc))
+            return Status.FAILED, str(exc), interlock
+        except SmarigError as exc:
+            return Status.FAILED, str(exc), ""
+        except Exception as exc:  # noqa: BLE001 - any bug must still stop the heaters
+            log.exception("run failed")
+            return Status.FAILED, f"internal error: {type(exc).__name__}: {exc}", ""
+
+    def _trip_wire(self, text: str) -> str:
+        for w in self.wires:
+            if f": {w} " in text:
+                return w
+        return ""
+
+    def _announce(self) -> None:
+        """Events and the live view's start: what protects the wires in this run."""
+        writer = self.writer
+        assert writer is not None
+        for k, lim in enumerate(self.heat.limits):
+            w = self.wires[k]
+            if lim is None:
+                log.warning("heat budget of %s disabled by the recipe", w)
+                writer.event(0.0, w, "heat_budget_disabled",
+                             "heat_budget.disable is true: no overheat supervision")
+            elif lim.max_temp_c > DEFAULT_MAX_TEMP_C:
+                log.warning("heat budget of %s raised to %g °C by the recipe", w, lim.max_temp_c)
+                writer.event(0.0, w, "heat_budget_raised",
+                             f"heat_budget.max_temp_c = {lim.max_temp_c:g} °C (default "
+                             f"{DEFAULT_MAX_TEMP_C:g} °C)")
+        if self.no_watchdog:
+            writer.event(0.0, "", "no_watchdog", NO_WATCHDOG_WARNING)
+        if self.observer:
+            self._observe("on_start", {
+                "run_dir": str(self.run_dir), "port": self.port_url, "mode": self.loaded.mode,
+                "wires": self.wires, "duration_s": self.duration_s,
+                "no_watchdog": self.no_watchdog,
+                "heat_budget_disabled": [self.wires[k] for k, lim in enumerate(self.heat.limits)
+                                         if lim is None],
+            })
+
+    def _observe(self, what: str, arg: Any) -> None:
+        """Call the live view; a view that fails is dropped, never the run."""
+        obs = self.observer
+        if obs is None:
+            return
+        try:
+            getattr(obs, what)(arg)
+        except Exception as exc:  # noqa: BLE001 - e.g. a closed stdout (`| head`)
+            log.warning("live view dropped (%s: %s); the run goes on", type(exc).__name__, exc)
+            self.observer = None
+
+    def _degrade(self, kind: str, text: str) -> None:
+        if self.degraded.get(kind) != text:
+            self.degraded[kind] = text
+
+    def _heat_summary(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for k, lim in enumerate(self.heat.limits):
+            w = self.wires[k]
+            if lim is None:
+                out[w] = {"disabled": True}
+            else:
+                out[w] = {"disabled": False, "max_temp_c": lim.max_temp_c,
+                          "peak_estimate_c": round(self.heat.peaks_c[k], 1),
+                          "max_full_power_s": lim.max_full_s}
+        return out
 
     def _bad_frames(self) -> int:
         st = getattr(self.link, "stats", None)
@@ -327,7 +477,12 @@ class Runner:
         }
 
     def _safe_stop(self) -> bool:
-        """Command every duty to 0 (twice: S and D 0), then close. Never raises."""
+        """Command every duty to 0 (twice: S and D 0), then close. Never raises.
+
+        Called with the signal handlers in "safe stop" mode (nothing raises in
+        here from a signal); each write is bounded by the port's write timeout.
+        """
+        self._begin_safe_stop()
         link, ok = self.link, False
         if link is None:
             return False
@@ -343,6 +498,14 @@ class Runner:
             log.warning("closing %s: %s", self.port_url, exc)
         return ok
 
+    def _realtime(self) -> bool:
+        """Whether the port's device time is paced by the wall clock (a real board)."""
+        parts = urlsplit(self.port_url)
+        if parts.scheme not in SIM_SCHEMES:
+            return True
+        q = dict(parse_qsl(parts.query))
+        return q.get("realtime", "0") not in ("", "0", "false", "no")
+
     def _loop(self) -> tuple[str, str]:
         link = self.link
         n, n_dev = self.n, self.n_dev
@@ -352,36 +515,54 @@ class Runner:
         filters = self.filters
         controller = self.controller
         interlocks = self.interlocks
+        heat = self.heat
         writer = self.writer
+        assert writer is not None
         snap = self.snapshot
-        observer = self.observer
         duration = self.duration_s
+        rig = self.recipe.rig
         silence = self.recipe.interlocks.silence_timeout_s
+        legacy = bool(self.hello and self.hello.legacy)
+        clock = DeviceClock(self.port_url, realtime=self._realtime(), check_steps=not legacy)
+        period_s = 1.0 / rig.sample_rate_hz
+        # a host stall: longer than this between two loop passes lets the device
+        # watchdog zero the heaters (read timeout 0.25 s + margin)
+        stall_s = rig.watchdog_ms / 1000.0 + 0.35
         resistance = Calibration.resistance
         zero_v: float | None = None
-        t0_ms: int | None = None
-        watchdog_seen = False
-        frame_prev_cmd: tuple[int, ...] = (0,) * n
+        wd_prev = False
         last_frame_wall = time.monotonic()
+        prev_pass = last_frame_wall
         pad = (0,) * (n_dev - n)
         last_cmd: tuple[int, ...] = (0,) * n
         n_events = 0
         rate_t0, rate_n = time.monotonic(), 0
         times = self.frame_times
         perf = time.perf_counter
+        t_prev: float | None = None
+        gaps, gap_max, skipped = 0, 0.0, 0
+        stalls, stall_max = 0, 0.0
         while True:
             if self.stop.is_set():
                 return Status.ABORTED, self.stop.reason
+            if writer.error:
+                raise SmarigError(f"{self.run_dir}: cannot record: {writer.error}")
             items = link.poll()
             now = time.monotonic()
-            if not items:
-                if now - last_frame_wall > silence:
-                    raise TransportError(
-                        f"{self.port_url}: no frames for {now - last_frame_wall:.1f} s "
-                        f"(interlocks.silence_timeout_s = {silence:g}): device stopped sending; "
-                        "check the USB cable and that the board is powered"
-                    )
-                continue
+            if now - prev_pass > stall_s:
+                stalls += 1
+                stall_max = max(stall_max, now - prev_pass)
+                log.warning("host stalled %.2f s between two frames", now - prev_pass)
+                self._degrade("stall", f"host stalled {stalls} time(s), longest "
+                              f"{stall_max:.2f} s (the device watchdog is {rig.watchdog_ms} ms)")
+            prev_pass = now
+            # the silence interlock counts frames with advancing device time, not bytes
+            if now - last_frame_wall > silence:
+                raise TransportError(
+                    f"{self.port_url}: no frames for {now - last_frame_wall:.1f} s "
+                    f"(interlocks.silence_timeout_s = {silence:g}): device stopped sending; "
+                    "check the USB cable and that the board is powered"
+                )
             for item in items:
                 if not isinstance(item, Frame):
                     if isinstance(item, ResetEvent):
@@ -396,13 +577,22 @@ class Runner:
                 frame = item
                 tp0 = perf()
                 if frame.n_wires < n:
+                    skipped += 1
                     log.warning("frame with %d wires, expected %d: skipped", frame.n_wires, n)
+                    self._degrade("skipped", f"{skipped} frame(s) with too few wires skipped")
                     continue
+                t_s = clock.update(frame.seq, frame.t_ms, now)
+                if not clock.advanced and t_prev is not None:
+                    continue  # a repeated sample: no new time, nothing to control
                 last_frame_wall = now
-                if t0_ms is None:
-                    t0_ms = frame.t_ms
+                if zero_v is None:
                     zero_v = frame.disp * vscale
-                t_s = (frame.t_ms - t0_ms) / 1000.0
+                if t_prev is not None and t_s - t_prev > 1.5 * period_s:
+                    gaps += 1
+                    gap_max = max(gap_max, t_s - t_prev)
+                    self._degrade("frame_gap", f"{gaps} gap(s) in the frames, longest "
+                                  f"{gap_max:.3f} s (sample period {period_s:.3f} s)")
+                t_prev = t_s
                 self.t_s = t_s
                 row: list[Any] = [t_s, frame.seq, frame.t_ms, int(frame.flags)]
                 r_f = []
@@ -414,7 +604,22 @@ class Runner:
                     rf = filters[k](r)
                     r_r.append(r)
                     r_f.append(rf)
-                disp_mm = (frame.disp * vscale - zero_v) * cal.disp_mm_per_v  # type: ignore[operator]
+                # what heated each wire since the previous frame: the larger of what
+                # we commanded and what the device says it applied
+                heating = [max(last_cmd[k], frame.duties[k]) for k in range(n)]
+                trip = heat.update(t_s, heating, r_f)
+                if trip is not None:
+                    raise InterlockTripped(trip)
+                wd = bool(frame.flags & Flags.WATCHDOG)
+                if wd and not wd_prev:
+                    self.watchdog_trips += 1
+                    log.warning("device watchdog tripped: the host did not answer in time")
+                    writer.event(t_s, "", "watchdog",
+                                 f"device zeroed the duties (trip {self.watchdog_trips})")
+                    self._degrade("watchdog", f"device watchdog zeroed the heaters "
+                                  f"{self.watchdog_trips} time(s)")
+                wd_prev = wd
+                disp_mm = (frame.disp * vscale - zero_v) * cal.disp_mm_per_v
                 force = (frame.load * vscale - cal.load_zero_v) * cal.load_n_per_v
                 sample = Sample(t_s, tuple(r_f), tuple(r_r), disp_mm, force, frame.duties[:n])
                 out: Output = controller.update(sample)
@@ -423,7 +628,6 @@ class Runner:
                     duties = (0,) * n
                 interlocks.check(t_s, duties, sample.r_ohm)
                 link.send(SetDuties(duties + pad))
-                frame_prev_cmd = last_cmd
                 last_cmd = duties
                 refs = out.r_ref_ohm or (None,) * n
                 for k in range(n):
@@ -444,7 +648,7 @@ class Runner:
                         wname = self.wires[w] if isinstance(w, int) else str(w or "")
                         writer.event(ev["t_s"], wname, ev["kind"], str(ev.get("detail", "")))
                     n_events = len(evs)
-                if observer is not None:
+                if self.observer is not None:
                     rate_n += 1
                     if now - rate_t0 >= 1.0:
                         snap.frame_rate_hz = rate_n / (now - rate_t0)
@@ -460,11 +664,7 @@ class Runner:
                     snap.ref_mm = out.ref_mm
                     snap.force_n = force
                     snap.state = out.state
-                    observer.on_frame(snap)
-                if frame.flags & Flags.WATCHDOG and any(frame_prev_cmd) and not watchdog_seen:
-                    watchdog_seen = True
-                    log.warning("device watchdog tripped: the host did not answer in time")
-                    writer.event(t_s, "", "watchdog", "device zeroed the duties")
+                    self._observe("on_frame", snap)
                 if times is not None:
                     times.append(perf() - tp0)
                 if t_s >= duration:
@@ -475,5 +675,3 @@ class Runner:
                         why = str(cuts[-1].get("detail", "")) if cuts else ""
                         return Status.FAILED, f"controller cut the heating ({out.state}): {why}".rstrip(": ")
                     return Status.SUCCESS, f"controller finished ({out.state})"
-                if math.isnan(t_s):  # pragma: no cover - defensive
-                    raise DeviceError("device clock is not a number")

@@ -1,0 +1,291 @@
+"""Per-wire heat budget: an overheat supervisor that needs no thermometer.
+
+The rig has no temperature sensor, so the supervisor keeps a conservative
+estimate of each wire's temperature from what it knows for sure: the duty it
+commands (and the duty the device echoes), the circuit, and the wire's
+thermal constants. The estimate is the lumped heat balance
+
+    C dT/dt = P(duty, R) - h(T) A_s (T - T_amb)
+
+*without* the transformation's latent heat. Leaving the latent heat out makes
+the estimate rise faster than the wire really does (the heat that transforms
+the wire is counted as if it warmed it), so the budget trips before the wire
+reaches the limit, never after. The estimate is the "energy since the wire was
+last cold": it rises with every joule sent in and leaks away as the wire cools,
+so repeated pulses, a long pulse at a lower duty and a closed loop that keeps
+heating are all covered by the same number, in every mode.
+
+Heating power uses the wire's tap-to-tap resistance: the larger of the measured
+(filtered) resistance and the wire's nominal hottest resistance, since at these
+circuit values more resistance means more heat (conservative either way).
+
+API (used by the runner and by ``smarig validate``; commissioning uses it to
+size pulses)::
+
+    limits = budget_for(wire_params, Circuit(r_shunt_ohm=1.1), max_temp_c=120)
+    limits.max_full_s         # longest full-power pulse from ambient, s
+    max_pulse_s(limits, 128)  # longest pulse at duty 128/255 from ambient, s
+    sup = HeatSupervisor([limits])
+    trip = sup.update(t_s, duties_heating, r_ohm)   # None or a reason
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from smarig.plant.params import WireParams
+from smarig.plant.thermal import heat_loss_w
+
+__all__ = [
+    "DEFAULT_MAX_TEMP_C",
+    "Circuit",
+    "HeatLimits",
+    "HeatSupervisor",
+    "budget_for",
+    "estimate_peak",
+    "max_pulse_s",
+]
+
+#: Default estimated-temperature limit, °C: far below where NiTi loses its
+#: training (around 150-200 °C for these wires), above the thesis's pulses.
+DEFAULT_MAX_TEMP_C = 120.0
+_SUBSTEP_S = 0.05  # longest integration step of the estimate (tau is ~15 s)
+
+
+@dataclass(frozen=True)
+class Circuit:
+    """The heating circuit of one wire: supply -> wire -> shunt -> MOSFET -> ground.
+
+    Attributes
+    ----------
+    supply_v : float, V
+    r_shunt_ohm, r_ds_on_ohm, r_series_ohm : float, ohm
+    pulse_fraction : float
+        Extra MOSFET on-time of the measurement pulse, as a fraction of a
+        sample period (``n_wires * 1100 µs * rate``, per wire ``1100 µs * rate``).
+    """
+
+    supply_v: float = 5.0
+    r_shunt_ohm: float = 1.1
+    r_ds_on_ohm: float = 0.08
+    r_series_ohm: float = 0.0
+    pulse_fraction: float = 0.0
+
+    def power_w(self, wire: WireParams, r_ohm: float, on_fraction: float) -> float:
+        """Joule power into the active wire at tap-to-tap ``r_ohm`` and MOSFET on-fraction, W."""
+        i = self.supply_v / (r_ohm + self.r_shunt_ohm + self.r_ds_on_ohm + self.r_series_ohm)
+        return on_fraction * i * i * max(r_ohm - wire.r_lead_ohm, 0.0)
+
+
+@dataclass(frozen=True)
+class HeatLimits:
+    """The heat budget of one wire (see :func:`budget_for`).
+
+    Attributes
+    ----------
+    wire : WireParams
+    circuit : Circuit
+    max_temp_c : float, °C
+        Limit on the estimated temperature.
+    ambient_c : float, °C
+    r_hot_ohm : float, ohm
+        Nominal tap-to-tap resistance used for the power (hottest case).
+    full_power_w : float, W
+        Joule power at duty 255 (with the pulse) at ``r_hot_ohm``.
+    steady_full_c : float, °C
+        Estimated steady temperature at duty 255.
+    max_full_s : float, s
+        Longest full-power pulse from ambient before the estimate reaches the
+        limit (``inf`` if full power never gets there).
+    max_steady_duty : int
+        Highest constant duty (0..255) whose steady estimate stays below the limit.
+    energy_j : float, J
+        Heat the wire may hold above ambient: ``C (max_temp - ambient)``.
+    """
+
+    wire: WireParams
+    circuit: Circuit
+    max_temp_c: float
+    ambient_c: float
+    r_hot_ohm: float
+    full_power_w: float
+    steady_full_c: float
+    max_full_s: float
+    max_steady_duty: int
+    energy_j: float
+
+    def on_fraction(self, duty: float) -> float:
+        d = min(max(duty, 0.0), 255.0) / 255.0
+        return d + (1.0 - d) * self.circuit.pulse_fraction
+
+    def power_w(self, duty: float, r_ohm: float = math.nan) -> float:
+        r = self.r_hot_ohm if not math.isfinite(r_ohm) else max(r_ohm, self.r_hot_ohm)
+        return self.circuit.power_w(self.wire, r, self.on_fraction(duty))
+
+    def step_c(self, t_c: float, duty: float, dt_s: float, r_ohm: float = math.nan) -> float:
+        """The estimate after ``dt_s`` at ``duty`` from ``t_c`` (°C)."""
+        w = self.wire if self.ambient_c == self.wire.ambient_c else _with_ambient(self.wire, self.ambient_c)
+        c = w.heat_capacity_j_k
+        p = self.power_w(duty, r_ohm)
+        n = max(1, math.ceil(dt_s / _SUBSTEP_S))
+        h = dt_s / n
+        for _ in range(n):
+            t_c += h * (p - heat_loss_w(w, t_c)) / c
+        return t_c
+
+
+def _with_ambient(wire: WireParams, ambient_c: float) -> WireParams:
+    from dataclasses import replace
+
+    return replace(wire, ambient_c=ambient_c)
+
+
+def _steady_c(limits_like: HeatLimits, duty: float) -> float:
+    from smarig.plant.thermal import steady_temperature_c
+
+    w = _with_ambient(limits_like.wire, limits_like.ambient_c)
+    return steady_temperature_c(w, limits_like.power_w(duty))
+
+
+def budget_for(
+    wire: WireParams,
+    circuit: Circuit | None = None,
+    max_temp_c: float = DEFAULT_MAX_TEMP_C,
+    ambient_c: float | None = None,
+) -> HeatLimits:
+    """The heat budget of ``wire`` (a preset, a ``file:`` preset or an identified wire)
+    in ``circuit``, limited to an estimated ``max_temp_c``.
+
+    Raises
+    ------
+    ValueError
+        When the limit is not above ambient or not finite.
+    """
+    circuit = circuit or Circuit()
+    amb = wire.ambient_c if ambient_c is None else float(ambient_c)
+    if not (math.isfinite(max_temp_c) and math.isfinite(amb)) or max_temp_c <= amb:
+        raise ValueError(f"heat budget: max_temp_c ({max_temp_c}) must be finite and above "
+                         f"ambient ({amb} °C)")
+    r_hot = max(
+        wire.r_m_ohm + wire.r_m_slope_ohm_k * (max_temp_c - wire.r_ref_c),
+        wire.r_a_ohm + wire.r_a_slope_ohm_k * (max_temp_c - wire.r_ref_c),
+        wire.r_m_ohm,
+        wire.r_a_ohm,
+    )
+    c = wire.heat_capacity_j_k
+    base = HeatLimits(wire, circuit, float(max_temp_c), amb, r_hot, 0.0, 0.0, math.inf, 255,
+                      c * (max_temp_c - amb))
+    full_w = base.power_w(255)
+    steady_full = _steady_c(base, 255)
+    lo, hi = 0, 255  # highest duty with a steady estimate below the limit
+    if steady_full < max_temp_c:
+        lo = 255
+    else:
+        while lo < hi:
+            mid = (lo + hi + 1) // 2
+            if _steady_c(base, mid) < max_temp_c:
+                lo = mid
+            else:
+                hi = mid - 1
+    limits = HeatLimits(wire, circuit, float(max_temp_c), amb, r_hot, full_w, steady_full,
+                        math.inf, lo, c * (max_temp_c - amb))
+    return HeatLimits(wire, circuit, float(max_temp_c), amb, r_hot, full_w, steady_full,
+                      max_pulse_s(limits, 255), lo, c * (max_temp_c - amb))
+
+
+def max_pulse_s(limits: HeatLimits, duty: float = 255, start_c: float | None = None,
+                dt_s: float = 0.01) -> float:
+    """Longest pulse at ``duty`` (0..255) from ``start_c`` (default ambient) before the
+    estimate reaches the limit, s (``inf`` when the steady estimate stays below it)."""
+    t_c = limits.ambient_c if start_c is None else start_c
+    if t_c >= limits.max_temp_c:
+        return 0.0
+    if _steady_c(limits, duty) < limits.max_temp_c:
+        return math.inf
+    t = 0.0
+    while t_c < limits.max_temp_c:
+        t_c = limits.step_c(t_c, duty, dt_s)
+        t += dt_s
+    return round(t, 3)
+
+
+def estimate_peak(limits: HeatLimits, duty_at: Callable[[float], float], t_end_s: float,
+                  dt_s: float = 0.05) -> tuple[float, float, float | None]:
+    """Run the estimate over a duty schedule ``duty_at(t)`` (0..255) from ambient.
+
+    Returns
+    -------
+    (peak_c, t_peak_s, t_trip_s)
+        Estimated peak, its time, and when the budget would trip (None: never).
+    """
+    t_c = limits.ambient_c
+    peak, t_peak, trip = t_c, 0.0, None
+    n = int(math.ceil(t_end_s / dt_s))
+    for i in range(n):
+        t_c = limits.step_c(t_c, duty_at(i * dt_s), dt_s)
+        if t_c > peak:
+            peak, t_peak = t_c, (i + 1) * dt_s
+        if trip is None and t_c >= limits.max_temp_c:
+            trip = (i + 1) * dt_s
+    return peak, t_peak, trip
+
+
+class HeatSupervisor:
+    """The heat budget of every wire, updated once per frame.
+
+    Parameters
+    ----------
+    limits : sequence of HeatLimits or None
+        One per wire; None: that wire's budget is disabled (an explicit recipe key).
+    names : sequence of str
+        Wire names, for messages.
+
+    Attributes
+    ----------
+    temps_c : list of float
+        Current estimate per wire (nan for a disabled wire).
+    peaks_c : list of float
+    """
+
+    def __init__(self, limits: Sequence[HeatLimits | None], names: Sequence[str]) -> None:
+        self.limits = list(limits)
+        self.names = list(names)
+        self.temps_c = [lim.ambient_c if lim else math.nan for lim in self.limits]
+        self.peaks_c = list(self.temps_c)
+        self._t: float | None = None
+
+    def update(self, t_s: float, duties: Sequence[float], r_ohm: Sequence[float]) -> str | None:
+        """Advance the estimates to device time ``t_s``.
+
+        ``duties`` is what heated each wire since the previous update, 0..255
+        (the runner passes the larger of the duty it commanded after the
+        previous frame and the duty this frame echoes).
+
+        Returns
+        -------
+        str or None
+            A trip reason (the first wire over its limit), or None.
+        """
+        prev, self._t = self._t, t_s
+        if prev is None or not t_s > prev:
+            return None
+        dt = t_s - prev
+        trip = None
+        for k, lim in enumerate(self.limits):
+            if lim is None:
+                continue
+            r = r_ohm[k] if k < len(r_ohm) else math.nan
+            t_c = lim.step_c(self.temps_c[k], float(duties[k]), dt, r)
+            self.temps_c[k] = t_c
+            self.peaks_c[k] = max(self.peaks_c[k], t_c)
+            if trip is None and t_c >= lim.max_temp_c:
+                trip = (
+                    f"interlock heat_budget: {self.names[k]} estimated at {t_c:.0f} °C, over its "
+                    f"limit of {lim.max_temp_c:g} °C (heat budget: {lim.max_full_s:.1f} s at full "
+                    f"power from cold, constant duty up to {lim.max_steady_duty}): heaters off; "
+                    "the recipe heats this wire longer or harder than it can take "
+                    "(rig.wires[].heat_budget, docs/operating.md)"
+                )
+        return trip
