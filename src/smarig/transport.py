@@ -51,6 +51,10 @@ if "smarig.urlhandler" not in serial.protocol_handler_packages:
     serial.protocol_handler_packages.append("smarig.urlhandler")
 
 DEFAULT_TIMEOUT_S = 0.25  # read timeout: how long one poll() may block on a silent port
+#: Write timeout: a port that stops accepting bytes (a stalled USB adapter, a board
+#: that stopped reading) fails the write after this long instead of blocking the
+#: host forever; the safe stop's two writes take at most twice this.
+WRITE_TIMEOUT_S = 0.5
 HELLO_RETRY_S = 0.5  # resend H this often (the Mega's bootloader eats the first one after a reset)
 HELLO_RETRY_FRAMES = 10  # ... or after this many frames without a reply (virtual time)
 LEGACY_LOOP_HZ = 25  # the thesis sketch loops about every 40 ms
@@ -92,7 +96,8 @@ def _explain_open(url: str, exc: BaseException) -> str:
     return f"{url}: cannot open the port: {text}"
 
 
-def open_port(url: str, baudrate: int = 115200, timeout: float | None = DEFAULT_TIMEOUT_S) -> Any:
+def open_port(url: str, baudrate: int = 115200, timeout: float | None = DEFAULT_TIMEOUT_S,
+              write_timeout: float | None = WRITE_TIMEOUT_S) -> Any:
     """Open any pyserial URL (device path, ``sim://``, ``avrsim://``, ``loop://``...).
 
     Parameters
@@ -102,6 +107,8 @@ def open_port(url: str, baudrate: int = 115200, timeout: float | None = DEFAULT_
     baudrate : int, baud
     timeout : float or None, s
         Read timeout (pyserial semantics).
+    write_timeout : float or None, s
+        Write timeout (pyserial semantics); never None on a run's port.
 
     Returns
     -------
@@ -114,7 +121,8 @@ def open_port(url: str, baudrate: int = 115200, timeout: float | None = DEFAULT_
         With the cause and the fix in one line.
     """
     try:
-        return serial.serial_for_url(url, baudrate=baudrate, timeout=timeout, exclusive=True)
+        return serial.serial_for_url(url, baudrate=baudrate, timeout=timeout,
+                                     write_timeout=write_timeout, exclusive=True)
     except (serial.SerialException, OSError, ValueError) as exc:
         raise TransportError(_explain_open(url, exc)) from exc
 
@@ -165,6 +173,7 @@ class Link:
         self.commands_sent = 0
         self.bytes_sent = 0
         self._closed = False
+        self._write_stuck = False
 
     @property
     def stats(self) -> ReaderStats:
@@ -219,6 +228,15 @@ class Link:
         """Write raw bytes (tests use it to send malformed lines)."""
         try:
             self.port.write(data)
+        except serial.SerialTimeoutException as exc:
+            self._write_stuck = True
+            wt = getattr(self.port, "write_timeout", None)
+            raise TransportError(
+                f"port {self.url} stopped accepting data (a write timed out after "
+                f"{wt if wt is not None else '?'} s): the board or the USB adapter hangs; the "
+                "board's watchdog zeroes the heaters once commands stop: check the rig, "
+                "replug the USB cable"
+            ) from exc
         except (serial.SerialException, OSError) as exc:
             raise self._vanished(exc) from exc
         self.bytes_sent += len(data)
@@ -283,6 +301,11 @@ class Link:
         if self._closed:
             return
         self._closed = True
+        if self._write_stuck:  # drop what is stuck in the output queue: close must not wait on it
+            try:
+                self.port.reset_output_buffer()
+            except (serial.SerialException, OSError, AttributeError) as exc:
+                log.debug("flushing %s: %s", self.url, exc)
         try:
             self.port.close()
         except (serial.SerialException, OSError) as exc:

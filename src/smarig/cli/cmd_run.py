@@ -130,9 +130,8 @@ def recipe_warnings(loaded: Any, port: str) -> list[str]:
     docs/prdfc.md), and a real wire with another balance would creep or warm."""
     from urllib.parse import urlsplit
 
-    from smarig.runner.loop import SIM_SCHEMES
-
     from smarig.runner.interlocks import heat_warnings
+    from smarig.runner.loop import SIM_SCHEMES
 
     out = list(getattr(loaded.controller, "warnings", lambda: [])())
     out += heat_warnings(loaded)

@@ -611,7 +611,9 @@ class Runner:
                 if trip is not None:
                     raise InterlockTripped(trip)
                 wd = bool(frame.flags & Flags.WATCHDOG)
-                if wd and not wd_prev:
+                # a flag already set on the first frame is the board's power-up timeout
+                # (no host yet), not a trip of this run
+                if wd and not wd_prev and self.frames > 0:
                     self.watchdog_trips += 1
                     log.warning("device watchdog tripped: the host did not answer in time")
                     writer.event(t_s, "", "watchdog",

@@ -95,9 +95,13 @@ class RunSignals:
                 self._old[sig] = signal.signal(sig, self._term)
 
     def restore(self) -> None:
-        """Put the previous handlers back (SIGINT stays ours for 3 s after a press)."""
+        """Put the previous handlers back. Once a signal came, ours stay: SIGINT for 3 s
+        after the last press, the others for good (the process is about to exit, and a
+        repeated SIGTERM must not kill it while it prints its report)."""
         for sig, old in list(self._old.items()):
             if sig == signal.SIGINT and self.last:
+                continue
+            if sig != signal.SIGINT and self.received:
                 continue
             signal.signal(sig, old)
             del self._old[sig]

@@ -67,6 +67,8 @@ ACCEPTED: dict[str, Param] = {
 }
 
 _SLICE_S = 0.05  # longest uninterrupted simulation slice inside one read, s
+_NONBLOCK_MAX_S = 1.0  # longest device time a non-blocking read may simulate, s
+_F_CPU = 16_000_000  # the ATmega2560 clock, Hz (smarig.avrsim.machine.F_CPU)
 
 
 def _build(opts: dict[str, Any]) -> Any:
@@ -220,7 +222,10 @@ class Serial(VirtualSerial):
         timeout = self._timeout
         if timeout == 0:
             if not self._buf:
-                while b"\n" not in self._buf:
+                # up to one line, but never more than _NONBLOCK_MAX_S of device time:
+                # a board that sends nothing must not hold a non-blocking read
+                t_end = self.device_time_s + _NONBLOCK_MAX_S
+                while b"\n" not in self._buf and self.device_time_s < t_end:
                     # one more byte each time: a slice may end inside a line
                     self._advance(_SLICE_S, until_rx=len(self._buf) + 1)
             return
@@ -229,7 +234,9 @@ class Serial(VirtualSerial):
             step = _SLICE_S
             if end is not None:
                 step = min(step, end - self.device_time_s)
-                if step <= 0:
+                # a step under one CPU cycle rounds to no time at all: the timeout is
+                # reached (without this a silent board made the read spin forever)
+                if step * _F_CPU < 1.0:
                     return
             self._advance(step, until_rx=size)
 
