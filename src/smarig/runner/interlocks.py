@@ -226,8 +226,12 @@ def heat_warnings(loaded: Any) -> list[str]:
     for k, lim in enumerate(limits):
         if lim is None:
             continue
-        peak, t_peak, trip = estimate_peak(
-            lim, lambda t, k=k: sched[min(int(t / dt), len(sched) - 1)][k], len(sched) * dt, dt)
+        col = [d[k] for d in sched]
+
+        def duty_at(t: float, col: list[int] = col) -> float:
+            return float(col[min(int(t / dt), len(col) - 1)])
+
+        peak, t_peak, trip = estimate_peak(lim, duty_at, len(sched) * dt, dt)
         if trip is not None:
             out.append(
                 f"rig.wires {names[k]}: the recipe heats this wire past its heat budget: "
