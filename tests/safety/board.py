@@ -10,7 +10,7 @@ Faults arrive as lines on stdin (each is logged with its time):
 - ``freeze``: t_ms stops advancing while seq keeps counting
 - ``jump MS``: t_ms jumps ahead by MS from now on
 - ``stall``: the board stops reading (``tcflow(TCOOFF)`` on its side of the pty),
-  so the host's writes block
+  so the host's writes block; frames keep coming
 - ``spam``: no more frames, only well-formed ``E`` lines (valid CRC)
 - ``silent``: nothing at all
 - ``garbage N``: N random byte runs mixed between frames
@@ -53,12 +53,15 @@ def main() -> None:
     args = sys.argv[2:]
     wires = ["sma1"]
     t0_ms = 0
+    wrap_in: int | None = None
     while args:
         a = args.pop(0)
         if a == "--wires":
             wires = args.pop(0).split(",")
         elif a == "--t0-ms":
             t0_ms = int(args.pop(0))
+        elif a == "--wrap-in-ms":  # t_ms wraps this long after the host's first H
+            wrap_in = int(args.pop(0))
     log = open(log_path, "a", buffering=1)  # noqa: SIM115
 
     def note(kind: str, **kw) -> None:
@@ -119,6 +122,9 @@ def main() -> None:
                     c = None
                 if c is not None:
                     note("cmd", cmd=type(c).__name__, args=repr(c))
+                    if wrap_in is not None and type(c).__name__ == "HelloRequest":
+                        t0_ms = 2**32 - fw.millis() - wrap_in
+                        wrap_in = None
                 fw.receive(ln + b"\n")
         fw.run_until(round((now - t_start) * 1e6))
         if fw.duties != duties:
@@ -131,7 +137,7 @@ def main() -> None:
             continue
         out = bytes(fw.out)
         fw.out.clear()
-        if mode in ("silent", "stall"):
+        if mode == "silent":
             continue
         if mode == "spam":
             e = format_error(DeviceReportedError(ErrorCode.CRC, "bad"))
