@@ -191,6 +191,11 @@ class RunWriter:
         detail = detail.replace(",", ";").replace("\n", " ")
         self._evq.append(f"{t_s:.3f},{wire},{kind},{detail}\n")
 
+    def sync(self) -> None:
+        """Write and fsync what is queued now, in the caller's thread (the runner calls
+        it after the safe stop, so :attr:`error` is final before the summary)."""
+        self._flush()
+
     # ------------------------------------------------------------ writer thread
 
     def _run(self) -> None:
@@ -218,16 +223,17 @@ class RunWriter:
                 if self.error is not None and i == 0:
                     q.clear()  # the record is already cut at its last complete row
                     continue
-                data, n, last = self._drain(q)
+                first = self._off[i] == 0
+                data, _, _ = self._drain(q)
                 if not data:
                     continue
-                if not self._write_all(i, fd, data):
-                    continue
-                if i == 0:
-                    header = 1 if self._off[0] == len(data) else 0
-                    self.rows_written += n - header
-                    if n - header > 0:
-                        self.last_row = last
+                kept = self._write_all(i, fd, data)
+                if i == 0 and kept:
+                    part = data[:kept]
+                    self.rows_written += part.count(b"\n") - (1 if first else 0)
+                    tail = part[:-1].rsplit(b"\n", 1)[-1].decode("utf-8")
+                    if not (first and part.count(b"\n") == 1):
+                        self.last_row = tail
             for fd in (self._fd, self._evfd):
                 try:
                     os.fsync(fd)
@@ -236,25 +242,29 @@ class RunWriter:
                         self._fail(f"fsync: {exc.strerror}")
             self.sync_s.append(time.monotonic() - t0)
 
-    def _write_all(self, i: int, fd: int, data: bytes) -> bool:
-        """Append ``data`` (whole lines); on failure cut the file back to before it."""
+    def _write_all(self, i: int, fd: int, data: bytes) -> int:
+        """Append ``data`` (whole lines); returns how many bytes of it are on file. On a
+        failure the file is cut back to the last complete line that fitted."""
         start = self._off[i]
-        view = memoryview(data)
+        done = 0
         try:
-            while view:
-                k = os.write(fd, view)
-                view = view[k:]
+            while done < len(data):
+                done += os.write(fd, data[done:])
         except OSError as exc:
+            cut = data.rfind(b"\n", 0, done) + 1
             name = "frames.csv" if i == 0 else "events.csv"
-            self._fail(f"{name}: {exc.strerror or exc} after row {self.rows_written}")
+            rows = self.rows_written + (
+                data[:cut].count(b"\n") - (1 if start == 0 and cut else 0) if i == 0 else 0)
+            self._fail(f"{name}: {exc.strerror or exc} after row {rows}")
             try:
-                os.ftruncate(fd, start)
-                os.lseek(fd, start, os.SEEK_SET)
+                os.ftruncate(fd, start + cut)
+                os.lseek(fd, start + cut, os.SEEK_SET)
             except OSError:
                 pass
-            return False
+            self._off[i] = start + cut
+            return cut
         self._off[i] = start + len(data)
-        return True
+        return len(data)
 
     # ------------------------------------------------------------ close
 

@@ -343,6 +343,7 @@ class Runner:
                      "heaters off (S and D 0 sent)" if zeroed
                      else ("no port open" if self.link is None
                            else "could not command the heaters off"))
+        writer.sync()  # heaters are off: the record may take the time it needs now
         if writer.error:
             self._degrade("record", f"record incomplete: {writer.error}")
             if status == Status.SUCCESS:
