@@ -46,7 +46,9 @@ def validate(args: argparse.Namespace) -> int:
     out = sys.stderr if args.print_recipe else sys.stdout
     print(f"ok: {args.recipe}: mode {loaded.mode}, {len(r.rig.wires)} wire(s): {wires}; "
           f"{r.duration_s:g} s at {r.rig.sample_rate_hz} Hz", file=out)
-    for w in recipe_warnings(loaded):
+    from smarig.runner.interlocks import heat_warnings
+
+    for w in [*recipe_warnings(loaded), *heat_warnings(loaded)]:
         print(f"warning: {w}", file=out)
     if args.print_recipe:
         print(yaml.safe_dump(loaded.data, sort_keys=False, default_flow_style=None), end="")
