@@ -108,7 +108,10 @@ def test_no_hello_at_all(capsys, tmp_path):
     assert f"error: {dev.path}: no hello reply and no frames: is this a smarig rig " \
            "(firmware flashed, right port, 115200 baud)?" in err
     assert "is it the right port? serial ports present now (smarig ports):" in err
-    assert len(dev.sent(HelloRequest)) >= 3  # H was asked again (every 0.5 s for 2 s)
+    # rig.protocol auto: first only the legacy-safe 0,0,0 (no terminator), then, the
+    # board staying silent 1.5 s, H (asked again every 0.5 s until the 2 s are up)
+    assert len(dev.sent(HelloRequest)) >= 1
+    assert [r.replace(b"0,0,0", b"") for r in dev.rejected] == [b""]
 
 
 def test_board_reset_mid_run(capsys, tmp_path):
@@ -153,7 +156,9 @@ def test_sim_port_vanishing(capsys, caplog, tmp_path):
     assert s["reason"].endswith("check the USB cable and the board's power")
     assert f"status: failed ({s['reason']})" in out
     run = read_run(tmp_path / "v")
-    assert len(run.t) == 100 and run.t[-1] == pytest.approx(4.95)  # frames kept
+    # frames kept: all from the first after the hello (the first one, which told
+    # rig.protocol auto that this is the smarig firmware, goes before the hello)
+    assert len(run.t) == 99 and run.t[-1] == pytest.approx(4.90)
     # heaters-off was attempted on the dead port, and the operator is told it failed
     attempts = [r for r in caplog.records if "could not command duties 0" in r.getMessage()]
     assert len(attempts) == 2  # S and D,0
@@ -179,7 +184,9 @@ def test_too_few_wire_channels(capsys, tmp_path):
 
 def test_too_few_wire_channels_still_gets_a_valid_duties_zero(capsys, tmp_path):
     rc, err, dev = _two_wire_run(capsys, tmp_path)
-    assert dev.rejected == [] and dev.zeroed_after()
+    # the only line rejected is auto-detection's 0,0,0 probes (this fake board is silent
+    # until asked for the hello): no malformed D
+    assert [r.replace(b"0,0,0", b"") for r in dev.rejected] == [b""] and dev.zeroed_after()
 
 
 def test_a_real_port_run_warns_about_hold_duties_measured_on_the_simulator(capsys, tmp_path):

@@ -158,7 +158,7 @@ def test_cli_without_terminal_prints_plain_lines(tmp_path):
                        env=cli_env(), cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     err = p.stderr.splitlines()
-    assert err[0] == f"run binary on sim://?wires=sma1 -> {out}"
+    assert err[0] == f"run binary on sim://?wires=sma1 (smarig firmware 0.1.0, protocol 1) -> {out}"
     ticks = [ln for ln in err if ln.startswith("t=")]
     assert [float(re.match(r"t=\s*([\d.]+)/12s", ln).group(1)) for ln in ticks] == [0, 5, 10]
     assert "sma1[heating" in ticks[1] and "d=255" in ticks[1] and "rate=20.0Hz" in ticks[1]

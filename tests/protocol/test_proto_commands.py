@@ -1,4 +1,7 @@
-"""Host commands: format (host side) and parse with E codes (device side), legacy both ways."""
+"""Host commands: format (host side) and parse with E codes (device side).
+
+The legacy sketch's lines and commands: tests/protocol/test_proto_legacy.py.
+"""
 
 from __future__ import annotations
 
@@ -19,14 +22,8 @@ from smarig.protocol import (
     SetWatchdog,
     Stop,
     format_command,
-    format_legacy_command,
-    format_legacy_line,
     parse_command,
-    parse_legacy_command,
-    parse_legacy_line,
 )
-from smarig.protocol.legacy import looks_legacy
-from smarig.types import Flags
 
 
 def _sealed(body: bytes) -> bytes:
@@ -116,34 +113,3 @@ def test_device_side_rejections(line: bytes, code: ErrorCode) -> None:
 def test_carriage_return_before_newline_is_ignored() -> None:
     line = format_command(SetDuties((1, 2)))
     assert parse_command(line[:-1] + b"\r\n", 2) == SetDuties((1, 2))
-
-
-def test_legacy_line_round_trip_and_mapping() -> None:
-    line = format_legacy_line(
-        [(1000, 450, 30), (1001, 451, 31), (1002, 452, 32)],
-        millis=123456,
-        disp=310,
-        echo=200,
-        load=86,
-    )
-    assert line == b"1000,450,30,123456,310,1001,451,31,1002,452,32,200,86\r\n"
-    assert looks_legacy(line.rstrip())
-    f = parse_legacy_line(line, seq=7, n_wires=2, duties=(200, 17, 0))
-    assert f.seq == 7 and f.t_ms == 123456 and f.flags == Flags.PULSE
-    assert f.taps == ((1000, 450, 30), (1001, 451, 31))  # channel K is wire K+1
-    assert (f.disp, f.load, f.duties) == (310, 86, (200, 17))
-    with pytest.raises(ProtocolError):
-        parse_legacy_line(b"1,2,3,4,5,6,7,8,9,10,11,12", 0)  # 12 fields
-    with pytest.raises(ProtocolError):
-        parse_legacy_line(b"1,2,3,4,5,6,7,8,9,10,11,12,1024", 0)  # load count over 1023
-    assert not looks_legacy(b"F,1,2,3,4,5,6,7,8,9,10,11,12")
-    assert not looks_legacy(b"1,2,3,4,5,6,7,,9,10,11,12,13")
-
-
-def test_legacy_commands() -> None:
-    assert format_legacy_command((255, 0)) == b"255,0,0\n"
-    assert parse_legacy_command(b"255,0,7\n") == (255, 0, 7)
-    with pytest.raises(ProtocolError):
-        format_legacy_command((1, 2, 3, 4))
-    with pytest.raises(ProtocolError):
-        parse_legacy_command(b"D,255,0*1234")

@@ -6,6 +6,7 @@ import logging
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from sketchlines import SketchPrinter, wire_readings
 
 from smarig.protocol import (
     Ack,
@@ -15,7 +16,6 @@ from smarig.protocol import (
     ResetEvent,
     format_ack,
     format_frame,
-    format_legacy_line,
 )
 from smarig.types import Flags, Frame, Hello
 
@@ -165,26 +165,19 @@ def test_seq_going_back_without_boot_is_a_reset_and_gap_is_counted() -> None:
 
 
 def legacy_lines(n: int, t0: int = 0) -> list[bytes]:
-    return [
-        format_legacy_line(
-            [(1000 + i % 20, 450, 30), (1001, 451, 31), (0, 0, 0)],
-            millis=t0 + 40 * i,
-            disp=300 + i % 5,
-            echo=i % 256,
-            load=86,
-        )
-        for i in range(n)
-    ]
+    p = SketchPrinter()
+    return [p.line(wire_readings(i), t0 + 27 * i, disp=300 + i % 5) for i in range(n)]
 
 
 def test_auto_detects_legacy_and_numbers_frames() -> None:
     reader = FrameReader("auto")
-    items = feed_all(reader, [b"\x00garbage\n"] + legacy_lines(5))
+    items = feed_all(reader, [b"\x00garbage\n"] + legacy_lines(6))
     assert reader.mode is ProtocolMode.LEGACY
+    # the first line only gives the second its predecessor (true taps need two lines)
     assert [f.seq for f in items] == [0, 1, 2, 3, 4]  # type: ignore[attr-defined]
     assert all(f.flags == Flags.PULSE and f.n_wires == 3 for f in items)  # type: ignore[attr-defined]
-    assert [f.t_ms for f in items] == [0, 40, 80, 120, 160]  # type: ignore[attr-defined]
-    assert reader.stats.bad_lines == 1
+    assert [f.t_ms for f in items] == [27, 54, 81, 108, 135]  # type: ignore[attr-defined]
+    assert reader.stats.bad_lines == 1 and reader.stats.missed_frames == 0
 
 
 def test_auto_detects_smarig_and_then_rejects_legacy_lines() -> None:
@@ -204,10 +197,15 @@ def test_auto_detects_smarig_and_then_rejects_legacy_lines() -> None:
 
 def test_legacy_clock_going_back_is_a_reset() -> None:
     reader = FrameReader("legacy")
-    items = feed_all(reader, legacy_lines(3, t0=5000) + legacy_lines(2, t0=3))
+    items = feed_all(reader, legacy_lines(4, t0=5000) + legacy_lines(2, t0=3))
     kinds = [type(i).__name__ for i in items]
     assert kinds == ["Frame"] * 3 + ["ResetEvent", "Frame", "Frame"]
     assert items[4].seq == 0  # type: ignore[attr-defined]
-    reader.remember_legacy_duties((9, 8, 7))
-    f = reader.feed(legacy_lines(1, t0=10**6)[0])[0]
-    assert f.duties == (0, 8, 7)  # type: ignore[attr-defined]  # wire 1 from echo, others remembered
+    # after the reset the accumulators are zero again: the first line decodes at once
+    assert items[4].taps[0] == wire_readings(0)[0]  # type: ignore[attr-defined]
+    # the duties come from what the sketch echoed, parsed as the sketch parses it
+    p = SketchPrinter()
+    r = FrameReader("legacy")
+    lines = [p.line(wire_readings(i), 27 * i, echo=e) for i, e in enumerate([b"", b"9,8,7", b""])]
+    frames = feed_all(r, lines)
+    assert [f.duties for f in frames] == [(9, 8, 7), (9, 8, 7)]  # type: ignore[attr-defined]

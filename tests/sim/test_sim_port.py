@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import statistics
 import time
 
 import pytest
@@ -205,28 +204,26 @@ def test_hello_and_pulse_ack_through_the_link() -> None:
     assert [type(a).__name__ for a in acks] == ["Ack"]
 
 
-def test_legacy_firmware_lines_timing_and_no_watchdog() -> None:
+def test_legacy_firmware_lines_and_no_watchdog() -> None:
+    # the sketch's own behaviour in detail: tests/legacy/test_sim_sketch.py
     link = open_link("sim://?firmware=legacy&wires=sma1,sma2&seed=4", protocol="auto")
     h = link.hello(1.0)
-    assert h is not None and h.legacy and link.mode is ProtocolMode.LEGACY
+    assert h is not None and h.legacy and h.watchdog_ms == 0 and link.mode is ProtocolMode.LEGACY
     frames: list[Frame] = []
-    sent = False
-    while len(frames) < 150:
+    while len(frames) < 120:
         for item in link.poll():
             if isinstance(item, Frame):
                 frames.append(item)
-                if not sent:
-                    link.send(SetDuties((200, 30, 0)))
-                    sent = True  # then silence: the sketch has no watchdog
+                if len(frames) == 1:
+                    link.send(SetDuties((200, 30, 0)))  # then the host stays quiet
     assert link.stats.bad_lines == 0
-    gaps = [b.t_ms - a.t_ms for a, b in zip(frames, frames[1:], strict=False)]
-    assert 38.5 <= statistics.mean(gaps) <= 41.5 and min(gaps) >= 38 and max(gaps) <= 42
-    assert frames[-1].duties[:2] == (200, 30)  # still heating after 6 s of host silence
+    assert frames[-1].duties[:2] == (200, 30)  # the link re-sends the last command
     temps = link.port.plant.truth().temperature_c
     assert temps[0] > temps[1] > 24.5  # the sketch applied both duties
     assert frames[-1].taps[2] == (0, 0, 0)  # channel without a wire
-    raw = serial.serial_for_url("sim://?firmware=legacy", timeout=1).read(200)
-    assert raw.split(b"\r\n")[0].count(b",") == 12 and b"*" not in raw
+    raw = serial.serial_for_url("sim://?firmware=legacy&sketch=stream", timeout=1).read(200)
+    assert raw.split(b"\r\n")[0].count(b",") == 12 and b",," in raw and b"*" not in raw
+    assert serial.serial_for_url("sim://?firmware=legacy", timeout=0.2).read(200) == b""
 
 
 def test_realtime_paces_to_the_wall_clock() -> None:

@@ -8,7 +8,7 @@ import pytest
 import serial
 
 from smarig.errors import TransportError
-from smarig.protocol import ProtocolMode, SetDuties, SetRate, Stop
+from smarig.protocol import HelloRequest, ProtocolMode, SetDuties, SetPulse, SetRate
 from smarig.transport import Link, _explain_open, open_link, open_port
 
 
@@ -61,14 +61,13 @@ def test_open_errors_are_one_line_with_a_fix(code: int, text: str, fragment: str
     assert fragment in msg and msg.startswith("/dev/ttyACM0: ") and "\n" not in msg
 
 
-def test_link_counts_and_sends_legacy_duties_in_legacy_mode() -> None:
+def test_a_legacy_link_sends_nothing_but_duties() -> None:
     port = serial.serial_for_url("loop://", timeout=0.05)
     link = Link(port, protocol="legacy")
-    link.send(SetDuties((255, 7)))
-    link.send(SetRate(50))  # the sketch has no such command: skipped
-    link.send(Stop())
-    assert port.read(100) == b"255,7,0\n0,0,0\n"
-    assert link.commands_sent == 2 and link.mode is ProtocolMode.LEGACY
+    for cmd in (SetRate(50), SetPulse(False), HelloRequest()):
+        link.send(cmd)  # the sketch has no such command: skipped
+    link.send(SetDuties((255, 7)))  # no line received yet: held, not written
+    assert port.read(100) == b"" and link.commands_sent == 0
     link.close()
     link.close()  # idempotent
 

@@ -148,6 +148,10 @@ class _StartWatch:
 
     def on_start(self, info: dict[str, Any]) -> None:
         self.started = True
+        if info.get("protocol") == "legacy":
+            print("warning: the board runs the thesis's legacy sketch, which has no watchdog: "
+                  "if smarig stops without reaching it, the heaters stay as last commanded; "
+                  "keep the heater supply switch at hand", file=sys.stderr, flush=True)
 
     def on_frame(self, snap: Any) -> None:
         pass
@@ -248,8 +252,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"frames: {s['frames']} ({s['bad_frames']} bad), device time {s['duration_s']:.1f} s, "
               f"wall {s['wall_s']:.1f} s")
         if result.status != "success" and not s.get("duties_zeroed") and runner.link is not None:
-            print("warning: could not command the heaters off; the firmware watchdog zeroes "
-                  "them after watchdog_ms without commands: check the rig", file=sys.stderr)
+            if runner.hello is not None and runner.hello.legacy:
+                print("warning: could not command the heaters off and the legacy sketch has "
+                      "no watchdog: switch the heater supply off now", file=sys.stderr)
+            else:
+                print("warning: could not command the heaters off; the firmware watchdog "
+                      "zeroes them after watchdog_ms without commands: check the rig",
+                      file=sys.stderr)
         print(f"results: {result.run_dir}")
         if plot is not None:
             print("live plot: the window stays open until you close it" if plot.target == "window"

@@ -67,6 +67,17 @@ def _rate_text(snap: Snapshot) -> str:
     return text
 
 
+def device_text(info: dict[str, Any]) -> str:
+    """`` (smarig firmware 1.0)`` or `` (legacy thesis sketch: no watchdog, paced to 20 Hz)``."""
+    h = info.get("hello")
+    kind = info.get("protocol")
+    if h is None or kind is None:
+        return ""
+    if kind == "legacy":
+        return f" (legacy thesis sketch: no watchdog, paced to {h.rate_hz} Hz)"
+    return f" (smarig firmware {h.firmware_version}, protocol {h.protocol_version})"
+
+
 class PlainStatus:
     """One line every ``every_s`` seconds of device time, on ``stream`` (stderr).
 
@@ -81,8 +92,8 @@ class PlainStatus:
         self._next = 0.0
 
     def on_start(self, info: dict[str, Any]) -> None:
-        print(f"run {info['mode']} on {info['port']} -> {info['run_dir']}", file=self.stream,
-              flush=True)
+        print(f"run {info['mode']} on {info['port']}{device_text(info)} -> {info['run_dir']}",
+              file=self.stream, flush=True)
 
     def on_frame(self, snap: Snapshot) -> None:
         if snap.t_s < self._next:

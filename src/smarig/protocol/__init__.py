@@ -4,7 +4,7 @@
   CRC-16/XMODEM, :func:`format_frame`, :func:`parse_line`.
 - :mod:`.commands`: host commands, :func:`format_command` (host side) and
   :func:`parse_command` (device side, with the ``E`` codes).
-- :mod:`.legacy`: the thesis's 13-field sketch, both ways.
+- :mod:`.legacy`: the thesis's original sketch as it really behaves.
 - :mod:`.reader`: :class:`FrameReader`, the streaming decoder.
 """
 
@@ -23,8 +23,8 @@ from smarig.protocol.commands import (
 from smarig.protocol.legacy import (
     format_legacy_command,
     format_legacy_line,
-    parse_legacy_command,
     parse_legacy_line,
+    sketch_parse,
 )
 from smarig.protocol.lines import (
     MAX_DEVICE_LINE,
@@ -74,8 +74,8 @@ __all__ = [
     "format_legacy_command",
     "format_legacy_line",
     "parse_command",
-    "parse_legacy_command",
     "parse_legacy_line",
     "parse_line",
     "seal",
+    "sketch_parse",
 ]

@@ -18,10 +18,9 @@ from __future__ import annotations
 import collections
 import enum
 import logging
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from smarig.protocol.legacy import LEGACY_CHANNELS, looks_legacy, parse_legacy_line
+from smarig.protocol.legacy import LEGACY_CHANNELS, LegacyDecoder, looks_legacy, parse_legacy_line
 from smarig.protocol.lines import (
     MAX_DEVICE_LINE,
     Ack,
@@ -48,7 +47,7 @@ class ProtocolMode(str, enum.Enum):
     """Which device protocol the reader expects."""
 
     SMARIG = "smarig"  # protocol v1 of docs/protocol.md
-    LEGACY = "legacy"  # the thesis's 13-field sketch
+    LEGACY = "legacy"  # the thesis's original sketch (protocol/legacy.py)
     AUTO = "auto"  # decide from the first valid lines
 
 
@@ -121,16 +120,18 @@ class FrameReader:
         ``smarig``, ``legacy`` or ``auto`` (locks on the first valid smarig
         line, or on two consecutive legacy lines).
     legacy_wires : int
-        Wires to keep from a legacy frame (the sketch always prints 3 channels).
+        Channels to keep from a legacy frame (the sketch always prints 3).
 
     Attributes
     ----------
     mode : ProtocolMode
         The protocol in use; ``AUTO`` until detected.
     stats : ReaderStats
-    legacy_duties : tuple of int
-        Duties reported for wires 2.. of legacy frames (the sketch echoes only
-        one value); a host sets it to what it last sent.
+    legacy : LegacyDecoder
+        The legacy stream's state (true taps from consecutive lines, the duties
+        the sketch applies, the last echo). A legacy line that only serves as
+        the predecessor of the next (the first one, or the first after a bad
+        line) gives no frame and is counted in ``stats.missed_frames``.
     """
 
     def __init__(self, mode: ProtocolMode | str = ProtocolMode.AUTO, legacy_wires: int = 3):
@@ -138,7 +139,8 @@ class FrameReader:
         if not 1 <= legacy_wires <= LEGACY_CHANNELS:
             raise ValueError(f"legacy_wires: expected 1..{LEGACY_CHANNELS}, got {legacy_wires}")
         self.legacy_wires = legacy_wires
-        self.legacy_duties: tuple[int, ...] = (0,) * LEGACY_CHANNELS
+        self.legacy = LegacyDecoder(legacy_wires)
+        self._split_head: bytes | None = None  # legacy line cut by a newline in its echo
         self.stats = ReaderStats()
         self._buf = b""
         self._discarding = False  # inside an overlong line, dropping up to the next newline
@@ -239,12 +241,42 @@ class FrameReader:
         out.append(event)
 
     def _legacy_into(self, line: bytes, out: list[Item]) -> None:
+        head, self._split_head = self._split_head, None
+        if head is not None:
+            if line[:1] == b",":
+                # the second half of a line whose echo held a newline: join them
+                self.stats.lines -= 1  # one printed line, counted once
+                line = head + b"\n" + line
+            else:
+                self._bad("split", "legacy line cut inside its echo, no continuation", head)
+                self.legacy.lost()
         if len(line) > MAX_DEVICE_LINE:
             raise LineError("long", f"line of {len(line)} bytes, over {MAX_DEVICE_LINE}")
-        frame = parse_legacy_line(line, self._legacy_seq, self.legacy_wires, self.legacy_duties)
-        if self._last_seq is not None and frame.t_ms < self._last_t_ms:
-            frame = parse_legacy_line(line, 0, self.legacy_wires, self.legacy_duties)
+        try:
+            parsed = parse_legacy_line(line)
+        except LineError as exc:
+            if exc.kind == "split" and head is None:
+                self._split_head = line  # wait for the other half
+                return
+            self.legacy.lost()
+            raise
+        if self._last_seq is not None and parsed.millis < self._last_t_ms:
+            self.legacy.reset()
+            frame = self.legacy.decode(parsed, 0)
+            if frame is None:  # pragma: no cover - reset() gives a predecessor
+                return
             self._reset(f"legacy clock went back {self._last_t_ms} -> {frame.t_ms} ms", frame, out)
+        else:
+            try:
+                frame = self.legacy.decode(parsed, self._legacy_seq)
+            except LineError:
+                self.stats.missed_frames += 1
+                raise
+            if frame is None:
+                if self._last_seq is not None:  # not the stream's first line: one sample lost
+                    self.stats.missed_frames += 1
+                log.debug("legacy line %r kept as the predecessor of the next", line[:40])
+                return
         self._legacy_seq = frame.seq + 1
         self._last_seq = frame.seq
         self._last_t_ms = frame.t_ms
@@ -266,7 +298,7 @@ class FrameReader:
             if self._pending_legacy is None:
                 self._pending_legacy = line
                 return
-            log.info("device protocol detected: legacy 13-field sketch (%r)", line[:40])
+            log.info("device protocol detected: the thesis's legacy sketch (%r)", line[:40])
             self.mode = ProtocolMode.LEGACY
             first, self._pending_legacy = self._pending_legacy, None
             for text in (first, line):
@@ -274,7 +306,7 @@ class FrameReader:
             return
         self._drop_pending()
         raise LineError(
-            "type", f"neither a smarig line (no '*') nor a 13-field legacy line: {line[:40]!r}"
+            "type", f"neither a smarig line (no '*') nor a legacy sketch line: {line[:40]!r}"
         )
 
     def _line_legacy_checked(self, line: bytes, out: list[Item]) -> None:
@@ -302,8 +334,3 @@ class FrameReader:
     def flush_legacy_pending(self) -> None:
         """Count a lone pending legacy-looking line as bad (call at end of stream)."""
         self._drop_pending()
-
-    def remember_legacy_duties(self, duties: Sequence[int]) -> None:
-        """Set the duties reported for legacy frames' wires 2.. (what the host sent)."""
-        d = tuple(int(x) for x in duties)[:LEGACY_CHANNELS]
-        self.legacy_duties = d + (0,) * (LEGACY_CHANNELS - len(d))

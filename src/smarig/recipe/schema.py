@@ -32,6 +32,11 @@ class RigCfg(Strict):
     pulse: bool = Field(True, description="measurement pulse (MOSFET fully on while reading)")
     watchdog_ms: Annotated[int, Field(ge=50, le=10000)] = 300
     protocol: Literal["smarig", "legacy", "auto"] = "auto"
+    channels: list[Annotated[int, Field(ge=0, le=7)]] | None = Field(
+        None,
+        description="device channel of each wire, in the order of rig.wires (the thesis's "
+        "sketch: 0..2 on PWM pins 3, 4, 5); default wire k on channel k",
+    )
     ambient_c: float | None = Field(
         None, description="ambient temperature passed to a simulated rig (sim://) when its URL has none"
     )
@@ -42,6 +47,15 @@ class RigCfg(Strict):
         dup = {n for n in names if names.count(n) > 1}
         if dup:
             raise ValueError(f"wire names must be unique, repeated: {sorted(dup)}")
+        ch = self.channels
+        if ch is not None:
+            if len(ch) != len(names):
+                raise ValueError(
+                    f"channels: {len(ch)} given for {len(names)} wire(s) ({', '.join(names)}); "
+                    "expected one device channel per wire"
+                )
+            if len(set(ch)) != len(ch):
+                raise ValueError(f"channels: each wire needs its own channel, got {ch}")
         return self
 
 
@@ -69,7 +83,15 @@ class InterlockCfg(Strict):
     r_min_ohm: Annotated[float, Field(ge=0)] = 0.5
     r_max_ohm: Annotated[float, Field(gt=0)] = 5.0
     r_out_of_range_s: Annotated[float, Field(gt=0)] = Field(
-        default=1.0, description="how long a measurable resistance may stay out of range, s"
+        default=1.0,
+        description="how long a measurable resistance may stay out of range (or a measured "
+        "wire show no resistance at all), s",
+    )
+    max_bad_line_fraction: Annotated[float, Field(ge=0, le=1)] = Field(
+        default=0.05, description="largest share of bad device lines over bad_line_window lines"
+    )
+    bad_line_window: Annotated[int, Field(ge=10, le=100000)] = Field(
+        default=100, description="lines over which max_bad_line_fraction is judged"
     )
 
     @model_validator(mode="after")

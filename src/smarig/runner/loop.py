@@ -197,6 +197,9 @@ class Runner:
             self._open_link = open_link
         rig = self.recipe.rig
         self.link = self._open_link(self.port_url, protocol=rig.protocol, n_wires=self.n)
+        configure = getattr(self.link, "configure_host", None)
+        if callable(configure):  # the legacy sketch is paced by the link; the channel map
+            configure(rig.sample_rate_hz, None if rig.channels is None else tuple(rig.channels))
         hello = self.link.hello(timeout_s=2.0, abort=self.stop.is_set)
         self.hello = hello
         if self.stop.is_set():
@@ -220,6 +223,11 @@ class Runner:
                 f"{self.port_url}: the device has {hello.n_wires} wire channel(s), the recipe "
                 f"names {self.n} ({', '.join(self.wires)})"
             )
+        if rig.channels is not None and max(rig.channels) >= hello.n_wires:
+            raise DeviceError(
+                f"{self.port_url}: rig.channels {list(rig.channels)} names channel "
+                f"{max(rig.channels)}, the device has channels 0..{hello.n_wires - 1}"
+            )
         if not hello.legacy:
             if hello.rate_hz != rig.sample_rate_hz:
                 self.link.send(SetRate(rig.sample_rate_hz))
@@ -239,6 +247,7 @@ class Runner:
             "recipe_file": str(self.loaded.path) if self.loaded.path else None,
             "duration_s": self.duration_s,
             "wires": list(self.wires),
+            "protocol": self._protocol_found(),
             "hello": None
             if h is None
             else {
@@ -255,6 +264,13 @@ class Runner:
             },
             "recipe": self.loaded.data,
         }
+
+    def _protocol_found(self) -> str | None:
+        """The device kind found on the port: ``smarig``, ``legacy`` or None (nothing)."""
+        h = self.hello
+        if h is None:
+            return None
+        return "legacy" if h.legacy else "smarig"
 
     # ------------------------------------------------------------------ run
 
@@ -274,6 +290,8 @@ class Runner:
             if self.observer:
                 self.observer.on_start({"run_dir": str(self.run_dir), "port": self.port_url,
                                         "mode": self.loaded.mode, "wires": self.wires,
+                                        "protocol": self._protocol_found(),
+                                        "hello": self.hello,
                                         "duration_s": self.duration_s})
             status, reason = self._loop()
         except KeyboardInterrupt:
@@ -337,6 +355,8 @@ class Runner:
                 ok = True
             except BaseException as exc:  # noqa: BLE001 - even a Ctrl-C must not skip D,0
                 log.warning("could not command duties 0 on %s: %s", self.port_url, exc)
+        if getattr(link, "legacy", None) is True:  # a legacy stop counts once echoed
+            ok = bool(getattr(link, "legacy_stop_confirmed", False))
         try:
             link.close()
         except BaseException as exc:  # noqa: BLE001
@@ -369,6 +389,9 @@ class Runner:
         rate_t0, rate_n = time.monotonic(), 0
         times = self.frame_times
         perf = time.perf_counter
+        reader_stats = getattr(link, "stats", None)
+        if not hasattr(reader_stats, "bad_lines"):
+            reader_stats = None
         while True:
             if self.stop.is_set():
                 return Status.ABORTED, self.stop.reason
@@ -421,7 +444,10 @@ class Runner:
                 duties = tuple(max(0, min(255, int(d))) for d in out.duties)
                 if t_s >= duration or out.done:
                     duties = (0,) * n
-                interlocks.check(t_s, duties, sample.r_ohm)
+                interlocks.check(t_s, duties, sample.r_ohm, bool(frame.flags & Flags.PULSE),
+                                 sample.r_raw_ohm)
+                if reader_stats is not None:
+                    interlocks.check_lines(reader_stats.lines, reader_stats.bad_lines)
                 link.send(SetDuties(duties + pad))
                 frame_prev_cmd = last_cmd
                 last_cmd = duties

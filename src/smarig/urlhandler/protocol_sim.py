@@ -13,6 +13,10 @@ URL grammar (docs/simulated-rig.md)::
     vanish_s  device time (s) after which the port vanishes   default none
     settle_s  idle time with measurement pulses before power-up, s   default 90
     firmware  smarig | legacy                      default smarig
+    sketch    legacy only: stream | reply          default reply
+              (stream: prints every pass; reply: silent until a command,
+              then one line per command; docs/protocol.md, "Legacy firmware")
+    channels  legacy only: the sketch channel (0..2) of each wire   default 0,1,2
     rate      power-up sample rate, 10..100 Hz     default 20
     substep_ms  longest plant integration step, ms  default: the plant's own (50 ms)
 
@@ -67,6 +71,8 @@ ACCEPTED: dict[str, Param] = {
     "firmware": Param(choice(("smarig", "legacy")), "smarig", "<smarig or legacy>"),
     "rate": Param(int_range(10, 100), 20, "<Hz, 10..100>"),
     "substep_ms": Param(optional(float_range(0.1, 50.0)), None, "<ms, 0.1..50>"),
+    "sketch": Param(choice(("stream", "reply")), "reply", "<stream or reply (legacy firmware)>"),
+    "channels": Param(optional(name_list), None, "<sketch channel 0..2 per wire, comma separated>"),
 }
 
 
@@ -107,9 +113,16 @@ def _build_device(opts: dict[str, Any]) -> Any:
         list(names), ambient_c=opts["ambient"], seed=opts["seed"], noise=opts["noise"], **over
     )
     pulse_on = legacy or opts["pulse"]
-    settle_rig(rig, opts["settle_s"], 0.040 if legacy else 1.0 / opts["rate"], pulse_on)
+    settle_rig(rig, opts["settle_s"], 0.05 if legacy else 1.0 / opts["rate"], pulse_on)
     if legacy:
-        return LegacySketch(rig, seed=opts["seed"])
+        chans = opts["channels"]
+        try:
+            ch = None if chans is None else [int(c) for c in chans]
+            return LegacySketch(rig, reading=opts["sketch"], channels=ch)
+        except ValueError as exc:
+            raise UrlError(f"channels: {exc}") from None
+    if opts["channels"] is not None:
+        raise UrlError("channels: only the legacy firmware (firmware=legacy) takes a channel map")
     return SmarigFirmware(rig, rate_hz=opts["rate"], pulse=opts["pulse"], seed=opts["seed"])
 
 
