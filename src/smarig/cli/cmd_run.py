@@ -265,8 +265,12 @@ def run(args: argparse.Namespace) -> int:
         if s.get("degraded"):
             say("degraded: " + "; ".join(s.get("degraded_reasons", [])))
         if result.status != "success" and not s.get("duties_zeroed") and runner.link is not None:
-            _say("warning: could not command the heaters off; the firmware watchdog zeroes "
-                 "them after watchdog_ms without commands: check the rig", err=True)
+            if runner.hello is not None and runner.hello.legacy:
+                _say("warning: could not command the heaters off and the legacy sketch has "
+                     "no watchdog: switch the heater supply off now", err=True)
+            else:
+                _say("warning: could not command the heaters off; the firmware watchdog "
+                     "zeroes them after watchdog_ms without commands: check the rig", err=True)
         if (result.status == "failed" and runner.link is None and not s["frames"]
                 and not existed):
             _remove_empty_run_dir(result.run_dir)  # the port never opened: nothing was recorded
