@@ -8,8 +8,18 @@ Figures (keys of ``smarig bench --json``):
 - ``frame_p50_ms``, ``frame_p99_ms``: host processing per frame (decoding the
   bytes of one frame + calibration, filters, controller, command, CSV row).
   Target p99 < 1 ms.
-- ``plant_speedup``, ``batch_wire_seconds_per_s``: from
-  :mod:`smarig.plant.bench` (targets 1000 and 300,000).
+- ``plant_speedup``: from :mod:`smarig.plant.bench` (two-wire rig stepped
+  from Python at 20 Hz with every sensor read; target 1000).
+- ``batch_wire_seconds_per_s``: 1000 wires of the ``lumped`` preset (eq. 6-1,
+  one temperature per wire), time loop in the kernel; floor 1e6.
+  ``batch_wire_seconds_per_s_<preset>``: the same for each thermal preset
+  (``lumped``, and ``sma1``, the node wire with its ends).
+- ``rig_loop_speedup``: one two-wire ``sma1,sma2`` rig with the time loop in
+  the kernel; floor 20,000. ``rig_loop_speedup_lumped``: the same on two
+  lumped wires.
+- ``loop_speedup_lumped`` and ``loop_ratio_vs_lumped``: the whole sim:// loop
+  on two ``lumped`` wires in the same run, and ``loop_speedup`` divided by it
+  (floor 0.95: the node wires must not slow the loop beyond the scatter).
 
 Wall-clock numbers depend on the machine; the command prints what it measured
 on this one. They are not asserted in unit tests.
@@ -58,9 +68,15 @@ def loop_bench(duration_s: float = 600.0, wires: str = "sma1,sma2") -> dict[str,
     data = {
         "mode": "binary",
         "duration_s": duration_s,
-        "rig": {"wires": [{"name": f"w{i + 1}", "preset": p} for i, p in enumerate(wires.split(","))]},
-        "controller": {"heat_start_s": 5, "heat_s": 4, "period_s": 60,
-                       "cycles": max(1, int(duration_s // 60))},
+        "rig": {
+            "wires": [{"name": f"w{i + 1}", "preset": p} for i, p in enumerate(wires.split(","))]
+        },
+        "controller": {
+            "heat_start_s": 5,
+            "heat_s": 4,
+            "period_s": 60,
+            "cycles": max(1, int(duration_s // 60)),
+        },
     }
     loaded = load_recipe(None, data=data)
     links: list[_TimedLink] = []
@@ -71,8 +87,14 @@ def loop_bench(duration_s: float = 600.0, wires: str = "sma1,sma2") -> dict[str,
         return link
 
     with tempfile.TemporaryDirectory() as tmp:
-        runner = Runner(loaded, f"sim://?wires={wires}&seed=1", Path(tmp) / "run",
-                        open_link=opener, timing=True, command_line=["smarig", "bench"])
+        runner = Runner(
+            loaded,
+            f"sim://?wires={wires}&seed=1",
+            Path(tmp) / "run",
+            open_link=opener,
+            timing=True,
+            command_line=["smarig", "bench"],
+        )
         t0 = time.perf_counter()
         res = runner.run()
         wall = time.perf_counter() - t0
@@ -97,5 +119,12 @@ def run_all(duration_s: float = 600.0) -> dict[str, Any]:
     from smarig.plant import bench as plant_bench
 
     out["plant_speedup"] = float(plant_bench.plant_speedup())
-    out["batch_wire_seconds_per_s"] = float(plant_bench.batch_wire_seconds_per_s())
+    out["batch_wire_seconds_per_s"] = float(plant_bench.batch_wire_seconds_per_s(wire="lumped"))
+    out["batch_wire_seconds_per_s_lumped"] = out["batch_wire_seconds_per_s"]
+    out["batch_wire_seconds_per_s_sma1"] = float(plant_bench.batch_wire_seconds_per_s(wire="sma1"))
+    out["rig_loop_speedup"] = float(plant_bench.rig_loop_speedup(("sma1", "sma2")))
+    out["rig_loop_speedup_lumped"] = float(plant_bench.rig_loop_speedup(("lumped", "lumped")))
+    lumped = loop_bench(duration_s, wires="lumped,lumped")
+    out["loop_speedup_lumped"] = lumped["loop_speedup"]
+    out["loop_ratio_vs_lumped"] = out["loop_speedup"] / lumped["loop_speedup"]
     return out

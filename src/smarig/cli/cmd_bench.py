@@ -9,7 +9,11 @@ TARGETS = {
     "loop_speedup": (">=", 300.0),
     "frame_p99_ms": ("<", 1.0),
     "plant_speedup": (">=", 1000.0),
-    "batch_wire_seconds_per_s": (">=", 300000.0),
+    "batch_wire_seconds_per_s": (">=", 1e6),
+    "rig_loop_speedup": (">=", 20000.0),
+    # the sim:// loop on the default (node) wires against the same loop on the lumped
+    # wire, measured in the same run: no slower, within the run-to-run scatter (5 %)
+    "loop_ratio_vs_lumped": (">=", 0.95),
 }
 
 

@@ -1,16 +1,12 @@
 """Replay a recorded run's heating input through the plant and return what the sensors would see.
 
-The plant is the one-wire :class:`smarig.plant.Rig` (its WireSim and series mechanics), noise off. The plant first idles
+The plant is one wire of :class:`smarig.plant.Rig` (the compiled kernel of
+:mod:`smarig.plant.kernel` and the series mechanics), noise off. The plant first idles
 ``FitData.settle_s`` at the pulse-only duty (the bench streams before a run);
 sample i of the replay is then the state at frame time t_i (the firmware reads the taps and
 the laser at the tick, before that tick's pulse heats the wire); the plant
-then steps to t_i+1 with ``FitData.duty_eff[i]``.
-
-The wire steps in plain floats, about 2-3 µs per 50 ms sample, so a 1000 s
-run replays in about 0.05 s; a finite-difference Jacobian of
-a dozen parameters is a dozen replays (:func:`replay_many`). The vectorised
-batch plant (smarig.plant.batch) was measured at about 0.7 ms per step for 15
-parameter sets, against 15 x 2.5 µs here: it pays off only for far more sets.
+then steps to t_i+1 with ``FitData.duty_eff[i]``. The whole time loop runs in
+the kernel (:func:`smarig.plant.kernel.replay_wire`), the same code the rig steps.
 """
 
 from __future__ import annotations
@@ -22,7 +18,6 @@ import numpy as np
 
 from smarig.fit.data import FitData
 from smarig.plant import WireParams
-from smarig.plant.rig import WireSim
 
 
 @dataclass(frozen=True)
@@ -50,10 +45,9 @@ class Replay:
 def replay(wire: WireParams, data: FitData, *, full: bool = False) -> Replay:
     """Replay ``data``'s duties through a one-wire rig made of ``wire`` at the run's ambient.
 
-    Steps :class:`smarig.plant.rig.WireSim` (the Rig's per-wire thermal, kinetic and
-    resistance state) directly and evaluates the one-wire series output of
-    :mod:`smarig.plant.mechanics` inline: the same numbers as ``Rig.step`` /
-    ``Rig.displacement_mm`` (tests/fit holds them to 1e-9 mm) at a fifth of the cost.
+    Runs the kernel's replay loop with the one-wire series output of the rig's
+    mechanics: the same numbers as ``Rig.step`` / ``Rig.displacement_mm``
+    (tests/fit holds them to 1e-9 mm).
 
     Parameters
     ----------
@@ -63,8 +57,10 @@ def replay(wire: WireParams, data: FitData, *, full: bool = False) -> Replay:
     full : bool
         Also record temperature and austenite fraction.
     """
+    from smarig.plant import kernel  # lazy: numba loads on the first replay
+
     w = wire if wire.ambient_c == data.ambient_c else replace(wire, ambient_c=data.ambient_c)
-    sim = WireSim(w, data.rig)
+    P, S, E, OUT = kernel.build([w], data.rig)
     n = data.n
     disp = np.empty(n)
     r = np.empty(n)
@@ -72,30 +68,35 @@ def replay(wire: WireParams, data: FitData, *, full: bool = False) -> Replay:
     xis = np.empty(n)
     # Whole microseconds, as the device clock: a recorded 0.05 s interval that comes out as
     # 0.0500000001 s from the float times would otherwise be split into two Euler substeps.
-    dts = (np.round(np.diff(data.t_s) * 1e6) / 1e6).tolist()
-    duties = data.duty_eff.tolist()
-    phase = sim.phase
-    advance = sim.advance
+    dts = np.round(np.diff(data.t_s) * 1e6) / 1e6
+    duties = np.asarray(data.duty_eff, dtype=float)
     k, f0 = data.rig.spring_n_per_m, data.rig.pretension_n
     c0 = w.length_m / (w.area_m2 * w.youngs_m_pa)
     cd = w.length_m / w.area_m2 * (1.0 / w.youngs_a_pa - 1.0 / w.youngs_m_pa)
-    stroke, length, amb = w.stroke_m, w.length_m, w.ambient_c
-    am, aa = w.alpha_m_per_k, w.alpha_a_per_k
+    settle_steps, period = 0, 0.05
     if data.settle_s > 0.0:
-        period = float(np.median(dts)) if dts else 0.05
-        for _ in range(int(round(data.settle_s / period))):
-            advance(period, data.settle_duty)
-    for i in range(n):
-        xi = phase.xi
-        t = sim.t_c
-        u = stroke * xi - length * (am * (1.0 - xi) + aa * xi) * (t - amb)
-        disp[i] = (u - f0 * cd * xi) / (1.0 + k * (c0 + cd * xi)) * 1e3
-        r[i] = sim.r_ohm
-        temp[i] = t
-        xis[i] = xi
-        if i < n - 1:
-            d = duties[i]
-            advance(dts[i], 0.0 if d < 0.0 else (1.0 if d > 1.0 else d))
+        period = float(np.median(dts)) if len(dts) else 0.05
+        settle_steps = int(round(data.settle_s / period))
+    kernel.replay_wire(
+        P[0],
+        S[0],
+        E[0],
+        OUT[0],
+        settle_steps,
+        period,
+        float(data.settle_duty),
+        np.ascontiguousarray(dts),
+        np.ascontiguousarray(duties),
+        c0,
+        cd,
+        k,
+        f0,
+        disp,
+        r,
+        temp,
+        xis,
+    )
+    disp *= 1e3
     disp -= disp[0]
     return Replay(disp, r, temp if full else np.empty(0), xis if full else np.empty(0))
 

@@ -1,34 +1,45 @@
 """Plant speed benchmarks (used by ``smarig bench``); wall-clock, so run them on a quiet machine.
 
 - :func:`plant_speedup`: one two-wire rig stepped at 20 Hz the way the
-  emulated firmware drives it (one step of 50 ms, then both wires' taps with
-  the measurement pulse, the laser and the load cell, all through the ADC);
-  simulated seconds per wall-clock second. Target: at least 1000.
-- :func:`batch_wire_seconds_per_s`: :class:`~smarig.plant.batch.BatchWires`
-  with ``n_wires`` wires stepped at 50 ms with varied duties; wire-seconds
-  simulated per wall-clock second. Target: at least 300,000 with 1000 wires.
+  emulated firmware drives it (one step of 50 ms from Python, then both
+  wires' taps with the measurement pulse, the laser and the load cell, all
+  through the ADC); simulated seconds per wall-clock second.
+- :func:`rig_loop_speedup`: the same two-wire rig's physics with the time
+  loop inside the kernel (no sensor reads); simulated seconds per wall second.
+  Floor: 20,000.
+- :func:`batch_wire_seconds_per_s`: ``n_wires`` independent wires of one
+  preset stepped at 50 ms with varied duties, the time loop inside the
+  kernel; wire-seconds simulated per wall-clock second. Floor: 1e6 with 1000
+  wires of the ``lumped`` preset.
 
-Both repeat the measurement and return the best of ``repeats`` (the least
-disturbed by other processes).
+Each repeats the measurement and returns the best of ``repeats`` (the least
+disturbed by other processes). The first call compiles the kernel (numba
+caches it on disk); :func:`compile_time_s` measures that in a fresh process.
 """
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
 
-from smarig.plant.batch import BatchWires
+from smarig.plant.params import RIG_PRESETS, preset
 from smarig.plant.rig import Rig
 
 
-def plant_speedup(sim_s: float = 200.0, repeats: int = 3) -> float:
+def plant_speedup(
+    sim_s: float = 200.0, repeats: int = 3, wires: tuple[str, ...] = ("sma1", "sma2")
+) -> float:
     """Simulated seconds per wall second of a two-wire rig at 20 Hz, sensor reads included."""
     dt = 0.05
     n = int(sim_s / dt)
     best = 0.0
     for _ in range(repeats):
-        rig = Rig.from_presets(["sma1", "sma2"], seed=1, noise=True)
+        rig = Rig.from_presets(list(wires), seed=1, noise=True)
         adc = rig.adc
         t0 = time.perf_counter()
         for k in range(n):
@@ -46,16 +57,61 @@ def plant_speedup(sim_s: float = 200.0, repeats: int = 3) -> float:
     return best
 
 
-def batch_wire_seconds_per_s(n_wires: int = 1000, sim_s: float = 50.0, repeats: int = 3) -> float:
-    """Wire-seconds per wall second of the batch form with ``n_wires`` wires at 50 ms steps."""
+def _schedule(n_steps: int, n_wires: int, dt: float) -> np.ndarray:
+    """Binary cycles, staggered per wire: full duty 5 s of every 50 s, else the pulse's 0.022."""
+    t = np.arange(n_steps)[:, None] * dt + np.linspace(0.0, 50.0, n_wires, endpoint=False)[None, :]
+    return np.where((t % 50.0) < 5.0, 1.0, 0.022)
+
+
+def _run(names: list[str], sim_s: float, repeats: int) -> float:
+    from smarig.plant import kernel
+
     dt = 0.05
     n = int(sim_s / dt)
-    duties = np.linspace(0.0, 1.0, n_wires)
+    duties = _schedule(n, len(names), dt)
+    wires = [preset(x) for x in names]
+    rig = RIG_PRESETS.get(names[0], RIG_PRESETS["sma1"])
+    rec = np.empty((0, len(names), kernel.NO))
     best = 0.0
-    for _ in range(repeats):
-        batch = BatchWires.from_preset("sma1", n_wires)
+    for _ in range(repeats + 1):  # the first run compiles (or loads the cache)
+        P, S, E, OUT = kernel.build(wires, rig)
         t0 = time.perf_counter()
-        for k in range(n):
-            batch.step(dt, duties if (k // 100) % 2 == 0 else duties * 0.02)
-        best = max(best, n_wires * sim_s / (time.perf_counter() - t0))
+        kernel.run_wires(P, S, E, OUT, dt, duties, 0, rec)
+        best = max(best, sim_s / (time.perf_counter() - t0))
     return best
+
+
+def rig_loop_speedup(
+    wires: tuple[str, ...] = ("sma1", "sma2"), sim_s: float = 400.0, repeats: int = 3
+) -> float:
+    """Simulated seconds per wall second of a rig's physics with the time loop in the kernel."""
+    return _run(list(wires), sim_s, repeats)
+
+
+def batch_wire_seconds_per_s(
+    n_wires: int = 1000, sim_s: float = 50.0, repeats: int = 3, wire: str = "lumped"
+) -> float:
+    """Wire-seconds per wall second of ``n_wires`` wires of preset ``wire`` at 50 ms steps."""
+    return n_wires * _run([wire] * n_wires, sim_s, repeats)
+
+
+def compile_time_s() -> dict[str, float]:
+    """Seconds to import the kernel and step a rig once in a fresh process, without and with cache.
+
+    Runs ``python -c`` twice with numba's cache in a fresh temporary directory
+    (``NUMBA_CACHE_DIR``): the first run compiles, the second loads the cache.
+    """
+    code = (
+        "import time; t0 = time.perf_counter(); "
+        "from smarig.plant import Rig; r = Rig.from_presets(['sma1', 'sma2']); "
+        "r.step(0.05, [1, 0]); print(time.perf_counter() - t0)"
+    )
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
+        for key in ("compile_s", "cached_s"):
+            res = subprocess.run(
+                [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+            )
+            out[key] = float(res.stdout.strip().splitlines()[-1])
+    return out

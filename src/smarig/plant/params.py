@@ -82,6 +82,20 @@ class WireParams:
         wire is heated by I^2 (R - r_lead_ohm).
     xi0 : float
         Initial austenite fraction (0 = rest, martensite).
+    n_nodes : int
+        Wire nodes along the length (1: the lumped wire of eq. 6-1).
+    conductivity_w_mk : float, W/(m K)
+        Axial thermal conductivity of the wire (conduction between nodes and to the ends).
+    end_heat_capacity_j_k : float, J/K
+        Heat capacity of each end (clamp, crimp and the wire inside it); 0 = no end
+        nodes (the lead heat is then dropped, as in the lumped model).
+    end_contact_w_k : float, W/K
+        Conductance between the wire and its end node (crimp contact).
+    end_frame_w_k : float, W/K
+        Conductance from each end node to the frame and the air (at ambient).
+    lead_tcr_per_k : float, 1/K
+        Temperature coefficient of ``r_lead_ohm`` at the end nodes' temperature
+        (copper 3.9e-3); used only with end nodes.
     """
 
     name: str = "wire"
@@ -119,6 +133,12 @@ class WireParams:
     r_a_slope_ohm_k: float = 2e-4
     r_lead_ohm: float = 0.0
     xi0: float = 0.0
+    n_nodes: int = 1
+    conductivity_w_mk: float = 18.0
+    end_heat_capacity_j_k: float = 0.0
+    end_contact_w_k: float = 0.05
+    end_frame_w_k: float = 0.01
+    lead_tcr_per_k: float = 3.9e-3
 
     def __post_init__(self) -> None:
         where = f"WireParams({self.name!r})"
@@ -169,6 +189,20 @@ class WireParams:
             raise PlantError(
                 f"{where}: ms_poly: expected 5 coefficients m4..m0, got {self.ms_poly}"
             )
+        if (
+            isinstance(self.n_nodes, bool)
+            or not isinstance(self.n_nodes, int)
+            or not 1 <= self.n_nodes <= 64
+        ):
+            raise PlantError(f"{where}: n_nodes: expected an integer 1..64, got {self.n_nodes!r}")
+        for key in ("conductivity_w_mk", "end_contact_w_k", "end_frame_w_k"):
+            value = getattr(self, key)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise PlantError(f"{where}: {key}: expected a positive number, got {value!r}")
+        for key in ("end_heat_capacity_j_k", "lead_tcr_per_k"):
+            value = getattr(self, key)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise PlantError(f"{where}: {key}: expected a number >= 0, got {value!r}")
         if not 0.0 <= self.xi0 <= 1.0:
             raise PlantError(f"{where}: xi0: expected a fraction in [0, 1], got {self.xi0}")
 
@@ -358,12 +392,18 @@ _CH6_BASE = WireParams(
 )
 CH6 = replace(_CH6_BASE, stroke_m=_poly_stroke(0.96, 653.3, _CH6_BASE))
 
-PRESETS: dict[str, WireParams] = {"sma1": SMA1, "sma2": SMA2, "ch6": CH6}
+#: Eq. 6-1's lumped wire (one temperature, no end nodes, lead heat dropped) with the
+#: SMA1 constants it was calibrated to before the wire model had ends: kept so that
+#: results can be compared with the one-temperature model.
+LUMPED = replace(SMA1, name="lumped")
+
+PRESETS: dict[str, WireParams] = {"sma1": SMA1, "sma2": SMA2, "ch6": CH6, "lumped": LUMPED}
 
 RIG_PRESETS: dict[str, RigParams] = {
     "sma1": RigParams(pretension_n=3.27),
     "sma2": RigParams(pretension_n=3.27),
     "ch6": RigParams(pretension_n=2.75),
+    "lumped": RigParams(pretension_n=3.27),
 }
 
 _WIRE_FIELDS = {f.name: f for f in fields(WireParams)}
