@@ -41,6 +41,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="ambient temperature of the runs, °C (default: from run.yaml)",
     )
     p.add_argument("--starts", type=int, default=2, help="optimiser starts (default 2)")
+    p.add_argument("--jobs", type=int, default=None,
+                   help="run the starts in a joblib pool of this many processes (the result "
+                        "is the serial one; default: one after the other)")
+    p.add_argument("--dask", metavar="ADDRESS", default=None,
+                   help="run the starts on dask.distributed: tcp://SCHEDULER:8786 or 'local'")
     p.add_argument(
         "--keep-undetermined",
         action="store_true",
@@ -104,13 +109,19 @@ def run_fit(args: argparse.Namespace) -> int:
     base_name, base = _base(args.base, args.runs)
     base_rig = rig_preset(base_name) if base_name else None
     data = [load_run(r, args.wire, ambient_c=args.ambient, base_rig=base_rig) for r in args.runs]
-    result = fit(
-        data,
-        base,
-        _free(args.free, base),
-        n_starts=args.starts,
-        fix_undetermined=not args.keep_undetermined,
-    )
+    from smarig.parallel import Backend, open_backend
+
+    backend = (open_backend(jobs=args.jobs, dask=args.dask)
+               if args.jobs is not None or args.dask else Backend())
+    with backend:
+        result = fit(
+            data,
+            base,
+            _free(args.free, base),
+            n_starts=args.starts,
+            fix_undetermined=not args.keep_undetermined,
+            backend=backend if backend.workers > 1 else None,
+        )
     out = Path(args.out)
     write_preset(result, out, base_name=base_name, command=["smarig", *sys.argv[1:]])
     stem = out.with_suffix("")

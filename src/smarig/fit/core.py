@@ -57,6 +57,7 @@ from smarig.fit.uncertainty import (
     _flag_spread,
     _start_spread,
 )
+from smarig.parallel import Backend
 from smarig.plant import WireParams
 
 log = logging.getLogger(__name__)
@@ -253,8 +254,19 @@ def _replay_chunk(wires: list[WireParams]) -> list[tuple[np.ndarray, np.ndarray]
     return [replay_many(wires, d) for d in _WORKER_RUNS]
 
 
+def _solve_start(
+    job: tuple[WireParams, list[str], list[FitData], np.ndarray, int, int],
+) -> tuple[int, float, np.ndarray, int, tuple | None, tuple | None]:
+    """One start of a multi-start, in a backend worker: (index, cost, x, nfev, caches)."""
+    base, names, runs, x0, max_nfev, k = job
+    prob = _Problem(base, names, runs)
+    _solve(prob, [x0], max_nfev)
+    cost, x = prob.solutions[0]
+    return k, cost, x, prob.nfev, prob._cache, prob._jcache
+
+
 def _solve(
-    prob: _Problem, starts: list[np.ndarray], max_nfev: int
+    prob: _Problem, starts: list[np.ndarray], max_nfev: int, backend: Backend | None = None
 ) -> tuple[np.ndarray, list[float]]:
     """least_squares from each start; the best point and every start's final cost.
 
@@ -262,7 +274,32 @@ def _solve(
     its scale and starts at 0: TRF's first trust region is then one scale unit
     (10 K, 10 % of h0, ...) instead of the size of the whole vector, and a weakly
     seen parameter cannot jump across its range on the first step.
+
+    With a ``backend`` of several workers and several starts, the first start runs
+    here (on ``prob``, whose caches hold the point it starts from, as in the serial
+    loop) while the others run in the backend's workers, each on a fresh problem of
+    the same runs; their costs, points, evaluation counts and the last start's
+    caches are then taken as the serial loop would have left them, so the result
+    is the serial one.
     """
+    if backend is not None and backend.workers > 1 and len(starts) > 1:
+        jobs = [(prob.base, prob.names, prob.runs, x0, max_nfev, k)
+                for k, x0 in enumerate(starts) if k > 0]
+        remote = backend.map_unordered(_solve_start, jobs)
+        _solve(prob, starts[:1], max_nfev)
+        sols = {0: prob.solutions[0]}
+        last: tuple = ()
+        for k, cost, x, nfev, cache, jcache in remote:
+            sols[k] = (cost, x)
+            prob.nfev += nfev
+            if k == len(starts) - 1:
+                last = (cache, jcache)
+        prob._cache, prob._jcache = last
+        prob.solutions = [sols[k] for k in range(len(starts))]
+        for k in range(len(starts)):
+            log.info("start %d: cost %.6g", k, sols[k][0])
+        best = min(range(len(starts)), key=lambda k: (sols[k][0], k))
+        return sols[best][1], [c for c, _ in prob.solutions]
     lo, hi = prob.bounds()
     sc = prob.scales()
     best_x, best_cost, costs = None, np.inf, []
@@ -327,6 +364,7 @@ def fit(
     fix_undetermined: bool = True,
     max_nfev: int = 60,
     workers: int | None = None,
+    backend: Backend | None = None,
 ) -> FitResult:
     """Fit the free parameters of ``base`` to ``runs``.
 
@@ -351,7 +389,12 @@ def fit(
         Residual evaluations per start (a Jacobian counts as one).
     workers : int, optional
         Processes for the finite-difference replays. Default: 2 (or the CPU count if
-        smaller) when the runs have 4000 frames or more, else 1 (no pool).
+        smaller) when the runs have 4000 frames or more, else 1 (no pool); 1 when
+        ``backend`` has several workers.
+    backend : smarig.parallel.Backend, optional
+        Where the starts of a multi-start run (``smarig fit --jobs/--dask``): the
+        first here, the others in the backend's workers; the result is the serial
+        one (:func:`_solve`).
 
     Raises
     ------
@@ -363,6 +406,8 @@ def fit(
         raise FitError("fit: expected at least one run, got none")
     names = expand(list(free) if free is not None else default_free(base), base)
     base = _with_ambient(base, runs[0].ambient_c)
+    if workers is None and backend is not None and backend.workers > 1:
+        workers = 1  # the starts are spread instead; no pool inside a pool
     if workers is None:
         workers = min(2, os.cpu_count() or 1) if sum(d.n for d in runs) >= 4000 else 1
     if workers > 1:
@@ -382,8 +427,10 @@ def fit(
                 pool,
                 workers,
                 t0,
+                backend,
             )
-    return _fit(runs, base, names, n_starts, seed, rel_tol, fix_undetermined, max_nfev, None, 1, t0)
+    return _fit(runs, base, names, n_starts, seed, rel_tol, fix_undetermined, max_nfev, None, 1, t0,
+                backend)
 
 
 def _subproblem(prob: _Problem, x: np.ndarray, keep: list[str]) -> tuple[_Problem, np.ndarray]:
@@ -406,6 +453,7 @@ def _fix_undetermined(
     fixed: list[str],
     stage: str,
     restart: bool = False,
+    backend: Backend | None = None,
 ) -> tuple[_Problem, np.ndarray, list[ParamEstimate], np.ndarray, float, int]:
     """Assess; while a parameter is undetermined, fix the worst one (all dead ones at once) and refit.
 
@@ -437,7 +485,7 @@ def _fix_undetermined(
             )
         fixed += [e.name for e in drop]
         prob, x = _subproblem(prob, x, [n for n in prob.names if n not in fixed])
-        x, _ = _solve(prob, [x, prob.x0()] if restart else [x], max_nfev)
+        x, _ = _solve(prob, [x, prob.x0()] if restart else [x], max_nfev, backend)
         nfev += prob.nfev
 
 
@@ -453,6 +501,7 @@ def _fit(
     pool: Executor | None,
     workers: int,
     t0: float,
+    backend: Backend | None = None,
 ) -> FitResult:
     warnings: list[str] = []
     fixed: list[str] = []
@@ -473,7 +522,7 @@ def _fit(
         # What the first cycles alone cannot pin down goes back to the base for the start
         # (the full runs may well determine it; nothing is fixed for good here).
         p1, x1, _, _, _, n1 = _fix_undetermined(
-            p1, x1, rel_tol, True, max_nfev, [], [], "first cycle", restart=True
+            p1, x1, rel_tol, True, max_nfev, [], [], "first cycle", restart=True, backend=backend
         )
         nfev += p1.nfev + n1
         log.info("stage 1 (first cycles, %d of %d parameters): cost %.6g", p1.p, len(major), c1[0])
@@ -502,7 +551,7 @@ def _fit(
         fixed += dead
         nfev += prob.nfev
         prob, x_start = _subproblem(prob, x_start, [n for n in prob.names if n not in dead])
-    x, costs = _solve(prob, _starts(prob, x_start, n_starts, seed), max_nfev)
+    x, costs = _solve(prob, _starts(prob, x_start, n_starts, seed), max_nfev, backend)
     nfev += prob.nfev
     spread = _start_spread(prob, x, rel_tol)
     prob, x, est, cov, s2, n2 = _fix_undetermined(

@@ -39,7 +39,11 @@ from smarig.sweep.spec import Key, override_text
 log = logging.getLogger(__name__)
 
 #: Length of a binary baseline run, s: heating from 5 s, then free cooling to the flat tail.
+#: A baseline whose cycle could not be analysed (its tail not flat by then: a warm ambient
+#: cools slowly, e.g. SMA2 heated 4 s at 30 °C ends its cycle at about 137 s) runs again
+#: twice as long, up to BASELINE_MAX_S.
 BASELINE_DURATION_S = 150.0
+BASELINE_MAX_S = 600.0
 BASELINE_HEAT_START_S = 5.0
 
 
@@ -379,13 +383,22 @@ def execute_point(task: PointTask) -> dict[str, Any]:
         del out  # the frames go now: only the record travels back
         baselines: dict[str, dict[str, Any]] = {}
         for name, data in base_recipes.items():
-            bl = load_recipe(task.recipe_path, mode=data["mode"], data=data)
-            b = sim(bl, settings, work / name)
-            baselines[name] = {"status": b.summary.get("status"), "reason": b.summary.get("reason"),
-                               "analyze": _analyze(b, f"{rel}/{name}/run" if rel else "")}
-            if b.summary.get("status") == "aborted":
-                rec["status"] = "aborted"
-                return rec
+            sub = name
+            while True:
+                bl = load_recipe(task.recipe_path, mode=data["mode"], data=data)
+                b = sim(bl, settings, work / sub)
+                doc = _analyze(b, f"{rel}/{sub}/run" if rel else "")
+                baselines[name] = {"status": b.summary.get("status"),
+                                   "reason": b.summary.get("reason"), "analyze": doc,
+                                   "duration_s": data["duration_s"]}
+                if b.summary.get("status") == "aborted":
+                    rec["status"] = "aborted"
+                    return rec
+                longer = 2 * float(data["duration_s"])
+                if data["mode"] != "binary" or doc["cycles"] or longer > BASELINE_MAX_S:
+                    break
+                data = {**data, "duration_s": longer}
+                sub = f"{name}_{longer:g}s"
         rec["baselines"] = baselines
         if task.mode == "prfc" and task.baseline:
             per = {n[len("binary_"):]: b["analyze"] for n, b in baselines.items()}

@@ -223,7 +223,9 @@ def read_table(path: Path, columns: Sequence[str] | None = None) -> dict[str, li
     if path.suffix == ".parquet":
         import pyarrow.parquet as pq
 
-        return pq.read_table(str(path), columns=list(columns) if columns else None).to_pydict()
+        # ParquetFile.read takes column names as they are (read_table reads dots as nesting)
+        pf = pq.ParquetFile(str(path))
+        return pf.read(columns=list(columns) if columns else None).to_pydict()
     with open(path, newline="", encoding="utf-8") as fh:
         rd = csv.DictReader(fh)
         names = list(columns) if columns else list(rd.fieldnames or [])
