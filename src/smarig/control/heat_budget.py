@@ -36,7 +36,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from smarig.plant.params import WireParams
-from smarig.plant.thermal import heat_loss_w
 
 __all__ = [
     "DEFAULT_MAX_TEMP_C",
@@ -132,7 +131,7 @@ class HeatLimits:
         n = max(1, math.ceil(dt_s / _SUBSTEP_S))
         h = dt_s / n
         for _ in range(n):
-            t_c += h * (p - heat_loss_w(w, t_c)) / c
+            t_c += h * (p - _loss_w(w, t_c)) / c
         return t_c
 
 
@@ -142,11 +141,28 @@ def _with_ambient(wire: WireParams, ambient_c: float) -> WireParams:
     return replace(wire, ambient_c=ambient_c)
 
 
-def _steady_c(limits_like: HeatLimits, duty: float) -> float:
-    from smarig.plant.thermal import steady_temperature_c
+# The estimate's own heat balance: one lumped wire with the wire's convection
+# h(T) = h0 + k (T - T_amb) (never below h0 / 2) over its whole surface, no
+# conduction to the clamps and no latent heat. The simulated plant is more
+# detailed (nodes, clamps, latent heat); every term it adds takes heat away or
+# delays warming, so this estimate is the hotter of the two.
 
+
+def _loss_w(wire: WireParams, t_c: float) -> float:
+    """Convective loss h(T) A_s (T - T_amb), W."""
+    h = max(wire.h0_w_m2k + wire.h_slope_w_m2k2 * (t_c - wire.ambient_c), 0.5 * wire.h0_w_m2k)
+    return h * wire.surface_m2 * (t_c - wire.ambient_c)
+
+
+def _steady_c(limits_like: HeatLimits, duty: float) -> float:
+    """Temperature (°C) where the duty's constant power balances the loss."""
     w = _with_ambient(limits_like.wire, limits_like.ambient_c)
-    return steady_temperature_c(w, limits_like.power_w(duty))
+    p = limits_like.power_w(duty)
+    a, h0, k = w.surface_m2, w.h0_w_m2k, w.h_slope_w_m2k2
+    if k == 0.0:
+        return w.ambient_c + p / (h0 * a)
+    # k a x^2 + h0 a x - P = 0, x = T - T_amb
+    return w.ambient_c + (-h0 * a + ((h0 * a) ** 2 + 4.0 * k * a * p) ** 0.5) / (2.0 * k * a)
 
 
 def budget_for(
