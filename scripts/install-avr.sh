@@ -6,7 +6,8 @@
 set -eu
 
 # xvfb: a virtual display for the live-plot window test (tests/operator/test_liveplot.py)
-PACKAGES="make gcc gcc-avr avr-libc binutils-avr arduino-core-avr arduino-mk simavr libsimavr-dev libelf-dev xvfb"
+# chromium: the HTML report viewed in a real headless browser (tests/analysis/test_report_browser.py)
+PACKAGES="make gcc gcc-avr avr-libc binutils-avr arduino-core-avr arduino-mk simavr libsimavr-dev libelf-dev xvfb chromium"
 
 missing=""
 for p in $PACKAGES; do

@@ -95,7 +95,54 @@ def _base(arg: str | None, runs: list[str]):  # type: ignore[no-untyped-def]
     )
 
 
+class _FitProgress:
+    """Progress of ``smarig fit`` on stderr: the fit's own INFO records (run loaded,
+    each stage, each optimiser start with its cost), prefixed by the elapsed time."""
+
+    def __init__(self, quiet: bool) -> None:
+        import logging
+        import time
+
+        self.t0 = time.monotonic()
+        self.logger = logging.getLogger("smarig.fit")
+        self.handler: logging.Handler | None = None
+        if quiet:
+            return
+        outer = self
+
+        class _H(logging.Handler):
+            def emit(self, record: logging.LogRecord) -> None:
+                print(f"fit [{time.monotonic() - outer.t0:5.1f} s] {record.getMessage()}",
+                      file=sys.stderr, flush=True)
+
+        self.handler = _H(logging.INFO)
+        self.old_level = self.logger.level
+        self.logger.addHandler(self.handler)
+        if self.logger.getEffectiveLevel() > logging.INFO:
+            self.logger.setLevel(logging.INFO)
+
+    def step(self, text: str) -> None:
+        if self.handler is not None:
+            import time
+
+            print(f"fit [{time.monotonic() - self.t0:5.1f} s] {text}", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.handler is not None:
+            self.logger.removeHandler(self.handler)
+            self.logger.setLevel(self.old_level)
+            self.handler = None
+
+
 def run_fit(args: argparse.Namespace) -> int:
+    prog = _FitProgress(quiet=args.json and not args.verbose)
+    try:
+        return _run_fit(args, prog)
+    finally:
+        prog.close()
+
+
+def _run_fit(args: argparse.Namespace, prog: _FitProgress) -> int:
     from smarig.fit import fit, load_run, text_report, write_preset
     from smarig.fit.output import provenance
     from smarig.fit.report import figure
@@ -104,10 +151,14 @@ def run_fit(args: argparse.Namespace) -> int:
     base_name, base = _base(args.base, args.runs)
     base_rig = rig_preset(base_name) if base_name else None
     data = [load_run(r, args.wire, ambient_c=args.ambient, base_rig=base_rig) for r in args.runs]
+    free = _free(args.free, base)
+    nfree = "the default" if free is None else str(len(free))
+    prog.step(f"fitting {nfree} parameter(s) to {len(data)} run(s), {args.starts} "
+              "optimiser start(s)")
     result = fit(
         data,
         base,
-        _free(args.free, base),
+        free,
         n_starts=args.starts,
         fix_undetermined=not args.keep_undetermined,
     )
@@ -117,6 +168,7 @@ def run_fit(args: argparse.Namespace) -> int:
     txt = text_report(result)
     Path(f"{stem}.report.txt").write_text(txt + "\n", encoding="utf-8")
     if not args.no_figure:
+        prog.step("drawing the report figure")
         figure(result, data, f"{stem}.report.png")
     if args.json:
         prov = provenance(result, base_name)

@@ -72,7 +72,7 @@ class PlainStatus:
 
     Lines look like::
 
-        t=   10.0/60s sma1[cooling R=1.4821 d=0] disp=+0.865mm F=3.83N frames=201 bad=0 rate=20.0Hz
+        t=   10.0/90s pulse1of1 sma1[cooling R=1.4821 d=0] disp=+0.865mm F=3.83N frames=201 bad=0 rate=20.0Hz
     """
 
     def __init__(self, every_s: float = 5.0, stream: Any = None, plan: Any = None) -> None:
