@@ -26,11 +26,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=plot)
 
 
-def _draw(run_dir: str, out: Path) -> list[Path]:
+def _draw(run_dir: str, out: Path, progress: bool = False) -> list[Path]:
+    import sys
+
     from smarig.plots import plot_run
     from smarig.record import read_run
 
-    return plot_run(read_run(run_dir), out)
+    t0 = time.monotonic()
+
+    def step(path: Path) -> None:
+        print(f"plot [{time.monotonic() - t0:4.1f} s] drawing {path.name}", file=sys.stderr,
+              flush=True)
+
+    if progress:
+        print(f"plot: reading {run_dir}", file=sys.stderr, flush=True)
+    run = read_run(run_dir)
+    return plot_run(run, out, progress=step if progress else lambda p: None)
 
 
 def plot(args: argparse.Namespace) -> int:
@@ -59,7 +70,7 @@ def plot(args: argparse.Namespace) -> int:
                 break
             time.sleep(args.interval)
     else:
-        paths = _draw(args.run_dir, out)
+        paths = _draw(args.run_dir, out, progress=True)
     for p in paths:
         print(p)
     return 0

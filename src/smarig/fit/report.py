@@ -68,7 +68,9 @@ def figure(result: FitResult, runs: Sequence[FitData], path: str | Path) -> Path
     """PNG: per run, displacement and resistance over time (measured, fitted) and the loops.
 
     The loops are displacement against the heating voltage 5 duty / 255 (the
-    chapter 6 figure) and resistance against displacement (chapter 4).
+    chapter 6 figure; for on-off heating, which would draw two vertical lines, the
+    fitted temperature and austenite fraction over time instead) and resistance
+    against displacement (chapter 4).
     """
     import matplotlib
 
@@ -98,14 +100,28 @@ def figure(result: FitResult, runs: Sequence[FitData], path: str | Path) -> Path
         )
         a[1].legend(loc="upper right", fontsize=8)
         v = d.volts
-        a[2].plot(v, d.disp_mm, ".", ms=1.5, color="0.5", label="measured")
-        a[2].plot(v, dm, "-", lw=0.8, color="C0", label="fitted")
-        a[2].set(
-            xlabel="heating voltage 5 duty/255 (V)",
-            ylabel="displacement (mm)",
-            title="displacement-voltage loops",
-        )
-        a[2].legend(loc="upper left", fontsize=8)
+        if len(np.unique(np.round(v[np.isfinite(v)], 3))) > 3:
+            a[2].plot(v, d.disp_mm, ".", ms=1.5, color="0.5", label="measured")
+            a[2].plot(v, dm, "-", lw=0.8, color="C0", label="fitted")
+            a[2].set(
+                xlabel="heating voltage 5 duty/255 (V)",
+                ylabel="displacement (mm)",
+                title="displacement-voltage loops",
+            )
+            a[2].legend(loc="upper left", fontsize=8)
+        else:
+            # on-off heating (binary, PRFC): a displacement-voltage plot would be two vertical
+            # lines, so this panel shows the fitted wire temperature and austenite fraction
+            a[2].plot(d.t_s, rp.temperature_c, "-", lw=1.0, color="C3", label="temperature (fit)")
+            a[2].set(xlabel="t (s)", ylabel="temperature (°C)",
+                     title="fitted wire temperature (on-off heating: no voltage loop)")
+            tw = a[2].twinx()
+            tw.plot(d.t_s, rp.xi, "-", lw=0.8, color="C2", label="austenite fraction (fit)")
+            tw.set_ylim(-0.05, 1.05)
+            tw.set_ylabel("austenite fraction")
+            h1, l1 = a[2].get_legend_handles_labels()
+            h2, l2 = tw.get_legend_handles_labels()
+            a[2].legend(h1 + h2, l1 + l2, loc="upper right", fontsize=8)
         a[3].plot(d.disp_mm[m], d.r_ohm[m], ".", ms=1.5, color="0.5", label="measured")
         a[3].plot(dm, rp.r_ohm, "-", lw=0.8, color="C1", label="fitted")
         a[3].set(

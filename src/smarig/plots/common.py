@@ -20,12 +20,13 @@ POINT_STYLE = {
     "f": "tab:brown",
 }
 POINT_OFFSET = {
-    "a": (-12, 5),
+    "a": (-14, 6),
     "b": (5, -14),
     "c": (5, 6),
     "d": (5, 6),
-    "f": (5, 6),
-}  # label offsets, points
+    "f": (6, -15),
+}  # label offsets, points: a and f sit at the same corner of a closed loop, so their
+# labels go to opposite sides
 
 
 def new_figure(width_in: float, height_in: float) -> Figure:

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from smarig.analysis.identify import PhaseResistances, zero_phase_r
+from smarig.analysis.identify import zero_phase_r
 from smarig.plots.common import (
     POINT_OFFSET,
     POINT_STYLE,
@@ -26,14 +27,14 @@ def plot_r_disp_loop(
     run: RunData,
     path: str | Path,
     cycles: list[dict],
-    phase: dict[str, PhaseResistances | str] | None = None,
+    phase: dict[str, Any] | None = None,
 ) -> Path:
     """Resistance against displacement over each wire's first analysed cycle.
 
     The resistance is the zero-phase filtered raw resistance (as ``identify`` reads it); the four
-    phase resistances of ``phase`` are drawn as labelled horizontal lines (a string instead is
-    the reason ``identify`` refused the loop, written on the plot) and the points a, b, c, d, f
-    of the cycle are marked on the loop.
+    phase resistances of ``phase`` (anything with ``r_mf_ohm`` .. ``r_ms_ohm``) are drawn as
+    labelled horizontal lines (a string instead is the reason ``identify`` refused the loop:
+    one line in the legend) and the points a, b, c, d, f of the cycle are marked on the loop.
     """
     firsts: dict[str, dict] = {}
     for c in cycles:
@@ -62,15 +63,10 @@ def plot_r_disp_loop(
             )
         pr = (phase or {}).get(w)
         if isinstance(pr, str):
-            ax.text(
-                0.02,
-                0.02,
-                "no phase resistances:\n" + _wrap(pr),
-                transform=ax.transAxes,
-                fontsize=7,
-                color="tab:red",
-                va="bottom",
-            )
+            # the reason identify refused the loop goes into the legend, one short line,
+            # never over the data (smarig identify prints it in full)
+            ax.plot([], [], " ", label="no phase resistances: not a major loop\n"
+                                       "(smarig identify RUN says why)")
         elif pr is not None:
             for (key, label), col in zip(CORNERS, CORNER_COLOURS, strict=True):
                 v = getattr(pr, key)
@@ -82,12 +78,6 @@ def plot_r_disp_loop(
         ax.legend(loc="center left", fontsize=8, bbox_to_anchor=(0.02, 0.45))
         ax.margins(y=0.08)
     return save(fig, path)
-
-
-def _wrap(text: str, width: int = 70) -> str:
-    import textwrap
-
-    return "\n".join(textwrap.wrap(text.split(": not a major loop: ")[-1], width))
 
 
 def plot_v_disp_loops(run: RunData, path: str | Path) -> Path:
