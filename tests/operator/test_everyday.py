@@ -133,3 +133,32 @@ def test_bench_says_what_a_shortfall_means_and_check_fails_it(capsys, monkeypatc
     figures["loop_speedup"] = 400.0
     assert main(["bench", "--check"]) == 0
     assert "what to do" not in capsys.readouterr().out
+
+
+def test_compare_png_goes_beside_the_runs(runs_dir, capsys, monkeypatch, tmp_path):
+    d, _ = runs_dir
+    monkeypatch.chdir(tmp_path)
+    assert main(["compare", str(d / "b90"), str(d / "b90")]) == 0
+    out = capsys.readouterr().out
+    png = d / "compare-b90-vs-b90.png"
+    assert f"figure: {png}" in out and png.stat().st_size > 10_000
+    assert not list(tmp_path.iterdir())  # nothing in the working directory
+
+
+def test_plot_shows_progress_and_closed_loop_phase_resistances(runs_dir, capsys):
+    import yaml
+
+    from smarig.plots import used_phase_resistances
+    from smarig.record import read_run
+
+    d, _ = runs_dir
+    assert main(["plot", str(d / "pd")]) == 0
+    err = capsys.readouterr().err
+    assert re.findall(r"plot \[\s*\d+\.\d s\] drawing (\S+)", err) == [
+        "timeseries.png", "states.png", "r_disp_loop.png"]
+    used = used_phase_resistances(read_run(d / "pd"))
+    ref = yaml.safe_load((ROOT / "configs/rigs/phase_resistances.yaml").read_text())
+    ref = ref["controller"]["phase_resistances"]
+    assert sorted(used) == ["sma1", "sma2"]
+    assert used["sma2"].r_ms_ohm == ref["sma2"]["r_ms_ohm"]
+    assert used_phase_resistances(read_run(d / "b90")) == {}

@@ -117,7 +117,9 @@ class _FitProgress:
 
         self.handler = _H(logging.INFO)
         self.old_level = self.logger.level
+        self.old_propagate = self.logger.propagate
         self.logger.addHandler(self.handler)
+        self.logger.propagate = False  # printed once, here, not also by the root handler
         if self.logger.getEffectiveLevel() > logging.INFO:
             self.logger.setLevel(logging.INFO)
 
@@ -131,6 +133,7 @@ class _FitProgress:
         if self.handler is not None:
             self.logger.removeHandler(self.handler)
             self.logger.setLevel(self.old_level)
+            self.logger.propagate = self.old_propagate
             self.handler = None
 
 
