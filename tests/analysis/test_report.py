@@ -12,6 +12,8 @@ from reportruns import make_runs
 from smarig.record import read_run
 from smarig.report import build_report
 
+pytestmark = pytest.mark.slow  # three simulated runs, their figures (and Chromium)
+
 
 @pytest.fixture(scope="module")
 def reports(tmp_path_factory):

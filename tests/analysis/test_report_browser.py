@@ -20,6 +20,8 @@ from reportruns import make_runs
 from smarig.record import read_run
 from smarig.report import write_report
 
+pytestmark = pytest.mark.slow  # three simulated runs, their figures (and Chromium)
+
 WIDTH = 1280
 MEASURE = """<script>
 window.addEventListener('load', function () {

@@ -24,7 +24,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-MARK = re.compile(r"^\s*<!--\s*runnable\s*-->\s*$")
+MARK = re.compile(r"^<!--\s*runnable\s*-->\s*$")  # at the start of a line: an indented one is an example
 EXIT = re.compile(r"#\s*exit\s+(\d+)\s*$")
 TIMEOUT_S = 300
 
@@ -163,6 +163,7 @@ def test_marking_parser_reads_fenced_indented_exit_and_continuations(tmp_path):
     assert cmds[1].source == "x.md:9"
 
 
+@pytest.mark.slow
 def test_readme_everyday_section_runs_on_a_fresh_clone(clone):
     cmds = everyday_commands()
     # it covers the everyday tools the issue names
@@ -177,6 +178,7 @@ def test_readme_everyday_section_runs_on_a_fresh_clone(clone):
     assert "next: smarig analyze" in readme and "smarig runs" in readme
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("doc", DOCS, ids=lambda p: p.name)
 def test_runnable_doc_commands_succeed(clone, doc):
     cmds = runnable_commands(doc)

@@ -162,3 +162,25 @@ def test_plot_shows_progress_and_closed_loop_phase_resistances(runs_dir, capsys)
     assert sorted(used) == ["sma1", "sma2"]
     assert used["sma2"].r_ms_ohm == ref["sma2"]["r_ms_ohm"]
     assert used_phase_resistances(read_run(d / "b90")) == {}
+
+
+def test_run_help_says_what_each_mode_does(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    for mode, words in (("binary", "on-off heating"), ("profile", "open-loop"),
+                        ("prfc", "phase resistance feedback"), ("prdfc", "displacement tracking"),
+                        ("displacement", "plain displacement PI")):
+        assert f"{mode}: {words}" in out, mode
+
+
+def test_analyze_of_a_profile_run_points_at_plot(tmp_path, capsys):
+    out = tmp_path / "p"
+    assert main(["run", "profile", "--port", "sim://", "--recipe",
+                 str(ROOT / "configs" / "profile_ch6.yaml"), "--duration", "60", "--out",
+                 str(out), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "profile: max displacement" in printed and "next: smarig plot" in printed
+    assert "smarig analyze" not in printed  # analyze always refuses a waveform
+    assert main(["analyze", str(out)]) == 4
+    assert "a profile run has no binary cycles" in capsys.readouterr().err
