@@ -19,8 +19,16 @@ def make_runs(d: Path) -> dict[str, Path]:
     c = ROOT / "configs"
     runs = {
         "binary": ["run", "binary", "--port", "sim://", "--recipe", str(c / "binary.yaml")],
-        "prfc": ["run", "prfc", "--port", "sim://", "--recipe", str(c / "prfc.yaml"),
-                 "--set", "controller.cycles=2"],
+        "prfc": [
+            "run",
+            "prfc",
+            "--port",
+            "sim://",
+            "--recipe",
+            str(c / "prfc.yaml"),
+            "--set",
+            "controller.cycles=2",
+        ],
         "prdfc": ["run", "prdfc", "--port", "sim://", "--recipe", str(c / "prdfc_step.yaml")],
     }
     out = {}
@@ -34,8 +42,17 @@ def make_runs(d: Path) -> dict[str, Path]:
     header = (out["binary"] / "frames.csv").read_text().splitlines()[0]
     (failed / "frames.csv").write_text(header + "\n")
     (failed / "events.csv").write_text("t_s,wire,kind,detail\n")
-    (failed / "summary.json").write_text(json.dumps({
-        "status": "failed", "reason": "/dev/ttyACM0: no hello from the device within 2 s",
-        "frames": 0, "bad_frames": 0, "duration_s": 0.0, "duties_zeroed": True}))
+    (failed / "summary.json").write_text(
+        json.dumps(
+            {
+                "status": "failed",
+                "reason": "/dev/ttyACM0: no hello from the device within 2 s",
+                "frames": 0,
+                "bad_frames": 0,
+                "duration_s": 0.0,
+                "duties_zeroed": True,
+            }
+        )
+    )
     out["failed"] = failed
     return out

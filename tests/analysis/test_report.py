@@ -46,8 +46,11 @@ def test_cycle_table_formats_and_means(reports):
 
 
 def test_summary_is_the_headline(reports):
-    assert re.search(r"<h2 id='summary'>Summary</h2><ul class='headline'><li>sma1: 2 cycles, "
-                     r"mean cycle \d+\.\d s", reports["prfc"])
+    assert re.search(
+        r"<h2 id='summary'>Summary</h2><ul class='headline'><li>sma1: 2 cycles, "
+        r"mean cycle \d+\.\d s",
+        reports["prfc"],
+    )
     assert re.search(r"<li>tracking: RMSE \d\.\d{3} mm", reports["prdfc"])
 
 

@@ -56,9 +56,16 @@ def _chromium() -> str:
 
 
 def _flags(profile) -> list[str]:
-    flags = ["--headless", "--disable-gpu", "--disable-background-networking",
-             "--disable-component-update", "--disable-sync", "--no-first-run",
-             "--hide-scrollbars", f"--user-data-dir={profile}"]
+    flags = [
+        "--headless",
+        "--disable-gpu",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--no-first-run",
+        "--hide-scrollbars",
+        f"--user-data-dir={profile}",
+    ]
     if os.geteuid() == 0:
         flags.append("--no-sandbox")  # root: Chromium refuses its sandbox
     return flags
@@ -68,9 +75,18 @@ def measure(html_path, tmp_path) -> dict:
     page = tmp_path / f"{html_path.parent.name}-measured.html"
     page.write_text(html_path.read_text(encoding="utf-8").replace("</body>", MEASURE + "</body>"))
     p = subprocess.run(
-        [_chromium(), *_flags(tmp_path / f"profile-{page.stem}"), f"--window-size={WIDTH},900",
-         "--virtual-time-budget=10000", "--dump-dom", page.as_uri()],
-        capture_output=True, text=True, timeout=120)
+        [
+            _chromium(),
+            *_flags(tmp_path / f"profile-{page.stem}"),
+            f"--window-size={WIDTH},900",
+            "--virtual-time-budget=10000",
+            "--dump-dom",
+            page.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     m = re.search(r'<pre id="smarig-measure">(.*?)</pre>', p.stdout, re.S)
     assert m, f"no measurement in the DOM (exit {p.returncode}): {p.stderr[-2000:]}"
     return json.loads(m.group(1).replace("&quot;", '"'))
@@ -103,8 +119,16 @@ def test_report_fits_1280_px_with_every_table_and_figure(reports, name, tmp_path
 def test_screenshot_of_the_prfc_report(reports, tmp_path):
     shot = tmp_path / "report.png"
     p = subprocess.run(
-        [_chromium(), *_flags(tmp_path / "profile-shot"), f"--window-size={WIDTH},1400",
-         f"--screenshot={shot}", reports["prfc"].as_uri()],
-        capture_output=True, text=True, timeout=120)
+        [
+            _chromium(),
+            *_flags(tmp_path / "profile-shot"),
+            f"--window-size={WIDTH},1400",
+            f"--screenshot={shot}",
+            reports["prfc"].as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert shot.exists() and shot.stat().st_size > 20_000, p.stderr[-2000:]
     assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

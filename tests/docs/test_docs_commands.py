@@ -24,7 +24,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-MARK = re.compile(r"^<!--\s*runnable\s*-->\s*$")  # at the start of a line: an indented one is an example
+MARK = re.compile(
+    r"^<!--\s*runnable\s*-->\s*$"
+)  # at the start of a line: an indented one is an example
 EXIT = re.compile(r"#\s*exit\s+(\d+)\s*$")
 TIMEOUT_S = 300
 
@@ -87,8 +89,11 @@ def everyday_commands() -> list[Command]:
     assert m, "README.md has no '## Everyday use' section"
     tmp = ROOT / "README.md"
     head = text[: m.start(1)].count("\n")
-    cmds = [c for c in runnable_commands(tmp)
-            if head < int(c.source.split(":")[1]) <= head + m.group(1).count("\n") + 1]
+    cmds = [
+        c
+        for c in runnable_commands(tmp)
+        if head < int(c.source.split(":")[1]) <= head + m.group(1).count("\n") + 1
+    ]
     return cmds
 
 
@@ -98,15 +103,20 @@ def _fresh_clone(dest: Path) -> Path:
     if (ROOT / ".git").exists() and shutil.which("git"):
         subprocess.run(["git", "clone", "-q", str(ROOT), str(dest)], check=True, timeout=120)
         changed = subprocess.run(
-            ["git", "ls-files", "-m", "-o", "--exclude-standard"], cwd=ROOT, check=True,
-            capture_output=True, text=True).stdout.split()
+            ["git", "ls-files", "-m", "-o", "--exclude-standard"],
+            cwd=ROOT,
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout.split()
         for rel in changed:
             src = ROOT / rel
             if src.is_file():
                 (dest / rel).parent.mkdir(parents=True, exist_ok=True)
                 shutil.copy2(src, dest / rel)
-        deleted = subprocess.run(["git", "ls-files", "-d"], cwd=ROOT, check=True,
-                                 capture_output=True, text=True).stdout.split()
+        deleted = subprocess.run(
+            ["git", "ls-files", "-d"], cwd=ROOT, check=True, capture_output=True, text=True
+        ).stdout.split()
         for rel in deleted:
             (dest / rel).unlink(missing_ok=True)
     else:
@@ -126,8 +136,10 @@ def _env(clone: Path) -> dict[str, str]:
     env.pop("DISPLAY", None)  # --plot writes a PNG, no window
     env.pop("WAYLAND_DISPLAY", None)
     env["MPLBACKEND"] = "Agg"
-    env["PATH"] = f"{clone / '.venv' / 'bin'}{os.pathsep}{Path(sys.executable).parent}" \
-                  f"{os.pathsep}{env.get('PATH', '')}"
+    env["PATH"] = (
+        f"{clone / '.venv' / 'bin'}{os.pathsep}{Path(sys.executable).parent}"
+        f"{os.pathsep}{env.get('PATH', '')}"
+    )
     env["PYTHONPATH"] = str(clone / "src")  # the clone's code, not an installed copy
     env["COLUMNS"] = "120"
     return env
@@ -137,8 +149,14 @@ def _run_all(cmds: list[Command], clone: Path) -> list[str]:
     failures = []
     env = _env(clone)
     for c in cmds:
-        p = subprocess.run(["bash", "-c", c.text], cwd=clone, env=env, capture_output=True,
-                           text=True, timeout=TIMEOUT_S)
+        p = subprocess.run(
+            ["bash", "-c", c.text],
+            cwd=clone,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=TIMEOUT_S,
+        )
         if p.returncode != c.exit_code:
             failures.append(
                 f"{c.source}: `{c.text}` exited {p.returncode}, the docs say {c.exit_code}\n"
@@ -159,7 +177,10 @@ def test_marking_parser_reads_fenced_indented_exit_and_continuations(tmp_path):
     )
     cmds = runnable_commands(md)
     assert [(c.text.split("#")[0].strip(), c.exit_code) for c in cmds] == [
-        ("smarig a", 0), ("smarig b  --c", 4), ("smarig d", 0)]
+        ("smarig a", 0),
+        ("smarig b  --c", 4),
+        ("smarig d", 0),
+    ]
     assert cmds[1].source == "x.md:9"
 
 
@@ -168,8 +189,15 @@ def test_readme_everyday_section_runs_on_a_fresh_clone(clone):
     cmds = everyday_commands()
     # it covers the everyday tools the issue names
     text = " ".join(c.text for c in cmds)
-    for tool in ("smarig run ", "smarig analyze", "smarig runs", "smarig recipes",
-                 "smarig report", "smarig plot", "smarig validate"):
+    for tool in (
+        "smarig run ",
+        "smarig analyze",
+        "smarig runs",
+        "smarig recipes",
+        "smarig report",
+        "smarig plot",
+        "smarig validate",
+    ):
         assert tool in text, tool
     failures = _run_all(cmds, clone)
     assert not failures, "\n\n".join(failures)

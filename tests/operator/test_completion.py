@@ -11,12 +11,19 @@ from conftest import ROOT
 
 
 def _complete(line: str) -> set[str]:
-    env = dict(os.environ, _ARGCOMPLETE="1", COMP_LINE=line, COMP_POINT=str(len(line)),
-               _ARGCOMPLETE_IFS="\v", _ARGCOMPLETE_SUPPRESS_SPACE="1")
+    env = dict(
+        os.environ,
+        _ARGCOMPLETE="1",
+        COMP_LINE=line,
+        COMP_POINT=str(len(line)),
+        _ARGCOMPLETE_IFS="\v",
+        _ARGCOMPLETE_SUPPRESS_SPACE="1",
+    )
     env.pop("_ARGCOMPLETE_SHELL", None)
     cmd = f"{sys.executable} -m smarig 8>&1 9>/dev/null"
-    p = subprocess.run(["bash", "-c", cmd], env=env, cwd=ROOT, capture_output=True, text=True,
-                       timeout=60)
+    p = subprocess.run(
+        ["bash", "-c", cmd], env=env, cwd=ROOT, capture_output=True, text=True, timeout=60
+    )
     return {w.strip() for w in p.stdout.split("\v") if w.strip()}
 
 

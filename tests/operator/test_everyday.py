@@ -37,8 +37,11 @@ def test_end_of_run_prints_the_analyze_headline(runs_dir):
     d, outs = runs_dir
     rc, out = outs["b90"]
     assert rc == 0
-    m = re.search(r"sma1: cycle (\d+\.\d) s \(T_ab (\d\.\d\d), T_bc (\d\.\d\d), T_cd "
-                  r"(\d+\.\d\d), T_df (\d+\.\d\d) s\), stroke (\d\.\d{3}) mm", out)
+    m = re.search(
+        r"sma1: cycle (\d+\.\d) s \(T_ab (\d\.\d\d), T_bc (\d\.\d\d), T_cd "
+        r"(\d+\.\d\d), T_df (\d+\.\d\d) s\), stroke (\d\.\d{3}) mm",
+        out,
+    )
     assert m, out
     # the same numbers as smarig analyze --json (one code path)
     main(["analyze", str(d / "b90"), "--json"])
@@ -103,7 +106,10 @@ def test_recipes_lists_configs_with_mode_and_description(capsys):
     assert main(["recipes", str(ROOT / "configs"), "--mode", "prdfc", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert sorted(r["path"].rsplit("/", 1)[1] for r in rows) == [
-        "prdfc_ramp.yaml", "prdfc_square.yaml", "prdfc_step.yaml"]
+        "prdfc_ramp.yaml",
+        "prdfc_square.yaml",
+        "prdfc_step.yaml",
+    ]
     assert all(r["description"] for r in rows)
 
 
@@ -118,9 +124,16 @@ def test_run_without_recipe_names_the_recipes_of_the_mode(capsys, tmp_path, monk
 def test_bench_says_what_a_shortfall_means_and_check_fails_it(capsys, monkeypatch):
     import smarig.bench
 
-    figures = {"loop_speedup": 120.0, "loop_wires": 2, "loop_frames": 201, "frame_p50_ms": 0.1,
-               "frame_p99_ms": 0.3, "parse_us_per_frame": 50.0, "plant_speedup": 2000.0,
-               "batch_wire_seconds_per_s": 4e5}
+    figures = {
+        "loop_speedup": 120.0,
+        "loop_wires": 2,
+        "loop_frames": 201,
+        "frame_p50_ms": 0.1,
+        "frame_p99_ms": 0.3,
+        "parse_us_per_frame": 50.0,
+        "plant_speedup": 2000.0,
+        "batch_wire_seconds_per_s": 4e5,
+    }
     monkeypatch.setattr(smarig.bench, "run_all", lambda duration: dict(figures))
     assert main(["bench"]) == 0
     out = capsys.readouterr().out
@@ -155,7 +168,10 @@ def test_plot_shows_progress_and_closed_loop_phase_resistances(runs_dir, capsys)
     assert main(["plot", str(d / "pd")]) == 0
     err = capsys.readouterr().err
     assert re.findall(r"plot \[\s*\d+\.\d s\] drawing (\S+)", err) == [
-        "timeseries.png", "states.png", "r_disp_loop.png"]
+        "timeseries.png",
+        "states.png",
+        "r_disp_loop.png",
+    ]
     used = used_phase_resistances(read_run(d / "pd"))
     ref = yaml.safe_load((ROOT / "configs/rigs/phase_resistances.yaml").read_text())
     ref = ref["controller"]["phase_resistances"]
@@ -168,17 +184,36 @@ def test_run_help_says_what_each_mode_does(capsys):
     with pytest.raises(SystemExit):
         main(["run", "--help"])
     out = " ".join(capsys.readouterr().out.split())
-    for mode, words in (("binary", "on-off heating"), ("profile", "open-loop"),
-                        ("prfc", "phase resistance feedback"), ("prdfc", "displacement tracking"),
-                        ("displacement", "plain displacement PI")):
+    for mode, words in (
+        ("binary", "on-off heating"),
+        ("profile", "open-loop"),
+        ("prfc", "phase resistance feedback"),
+        ("prdfc", "displacement tracking"),
+        ("displacement", "plain displacement PI"),
+    ):
         assert f"{mode}: {words}" in out, mode
 
 
 def test_analyze_of_a_profile_run_points_at_plot(tmp_path, capsys):
     out = tmp_path / "p"
-    assert main(["run", "profile", "--port", "sim://", "--recipe",
-                 str(ROOT / "configs" / "profile_ch6.yaml"), "--duration", "60", "--out",
-                 str(out), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "profile",
+                "--port",
+                "sim://",
+                "--recipe",
+                str(ROOT / "configs" / "profile_ch6.yaml"),
+                "--duration",
+                "60",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert "profile: max displacement" in printed and "next: smarig plot" in printed
     assert "smarig analyze" not in printed  # analyze always refuses a waveform

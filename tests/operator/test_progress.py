@@ -42,10 +42,15 @@ def test_prfc_counts_turns_and_refines_its_estimate():
     end, est = p.expected_end_s(0.0)
     assert est and end == pytest.approx(10 * PRFC_TURN_S)
     # turns as the wires take them on sim:// (configs/prfc.yaml): 2, 19.5, 68.7, 120.6 s
-    seq = [(2.0, ("heating", "martensite")), (8.0, ("settling", "martensite")),
-           (19.5, ("holding", "heating")), (25.0, ("released", "settling")),
-           (68.7, ("heating", "holding")), (75.0, ("settling", "released")),
-           (120.6, ("holding", "heating"))]
+    seq = [
+        (2.0, ("heating", "martensite")),
+        (8.0, ("settling", "martensite")),
+        (19.5, ("holding", "heating")),
+        (25.0, ("released", "settling")),
+        (68.7, ("heating", "holding")),
+        (75.0, ("settling", "released")),
+        (120.6, ("holding", "heating")),
+    ]
     for t, st in seq:
         p.feed(_snap(t, st))
         p.feed(_snap(t + 0.05, st))  # same states: not a new turn
@@ -57,10 +62,26 @@ def test_prfc_counts_turns_and_refines_its_estimate():
 
 
 def test_plain_lines_of_a_prfc_run_show_turns_and_the_estimated_end(tmp_path):
-    p = subprocess.run(smarig_argv("run", "prfc", "--port", "sim://", "--recipe",
-                                   str(CONFIGS / "prfc.yaml"), "--out", str(tmp_path / "p"),
-                                   "--plain", "--set", "controller.cycles=2"),
-                       env=cli_env(), cwd=ROOT, capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        smarig_argv(
+            "run",
+            "prfc",
+            "--port",
+            "sim://",
+            "--recipe",
+            str(CONFIGS / "prfc.yaml"),
+            "--out",
+            str(tmp_path / "p"),
+            "--plain",
+            "--set",
+            "controller.cycles=2",
+        ),
+        env=cli_env(),
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 0, p.stderr
     ticks = re.findall(r"^t=\s*([\d.]+)/~(\d+)s turn(\d+)of4 ", p.stderr, re.M)
     assert len(ticks) > 10, p.stderr[:2000]

@@ -23,19 +23,38 @@ def test_unknown_preset_names_file_key_and_the_near_miss(capsys, tmp_path):
     assert "known: sma1, sma2, ch6" in err
     # and run rejects it the same way before it opens anything: no run directory
     out = tmp_path / "r"
-    assert main(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out", str(out),
-                 "--set", "rig.wires[0].preset=sma9"]) == 2
+    assert (
+        main(
+            [
+                "run",
+                "binary",
+                "--port",
+                "sim://",
+                "--recipe",
+                BINARY,
+                "--out",
+                str(out),
+                "--set",
+                "rig.wires[0].preset=sma9",
+            ]
+        )
+        == 2
+    )
     assert not out.exists()
 
 
 def test_binary_heating_reaching_the_interlock_is_rejected(capsys):
     rc, _, err = _validate(capsys, BINARY, "--set", "controller.heat_s=20")
     assert rc == 2
-    assert "controller.heat_s: 20 s at 5 V reaches the interlock interlocks.max_full_power_s " \
-           "(15 s)" in err
+    assert (
+        "controller.heat_s: 20 s at 5 V reaches the interlock interlocks.max_full_power_s "
+        "(15 s)" in err
+    )
     # below full power the interlock does not count: allowed
-    assert _validate(capsys, BINARY, "--set", "controller.heat_s=20",
-                     "--set", "controller.volts=3")[0] == 0
+    assert (
+        _validate(capsys, BINARY, "--set", "controller.heat_s=20", "--set", "controller.volts=3")[0]
+        == 0
+    )
 
 
 def test_duration_checks(capsys):
@@ -48,26 +67,75 @@ def test_duration_checks(capsys):
 
 
 def test_run_rejects_a_non_positive_duration_and_warns_before_heating(capsys, tmp_path):
-    assert main(["run", "binary", "--port", "sim://", "--recipe", BINARY,
-                 "--out", str(tmp_path / "a"), "--duration", "-5", "--quiet"]) == 2
+    assert (
+        main(
+            [
+                "run",
+                "binary",
+                "--port",
+                "sim://",
+                "--recipe",
+                BINARY,
+                "--out",
+                str(tmp_path / "a"),
+                "--duration",
+                "-5",
+                "--quiet",
+            ]
+        )
+        == 2
+    )
     assert not (tmp_path / "a").exists()
     capsys.readouterr()
-    assert main(["run", "binary", "--port", "sim://", "--recipe", BINARY,
-                 "--out", str(tmp_path / "b"), "--duration", "3", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "binary",
+                "--port",
+                "sim://",
+                "--recipe",
+                BINARY,
+                "--out",
+                str(tmp_path / "b"),
+                "--duration",
+                "3",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert "before its heating starts at 5 s: nothing will be heated" in capsys.readouterr().err
 
 
 def test_run_yaml_keeps_the_effective_duration(tmp_path):
     out = tmp_path / "r"
-    assert main(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out", str(out),
-                 "--duration", "12", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "binary",
+                "--port",
+                "sim://",
+                "--recipe",
+                BINARY,
+                "--out",
+                str(out),
+                "--duration",
+                "12",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     meta = yaml.safe_load((out / "run.yaml").read_text())
     assert meta["recipe"]["duration_s"] == 12
 
 
 def test_print_gives_the_effective_recipe(capsys):
-    rc, out, err = _validate(capsys, PRFC, "--print", "--duration", "100",
-                             "--set", "controller.cycles=2")
+    rc, out, err = _validate(
+        capsys, PRFC, "--print", "--duration", "100", "--set", "controller.cycles=2"
+    )
     assert rc == 0 and err.startswith("ok: ")
     doc = yaml.safe_load(out)
     assert doc["duration_s"] == 100 and doc["controller"]["cycles"] == 2
@@ -78,7 +146,9 @@ def test_print_gives_the_effective_recipe(capsys):
 
 def test_key_typo_gets_did_you_mean(capsys):
     rc, _, err = _validate(capsys, BINARY, "--set", "controller.heat_sec=4")
-    assert rc == 2 and "controller.heat_sec (from --set): unknown key (did you mean 'heat_s'?)" in err
+    assert (
+        rc == 2 and "controller.heat_sec (from --set): unknown key (did you mean 'heat_s'?)" in err
+    )
     rc, _, err = _validate(capsys, PRFC, "--set", "controller.heating.volt=4")
     assert "controller.heating.volt (from --set): unknown key (did you mean 'volts'?)" in err
     rc, _, err = _validate(capsys, BINARY, "--set", "rig.sample_rate=20")

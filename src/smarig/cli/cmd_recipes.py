@@ -42,9 +42,14 @@ def find_recipes(directory: Path | None = None) -> list[RecipeInfo]:
         if not isinstance(data, dict) or "mode" not in data:
             continue
         dur = data.get("duration_s")
-        out.append(RecipeInfo(p, str(data["mode"]),
-                              float(dur) if isinstance(dur, int | float) else None,
-                              str(data.get("description", "")).strip()))
+        out.append(
+            RecipeInfo(
+                p,
+                str(data["mode"]),
+                float(dur) if isinstance(dur, int | float) else None,
+                str(data.get("description", "")).strip(),
+            )
+        )
     return out
 
 
@@ -75,12 +80,24 @@ def recipes(args: argparse.Namespace) -> int:
     if not found:
         print(f"no recipes in {d}" + (f" of mode {args.mode}" if args.mode else ""))
         return 0
-    rows = [{"recipe": str(r.path), "mode": r.mode,
-             "duration": "-" if r.duration_s is None else f"{r.duration_s:g} s",
-             "description": r.description} for r in found]
-    cols = (("recipe", "recipe", "{}"), ("mode", "mode", "{}"), ("duration", "duration", "{}"),
-            ("description", "description", "{}"))
+    rows = [
+        {
+            "recipe": str(r.path),
+            "mode": r.mode,
+            "duration": "-" if r.duration_s is None else f"{r.duration_s:g} s",
+            "description": r.description,
+        }
+        for r in found
+    ]
+    cols = (
+        ("recipe", "recipe", "{}"),
+        ("mode", "mode", "{}"),
+        ("duration", "duration", "{}"),
+        ("description", "description", "{}"),
+    )
     print(format_table(rows, cols, left=True))
-    print("run one: smarig run MODE --port sim:// --recipe RECIPE (smarig validate RECIPE "
-          "checks it first)")
+    print(
+        "run one: smarig run MODE --port sim:// --recipe RECIPE (smarig validate RECIPE "
+        "checks it first)"
+    )
     return 0

@@ -32,8 +32,10 @@ def parse_since(text: str, now: datetime | None = None) -> datetime:
     try:
         t = datetime.fromisoformat(text.strip())
     except ValueError:
-        raise RecipeError(f"--since {text}: expected a date (2026-12-17), a UTC time "
-                          "(2026-12-17T18:00) or an age (30m, 2h, 3d, 1w)") from None
+        raise RecipeError(
+            f"--since {text}: expected a date (2026-12-17), a UTC time "
+            "(2026-12-17T18:00) or an age (30m, 2h, 3d, 1w)"
+        ) from None
     return t if t.tzinfo else t.replace(tzinfo=timezone.utc)
 
 
@@ -118,9 +120,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("dir", nargs="?", default="runs", help="directory of runs (default: runs/)")
     p.add_argument("--mode", help="only runs of this mode")
     p.add_argument("--status", choices=STATUSES, help="only runs with this status")
-    p.add_argument("--since", metavar="WHEN",
-                   help="only runs started since WHEN: 2026-12-17, 2026-12-17T18:00 (UTC), or "
-                        "an age: 30m, 2h, 3d, 1w")
+    p.add_argument(
+        "--since",
+        metavar="WHEN",
+        help="only runs started since WHEN: 2026-12-17, 2026-12-17T18:00 (UTC), or "
+        "an age: 30m, 2h, 3d, 1w",
+    )
     p.add_argument("--json", action="store_true", help="print a JSON list of the rows")
     p.set_defaults(func=runs)
 
@@ -151,14 +156,28 @@ def runs(args: argparse.Namespace) -> int:
         print(json.dumps(rows, indent=2))
         return 0
     if not rows:
-        print(f"no runs in {root} match" if (args.mode or args.status or since) else
-              f"no runs in {root}")
+        print(
+            f"no runs in {root} match"
+            if (args.mode or args.status or since)
+            else f"no runs in {root}"
+        )
         return 0
-    table = [{**r, "start": (r["start_time"] or "-")[:19].replace("T", " "),
-              "duration": "-" if r["duration_s"] is None else f"{r['duration_s']:.1f} s"}
-             for r in rows]
-    cols = (("start", "start (UTC)", "{}"), ("mode", "mode", "{}"), ("port", "port", "{}"),
-            ("status", "status", "{}"), ("duration", "duration", "{}"),
-            ("figure", "headline", "{}"), ("run", "run", "{}"))
+    table = [
+        {
+            **r,
+            "start": (r["start_time"] or "-")[:19].replace("T", " "),
+            "duration": "-" if r["duration_s"] is None else f"{r['duration_s']:.1f} s",
+        }
+        for r in rows
+    ]
+    cols = (
+        ("start", "start (UTC)", "{}"),
+        ("mode", "mode", "{}"),
+        ("port", "port", "{}"),
+        ("status", "status", "{}"),
+        ("duration", "duration", "{}"),
+        ("figure", "headline", "{}"),
+        ("run", "run", "{}"),
+    )
     print(format_table(table, cols, left=True))
     return 0

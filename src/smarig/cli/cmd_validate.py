@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import argparse
 
-SET_HELP = ("override a recipe key, value parsed as YAML, e.g. --set controller.heat_s=4 or "
-            "--set 'rig.wires[0].preset=sma2' (repeatable; keys as in docs/recipes.md)")
+SET_HELP = (
+    "override a recipe key, value parsed as YAML, e.g. --set controller.heat_s=4 or "
+    "--set 'rig.wires[0].preset=sma2' (repeatable; keys as in docs/recipes.md)"
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,13 +21,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("recipe", help="YAML recipe")
     p.add_argument("--mode", help="run mode (default: the recipe's 'mode:')")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help=SET_HELP)
-    p.add_argument("--duration", type=float, metavar="S",
-                   help="run length in s, as smarig run --duration (overrides duration_s)")
-    p.add_argument("--print", dest="print_recipe", action="store_true",
-                   help="print the effective recipe (includes, --set and --duration applied) "
-                        "as YAML")
+    p.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="run length in s, as smarig run --duration (overrides duration_s)",
+    )
+    p.add_argument(
+        "--print",
+        dest="print_recipe",
+        action="store_true",
+        help="print the effective recipe (includes, --set and --duration applied) as YAML",
+    )
     p.set_defaults(func=validate)
 
 
@@ -44,8 +54,11 @@ def validate(args: argparse.Namespace) -> int:
     r = loaded.recipe
     wires = ", ".join(f"{w.name} (preset {w.preset})" if w.preset else w.name for w in r.rig.wires)
     out = sys.stderr if args.print_recipe else sys.stdout
-    print(f"ok: {args.recipe}: mode {loaded.mode}, {len(r.rig.wires)} wire(s): {wires}; "
-          f"{r.duration_s:g} s at {r.rig.sample_rate_hz} Hz", file=out)
+    print(
+        f"ok: {args.recipe}: mode {loaded.mode}, {len(r.rig.wires)} wire(s): {wires}; "
+        f"{r.duration_s:g} s at {r.rig.sample_rate_hz} Hz",
+        file=out,
+    )
     for w in recipe_warnings(loaded):
         print(f"warning: {w}", file=out)
     if args.print_recipe:

@@ -79,15 +79,19 @@ def check_presets(recipe: Any, where: str) -> None:
         if p is None:
             continue
         if p.startswith("file:"):
-            if not Path(p[len("file:"):]).is_file():
-                raise RecipeError(f"{where}: rig.wires[{i}].preset: no such preset file "
-                                  f"{p[len('file:'):]!r} (write one with smarig fit)")
+            if not Path(p[len("file:") :]).is_file():
+                raise RecipeError(
+                    f"{where}: rig.wires[{i}].preset: no such preset file "
+                    f"{p[len('file:') :]!r} (write one with smarig fit)"
+                )
             continue
         if p not in PRESETS:
             close = difflib.get_close_matches(p, list(PRESETS), n=1, cutoff=0.5)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise RecipeError(f"{where}: rig.wires[{i}].preset: unknown preset {p!r}{hint}; "
-                              f"known: {', '.join(PRESETS)}, or file:PATH (smarig fit)")
+            raise RecipeError(
+                f"{where}: rig.wires[{i}].preset: unknown preset {p!r}{hint}; "
+                f"known: {', '.join(PRESETS)}, or file:PATH (smarig fit)"
+            )
 
 
 def heating_start_s(mode: str, controller: Any) -> float | None:
@@ -109,8 +113,10 @@ def check_binary_heating(mode: str, controller: Any, recipe: Any, where: str) ->
     full = 5.0 * recipe.interlocks.full_power_duty / 255
     if controller.volts < full:
         return
-    for key, s in [("heat_s", controller.heat_s),
-                   *((f"heat_s_per_wire.{n}", v) for n, v in controller.heat_s_per_wire.items())]:
+    for key, s in [
+        ("heat_s", controller.heat_s),
+        *((f"heat_s_per_wire.{n}", v) for n, v in controller.heat_s_per_wire.items()),
+    ]:
         if s >= lim:
             raise RecipeError(
                 f"{where}: controller.{key}: {s:g} s at {controller.volts:g} V reaches the "
@@ -128,8 +134,10 @@ def recipe_warnings(loaded: Any) -> list[str]:
     start = heating_start_s(loaded.mode, loaded.controller)
     d = loaded.recipe.duration_s
     if start is not None and d <= start:
-        out.append(f"duration_s: the run ends at {d:g} s, before its heating starts at "
-                   f"{start:g} s: nothing will be heated (give a longer --duration to heat)")
+        out.append(
+            f"duration_s: the run ends at {d:g} s, before its heating starts at "
+            f"{start:g} s: nothing will be heated (give a longer --duration to heat)"
+        )
     return out
 
 

@@ -95,8 +95,10 @@ def headline(doc: dict[str, Any], run: Any = None) -> list[str]:
         disp = run.col("disp_mm")
         volts = [run.wire(w, "volts") for w in run.wires if f"{w}_volts" in run.columns]
         vmax = max((float(np.nanmax(v)) for v in volts if len(v)), default=float("nan"))
-        return [f"profile: max displacement {np.nanmax(disp):.3f} mm, peak heating voltage "
-                f"{vmax:.2f} V (a waveform has no binary cycles: smarig plot draws its loops)"]
+        return [
+            f"profile: max displacement {np.nanmax(disp):.3f} mm, peak heating voltage "
+            f"{vmax:.2f} V (a waveform has no binary cycles: smarig plot draws its loops)"
+        ]
     if not doc["cycles"]:
         reasons = "; ".join(sorted({s["reason"] for s in doc["skipped"]})) or "no heating cycle"
         lines = [f"no cycle figures: {reasons}"]

@@ -120,6 +120,7 @@ class Progress:
             return None, f"elapsed {fmt(t_s)}" + (f", {lab}" if lab else "")
         tilde = "~" if est else ""
         done = min(t_s, end)
-        s = (f"elapsed {fmt(t_s)} of {tilde}{fmt(end)}, {tilde}{fmt(max(0.0, end - t_s))} left"
-             + (f", {lab}" if lab else ""))
+        s = f"elapsed {fmt(t_s)} of {tilde}{fmt(end)}, {tilde}{fmt(max(0.0, end - t_s))} left" + (
+            f", {lab}" if lab else ""
+        )
         return done / end, s
