@@ -206,12 +206,18 @@ def test_readme_everyday_section_runs_on_a_fresh_clone(clone):
     assert "next: smarig analyze" in readme and "smarig runs" in readme
 
 
+RUNNABLE_DOCS = [d for d in DOCS if runnable_commands(d)]
+
+
+def test_the_docs_have_runnable_blocks():
+    names = {d.name for d in RUNNABLE_DOCS}
+    assert {"analysis.md", "cli.md", "operating.md", "recipes.md"} <= names, names
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("doc", DOCS, ids=lambda p: p.name)
+@pytest.mark.parametrize("doc", RUNNABLE_DOCS, ids=lambda p: p.name)
 def test_runnable_doc_commands_succeed(clone, doc):
     cmds = runnable_commands(doc)
-    if not cmds:
-        pytest.skip(f"{doc.name}: no block marked <!-- runnable -->")
     failures = _run_all(cmds, clone)
     assert not failures, "\n\n".join(failures)
 

@@ -169,3 +169,9 @@ def test_set_has_help_text(capsys):
 def test_fragment_is_not_a_recipe_and_recipes_live_at_the_top():
     assert not list((ROOT / "configs").glob("phase_resistances.yaml"))
     assert (ROOT / "configs" / "rigs" / "phase_resistances.yaml").is_file()
+
+
+def test_validating_a_fragment_says_it_is_one(capsys):
+    frag = str(ROOT / "configs" / "rigs" / "phase_resistances.yaml")
+    rc, _, err = _validate(capsys, frag)
+    assert rc == 2 and "looks like a fragment that recipes include" in err

@@ -211,6 +211,11 @@ def load_recipe(
     if mode is None:
         mode = file_mode
     if mode is None:
+        if "rig" not in data:
+            raise RecipeError(
+                f"{where}: no mode given and no rig: this looks like a fragment that recipes "
+                "include (include: FILE), not a recipe; validate a recipe that includes it"
+            )
         raise RecipeError(f"{where}: no mode given (add 'mode:' or name it on the command line)")
     if file_mode is not None and file_mode != mode:
         raise RecipeError(
