@@ -228,7 +228,7 @@ USER_FACING = [ROOT / "README.md", *DOCS]
 @pytest.mark.parametrize("path", USER_FACING, ids=lambda p: p.name)
 def test_user_facing_docs_point_nowhere_outside_the_repository(path):
     text = path.read_text(encoding="utf-8")
-    assert "../shared" not in text and "thesis-digest" not in text
+    assert "../shared" not in text and "digest" not in text  # the thesis is cited by title
     # relative links resolve inside the repository
     for target in re.findall(r"\]\((?!https?:|#|mailto:)([^)#\s]+)", text):
         resolved = (path.parent / target).resolve()
