@@ -171,7 +171,7 @@ def test_report_is_self_contained(runs, capsys, tmp_path):
     html = out.read_text()
     assert html.count("src='data:image/png;base64,") >= 3
     assert "http://" not in html and "https://" not in html
-    assert "T_cd_s" in html and "R_ms_ohm" in html
+    assert "<th>T_cd<br>" in html and "<th>R_ms<br>" in html  # headings: name, then unit
 
 
 def test_analyze_exit_4_without_heating(tmp_path, capsys):
