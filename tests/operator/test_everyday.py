@@ -219,3 +219,28 @@ def test_analyze_of_a_profile_run_points_at_plot(tmp_path, capsys):
     assert "smarig analyze" not in printed  # analyze always refuses a waveform
     assert main(["analyze", str(out)]) == 4
     assert "a profile run has no binary cycles" in capsys.readouterr().err
+
+
+def test_fit_prints_its_progress_once(runs_dir, capsys, monkeypatch, tmp_path):
+    # the optimiser itself is replaced (its speed is benchmarks' business): it logs as
+    # smarig.fit.core does after each start, then gives up
+    import logging
+
+    import smarig.fit
+    from smarig.fit import FitError
+
+    def fake_fit(data, base, free, **kw):
+        logging.getLogger("smarig.fit.core").info("start 0: cost 12.5 after 9 evaluations")
+        raise FitError("stopped by the test")
+
+    monkeypatch.setattr(smarig.fit, "fit", fake_fit)
+    d, _ = runs_dir
+    rc = main(["fit", str(d / "b90"), "--base", "sma1", "--out", str(tmp_path / "w.yaml")])
+    assert rc == 4
+    err = capsys.readouterr().err
+    lines = re.findall(r"^fit \[\s*\d+\.\d s\] (.*)$", err, re.M)
+    assert any("wire sma1, 1801 frames" in x for x in lines), err
+    assert any(x.startswith("fitting ") and "1 run(s), 2 optimiser start(s)" in x for x in lines)
+    assert lines.count("start 0: cost 12.5 after 9 evaluations") == 1
+    assert "INFO smarig.fit" not in err  # not printed a second time by the root handler
+    assert logging.getLogger("smarig.fit").propagate  # restored
