@@ -155,7 +155,9 @@ def _run_fit(args: argparse.Namespace, prog: _FitProgress) -> int:
     base_rig = rig_preset(base_name) if base_name else None
     data = [load_run(r, args.wire, ambient_c=args.ambient, base_rig=base_rig) for r in args.runs]
     free = _free(args.free, base)
-    nfree = "the default" if free is None else str(len(free))
+    from smarig.fit import default_free
+
+    nfree = len(default_free(base) if free is None else free)
     prog.step(f"fitting {nfree} parameter(s) to {len(data)} run(s), {args.starts} "
               "optimiser start(s)")
     result = fit(
