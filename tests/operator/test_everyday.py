@@ -37,8 +37,11 @@ def test_end_of_run_prints_the_analyze_headline(runs_dir):
     d, outs = runs_dir
     rc, out = outs["b90"]
     assert rc == 0
-    m = re.search(r"sma1: cycle (\d+\.\d) s \(T_ab (\d\.\d\d), T_bc (\d\.\d\d), T_cd "
-                  r"(\d+\.\d\d), T_df (\d+\.\d\d) s\), stroke (\d\.\d{3}) mm", out)
+    m = re.search(
+        r"sma1: cycle (\d+\.\d) s \(T_ab (\d\.\d\d), T_bc (\d\.\d\d), T_cd "
+        r"(\d+\.\d\d), T_df (\d+\.\d\d) s\), stroke (\d\.\d{3}) mm",
+        out,
+    )
     assert m, out
     # the same numbers as smarig analyze --json (one code path)
     main(["analyze", str(d / "b90"), "--json"])
@@ -103,7 +106,10 @@ def test_recipes_lists_configs_with_mode_and_description(capsys):
     assert main(["recipes", str(ROOT / "configs"), "--mode", "prdfc", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert sorted(r["path"].rsplit("/", 1)[1] for r in rows) == [
-        "prdfc_ramp.yaml", "prdfc_square.yaml", "prdfc_step.yaml"]
+        "prdfc_ramp.yaml",
+        "prdfc_square.yaml",
+        "prdfc_step.yaml",
+    ]
     assert all(r["description"] for r in rows)
 
 
@@ -118,9 +124,16 @@ def test_run_without_recipe_names_the_recipes_of_the_mode(capsys, tmp_path, monk
 def test_bench_says_what_a_shortfall_means_and_check_fails_it(capsys, monkeypatch):
     import smarig.bench
 
-    figures = {"loop_speedup": 120.0, "loop_wires": 2, "loop_frames": 201, "frame_p50_ms": 0.1,
-               "frame_p99_ms": 0.3, "parse_us_per_frame": 50.0, "plant_speedup": 2000.0,
-               "batch_wire_seconds_per_s": 4e5}
+    figures = {
+        "loop_speedup": 120.0,
+        "loop_wires": 2,
+        "loop_frames": 201,
+        "frame_p50_ms": 0.1,
+        "frame_p99_ms": 0.3,
+        "parse_us_per_frame": 50.0,
+        "plant_speedup": 2000.0,
+        "batch_wire_seconds_per_s": 4e5,
+    }
     monkeypatch.setattr(smarig.bench, "run_all", lambda duration: dict(figures))
     assert main(["bench"]) == 0
     out = capsys.readouterr().out
@@ -133,3 +146,101 @@ def test_bench_says_what_a_shortfall_means_and_check_fails_it(capsys, monkeypatc
     figures["loop_speedup"] = 400.0
     assert main(["bench", "--check"]) == 0
     assert "what to do" not in capsys.readouterr().out
+
+
+def test_compare_png_goes_beside_the_runs(runs_dir, capsys, monkeypatch, tmp_path):
+    d, _ = runs_dir
+    monkeypatch.chdir(tmp_path)
+    assert main(["compare", str(d / "b90"), str(d / "b90")]) == 0
+    out = capsys.readouterr().out
+    png = d / "compare-b90-vs-b90.png"
+    assert f"figure: {png}" in out and png.stat().st_size > 10_000
+    assert not list(tmp_path.iterdir())  # nothing in the working directory
+
+
+def test_plot_shows_progress_and_closed_loop_phase_resistances(runs_dir, capsys):
+    import yaml
+
+    from smarig.plots import used_phase_resistances
+    from smarig.record import read_run
+
+    d, _ = runs_dir
+    assert main(["plot", str(d / "pd")]) == 0
+    err = capsys.readouterr().err
+    assert re.findall(r"plot \[\s*\d+\.\d s\] drawing (\S+)", err) == [
+        "timeseries.png",
+        "states.png",
+        "r_disp_loop.png",
+    ]
+    used = used_phase_resistances(read_run(d / "pd"))
+    ref = yaml.safe_load((ROOT / "configs/rigs/phase_resistances.yaml").read_text())
+    ref = ref["controller"]["phase_resistances"]
+    assert sorted(used) == ["sma1", "sma2"]
+    assert used["sma2"].r_ms_ohm == ref["sma2"]["r_ms_ohm"]
+    assert used_phase_resistances(read_run(d / "b90")) == {}
+
+
+def test_run_help_says_what_each_mode_does(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    for mode, words in (
+        ("binary", "on-off heating"),
+        ("profile", "open-loop"),
+        ("prfc", "phase resistance feedback"),
+        ("prdfc", "displacement tracking"),
+        ("displacement", "plain displacement PI"),
+    ):
+        assert f"{mode}: {words}" in out, mode
+
+
+def test_analyze_of_a_profile_run_points_at_plot(tmp_path, capsys):
+    out = tmp_path / "p"
+    assert (
+        main(
+            [
+                "run",
+                "profile",
+                "--port",
+                "sim://",
+                "--recipe",
+                str(ROOT / "configs" / "profile_ch6.yaml"),
+                "--duration",
+                "60",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
+    printed = capsys.readouterr().out
+    assert "profile: max displacement" in printed and "next: smarig plot" in printed
+    assert "smarig analyze" not in printed  # analyze always refuses a waveform
+    assert main(["analyze", str(out)]) == 4
+    assert "a profile run has no binary cycles" in capsys.readouterr().err
+
+
+def test_fit_prints_its_progress_once(runs_dir, capsys, monkeypatch, tmp_path):
+    # the optimiser itself is replaced (its speed is benchmarks' business): it logs as
+    # smarig.fit.core does after each start, then gives up
+    import logging
+
+    import smarig.fit
+    from smarig.fit import FitError
+
+    def fake_fit(data, base, free, **kw):
+        logging.getLogger("smarig.fit.core").info("start 0: cost 12.5 after 9 evaluations")
+        raise FitError("stopped by the test")
+
+    monkeypatch.setattr(smarig.fit, "fit", fake_fit)
+    d, _ = runs_dir
+    rc = main(["fit", str(d / "b90"), "--base", "sma1", "--out", str(tmp_path / "w.yaml")])
+    assert rc == 4
+    err = capsys.readouterr().err
+    lines = re.findall(r"^fit \[\s*\d+\.\d s\] (.*)$", err, re.M)
+    assert any("wire sma1, 1801 frames" in x for x in lines), err
+    assert any(x.startswith("fitting ") and "1 run(s), 2 optimiser start(s)" in x for x in lines)
+    assert lines.count("start 0: cost 12.5 after 9 evaluations") == 1
+    assert "INFO smarig.fit" not in err  # not printed a second time by the root handler
+    assert logging.getLogger("smarig.fit").propagate  # restored

@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import argparse
 
-SET_HELP = ("override a recipe key, value parsed as YAML, e.g. --set controller.heat_s=4 or "
-            "--set 'rig.wires[0].preset=sma2' (repeatable; keys as in docs/recipes.md)")
+SET_HELP = (
+    "override a recipe key, value parsed as YAML, e.g. --set controller.heat_s=4 or "
+    "--set 'rig.wires[0].preset=sma2' (repeatable; keys as in docs/recipes.md)"
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,13 +21,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("recipe", help="YAML recipe")
     p.add_argument("--mode", help="run mode (default: the recipe's 'mode:')")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help=SET_HELP)
-    p.add_argument("--duration", type=float, metavar="S",
-                   help="run length in s, as smarig run --duration (overrides duration_s)")
-    p.add_argument("--print", dest="print_recipe", action="store_true",
-                   help="print the effective recipe (includes, --set and --duration applied) "
-                        "as YAML")
+    p.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="run length in s, as smarig run --duration (overrides duration_s)",
+    )
+    p.add_argument(
+        "--print",
+        dest="print_recipe",
+        action="store_true",
+        help="print the effective recipe (includes, --set and --duration applied) as YAML",
+    )
     p.set_defaults(func=validate)
 
 
