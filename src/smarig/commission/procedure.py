@@ -366,7 +366,10 @@ class Commissioner:
             f"on {', '.join(ports)}: measured on that rig, not typed by hand. A recipe uses it\n"
             "with `include: <this file>`; each wire's section fills the recipe's per-wire keys\n"
             "(heating time, phase resistances, hold duty) that the recipe does not set itself.\n"
-            "Re-run the command to update a wire; the other wires' sections are kept.\n")
+            "Re-run the command to update a wire; the other wires' sections are kept.\n"
+            + ("These are SIMULATED wires' values (a rehearsal rig), not constants of any real\n"
+               "wire: commission your own rig and include that fragment instead.\n"
+               if ports and all(p.split(":", 1)[0] in ("sim", "avrsim") for p in ports) else ""))
 
 
 def _number_after(detail: str, key: str) -> float:
