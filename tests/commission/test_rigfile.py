@@ -98,3 +98,40 @@ def test_identify_merge_updates_either_shape():
 def test_diff_of_a_new_wire_lists_its_values():
     d = diff_lines({}, {"sma1": {"heat_s": 5.0}})
     assert d == ["+ sma1.heat_s: 5"]
+
+
+def test_the_shipped_simulated_fragment_loads_into_prfc_and_prdfc_and_says_it_is_simulated(
+        tmp_path):
+    frag = CONFIGS / "rigs" / "sim-sma.yaml"
+    assert "produced by `smarig commission`" in frag.read_text().splitlines()[0]
+    assert "SIMULATED" in frag.read_text()
+    c = load_recipe(prfc_recipe(tmp_path, frag)).controller
+    assert set(c.phase_resistances) == set(c.heating.heat_s_per_wire) == {"sma1", "sma2"}
+    assert set(c.hold.first_duty_per_wire) == {"sma1", "sma2"}
+    doc = yaml.safe_load((CONFIGS / "prdfc_ramp.yaml").read_text())
+    doc["include"] = str(frag)
+    doc["controller"].pop("hold_start_duty", None)
+    p = tmp_path / "prdfc.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    assert set(load_recipe(p).controller.hold_start_duty) == {"sma1", "sma2"}
+
+
+def test_commission_fit_runs_smarig_fit_on_each_wires_moving_pulses(tmp_path, monkeypatch):
+    # the wiring of --fit only (the fit itself: tests/fit); smarig fit takes minutes
+    from types import SimpleNamespace
+
+    import smarig.cli.cmd_fit as cmd_fit
+    from smarig.cli.cmd_commission import _fit
+    from smarig.commission.ladder import PulseResult
+
+    calls = []
+    monkeypatch.setattr(cmd_fit, "run_fit", lambda args: calls.append(args) or 0)
+    o = SimpleNamespace(wire="sma2", pulses=[(PulseResult(1.0, 0.001, False), tmp_path / "a"),
+                                             (PulseResult(3.0, 0.7, True), tmp_path / "b")])
+    out = tmp_path / "rig.yaml"
+    got = _fit(SimpleNamespace(wires=[o]), out, {"sma2": "sma2"})
+    assert got == {"sma2": tmp_path / "rig-sma2.fit.yaml"}
+    (args,) = calls
+    assert args.runs == [str(tmp_path / "b")] and args.wire == "sma2"
+    assert args.out == str(tmp_path / "rig-sma2.fit.yaml")
+    assert args.base == "sma2"  # the wire's own simulated preset, not the rig's first
