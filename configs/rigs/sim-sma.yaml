@@ -16,7 +16,7 @@ commissioned:
       stroke_mm: 0.8749
     hold_duty: 23.38
     provenance:
-      date: '2026-12-17T19:26:29Z'
+      date: '2026-12-17T19:31:09Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -25,7 +25,6 @@ commissioned:
         pulses:
         - '1 s: runs/commission-sim-sma/sma1/pulse-01.0s'
         - '2 s: runs/commission-sim-sma/sma1/pulse-02.0s'
-        - '3 s: runs/commission-sim-sma/sma1/pulse-03.0s'
         - '4 s: runs/commission-sim-sma/sma1/pulse-04.0s'
         - '4.5 s: runs/commission-sim-sma/sma1/pulse-04.5s'
         - '5 s: runs/commission-sim-sma/sma1/pulse-05.0s'
@@ -35,13 +34,12 @@ commissioned:
       strokes_mm:
         '1': 0.0011
         '2': 0.0158
-        '3': 0.3775
         '4': 0.7441
         '4.5': 0.876
         '5': 0.876
         '6': 0.876
       catch_duty: 25.57
-      device_s: 443.5
+      device_s: 402.1
   sma2:
     heat_s: 3.5
     phase_resistances:
@@ -52,7 +50,7 @@ commissioned:
       stroke_mm: 0.7263
     hold_duty: 12.11
     provenance:
-      date: '2026-12-17T19:26:30Z'
+      date: '2026-12-17T19:31:17Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0

@@ -5,7 +5,8 @@ that gives the full stroke. The ladder finds it on the wire:
 
 1. pulses from ``first_s``, ``step_s`` longer each, while the stroke still
    grows (a pulse's stroke more than ``growth`` above every shorter pulse's, or
-   no stroke yet), never reaching the heat budget;
+   no stroke yet), never reaching the heat budget; while no pulse has moved the
+   wire by ``min_stroke_mm`` yet, each pulse is twice the last (if that is more);
 2. once it stops growing, the *candidate* is the shortest pulse that
    ``identify`` accepts as a major loop and whose stroke is within ``growth``
    of the largest stroke (the thesis's 2 % rule);
@@ -106,7 +107,10 @@ def decide(results: list[PulseResult], budget_s: float, rules: LadderRules = Lad
     tried = {_grid(r.heat_s, rules.resolution_s) for r in by}
     longest = by[-1].heat_s
     if still_growing(by, rules):
-        nxt = min(_grid(longest + rules.step_s, rules.resolution_s), top)
+        step = rules.step_s
+        if max(r.stroke_mm for r in by) < rules.min_stroke_mm:
+            step = max(step, longest)  # nothing moved yet: double the pulse
+        nxt = min(_grid(longest + step, rules.resolution_s), top)
         if nxt <= longest + 1e-9:
             s = by[-1].stroke_mm
             before = max([r.stroke_mm for r in by[:-1]], default=0.0)
