@@ -135,3 +135,16 @@ def test_commission_fit_runs_smarig_fit_on_each_wires_moving_pulses(tmp_path, mo
     assert args.runs == [str(tmp_path / "b")] and args.wire == "sma2"
     assert args.out == str(tmp_path / "rig-sma2.fit.yaml")
     assert args.base == "sma2"  # the wire's own simulated preset, not the rig's first
+
+
+def test_a_merge_keeps_the_comment_block_a_lab_wrote_at_the_top(tmp_path):
+    from smarig.recipe.rigfile import leading_comments
+
+    p = tmp_path / "phase.yaml"
+    p.write_text("# our rig, bench 3\n# shunts measured 2026-12-01\ncontroller:\n"
+                 "  phase_resistances: {}\n")
+    assert leading_comments(p) == "our rig, bench 3\nshunts measured 2026-12-01\n"
+    new, _ = merge_phase_resistances(read_fragment(p), {"sma1": PH1})
+    write_fragment(p, new, leading_comments(p))
+    assert p.read_text().startswith("# our rig, bench 3\n# shunts measured 2026-12-01\n")
+    assert read_fragment(p)["controller"]["phase_resistances"]["sma1"] == PH1

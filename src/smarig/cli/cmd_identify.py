@@ -65,6 +65,7 @@ def _write(path: Path, values: list, run_dir: str, quiet: bool) -> None:
     import sys
 
     from smarig.recipe.rigfile import (
+        leading_comments,
         merge_phase_resistances,
         phase_dict,
         read_fragment,
@@ -77,7 +78,7 @@ def _write(path: Path, values: list, run_dir: str, quiet: bool) -> None:
         {v.wire: phase_dict(v.r_mf_ohm, v.r_as_ohm, v.r_af_ohm, v.r_ms_ohm, v.stroke_mm)
          for v in values},
     )
-    header = (
+    header = leading_comments(path) or (
         "Rig fragment produced by `smarig commission` (docs/operating.md); phase resistances\n"
         "of some wires updated by `smarig identify --write`.\n"
         if "commissioned" in new

@@ -16,7 +16,7 @@ after every wire, so an interrupted commissioning keeps its finished wires).
 Every run lives in the work directory (``WORK/<wire>/pulse-3.0s``,
 ``WORK/<wire>/hold``); a run that finished successfully is read back instead of
 repeated, so the same command after a Ctrl-C continues where it stopped. An
-interrupted run is kept, renamed ``...-aborted-N``.
+interrupted or failed run is kept, renamed ``...-aborted-N`` (``-failed-N``).
 """
 
 from __future__ import annotations
@@ -117,15 +117,15 @@ def _finished(run_dir: Path) -> RunData | None:
         return None
     try:
         run = read_run(run_dir)
-        ok = run.summary.get("status") == "success"
+        status = str(run.summary.get("status") or "unfinished")
     except (SmarigError, OSError, ValueError):
-        run, ok = None, False
-    if ok:
+        run, status = None, "unreadable"
+    if status == "success":
         return run
     k = 1
-    while run_dir.with_name(f"{run_dir.name}-aborted-{k}").exists():
+    while run_dir.with_name(f"{run_dir.name}-{status}-{k}").exists():
         k += 1
-    run_dir.rename(run_dir.with_name(f"{run_dir.name}-aborted-{k}"))
+    run_dir.rename(run_dir.with_name(f"{run_dir.name}-{status}-{k}"))
     return None
 
 

@@ -201,6 +201,19 @@ def merge_phase_resistances(doc: dict[str, Any], values: Mapping[str, Mapping[st
     return new, diff_lines(old, table)
 
 
+def leading_comments(path: Path) -> str:
+    """The comment block an existing file starts with (without the ``#``), '' if none: a
+    merge keeps the explanation a lab wrote at the top of its file."""
+    if not path.exists():
+        return ""
+    out = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if not line.startswith("#"):
+            break
+        out.append(line[2:] if line.startswith("# ") else line[1:])
+    return "\n".join(out) + ("\n" if out else "")
+
+
 def dump_fragment(doc: Mapping[str, Any], header: str) -> str:
     """YAML text of a fragment, ``header`` as leading comment lines (keys in the order
     given, block style, floats as written)."""
