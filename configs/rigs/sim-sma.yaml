@@ -16,7 +16,7 @@ commissioned:
       stroke_mm: 0.8749
     hold_duty: 23.38
     provenance:
-      date: '2026-12-17T19:31:09Z'
+      date: '2026-12-17T19:34:48Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -39,6 +39,7 @@ commissioned:
         '5': 0.876
         '6': 0.876
       catch_duty: 25.57
+      load_zero_n: 3.263
       device_s: 402.1
   sma2:
     heat_s: 3.5
@@ -50,7 +51,7 @@ commissioned:
       stroke_mm: 0.7263
     hold_duty: 12.11
     provenance:
-      date: '2026-12-17T19:31:17Z'
+      date: '2026-12-17T19:34:56Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -71,4 +72,5 @@ commissioned:
         '3.5': 0.7294
         '4': 0.7294
       catch_duty: 37.89
+      load_zero_n: 3.263
       device_s: 442.2

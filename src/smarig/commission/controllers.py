@@ -132,8 +132,9 @@ class ScanRules:
 
     After the catch (``learn_s``, PRFC's catch, which learns the balance duty too
     high: its positive feedback off the front inflates the mean) the hold duty
-    starts at the catch's balance and is multiplied by ``down`` every ``step_s``.
-    A step *creeps* when the displacement's least-squares slope over its last
+    starts at the catch's balance and is multiplied by ``down`` every ``step_s``
+    (the first step, which still carries the catch's settling, never counts as
+    creeping). A step *creeps* when the displacement's least-squares slope over its last
     ``fit_s`` falls below ``-creep_um_s``: the wire has cooled onto its front and
     transforms back. On the front the wire's temperature is pinned, so the heat
     balance makes the creep speed proportional to how far the duty lies below the
@@ -233,7 +234,9 @@ class HoldScan:
     def _next_step(self, t: float) -> None:
         d = self.duty
         slope = self._slope_um_s(t)
-        held = slope > -self.rules.creep_um_s
+        # the first step, at the catch's own duty, still carries the catch's settling: it
+        # never counts as creeping (the catch's duty is above the balance, docstring)
+        held = slope > -self.rules.creep_um_s or not self.steps
         self.steps.append((d, self.since, t, slope, held))
         self._event("scan_step", t, f"duty {d:.2f}: {'held' if held else 'crept'} "
                                     f"({slope:+.2f} um/s)")

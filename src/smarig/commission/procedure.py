@@ -35,7 +35,7 @@ import numpy as np
 import smarig.commission.modes  # noqa: F401  (registers the pulse and hold_scan modes)
 from smarig import __version__
 from smarig.analysis.identify import PhaseResistances, identify_run
-from smarig.commission.checks import check_rig, displacement_alive
+from smarig.commission.checks import check_rig, displacement_alive, load_zero_n
 from smarig.commission.ladder import LadderRules, PulseResult, decide, planned_pulses
 from smarig.errors import AnalysisError, SmarigError
 from smarig.recipe import LoadedRecipe, load_recipe
@@ -354,6 +354,7 @@ class Commissioner:
                          "hold": str(o.hold_run)},
                 "strokes_mm": {f"{r.heat_s:g}": round(r.stroke_mm, 4) for r, _ in o.pulses},
                 "catch_duty": round(o.catch_duty, 2),
+                "load_zero_n": round(load_zero_n(checks), 3),
                 "device_s": round(o.device_s, 1),
             },
         }
