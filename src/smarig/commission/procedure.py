@@ -37,7 +37,7 @@ from smarig import __version__
 from smarig.analysis.identify import PhaseResistances, identify_run
 from smarig.commission.checks import check_rig, displacement_alive, load_zero_n
 from smarig.commission.ladder import LadderRules, PulseResult, decide, planned_pulses
-from smarig.errors import AnalysisError, SmarigError
+from smarig.errors import AnalysisError, DeviceError, RecipeError, SmarigError
 from smarig.recipe import LoadedRecipe, load_recipe
 from smarig.recipe.rigfile import merge_wire_sections, phase_dict, read_fragment, write_fragment
 from smarig.record import RunData, read_run
@@ -157,7 +157,7 @@ class Commissioner:
         names = rig.recipe.wire_names()
         unknown = [w for w in wires if w not in names]
         if unknown:
-            raise CommissionError(f"--wires: no wire named {', '.join(unknown)} in the rig "
+            raise RecipeError(f"--wires: no wire named {', '.join(unknown)} in the rig "
                                   f"(rig.wires has {', '.join(names)})")
         self.port, self.rig, self.wires = port, rig, list(wires)
         self.work, self.out = Path(work_dir), Path(out)
@@ -198,6 +198,8 @@ class Commissioner:
         if res.status == "aborted":
             raise Interrupted(f"{label}: {res.reason}; heaters off, finished runs kept in "
                               f"{self.work}: run the same command again to continue")
+        if res.status != "success" and not res.summary.get("frames"):
+            raise DeviceError(f"{label}: {res.reason}")  # the port or the device, not the wire
         if res.status != "success":
             raise CommissionError(f"{label}: run failed ({res.reason}); heaters off; "
                                   f"record: {run_dir}")
