@@ -14,9 +14,9 @@ commissioned:
       r_af_ohm: 1.47526
       r_ms_ohm: 1.46886
       stroke_mm: 0.8749
-    hold_duty: 23.38
+    hold_duty: 19.8
     provenance:
-      date: '2026-12-17T19:34:48Z'
+      date: '2026-12-17T19:54:29Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -49,9 +49,9 @@ commissioned:
       r_af_ohm: 1.39161
       r_ms_ohm: 1.35896
       stroke_mm: 0.7263
-    hold_duty: 12.11
+    hold_duty: 10.55
     provenance:
-      date: '2026-12-17T19:34:56Z'
+      date: '2026-12-17T19:54:37Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0

@@ -140,9 +140,9 @@ class ScanRules:
     balance makes the creep speed proportional to how far the duty lies below the
     balance duty, with no thermal lag: after ``creep_steps`` creeping steps the
     balance duty is where the straight line through their (duty, creep speed)
-    points reaches zero speed (clamped between the lowest creeping duty and the
-    catch's balance; the steps just above the first creep may have held only
-    because the wire had not yet cooled onto its front).
+    points reaches zero speed, clamped between the lowest creeping duty and the
+    last duty that held (see :meth:`HoldScan._finish`: the estimate errs low
+    rather than high).
     """
 
     start_s: float = 5.0
@@ -257,10 +257,13 @@ class HoldScan:
         self._set("scan", t)
 
     def _finish(self, t: float, creeping: list[tuple[float, float]]) -> None:
-        # The steps above the first creeping one may have "held" only because the wire
-        # had not cooled onto its front yet (thermal lag): the estimate may lie above
-        # them, up to the catch's balance (learned too high, module docstring).
-        top = max(self.catch_duty, creeping[0][0])
+        # Capped at the last duty that held in the descent: that step may have held only
+        # because the wire had not yet cooled onto its front (thermal lag), so the true
+        # balance can lie above it, but a line through two noisy creep speeds can
+        # overshoot far more, and a hold duty above the balance delays the release (the
+        # held wire sits warmer than its front) while one below it costs a little creep.
+        above = [st[0] for st in self.steps if st[4] and st[0] > creeping[0][0]]
+        top = min(above) if above else creeping[0][0]
         lo = min(c[0] for c in creeping)
         n = len(creeping)
         md = sum(c[0] for c in creeping) / n
