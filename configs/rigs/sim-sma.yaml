@@ -14,9 +14,9 @@ commissioned:
       r_af_ohm: 1.47526
       r_ms_ohm: 1.46886
       stroke_mm: 0.8749
-    hold_duty: 19.8
+    hold_duty: 21.72
     provenance:
-      date: '2026-12-17T19:54:29Z'
+      date: '2026-12-17T20:10:34Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -40,7 +40,7 @@ commissioned:
         '6': 0.876
       catch_duty: 25.57
       load_zero_n: 3.263
-      device_s: 402.1
+      device_s: 409.1
   sma2:
     heat_s: 3.5
     phase_resistances:
@@ -49,9 +49,9 @@ commissioned:
       r_af_ohm: 1.39161
       r_ms_ohm: 1.35896
       stroke_mm: 0.7263
-    hold_duty: 10.55
+    hold_duty: 10.65
     provenance:
-      date: '2026-12-17T19:54:37Z'
+      date: '2026-12-17T20:10:45Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -73,4 +73,4 @@ commissioned:
         '4': 0.7294
       catch_duty: 37.89
       load_zero_n: 3.263
-      device_s: 442.2
+      device_s: 449.9

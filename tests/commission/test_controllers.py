@@ -53,19 +53,26 @@ def _scan(steps, catch=30.0):
     return h
 
 
-def test_the_hold_duty_is_capped_at_the_last_duty_that_held():
-    # creep speeds 3 and 5 um/s at 17.4 and 15.3 counts: the line reaches 0 at 21.6, above
-    # the last duty that held (19.8): 19.8 is kept
-    h = _scan([(25.6, 0, 8, 0.1, True), (22.5, 8, 16, -0.1, True), (19.8, 16, 24, 0.2, True),
-               (17.4, 24, 32, -3.0, False), (15.3, 32, 40, -5.0, False)])
-    h._finish(40.0, [(17.4, 3.0), (15.3, 5.0)])
-    assert h.held_duty == pytest.approx(19.8)
+def test_the_scan_repeats_the_first_creeping_duty_then_reads_the_line_off_two_steps():
+    h = _scan([], catch=25.0)
+    h.duty = 25.0
+    slopes = iter([-0.5, 0.1, 0.2, -2.0, -3.0, -5.0])  # first step: the catch's settling
+    h._slope_um_s = lambda t: next(slopes)
+    duties = []
+    for k in range(6):
+        duties.append(h.duty)
+        h._next_step(8.0 * (k + 1))
+        if h.state == "cooling":
+            break
+    d1 = 25.0 * 0.88**3
+    assert duties == pytest.approx([25.0, 22.0, 19.36, d1, d1, d1 * 0.88])
+    # speeds 3 um/s at d1 and 5 um/s at 0.88 d1: zero speed at d1 + 3 / k
+    k = 2.0 / (d1 - 0.88 * d1)
+    assert h.held_duty == pytest.approx(d1 + 3.0 / k)
     assert h.result == "scanned"
 
 
-def test_the_extrapolated_hold_duty_is_used_when_below_the_cap():
-    # speeds 1 and 3 um/s at 17.4 and 15.3: zero speed at 18.45, below 19.8
-    h = _scan([(19.8, 16, 24, 0.2, True), (17.4, 24, 32, -1.0, False),
-               (15.3, 32, 40, -3.0, False)])
-    h._finish(40.0, [(17.4, 1.0), (15.3, 3.0)])
-    assert h.held_duty == pytest.approx(17.4 + 1.0 / (2.0 / 2.1), rel=1e-6)
+def test_the_hold_duty_is_clamped_to_the_catchs_balance():
+    h = _scan([], catch=20.0)
+    h._finish(40.0, [(17.4, 3.0), (15.3, 3.1)])  # nearly flat speeds: the line runs far up
+    assert h.held_duty == pytest.approx(20.0)

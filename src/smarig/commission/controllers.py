@@ -138,11 +138,11 @@ class ScanRules:
     ``fit_s`` falls below ``-creep_um_s``: the wire has cooled onto its front and
     transforms back. On the front the wire's temperature is pinned, so the heat
     balance makes the creep speed proportional to how far the duty lies below the
-    balance duty, with no thermal lag: after ``creep_steps`` creeping steps the
-    balance duty is where the straight line through their (duty, creep speed)
-    points reaches zero speed, clamped between the lowest creeping duty and the
-    last duty that held (see :meth:`HoldScan._finish`: the estimate errs low
-    rather than high).
+    balance duty, with no thermal lag. The first creeping step reached the front
+    part way through (thermal lag), so its duty is repeated for one more step,
+    then lowered once more: the balance duty is where the straight line through
+    those two steps' (duty, creep speed) points reaches zero speed (clamped
+    between the lower duty and the catch's balance).
     """
 
     start_s: float = 5.0
@@ -245,10 +245,13 @@ class HoldScan:
             if st[4]:
                 break
             creeping.insert(0, (st[0], -st[3]))
-        if len(creeping) >= self.rules.creep_steps:
-            self._finish(t, creeping)
+        if len(creeping) >= 3:
+            # the first creeping step crossed onto the front part way through (thermal
+            # lag); its repeat at the same duty and the next one down are on the front
+            # throughout: their speeds are the lag-free ones
+            self._finish(t, creeping[1:])
             return
-        nxt = d * self.rules.down
+        nxt = d if len(creeping) == 1 else d * self.rules.down
         if nxt < self.rules.min_duty:
             self.held_duty = math.nan
             self._off(t, f"held down to {d:.2f} counts: no front found", "failed")
@@ -257,13 +260,7 @@ class HoldScan:
         self._set("scan", t)
 
     def _finish(self, t: float, creeping: list[tuple[float, float]]) -> None:
-        # Capped at the last duty that held in the descent: that step may have held only
-        # because the wire had not yet cooled onto its front (thermal lag), so the true
-        # balance can lie above it, but a line through two noisy creep speeds can
-        # overshoot far more, and a hold duty above the balance delays the release (the
-        # held wire sits warmer than its front) while one below it costs a little creep.
-        above = [st[0] for st in self.steps if st[4] and st[0] > creeping[0][0]]
-        top = min(above) if above else creeping[0][0]
+        top = max(self.catch_duty, creeping[0][0])
         lo = min(c[0] for c in creeping)
         n = len(creeping)
         md = sum(c[0] for c in creeping) / n
