@@ -132,16 +132,17 @@ class ScanRules:
 
     After the catch (``learn_s``, PRFC's catch, which learns the balance duty too
     high: its positive feedback off the front inflates the mean) the hold duty
-    starts at the catch's balance and is multiplied by ``down`` every ``step_s``.
-    A step *creeps* when the displacement's least-squares slope over its last
+    starts at the catch's balance and is multiplied by ``down`` every ``step_s``
+    (the first step, which still carries the catch's settling, never counts as
+    creeping). A step *creeps* when the displacement's least-squares slope over its last
     ``fit_s`` falls below ``-creep_um_s``: the wire has cooled onto its front and
     transforms back. On the front the wire's temperature is pinned, so the heat
     balance makes the creep speed proportional to how far the duty lies below the
-    balance duty, with no thermal lag: after ``creep_steps`` creeping steps the
-    balance duty is where the straight line through their (duty, creep speed)
-    points reaches zero speed (clamped between the lowest creeping duty and the
-    catch's balance; the steps just above the first creep may have held only
-    because the wire had not yet cooled onto its front).
+    balance duty, with no thermal lag. The first creeping step reached the front
+    part way through (thermal lag), so its duty is repeated for one more step,
+    then lowered once more: the balance duty is where the straight line through
+    those two steps' (duty, creep speed) points reaches zero speed (clamped
+    between the lower duty and the catch's balance).
     """
 
     start_s: float = 5.0
@@ -233,7 +234,9 @@ class HoldScan:
     def _next_step(self, t: float) -> None:
         d = self.duty
         slope = self._slope_um_s(t)
-        held = slope > -self.rules.creep_um_s
+        # the first step, at the catch's own duty, still carries the catch's settling: it
+        # never counts as creeping (the catch's duty is above the balance, docstring)
+        held = slope > -self.rules.creep_um_s or not self.steps
         self.steps.append((d, self.since, t, slope, held))
         self._event("scan_step", t, f"duty {d:.2f}: {'held' if held else 'crept'} "
                                     f"({slope:+.2f} um/s)")
@@ -242,10 +245,13 @@ class HoldScan:
             if st[4]:
                 break
             creeping.insert(0, (st[0], -st[3]))
-        if len(creeping) >= self.rules.creep_steps:
-            self._finish(t, creeping)
+        if len(creeping) >= 3:
+            # the first creeping step crossed onto the front part way through (thermal
+            # lag); its repeat at the same duty and the next one down are on the front
+            # throughout: their speeds are the lag-free ones
+            self._finish(t, creeping[1:])
             return
-        nxt = d * self.rules.down
+        nxt = d if len(creeping) == 1 else d * self.rules.down
         if nxt < self.rules.min_duty:
             self.held_duty = math.nan
             self._off(t, f"held down to {d:.2f} counts: no front found", "failed")
@@ -254,9 +260,6 @@ class HoldScan:
         self._set("scan", t)
 
     def _finish(self, t: float, creeping: list[tuple[float, float]]) -> None:
-        # The steps above the first creeping one may have "held" only because the wire
-        # had not cooled onto its front yet (thermal lag): the estimate may lie above
-        # them, up to the catch's balance (learned too high, module docstring).
         top = max(self.catch_duty, creeping[0][0])
         lo = min(c[0] for c in creeping)
         n = len(creeping)

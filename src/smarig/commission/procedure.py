@@ -16,7 +16,7 @@ after every wire, so an interrupted commissioning keeps its finished wires).
 Every run lives in the work directory (``WORK/<wire>/pulse-3.0s``,
 ``WORK/<wire>/hold``); a run that finished successfully is read back instead of
 repeated, so the same command after a Ctrl-C continues where it stopped. An
-interrupted run is kept, renamed ``...-aborted-N``.
+interrupted or failed run is kept, renamed ``...-aborted-N`` (``-failed-N``).
 """
 
 from __future__ import annotations
@@ -35,9 +35,9 @@ import numpy as np
 import smarig.commission.modes  # noqa: F401  (registers the pulse and hold_scan modes)
 from smarig import __version__
 from smarig.analysis.identify import PhaseResistances, identify_run
-from smarig.commission.checks import check_rig, displacement_alive
+from smarig.commission.checks import check_rig, displacement_alive, load_zero_n
 from smarig.commission.ladder import LadderRules, PulseResult, decide, planned_pulses
-from smarig.errors import AnalysisError, SmarigError
+from smarig.errors import AnalysisError, DeviceError, RecipeError, SmarigError
 from smarig.recipe import LoadedRecipe, load_recipe
 from smarig.recipe.rigfile import merge_wire_sections, phase_dict, read_fragment, write_fragment
 from smarig.record import RunData, read_run
@@ -117,15 +117,15 @@ def _finished(run_dir: Path) -> RunData | None:
         return None
     try:
         run = read_run(run_dir)
-        ok = run.summary.get("status") == "success"
+        status = str(run.summary.get("status") or "unfinished")
     except (SmarigError, OSError, ValueError):
-        run, ok = None, False
-    if ok:
+        run, status = None, "unreadable"
+    if status == "success":
         return run
     k = 1
-    while run_dir.with_name(f"{run_dir.name}-aborted-{k}").exists():
+    while run_dir.with_name(f"{run_dir.name}-{status}-{k}").exists():
         k += 1
-    run_dir.rename(run_dir.with_name(f"{run_dir.name}-aborted-{k}"))
+    run_dir.rename(run_dir.with_name(f"{run_dir.name}-{status}-{k}"))
     return None
 
 
@@ -157,7 +157,7 @@ class Commissioner:
         names = rig.recipe.wire_names()
         unknown = [w for w in wires if w not in names]
         if unknown:
-            raise CommissionError(f"--wires: no wire named {', '.join(unknown)} in the rig "
+            raise RecipeError(f"--wires: no wire named {', '.join(unknown)} in the rig "
                                   f"(rig.wires has {', '.join(names)})")
         self.port, self.rig, self.wires = port, rig, list(wires)
         self.work, self.out = Path(work_dir), Path(out)
@@ -198,6 +198,8 @@ class Commissioner:
         if res.status == "aborted":
             raise Interrupted(f"{label}: {res.reason}; heaters off, finished runs kept in "
                               f"{self.work}: run the same command again to continue")
+        if res.status != "success" and not res.summary.get("frames"):
+            raise DeviceError(f"{label}: {res.reason}")  # the port or the device, not the wire
         if res.status != "success":
             raise CommissionError(f"{label}: run failed ({res.reason}); heaters off; "
                                   f"record: {run_dir}")
@@ -354,6 +356,7 @@ class Commissioner:
                          "hold": str(o.hold_run)},
                 "strokes_mm": {f"{r.heat_s:g}": round(r.stroke_mm, 4) for r, _ in o.pulses},
                 "catch_duty": round(o.catch_duty, 2),
+                "load_zero_n": round(load_zero_n(checks), 3),
                 "device_s": round(o.device_s, 1),
             },
         }
@@ -366,7 +369,10 @@ class Commissioner:
             f"on {', '.join(ports)}: measured on that rig, not typed by hand. A recipe uses it\n"
             "with `include: <this file>`; each wire's section fills the recipe's per-wire keys\n"
             "(heating time, phase resistances, hold duty) that the recipe does not set itself.\n"
-            "Re-run the command to update a wire; the other wires' sections are kept.\n")
+            "Re-run the command to update a wire; the other wires' sections are kept.\n"
+            + ("These are SIMULATED wires' values (a rehearsal rig), not constants of any real\n"
+               "wire: commission your own rig and include that fragment instead.\n"
+               if ports and all(p.split(":", 1)[0] in ("sim", "avrsim") for p in ports) else ""))
 
 
 def _number_after(detail: str, key: str) -> float:
