@@ -57,17 +57,24 @@ class Interrupted(SmarigError):
 def ladder_budget_s(loaded: LoadedRecipe, wire: str) -> float:
     """Longest heating the ladder may give ``wire`` at full voltage, s.
 
-    Today: the smallest of the rig recipe's own limits on continuous full heating,
-    the PRFC safety cut ``controller.heating.max_heat_s`` (its per-wire entry, if
-    any) when the recipe is a PRFC recipe, and ``interlocks.max_full_power_s``.
-    Every ladder pulse lies strictly below it (a PRFC recipe refuses a heating time
-    at its limit). This is the one place the heat budget comes from: the per-wire
-    heat-budget supervisor replaces it here.
+    The smallest of the wire's heat budget (the longest full-power pulse from
+    ambient that keeps the supervisor's estimate under its limit,
+    :func:`smarig.runner.interlocks.heat_limits`), the PRFC safety cut
+    ``controller.heating.max_heat_s`` (its per-wire entry, if any) when the recipe
+    is a PRFC recipe, and ``interlocks.max_full_power_s``. Every ladder pulse lies
+    strictly below it (a PRFC recipe refuses a heating time at its limit).
     """
+    from smarig.runner.interlocks import heat_limits
+
     limits = [float(loaded.recipe.interlocks.max_full_power_s)]
     heating = getattr(loaded.controller, "heating", None)
     if heating is not None and hasattr(heating, "max_heat_s_of"):
         limits.append(float(heating.max_heat_s_of(wire)))
+    names = [w.name for w in loaded.recipe.rig.wires]
+    if wire in names:
+        budget = heat_limits(loaded.recipe)[names.index(wire)]
+        if budget is not None:
+            limits.append(float(budget.max_full_s))
     return min(limits)
 
 
