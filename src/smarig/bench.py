@@ -13,13 +13,14 @@ Figures (keys of ``smarig bench --json``):
 - ``batch_wire_seconds_per_s``: 1000 wires of the ``lumped`` preset (eq. 6-1,
   one temperature per wire), time loop in the kernel; floor 1e6.
   ``batch_wire_seconds_per_s_<preset>``: the same for each thermal preset
-  (``lumped``, and ``sma1``, the node wire with its ends).
+  (``lumped``; ``sma1_nodes``, the node wire with its ends).
 - ``rig_loop_speedup``: one two-wire ``sma1,sma2`` rig with the time loop in
-  the kernel; floor 20,000. ``rig_loop_speedup_lumped``: the same on two
-  lumped wires.
-- ``loop_speedup_lumped`` and ``loop_ratio_vs_lumped``: the whole sim:// loop
-  on two ``lumped`` wires in the same run, and ``loop_speedup`` divided by it
-  (floor 0.95: the node wires must not slow the loop beyond the scatter).
+  the kernel; floor 20,000. ``rig_loop_speedup_lumped`` (two lumped wires) and
+  ``rig_loop_speedup_nodes`` (``sma1_nodes,sma2_nodes``) beside it.
+- ``loop_speedup_lumped``, ``loop_speedup_nodes`` and ``loop_ratio_vs_lumped``:
+  the whole sim:// loop on two ``lumped`` wires and on the two node wires in
+  the same run, and their ratio (floor 0.95: the node wires must not slow the
+  loop beyond the scatter).
 
 Wall-clock numbers depend on the machine; the command prints what it measured
 on this one. They are not asserted in unit tests.
@@ -121,10 +122,17 @@ def run_all(duration_s: float = 600.0) -> dict[str, Any]:
     out["plant_speedup"] = float(plant_bench.plant_speedup())
     out["batch_wire_seconds_per_s"] = float(plant_bench.batch_wire_seconds_per_s(wire="lumped"))
     out["batch_wire_seconds_per_s_lumped"] = out["batch_wire_seconds_per_s"]
-    out["batch_wire_seconds_per_s_sma1"] = float(plant_bench.batch_wire_seconds_per_s(wire="sma1"))
+    out["batch_wire_seconds_per_s_sma1_nodes"] = float(
+        plant_bench.batch_wire_seconds_per_s(wire="sma1_nodes")
+    )
     out["rig_loop_speedup"] = float(plant_bench.rig_loop_speedup(("sma1", "sma2")))
+    out["rig_loop_speedup_nodes"] = float(
+        plant_bench.rig_loop_speedup(("sma1_nodes", "sma2_nodes"))
+    )
     out["rig_loop_speedup_lumped"] = float(plant_bench.rig_loop_speedup(("lumped", "lumped")))
     lumped = loop_bench(duration_s, wires="lumped,lumped")
+    nodes = loop_bench(duration_s, wires="sma1_nodes,sma2_nodes")
     out["loop_speedup_lumped"] = lumped["loop_speedup"]
-    out["loop_ratio_vs_lumped"] = out["loop_speedup"] / lumped["loop_speedup"]
+    out["loop_speedup_nodes"] = nodes["loop_speedup"]
+    out["loop_ratio_vs_lumped"] = nodes["loop_speedup"] / lumped["loop_speedup"]
     return out

@@ -21,7 +21,7 @@ from smarig.plant.params import wire_to_dict
 
 
 def test_presets_carry_the_thesis_conditions():
-    assert set(PRESETS) == {"sma1", "sma2", "ch6", "lumped"}
+    assert set(PRESETS) == {"sma1", "sma2", "ch6", "lumped", "sma1_nodes", "sma2_nodes"}
     assert PRESETS["sma1"].ambient_c == 24.0 and PRESETS["sma2"].ambient_c == 24.0
     assert PRESETS["ch6"].ambient_c == 22.0
     assert RIG_PRESETS["sma1"].pretension_n == 3.27

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from smarig.plant import PRESETS, Rig, RigParams
 
-NAMES = ["sma1", "ch6"]  # one calibrated wire, one with the polynomial minor loops
+NAMES = ("sma1_nodes", "ch6")  # the node wire (nodes, ends) and the chapter 6 minor loops
 
 
 def max_slope(name: str) -> float:
@@ -38,11 +38,18 @@ dts = st.sampled_from([0.001, 0.01, 0.05, 0.2])
 
 def drive(rig: Rig, segs, dt: float):
     states = [rig.truth()]
+    nodes = [_nodes(rig)]
     for d0, d1, n in segs:
         for _ in range(n):
             rig.step(dt, [d0, d1])
             states.append(rig.truth())
+            nodes.append(_nodes(rig))
+    drive.nodes = nodes  # type: ignore[attr-defined]
     return states
+
+
+def _nodes(rig: Rig):
+    return [(rig.node_temperatures(k), rig.node_fractions(k)) for k in range(rig.n_wires)]
 
 
 @settings(max_examples=40, deadline=None)
@@ -51,13 +58,16 @@ def test_fraction_bounded_continuous_and_temperature_above_ambient(segs, dt):
     rig = Rig([PRESETS[n] for n in NAMES], RigParams(), noise=False)
     states = drive(rig, segs, dt)
     k_max = [max_slope(n) for n in NAMES]
-    for a, b in zip(states, states[1:], strict=False):
+    nodes = drive.nodes  # type: ignore[attr-defined]
+    for i, (_a, b) in enumerate(zip(states, states[1:], strict=False)):
         for k, name in enumerate(NAMES):
             assert 0.0 <= b.xi[k] <= 1.0
-            d_temp = abs(b.temperature_c[k] - a.temperature_c[k])
-            # no jumps: the fraction moves at most as fast as the steepest branch allows
-            assert abs(b.xi[k] - a.xi[k]) <= k_max[k] * d_temp + 1e-9
-            assert b.temperature_c[k] >= PRESETS[name].ambient_c - 1e-9
+            (ta, xa), (tb, xb) = nodes[i][k], nodes[i + 1][k]
+            # no jumps, node by node: each node's fraction moves at most as fast as the
+            # steepest branch allows for its own temperature change
+            assert np.all(np.abs(xb - xa) <= k_max[k] * np.abs(tb - ta) + 1e-9)
+            assert np.all((xb >= 0.0) & (xb <= 1.0))
+            assert np.all(tb >= PRESETS[name].ambient_c - 1e-9)
             assert math.isfinite(b.r_ohm[k]) and 1.0 <= b.r_ohm[k] <= 1.7
         assert math.isfinite(b.displacement_mm) and -0.5 < b.displacement_mm < 2.5
 

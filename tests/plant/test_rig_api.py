@@ -48,11 +48,12 @@ def test_taps_follow_the_circuit_and_give_the_resistance():
         assert 1.7 < i < 2.1  # "limits the current to about 2 A"
         assert resistance_from_taps(p.r_shunt_ohm, v1, v2, v3) == pytest.approx(r, rel=1e-12)
         assert rig.taps_volts(k, mosfet_on=False) == (5.0, 5.0, 5.0)
-    # from the counts, eq. 3-1 is within ADC resolution (about 3 mohm)
+    # from the counts, eq. 3-1 is within ADC resolution: half a count on v2 and on v3
+    # moves it by up to 3 + 2 mohm
     c = [rig.adc(v) for v in rig.taps_volts(0, True)]
     assert c[0] == 1023
     r_counts = p.r_shunt_ohm * (c[0] - c[1]) / (c[1] - c[2])
-    assert r_counts == pytest.approx(rig.truth().r_ohm[0], abs=0.004)
+    assert r_counts == pytest.approx(rig.truth().r_ohm[0], abs=0.005)
 
 
 def test_adc_and_sensor_scales():
@@ -70,6 +71,7 @@ def test_adc_and_sensor_scales():
 def test_heating_contracts_and_cooling_returns():
     rig = Rig.from_presets(["sma1", "sma2"], noise=False)
     v0 = rig.displacement_volts()
+    r_cold = rig.truth().r_ohm[0]
     for _ in range(120):
         rig.step(0.05, [1.0, 0.0])
     hot = rig.truth()
@@ -77,12 +79,14 @@ def test_heating_contracts_and_cooling_returns():
     assert hot.displacement_mm > 0.7
     assert hot.force_n > 3.27 + 653.3 * 0.7e-3 * 0.9
     assert rig.displacement_volts() - v0 == pytest.approx(hot.displacement_mm, abs=1e-9)
-    assert hot.r_ohm[0] < PRESETS["sma1"].r_m_ohm  # austenite reads lower
+    assert hot.r_ohm[0] < r_cold  # austenite reads lower (R_af below R_mf)
     for _ in range(int(200 / 0.05)):
         rig.step(0.05, [0.0, 0.0])
     cold = rig.truth()
     assert cold.xi[0] == 0.0
-    assert cold.temperature_c[0] == pytest.approx(24.0, abs=0.01)
+    # the wire is back at ambient but for the nodes next to its ends, whose clamps
+    # (heat capacity, slow conduction to the frame) are still a little warm
+    assert cold.temperature_c[0] == pytest.approx(24.0, abs=0.5)
     assert abs(cold.displacement_mm) < 1e-3
 
 

@@ -43,6 +43,7 @@ _NOT_FITTABLE = {
     "t_minor_f_c",
     "diameter_m",
     "length_m",
+    "n_nodes",
 }
 
 

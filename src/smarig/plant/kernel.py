@@ -53,7 +53,7 @@ else:
         COMPILED = True
 
         def _jit(f: Any) -> Any:
-            return numba.njit(cache=True)(f)
+            return numba.njit(cache=True, error_model="numpy")(f)
 
     except ImportError:  # pragma: no cover - exercised by the SMARIG_NO_NUMBA test instead
         COMPILED = False
@@ -88,7 +88,7 @@ P_GE = 8  # end node - first/last wire node conductance, W/K (0: no end nodes)
 P_CE = 9  # heat capacity of one end node, J/K
 P_GF = 10  # end node - frame conductance, W/K
 P_RLEAD = 11  # lead + contact resistance inside the taps at r_ref, ohm
-P_ALEAD = 12  # its temperature coefficient, 1/K (at the end nodes' temperature)
+P_ALEAD = 12  # temperature coefficient of r_lead as a whole, 1/K (end part x its TCR)
 P_LEADHEAT = 13  # fraction of the lead heat delivered to the end nodes (half each)
 P_RM = 14
 P_SM = 15
@@ -545,8 +545,8 @@ def pack(wire: Any, rig: Any) -> np.ndarray:
     p[P_CE] = wire.end_heat_capacity_j_k
     p[P_GF] = wire.end_frame_w_k
     p[P_RLEAD] = wire.r_lead_ohm
-    p[P_ALEAD] = wire.lead_tcr_per_k if ends else 0.0
-    p[P_LEADHEAT] = 1.0 if ends else 0.0
+    p[P_ALEAD] = wire.lead_tcr_per_k * wire.lead_heat_fraction if ends else 0.0
+    p[P_LEADHEAT] = wire.lead_heat_fraction if ends else 0.0
     p[P_RM] = wire.r_m_ohm
     p[P_SM] = wire.r_m_slope_ohm_k
     p[P_RA] = wire.r_a_ohm

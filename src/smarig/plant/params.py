@@ -9,6 +9,9 @@ Presets (``PRESETS`` / :func:`preset`):
 - ``sma1``, ``sma2``: the two 0.5 mm x 140 mm wires of chapters 3-5 (24 °C
   ambient). Thermal and kinetic constants calibrated against the digest's
   section 3 and 4 tables (docs/simulator.md).
+- ``sma1_nodes``, ``sma2_nodes``: the same wires as 24 nodes between two ends
+  (clamps and crimps), calibrated by ``smarig calibrate-presets``.
+- ``lumped``: the lumped SMA1 (eq. 6-1), kept for comparison.
 - ``ch6``: the chapter 6 parameter table (22 °C ambient, h = 165 W/(m^2 K),
   R = 1 ohm, no latent heat, the minor-loop polynomial and increase stage).
 
@@ -93,9 +96,14 @@ class WireParams:
         Conductance between the wire and its end node (crimp contact).
     end_frame_w_k : float, W/K
         Conductance from each end node to the frame and the air (at ambient).
+    lead_heat_fraction : float
+        Fraction of the lead/contact resistance that sits at the wire's ends
+        (crimps, clamps, the wire inside them): its Joule heat goes into the end
+        nodes (half each) and its resistance follows their temperature with
+        ``lead_tcr_per_k``. The rest (copper leads away from the wire) stays at
+        ambient. Used only with end nodes.
     lead_tcr_per_k : float, 1/K
-        Temperature coefficient of ``r_lead_ohm`` at the end nodes' temperature
-        (copper 3.9e-3); used only with end nodes.
+        Temperature coefficient of the end part of ``r_lead_ohm`` (copper 3.9e-3).
     """
 
     name: str = "wire"
@@ -138,6 +146,7 @@ class WireParams:
     end_heat_capacity_j_k: float = 0.0
     end_contact_w_k: float = 0.05
     end_frame_w_k: float = 0.01
+    lead_heat_fraction: float = 0.3
     lead_tcr_per_k: float = 3.9e-3
 
     def __post_init__(self) -> None:
@@ -199,6 +208,10 @@ class WireParams:
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise PlantError(f"{where}: {key}: expected a positive number, got {value!r}")
+        if not 0.0 <= self.lead_heat_fraction <= 1.0:
+            raise PlantError(
+                f"{where}: lead_heat_fraction: expected a fraction in [0, 1], got {self.lead_heat_fraction!r}"
+            )
         for key in ("end_heat_capacity_j_k", "lead_tcr_per_k"):
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
@@ -311,10 +324,57 @@ class RigParams:
                 raise PlantError(f"RigParams: {key}: expected a number >= 0, got {value!r}")
 
 
-def _poly_stroke(stroke_mm: float, spring: float, wire: WireParams) -> float:
-    """Free stroke (m) that gives ``stroke_mm`` of output for one wire without elastic terms."""
-    compliance = wire.length_m / (wire.area_m2 * wire.youngs_a_pa)
-    return stroke_mm * 1e-3 * (1.0 + spring * compliance)
+#: Eq. 6-1's lumped wire (one temperature, no end nodes, lead heat dropped) with the
+#: SMA1 constants it was calibrated to before the wire had nodes and ends (fitted by
+#: hand to the chapter 3 tables; docs/simulator.md). Not re-derived: kept so that results
+#: can be compared with the one-temperature model.
+LUMPED = WireParams(
+    name="lumped",
+    ambient_c=24.0,
+    h0_w_m2k=46.2,
+    h_slope_w_m2k2=0.200,
+    as_c=61.4,
+    af_c=80.0,
+    ms_c=57.2,
+    mf_c=35.4,
+    q_c=57.2 - 74.5,
+    e_c=74.5,
+    stroke_m=0.845e-3,
+    alpha_m_per_k=15.6e-6,
+    alpha_a_per_k=2.76e-6,
+    r_lead_ohm=0.633,
+    r_m_ohm=1.5107,
+    r_m_slope_ohm_k=6.73e-4,
+    r_a_ohm=1.4498,
+    r_a_slope_ohm_k=4.81e-4,
+)
+
+
+def _coerce(values: dict[str, Any], where: str) -> dict[str, Any]:
+    """Turn YAML lists into the tuples WireParams expects."""
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        if key in ("ms_poly", "increase_nt", "increase_j", "increase_drop_k"):
+            if not isinstance(value, (list, tuple)):
+                raise PlantError(f"{where}: {key}: expected a list of numbers, got {value!r}")
+            value = tuple(float(v) for v in value)
+        out[key] = value
+    return out
+
+
+_PRESET_DIR = Path(__file__).resolve().parent / "data" / "presets"
+
+
+def _data_preset(name: str) -> WireParams:
+    """A preset written by ``smarig calibrate-presets`` (data/presets/NAME.yaml)."""
+    import yaml
+
+    path = _PRESET_DIR / f"{name}.yaml"
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise PlantError(f"{path}: cannot read the {name} preset: {exc}") from exc
+    return replace(WireParams(), **_coerce(dict(data), str(path)))
 
 
 SMA1 = WireParams(
@@ -360,50 +420,29 @@ SMA2 = replace(
     r_a_slope_ohm_k=1.239e-3,
 )
 
-_CH6_BASE = WireParams(
-    name="ch6",
-    ambient_c=22.0,
-    latent_heat_j_kg=0.0,
-    h0_w_m2k=165.0,
-    h_slope_w_m2k2=0.0,
-    as_c=50.2,
-    af_c=80.1,
-    ms_c=28.0,
-    mf_c=22.0,
-    q_c=-32.69,
-    e_c=60.47,
-    t_minor_s_c=60.8,
-    t_minor_f_c=75.9,
-    ms_s_c=51.1,
-    ms_f_c=28.9,
-    ms_poly=(5.24, -12.80, 11.50, -4.94, 1.00),
-    # NT_i of loops 2, 3, 4: (T_i - 60.8) / (75.9 - 60.8); j_s = j_f = 0 at the ends.
-    increase_nt=(0.0, (63.1 - 60.8) / 15.1, (68.5 - 60.8) / 15.1, (71.5 - 60.8) / 15.1, 1.0),
-    increase_j=(0.0, 0.16, 0.19, 0.10, 0.0),
-    increase_drop_k=(0.0, 63.1 - 61.2, 68.5 - 59.1, 71.5 - 65.2, 0.0),
-    alpha_m_per_k=0.0,
-    alpha_a_per_k=0.0,
-    youngs_m_pa=50e9,
-    youngs_a_pa=50e9,
-    r_m_ohm=1.0,
-    r_m_slope_ohm_k=0.0,
-    r_a_ohm=1.0,
-    r_a_slope_ohm_k=0.0,
-)
-CH6 = replace(_CH6_BASE, stroke_m=_poly_stroke(0.96, 653.3, _CH6_BASE))
+#: The node wires (issue 12, docs/simulator.md): 24 nodes between two ends, written by
+#: ``smarig calibrate-presets``. Not yet the defaults: the closed-loop constants
+#: re-derived on them do not yet meet every PRFC floor (docs/simulator.md).
+SMA1_NODES = _data_preset("sma1_nodes")
+SMA2_NODES = _data_preset("sma2_nodes")
+CH6 = _data_preset("ch6")
 
-#: Eq. 6-1's lumped wire (one temperature, no end nodes, lead heat dropped) with the
-#: SMA1 constants it was calibrated to before the wire model had ends: kept so that
-#: results can be compared with the one-temperature model.
-LUMPED = replace(SMA1, name="lumped")
-
-PRESETS: dict[str, WireParams] = {"sma1": SMA1, "sma2": SMA2, "ch6": CH6, "lumped": LUMPED}
+PRESETS: dict[str, WireParams] = {
+    "sma1": SMA1,
+    "sma2": SMA2,
+    "ch6": CH6,
+    "lumped": LUMPED,
+    "sma1_nodes": SMA1_NODES,
+    "sma2_nodes": SMA2_NODES,
+}
 
 RIG_PRESETS: dict[str, RigParams] = {
     "sma1": RigParams(pretension_n=3.27),
     "sma2": RigParams(pretension_n=3.27),
     "ch6": RigParams(pretension_n=2.75),
     "lumped": RigParams(pretension_n=3.27),
+    "sma1_nodes": RigParams(pretension_n=3.27),
+    "sma2_nodes": RigParams(pretension_n=3.27),
 }
 
 _WIRE_FIELDS = {f.name: f for f in fields(WireParams)}
@@ -454,18 +493,6 @@ def rig_preset(name: str, **overrides: Any) -> RigParams:
     if unknown:
         raise PlantError(f"rig_preset({name!r}): unknown RigParams field(s) {unknown}")
     return replace(base, **overrides)
-
-
-def _coerce(values: dict[str, Any], where: str) -> dict[str, Any]:
-    """Turn YAML lists into the tuples WireParams expects."""
-    out: dict[str, Any] = {}
-    for key, value in values.items():
-        if key in ("ms_poly", "increase_nt", "increase_j", "increase_drop_k"):
-            if not isinstance(value, (list, tuple)):
-                raise PlantError(f"{where}: {key}: expected a list of numbers, got {value!r}")
-            value = tuple(float(v) for v in value)
-        out[key] = value
-    return out
 
 
 def wire_to_dict(wire: WireParams) -> dict[str, Any]:

@@ -1,0 +1,530 @@
+"""Re-derive the ``sma1``, ``sma2`` and ``ch6`` presets from the thesis's figures.
+
+``smarig calibrate-presets`` (docs/simulator.md, "Calibration"). Steps:
+
+1. Read ``data/thesis_figures.yaml`` (each figure with its source and whether
+   it is fitted, ``calibration``, or only compared, ``check``).
+2. Fit the thermal and kinetic constants of both wires at once
+   (:func:`fit`): shared material and air constants (free convection h0 and
+   its slope, the thermal expansion of both phases, the bare wire's
+   resistance, the ends' conductance to the frame) and per-wire
+   transformation temperatures, eq. 6-14's e, stroke and end heat capacity,
+   by bounded least squares (scipy) on the calibration figures, each scaled by
+   its tolerance. Runs are the noise-free kernel runs of
+   :mod:`smarig.plant.fastsim`.
+   The fitted wires are written as ``sma1_nodes`` and ``sma2_nodes``.
+3. Solve each wire's resistance lines through the chapter 4 corners
+   (:func:`smarig.plant.calibration.solve_resistance_lines`, iterated).
+4. Write the preset files (``data/presets/*.yaml``) and the table of
+   docs/simulator.md: every figure, in-sample for calibration rows with the
+   leave-one-out prediction beside it (the fit repeated without that row,
+   warm-started), and check rows.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from smarig.errors import PlantError
+from smarig.plant.params import RIG_PRESETS, RigParams, WireParams, wire_to_dict
+
+DATA = Path(__file__).resolve().parent / "data"
+FIGURES = DATA / "thesis_figures.yaml"
+PRESET_DIR = DATA / "presets"
+WIRES = ("sma1", "sma2")
+
+
+@dataclass(frozen=True)
+class Figure:
+    id: str
+    source: str
+    wire: str
+    heat_s: float
+    volts: float
+    quantity: str
+    value: float
+    tol: float  # absolute
+    tol_text: str
+    use: str
+    at_s: float = 0.0
+
+
+def load_figures(path: Path = FIGURES) -> tuple[list[Figure], dict[str, Any]]:
+    """The figures and the raw document (corners, ch6 table) of the data file."""
+    import yaml
+
+    doc = yaml.safe_load(path.read_text())
+    out = []
+    for f in doc["figures"]:
+        tol = f["tol"]
+        if isinstance(tol, dict):
+            t_abs, text = abs(f["value"]) * tol["rel"], f"{100 * tol['rel']:g} %"
+        else:
+            t_abs, text = float(tol), f"{tol:g}"
+        if f["use"] not in ("calibration", "check"):
+            raise PlantError(f"{path}: {f['id']}: use: expected calibration or check")
+        out.append(
+            Figure(
+                f["id"],
+                f["source"],
+                f["wire"],
+                float(f["run"]["heat_s"]),
+                float(f["run"].get("volts", 5.0)),
+                f["quantity"],
+                float(f["value"]),
+                t_abs,
+                text,
+                f["use"],
+                float(f.get("at_s", 0.0)),
+            )
+        )
+    return out, doc
+
+
+# ----------------------------------------------------------------- the parameter vector
+
+#: Constants fixed by physics or by the rig, not fitted (docs/simulator.md).
+FIXED: dict[str, Any] = {
+    "n_nodes": 24,
+    "conductivity_w_mk": 15.0,  # NiTi: about 8.6 (martensite) to 18 (austenite) W/(m K)
+    "end_contact_w_k": 0.2,
+    # crimp and clamp contacts: about 25 mOhm at each end of the roughly 0.5 ohm of leads
+    # and contacts inside the taps; the rest is copper leads away from the wire
+    "lead_heat_fraction": 0.1,
+    "lead_tcr_per_k": 3.9e-3,
+    "latent_heat_j_kg": 24.2e3,
+}
+
+#: (name, lower, upper, start) of the shared constants.
+SHARED = [
+    ("h0_w_m2k", 30.0, 80.0, 55.0),
+    ("h_slope_w_m2k2", 0.0, 0.6, 0.05),
+    ("alpha_a_per_k", 5e-6, 15e-6, 12e-6),
+    ("alpha_m_per_k", 4e-6, 14e-6, 8e-6),
+    # the bare 0.5 mm x 140 mm wire: about 4.3 ohm/m in actuator-wire datasheets (0.60 ohm);
+    # the fit is allowed up to twice that (contacts inside the crimps heat the wire ends)
+    ("r_bare_ohm", 0.55, 1.2, 0.95),
+    ("end_frame_w_k", 0.002, 0.05, 0.008),
+]
+#: (name, lower, upper, start) per wire: As, Af - As, As - Ms, Ms - Mf, e - Ms, stroke, end C.
+PER_WIRE = [
+    ("as_c", 40.0, 85.0, 58.0),
+    ("d_af", 5.0, 50.0, 14.0),
+    ("d_ms", 0.0, 25.0, 7.0),
+    ("d_mf", 3.0, 30.0, 10.0),
+    ("d_e", 0.0, 30.0, 20.0),
+    ("stroke_mm", 0.6, 1.2, 0.9),
+    ("end_heat_capacity_j_k", 0.05, 3.0, 0.5),
+]
+#: Start values that differ from PER_WIRE's for one wire.
+START = {"sma2": {"as_c": 60.0, "d_af": 10.0, "stroke_mm": 0.75, "d_e": 10.0}}
+
+
+def _names() -> list[str]:
+    return [n for n, *_ in SHARED] + [f"{w}.{n}" for w in WIRES for n, *_ in PER_WIRE]
+
+
+def bounds() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    lo = [b[1] for b in SHARED] + [b[1] for _ in WIRES for b in PER_WIRE]
+    hi = [b[2] for b in SHARED] + [b[2] for _ in WIRES for b in PER_WIRE]
+    x0 = [b[3] for b in SHARED] + [
+        START.get(w, {}).get(b[0], b[3]) for w in WIRES for b in PER_WIRE
+    ]
+    return np.array(lo), np.array(hi), np.array(x0)
+
+
+def wires_from_x(
+    x: np.ndarray, base: dict[str, WireParams], corners: dict[str, dict[str, float]]
+) -> dict[str, WireParams]:
+    """WireParams of both wires for parameter vector ``x`` (resistance lines from ``base``)."""
+    xs = [float(v) for v in x]
+    sh = dict(zip([n for n, *_ in SHARED], xs[: len(SHARED)], strict=True))
+    out = {}
+    npw = len(PER_WIRE)
+    for k, w in enumerate(WIRES):
+        v = dict(
+            zip(
+                [n for n, *_ in PER_WIRE],
+                xs[len(SHARED) + k * npw : len(SHARED) + (k + 1) * npw],
+                strict=True,
+            )
+        )
+        as_c = v["as_c"]
+        ms = as_c - v["d_ms"]
+        e = ms + v["d_e"]
+        b = base[w]
+        # the bare wire's martensite resistance is shared; the rest of the measured
+        # cold tap-to-tap resistance (R_mf) is leads and contacts
+        r_lead = corners[w]["R_mf"] - sh["r_bare_ohm"]
+        out[w] = replace(
+            b,
+            **FIXED,
+            h0_w_m2k=sh["h0_w_m2k"],
+            h_slope_w_m2k2=sh["h_slope_w_m2k2"],
+            alpha_a_per_k=sh["alpha_a_per_k"],
+            alpha_m_per_k=sh["alpha_m_per_k"],
+            end_frame_w_k=sh["end_frame_w_k"],
+            as_c=as_c,
+            af_c=as_c + v["d_af"],
+            ms_c=ms,
+            mf_c=ms - v["d_mf"],
+            e_c=e,
+            q_c=ms - e,
+            stroke_m=_free_stroke(v["stroke_mm"], b),
+            end_heat_capacity_j_k=v["end_heat_capacity_j_k"],
+            r_lead_ohm=max(0.0, min(r_lead, 0.95 * min(b.r_m_ohm, b.r_a_ohm))),
+        )
+    return out
+
+
+def _free_stroke(stroke_mm: float, wire: WireParams, spring: float = 653.3) -> float:
+    compliance = wire.length_m / (wire.area_m2 * wire.youngs_a_pa)
+    return stroke_mm * 1e-3 * (1.0 + spring * compliance)
+
+
+# ----------------------------------------------------------------- simulated figures
+
+
+def _runs_needed(figs: Sequence[Figure]) -> set[tuple[str, float, float, bool]]:
+    need = set()
+    for f in figs:
+        need.add((f.wire, f.heat_s, f.volts, True))
+        if f.quantity == "pulse_delay_s":
+            need.add((f.wire, f.heat_s, f.volts, False))
+    return need
+
+
+def simulate(
+    wires: dict[str, WireParams], figs: Sequence[Figure], rig: RigParams | None = None
+) -> dict[str, float]:
+    """Simulated value of every figure (nan where the analysis fails)."""
+    from smarig.analysis.cycle import cycle_figures
+    from smarig.errors import SmarigError
+    from smarig.plant import fastsim
+
+    rig = RIG_PRESETS["sma1"] if rig is None else rig
+    cache: dict[tuple[str, float, float, bool], Any] = {}
+    pair = [wires[n] for n in WIRES]
+    start = fastsim.settled(pair, rig)  # every pulsed run starts from the same idle state
+    for key in _runs_needed(figs):
+        wire, heat, volts, pulse = key
+        if pulse:
+            r = fastsim.binary(pair, rig, WIRES.index(wire), heat, volts, start=start)
+        else:
+            # the measurement-pulse comparison runs as `smarig run` does it: one wire,
+            # with the pulse after a 90 s settle, without it from ambient
+            r = fastsim.binary([wires[wire]], rig, 0, heat, volts, pulse_s=0.0, settle_s=0.0)
+        try:
+            cf = cycle_figures(r.t_s, r.disp_mm, 5.0, 5.0 + heat)
+        except SmarigError:
+            cf = None
+        cache[key] = (r, cf)
+    out: dict[str, float] = {}
+    for f in figs:
+        r, cf = cache[(f.wire, f.heat_s, f.volts, True)]
+        if f.quantity == "pulse_delay_s":
+            r1, cf1 = fastsim_one_wire_pulse(wires[f.wire], rig, f.heat_s, f.volts)
+            _, cf0 = cache[(f.wire, f.heat_s, f.volts, False)]
+            out[f.id] = math.nan if (cf0 is None or cf1 is None) else cf1.mf_s - cf0.mf_s
+            continue
+        if cf is None:
+            out[f.id] = math.nan
+            continue
+        if f.quantity == "dip_mm":
+            t = r.t_s
+            base = float(np.median(r.disp_mm[t < cf.heat_on_s]))
+            sel = (t >= cf.heat_on_s) & (t <= cf.b_s + 0.5)
+            out[f.id] = float(np.min(r.disp_mm[sel]) - base)
+        elif f.quantity == "disp_at_mm":
+            base = float(np.median(r.disp_mm[r.t_s < cf.heat_on_s]))
+            out[f.id] = float(np.interp(cf.heat_on_s + f.at_s, r.t_s, r.disp_mm)) - base
+        else:
+            out[f.id] = float(getattr(cf, f.quantity))
+    return out
+
+
+def fastsim_one_wire_pulse(
+    wire: WireParams, rig: RigParams, heat: float, volts: float
+) -> tuple[Any, Any]:
+    from smarig.analysis.cycle import cycle_figures
+    from smarig.errors import SmarigError
+    from smarig.plant import fastsim
+
+    r = fastsim.binary([wire], rig, 0, heat, volts)
+    try:
+        return r, cycle_figures(r.t_s, r.disp_mm, 5.0, 5.0 + heat)
+    except SmarigError:
+        return r, None
+
+
+def residuals(values: dict[str, float], figs: Sequence[Figure]) -> np.ndarray:
+    res = []
+    for f in figs:
+        v = values[f.id]
+        res.append(10.0 if not math.isfinite(v) else (v - f.value) / f.tol)
+    return np.array(res)
+
+
+def fit(
+    figs: Sequence[Figure],
+    base: dict[str, WireParams],
+    corners: dict[str, dict[str, float]],
+    x0: np.ndarray | None = None,
+    max_nfev: int = 400,
+) -> tuple[np.ndarray, dict[str, WireParams]]:
+    """Bounded least squares of the calibration figures ``figs``; returns (x, wires)."""
+    from scipy.optimize import least_squares
+
+    lo, hi, start = bounds()
+    x0 = start if x0 is None else np.clip(x0, lo, hi)
+    scale = hi - lo
+
+    def fun(z: np.ndarray) -> np.ndarray:
+        x = lo + z * scale
+        try:
+            ws = wires_from_x(x, base, corners)
+        except PlantError:
+            return np.full(len(figs), 10.0)
+        return residuals(simulate(ws, figs), figs)
+
+    z0 = (x0 - lo) / scale
+    sol = least_squares(fun, z0, bounds=(0.0, 1.0), diff_step=2e-3, max_nfev=max_nfev, x_scale=1.0)
+    x = lo + sol.x * scale
+    global LAST_SOLUTION
+    LAST_SOLUTION = sol
+    return x, wires_from_x(x, base, corners)
+
+
+LAST_SOLUTION: Any = None
+
+
+def linear_loo(sol: Any) -> np.ndarray:
+    """Leave-one-out residuals of a least-squares solution, linearised.
+
+    For each row i, one Gauss-Newton step from the full fit with row i left out predicts
+    row i's residual as r_i / (1 - h_ii), h the hat matrix J (J^T J)^+ J^T of the
+    Jacobian at the solution (parameters at a bound left out). The exact refit without
+    the row would cost one fit per row.
+    """
+    jac = np.asarray(sol.jac)
+    free = np.asarray(sol.active_mask) == 0
+    j = jac[:, free]
+    hat = j @ np.linalg.pinv(j.T @ j) @ j.T
+    h = np.diag(hat)
+    out = np.asarray(sol.fun) / (1.0 - np.clip(h, 0.0, 0.999))
+    # a row with leverage near 1 alone fixes a direction of the parameters: without it
+    # that direction is not determined, and there is no prediction to give
+    return np.where(h > LEVERAGE_MAX, np.nan, out)
+
+
+#: Rows with a larger leverage get no leave-one-out prediction (shown as "-").
+LEVERAGE_MAX = 0.9
+
+
+def solve_lines(
+    wires: dict[str, WireParams], corners: dict[str, dict[str, float]], iterations: int = 4
+) -> dict[str, WireParams]:
+    """Resistance lines of both wires through their corners (iterated with the thermal model)."""
+    from smarig.plant.calibration import corner_resistances, run_binary, solve_resistance_lines
+
+    ws = dict(wires)
+    heat = {"sma1": 5.0, "sma2": 3.0}
+    # The lines are solved at the corner states' mean temperature and fraction; the
+    # tap resistance also has the node spread and the ends' lead term, so each pass
+    # measures the corners on the sampled trace and corrects the targets by the error.
+    adj = {w: dict.fromkeys(corners[w], 0.0) for w in WIRES}
+    for _ in range(iterations):
+        for w in WIRES:
+            run = run_binary(w, heat[w], noise=False, wires=ws)
+            meas = corner_resistances(run)
+            for key in adj[w]:
+                adj[w][key] += meas[key] - corners[w][key] if _ else 0.0
+            target = {k: corners[w][k] - adj[w][k] for k in corners[w]}
+            ws[w] = solve_resistance_lines(ws[w], run, target)
+    return ws
+
+
+def run(
+    loo: bool = True,
+    max_nfev: int = 300,
+    log: Callable[[str], None] = print,
+    write: bool = True,
+    docs: str | None = None,
+) -> int:
+    """The whole calibration (see the module docstring); returns 0."""
+    from smarig.plant.params import PRESETS
+
+    t0 = time.perf_counter()
+    figs, doc = load_figures()
+    corners = {w: doc["corners"][w] for w in WIRES}
+    base = {w: replace(PRESETS[f"{w}_nodes"], name=w) for w in WIRES}
+    cal = [f for f in figs if f.use == "calibration"]
+    x, ws = fit(cal, base, corners, x0=_x_of(base), max_nfev=max_nfev)
+    sol = LAST_SOLUTION
+    log(f"thermal fit: {time.perf_counter() - t0:.0f} s ({sol.nfev} evaluations)")
+    ws = solve_lines(ws, corners)
+    log(f"resistance lines: {time.perf_counter() - t0:.0f} s")
+    vals = simulate(ws, figs)
+    loo_vals: dict[str, float] = {}
+    if loo:
+        r_loo = linear_loo(sol)
+        for f, r in zip(cal, r_loo, strict=True):
+            loo_vals[f.id] = f.value + f.tol * float(r)
+    ws["ch6"] = ch6_from_table(doc)
+    table = markdown_table(figs, vals, loo_vals)
+    params = "\n".join(f"  {n} = {v:.6g}" for n, v in zip(_names(), x, strict=True))
+    log(table)
+    log("fitted constants:\n" + params)
+    log(f"total: {time.perf_counter() - t0:.0f} s")
+    if write:
+        write_presets(ws)
+    if docs:
+        replace_between_markers(Path(docs), table)
+    return 0
+
+
+def _x_of(wires: dict[str, WireParams]) -> np.ndarray | None:
+    """The parameter vector of presets that have the node structure (None: start from defaults)."""
+    a, b = wires["sma1"], wires["sma2"]
+    if a.n_nodes != FIXED["n_nodes"]:
+        return None
+    x = [
+        a.h0_w_m2k,
+        a.h_slope_w_m2k2,
+        a.alpha_a_per_k,
+        a.alpha_m_per_k,
+        1.515 - a.r_lead_ohm,
+        a.end_frame_w_k,
+    ]
+    for w in (a, b):
+        x += [
+            w.as_c,
+            w.af_c - w.as_c,
+            w.as_c - w.ms_c,
+            w.ms_c - w.mf_c,
+            w.e_c - w.ms_c,
+            _output_stroke(w),
+            w.end_heat_capacity_j_k,
+        ]
+    return np.array(x)
+
+
+def _output_stroke(wire: WireParams, spring: float = 653.3) -> float:
+    compliance = wire.length_m / (wire.area_m2 * wire.youngs_a_pa)
+    return wire.stroke_m * 1e3 / (1.0 + spring * compliance)
+
+
+def _refit_keep_lines(
+    figs: Sequence[Figure],
+    ws: dict[str, WireParams],
+    corners: dict[str, dict[str, float]],
+    x: np.ndarray,
+    nfev: int,
+) -> tuple[np.ndarray, dict[str, WireParams]]:
+    x2, w2 = fit(figs, ws, corners, x0=x, max_nfev=nfev)
+    keep = ("r_m_ohm", "r_m_slope_ohm_k", "r_a_ohm", "r_a_slope_ohm_k")
+    return x2, {w: replace(w2[w], **{k: getattr(ws[w], k) for k in keep}) for w in WIRES}
+
+
+MARK_BEGIN = "<!-- calibrate-presets:begin -->"
+MARK_END = "<!-- calibrate-presets:end -->"
+
+
+def markdown_table(figs: Sequence[Figure], vals: dict[str, float], loo: dict[str, float]) -> str:
+    """The calibration table: thesis, simulated (in-sample), leave-one-out, tolerance, within."""
+    lines = [
+        "| figure | source | use | thesis | simulated | leave-one-out | tolerance | within |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for f in figs:
+        v = vals[f.id]
+        d = 3 if f.quantity.endswith("_mm") else 2
+        lo = loo.get(f.id)
+        lo_s = "" if lo is None else ("-" if not math.isfinite(lo) else f"{lo:.{d}f}")
+        ok = math.isfinite(v) and abs(v - f.value) <= f.tol + 1e-12
+        lines.append(
+            f"| {f.id} ({f.quantity}) | {f.source} | {f.use} | {f.value:.{d}f} | {v:.{d}f} | "
+            f"{lo_s} | {f.tol_text} | {'yes' if ok else 'NO'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def replace_between_markers(path: Path, table: str) -> None:
+    text = path.read_text()
+    i, j = text.find(MARK_BEGIN), text.find(MARK_END)
+    if i < 0 or j < i:
+        raise PlantError(f"{path}: markers {MARK_BEGIN} ... {MARK_END} not found")
+    path.write_text(text[: i + len(MARK_BEGIN)] + "\n" + table + text[j:])
+
+
+def write_presets(ws: dict[str, WireParams]) -> None:
+    import yaml
+
+    PRESET_DIR.mkdir(parents=True, exist_ok=True)
+    for w, p in ws.items():
+        if w in WIRES:  # the node wires are shipped beside the lumped sma1/sma2
+            w = f"{w}_nodes"
+            p = replace(p, name=w)
+        d = {
+            k: (
+                float(v)
+                if isinstance(v, (float, np.floating))
+                else [float(x) for x in v]
+                if isinstance(v, list)
+                else v
+            )
+            for k, v in wire_to_dict(p).items()
+        }
+        text = (
+            f"# {w}: written by `smarig calibrate-presets` from data/thesis_figures.yaml\n"
+            "# (docs/simulator.md, Calibration). Do not edit by hand: re-run the command.\n"
+        )
+        (PRESET_DIR / f"{w}.yaml").write_text(text + yaml.safe_dump(d, sort_keys=False))
+
+
+def ch6_from_table(doc: dict[str, Any]) -> WireParams:
+    """The ``ch6`` preset: the chapter 6 parameter table as printed (its lumped model)."""
+    t = doc["ch6"]
+    ts, tf = float(t["t_minor_s_c"]), float(t["t_minor_f_c"])
+    loops = [tuple(map(float, x)) for x in t["loops"]]
+    base = WireParams(
+        name="ch6",
+        ambient_c=float(t["ambient_c"]),
+        density_kg_m3=float(t["density_kg_m3"]),
+        specific_heat_j_kgk=float(t["specific_heat_j_kgk"]),
+        latent_heat_j_kg=0.0,
+        h0_w_m2k=float(t["h_w_m2k"]),
+        h_slope_w_m2k2=0.0,
+        as_c=float(t["as_c"]),
+        af_c=float(t["af_c"]),
+        ms_c=float(t["ms_c"]),
+        mf_c=float(t["mf_c"]),
+        q_c=float(t["q_c"]),
+        e_c=float(t["e_c"]),
+        t_minor_s_c=ts,
+        t_minor_f_c=tf,
+        ms_s_c=float(t["ms_s_c"]),
+        ms_f_c=float(t["ms_f_c"]),
+        ms_poly=tuple(float(v) for v in t["ms_poly"]),
+        # NT_i of loops 2, 3, 4; j_s = j_f = 0 at the ends of the range
+        increase_nt=(0.0, *[(ti - ts) / (tf - ts) for ti, _, _ in loops], 1.0),
+        increase_j=(0.0, *[j for _, _, j in loops], 0.0),
+        increase_drop_k=(0.0, *[ti - tii for ti, tii, _ in loops], 0.0),
+        alpha_m_per_k=0.0,
+        alpha_a_per_k=0.0,
+        youngs_m_pa=50e9,
+        youngs_a_pa=50e9,
+        r_m_ohm=float(t["r_ohm"]),
+        r_m_slope_ohm_k=0.0,
+        r_a_ohm=float(t["r_ohm"]),
+        r_a_slope_ohm_k=0.0,
+    )
+    # g of eq. 6-16 is the output displacement: the free stroke adds the spring's share
+    return replace(base, stroke_m=_free_stroke(float(t["g_mm"]), base))
