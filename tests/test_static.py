@@ -25,39 +25,25 @@ def _tool(name: str) -> list[str]:
 
 
 def test_ruff_finds_nothing():
-    r = subprocess.run(
-        [*_tool("ruff"), "check", "src", "tests", "benchmarks"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    r = subprocess.run([*_tool("ruff"), "check", "src", "tests", "benchmarks"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
 
 
 def test_mypy_finds_nothing_in_src():
-    r = subprocess.run(
-        [*_tool("mypy"), "src"], cwd=ROOT, capture_output=True, text=True, timeout=300
-    )
+    r = subprocess.run([*_tool("mypy"), "src"], cwd=ROOT, capture_output=True, text=True,
+                       timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
 
 
 def test_the_cli_starts_without_importing_scipy_matplotlib_or_numba():
     # Every command builds the whole parser; scipy.signal alone took 1-3 s to import on a
     # slow machine (`smarig --help` 2.9 s, now 1.0 s). Heavy imports wait for the command.
-    code = (
-        "import sys\nfrom smarig.cli import main\ntry:\n    main(['--help'])\n"
-        "except SystemExit:\n    pass\n"
-        "print(sorted(m for m in ('scipy', 'matplotlib', 'numba') if m in sys.modules))"
-    )
-    r = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=60,
-        env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
-    )
+    code = ("import sys\nfrom smarig.cli import main\ntry:\n    main(['--help'])\n"
+            "except SystemExit:\n    pass\n"
+            "print(sorted(m for m in ('scipy', 'matplotlib', 'numba') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                       timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT / "src")})
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == "[]", r.stdout
 
@@ -65,20 +51,12 @@ def test_the_cli_starts_without_importing_scipy_matplotlib_or_numba():
 def test_run_help_and_recipe_parsing_do_not_import_numba():
     # numba (and its compile) waits for the first plant: `smarig run --help` and loading a
     # recipe must not pay for it.
-    code = (
-        "import sys\nfrom smarig.cli import main\ntry:\n    main(['run', '--help'])\n"
-        "except SystemExit:\n    pass\n"
-        "from smarig.recipe import load_recipe\nload_recipe('configs/binary.yaml')\n"
-        "import smarig.plant\n"
-        "print('numba' in sys.modules)"
-    )
-    r = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=60,
-        env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
-    )
+    code = ("import sys\nfrom smarig.cli import main\ntry:\n    main(['run', '--help'])\n"
+            "except SystemExit:\n    pass\n"
+            "from smarig.recipe import load_recipe\nload_recipe('configs/binary.yaml')\n"
+            "import smarig.plant\n"
+            "print('numba' in sys.modules)")
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                       timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT / "src")})
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == "False", r.stdout

@@ -69,15 +69,9 @@ def loop_bench(duration_s: float = 600.0, wires: str = "sma1,sma2") -> dict[str,
     data = {
         "mode": "binary",
         "duration_s": duration_s,
-        "rig": {
-            "wires": [{"name": f"w{i + 1}", "preset": p} for i, p in enumerate(wires.split(","))]
-        },
-        "controller": {
-            "heat_start_s": 5,
-            "heat_s": 4,
-            "period_s": 60,
-            "cycles": max(1, int(duration_s // 60)),
-        },
+        "rig": {"wires": [{"name": f"w{i + 1}", "preset": p} for i, p in enumerate(wires.split(","))]},
+        "controller": {"heat_start_s": 5, "heat_s": 4, "period_s": 60,
+                       "cycles": max(1, int(duration_s // 60))},
     }
     loaded = load_recipe(None, data=data)
     links: list[_TimedLink] = []
@@ -88,14 +82,8 @@ def loop_bench(duration_s: float = 600.0, wires: str = "sma1,sma2") -> dict[str,
         return link
 
     with tempfile.TemporaryDirectory() as tmp:
-        runner = Runner(
-            loaded,
-            f"sim://?wires={wires}&seed=1",
-            Path(tmp) / "run",
-            open_link=opener,
-            timing=True,
-            command_line=["smarig", "bench"],
-        )
+        runner = Runner(loaded, f"sim://?wires={wires}&seed=1", Path(tmp) / "run",
+                        open_link=opener, timing=True, command_line=["smarig", "bench"])
         t0 = time.perf_counter()
         res = runner.run()
         wall = time.perf_counter() - t0
