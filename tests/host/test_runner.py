@@ -48,7 +48,7 @@ def test_binary_run_end_to_end(binary_run):
     assert 1.35 < np.nanmin(r) and np.nanmax(r) < 1.65
     assert run.col("disp_mm").max() > 0.5  # the wire contracted
     kinds = [(e["kind"], e["t_s"]) for e in run.events]
-    assert kinds == [("heat_on", 5.0), ("heat_off", 10.0), ("safe_stop", 60.0)]
+    assert kinds == [("heat_on", 5.0), ("heat_off", 10.0), ("safe_stop", 90.0)]  # the recipe runs 90 s
     assert run.meta["hello"]["protocol_version"] == 1
     assert run.meta["recipe"]["controller"]["heat_s"] == 5
     assert run.meta["port"].startswith("sim://") and "wires=sma1" in run.meta["port"]

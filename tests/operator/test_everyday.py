@@ -123,6 +123,9 @@ def test_run_without_recipe_names_the_recipes_of_the_mode(capsys, tmp_path, monk
 
 def test_bench_says_what_a_shortfall_means_and_check_fails_it(capsys, monkeypatch):
     import smarig.bench
+    from smarig.cli.cmd_bench import MEANING, TARGETS
+
+    assert set(TARGETS) <= set(MEANING), "every bench target says what missing it means"
 
     figures = {
         "loop_speedup": 120.0,
@@ -132,7 +135,9 @@ def test_bench_says_what_a_shortfall_means_and_check_fails_it(capsys, monkeypatc
         "frame_p99_ms": 0.3,
         "parse_us_per_frame": 50.0,
         "plant_speedup": 2000.0,
-        "batch_wire_seconds_per_s": 4e5,
+        "batch_wire_seconds_per_s": 2e6,
+        "rig_loop_speedup": 3e4,
+        "loop_ratio_vs_lumped": 1.1,
     }
     monkeypatch.setattr(smarig.bench, "run_all", lambda duration: dict(figures))
     assert main(["bench"]) == 0

@@ -52,7 +52,7 @@ def bench(args: argparse.Namespace) -> int:
     missed = [k for k, ok in met.items() if not ok]
     if not args.json:
         for k in missed:
-            print(f"not met: {k}: {MEANING[k]}")
+            print(f"not met: {k}: {MEANING.get(k, 'below its target')}")
         if missed:
             print("what to do: these are this machine's figures; rerun on an idle machine "
                   "(close other programs; the load average shows what competes), compare with "
@@ -68,6 +68,10 @@ MEANING = {
                     "frame) a real rig still has ample margin unless this nears tens of ms",
     "plant_speedup": "the plant model alone is slower than its target: simulated runs, fits and "
                      "calibrations take longer",
-    "batch_wire_seconds_per_s": "the vectorised plant is slower: smarig fit and the "
+    "batch_wire_seconds_per_s": "the compiled plant's batch is slower: smarig fit and the "
                                 "calibration take longer",
+    "rig_loop_speedup": "one two-wire rig stepped alone is slower than its target: every "
+                        "simulated run's plant share grows",
+    "loop_ratio_vs_lumped": "the node-wire presets slow the sim:// loop more than expected "
+                            "against the lumped preset",
 }
