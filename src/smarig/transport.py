@@ -342,10 +342,8 @@ class Link:
             data = self._read(max(wait, 1e-4))
             if data:
                 self._legacy_feed(data, out)
-            elif self._held is None:
-                return out  # nothing yet (the caller's silence interlock keeps counting)
-            if out:
-                return out
+            if out or self._held is None:
+                return out  # nothing to pace (the caller's silence interlock keeps counting)
 
     def _write_legacy(self, cmd: bytes) -> None:
         self.write(cmd)

@@ -88,10 +88,10 @@ class InterlockCfg(Strict):
         "wire show no resistance at all), s",
     )
     max_bad_line_fraction: Annotated[float, Field(ge=0, le=1)] = Field(
-        default=0.05, description="largest share of bad device lines over bad_line_window lines"
+        default=0.1, description="largest share of bad device lines over bad_line_window lines"
     )
     bad_line_window: Annotated[int, Field(ge=10, le=100000)] = Field(
-        default=100, description="lines over which max_bad_line_fraction is judged"
+        default=50, description="lines over which max_bad_line_fraction is judged"
     )
 
     @model_validator(mode="after")

@@ -9,6 +9,8 @@ from dataclasses import dataclass
 from smarig.errors import InterlockTripped
 from smarig.recipe.schema import InterlockCfg
 
+_MOSTLY_BAD_LINES = 10  # more than half of this many lines bad trips bad_lines at once
+
 
 @dataclass
 class _WireWatch:
@@ -30,7 +32,9 @@ class Interlocks:
       ``r_out_of_range_s``: no current flows where the recipe says the wire is
       (wrong channel, open circuit, a tap channel with nothing on it).
     - ``bad_lines`` (:meth:`check_lines`): more than ``max_bad_line_fraction``
-      of the device's lines bad over the last ``bad_line_window`` lines.
+      of the device's lines bad over the last ``bad_line_window`` lines, or more
+      than half of them bad once 10 lines came (checked on every frame and on
+      every empty poll, so lines that never make a frame still count).
 
     The device-silence interlock is the runner's (it needs the wall clock).
     """
@@ -39,7 +43,7 @@ class Interlocks:
         self.cfg = cfg
         self.wires = wires
         self._w = [_WireWatch() for _ in wires]
-        self._lines: collections.deque[tuple[int, int]] = collections.deque()
+        self._lines: collections.deque[tuple[int, int]] = collections.deque([(0, 0)])
 
     def check_lines(self, lines: int, bad_lines: int) -> None:
         """Trip when the share of bad lines over the recent window is too high.
@@ -53,7 +57,8 @@ class Interlocks:
             hist.popleft()
         n0, b0 = hist[0]
         n, b = lines - n0, bad_lines - b0
-        if n >= cfg.bad_line_window and b > cfg.max_bad_line_fraction * n:
+        mostly_bad = n >= _MOSTLY_BAD_LINES and 2 * b > n  # do not wait for a full window
+        if mostly_bad or (n >= cfg.bad_line_window and b > cfg.max_bad_line_fraction * n):
             raise InterlockTripped(
                 f"interlock bad_lines: {b} of the device's last {n} lines were bad "
                 f"(limit interlocks.max_bad_line_fraction = {cfg.max_bad_line_fraction:g}): "

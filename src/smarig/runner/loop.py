@@ -398,6 +398,8 @@ class Runner:
             items = link.poll()
             now = time.monotonic()
             if not items:
+                if reader_stats is not None:  # lines that make no frame still count
+                    interlocks.check_lines(reader_stats.lines, reader_stats.bad_lines)
                 if now - last_frame_wall > silence:
                     raise TransportError(
                         f"{self.port_url}: no frames for {now - last_frame_wall:.1f} s "

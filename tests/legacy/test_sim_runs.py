@@ -1,0 +1,154 @@
+"""``smarig run binary`` against the sim:// emulation of the thesis's sketch, both readings,
+compared with the same run on the emulated smarig firmware (same plant, same seed).
+
+The comparison is between runs made here, never against typed numbers: the plant
+is recalibrated from time to time.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from smarig.cli import main
+from smarig.record import read_run
+
+ROOT = Path(__file__).resolve().parents[2]
+BINARY = ROOT / "configs" / "binary.yaml"
+DURATION = "80"  # the cooling tail must be flat for smarig analyze
+
+
+def run_binary(out: Path, port: str, recipe: Path = BINARY, duration: str = DURATION) -> int:
+    return main(["run", "binary", "--port", port, "--recipe", str(recipe), "--out", str(out),
+                 "--quiet", "--duration", duration])
+
+
+def analyze(out: Path, capsys) -> dict:
+    capsys.readouterr()
+    assert main(["analyze", str(out), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["cycles"]) == 1
+    return doc["cycles"][0]
+
+
+def recipe_with(tmp: Path, **rig) -> Path:
+    data = yaml.safe_load(BINARY.read_text())
+    data["rig"].update(rig)
+    p = tmp / "recipe.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("legacy-sim")
+    ch1 = recipe_with(tmp, channels=[1])
+    ports = {
+        "smarig": ("sim://?wires=sma1&seed=1", BINARY),
+        "reply": ("sim://?firmware=legacy&sketch=reply&wires=sma1&seed=1", BINARY),
+        "stream": ("sim://?firmware=legacy&sketch=stream&wires=sma1&seed=1", BINARY),
+        "reply-ch1": ("sim://?firmware=legacy&sketch=reply&wires=sma1&channels=1&seed=1", ch1),
+    }
+    out = {}
+    for name, (port, recipe) in ports.items():
+        rc = run_binary(tmp / name, port, recipe)
+        out[name] = (rc, tmp / name)
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["reply", "reply-ch1", "stream"])
+def test_legacy_run_succeeds_with_no_bad_lines(runs, name):
+    rc, out = runs[name]
+    run = read_run(out)
+    s = run.summary
+    assert rc == 0 and s["status"] == "success" and s["bad_frames"] == 0
+    assert s["duties_zeroed"] is True  # the sketch echoed 0,0,0
+    assert run.meta["protocol"] == "legacy" and run.meta["hello"]["watchdog_ms"] == 0
+    assert s["frames"] == pytest.approx(80 * 20, abs=3)  # paced to the recipe's 20 Hz
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["reply", "reply-ch1"])
+def test_reply_reading_matches_the_smarig_firmware(runs, name, capsys):
+    ref = analyze(runs["smarig"][1], capsys)
+    got = analyze(runs[name][1], capsys)
+    for k in ("T_ab_s", "T_bc_s", "T_cd_s"):
+        assert got[k] == pytest.approx(ref[k], rel=0.10), k
+    assert got["max_disp_mm"] == pytest.approx(ref["max_disp_mm"], abs=0.02)
+    assert got["energy_j"] == pytest.approx(ref["energy_j"], rel=0.02)
+
+
+@pytest.mark.slow
+def test_stream_reading_heats_with_its_own_pulses(runs, capsys):
+    """The streaming sketch pulses every wire every pass (~70 Hz, not 20): heating
+    figures agree, the cooling is slower (its measurement pulses add heat)."""
+    ref = analyze(runs["smarig"][1], capsys)
+    rc, out = runs["stream"]
+    run = read_run(out)
+    assert run.summary["status"] == "success"
+    # the tail is not flat at 80 s: only the heating figures can be read off this run
+    t = run.t
+    disp = run.col("disp_mm")
+    assert disp.max() == pytest.approx(ref["max_disp_mm"], abs=0.02)
+    t_half = t[(t > 10) & (disp < 0.5 * disp.max())][0]
+    smarig = read_run(runs["smarig"][1])
+    ts, ds = smarig.t, smarig.col("disp_mm")
+    t_half_ref = ts[(ts > 10) & (ds < 0.5 * ds.max())][0]
+    assert t_half > t_half_ref + 1.0  # cooling measurably slower
+
+
+def test_wrong_channel_fails_with_a_clear_reason(tmp_path):
+    # the wire is on sketch channel 1, the recipe says channel 0 (the default)
+    rc = run_binary(tmp_path / "w", "sim://?firmware=legacy&wires=sma1&channels=1&seed=1",
+                    duration="10")
+    s = read_run(tmp_path / "w").summary
+    assert rc == 1 and s["status"] == "failed" and s["interlock"] == "interlock no_resistance"
+    assert "rig.channels" in s["reason"] and s["duties_zeroed"] is True
+
+
+def _garbling_opener(bad: callable):
+    """``open_link`` for the runner: sim:// whose sketch prints the lines ``bad(n)`` picks
+    with a ';' for a ',' (unparseable)."""
+    import serial
+
+    from smarig.transport import Link
+
+    def opener(url, protocol="auto", n_wires=None):
+        port = serial.serial_for_url(url, timeout=0.25)
+        dev = port.device
+        real = dev._pass
+        count = [0]
+
+        def garbled(start):
+            real(start)
+            count[0] += 1
+            if bad(count[0]):
+                t, line = dev._pending[-1]
+                dev._pending[-1] = (t, line.replace(b",", b";", 2))
+
+        dev._pass = garbled
+        return Link(port, protocol, n_wires, url=url)
+
+    return opener
+
+
+@pytest.mark.parametrize(
+    ("sketch", "bad"),
+    [("stream", lambda n: n % 2 == 0), ("reply", lambda n: n % 3 == 0)],
+    ids=["stream-every-other-line", "reply-every-third-line"],
+)
+def test_mostly_bad_lines_fail_the_run(tmp_path, sketch, bad):
+    from smarig.recipe import load_recipe
+    from smarig.runner import Runner
+
+    loaded = load_recipe(recipe_with(tmp_path, protocol="legacy"), mode="binary")
+    port = f"sim://?firmware=legacy&sketch={sketch}&wires=sma1&seed=1"
+    res = Runner(loaded, port, tmp_path / "r", duration_s=10,
+                 open_link=_garbling_opener(bad)).run()
+    s = res.summary
+    assert res.status == "failed" and s["interlock"] == "interlock bad_lines", s["reason"]
+    assert "lines were bad" in s["reason"] and s["duties_zeroed"] is True
