@@ -61,7 +61,8 @@ AUTO_FALLBACK_S = (
     1.5  # auto, silent board, probes unanswered this long: not a legacy sketch, send H
 )
 LEGACY_STOP_S = 1.5  # how long the safe stop waits for the sketch to echo 0,0,0 (device time)
-LEGACY_STOP_WALL_S = 5.0  # ... and at most this long by the wall clock
+LEGACY_STOP_WALL_S = 30.0  # ... and at most this long by the wall clock (a slow simulator)
+HELLO_WALL_FACTOR = 10  # hello: simulated boards get timeout_s of their own clock, up to 10x wall
 _PORT_HINT = "run `smarig ports` to list the serial ports"
 
 
@@ -224,6 +225,10 @@ class Link:
         return TransportError(
             f"port {self.url} vanished: {exc}; check the USB cable and the board's power"
         )
+
+    def clock(self) -> float:
+        """Seconds: the simulated board's own clock on sim:// and avrsim://, else the wall clock."""
+        return self._clock()
 
     def _clock(self) -> float:
         """Seconds: the simulated board's own clock on sim:// and avrsim://, else the wall clock."""
@@ -466,9 +471,11 @@ class Link:
         -------
         Hello or None
             None when neither a hello nor a legacy frame came within ``timeout_s``
-            (wall clock).
+            (the board's own clock on sim:// and avrsim://, else the wall clock).
         """
-        deadline = time.monotonic() + timeout_s
+        wall_deadline = time.monotonic() + timeout_s * (
+            HELLO_WALL_FACTOR if hasattr(self.port, "device_time_s") else 1
+        )
         next_h = 0.0
         frames_since_h = 0
         probe_t = t_start = self._clock()  # listen first: a streaming board speaks for itself
@@ -527,7 +534,7 @@ class Link:
                 return self._legacy_hello()
             if abort is not None and abort():
                 return None
-            if time.monotonic() >= deadline:
+            if self._clock() - t_start >= timeout_s or time.monotonic() >= wall_deadline:
                 log.warning("no hello from %s within %.1f s", self.url, timeout_s)
                 return None
 

@@ -22,8 +22,21 @@ DURATION = "80"  # the cooling tail must be flat for smarig analyze
 
 
 def run_binary(out: Path, port: str, recipe: Path = BINARY, duration: str = DURATION) -> int:
-    return main(["run", "binary", "--port", port, "--recipe", str(recipe), "--out", str(out),
-                 "--quiet", "--duration", duration])
+    return main(
+        [
+            "run",
+            "binary",
+            "--port",
+            port,
+            "--recipe",
+            str(recipe),
+            "--out",
+            str(out),
+            "--quiet",
+            "--duration",
+            duration,
+        ]
+    )
 
 
 def analyze(out: Path, capsys) -> dict:
@@ -84,7 +97,7 @@ def test_reply_reading_matches_the_smarig_firmware(runs, name, capsys):
 
 @pytest.mark.slow
 def test_stream_reading_heats_with_its_own_pulses(runs, capsys):
-    """The streaming sketch pulses every wire every pass (~70 Hz, not 20): heating
+    """The streaming sketch pulses every wire every pass (~66 Hz, not 20): heating
     figures agree, the cooling is slower (its measurement pulses add heat)."""
     ref = analyze(runs["smarig"][1], capsys)
     rc, out = runs["stream"]
@@ -103,8 +116,9 @@ def test_stream_reading_heats_with_its_own_pulses(runs, capsys):
 
 def test_wrong_channel_fails_with_a_clear_reason(tmp_path):
     # the wire is on sketch channel 1, the recipe says channel 0 (the default)
-    rc = run_binary(tmp_path / "w", "sim://?firmware=legacy&wires=sma1&channels=1&seed=1",
-                    duration="10")
+    rc = run_binary(
+        tmp_path / "w", "sim://?firmware=legacy&wires=sma1&channels=1&seed=1", duration="10"
+    )
     s = read_run(tmp_path / "w").summary
     assert rc == 1 and s["status"] == "failed" and s["interlock"] == "interlock no_resistance"
     assert "rig.channels" in s["reason"] and s["duties_zeroed"] is True
@@ -147,8 +161,7 @@ def test_mostly_bad_lines_fail_the_run(tmp_path, sketch, bad):
 
     loaded = load_recipe(recipe_with(tmp_path, protocol="legacy"), mode="binary")
     port = f"sim://?firmware=legacy&sketch={sketch}&wires=sma1&seed=1"
-    res = Runner(loaded, port, tmp_path / "r", duration_s=10,
-                 open_link=_garbling_opener(bad)).run()
+    res = Runner(loaded, port, tmp_path / "r", duration_s=10, open_link=_garbling_opener(bad)).run()
     s = res.summary
     assert res.status == "failed" and s["interlock"] == "interlock bad_lines", s["reason"]
     assert "lines were bad" in s["reason"] and s["duties_zeroed"] is True

@@ -38,7 +38,7 @@ def _gaps(frames: list[Frame]) -> list[int]:
 
 @pytest.mark.parametrize("reading", READINGS)
 def test_unpaced_sketch_timing(reading: str) -> None:
-    """The sketch's own pace: a host answering every line at once gets about 36-39 Hz."""
+    """The sketch's own pace: a host answering every line at once gets about 34 Hz."""
     port = serial.serial_for_url(f"sim://?firmware=legacy&sketch={reading}&settle_s=0", timeout=1)
     port.write(b"100,0,0")
     buf = b""
@@ -52,12 +52,12 @@ def test_unpaced_sketch_timing(reading: str) -> None:
                 stamps.append(p.millis)
                 port.write(b"100,0,0")
     rate = 1000 / statistics.mean(_gaps_ms(stamps))
-    assert 34 <= rate <= 40, rate  # 7 bytes x delay(2) + 29 readings + print + delay(10)
+    assert 32 <= rate <= 36, rate  # 7 bytes x delay(2) + 29 readings + print + delay(10)
     if reading == "stream":
-        # between commands it keeps printing, a pass every ~13.5 ms
+        # between commands it keeps printing, a pass every ~15 ms
         raw = serial.serial_for_url("sim://?firmware=legacy&sketch=stream&settle_s=0", timeout=1)
         ms = [parse_legacy_line(ln).millis for ln in raw.read(2000).split(b"\r\n")[:-1]]
-        assert 70 <= 1000 / statistics.mean(_gaps_ms(ms)) <= 80
+        assert 62 <= 1000 / statistics.mean(_gaps_ms(ms)) <= 70
 
 
 def _gaps_ms(ms: list[int]) -> list[int]:

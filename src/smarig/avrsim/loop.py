@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Protocol
 
 from smarig.avrsim._lib import AvrSimError
-from smarig.avrsim.machine import F_CPU, RING, AvrMachine, RunStop
+from smarig.avrsim.machine import F_CPU, RING, SMARIG_PINS, AvrMachine, PinMap, RunStop
 
 log = logging.getLogger(__name__)
 
@@ -70,6 +70,8 @@ class FirmwareInTheLoop:
         Each update is passed to the plant as equal steps no longer than this,
         at the span's mean duty: the plant's cooling branch is not converged
         at 50 ms steps (docs/firmware.md, "Known limits").
+    pins : PinMap
+        The firmware's pin map (default the smarig firmware's).
 
     Attributes
     ----------
@@ -86,9 +88,10 @@ class FirmwareInTheLoop:
         stale_s: float = 5e-3,
         max_step_s: float = 0.2,
         plant_substep_s: float = 0.005,
+        pins: PinMap = SMARIG_PINS,
     ) -> None:
         self.plant = plant
-        self.machine = AvrMachine(elf, plant.n_wires, stale_s=stale_s)
+        self.machine = AvrMachine(elf, plant.n_wires, stale_s=stale_s, pins=pins)
         self._n = plant.n_wires
         self._plant_cycle = 0
         self._max_step = int(max_step_s * F_CPU)

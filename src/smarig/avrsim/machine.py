@@ -1,6 +1,7 @@
 """A simulated ATmega2560 running a firmware ELF (ctypes over the C harness).
 
-:class:`AvrMachine` knows the smarig pin map (docs/firmware.md) but nothing of
+:class:`AvrMachine` knows the pin maps (the smarig firmware's, the thesis
+sketch's, or an explicit one: docs/firmware.md) but nothing of
 the plant: it runs cycles, exchanges UART0 bytes, takes voltage tables for the
 ADC and reports every wire's MOSFET on-time. :class:`smarig.avrsim.loop.FirmwareInTheLoop`
 couples it to the plant model.
@@ -62,6 +63,116 @@ MEGA_WIRES: tuple[WirePins, ...] = (
 DISP_CHANNEL = 6
 LOAD_CHANNEL = 7
 
+# Arduino Mega 2560 PWM pins as analogWrite drives them (the core's timer map):
+# pin -> (TCCRnA, OCRnx low byte, PORTx, DDRx, COMnx1 bit, pin bit), data-space addresses.
+# Pin 13 is left out: the core puts it on timer 0, the smarig firmware on timer 1.
+MEGA_PWM: dict[int, tuple[int, int, int, int, int, int]] = {
+    2: (0x90, 0x9A, 0x2E, 0x2D, 5, 4),  # OC3B, PE4
+    3: (0x90, 0x9C, 0x2E, 0x2D, 3, 5),  # OC3C, PE5
+    4: (0x44, 0x48, 0x34, 0x33, 5, 5),  # OC0B, PG5
+    5: (0x90, 0x98, 0x2E, 0x2D, 7, 3),  # OC3A, PE3
+    6: (0xA0, 0xA8, 0x102, 0x101, 7, 3),  # OC4A, PH3
+    7: (0xA0, 0xAA, 0x102, 0x101, 5, 4),  # OC4B, PH4
+    8: (0xA0, 0xAC, 0x102, 0x101, 3, 5),  # OC4C, PH5
+    9: (0xB0, 0xB4, 0x102, 0x101, 5, 6),  # OC2B, PH6
+    10: (0xB0, 0xB3, 0x25, 0x24, 7, 4),  # OC2A, PB4
+    11: (0x80, 0x88, 0x25, 0x24, 7, 5),  # OC1A, PB5
+    12: (0x80, 0x8A, 0x25, 0x24, 5, 6),  # OC1B, PB6
+}
+
+
+def _pwm_wire(pin: int, taps: tuple[int, int, int]) -> WirePins:
+    tccra, ocr, port, ddr, com, bit = MEGA_PWM[pin]
+    return WirePins(pin, tccra, ocr, port, ddr, com, bit, taps)
+
+
+@dataclass(frozen=True)
+class PinMap:
+    """Where a firmware drives and reads the wires, the displacement and the load.
+
+    Attributes
+    ----------
+    name : str
+    wires : tuple of WirePins
+        In the plant's wire order (plant wire k is wired to ``wires[k]``).
+    disp, load : int
+        ADC channels of the displacement and the load cell.
+    """
+
+    name: str
+    wires: tuple[WirePins, ...]
+    disp: int = DISP_CHANNEL
+    load: int = LOAD_CHANNEL
+
+    def check(self, n_wires: int) -> None:
+        """Raise AvrSimError when the map has too few wires or an ADC channel twice."""
+        if n_wires > len(self.wires):
+            raise AvrSimError(
+                f"pin map {self.name}: {len(self.wires)} wire(s) mapped, the plant has {n_wires}"
+            )
+        used = [c for w in self.wires[:n_wires] for c in w.taps] + [self.disp, self.load]
+        if len(set(used)) != len(used) or not all(0 <= c < N_CHANNELS for c in used):
+            raise AvrSimError(
+                f"pin map {self.name}: ADC channels {used}: expected distinct channels 0..15"
+            )
+
+
+SMARIG_PINS = PinMap("smarig", MEGA_WIRES)
+#: The thesis's sketch: PWM 3, 4, 5; channel i's taps on A[i], A[i+3], A[i+6];
+#: displacement A15, load A11.
+THESIS_PINS = PinMap(
+    "thesis",
+    tuple(_pwm_wire(p, (i, i + 3, i + 6)) for i, p in enumerate((3, 4, 5))),
+    disp=15,
+    load=11,
+)
+
+
+def parse_pin_map(text: str) -> PinMap:
+    """``smarig``, ``thesis`` or an explicit map ``PWM:A:A:A[,PWM:A:A:A...],disp:N,load:N``.
+
+    Each ``PWM:A:A:A`` entry is one plant wire, in order: its PWM pin (2..12)
+    and the ADC channels of its taps v1, v2, v3. ``disp`` and ``load`` default
+    to the smarig firmware's A6 and A7.
+
+    Raises
+    ------
+    AvrSimError
+        Unknown name, malformed entry, a pin without PWM, or a repeated channel.
+    """
+    t = text.strip().lower()
+    if t == "smarig":
+        return SMARIG_PINS
+    if t == "thesis":
+        return THESIS_PINS
+    wires: list[WirePins] = []
+    disp, load = DISP_CHANNEL, LOAD_CHANNEL
+    form = "smarig, thesis, or PWM:A:A:A per wire then disp:N,load:N (e.g. 4:1:4:7,disp:15,load:11)"
+    for part in t.split(","):
+        f = part.split(":")
+        try:
+            if f[0] in ("disp", "load") and len(f) == 2:
+                if f[0] == "disp":
+                    disp = int(f[1])
+                else:
+                    load = int(f[1])
+                continue
+            if len(f) != 4:
+                raise ValueError(part)
+            pin, a, b, c = (int(x) for x in f)
+        except ValueError:
+            raise AvrSimError(f"pins: bad entry {part!r}; expected {form}") from None
+        if pin not in MEGA_PWM:
+            raise AvrSimError(
+                f"pins: pin {pin} has no PWM output here; expected one of {sorted(MEGA_PWM)}"
+            )
+        wires.append(_pwm_wire(pin, (a, b, c)))
+    if not wires:
+        raise AvrSimError(f"pins: no wire in {text!r}; expected {form}")
+    pm = PinMap(text, tuple(wires), disp, load)
+    pm.check(len(wires))
+    return pm
+
 
 class RunStop(IntEnum):
     """Why :meth:`AvrMachine.run` returned."""
@@ -94,11 +205,17 @@ class AvrMachine:
     stale_s : float, s
         A conversion starting more than this after the last :meth:`set_tables`
         stops :meth:`run` with :attr:`RunStop.STALE_ADC`.
+    pins : PinMap
+        Where the firmware drives and reads each wire (default: the smarig firmware's).
     """
 
-    def __init__(self, elf: str | Path, n_wires: int, stale_s: float = 1e-3) -> None:
+    def __init__(
+        self, elf: str | Path, n_wires: int, stale_s: float = 1e-3, pins: PinMap = SMARIG_PINS
+    ) -> None:
         if not 1 <= n_wires <= len(MEGA_WIRES):
             raise AvrSimError(f"AvrMachine: expected 1..{len(MEGA_WIRES)} wires, got {n_wires}")
+        pins.check(n_wires)
+        self.pins = pins
         path = Path(elf)
         if not path.is_file():
             raise AvrSimError(f"AvrMachine: expected a firmware ELF file, got {path} (missing)")
@@ -111,7 +228,7 @@ class AvrMachine:
         self.n_wires = n_wires
         self.elf = path
         for k in range(n_wires):
-            w = MEGA_WIRES[k]
+            w = pins.wires[k]
             self._lib.hx_config_wire(
                 self._h, k, w.tccra, w.com_bit, w.ocr, w.port, w.ddr, w.bit, *w.taps
             )
@@ -173,7 +290,7 @@ class AvrMachine:
         t = self._table
         mv = _MV
         for k in range(self.n_wires):
-            chans = MEGA_WIRES[k].taps
+            chans = self.pins.wires[k].taps
             for s in (0, 1):
                 readings = taps_counts[k][s]
                 for r in range(RING):
@@ -183,8 +300,8 @@ class AvrMachine:
         d, lo = mv[min(max(disp_count, 0), 1023)], mv[min(max(load_count, 0), 1023)]
         for s in (0, 1):
             for r in range(RING):
-                t[(DISP_CHANNEL * 2 + s) * RING + r] = d
-                t[(LOAD_CHANNEL * 2 + s) * RING + r] = lo
+                t[(self.pins.disp * 2 + s) * RING + r] = d
+                t[(self.pins.load * 2 + s) * RING + r] = lo
         self._lib.hx_set_tables(self._h, t)
 
     def resolve_pending(self) -> int:

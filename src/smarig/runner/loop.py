@@ -382,7 +382,12 @@ class Runner:
         t0_ms: int | None = None
         watchdog_seen = False
         frame_prev_cmd: tuple[int, ...] = (0,) * n
-        last_frame_wall = time.monotonic()
+        # silence is judged on the link's clock: the board's own on sim:// and avrsim://
+        # (a slow simulation is not a silent board), the wall clock on a real port
+        clock = getattr(link, "clock", None)
+        if not callable(clock):
+            clock = time.monotonic
+        last_frame_wall = clock()
         pad = (0,) * (n_dev - n)
         last_cmd: tuple[int, ...] = (0,) * n
         n_events = 0
@@ -400,9 +405,10 @@ class Runner:
             if not items:
                 if reader_stats is not None:  # lines that make no frame still count
                     interlocks.check_lines(reader_stats.lines, reader_stats.bad_lines)
-                if now - last_frame_wall > silence:
+                quiet = clock() - last_frame_wall
+                if quiet > silence:
                     raise TransportError(
-                        f"{self.port_url}: no frames for {now - last_frame_wall:.1f} s "
+                        f"{self.port_url}: no frames for {quiet:.1f} s "
                         f"(interlocks.silence_timeout_s = {silence:g}): device stopped sending; "
                         "check the USB cable and that the board is powered"
                     )
@@ -423,7 +429,7 @@ class Runner:
                 if frame.n_wires < n:
                     log.warning("frame with %d wires, expected %d: skipped", frame.n_wires, n)
                     continue
-                last_frame_wall = now
+                last_frame_wall = clock()
                 if t0_ms is None:
                     t0_ms = frame.t_ms
                     zero_v = frame.disp * vscale

@@ -18,8 +18,9 @@ sketch written to behave the same way, built and run in simavr by the tests):
 The two readings of where the ``while (Serial.available())`` body ends
 (``sketch=`` in the URL): ``stream``, the pass runs forever and prints every
 time; ``reply``, the whole pass sits inside the ``while``: silent until a
-command comes, then one line per command. The timing constants below are the
-sketch's in simavr (tests/legacy measures both and compares).
+command comes, then one line per command. The timing constants below were
+measured on tests/legacy/sketch in simavr (a pass of 25.1 ms with a 5-byte
+command, 29.3 ms with 7 bytes, 15.1 ms without; tests/legacy compares).
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ CHANNEL_US = 9 * ADC_US + 20  # one channel: pin high, nine readings, analogWrit
 BYTE_DELAY_US = 2000  # delay(2) after each byte read
 LOOP_DELAY_US = 10_000  # delay(10) at the end of a pass
 TX_BUFFER = 64  # the Arduino core's serial transmit buffer, bytes
+PRINT_US = 1850  # formatting and queueing the 13 printed fields, String handling
 _IDLE_US = 1_000_000  # next_event_us when silent and nothing is coming
 
 
@@ -174,7 +176,7 @@ class LegacySketch(PlantDriver):
         plant = self.plant
         disp = plant.adc(plant.displacement_volts())
         load = plant.adc(plant.load_volts())
-        t += 2 * ADC_US
+        t += 2 * ADC_US + PRINT_US
         millis = (t - self._clock0_us) // 1000
         line = format_legacy_line(printed, millis, disp, bytes(comdata), load)
         begin = max(t, self._tx_free_us)

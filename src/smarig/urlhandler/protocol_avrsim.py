@@ -13,6 +13,10 @@ URL grammar (docs/firmware.md)::
     settle_s  idle time with measurement pulses before power-up, s   default 90
     elf       firmware ELF path                      default: the build for the
                                                      wire count, made with make if missing
+    pins      pin map: smarig | thesis | PWM:A:A:A[,...][,disp:N][,load:N]
+                                                     default smarig (thesis: PWM 3,4,5,
+                                                     taps A[i],A[i+3],A[i+6], disp A15,
+                                                     load A11; one PWM:A:A:A per plant wire)
 
 The power-up state (20 Hz, pulse on, watchdog 300 ms) is the firmware's own,
 so ``sim://``'s ``pulse``, ``rate`` and ``firmware`` keys do not apply here.
@@ -64,6 +68,7 @@ ACCEPTED: dict[str, Param] = {
     "vanish_s": Param(optional(float_range(0.0, 1e9)), None, "<seconds of device time>"),
     "settle_s": Param(float_range(0.0, 3600.0), 90.0, "<s, 0..3600>"),
     "elf": Param(optional(str), None, "<path of a firmware ELF>"),
+    "pins": Param(str, "smarig", "<smarig, thesis or PWM:A:A:A,...,disp:N,load:N>"),
 }
 
 _SLICE_S = 0.05  # longest uninterrupted simulation slice inside one read, s
@@ -86,6 +91,12 @@ def _build(opts: dict[str, Any]) -> Any:
         raise UrlError(
             f"wires: {len(names)} wires given; the firmware drives 1..{MAX_FIRMWARE_WIRES}"
         )
+    from smarig.avrsim.machine import parse_pin_map
+
+    pins = parse_pin_map(opts["pins"])
+    pins.check(len(names))
+    if pins.name != "smarig" and not opts["elf"]:
+        raise UrlError(f"pins={opts['pins']}: give the firmware that uses these pins (elf=...)")
     elf = opts["elf"] or build_firmware(len(names))
     rig = Rig.from_presets(
         list(names), ambient_c=opts["ambient"], seed=opts["seed"], noise=opts["noise"]
@@ -93,7 +104,7 @@ def _build(opts: dict[str, Any]) -> Any:
     from smarig.urlhandler.protocol_sim import settle_rig
 
     settle_rig(rig, opts["settle_s"], 0.05, True)  # the firmware boots at 20 Hz, pulse on
-    return FirmwareInTheLoop(rig, elf)
+    return FirmwareInTheLoop(rig, elf, pins=pins)
 
 
 class Serial(VirtualSerial):
@@ -229,7 +240,7 @@ class Serial(VirtualSerial):
             step = _SLICE_S
             if end is not None:
                 step = min(step, end - self.device_time_s)
-                if step <= 0:
+                if step < 1.0 / 16e6:  # less than one clock cycle left: done (no spin)
                     return
             self._advance(step, until_rx=size)
 
