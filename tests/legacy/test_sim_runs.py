@@ -165,3 +165,15 @@ def test_mostly_bad_lines_fail_the_run(tmp_path, sketch, bad):
     s = res.summary
     assert res.status == "failed" and s["interlock"] == "interlock bad_lines", s["reason"]
     assert "lines were bad" in s["reason"] and s["duties_zeroed"] is True
+
+
+def test_start_line_and_run_yaml_name_the_kind_found(tmp_path, capsys):
+    rc = main(["run", "binary", "--port", "sim://?firmware=legacy&wires=sma1", "--recipe",
+               str(BINARY), "--out", str(tmp_path / "l"), "--plain", "--duration", "2"])
+    err = capsys.readouterr().err
+    assert rc == 0
+    assert "legacy sketch, which has no watchdog" in err
+    start = [ln for ln in err.splitlines() if ln.startswith("run binary on ")]
+    assert start and "(legacy thesis sketch: no watchdog, paced to 20 Hz)" in start[0]
+    meta = yaml.safe_load((tmp_path / "l" / "run.yaml").read_text())
+    assert meta["protocol"] == "legacy" and meta["hello"]["legacy"] is True
