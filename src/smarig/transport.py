@@ -60,6 +60,7 @@ LEGACY_LOST_LINES = 3  # a command not echoed within this many lines counts as l
 AUTO_FALLBACK_S = (
     1.5  # auto, silent board, probes unanswered this long: not a legacy sketch, send H
 )
+LEGACY_MAX_COMMAND = 60  # bytes: the sketch's serial receive buffer holds 64
 LEGACY_STOP_S = 1.5  # how long the safe stop waits for the sketch to echo 0,0,0 (device time)
 LEGACY_STOP_WALL_S = 30.0  # ... and at most this long by the wall clock (a slow simulator)
 HELLO_WALL_FACTOR = 10  # hello: simulated boards get timeout_s of their own clock, up to 10x wall
@@ -200,6 +201,11 @@ class Link:
         self._confirmed: bytes | None = None  # what the last echo confirmed
         self.legacy_stop_confirmed = False
         self.legacy_lines_skipped = 0  # legacy frames read between two paced ones
+        #: The sketch prints every pass (the stream reading): each line gets one command,
+        #: padded with leading zeros so that the pass lasts one period.
+        self.legacy_streaming = False
+        self._pass_base_ms = 15.0  # the sketch's pass without command bytes (estimated)
+        self._prev_line: tuple[int, int] | None = None  # (millis, echo length) of the last line
 
     def configure_host(self, rate_hz: int, channels: tuple[int, ...] | None = None) -> None:
         """The host's sample rate (legacy pacing) and wire-to-channel map (before :meth:`hello`)."""
@@ -286,9 +292,19 @@ class Link:
         """Decode legacy bytes: hold the newest frame, track the echoes of what was sent."""
         items = self.reader.feed(data)
         now = self._clock()
-        for echo in self.reader.legacy.drain_echoes():
+        for millis, echo in self.reader.legacy.drain_echoes():
             self._last_line_t = now
             self._lines_since_sent += 1
+            if not echo and not self.legacy_streaming:
+                # a line with no command in its pass: this sketch prints every pass
+                log.info("%s: the legacy sketch prints every pass: pacing it with padded "
+                         "commands", self.url)
+                self.legacy_streaming = True
+            prev, self._prev_line = self._prev_line, (millis, len(echo))
+            if echo and prev is not None and prev[1] > 0 and 0 < millis - prev[0] < 200:
+                # a pass lasts base + 2 ms per command byte read (delay(2) after each)
+                base = millis - prev[0] - 2.0 * len(echo)
+                self._pass_base_ms += 0.3 * (min(max(base, 5.0), 40.0) - self._pass_base_ms)
             if echo:
                 if self._sent is not None and echo != self._sent:
                     log.warning(
@@ -323,7 +339,7 @@ class Link:
         period = 1.0 / self.rate_hz
         while True:
             now = self._clock()
-            if self._held is not None and now >= self._due - 1e-4:
+            if self._held is not None and (self.legacy_streaming or now >= self._due - 1e-4):
                 frame, self._held = self._held, None
                 self._owed = True
                 nxt = self._due + period
@@ -350,7 +366,21 @@ class Link:
             if out or self._held is None:
                 return out  # nothing to pace (the caller's silence interlock keeps counting)
 
-    def _write_legacy(self, cmd: bytes) -> None:
+    def _padded(self, cmd: bytes) -> bytes:
+        """``cmd`` with leading zeros so that the streaming sketch's pass lasts one period.
+
+        The sketch spends 2 ms per command byte read; a zero in front of a duty
+        changes nothing in its value. So one command per line, padded, paces a
+        sketch that prints every pass to the recipe's rate (and its measurement
+        pulses with it). At most 60 bytes (its receive buffer holds 64).
+        """
+        n = round((1000.0 / self.rate_hz - self._pass_base_ms) / 2.0)
+        n = min(max(n, len(cmd)), LEGACY_MAX_COMMAND)
+        return b"0" * (n - len(cmd)) + cmd
+
+    def _write_legacy(self, cmd: bytes, pad: bool = True) -> None:
+        if pad and self.legacy_streaming:
+            cmd = self._padded(cmd)
         self.write(cmd)
         self._sent = cmd
         self._sent_t = self._clock()
@@ -427,7 +457,7 @@ class Link:
                         (self._confirmed or b"")[:40],
                     )
                 self._confirmed = None
-                self._write_legacy(zeros)
+                self._write_legacy(zeros, pad=False)
                 pending = True
             elif now - self._sent_t >= self._resend_s():
                 self._sent = None  # not echoed: lost, say it again

@@ -81,37 +81,21 @@ def test_legacy_run_succeeds_with_no_bad_lines(runs, name):
     assert rc == 0 and s["status"] == "success" and s["bad_frames"] == 0
     assert s["duties_zeroed"] is True  # the sketch echoed 0,0,0
     assert run.meta["protocol"] == "legacy" and run.meta["hello"]["watchdog_ms"] == 0
-    assert s["frames"] == pytest.approx(80 * 20, abs=3)  # paced to the recipe's 20 Hz
+    # paced to the recipe's 20 Hz (the stream sketch to within its 2 ms per command byte)
+    assert s["frames"] == pytest.approx(80 * 20, rel=0.03)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["reply", "reply-ch1"])
-def test_reply_reading_matches_the_smarig_firmware(runs, name, capsys):
+@pytest.mark.parametrize("name", ["reply", "reply-ch1", "stream"])
+def test_legacy_run_matches_the_smarig_firmware(runs, name, capsys):
+    """Both readings: the stream sketch is paced by padded commands (its measurement
+    pulses at the recipe's rate, not at its own ~66 Hz)."""
     ref = analyze(runs["smarig"][1], capsys)
     got = analyze(runs[name][1], capsys)
     for k in ("T_ab_s", "T_bc_s", "T_cd_s"):
         assert got[k] == pytest.approx(ref[k], rel=0.10), k
     assert got["max_disp_mm"] == pytest.approx(ref["max_disp_mm"], abs=0.02)
     assert got["energy_j"] == pytest.approx(ref["energy_j"], rel=0.02)
-
-
-@pytest.mark.slow
-def test_stream_reading_heats_with_its_own_pulses(runs, capsys):
-    """The streaming sketch pulses every wire every pass (~66 Hz, not 20): heating
-    figures agree, the cooling is slower (its measurement pulses add heat)."""
-    ref = analyze(runs["smarig"][1], capsys)
-    rc, out = runs["stream"]
-    run = read_run(out)
-    assert run.summary["status"] == "success"
-    # the tail is not flat at 80 s: only the heating figures can be read off this run
-    t = run.t
-    disp = run.col("disp_mm")
-    assert disp.max() == pytest.approx(ref["max_disp_mm"], abs=0.02)
-    t_half = t[(t > 10) & (disp < 0.5 * disp.max())][0]
-    smarig = read_run(runs["smarig"][1])
-    ts, ds = smarig.t, smarig.col("disp_mm")
-    t_half_ref = ts[(ts > 10) & (ds < 0.5 * ds.max())][0]
-    assert t_half > t_half_ref + 1.0  # cooling measurably slower
 
 
 def test_wrong_channel_fails_with_a_clear_reason(tmp_path):

@@ -18,7 +18,7 @@ from smarig.transport import open_link
 from smarig.types import Frame
 
 READINGS = ("stream", "reply")
-BARE = re.compile(rb"^\d{1,3},\d{1,3},\d{1,3}$")
+BARE = re.compile(rb"^\d+,\d+,\d+$")  # the stream sketch's are padded with leading zeros
 
 
 def _frames(link, n: int, duties=None) -> list[Frame]:
@@ -74,12 +74,14 @@ def test_link_paces_and_sends_one_bare_command_per_line(reading: str) -> None:
     gaps = _gaps(frames)
     assert statistics.mean(gaps) == pytest.approx(50, abs=1)
     # reply: paced exactly, less the 2 ms per byte a shorter command saves the pass;
-    # stream: the first line after the period is due, up to one pass (with a command) late
-    assert max(gaps[3:]) <= (50 + 4 if reading == "reply" else 50 + 28)
+    # stream: one padded command per line makes each pass last about one period
+    assert max(gaps[3:]) <= 50 + 4 and min(gaps[3:]) >= 50 - 4
+    assert link.legacy_streaming is (reading == "stream")
     dev = link.port.device
     # every command the sketch took was one bare a,b,c: never two in a pass, never H
     assert dev.received and all(BARE.match(c) for c in dev.received)
-    assert link.stats.bad_lines == 0
+    assert all(max(len(c), 0) <= 60 for c in dev.received)  # fits the sketch's 64-byte buffer
+    assert link.stats.bad_lines == 0 and link.legacy_lines_skipped <= 2
     # the frame's duties are what the sketch applied (parsed from its echo)
     assert {f.duties[0] for f in frames} == {0, 120}
     assert all(0 <= t <= 1023 for f in frames for t in f.taps[0])  # true readings, not 1.5x

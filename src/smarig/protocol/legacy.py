@@ -198,10 +198,10 @@ class LegacyDecoder:
         self.baselines = 0
         self._prev: LegacyLine | None = None
         self.last_echo: bytes | None = None
-        self.echoes: list[bytes] = []  # echo of every line parsed, for the host to drain
+        self.echoes: list[tuple[int, bytes]] = []  # (millis, echo) of every line parsed
 
-    def drain_echoes(self) -> list[bytes]:
-        """The echoes of the lines parsed since the previous call, oldest first."""
+    def drain_echoes(self) -> list[tuple[int, bytes]]:
+        """``(millis, echo)`` of the lines parsed since the previous call, oldest first."""
         out, self.echoes = self.echoes, []
         return out
 
@@ -227,7 +227,7 @@ class LegacyDecoder:
         if applied is not None:
             self.duties = applied
         self.last_echo = line.echo
-        self.echoes.append(line.echo)
+        self.echoes.append((line.millis, line.echo))
         prev, self._prev = self._prev, line
         if prev is None:
             self.baselines += 1
