@@ -66,8 +66,9 @@ def test_the_emulation_keeps_the_real_sketchs_pace(sketches):
     assert emul_idle == pytest.approx(real_idle, rel=0.03)
 
 
-def test_smarig_drives_the_real_sketch(sketches):
-    link = open_link(avr_url(sketches["reply"]), protocol="auto")
+@pytest.mark.parametrize("reading", ["reply", "stream"])
+def test_smarig_drives_the_real_sketch(sketches, reading):
+    link = open_link(avr_url(sketches[reading]), protocol="auto")
     link.configure_host(20)
     h = link.hello()
     assert h is not None and h.legacy and h.watchdog_ms == 0
@@ -80,6 +81,7 @@ def test_smarig_drives_the_real_sketch(sketches):
     gaps = [b.t_ms - a.t_ms for a, b in zip(frames[2:], frames[3:], strict=False)]
     assert statistics.mean(gaps) == pytest.approx(50, abs=2)  # paced to the recipe's rate
     assert link.stats.bad_lines == 0 and frames[-1].duties[0] == 200
+    assert link.legacy_streaming is (reading == "stream")
     v1, v2, v3 = frames[-1].taps[0]
     assert v1 <= 1023 and v2 - v3 > 100  # true readings (not the 1.5x accumulators)
     bench = link.port.bench
