@@ -200,6 +200,7 @@ class Link:
         self._write_on_echo = False
         self._confirmed: bytes | None = None  # what the last echo confirmed
         self.legacy_stop_confirmed = False
+        self._stop_tried = False
         self.legacy_lines_skipped = 0  # legacy frames read between two paced ones
         #: The sketch prints every pass (the stream reading): each line gets one command,
         #: padded with leading zeros so that the pass lasts one period.
@@ -414,9 +415,11 @@ class Link:
                 return
             d = self._device_duties(tuple(cmd.duties), LEGACY_CHANNELS)[:LEGACY_CHANNELS]
             self._cmd = format_legacy_command(d)
-            if self.legacy_stop_confirmed and not any(d):
-                return  # already stopped and confirmed: nothing to say
-            self.legacy_stop_confirmed = False
+            if self._stop_tried and not any(d):
+                if not self.legacy_stop_confirmed:
+                    self.legacy_stop()  # the stop was not echoed yet: try again
+                return  # stopped and confirmed: nothing more to say
+            self.legacy_stop_confirmed = self._stop_tried = False
             if self._owed:
                 self._owed = False
                 if self._sent is None:
@@ -440,6 +443,7 @@ class Link:
         self._cmd = zeros
         self._held = None
         self._write_on_echo = False
+        self._stop_tried = True
         start, wall0 = self._clock(), time.monotonic()
         out: list[Item] = []
         pending = False  # our 0,0,0 is written and not yet echoed

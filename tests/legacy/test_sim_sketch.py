@@ -121,3 +121,16 @@ def test_channel_map_reaches_the_wire_on_sketch_channel_1() -> None:
     assert set(dev.received[-30:]) == {b"0,200,0"}
     assert frames[-1].n_wires == 1 and frames[-1].duties == (200,)
     assert frames[-1].taps[0][1] - frames[-1].taps[0][2] > 100  # current through the shunt
+
+
+def test_an_unechoed_stop_is_reported_and_tried_again() -> None:
+    link = open_link("sim://?firmware=legacy&sketch=reply&wires=sma1&settle_s=0")
+    assert link.hello() is not None
+    _frames(link, 3, lambda i: (255,))
+    dev = link.port.device
+    dev.receive = lambda data: None  # the sketch no longer takes commands (hung, cable)
+    link.send(Stop())
+    assert not link.legacy_stop_confirmed and link.port.device_time_s < 10
+    n = link.commands_sent
+    link.send(SetDuties((0,)))  # the runner's D,0 after S: another confirmed-stop attempt
+    assert link.commands_sent > n and not link.legacy_stop_confirmed
