@@ -11,18 +11,58 @@ from __future__ import annotations
 import json
 import os
 import statistics
+import subprocess
 from pathlib import Path
 
 import pytest
 import serial
 import yaml
 
+from smarig.avrsim import avr_toolchain_missing, toolchain_missing
 from smarig.protocol import SetDuties
 from smarig.protocol.legacy import parse_legacy_line
 from smarig.transport import open_link
 from smarig.types import Frame
 
-pytestmark = pytest.mark.firmware
+SKETCH = Path(__file__).resolve().parent / "sketch"
+_MISSING = avr_toolchain_missing() + toolchain_missing()
+# no conftest.py here: tests/operator imports its own as ``conftest``
+pytestmark = [
+    pytest.mark.firmware,
+    pytest.mark.skipif(
+        bool(_MISSING),
+        reason=f"AVR toolchain/simavr absent ({', '.join(_MISSING)}); run scripts/install-avr.sh",
+    ),
+]
+
+
+def build_sketch(reply: int, wrong_channel: int = 0, garble: int = 0) -> Path:
+    """Build one variant of the stand-in sketch; returns its ELF."""
+    obj = SKETCH / f"build-r{reply}-w{wrong_channel}-g{garble}"
+    cmd = [
+        "make",
+        "-C",
+        str(SKETCH),
+        f"REPLY={reply}",
+        f"WRONG_CHANNEL={wrong_channel}",
+        f"GARBLE={garble}",
+    ]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    elf = obj / "thesis_sketch.elf"
+    assert res.returncode == 0 and elf.exists(), (res.stdout + res.stderr)[-2000:]
+    return elf
+
+
+@pytest.fixture(scope="session")
+def sketches():
+    """ELF per variant name: ``stream``, ``reply``, ``wrong-channel``, ``garbled``."""
+    return {
+        "stream": build_sketch(0),
+        "reply": build_sketch(1),
+        "wrong-channel": build_sketch(1, wrong_channel=1),
+        "garbled": build_sketch(0, garble=1),
+    }
+
 
 ROOT = Path(__file__).resolve().parents[2]
 BINARY = ROOT / "configs" / "binary.yaml"
