@@ -64,8 +64,10 @@ LEGACY_LOST_LINES = 3  # a command not echoed within this many lines counts as l
 AUTO_FALLBACK_S = (
     1.5  # auto, silent board, probes unanswered this long: not a legacy sketch, send H
 )
+LEGACY_MAX_COMMAND = 60  # bytes: the sketch's serial receive buffer holds 64
 LEGACY_STOP_S = 1.5  # how long the safe stop waits for the sketch to echo 0,0,0 (device time)
-LEGACY_STOP_WALL_S = 5.0  # ... and at most this long by the wall clock
+LEGACY_STOP_WALL_S = 30.0  # ... and at most this long by the wall clock (a slow simulator)
+HELLO_WALL_FACTOR = 10  # hello: simulated boards get timeout_s of their own clock, up to 10x wall
 _PORT_HINT = "run `smarig ports` to list the serial ports"
 
 
@@ -207,7 +209,13 @@ class Link:
         self._write_on_echo = False
         self._confirmed: bytes | None = None  # what the last echo confirmed
         self.legacy_stop_confirmed = False
+        self._stop_tried = False
         self.legacy_lines_skipped = 0  # legacy frames read between two paced ones
+        #: The sketch prints every pass (the stream reading): each line gets one command,
+        #: padded with leading zeros so that the pass lasts one period.
+        self.legacy_streaming = False
+        self._pass_base_ms = 15.0  # the sketch's pass without command bytes (estimated)
+        self._prev_line: tuple[int, int] | None = None  # (millis, echo length) of the last line
 
     def configure_host(self, rate_hz: int, channels: tuple[int, ...] | None = None) -> None:
         """The host's sample rate (legacy pacing) and wire-to-channel map (before :meth:`hello`)."""
@@ -233,6 +241,10 @@ class Link:
         return TransportError(
             f"port {self.url} vanished: {exc}; check the USB cable and the board's power"
         )
+
+    def clock(self) -> float:
+        """Seconds: the simulated board's own clock on sim:// and avrsim://, else the wall clock."""
+        return self._clock()
 
     def _clock(self) -> float:
         """Seconds: the simulated board's own clock on sim:// and avrsim://, else the wall clock."""
@@ -290,9 +302,19 @@ class Link:
         """Decode legacy bytes: hold the newest frame, track the echoes of what was sent."""
         items = self.reader.feed(data)
         now = self._clock()
-        for echo in self.reader.legacy.drain_echoes():
+        for millis, echo in self.reader.legacy.drain_echoes():
             self._last_line_t = now
             self._lines_since_sent += 1
+            if not echo and not self.legacy_streaming:
+                # a line with no command in its pass: this sketch prints every pass
+                log.info("%s: the legacy sketch prints every pass: pacing it with padded "
+                         "commands", self.url)
+                self.legacy_streaming = True
+            prev, self._prev_line = self._prev_line, (millis, len(echo))
+            if echo and prev is not None and prev[1] > 0 and 0 < millis - prev[0] < 200:
+                # a pass lasts base + 2 ms per command byte read (delay(2) after each)
+                base = millis - prev[0] - 2.0 * len(echo)
+                self._pass_base_ms += 0.3 * (min(max(base, 5.0), 40.0) - self._pass_base_ms)
             if echo:
                 if self._sent is not None and echo != self._sent:
                     log.warning(
@@ -327,7 +349,7 @@ class Link:
         period = 1.0 / self.rate_hz
         while True:
             now = self._clock()
-            if self._held is not None and now >= self._due - 1e-4:
+            if self._held is not None and (self.legacy_streaming or now >= self._due - 1e-4):
                 frame, self._held = self._held, None
                 self._owed = True
                 nxt = self._due + period
@@ -351,12 +373,24 @@ class Link:
             data = self._read(max(wait, 1e-4))
             if data:
                 self._legacy_feed(data, out)
-            elif self._held is None:
-                return out  # nothing yet (the caller's silence interlock keeps counting)
-            if out:
-                return out
+            if out or self._held is None:
+                return out  # nothing to pace (the caller's silence interlock keeps counting)
 
-    def _write_legacy(self, cmd: bytes) -> None:
+    def _padded(self, cmd: bytes) -> bytes:
+        """``cmd`` with leading zeros so that the streaming sketch's pass lasts one period.
+
+        The sketch spends 2 ms per command byte read; a zero in front of a duty
+        changes nothing in its value. So one command per line, padded, paces a
+        sketch that prints every pass to the recipe's rate (and its measurement
+        pulses with it). At most 60 bytes (its receive buffer holds 64).
+        """
+        n = round((1000.0 / self.rate_hz - self._pass_base_ms) / 2.0)
+        n = min(max(n, len(cmd)), LEGACY_MAX_COMMAND)
+        return b"0" * (n - len(cmd)) + cmd
+
+    def _write_legacy(self, cmd: bytes, pad: bool = True) -> None:
+        if pad and self.legacy_streaming:
+            cmd = self._padded(cmd)
         self.write(cmd)
         self._sent = cmd
         self._sent_t = self._clock()
@@ -390,9 +424,11 @@ class Link:
                 return
             d = self._device_duties(tuple(cmd.duties), LEGACY_CHANNELS)[:LEGACY_CHANNELS]
             self._cmd = format_legacy_command(d)
-            if self.legacy_stop_confirmed and not any(d):
-                return  # already stopped and confirmed: nothing to say
-            self.legacy_stop_confirmed = False
+            if self._stop_tried and not any(d):
+                if not self.legacy_stop_confirmed:
+                    self.legacy_stop()  # the stop was not echoed yet: try again
+                return  # stopped and confirmed: nothing more to say
+            self.legacy_stop_confirmed = self._stop_tried = False
             if self._owed:
                 self._owed = False
                 if self._sent is None:
@@ -416,6 +452,7 @@ class Link:
         self._cmd = zeros
         self._held = None
         self._write_on_echo = False
+        self._stop_tried = True
         start, wall0 = self._clock(), time.monotonic()
         out: list[Item] = []
         pending = False  # our 0,0,0 is written and not yet echoed
@@ -433,7 +470,7 @@ class Link:
                         (self._confirmed or b"")[:40],
                     )
                 self._confirmed = None
-                self._write_legacy(zeros)
+                self._write_legacy(zeros, pad=False)
                 pending = True
             elif now - self._sent_t >= self._resend_s():
                 self._sent = None  # not echoed: lost, say it again
@@ -486,9 +523,11 @@ class Link:
         -------
         Hello or None
             None when neither a hello nor a legacy frame came within ``timeout_s``
-            (wall clock).
+            (the board's own clock on sim:// and avrsim://, else the wall clock).
         """
-        deadline = time.monotonic() + timeout_s
+        wall_deadline = time.monotonic() + timeout_s * (
+            HELLO_WALL_FACTOR if hasattr(self.port, "device_time_s") else 1
+        )
         next_h = 0.0
         frames_since_h = 0
         probe_t = t_start = self._clock()  # listen first: a streaming board speaks for itself
@@ -547,7 +586,7 @@ class Link:
                 return self._legacy_hello()
             if abort is not None and abort():
                 return None
-            if time.monotonic() >= deadline:
+            if self._clock() - t_start >= timeout_s or time.monotonic() >= wall_deadline:
                 log.warning("no hello from %s within %.1f s", self.url, timeout_s)
                 return None
 

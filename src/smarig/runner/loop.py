@@ -551,8 +551,13 @@ class Runner:
         resistance = Calibration.resistance
         zero_v: float | None = None
         wd_prev = False
-        last_frame_wall = time.monotonic()
-        prev_pass = last_frame_wall
+        # silence is judged on the link's clock: the board's own on sim:// and avrsim://
+        # (a slow simulation is not a silent board), the wall clock on a real port
+        link_clock = getattr(link, "clock", None)
+        if not callable(link_clock):
+            link_clock = time.monotonic
+        last_frame_wall = link_clock()
+        prev_pass = time.monotonic()
         pad = (0,) * (n_dev - n)
         last_cmd: tuple[int, ...] = (0,) * n
         n_events = 0
@@ -579,10 +584,13 @@ class Runner:
                 self._degrade("stall", f"host stalled {stalls} time(s), longest "
                               f"{stall_max:.2f} s (the device watchdog is {rig.watchdog_ms} ms)")
             prev_pass = now
+            if not items and reader_stats is not None:  # lines that make no frame still count
+                interlocks.check_lines(reader_stats.lines, reader_stats.bad_lines)
             # the silence interlock counts frames with advancing device time, not bytes
-            if now - last_frame_wall > silence:
+            quiet = link_clock() - last_frame_wall
+            if quiet > silence:
                 raise TransportError(
-                    f"{self.port_url}: no frames for {now - last_frame_wall:.1f} s "
+                    f"{self.port_url}: no frames for {quiet:.1f} s "
                     f"(interlocks.silence_timeout_s = {silence:g}): device stopped sending; "
                     "check the USB cable and that the board is powered"
                 )
@@ -607,7 +615,7 @@ class Runner:
                 t_s = clock.update(frame.seq, frame.t_ms, now)
                 if not clock.advanced and t_prev is not None:
                     continue  # a repeated sample: no new time, nothing to control
-                last_frame_wall = now
+                last_frame_wall = link_clock()
                 if zero_v is None:
                     zero_v = frame.disp * vscale
                 if t_prev is not None and t_s - t_prev > 1.5 * period_s:
