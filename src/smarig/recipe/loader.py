@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import re
+import reprlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -45,16 +46,93 @@ def _where(path: Path | str | None) -> str:
     return str(path) if path is not None else "<recipe>"
 
 
+#: Largest recipe file (or ``--set`` value) accepted, bytes: recipes are a few kB.
+MAX_RECIPE_BYTES = 1 << 20
+#: Most YAML nodes a recipe may expand to once aliases are followed (a "billion
+#: laughs" file expands to 10^9 from a few hundred bytes).
+MAX_YAML_NODES = 100_000
+
+_short_repr = reprlib.Repr()
+_short_repr.maxstring = 80
+_short_repr.maxother = 80
+_short_repr.maxlist = _short_repr.maxtuple = _short_repr.maxdict = 6
+_short_repr.maxlevel = 2
+
+
+def short_repr(value: Any) -> str:
+    """A bounded repr for error messages (never the whole of a large input)."""
+    return _short_repr.repr(value)
+
+
+def _expanded_size(root: yaml.Node, limit: int) -> int:
+    """Nodes of the document with every alias expanded, counted up to just past ``limit``
+    (each distinct node is sized once: linear time in the file, whatever it expands to;
+    a recursive alias counts as unbounded)."""
+    sizes: dict[int, int] = {}
+    busy: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if key in sizes:
+            continue
+        if isinstance(node, yaml.ScalarNode):
+            sizes[key] = 1
+            continue
+        kids = list(node.value) if isinstance(node, yaml.SequenceNode) else [
+            x for kv in node.value for x in kv]
+        if done:
+            busy.discard(key)
+            sizes[key] = min(limit + 1, 1 + sum(sizes[id(k)] for k in kids))
+            continue
+        if key in busy:
+            return limit + 1  # recursive: the node contains itself
+        busy.add(key)
+        stack.append((node, True))
+        for k in kids:
+            if id(k) in busy:
+                return limit + 1
+            if id(k) not in sizes:
+                stack.append((k, False))
+    return sizes[id(root)]
+
+
+def safe_load_bounded(text: str, where: str) -> Any:
+    """``yaml.safe_load`` with the size and the alias expansion bounded before anything
+    is built (:data:`MAX_RECIPE_BYTES`, :data:`MAX_YAML_NODES`)."""
+    if len(text) > MAX_RECIPE_BYTES:
+        raise RecipeError(f"{where}: {len(text)} bytes, more than a recipe may have "
+                          f"({MAX_RECIPE_BYTES} bytes)")
+    loader = yaml.SafeLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        n = _expanded_size(node, MAX_YAML_NODES)
+        if n > MAX_YAML_NODES:
+            raise RecipeError(f"{where}: the YAML expands to more than {MAX_YAML_NODES} values "
+                              "(aliases (*name) repeated inside each other?): not a recipe")
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
+
+
 def read_yaml(path: Path) -> Any:
     """Parse a YAML file, turning every failure into a RecipeError naming the file."""
     try:
+        size = path.stat().st_size
+        if size > MAX_RECIPE_BYTES:
+            raise RecipeError(f"{path}: {size} bytes, more than a recipe may have "
+                              f"({MAX_RECIPE_BYTES} bytes)")
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise RecipeError(f"{path}: no such recipe file") from None
+    except UnicodeDecodeError as exc:
+        raise RecipeError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     except OSError as exc:
         raise RecipeError(f"{path}: cannot read: {exc.strerror or exc}") from None
     try:
-        return yaml.safe_load(text)
+        return safe_load_bounded(text, str(path))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         at = f":{mark.line + 1}:{mark.column + 1}" if mark is not None else ""
@@ -119,7 +197,7 @@ def apply_override(data: dict, assignment: str) -> tuple[str, Any]:
     key, raw = assignment.split("=", 1)
     key = key.strip()
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ""
+        value = safe_load_bounded(raw, f"--set {key}") if raw.strip() else ""
     except yaml.YAMLError:
         value = raw
     parts = _split_key(key)
@@ -173,7 +251,7 @@ def format_validation_error(
             msg = "required key is missing"
         got = ""
         if kind not in ("missing",) and "input" in err and not isinstance(err["input"], dict):
-            got = f", got {err['input']!r}"
+            got = f", got {short_repr(err['input'])}"
         key = f"{path} (from --set)" if overridden and path in overridden else path
         lines.append(f"{where}: {key}: {msg[0].lower() + msg[1:]}{got}")
     return "\n".join(lines)
@@ -208,7 +286,7 @@ def load_recipe(
         raise RecipeError(f"{where}: no mode given (add 'mode:' or name it on the command line)")
     if file_mode is not None and file_mode != mode:
         raise RecipeError(
-            f"{where}: mode: this is a {file_mode!r} recipe, not {mode!r} "
+            f"{where}: mode: this is a {short_repr(file_mode)} recipe, not {short_repr(mode)} "
             f"(run 'smarig run {file_mode} ...' or pick a {mode} recipe)"
         )
     try:

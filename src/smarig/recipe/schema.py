@@ -273,5 +273,15 @@ class Recipe(Strict):
     interlocks: InterlockCfg = InterlockCfg()
     controller: dict[str, Any] = Field(default_factory=dict)
 
+    @model_validator(mode="after")
+    def _filter_below_nyquist(self) -> Recipe:
+        fs = self.rig.sample_rate_hz
+        if not self.filter.cutoff_hz < fs / 2:
+            raise ValueError(
+                f"filter.cutoff_hz ({self.filter.cutoff_hz:g} Hz) must be below half the sample "
+                f"rate (rig.sample_rate_hz {fs} Hz: {fs / 2:g} Hz)"
+            )
+        return self
+
     def wire_names(self) -> list[str]:
         return [w.name for w in self.rig.wires]
