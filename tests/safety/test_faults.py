@@ -7,7 +7,11 @@ from __future__ import annotations
 import signal
 import time
 
+import pytest
+
 from smarig.record import read_run
+
+pytestmark = pytest.mark.slow  # two processes per case, a few seconds each
 
 HEAT = ("--set", "controller.heat_start_s=0.3", "--set", "controller.heat_s=5",
         "--duration", "20")

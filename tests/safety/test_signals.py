@@ -11,6 +11,8 @@ import pytest
 
 from smarig.record import read_run
 
+pytestmark = pytest.mark.slow  # two processes per case, a few seconds each
+
 HEAT = ("--set", "controller.heat_start_s=0.3", "--set", "controller.heat_s=5",
         "--duration", "20")
 WATCHDOG_S = 0.300  # configs/binary.yaml rig.watchdog_ms
