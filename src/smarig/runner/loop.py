@@ -524,7 +524,8 @@ class Runner:
         rig = self.recipe.rig
         silence = self.recipe.interlocks.silence_timeout_s
         legacy = bool(self.hello and self.hello.legacy)
-        clock = DeviceClock(self.port_url, realtime=self._realtime(), check_steps=not legacy)
+        realtime = self._realtime()
+        clock = DeviceClock(self.port_url, realtime=realtime, check_steps=not legacy)
         period_s = 1.0 / rig.sample_rate_hz
         # a host stall: longer than this between two loop passes lets the device
         # watchdog zero the heaters (read timeout 0.25 s + margin)
@@ -550,7 +551,8 @@ class Runner:
                 raise SmarigError(f"{self.run_dir}: cannot record: {writer.error}")
             items = link.poll()
             now = time.monotonic()
-            if now - prev_pass > stall_s:
+            # (in virtual time the device waits for the host: a pause is no stall)
+            if realtime and now - prev_pass > stall_s:
                 stalls += 1
                 stall_max = max(stall_max, now - prev_pass)
                 log.warning("host stalled %.2f s between two frames", now - prev_pass)
