@@ -86,6 +86,7 @@ class HeatLimits:
     Attributes
     ----------
     wire : WireParams
+        The wire's constants, with the budget's ambient.
     circuit : Circuit
     max_temp_c : float, °C
         Limit on the estimated temperature.
@@ -126,7 +127,7 @@ class HeatLimits:
 
     def step_c(self, t_c: float, duty: float, dt_s: float, r_ohm: float = math.nan) -> float:
         """The estimate after ``dt_s`` at ``duty`` from ``t_c`` (°C)."""
-        w = self.wire if self.ambient_c == self.wire.ambient_c else _with_ambient(self.wire, self.ambient_c)
+        w = self.wire
         c = w.heat_capacity_j_k
         p = self.power_w(duty, r_ohm)
         n = max(1, math.ceil(dt_s / _SUBSTEP_S))
@@ -145,8 +146,7 @@ def _with_ambient(wire: WireParams, ambient_c: float) -> WireParams:
 def _steady_c(limits_like: HeatLimits, duty: float) -> float:
     from smarig.plant.thermal import steady_temperature_c
 
-    w = _with_ambient(limits_like.wire, limits_like.ambient_c)
-    return steady_temperature_c(w, limits_like.power_w(duty))
+    return steady_temperature_c(limits_like.wire, limits_like.power_w(duty))
 
 
 def budget_for(
@@ -168,6 +168,8 @@ def budget_for(
     if not (math.isfinite(max_temp_c) and math.isfinite(amb)) or max_temp_c <= amb:
         raise ValueError(f"heat budget: max_temp_c ({max_temp_c}) must be finite and above "
                          f"ambient ({amb} °C)")
+    if amb != wire.ambient_c:
+        wire = _with_ambient(wire, amb)
     r_hot = max(
         wire.r_m_ohm + wire.r_m_slope_ohm_k * (max_temp_c - wire.r_ref_c),
         wire.r_a_ohm + wire.r_a_slope_ohm_k * (max_temp_c - wire.r_ref_c),
@@ -277,10 +279,14 @@ class HeatSupervisor:
             if lim is None:
                 continue
             r = r_ohm[k] if k < len(r_ohm) else math.nan
-            t_c = lim.step_c(self.temps_c[k], float(duties[k]), dt, r)
+            d = float(duties[k])
+            t_c = lim.step_c(self.temps_c[k], d, dt, r)
             self.temps_c[k] = t_c
             self.peaks_c[k] = max(self.peaks_c[k], t_c)
-            if trip is None and t_c >= lim.max_temp_c:
+            # one interval ahead: the heaters go off before the estimate passes the
+            # limit, not one frame after
+            if trip is None and (t_c >= lim.max_temp_c or (
+                    d > 0 and lim.step_c(t_c, d, dt, r) >= lim.max_temp_c)):
                 trip = (
                     f"interlock heat_budget: {self.names[k]} estimated at {t_c:.0f} °C, over its "
                     f"limit of {lim.max_temp_c:g} °C (heat budget: {lim.max_full_s:.1f} s at full "

@@ -1,0 +1,98 @@
+"""The heat budget (smarig.control.heat_budget): limits derived from the wire and the
+circuit, an estimate that never runs cooler than the simulated wire, and a supervisor
+that adds up repeated heating. Written against limits, not today's calibration."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import pytest
+
+from smarig.control.heat_budget import (
+    Circuit,
+    HeatSupervisor,
+    budget_for,
+    estimate_peak,
+    max_pulse_s,
+)
+from smarig.plant import Rig
+from smarig.plant.params import PRESETS, preset
+
+PULSE = Circuit(pulse_fraction=1100e-6 * 20)  # the measurement pulse at 20 Hz
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_the_estimate_never_runs_cooler_than_the_simulated_wire(name):
+    """Full power from cold until the budget trips: the true wire is still below the
+    limit, and at every step below the estimate (latent heat left out)."""
+    lim = budget_for(preset(name), PULSE)
+    rig = Rig.from_presets([name], ambient_c=lim.ambient_c, seed=1, noise=False)
+    t_est, dt, t = lim.ambient_c, 0.01, 0.0
+    while t_est < lim.max_temp_c:
+        rig.step(dt, [lim.on_fraction(255)])
+        t_est = lim.step_c(t_est, 255, dt)
+        t += dt
+        assert rig.truth().temperature_c[0] <= t_est + 0.5
+    assert t == pytest.approx(lim.max_full_s, abs=0.02)
+    # at the limit (a wire without latent heat, ch6, is estimated exactly)
+    assert rig.truth().temperature_c[0] < lim.max_temp_c + 0.5
+
+
+@pytest.mark.parametrize("name, heat_s", [("sma1", 5.0), ("sma2", 3.0)])
+def test_the_thesis_pulses_fit_with_headroom(name, heat_s):
+    lim = budget_for(preset(name), PULSE)
+    assert lim.max_full_s > heat_s * 1.15  # the documented headroom: about 1 s at 5 V
+    peak, _, trip = estimate_peak(lim, lambda t: 255 if t < heat_s else 0, heat_s + 30)
+    assert trip is None and peak < lim.max_temp_c
+
+
+def test_limits_follow_the_wire_and_the_circuit():
+    base = budget_for(preset("sma1"), PULSE)
+    better_cooled = budget_for(replace(preset("sma1"), h0_w_m2k=2 * preset("sma1").h0_w_m2k), PULSE)
+    thinner = budget_for(replace(preset("sma1"), diameter_m=0.8 * preset("sma1").diameter_m), PULSE)
+    bigger_shunt = budget_for(preset("sma1"), replace(PULSE, r_shunt_ohm=3.0))
+    warmer = budget_for(preset("sma1"), PULSE, ambient_c=35.0)
+    assert better_cooled.max_full_s > base.max_full_s
+    assert better_cooled.max_steady_duty > base.max_steady_duty
+    assert thinner.max_full_s < base.max_full_s
+    assert bigger_shunt.max_full_s > base.max_full_s  # less current, less heat
+    assert warmer.max_full_s < base.max_full_s
+    assert max_pulse_s(base, base.max_steady_duty) == math.inf
+    assert max_pulse_s(base, 200) > base.max_full_s
+
+
+def test_the_supervisor_adds_up_repeated_pulses_and_forgets_once_cold():
+    lim = budget_for(preset("sma1"), PULSE)
+    on = 0.8 * lim.max_full_s  # each pulse alone fits
+
+    def run(period_s, cycles):
+        sup = HeatSupervisor([lim], ["sma1"])
+        t, dt = 0.0, 0.05
+        while t < period_s * cycles:
+            d = 255 if (t % period_s) < on else 0
+            t += dt
+            trip = sup.update(t, [d], [math.nan])
+            if trip:
+                return t, trip
+        return None, sup.peaks_c[0]
+
+    t_trip, why = run(on + 1.0, 5)  # barely a pause: the heat adds up
+    assert t_trip is not None and "heat_budget: sma1" in why
+    t_trip, peak = run(60.0, 3)  # a minute between pulses: the wire is cold again
+    assert t_trip is None and peak < lim.max_temp_c
+
+
+def test_a_disabled_wire_is_not_supervised_and_the_other_still_is():
+    lim = budget_for(preset("sma2"), PULSE)
+    sup = HeatSupervisor([None, lim], ["a", "b"])
+    trips = [sup.update(0.05 * i, [255, 255], [math.nan, math.nan]) for i in range(200)]
+    assert math.isnan(sup.temps_c[0])
+    assert any(t and "heat_budget: b" in t for t in trips)
+
+
+def test_limits_must_be_finite_and_above_ambient():
+    with pytest.raises(ValueError, match="above ambient"):
+        budget_for(preset("sma1"), PULSE, max_temp_c=20.0)
+    with pytest.raises(ValueError):
+        budget_for(preset("sma1"), PULSE, max_temp_c=math.inf)
