@@ -51,7 +51,7 @@ def _recipe(duration_s: float) -> Any:
         "mode": "binary",
         "duration_s": duration_s,
         "rig": {"wires": [{"name": "w1", "preset": "sma1"}, {"name": "w2", "preset": "sma2"}]},
-        "controller": {"heat_start_s": 5, "heat_s": 4, "period_s": 60,
+        "controller": {"heat_start_s": 5, "heat_s": 3, "period_s": 60,  # within both heat budgets
                        "cycles": max(1, int(duration_s // 60))},
     }
     return load_recipe(None, data=data)
