@@ -92,7 +92,7 @@ def test_t_ms_is_unwrapped_past_2_to_the_32(rig):
     board = rig.board("--wrap-in-ms", "1500")  # t_ms wraps 1.5 s after the host's hello
     host = rig.host(board, "wrap", "--duration", "3", "--set", "controller.heat_start_s=0.5",
                     "--set", "controller.heat_s=1")
-    rc, _ = host.wait(15)
+    rc, _ = host.wait(60)  # includes the host's start (imports: seconds on a loaded machine)
     assert rc == 0, host.stderr()
     run = read_run(host.out)
     dev = run.col("device_ms")
@@ -109,7 +109,7 @@ def test_a_host_stopped_for_a_second_ends_degraded_not_plain_success(rig):
     host.signal(signal.SIGSTOP)
     time.sleep(1.0)
     host.signal(signal.SIGCONT)
-    rc, _ = host.wait(15)
+    rc, _ = host.wait(60)  # includes the host's start (imports: seconds on a loaded machine)
     s = host.summary()
     assert rc == 0 and s["status"] == "success"
     assert s["degraded"] is True and s["watchdog_trips"] >= 1
@@ -123,7 +123,7 @@ def test_a_clean_run_on_the_pty_board_is_not_degraded(rig):
     board = rig.board()
     host = rig.host(board, "clean", "--duration", "2", "--set", "controller.heat_start_s=0.5",
                     "--set", "controller.heat_s=1")
-    rc, _ = host.wait(15)
+    rc, _ = host.wait(60)  # includes the host's start (imports: seconds on a loaded machine)
     s = host.summary()
     assert rc == 0 and s["degraded"] is False and s["degraded_reasons"] == []
     assert s["watchdog_trips"] == 0

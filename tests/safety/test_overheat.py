@@ -103,7 +103,9 @@ SHIPPED = [("binary.yaml", "binary"), ("profile_ch6.yaml", "profile"),
 @pytest.mark.slow
 @pytest.mark.parametrize("recipe, mode", SHIPPED, ids=[r for r, _ in SHIPPED])
 def test_shipped_recipes_run_unchanged_within_their_budgets(tmp_path, recipe, mode):
-    res, _ = _run(tmp_path, recipe, mode)
+    # the first 400 s hold every recipe's hardest heating (later cycles repeat it from cold)
+    duration = min(load_recipe(CONFIGS / recipe, mode=mode).recipe.duration_s, 400.0)
+    res, _ = _run(tmp_path, recipe, mode, duration=duration)
     assert "heat_budget" not in res.reason, res.reason
     assert res.status == "success", res.reason
     for w, hb in res.summary["heat_budget"].items():

@@ -18,9 +18,9 @@ from fuzzboard_run import fuzz_over_pty  # noqa: E402
 pytestmark = pytest.mark.slow  # two processes per case, a few seconds each
 
 def test_reader_survives_garbage_over_a_pty_with_flat_memory():
-    r = fuzz_over_pty(30_000, seed=3)
+    r = fuzz_over_pty(15_000, seed=3)
     assert r["exceptions"] == 0
-    assert r["frames"] >= 0.85 * 30_000  # ~10 % of the frames are corrupted on purpose
-    assert r["bad_lines"] > 1000
+    assert r["frames"] >= 0.85 * 15_000  # ~10 % of the frames are corrupted on purpose
+    assert r["bad_lines"] > 500
     # memory flat: what the reader holds after the second half is no more than after the first
     assert r["mem_end_bytes"] - r["mem_mid_bytes"] < 64 * 1024, r

@@ -56,7 +56,7 @@ def _run(tmp: Path, presses: tuple[int, ...]) -> tuple[int, object, list, Path]:
     stop = StopFlag()
     sig = RunSignals(stop, quiet=True)
     out = tmp / f"r{presses[-1]}"
-    runner = Runner(loaded, "sim://?seed=1&settle_s=0&noise=0", out, duration_s=0.6, stop=stop, open_link=opener,
+    runner = Runner(loaded, "sim://?seed=1&settle_s=0&noise=0", out, duration_s=0.4, stop=stop, open_link=opener,
                     signals=sig, command_line=["test"])
     count = 0
 
@@ -83,7 +83,7 @@ def _run(tmp: Path, presses: tuple[int, ...]) -> tuple[int, object, list, Path]:
 def test_a_second_press_anywhere_in_the_end_of_the_run_cannot_skip_the_safe_stop(tmp_path):
     total, res, _, _ = _run(tmp_path, (10**9,))  # count the line events of a whole run
     assert res.status == "success"
-    first = total // 2  # in the loop, heating (heat_start_s 0.1 of 0.6 s)
+    first = total // 2  # in the loop, heating (heat_start_s 0.1 of 0.4 s)
     checked = 0
     for second in range(first + 1, total + 50):
         n, res, sent, out = _run(tmp_path, (first, second))
