@@ -110,3 +110,34 @@ def test_shipped_recipes_run_unchanged_within_their_budgets(tmp_path, recipe, mo
     assert res.status == "success", res.reason
     for w, hb in res.summary["heat_budget"].items():
         assert hb["peak_estimate_c"] < LIMIT_C, (w, hb)
+
+
+def test_validate_warns_with_the_estimated_peak(capsys):
+    from smarig.cli import main
+
+    rc = main(["validate", str(CONFIGS / "binary.yaml"), "--set", "controller.heat_s=14"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    line = next(ln for ln in out.splitlines() if "heat budget" in ln)
+    peak = float(line.split("estimated peak ", 1)[1].split(" °C", 1)[0])
+    stop = float(line.split("at about t = ", 1)[1].split(" s", 1)[0])
+    assert peak > LIMIT_C and 5.0 < stop < 5.0 + 14.0  # heating starts at 5 s
+    assert main(["validate", str(CONFIGS / "binary.yaml")]) == 0
+    assert "heat budget" not in capsys.readouterr().out  # the thesis pulse: no warning
+
+
+def test_disabling_the_budget_is_explicit_warned_and_logged(tmp_path, capsys):
+    from smarig.cli import main
+    from smarig.record import read_run
+
+    out = tmp_path / "off"
+    rc = main(["run", "binary", "--port", "sim://", "--recipe", str(CONFIGS / "binary.yaml"),
+               "--out", str(out), "--quiet", "--duration", "20",
+               "--set", "rig.heat_budget.disable=true"])
+    err = capsys.readouterr().err
+    assert rc == 0
+    assert "heat_budget.disable is true" in err  # recipe warning before the run
+    assert "the heat budget of sma1 is disabled" in err  # and at start
+    run = read_run(out)
+    assert run.events[0]["kind"] == "heat_budget_disabled"
+    assert run.summary["heat_budget"]["sma1"] == {"disabled": True}
