@@ -268,7 +268,7 @@ class HeatSupervisor:
         Returns
         -------
         str or None
-            A trip reason (the first wire over its limit), or None.
+            A trip reason (the first wire at its limit), or None.
         """
         prev, self._t = self._t, t_s
         if prev is None or not t_s > prev:
@@ -288,10 +288,10 @@ class HeatSupervisor:
             if trip is None and (t_c >= lim.max_temp_c or (
                     d > 0 and lim.step_c(t_c, d, dt, r) >= lim.max_temp_c)):
                 trip = (
-                    f"interlock heat_budget: {self.names[k]} estimated at {t_c:.0f} °C, over its "
-                    f"limit of {lim.max_temp_c:g} °C (heat budget: {lim.max_full_s:.1f} s at full "
+                    f"interlock heat_budget: {self.names[k]} estimated at {t_c:.0f} °C, reaching "
+                    f"its limit of {lim.max_temp_c:g} °C (budget: {lim.max_full_s:.1f} s at full "
                     f"power from cold, constant duty up to {lim.max_steady_duty}): heaters off; "
                     "the recipe heats this wire longer or harder than it can take "
-                    "(rig.wires[].heat_budget, docs/operating.md)"
+                    "(rig.heat_budget, docs/operating.md section 9)"
                 )
         return trip
