@@ -96,3 +96,27 @@ def test_a_second_press_anywhere_in_the_end_of_the_run_cannot_skip_the_safe_stop
         if second > n:  # past the last line of this run: every position was covered
             break
     assert checked > 100  # the end of a run is a few hundred line events
+
+
+def test_a_runner_inside_a_program_puts_the_signal_handlers_back(tmp_path):
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP,
+                                               signal.SIGQUIT)}
+    loaded = load_recipe(ROOT / "configs" / "binary.yaml", mode="binary")
+    seen = {}
+
+    class Peek:
+        def on_start(self, info):
+            seen.update({s: signal.getsignal(s) for s in before})
+            signal.raise_signal(signal.SIGHUP)  # handled: a graceful stop
+
+        def on_frame(self, snap):
+            pass
+
+        def on_end(self, summary):
+            pass
+
+    res = Runner(loaded, "sim://?settle_s=0", tmp_path / "p", duration_s=5, observer=Peek(),
+                 command_line=["test"]).run()
+    assert res.status == "aborted" and "SIGHUP" in res.reason
+    assert all(seen[s] != before[s] for s in before)  # ours during the run
+    assert {s: signal.getsignal(s) for s in before} == before  # and back after it

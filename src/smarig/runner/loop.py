@@ -310,7 +310,7 @@ class Runner:
         finally:
             if own is not None:
                 own.finished = True
-                own.restore()
+                own.restore(keep=False)
                 self.signals = None
 
     def _begin_safe_stop(self) -> None:

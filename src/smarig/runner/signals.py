@@ -94,14 +94,15 @@ class RunSignals:
             if sig is not None:
                 self._old[sig] = signal.signal(sig, self._term)
 
-    def restore(self) -> None:
-        """Put the previous handlers back. Once a signal came, ours stay: SIGINT for 3 s
-        after the last press, the others for good (the process is about to exit, and a
-        repeated SIGTERM must not kill it while it prints its report)."""
+    def restore(self, keep: bool = True) -> None:
+        """Put the previous handlers back. With ``keep`` (the CLI, whose process is about
+        to exit), once a signal came ours stay: SIGINT for 3 s after the last press, the
+        others for good, so a repeated SIGTERM does not kill it while it prints its
+        report. ``keep=False`` (a runner inside a longer-lived program) restores all."""
         for sig, old in list(self._old.items()):
-            if sig == signal.SIGINT and self.last:
+            if keep and sig == signal.SIGINT and self.last:
                 continue
-            if sig != signal.SIGINT and self.received:
+            if keep and sig != signal.SIGINT and self.received:
                 continue
             signal.signal(sig, old)
             del self._old[sig]
