@@ -56,7 +56,7 @@ def _run(tmp: Path, presses: tuple[int, ...]) -> tuple[int, object, list, Path]:
     stop = StopFlag()
     sig = RunSignals(stop, quiet=True)
     out = tmp / f"r{presses[-1]}"
-    runner = Runner(loaded, "sim://?seed=1&settle_s=0&noise=0", out, duration_s=0.6, stop=stop, open_link=opener,
+    runner = Runner(loaded, "sim://?seed=1&settle_s=0&noise=0", out, duration_s=0.4, stop=stop, open_link=opener,
                     signals=sig, command_line=["test"])
     count = 0
 
@@ -83,7 +83,7 @@ def _run(tmp: Path, presses: tuple[int, ...]) -> tuple[int, object, list, Path]:
 def test_a_second_press_anywhere_in_the_end_of_the_run_cannot_skip_the_safe_stop(tmp_path):
     total, res, _, _ = _run(tmp_path, (10**9,))  # count the line events of a whole run
     assert res.status == "success"
-    first = total // 2  # in the loop, heating (heat_start_s 0.1 of 0.6 s)
+    first = total // 2  # in the loop, heating (heat_start_s 0.1 of 0.4 s)
     checked = 0
     for second in range(first + 1, total + 50):
         n, res, sent, out = _run(tmp_path, (first, second))
@@ -96,3 +96,27 @@ def test_a_second_press_anywhere_in_the_end_of_the_run_cannot_skip_the_safe_stop
         if second > n:  # past the last line of this run: every position was covered
             break
     assert checked > 100  # the end of a run is a few hundred line events
+
+
+def test_a_runner_inside_a_program_puts_the_signal_handlers_back(tmp_path):
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP,
+                                               signal.SIGQUIT)}
+    loaded = load_recipe(ROOT / "configs" / "binary.yaml", mode="binary")
+    seen = {}
+
+    class Peek:
+        def on_start(self, info):
+            seen.update({s: signal.getsignal(s) for s in before})
+            signal.raise_signal(signal.SIGHUP)  # handled: a graceful stop
+
+        def on_frame(self, snap):
+            pass
+
+        def on_end(self, summary):
+            pass
+
+    res = Runner(loaded, "sim://?settle_s=0", tmp_path / "p", duration_s=5, observer=Peek(),
+                 command_line=["test"]).run()
+    assert res.status == "aborted" and "SIGHUP" in res.reason
+    assert all(seen[s] != before[s] for s in before)  # ours during the run
+    assert {s: signal.getsignal(s) for s in before} == before  # and back after it
