@@ -135,6 +135,7 @@ def _run(sketch_elf: Path, tmp: Path, duration: float, interlocks=None, **rig):
     from smarig.runner import Runner
 
     data = yaml.safe_load(BINARY.read_text())
+    data["rig"]["allow_no_watchdog"] = True  # a legacy board has no watchdog: opted in
     data["rig"].update(rig)
     data.setdefault("interlocks", {}).update(interlocks or {})
     p = tmp / "recipe.yaml"
@@ -176,6 +177,7 @@ def _cli_run(port: str, recipe: Path, out: Path, capsys) -> tuple[dict, dict]:
             [
                 "run",
                 "binary",
+                "--allow-no-watchdog",  # a legacy board has no watchdog: opted in
                 "--port",
                 port,
                 "--recipe",
@@ -214,6 +216,7 @@ def test_binary_run_matches_the_smarig_firmware(
     recipe = BINARY
     if channels is not None:
         data = yaml.safe_load(BINARY.read_text())
+        data["rig"]["allow_no_watchdog"] = True  # a legacy board has no watchdog: opted in
         data["rig"]["channels"] = channels
         recipe = tmp_path / "recipe.yaml"
         recipe.write_text(yaml.safe_dump(data))

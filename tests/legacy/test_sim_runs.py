@@ -26,6 +26,7 @@ def run_binary(out: Path, port: str, recipe: Path = BINARY, duration: str = DURA
         [
             "run",
             "binary",
+            "--allow-no-watchdog",  # a legacy board has no watchdog: opted in
             "--port",
             port,
             "--recipe",
@@ -49,6 +50,7 @@ def analyze(out: Path, capsys) -> dict:
 
 def recipe_with(tmp: Path, **rig) -> Path:
     data = yaml.safe_load(BINARY.read_text())
+    data["rig"]["allow_no_watchdog"] = True  # a legacy board has no watchdog: opted in
     data["rig"].update(rig)
     p = tmp / "recipe.yaml"
     p.write_text(yaml.safe_dump(data))
@@ -152,11 +154,12 @@ def test_mostly_bad_lines_fail_the_run(tmp_path, sketch, bad):
 
 
 def test_start_line_and_run_yaml_name_the_kind_found(tmp_path, capsys):
-    rc = main(["run", "binary", "--port", "sim://?firmware=legacy&wires=sma1", "--recipe",
+    rc = main(["run", "binary", "--allow-no-watchdog", "--port",
+               "sim://?firmware=legacy&wires=sma1", "--recipe",
                str(BINARY), "--out", str(tmp_path / "l"), "--plain", "--duration", "2"])
     err = capsys.readouterr().err
     assert rc == 0
-    assert "legacy sketch, which has no watchdog" in err
+    assert "WARNING: this board has no watchdog" in err
     start = [ln for ln in err.splitlines() if ln.startswith("run binary on ")]
     assert start and "(legacy thesis sketch: no watchdog, paced to 20 Hz)" in start[0]
     meta = yaml.safe_load((tmp_path / "l" / "run.yaml").read_text())
