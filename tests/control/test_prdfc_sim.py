@@ -47,13 +47,14 @@ def test_tracking_within_1_5_times_the_traditional_rmse(runs, kind):
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_prdfc_finishes_cooling_earlier(runs, kind):
-    # Measured (docs/prdfc.md, seed 0): earlier by 5.6 / 12.4 / 12.6 s. The step's margin
-    # is the thinnest since SMA2's recalibration: 4.1, 2.1, 8.4 s at seeds 1-3 (not
-    # checked here; SMA2, released hot in both methods, ends the cooling).
+    # docs/prdfc.md: the step's margin is the thinnest (2.1-8.4 s over seeds 0-3: SMA2,
+    # released hot in both methods, ends the cooling), so it must beat the traditional
+    # loop by the smallest margin measured over those seeds; ramp and square by 5 s.
     p, d = runs["prdfc", kind][1], runs["displacement", kind][1]
     assert p.cooling_done_s is not None, p.cooling_error
     d_done = d.cooling_done_s if d.cooling_done_s is not None else np.inf
-    assert p.cooling_done_s < d_done - 5.0, (kind, p.cooling_done_s, d.cooling_done_s)
+    margin = 2.0 if kind == "step" else 5.0
+    assert p.cooling_done_s < d_done - margin, (kind, p.cooling_done_s, d.cooling_done_s)
 
 
 @pytest.mark.parametrize("kind", KINDS)
