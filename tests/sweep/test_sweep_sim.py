@@ -12,6 +12,8 @@ plant is being recalibrated; the tests assert structure and equality.
 from __future__ import annotations
 
 import json
+import os
+import time
 from pathlib import Path
 
 import pytest
@@ -98,8 +100,11 @@ def prfc_sweeps(tmp_path_factory):
     out = {}
     for name, backend in (("jobs", ["--jobs", "2"]), ("dask", ["--dask", "local"])):
         d = tmp / name
+        t0 = time.monotonic()
         assert main(["sweep", str(CONFIGS / "prfc.yaml"), "--mode", "prfc", *PRFC_GRID,
                      *backend, "--out", str(d), "--quiet"]) == 0
+        print(f"3 x 3 x 4 PRFC sweep, {name}: {time.monotonic() - t0:.1f} s, load "
+              f"{os.getloadavg()[0]:.1f}")
         out[name] = d
     return out
 
@@ -113,6 +118,7 @@ def _rows(path):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(3600)  # the fixture's two sweeps: about 100 s on an idle machine
 def test_prfc_3x3x4_jobs_and_dask_give_identical_tables(prfc_sweeps):
     for name in ("table.parquet", "robustness.parquet"):
         a, b = _rows(prfc_sweeps["jobs"] / name), _rows(prfc_sweeps["dask"] / name)
@@ -121,6 +127,7 @@ def test_prfc_3x3x4_jobs_and_dask_give_identical_tables(prfc_sweeps):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(3600)
 def test_prfc_sweep_has_every_point_both_wires_and_a_robustness_map(prfc_sweeps):
     d = prfc_sweeps["jobs"]
     t = read_table(d / "table.parquet", ["point", "wire", "status", "cycle"])
@@ -135,3 +142,32 @@ def test_prfc_sweep_has_every_point_both_wires_and_a_robustness_map(prfc_sweeps)
         assert (why == "") == meets  # a failing point always says why
     assert (d / "plots" / "map_controller_heating_heat_s_per_wire_sma1_ambient.png").exists()
     assert "Robustness" in (d / "summary.html").read_text()
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_a_pool_keeps_the_finished_points_and_the_same_command_resumes(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    out = tmp_path / "sw"
+    args = ["sweep", str(CONFIGS / "binary.yaml"), "--grid", "controller.heat_s=4:7:1",
+            "--grid", "duration_s=60", "--seeds", "1:3", "--jobs", "2", "--batch", "1",
+            "--out", str(out), "--quiet", "--no-plots"]
+    proc = subprocess.Popen([sys.executable, "-m", "smarig", *args], cwd=ROOT,
+                            start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    t0 = time.monotonic()
+    while len(SweepDir(out).done()) < 2 and time.monotonic() - t0 < 240:
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "resume with the same command" in err
+    kept = SweepDir(out).done()
+    assert 2 <= len(kept) < 12
+    t = read_table(out / "table.parquet", ["point"])
+    assert sorted(set(t["point"])) == sorted(kept)
+    assert main(args) == 0
+    t = read_table(out / "table.parquet", ["point", "status"])
+    assert sorted(t["point"]) == list(range(12)) and set(t["status"]) == {"success"}

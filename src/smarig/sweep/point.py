@@ -414,5 +414,13 @@ def execute_point(task: PointTask) -> dict[str, Any]:
 
 
 def run_batch(tasks: Sequence[PointTask]) -> list[dict[str, Any]]:
-    """Records of a batch of points, one after the other (what a backend task runs)."""
+    """Records of a batch of points, one after the other (what a backend task runs).
+
+    In a worker process the per-run warnings of smarig (the analysis' notes on
+    each run) are not printed: thousands of runs would drown the sweep's own
+    lines; what matters of them is in the records (``skipped``, ``reason``)."""
+    import multiprocessing
+
+    if multiprocessing.parent_process() is not None:
+        logging.getLogger("smarig").setLevel(logging.ERROR)
     return [execute_point(t) for t in tasks]

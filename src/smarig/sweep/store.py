@@ -218,8 +218,9 @@ class TableWriter:
         os.replace(self.tmp, self.path)
 
 
-def read_table(path: Path, columns: Sequence[str] | None = None) -> dict[str, list[Any]]:
+def read_table(path: str | Path, columns: Sequence[str] | None = None) -> dict[str, list[Any]]:
     """A sweep table as ``{column: list of values}`` (None for empty cells)."""
+    path = Path(path)
     if path.suffix == ".parquet":
         import pyarrow.parquet as pq
 

@@ -1,0 +1,190 @@
+"""Sweep and fit scaling on this machine, each ratio measured within one run.
+
+    PYTHONPATH=src python3 benchmarks/sweep_bench.py [--only scaling,dask,fit,memory]
+        [--prfc] [--points 64] [--memory-points 10000] [--json]
+
+- ``scaling``: one 64-point sweep (binary, heating time x ambient x seeds, 150 s runs,
+  via sim://; ``--prfc``: configs/prfc.yaml at full length with its baselines, 4 x 4 x 4
+  heating time x ambient x seeds) run in this process (1 worker) and then on a joblib
+  pool of 2 processes, into fresh directories; the wall times and their ratio.
+- ``dask``: the per-task overhead of the Dask backend (LocalCluster, 2 workers):
+  the round trip of empty tasks, and, on real points, the share of the workers'
+  time not spent in points (1 - sum of the points' own wall times / (wall x workers)).
+- ``fit``: ``smarig.fit.fit`` of five parameters of a synthetic 150 s binary run of
+  sma1 from three starts, serially and with the starts on a joblib pool of 2
+  (the result must be identical; the ratio of wall times).
+- ``memory``: the coordinator's peak resident memory over a 10 000-point sweep
+  whose points are made-up records of the real form (no simulation: the
+  coordinator's own cost), on a joblib pool of 2.
+
+Prints the load average before and after: the machine is shared, and other jobs on
+its two cores slow the parallel runs more than the serial one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+
+from smarig.parallel import Backend, open_backend  # noqa: E402
+from smarig.sweep import build_spec, run_sweep  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def _sweep(recipe: Path, mode: str, grid: list[str], seeds: str, be: Backend, out: Path,
+           **kw) -> tuple[float, object]:
+    from smarig.recipe import load_recipe
+
+    spec = build_spec(grid, [], load_recipe(recipe).recipe.wire_names(), seeds=seeds)
+    t0 = time.perf_counter()
+    res = run_sweep(out, recipe, mode, spec, be, **kw)
+    return time.perf_counter() - t0, res
+
+
+def scaling(prfc: bool, tmp: Path) -> dict:
+    if prfc:
+        recipe, mode = ROOT / "configs" / "prfc.yaml", "prfc"
+        grid = ["controller.heating.heat_s_per_wire.sma1=4:5.5:0.5", "ambient=20:26:2"]
+    else:
+        recipe, mode = ROOT / "configs" / "binary.yaml", "binary"
+        grid = ["controller.heat_s=4:7:1", "ambient=20:26:2", "duration_s=150"]
+    out = {"recipe": str(recipe.relative_to(ROOT)), "points": 64, "load_before": _load()}
+    with Backend() as be:
+        out["wall_1_worker_s"], r1 = _sweep(recipe, mode, grid, "1:4", be, tmp / "one")
+    with open_backend(jobs=2) as be:
+        out["wall_2_workers_s"], r2 = _sweep(recipe, mode, grid, "1:4", be, tmp / "two")
+    assert r1.n_done == r2.n_done == 64  # type: ignore[attr-defined]
+    out["speedup"] = round(out["wall_1_worker_s"] / out["wall_2_workers_s"], 3)
+    out["load_after"] = _load()
+    return out
+
+
+def _noop(batch):
+    return []
+
+
+def dask_overhead(tmp: Path) -> dict:
+    out: dict = {"load_before": _load()}
+    with open_backend(dask="local") as be:
+        n = 200
+        list(be.map_unordered(_noop, [[] for _ in range(20)]))  # warm the workers
+        t0 = time.perf_counter()
+        list(be.map_unordered(_noop, [[] for _ in range(n)]))
+        out["empty_task_round_trip_ms"] = round(1e3 * (time.perf_counter() - t0) / n, 3)
+        recipe = ROOT / "configs" / "binary.yaml"
+        wall, _ = _sweep(recipe, "binary", ["controller.heat_s=4:5:1", "ambient=20:26:2",
+                                            "duration_s=150"], "1:2", be, tmp / "dask")
+        import json as _j
+
+        busy = sum(_j.loads(p.read_text())["wall_s"] for p in (tmp / "dask" / "records").glob(
+            "*.json"))
+        out["points"] = 16
+        out["wall_s"] = round(wall, 3)
+        out["points_time_s"] = round(busy, 3)
+        out["idle_share_pct"] = round(100 * (1 - busy / (wall * be.workers)), 2)
+        # with tasks of BATCH_TARGET_S (5 s), the round trip as a share of a task:
+        out["round_trip_share_of_5s_task_pct"] = round(
+            100 * out["empty_task_round_trip_ms"] * 1e-3 * be.workers / 5.0, 4)
+    out["load_after"] = _load()
+    return out
+
+
+def fit_scaling(tmp: Path) -> dict:
+    from smarig.fit import fit, load_run
+    from smarig.fit.synth import binary_duty, synth_run
+    from smarig.plant import preset, rig_preset
+
+    truth = preset("sma1")
+    synth_run(tmp / "fitrun", truth, rig_preset("sma1"), binary_duty(5.0, 5.0), 150.0, seed=1,
+              preset_name="sma1", mode="binary")
+    data = load_run(tmp / "fitrun")
+    names = ["h0_w_m2k", "as_c", "af_c", "stroke_m", "r_m_ohm"]
+    base = replace(truth, h0_w_m2k=truth.h0_w_m2k * 0.92, as_c=truth.as_c + 1.5,
+                   af_c=truth.af_c - 1.5, stroke_m=truth.stroke_m * 0.95,
+                   r_m_ohm=truth.r_m_ohm + 0.004)
+    out: dict = {"starts": 3, "load_before": _load()}
+    t0 = time.perf_counter()
+    serial = fit([data], base, names, n_starts=3, workers=1)
+    out["serial_s"] = round(time.perf_counter() - t0, 3)
+    with open_backend(jobs=2) as be:
+        t0 = time.perf_counter()
+        par = fit([data], base, names, n_starts=3, backend=be)
+        out["jobs_2_s"] = round(time.perf_counter() - t0, 3)
+    out["identical"] = (serial.wire == par.wire and serial.cost == par.cost
+                        and serial.start_costs == par.start_costs and serial.nfev == par.nfev)
+    out["speedup"] = round(out["serial_s"] / out["jobs_2_s"], 3)
+    out["load_after"] = _load()
+    return out
+
+
+def _fake_batch(tasks):
+    out = []
+    for t in tasks:
+        cycles = [{"wire": w, "heat_on_s": 40.0 * k, "heat_off_s": 40.0 * k + 4.0,
+                   "release_s": 40.0 * k + 20.0, "T_ab_s": 1.8, "T_bc_s": 2.2, "T_cd_s": 2.9,
+                   "T_df_s": 36.0, "cycle_s": 42.0 + 0.01 * t.point, "max_disp_mm": 0.84,
+                   "ms_disp_mm": 0.75, "ms_s": 60.0, "mf_s": 96.0, "offset_mm": 0.01,
+                   "b_s": 1.8, "energy_j": 20.0} for w in ("sma1", "sma2") for k in range(5)]
+        out.append({"point": t.point, "values": dict(t.values), "path": "port", "mode": "prfc",
+                    "status": "success", "reason": "controller finished (done)",
+                    "frames": 10000, "duration_s": 520.0,
+                    "analyze": {"run": "", "mode": "prfc", "status": "success", "cycles": cycles,
+                                "skipped": [], "tracking": {}},
+                    "floors": [{"wire": w, "meets": True, "why": "", "gain_pct": 22.0}
+                               for w in ("sma1", "sma2")]})
+    return out
+
+
+def memory(n: int, tmp: Path) -> dict:
+    recipe = ROOT / "configs" / "prfc.yaml"
+    spec = build_spec(["ambient=18:30:0.5"], ["sma1.af_c=normal(80,1.5)"], ("sma1", "sma2"),
+                      samples=max(1, n // 25 // 4), seeds="1:4")
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    t0 = time.perf_counter()
+    with open_backend(jobs=2) as be:
+        res = run_sweep(tmp / "mem", recipe, "prfc", spec, be, executor=_fake_batch, batch=100)
+    return {"points": res.n_done, "wall_s": round(time.perf_counter() - t0, 2),
+            "coordinator_peak_rss_mb": round(
+                resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+            "rss_before_mb": round(rss0 / 1024, 1)}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--only", default="scaling,dask,fit,memory")
+    ap.add_argument("--prfc", action="store_true", help="scaling on full PRFC points")
+    ap.add_argument("--memory-points", type=int, default=10000)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    parts = args.only.split(",")
+    results: dict = {}
+    with tempfile.TemporaryDirectory(prefix="smarig-sweep-bench-") as d:
+        tmp = Path(d)
+        if "memory" in parts:  # first: the peak RSS is the process's over its life
+            results["memory"] = memory(args.memory_points, tmp)
+        if "scaling" in parts:
+            results["scaling"] = scaling(args.prfc, tmp)
+        if "dask" in parts:
+            results["dask"] = dask_overhead(tmp)
+        if "fit" in parts:
+            results["fit"] = fit_scaling(tmp)
+    print(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
