@@ -92,7 +92,12 @@ class _TruthProbe:
     """Runner observer that follows the plant's truth while a wire is held (sim:// only).
 
     It opens the runner's link itself (``open_link``) to reach ``link.port.plant``;
-    the runner's frames and records are untouched."""
+    the runner's frames and records are untouched. The truth is read when a hold
+    begins and then every ``PERIOD_S`` of device time while it lasts (a truth
+    snapshot costs about half a frame of the whole loop; a held wire's temperature
+    and contraction change over seconds)."""
+
+    PERIOD_S = 0.5
 
     def __init__(self, wires: Sequence[str]) -> None:
         self.wires = list(wires)
@@ -100,6 +105,7 @@ class _TruthProbe:
         self.t_max: list[float | None] = [None] * len(wires)
         self.creep: list[float | None] = [None] * len(wires)
         self._hold: list[tuple[float, float] | None] = [None] * len(wires)  # (max, last)
+        self._last_t = -math.inf
 
     def open_link(self, url: str, **kw: Any) -> Any:
         from smarig.transport import open_link
@@ -118,24 +124,27 @@ class _TruthProbe:
             self._hold[k] = None
 
     def on_frame(self, snap: Any) -> None:
-        states = snap.states
-        if "holding" not in states:
-            if any(h is not None for h in self._hold):
-                for k in range(len(self._hold)):
+        states = snap.states[: len(self.wires)]
+        began = False
+        for k, s in enumerate(states):
+            if s != "holding":
+                if self._hold[k] is not None:
                     self._close(k)
+            elif self._hold[k] is None:
+                began = True
+        if "holding" not in states or (not began and snap.t_s - self._last_t < self.PERIOD_S):
             return
         plant = getattr(getattr(self.link, "port", None), "plant", None)
         if plant is None:
             return
+        self._last_t = snap.t_s
         tr = plant.truth()
-        for k, s in enumerate(states[: len(self.wires)]):
+        for k, s in enumerate(states):
             if s == "holding":
                 t, c = float(tr.temperature_c[k]), float(tr.contraction_mm[k])
                 self.t_max[k] = t if self.t_max[k] is None else max(self.t_max[k] or t, t)
                 h = self._hold[k]
                 self._hold[k] = (c, c) if h is None else (max(h[0], c), c)
-            else:
-                self._close(k)
 
     def on_end(self, summary: dict[str, Any]) -> None:
         for k in range(len(self._hold)):
