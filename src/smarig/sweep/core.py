@@ -57,7 +57,7 @@ def sweep_meta(recipe_path: Path, loaded: Any, spec: SweepSpec, path: str,
                baseline: bool) -> dict[str, Any]:
     """sweep.json: what defines this sweep (compared on resume) and where it came from."""
     ident = {
-        "recipe": str(recipe_path),
+        "recipe": str(recipe_path.resolve()),
         "recipe_data": loaded.data,
         "mode": loaded.mode,
         "spec": spec.describe(),
