@@ -132,3 +132,22 @@ def test_points_file_lists_every_point_in_id_order(tmp_path):
     run_sweep(tmp_path / "sw", RECIPE, "prfc", spec, Backend(), executor=fake_batch)
     pts = list(SweepDir(tmp_path / "sw").points())
     assert pts == [{"point": i, **p} for i, p in enumerate(spec.points())]
+
+
+def test_robustness_report_says_where_the_floors_hold_and_why_not(tmp_path):
+    from smarig.report.sweep import robustness, write_summary
+
+    run_sweep(tmp_path / "sw", RECIPE, "prfc", _spec("20:26:2", "1:3"), Backend(),
+              executor=fake_batch)
+    rep = robustness(tmp_path / "sw")
+    assert set(rep) == {"sma1", "sma2"}
+    r = rep["sma1"]
+    assert (r["points"], r["meets"]) == (12, 6)
+    assert r["meets_ranges"]["ambient"] == (20, 22)
+    assert r["fail_causes"] == {"slow": 6}
+    assert [(c["ambient"], c["meets"], c["why"]) for c in r["grid"]] == [
+        (20, "3/3", ""), (22, "3/3", ""), (24, "0/3", "slow 3"), (26, "0/3", "slow 3")]
+    assert sorted(p["point"] for p in r["failing"]) == list(range(6, 12))
+    html = write_summary(tmp_path / "sw").read_text()
+    assert "sma1: meets its floors at 6 of 12 points" in html
+    assert "<td>0/3</td><td>slow 3</td>" in html

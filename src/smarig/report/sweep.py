@@ -1,9 +1,11 @@
 """summary.html of a sweep directory: what was swept, how many points ran, the robustness report.
 
 The robustness report (PRFC, PRDFC) says, per wire, at how many points the
-recipe meets its floors (:mod:`smarig.analysis.floors`), the range of every key
-over the points that meet them, and, for the points that fail, why (cut,
-creep, overheat, slow, latency, rmse) with their values. It reads only the
+recipe meets its floors (:mod:`smarig.analysis.floors`), at each combination of
+the varied grid values how many of its points (seeds and Monte Carlo draws
+pooled) meet them and why the others fail, the range of every key over the
+points that meet them, and the failing points with their values and reasons
+(cut, creep, overheat, slow, latency, rmse). It reads only the
 sweep's files.
 """
 
@@ -18,6 +20,7 @@ from typing import Any
 from smarig.sweep.store import SweepDir, read_table
 
 MAX_LISTED = 50  # failing points listed per wire
+MAX_CELLS = 400  # grid cells tabulated per wire
 
 
 def robustness(root: str | Path) -> dict[str, Any]:
@@ -29,6 +32,7 @@ def robustness(root: str | Path) -> dict[str, Any]:
     if path is None:
         return {}
     rob = read_table(path)
+    grid_keys = [k for k, g in meta["spec"]["grid"].items() if len(g["values"]) > 1]
     out: dict[str, Any] = {}
     by_wire: dict[str, list[int]] = defaultdict(list)
     for i, w in enumerate(rob["wire"]):
@@ -47,10 +51,24 @@ def robustness(root: str | Path) -> dict[str, Any]:
         for i in fails:
             for c in (rob["why"][i] or "unknown").split(","):
                 causes[c] += 1
+        # where on the grid: per combination of the grid keys that vary (the seeds and
+        # the Monte Carlo draws pooled), how many of its points meet the floors
+        cells: dict[tuple, dict[str, Any]] = {}
+        for i in rows:
+            combo = tuple(rob[k][i] for k in grid_keys)
+            c = cells.setdefault(combo, {"meets": 0, "points": 0, "why": Counter()})
+            c["points"] += 1
+            c["meets"] += bool(rob["meets"][i])
+            for why in filter(None, (rob["why"][i] or "").split(",")):
+                c["why"][why] += 1
         out[w] = {
             "points": len(rows),
             "meets": len(meets),
             "meets_ranges": ranges,
+            "grid": [{**dict(zip(grid_keys, combo, strict=True)),
+                      "meets": f"{c['meets']}/{c['points']}",
+                      "why": ", ".join(f"{k} {n}" for k, n in sorted(c["why"].items()))}
+                     for combo, c in sorted(cells.items(), key=lambda kv: str(kv[0]))],
             "fail_causes": dict(causes),
             "failing": [{"point": rob["point"][i], **{k: rob[k][i] for k in keys},
                          "why": rob["why"][i], "detail": rob["detail"][i]}
@@ -116,6 +134,11 @@ def write_summary(root: str | Path) -> Path:
                     f"{k} {v[0]}..{v[1]}" if len(v) == 2 and not isinstance(v[0], str)
                     else f"{k} {', '.join(map(str, v))}" for k, v in r["meets_ranges"].items()))
                     + "</p>")
+            if r["grid"] and len(r["grid"]) <= MAX_CELLS and len(r["grid"][0]) > 2:
+                gk = [k for k in r["grid"][0] if k not in ("meets", "why")]
+                parts.append("<p>Points meeting the floors at each grid value (seeds and "
+                             "draws pooled), and why the others fail:</p>")
+                parts.append(_table(r["grid"], [*gk, "meets", "why"]))
             if r["fail_causes"]:
                 parts.append("<p>Why it fails: " + html.escape(", ".join(
                     f"{c} at {n} points" for c, n in sorted(r["fail_causes"].items()))) + "</p>")
