@@ -88,7 +88,7 @@ class DaskBackend(Backend):
 
     name = "dask"
 
-    def __init__(self, address: str) -> None:
+    def __init__(self, address: str, timeout_s: float = 30.0) -> None:
         super().__init__()
         try:
             from distributed import Client, LocalCluster
@@ -108,7 +108,7 @@ class DaskBackend(Backend):
                 )
                 self._client = Client(self._cluster)
             else:
-                self._client = Client(address, timeout=30)
+                self._client = Client(address, timeout=timeout_s)
         except (OSError, TimeoutError) as exc:
             self.close()
             raise BackendError(
