@@ -12,7 +12,9 @@
   time not spent in points (1 - sum of the points' own wall times / (wall x workers)).
 - ``fit``: ``smarig.fit.fit`` of five parameters of a synthetic 150 s binary run of
   sma1 from three starts, serially and with the starts on a joblib pool of 2
-  (the result must be identical; the ratio of wall times).
+  (the result must be identical; the ratio of wall times). The pool is started
+  first and timed apart (``pool_start_s``: process start and imports, paid once
+  per ``smarig fit --jobs`` command).
 - ``memory``: the coordinator's peak resident memory over a 10 000-point sweep
   whose points are made-up records of the real form (no simulation: the
   coordinator's own cost), on a joblib pool of 2.
@@ -122,6 +124,9 @@ def fit_scaling(tmp: Path) -> dict:
     out["serial_s"] = round(time.perf_counter() - t0, 3)
     with open_backend(jobs=2) as be:
         t0 = time.perf_counter()
+        list(be.map_unordered(_import_fit, [None, None]))  # start the pool and its imports
+        out["pool_start_s"] = round(time.perf_counter() - t0, 3)
+        t0 = time.perf_counter()
         par = fit([data], base, names, n_starts=3, backend=be)
         out["jobs_2_s"] = round(time.perf_counter() - t0, 3)
     out["identical"] = (serial.wire == par.wire and serial.cost == par.cost
@@ -129,6 +134,10 @@ def fit_scaling(tmp: Path) -> dict:
     out["speedup"] = round(out["serial_s"] / out["jobs_2_s"], 3)
     out["load_after"] = _load()
     return out
+
+
+def _import_fit(_):
+    import smarig.fit.core  # noqa: F401
 
 
 def _fake_batch(tasks):

@@ -9,7 +9,8 @@ One small interface for the sweep's points and the fit's multi-starts::
     with open_backend(dask="tcp://host:8786") as be: # an existing scheduler
 
 ``fn`` and the items must be picklable (module-level functions); the results
-come back in completion order. Nothing here schedules, serialises or talks to
+come back in completion order. The pool and Dask backends start the work when
+``map_unordered`` is called, not when its results are first asked for. Nothing here schedules, serialises or talks to
 workers itself: joblib and dask.distributed do (the only importers of both).
 
 ``jobs=1`` runs in this process, one item after the other (no pool).
@@ -74,7 +75,10 @@ class JoblibBackend(Backend):
     def map_unordered(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
         from joblib import delayed
 
-        yield from self._parallel(delayed(fn)(it) for it in items)
+        # not a generator function: joblib starts dispatching here, at the call, so the
+        # caller may work meanwhile (the fit runs its first start while the pool runs
+        # the others)
+        return iter(self._parallel(delayed(fn)(it) for it in items))
 
     def describe(self) -> str:
         return f"joblib process pool, {self.workers} processes"
@@ -118,9 +122,13 @@ class DaskBackend(Backend):
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
     def map_unordered(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
+        # submitted here, at the call (as JoblibBackend): the results come as they finish
+        return self._results([self._client.submit(fn, it, pure=False) for it in items])
+
+    @staticmethod
+    def _results(futures: list[Any]) -> Iterator[Any]:
         from distributed import as_completed
 
-        futures = [self._client.submit(fn, it, pure=False) for it in items]
         try:
             for fut in as_completed(futures):
                 yield fut.result()
