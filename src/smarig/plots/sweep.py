@@ -4,8 +4,8 @@ Reads only the sweep's tables (:mod:`smarig.sweep.store`). Every point of a
 wire is one dot; the line is the mean over the other keys and the seeds at
 each value (the band one standard deviation). For PRFC the gain over binary
 is drawn with its floor; the heat map of the first two numeric keys shows the
-mean gain per wire with the floor's contour (PRDFC: the RMSE ratio, other
-modes: the cycle time).
+mean gain per wire with the floor's contour and, in each cell, how many of its
+points meet every floor (PRDFC: the RMSE ratio; other modes: the cycle time).
 """
 
 from __future__ import annotations
@@ -119,10 +119,13 @@ def _safe(name: str) -> str:
 
 def _heat_map(sd: SweepDir, meta: dict, ka: str, kb: str, tab: dict, point_vals: dict,
               rob: dict | None, floor_fig: tuple | None) -> Path:
+    meets: dict[tuple[int, str], bool] = {}
     if rob is not None and floor_fig is not None:
         vals = {(p, w): float(v) for p, w, v in zip(rob["point"], rob["wire"],
                                                      rob[floor_fig[0]], strict=True)
                 if v is not None}
+        meets = {(p, w): bool(m) for p, w, m in zip(rob["point"], rob["wire"], rob["meets"],
+                                                    strict=True)}
         label, floor = floor_fig[1], floor_fig[2]
     else:
         vals, label, floor = _per_point_wire(tab, "cycle_s"), "cycle time, s", None
@@ -134,12 +137,16 @@ def _heat_map(sd: SweepDir, meta: dict, ka: str, kb: str, tab: dict, point_vals:
     for ax, w in zip(axes, wires, strict=False):
         grid = np.full((len(bv), len(av)), np.nan)
         acc: dict[tuple[int, int], list[float]] = defaultdict(list)
+        ok: dict[tuple[int, int], list[bool]] = defaultdict(list)
         for (p, ww), v in vals.items():
             if ww != w or p not in point_vals:
                 continue
-            acc[(bv.index(point_vals[p][kb]), av.index(point_vals[p][ka]))].append(v)
-        for (i, j), cell in acc.items():
-            grid[i, j] = np.mean(cell)
+            cell = (bv.index(point_vals[p][kb]), av.index(point_vals[p][ka]))
+            acc[cell].append(v)
+            if (p, ww) in meets:
+                ok[cell].append(meets[(p, ww)])
+        for (i, j), got in acc.items():
+            grid[i, j] = np.mean(got)
         mesh = ax.pcolormesh(av, bv, grid, shading="nearest", cmap="viridis")
         fig.colorbar(mesh, ax=ax, label=label)
         if floor is not None and len(av) > 1 and len(bv) > 1 and np.isfinite(grid).sum() > 3:
@@ -147,8 +154,9 @@ def _heat_map(sd: SweepDir, meta: dict, ka: str, kb: str, tab: dict, point_vals:
         for i, b in enumerate(bv):
             for j, a in enumerate(av):
                 if np.isfinite(grid[i, j]):
-                    ax.text(a, b, f"{grid[i, j]:.1f}", ha="center", va="center", fontsize=7,
-                            color="w")
+                    m = ok.get((i, j))
+                    txt = f"{grid[i, j]:.1f}" + (f"\n{sum(m)}/{len(m)} meet" if m else "")
+                    ax.text(a, b, txt, ha="center", va="center", fontsize=7, color="w")
         ax.set_xlabel(ka)
         ax.set_ylabel(kb)
         ax.set_title(f"{w or 'run'}" + (f" (contour: floor {floor:g})" if floor is not None else ""))
