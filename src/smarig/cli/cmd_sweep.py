@@ -76,6 +76,8 @@ def sweep(args: argparse.Namespace) -> int:
         check_points(recipe, mode, spec)
     except SweepError as exc:
         raise RecipeError(str(exc)) from None
+    if args.jobs is not None and args.jobs < 1:
+        raise RecipeError(f"--jobs: expected at least 1 process, got {args.jobs}")
     if args.batch is not None and args.batch < 1:
         raise RecipeError(f"--batch: expected at least 1 point per task, got {args.batch}")
     fmt = args.table_format or ("parquet" if have_pyarrow() else "csv")
