@@ -15,6 +15,10 @@
   (the result must be identical; the ratio of wall times). The pool is started
   first and timed apart (``pool_start_s``: process start and imports, paid once
   per ``smarig fit --jobs`` command).
+- ``identity-full`` (not in the default set: about 15 min on a loaded 2-core machine):
+  the 3 x 3 x 4 PRFC sweep of tests/sweep/test_sweep_sim.py at full length (five
+  cycles) with ``--jobs 2`` and ``--dask local``; wall times and whether the tables
+  are identical.
 - ``memory``: the coordinator's peak resident memory over a 10 000-point sweep
   whose points are made-up records of the real form (no simulation: the
   coordinator's own cost), on a joblib pool of 2.
@@ -71,6 +75,30 @@ def scaling(prfc: bool, tmp: Path) -> dict:
         out["wall_2_workers_s"], r2 = _sweep(recipe, mode, grid, "1:4", be, tmp / "two")
     assert r1.n_done == r2.n_done == 64  # type: ignore[attr-defined]
     out["speedup"] = round(out["wall_1_worker_s"] / out["wall_2_workers_s"], 3)
+    out["load_after"] = _load()
+    return out
+
+
+def identity_full(tmp: Path) -> dict:
+    """The CI case at full length: 3 x 3 x 4 PRFC (SMA1's heating time x ambient x seeds,
+    configs/prfc.yaml as shipped, baselines) on joblib 2 and on a Dask LocalCluster of 2;
+    wall times and whether the tables are identical."""
+    from smarig.sweep import read_table
+
+    recipe = ROOT / "configs" / "prfc.yaml"
+    grid = ["controller.heating.heat_s_per_wire.sma1=4:6:1", "ambient=20:24:2"]
+    out: dict = {"points": 36, "load_before": _load()}
+    for name, kw in (("jobs_2", {"jobs": 2}), ("dask_local", {"dask": "local"})):
+        with open_backend(**kw) as be:
+            out[f"{name}_s"], _ = _sweep(recipe, "prfc", grid, "1:4", be, tmp / name)
+    same = True
+    for table in ("table.parquet", "robustness.parquet"):
+        a, b = (read_table(tmp / n / table) for n in ("jobs_2", "dask_local"))
+        key = [c for c in a]
+        ra = sorted(zip(*(a[c] for c in key), strict=True), key=repr)
+        rb = sorted(zip(*(b[c] for c in key), strict=True), key=repr)
+        same = same and list(a) == list(b) and ra == rb
+    out["identical_tables"] = same
     out["load_after"] = _load()
     return out
 
@@ -191,6 +219,8 @@ def main() -> int:
             results["dask"] = dask_overhead(tmp)
         if "fit" in parts:
             results["fit"] = fit_scaling(tmp)
+        if "identity-full" in parts:
+            results["identity_full"] = identity_full(tmp)
     print(json.dumps(results, indent=1))
     return 0
 
