@@ -93,9 +93,9 @@ class _TruthProbe:
 
     It opens the runner's link itself (``open_link``) to reach ``link.port.plant``;
     the runner's frames and records are untouched. The truth is read when a hold
-    begins and then every ``PERIOD_S`` of device time while it lasts (a truth
-    snapshot costs about half a frame of the whole loop; a held wire's temperature
-    and contraction change over seconds)."""
+    begins and then every ``PERIOD_S`` of device time while it lasts (one truth
+    snapshot took 44 µs on the shared machine, of the order of a whole loop frame;
+    a held wire's temperature and contraction change over seconds)."""
 
     PERIOD_S = 0.5
 
