@@ -5,8 +5,9 @@
 
 - ``scaling``: one 64-point sweep (binary, heating time x ambient x seeds, 150 s runs,
   via sim://; ``--prfc``: configs/prfc.yaml at full length with its baselines, 4 x 4 x 4
-  heating time x ambient x seeds) run in this process (1 worker) and then on a joblib
-  pool of 2 processes, into fresh directories; the wall times and their ratio.
+  heating time x ambient x seeds) run in this process (1 worker) and on a joblib pool
+  of 2 processes, in the order 1, 2, 2, 1, each into a fresh directory (the pool's
+  start included); the wall times and the ratio of their sums.
 - ``dask``: the per-task overhead of the Dask backend (LocalCluster, 2 workers):
   the round trip of empty tasks, and, on real points, the share of the workers'
   time not spent in points (1 - sum of the points' own wall times / (wall x workers)).
@@ -68,13 +69,17 @@ def scaling(prfc: bool, tmp: Path) -> dict:
     else:
         recipe, mode = ROOT / "configs" / "binary.yaml", "binary"
         grid = ["controller.heat_s=4:7:1", "ambient=20:26:2", "duration_s=150"]
-    out = {"recipe": str(recipe.relative_to(ROOT)), "points": 64, "load_before": _load()}
-    with Backend() as be:
-        out["wall_1_worker_s"], r1 = _sweep(recipe, mode, grid, "1:4", be, tmp / "one")
-    with open_backend(jobs=2) as be:
-        out["wall_2_workers_s"], r2 = _sweep(recipe, mode, grid, "1:4", be, tmp / "two")
-    assert r1.n_done == r2.n_done == 64  # type: ignore[attr-defined]
-    out["speedup"] = round(out["wall_1_worker_s"] / out["wall_2_workers_s"], 3)
+    out: dict = {"recipe": str(recipe.relative_to(ROOT)), "points": 64, "load_before": _load()}
+    # A B B A: 1 worker, 2 workers, 2 workers, 1 worker, each into a fresh directory, so a
+    # load that changes steadily over the run weighs on both alike
+    walls: dict[str, list[float]] = {"1": [], "2": []}
+    for i, jobs in enumerate((1, 2, 2, 1)):
+        with open_backend(jobs=jobs) as be:
+            wall, res = _sweep(recipe, mode, grid, "1:4", be, tmp / f"s{i}_{jobs}")
+        assert res.n_done == 64  # type: ignore[attr-defined]
+        walls[str(jobs)].append(round(wall, 2))
+    out["walls_1_worker_s"], out["walls_2_workers_s"] = walls["1"], walls["2"]
+    out["speedup"] = round(sum(walls["1"]) / sum(walls["2"]), 3)
     out["load_after"] = _load()
     return out
 
