@@ -1,5 +1,5 @@
 """A wire unlike either simulated wire (tests/commission/unlike_wire.yaml: transformation
-temperatures +12 %, convection -15 %): commissioned, it meets PRFC's floors with no
+As, Af 10 % lower, Ms, Mf 10 % higher, convection +15 %): commissioned, it meets PRFC's floors with no
 constant typed by hand."""
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ def test_the_unlike_wire_gets_its_own_constants(unlike, sim_commissioned):
     sma2 = yaml.safe_load(sim_commissioned["fragment"].read_text())["commissioned"]["sma2"]
     print("unlike wire:", {k: mine[k] for k in ("heat_s", "hold_duty")},
           "sma2:", {k: sma2[k] for k in ("heat_s", "hold_duty")})
-    # a warmer front and less convection: not sma2's hold (the preset is really unlike)
+    # a warmer Ms and more convection: not sma2's hold (the preset is really unlike)
     assert abs(mine["hold_duty"] - sma2["hold_duty"]) > 0.1 * sma2["hold_duty"]
     assert "unlike_wire.yaml" in mine["provenance"]["port"]
 

@@ -57,10 +57,13 @@ TABLE = [
                  marks=pytest.mark.slow),
     pytest.param("binary.yaml", "binary", ("controller.heat_s=600", "controller.volts=4.45"),
                  700, id="volts=4.45", marks=pytest.mark.slow),
+    # the full-power interlock loosened just past the pulse (validate refuses a
+    # full-power pulse that reaches it), or its duty threshold raised above the
+    # pulse's: only the heat budget is left to stop the heating
     pytest.param("binary.yaml", "binary", ("controller.heat_s=600",
-                                           "interlocks.max_full_power_s=600"), 700,
+                                           "interlocks.max_full_power_s=601"), 700,
                  id="max_full_power_s=600", marks=pytest.mark.slow),
-    pytest.param("binary.yaml", "binary", ("controller.heat_s=600",
+    pytest.param("binary.yaml", "binary", ("controller.heat_s=600", "controller.volts=4.99",
                                            "interlocks.full_power_duty=255"), 700,
                  id="full_power_duty=255", marks=pytest.mark.slow),
     pytest.param("displacement_step.yaml", "displacement", ("controller.reference.level_mm=3",),

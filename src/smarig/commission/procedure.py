@@ -74,7 +74,10 @@ def ladder_budget_s(loaded: LoadedRecipe, wire: str) -> float:
     if wire in names:
         budget = heat_limits(loaded.recipe)[names.index(wire)]
         if budget is not None:
-            limits.append(float(budget.max_full_s))
+            # the supervisor trips one sample before its estimate reaches the limit,
+            # and the estimate starts a little warm (measurement pulses before the
+            # heating): keep two samples clear of it
+            limits.append(float(budget.max_full_s) - 2.0 / loaded.recipe.rig.sample_rate_hz)
     return min(limits)
 
 
