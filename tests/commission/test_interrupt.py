@@ -23,7 +23,8 @@ class _StopAt:
     """Observer of one run: sets the stop flag once the device clock passes t_s."""
 
     def __init__(self, stop: StopFlag, label: str, at: dict[str, float]) -> None:
-        self.stop, self.t = stop, at.get(label.split(" (")[0])
+        # labels read "sma2 pulse 3 of ~4 (3 s)": the estimated count depends on the budget
+        self.stop, self.t = stop, at.get(label.split(" of ")[0])
 
     def on_start(self, info):
         pass
@@ -40,7 +41,7 @@ def test_an_interrupted_pulse_leaves_the_heaters_off_and_the_next_run_continues(
     rig = load_recipe(ROOT / "configs" / "prfc.yaml")
     stop = StopFlag()
     # stop pulse 3 of sma2 while it heats (its heating runs from 5 s)
-    at = {"sma2 pulse 3 of ~8": 6.0}
+    at = {"sma2 pulse 3": 6.0}
     lines: list[str] = []
     c = Commissioner("sim://", rig, ["sma2"], tmp_path / "work", tmp_path / "rig.yaml",
                      stop=stop, progress=lines.append,
