@@ -8,4 +8,6 @@ if [ -f scripts/install-avr.sh ]; then
   bash scripts/install-avr.sh
 fi
 bash scripts/setup-env.sh test
-exec .venv/bin/python -m pytest "$@"
+# Two worker processes (one per core), whole files per worker so that a file's shared
+# simulated runs are made once; SMARIG_TEST_JOBS=0 runs in this process alone.
+exec .venv/bin/python -m pytest -n "${SMARIG_TEST_JOBS:-2}" --dist loadfile "$@"
