@@ -4,8 +4,8 @@ The must-show case (slow): a 3 x 3 x 4 PRFC sweep, heating time x ambient x nois
 run with --jobs 2 and with --dask local (2 workers), gives identical tables. The
 runs are shortened to two PRFC cycles per wire (controller.cycles=2) and the ambient
 kept at 20-24 °C (warmer ambients cool so slowly that the binary baselines run
-again longer) and SMA1's heating time at 4-5.5 s, inside its heat budget (a 6 s
-pulse trips the budget, so those points would fail by design): 36 points of one
+again longer) and SMA1's heating time at 4-5 s, inside its heat budget (PRFC
+re-heats a wire from its warm hold, so 5.5 s and 6 s trip the budget by design): 36 points of one
 PRFC run and two binary baselines each. Full-length
 runs are the benchmark's (benchmarks/sweep_bench.py). Values are not asserted: the
 plant is being recalibrated; the tests assert structure and equality.
@@ -92,7 +92,7 @@ def test_a_bad_value_is_refused_before_any_run(tmp_path, capsys):
     assert code == 2 and "controller.heat_s" in capsys.readouterr().err
 
 
-PRFC_GRID = ["--grid", "controller.heating.heat_s_per_wire.sma1=4:5.5:0.75",
+PRFC_GRID = ["--grid", "controller.heating.heat_s_per_wire.sma1=4:5:0.5",
              "--grid", "ambient=20:24:2", "--grid", "controller.cycles=2", "--seeds", "1:4"]
 
 
