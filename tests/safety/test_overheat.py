@@ -60,8 +60,8 @@ TABLE = [
     # the full-power interlock loosened just past the pulse (validate refuses a
     # full-power pulse that reaches it), or its duty threshold raised above the
     # pulse's: only the heat budget is left to stop the heating
-    pytest.param("binary.yaml", "binary", ("controller.heat_s=600",
-                                           "interlocks.max_full_power_s=601"), 700,
+    pytest.param("binary.yaml", "binary", ("controller.heat_s=590",
+                                           "interlocks.max_full_power_s=600"), 700,
                  id="max_full_power_s=600", marks=pytest.mark.slow),
     pytest.param("binary.yaml", "binary", ("controller.heat_s=600", "controller.volts=4.99",
                                            "interlocks.full_power_duty=255"), 700,
