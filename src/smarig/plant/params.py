@@ -324,32 +324,6 @@ class RigParams:
                 raise PlantError(f"RigParams: {key}: expected a number >= 0, got {value!r}")
 
 
-#: Eq. 6-1's lumped wire (one temperature, no end nodes, lead heat dropped) with the
-#: SMA1 constants it was calibrated to before the wire had nodes and ends (fitted by
-#: hand to the chapter 3 tables; docs/simulator.md). Not re-derived: kept so that results
-#: can be compared with the one-temperature model.
-LUMPED = WireParams(
-    name="lumped",
-    ambient_c=24.0,
-    h0_w_m2k=46.2,
-    h_slope_w_m2k2=0.200,
-    as_c=61.4,
-    af_c=80.0,
-    ms_c=57.2,
-    mf_c=35.4,
-    q_c=57.2 - 74.5,
-    e_c=74.5,
-    stroke_m=0.845e-3,
-    alpha_m_per_k=15.6e-6,
-    alpha_a_per_k=2.76e-6,
-    r_lead_ohm=0.633,
-    r_m_ohm=1.5107,
-    r_m_slope_ohm_k=6.73e-4,
-    r_a_ohm=1.4498,
-    r_a_slope_ohm_k=4.81e-4,
-)
-
-
 def _coerce(values: dict[str, Any], where: str) -> dict[str, Any]:
     """Turn YAML lists into the tuples WireParams expects."""
     out: dict[str, Any] = {}
@@ -399,6 +373,13 @@ SMA1 = WireParams(
     r_a_ohm=1.4498,
     r_a_slope_ohm_k=4.81e-4,
 )
+
+
+#: Eq. 6-1's lumped wire (one temperature, no end nodes, lead heat dropped) with the
+#: SMA1 constants it was calibrated to before the wire had nodes and ends (fitted by
+#: hand to the chapter 3 tables; docs/simulator.md). Not re-derived: kept so that results
+#: can be compared with the one-temperature model. It is SMA1's constants by name.
+LUMPED = replace(SMA1, name="lumped")
 
 SMA2 = replace(
     SMA1,
