@@ -18,7 +18,8 @@ pulse off. Its input:
   (5.9 and 9.9 s at load 1.7, 2026-12-17);
 - ``--profile short``: three of the recipe's triangles (2.35, 1.822, 1.47 V) at its
   slope, 1930 s (the fast test's input, tests/fit/test_fit.py);
-- ``--profile full``: configs/profile_ch6.yaml itself (5.88e-3 V/s, 3910 s, 78 000 frames).
+- ``--profile full``: configs/profile_ch6.yaml's six triangles (5.88e-3 V/s, 3910 s,
+  78 000 frames; the recipe's inner reversals after them are not part of this input).
 
 ``--loops`` also prints the displacement-voltage loops of the recorded and the
 fitted displacement (:func:`smarig.fit.loops.triangle_loops`): the numbers the
@@ -58,7 +59,11 @@ DURATION_S = 1000.0
 
 
 def recipe_profile() -> tuple[tuple[float, ...], float, float, float, bool]:
-    """(peaks V, slope V/s, start s, duration s, pulse) of configs/profile_ch6.yaml."""
+    """(peaks V, slope V/s, start s, duration s, pulse) of configs/profile_ch6.yaml's triangles.
+
+    The duration is the six triangles' (their first segment) plus 7 s at 0 V; the inner
+    reversals that follow them in the recipe are left out.
+    """
     import yaml
 
     r = yaml.safe_load(RECIPE.read_text())
@@ -67,7 +72,8 @@ def recipe_profile() -> tuple[tuple[float, ...], float, float, float, bool]:
         tuple(float(p) for p in seg["peaks"]),
         float(seg["slope_per_s"]),
         float(r["controller"]["start_s"]),
-        float(r["duration_s"]),
+        triangles_duration_s(tuple(float(p) for p in seg["peaks"]), float(seg["slope_per_s"]),
+                             float(r["controller"]["start_s"])) + 7.0,
         bool(r["rig"].get("pulse", True)),
     )
 
@@ -176,7 +182,7 @@ def main() -> int:
         "profile": {
             "1000s": "configs/profile_ch6.yaml, its first 1000 s",
             "short": "three of configs/profile_ch6.yaml's triangles",
-            "full": "configs/profile_ch6.yaml",
+            "full": "configs/profile_ch6.yaml's six triangles",
         }[args.profile],
         "slope_v_s": round(slope, 6),
         "pulse": pulse,

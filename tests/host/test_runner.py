@@ -184,6 +184,7 @@ def test_existing_run_dir_is_never_overwritten(tmp_path, capsys):
     assert (out / "frames.csv").read_text() == "precious\n"
 
 
+@pytest.mark.slow
 def test_profile_ch6_runs_the_decaying_triangles(tmp_path):
     out = tmp_path / "p"
     rc = main(["run", "profile", "--port", "sim://", "--recipe", str(ROOT / "configs/profile_ch6.yaml"),
@@ -191,11 +192,14 @@ def test_profile_ch6_runs_the_decaying_triangles(tmp_path):
     run = read_run(out)
     assert rc == 0 and run.meta["port"].startswith("sim://?wires=ch6&ambient=22")
     v = run.wire("ch6", "volts")
-    # six peaks, decaying from 2.35 V to 1.47 V (PWM-quantised: 5/255 V steps)
+    # six peaks, decaying from 2.35 V to 1.47 V (PWM-quantised: 5/255 V steps), until the
+    # inner reversals start at 3903 s (five peaks 1.47-2.35 V that do not return to 0 V)
     from scipy.signal import find_peaks
 
-    peaks, _ = find_peaks(v, prominence=0.5)
+    peaks, _ = find_peaks(np.where(run.t < 3903.0, v, 0.0), prominence=0.5)
     assert len(peaks) == 6
+    inner, _ = find_peaks(np.where(run.t >= 3903.0, v, 0.0), prominence=0.3)
+    assert [round(float(x), 1) for x in v[inner]] == [1.5, 1.6, 0.6, 1.9]
     assert v[peaks[0]] == pytest.approx(2.35, abs=0.02) and v[peaks[-1]] == pytest.approx(1.47, abs=0.02)
     assert np.all(np.diff(v[peaks]) < 0)
 

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+import yaml
 
+from smarig.control.waveform import build
 from smarig.plant import PRESETS, Rig
 from smarig.plant.experiments import triangle_duration_s, triangle_volts
 
@@ -118,3 +122,76 @@ def test_increase_and_maintaining_stage(run):
         assert span > 5.0, f"maintaining stage over {span:.1f} K only (peak {t_i:.1f} °C)"
         checked += 1
     assert checked >= 3
+
+
+# ---------------------------------------------------------------- the recipe's inner reversals
+
+RECIPE = Path(__file__).resolve().parents[2] / "configs" / "profile_ch6.yaml"
+
+
+@pytest.fixture(scope="module")
+def recipe_run():
+    """configs/profile_ch6.yaml's whole waveform on the ch6 wire, PWM-quantised like the firmware."""
+    r = yaml.safe_load(RECIPE.read_text())
+    segs = r["controller"]["segments"]
+    start = float(r["controller"]["start_s"])
+    wave = build(segs, start_s=start)
+    inner_start = build(segs[:1], start_s=start).end_s  # after the six triangles
+    rig = Rig.from_presets(["ch6"], ambient_c=float(r["rig"]["ambient_c"]), noise=False)
+    n = int(round(float(r["duration_s"]) / DT))
+    t = np.arange(n) * DT
+    v = np.array([round(wave(x) / 5.0 * 255) * 5.0 / 255 for x in t])
+    temp, xi, disp = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        rig.step(DT, [v[i] / 5.0])
+        tr = rig.truth()
+        temp[i], xi[i], disp[i] = tr.temperature_c[0], tr.xi[0], tr.displacement_mm
+    return t, v, temp, xi, disp, inner_start, segs
+
+
+@pytest.mark.slow
+def test_recipe_has_inner_reversals_between_the_chapters_voltages(recipe_run):
+    t, v, temp, xi, disp, t0, segs = recipe_run
+    targets = [float(s["to"]) for s in segs[1:]]
+    peaks = targets[0:-1:2][:2] + [targets[6]]
+    troughs = [targets[1], targets[3]]
+    assert all(1.47 <= p <= 2.35 for p in peaks) and all(0.0 < x < 0.5 for x in troughs)
+    inner = t >= t0
+    # the voltage reverses inside the loop: at least 6 turning points before the final return
+    dv = np.sign(np.diff(v[inner]))
+    dv = dv[dv != 0]
+    assert np.count_nonzero(np.diff(dv) != 0) >= 6
+
+
+@pytest.mark.slow
+def test_recipe_inner_loops_show_the_increase_stage(recipe_run):
+    t, v, temp, xi, disp, t0, _ = recipe_run
+    from scipy.signal import find_peaks
+
+    pk, _ = find_peaks(np.where(t >= t0, temp, 0.0), prominence=3.0)
+    grown = []
+    for i in pk:
+        if not 60.8 <= temp[i] <= 75.9:
+            continue
+        after = slice(i, i + int(200 / DT))
+        grown.append((xi[after].max() - xi[i], disp[after].max() - disp[i]))
+    # at least two loops peak in the polynomial range, and each keeps contracting after its
+    # peak (the increase stage) by 0.1 of the stroke or more
+    assert len(grown) >= 2
+    assert all(dxi > 0.1 and dd > 0.09 for dxi, dd in grown), grown
+
+
+@pytest.mark.slow
+def test_recipe_partial_returns_and_return_point_memory(recipe_run):
+    t, v, temp, xi, disp, t0, segs = recipe_run
+    ends = [build(segs[: k + 1], start_s=5.0).end_s for k in range(len(segs))]
+    i_at = [int(round(e / DT)) - 1 for e in ends]
+    # troughs at 0.15 and 0.2 V: part of the wire transformed back, not all of it
+    for k in (2, 4):
+        assert 0.05 < xi[i_at[k]] < 0.9 * xi[i_at[k - 1] : i_at[k]].max()
+    # reheating 0.2 -> 0.6 V inside the cooling branch does not reach the heating curve:
+    # the fraction never rises; cooling on to 0 V then completes the same branch
+    seg = slice(i_at[4], i_at[5])
+    assert np.max(np.diff(xi[seg])) <= 1e-12
+    assert heating_curve(temp[seg]).max() < xi[seg].min()
+    assert xi[i_at[6]] < 0.05
