@@ -255,3 +255,23 @@ def test_identify_refuses_a_held_wire(tmp_path, t):
                                                      (16.0, "sma1", "release")])  # fmt: skip
     with pytest.raises(AnalysisError, match="expected a binary cycle"):
         identify_run(read_run(d))
+
+
+def test_end_fall_ratio_tells_a_finished_fall_from_one_still_going():
+    from smarig.analysis.identify import end_fall_ratio
+
+    t = np.arange(0.0, 12.0, 0.05)
+    on, off = 5.0, 8.0
+    # R rises 20 mOhm over 1 s, then falls 60 mOhm: over 1.5 s (done 0.5 s before heating
+    # off) or over 2 s (still falling at the same rate at heating off)
+    def trace(fall_s):
+        r = np.full_like(t, 1.50)
+        up = (t >= on) & (t < on + 1.0)
+        r[up] = 1.50 + 0.02 * (t[up] - on)
+        down = t >= on + 1.0
+        r[down] = 1.52 - 0.06 * np.clip((t[down] - on - 1.0) / fall_s, 0.0, 1.0)
+        return r
+
+    assert end_fall_ratio(t, trace(1.5), on, off) == pytest.approx(0.0, abs=1e-9)
+    assert end_fall_ratio(t, trace(2.0), on, off) == pytest.approx(1.0, rel=0.05)
+    assert np.isnan(end_fall_ratio(t, np.full_like(t, 1.5), on, off))  # no fall at all

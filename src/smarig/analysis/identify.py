@@ -159,6 +159,54 @@ def _peak_and_trough(r: np.ndarray, drop_ohm: float) -> tuple[int | None, int | 
     return i_as, i_as + int(np.argmin(tail[:stop]))
 
 
+def _fall_rates(
+    t: np.ndarray,
+    rf: np.ndarray,
+    heat: np.ndarray,
+    i_as: int,
+    i_af: int,
+    tol: float,
+    heat_off_s: float,
+    rules: MajorLoopRules,
+) -> tuple[float, float, float]:
+    """(t_end, mean fall rate R_as -> R_af, fall rate over the last end_window_s of heating)."""
+    fall = heat[(heat >= i_as) & (heat <= i_af)]
+    r_as, r_af = float(rf[i_as]), float(rf[i_af])
+    i_end = int(fall[int(np.argmax(rf[fall] <= r_af + tol))])
+    t_end = float(t[i_end])
+    mean_rate = (r_as - r_af) / max(t_end - float(t[i_as]), float(np.median(np.diff(t))))
+    last = heat[t[heat] >= heat_off_s - rules.end_window_s]
+    end_rate = -float(np.polyfit(t[last], rf[last], 1)[0]) if len(last) >= 3 else 0.0
+    return t_end, mean_rate, end_rate
+
+
+def end_fall_ratio(
+    t: np.ndarray,
+    r_ohm: np.ndarray,
+    heat_on_s: float,
+    heat_off_s: float,
+    rules: MajorLoopRules = MajorLoopRules(),
+) -> float:
+    """Fall rate of R at heating off over its mean fall rate, on a noise-free trace.
+
+    The quantity :func:`phase_resistances` refuses above ``rules.short_fraction`` (too
+    short a pulse), without the filter and noise tolerance: for traces of the simulated
+    plant (the calibration's "3 s is SMA2's major loop"). nan without a fall.
+    """
+    t = np.asarray(t, dtype=float)
+    r = np.asarray(r_ohm, dtype=float)
+    heat = np.nonzero((t >= heat_on_s) & (t <= heat_off_s))[0]
+    if len(heat) < 5:
+        return float("nan")
+    i_pk, i_lo = _peak_and_trough(r[heat], 3.0 * rules.tol_ohm)
+    if i_pk is None or i_lo is None:
+        return float("nan")
+    _, mean_rate, end_rate = _fall_rates(
+        t, r, heat, int(heat[i_pk]), int(heat[i_lo]), rules.tol_ohm, heat_off_s, rules
+    )
+    return end_rate / mean_rate if mean_rate > 0 else float("nan")
+
+
 def _cutoff(run: RunData, rules: MajorLoopRules) -> float:
     if rules.cutoff_hz is not None:
         return rules.cutoff_hz
@@ -212,13 +260,8 @@ def phase_resistances(
             "heating too weak or too short"
         )
     i_as, i_af = int(heat[i_pk]), int(heat[i_lo])
-    fall = heat[(heat >= i_as) & (heat <= i_af)]
     r_as, r_af = float(rf[i_as]), float(rf[i_af])
-    i_end = int(fall[int(np.argmax(rf[fall] <= r_af + tol))])
-    t_end = float(t[i_end])
-    mean_rate = (r_as - r_af) / max(t_end - float(t[i_as]), float(np.median(np.diff(t))))
-    last = heat[t[heat] >= c.heat_off_s - rules.end_window_s]
-    end_rate = -float(np.polyfit(t[last], rf[last], 1)[0]) if len(last) >= 3 else 0.0
+    t_end, mean_rate, end_rate = _fall_rates(t, rf, heat, i_as, i_af, tol, c.heat_off_s, rules)
     if end_rate > rules.short_fraction * mean_rate:
         raise AnalysisError(
             f"{where}: not a major loop: too short a pulse ({c.heat_off_s - c.heat_on_s:.2f} s): at heating "

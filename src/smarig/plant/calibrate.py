@@ -100,6 +100,10 @@ FIXED: dict[str, Any] = {
     "lead_heat_fraction": 0.1,
     "lead_tcr_per_k": 3.9e-3,
     "latent_heat_j_kg": 24.2e3,
+    # a crimp in a screw clamp on the rig's frame: contact and clamp body to the frame,
+    # 0.02 W/K; fitted freely the value went to its lower bound (0.002 W/K), a clamp that
+    # floats thermally and stores heat from cycle to cycle (end time constant 25 min)
+    "end_frame_w_k": 0.02,
 }
 
 #: (name, lower, upper, start) of the shared constants.
@@ -111,7 +115,6 @@ SHARED = [
     # the bare 0.5 mm x 140 mm wire: about 4.3 ohm/m in actuator-wire datasheets (0.60 ohm);
     # the fit is allowed up to twice that (contacts inside the crimps heat the wire ends)
     ("r_bare_ohm", 0.55, 1.2, 0.95),
-    ("end_frame_w_k", 0.002, 0.05, 0.008),
 ]
 #: (name, lower, upper, start) per wire: As, Af - As, As - Ms, Ms - Mf, e - Ms, stroke, end C.
 PER_WIRE = [
@@ -121,7 +124,8 @@ PER_WIRE = [
     ("d_mf", 3.0, 30.0, 10.0),
     ("d_e", 0.0, 30.0, 20.0),
     ("stroke_mm", 0.6, 1.2, 0.9),
-    ("end_heat_capacity_j_k", 0.05, 3.0, 0.5),
+    # crimp, the wire inside it and the part of the clamp that follows it: 0.05-1 J/K
+    ("end_heat_capacity_j_k", 0.05, 1.0, 0.3),
 ]
 #: Start values that differ from PER_WIRE's for one wire.
 START = {"sma2": {"as_c": 60.0, "d_af": 10.0, "stroke_mm": 0.75, "d_e": 10.0}}
@@ -170,7 +174,6 @@ def wires_from_x(
             h_slope_w_m2k2=sh["h_slope_w_m2k2"],
             alpha_a_per_k=sh["alpha_a_per_k"],
             alpha_m_per_k=sh["alpha_m_per_k"],
-            end_frame_w_k=sh["end_frame_w_k"],
             as_c=as_c,
             af_c=as_c + v["d_af"],
             ms_c=ms,
@@ -242,6 +245,11 @@ def simulate(
             base = float(np.median(r.disp_mm[t < cf.heat_on_s]))
             sel = (t >= cf.heat_on_s) & (t <= cf.b_s + 0.5)
             out[f.id] = float(np.min(r.disp_mm[sel]) - base)
+        elif f.quantity == "end_fall_ratio":
+            from smarig.analysis.identify import end_fall_ratio
+
+            k = WIRES.index(f.wire)
+            out[f.id] = end_fall_ratio(r.t_s, r.r_ohm[:, k], cf.heat_on_s, cf.heat_off_s)
         elif f.quantity == "disp_at_mm":
             base = float(np.median(r.disp_mm[r.t_s < cf.heat_on_s]))
             out[f.id] = float(np.interp(cf.heat_on_s + f.at_s, r.t_s, r.disp_mm)) - base
@@ -401,7 +409,6 @@ def _x_of(wires: dict[str, WireParams]) -> np.ndarray | None:
         a.alpha_a_per_k,
         a.alpha_m_per_k,
         1.515 - a.r_lead_ohm,
-        a.end_frame_w_k,
     ]
     for w in (a, b):
         x += [

@@ -8,7 +8,9 @@
 #   wire:      sma1 or sma2 (the two 0.5 mm x 140 mm NiTi wires, ambient 24 °C)
 #   run:       the experiment: binary 5 V pulse of heat_s seconds (volts 5 unless given)
 #   quantity:  T_ab_s, T_bc_s, T_cd_s, T_df_s, cycle_s, max_disp_mm, dip_mm,
-#              disp_at_mm (displacement at time at_s after heating on), pulse_delay_s
+#              disp_at_mm (displacement at time at_s after heating on), pulse_delay_s,
+#              end_fall_ratio (fall rate of R at heating off over its mean fall rate:
+#              `smarig identify` refuses a loop above 0.5 as too short a pulse)
 #   value:     the thesis's figure
 #   tol:       acceptance tolerance (absolute, in the quantity's unit; `rel` = relative)
 #   use:       calibration (fitted) or check (only compared after the fit)
@@ -45,6 +47,7 @@ figures:
   # Ch. 3/4: 3 s is SMA2's heating time without overheating and its major loop (the
   # stroke stops growing there): a 4 s pulse gives the same maximum.
   - {id: sma2_4s_max, source: "ch. 3 (3 s avoids overheating SMA2); ch. 4 (3 s is its major loop)", wire: sma2, run: {heat_s: 4}, quantity: max_disp_mm, value: 0.71, tol: 0.02, use: calibration}
+  - {id: sma2_3s_major, source: "ch. 4 (SMA2's phase resistances are read from its 3 s pulse: R has stopped falling at heating off)", wire: sma2, run: {heat_s: 3}, quantity: end_fall_ratio, value: 0.0, tol: 0.25, use: calibration}
   # Chapter 3 text / chapter 4 corner table: the dip before the stroke (displacement minimum).
   - {id: sma1_dip, source: "ch. 3 text; ch. 4 corner table (SMA1 minimum)", wire: sma1, run: {heat_s: 5}, quantity: dip_mm, value: -0.08, tol: 0.03, use: calibration}
   - {id: sma2_dip, source: "ch. 4 corner table (SMA2 minimum)", wire: sma2, run: {heat_s: 3}, quantity: dip_mm, value: -0.02, tol: 0.03, use: calibration}
