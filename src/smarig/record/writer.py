@@ -31,18 +31,54 @@ import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import yaml
 
 from smarig.errors import SmarigError
 
-PER_WIRE = (
-    "c1", "c2", "c3", "v1", "v2", "v3", "r_raw_ohm", "r_ohm",
-    "duty", "duty_cmd", "volts", "state", "r_ref_ohm",
-)  # fmt: skip
-HEAD = ("t_s", "seq", "device_ms", "flags")
-TAIL = ("disp_counts", "disp_mm", "load_counts", "force_n", "ref_mm", "state")
+
+class RowHead(NamedTuple):
+    """The first columns of a frames.csv row (docs/architecture.md, "Run directory")."""
+
+    t_s: float
+    seq: int
+    device_ms: int
+    flags: int
+
+
+class WireCells(NamedTuple):
+    """One wire's columns of a frames.csv row, named ``<wire>_<field>`` in the header."""
+
+    c1: int
+    c2: int
+    c3: int
+    v1: float
+    v2: float
+    v3: float
+    r_raw_ohm: float
+    r_ohm: float
+    duty: int
+    duty_cmd: int
+    volts: float
+    state: str
+    r_ref_ohm: float | None
+
+
+class RowTail(NamedTuple):
+    """The last columns of a frames.csv row."""
+
+    disp_counts: int
+    disp_mm: float
+    load_counts: int
+    force_n: float
+    ref_mm: float | None
+    state: str
+
+
+HEAD: tuple[str, ...] = RowHead._fields
+PER_WIRE: tuple[str, ...] = WireCells._fields
+TAIL: tuple[str, ...] = RowTail._fields
 
 
 def frame_columns(wires: Sequence[str]) -> list[str]:
@@ -52,6 +88,19 @@ def frame_columns(wires: Sequence[str]) -> list[str]:
         cols.extend(f"{w}_{c}" for c in PER_WIRE)
     cols.extend(TAIL)
     return cols
+
+
+def frame_row(head: RowHead, wires: Sequence[WireCells], tail: RowTail) -> list[Any]:
+    """One frames.csv row in :func:`frame_columns` order, from its named parts.
+
+    The parts are built by field name (``WireCells(c1=..., r_ohm=...)``); their
+    field order is the column order, so a row and its header cannot drift apart.
+    """
+    row: list[Any] = list(head)
+    for cells in wires:
+        row.extend(cells)
+    row.extend(tail)
+    return row
 
 
 def utc_now() -> _dt.datetime:
@@ -113,6 +162,12 @@ def _fmt(v: Any) -> str:
             return ""
         return f"{v:.6g}"
     return str(v)
+
+
+def csv_line(values: Sequence[Any]) -> str:
+    """One frames.csv line (with its newline) as :meth:`RunWriter.row` writes it: floats
+    to 6 significant digits, None and nan as empty cells."""
+    return ",".join(map(_fmt, values)) + "\n"
 
 
 class RunWriter:
@@ -183,7 +238,7 @@ class RunWriter:
 
     def row(self, values: Sequence[Any]) -> None:
         """Queue one frame row (values in :attr:`columns` order); never blocks on the disk."""
-        self._q.append(",".join(map(_fmt, values)) + "\n")
+        self._q.append(csv_line(values))
         self.rows += 1
 
     def event(self, t_s: float, wire: str, kind: str, detail: str = "") -> None:

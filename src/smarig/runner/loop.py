@@ -18,7 +18,7 @@ from typing import Any, Protocol
 from urllib.parse import parse_qsl, urlencode, urlsplit
 
 from smarig import __version__
-from smarig.control import Output, Sample, duty_to_volts
+from smarig.control import Output
 from smarig.control.heat_budget import DEFAULT_MAX_TEMP_C, HeatSupervisor
 from smarig.errors import DeviceError, InterlockTripped, SmarigError, TransportError
 from smarig.protocol import (
@@ -34,10 +34,9 @@ from smarig.protocol import (
 from smarig.recipe import LoadedRecipe
 from smarig.record import RunWriter
 from smarig.record.writer import utc_now
-from smarig.runner.interlocks import DeviceClock, Interlocks, heat_limits
-from smarig.runner.modes import build_controller
+from smarig.runner.frame import FrameProcessor, Step
+from smarig.runner.interlocks import DeviceClock, Interlocks
 from smarig.runner.signals import RunSignals
-from smarig.signal import Calibration, StreamingButter, WireCalibration
 from smarig.types import Flags, Frame, Hello
 
 log = logging.getLogger(__name__)
@@ -181,21 +180,16 @@ class Runner:
         self.command_line = command_line if command_line is not None else sys.argv
         self.wires = self.recipe.wire_names()
         self.n = len(self.wires)
-        rc = self.recipe.calibration
-        self.cal = Calibration(
-            wires=tuple(WireCalibration(w.name, w.r_shunt_ohm) for w in self.recipe.rig.wires),
-            vref_v=rc.vref_v,
-            adc_max=rc.adc_max,
-            disp_mm_per_v=rc.disp_mm_per_v,
-            load_n_per_v=rc.load_n_per_v,
-            load_zero_v=rc.load_zero_v,
-        )
-        f = self.recipe.filter
-        fs = float(self.recipe.rig.sample_rate_hz)
-        self.filters = [StreamingButter(f.order, f.cutoff_hz, fs) for _ in self.wires]
-        self.controller = build_controller(loaded)
-        self.interlocks = Interlocks(self.recipe.interlocks, self.wires)
-        self.heat = HeatSupervisor(heat_limits(self.recipe), self.wires)
+        #: The per-frame signal path (taps -> ... -> duties -> row); the loop around it
+        #: polls, sends, writes and observes.
+        self.processor = FrameProcessor.from_recipe(loaded, duration_s=self.duration_s)
+        self.cal = self.processor.cal
+        self.filters = self.processor.filters
+        self.controller = self.processor.controller
+        interlocks, heat = self.processor.interlocks, self.processor.heat
+        assert interlocks is not None and heat is not None
+        self.interlocks: Interlocks = interlocks
+        self.heat: HeatSupervisor = heat
         self.signals = signals
         self.allow_no_watchdog = allow_no_watchdog or self.recipe.rig.allow_no_watchdog
         self.no_watchdog = False
@@ -527,18 +521,13 @@ class Runner:
         return q.get("realtime", "0") not in ("", "0", "false", "no")
 
     def _loop(self) -> tuple[str, str]:
+        """Poll, hand each new frame to :attr:`processor`, send, write and observe."""
         link = self.link
         n, n_dev = self.n, self.n_dev
-        cal = self.cal
-        vscale = cal.vref_v / cal.adc_max
-        shunts = [w.r_shunt_ohm for w in cal.wires]
-        filters = self.filters
-        controller = self.controller
+        processor = self.processor
         interlocks = self.interlocks
-        heat = self.heat
         writer = self.writer
         assert writer is not None
-        snap = self.snapshot
         duration = self.duration_s
         rig = self.recipe.rig
         silence = self.recipe.interlocks.silence_timeout_s
@@ -549,9 +538,6 @@ class Runner:
         # a host stall: longer than this between two loop passes lets the device
         # watchdog zero the heaters (read timeout 0.25 s + margin)
         stall_s = rig.watchdog_ms / 1000.0 + 0.35
-        resistance = Calibration.resistance
-        zero_v: float | None = None
-        wd_prev = False
         # silence is judged on the link's clock: the board's own on sim:// and avrsim://
         # (a slow simulation is not a silent board), the wall clock on a real port
         link_clock = getattr(link, "clock", None)
@@ -560,9 +546,9 @@ class Runner:
         last_frame_wall = link_clock()
         prev_pass = time.monotonic()
         pad = (0,) * (n_dev - n)
-        last_cmd: tuple[int, ...] = (0,) * n
-        n_events = 0
-        rate_t0, rate_n = time.monotonic(), 0
+        self._wd_prev = False
+        self._n_events = 0
+        self._rate = (time.monotonic(), 0)
         times = self.frame_times
         perf = time.perf_counter
         t_prev: float | None = None
@@ -598,14 +584,7 @@ class Runner:
                 )
             for item in items:
                 if not isinstance(item, Frame):
-                    if isinstance(item, ResetEvent):
-                        raise DeviceError(
-                            f"{self.port_url}: board reset mid-run ({item.reason}; seq "
-                            f"{item.last_seq} -> {item.seq}): heaters were off during the reset; "
-                            "check the supply and the USB cable, then start a new run"
-                        )
-                    if isinstance(item, DeviceReportedError):
-                        log.warning("device rejected a command: %s", item)
+                    self._not_a_frame(item)
                     continue
                 frame = item
                 tp0 = perf()
@@ -618,8 +597,6 @@ class Runner:
                 if not clock.advanced and t_prev is not None:
                     continue  # a repeated sample: no new time, nothing to control
                 last_frame_wall = link_clock()
-                if zero_v is None:
-                    zero_v = frame.disp * vscale
                 if t_prev is not None and t_s - t_prev > 1.5 * period_s:
                     gaps += 1
                     gap_max = max(gap_max, t_s - t_prev)
@@ -627,89 +604,87 @@ class Runner:
                                   f"{gap_max:.3f} s (sample period {period_s:.3f} s)")
                 t_prev = t_s
                 self.t_s = t_s
-                row: list[Any] = [t_s, frame.seq, frame.t_ms, int(frame.flags)]
-                r_f = []
-                r_r = []
-                for k in range(n):
-                    c1, c2, c3 = frame.taps[k]
-                    v1, v2, v3 = c1 * vscale, c2 * vscale, c3 * vscale
-                    r = resistance(v1, v2, v3, shunts[k])
-                    rf = filters[k](r)
-                    r_r.append(r)
-                    r_f.append(rf)
-                # what heated each wire since the previous frame: the larger of what
-                # we commanded and what the device says it applied
-                heating = [max(last_cmd[k], frame.duties[k]) for k in range(n)]
-                trip = heat.update(t_s, heating, r_f)
-                if trip is not None:
-                    raise InterlockTripped(trip)
-                wd = bool(frame.flags & Flags.WATCHDOG)
-                # a flag already set on the first frame is the board's power-up timeout
-                # (no host yet), not a trip of this run
-                if wd and not wd_prev and self.frames > 0:
-                    self.watchdog_trips += 1
-                    log.warning("device watchdog tripped: the host did not answer in time")
-                    writer.event(t_s, "", "watchdog",
-                                 f"device zeroed the duties (trip {self.watchdog_trips})")
-                    self._degrade("watchdog", f"device watchdog zeroed the heaters "
-                                  f"{self.watchdog_trips} time(s)")
-                wd_prev = wd
-                disp_mm = (frame.disp * vscale - zero_v) * cal.disp_mm_per_v
-                force = (frame.load * vscale - cal.load_zero_v) * cal.load_n_per_v
-                sample = Sample(t_s, tuple(r_f), tuple(r_r), disp_mm, force, frame.duties[:n])
-                out: Output = controller.update(sample)
-                duties = tuple(max(0, min(255, int(d))) for d in out.duties)
-                if t_s >= duration or out.done:
-                    duties = (0,) * n
-                interlocks.check(t_s, duties, sample.r_ohm, bool(frame.flags & Flags.PULSE),
-                                 sample.r_raw_ohm)
+                self._watchdog(frame, t_s)
+                step = processor.step(frame, t_s)
                 if reader_stats is not None:
                     interlocks.check_lines(reader_stats.lines, reader_stats.bad_lines)
-                link.send(SetDuties(duties + pad))
-                last_cmd = duties
-                refs = out.r_ref_ohm or (None,) * n
-                for k in range(n):
-                    c1, c2, c3 = frame.taps[k]
-                    d = frame.duties[k]
-                    row += [
-                        c1, c2, c3, c1 * vscale, c2 * vscale, c3 * vscale,
-                        r_r[k], r_f[k], d, duties[k], duty_to_volts(d),
-                        out.states[k] if k < len(out.states) else "", refs[k],
-                    ]  # fmt: skip
-                row += [frame.disp, disp_mm, frame.load, force, out.ref_mm, out.state]
-                writer.row(row)
+                link.send(SetDuties(step.duties + pad))
+                writer.row(step.row)
                 self.frames += 1
-                evs = controller.events()
-                if len(evs) > n_events:
-                    for ev in evs[n_events:]:
-                        w = ev.get("wire")
-                        wname = self.wires[w] if isinstance(w, int) else str(w or "")
-                        writer.event(ev["t_s"], wname, ev["kind"], str(ev.get("detail", "")))
-                    n_events = len(evs)
+                self._controller_events()
                 if self.observer is not None:
-                    rate_n += 1
-                    if now - rate_t0 >= 1.0:
-                        snap.frame_rate_hz = rate_n / (now - rate_t0)
-                        rate_t0, rate_n = now, 0
-                    snap.t_s = t_s
-                    snap.frames = self.frames
-                    snap.bad_frames = self._bad_frames()
-                    snap.states = out.states
-                    snap.r_ohm = sample.r_ohm
-                    snap.r_ref_ohm = refs
-                    snap.duties = last_cmd
-                    snap.disp_mm = disp_mm
-                    snap.ref_mm = out.ref_mm
-                    snap.force_n = force
-                    snap.state = out.state
-                    self._observe("on_frame", snap)
+                    self._observe_frame(step, now)
                 if times is not None:
                     times.append(perf() - tp0)
                 if t_s >= duration:
                     return Status.SUCCESS, f"completed {duration:g} s"
-                if out.done:
-                    if out.state in FAILED_STATES:
-                        cuts = [e for e in controller.events() if e.get("kind") == "cut"]
-                        why = str(cuts[-1].get("detail", "")) if cuts else ""
-                        return Status.FAILED, f"controller cut the heating ({out.state}): {why}".rstrip(": ")
-                    return Status.SUCCESS, f"controller finished ({out.state})"
+                if step.output.done:
+                    return self._controller_end(step.output)
+
+    def _not_a_frame(self, item: Any) -> None:
+        """A board reset ends the run; a rejected command is logged; other items are ignored."""
+        if isinstance(item, ResetEvent):
+            raise DeviceError(
+                f"{self.port_url}: board reset mid-run ({item.reason}; seq "
+                f"{item.last_seq} -> {item.seq}): heaters were off during the reset; "
+                "check the supply and the USB cable, then start a new run"
+            )
+        if isinstance(item, DeviceReportedError):
+            log.warning("device rejected a command: %s", item)
+
+    def _watchdog(self, frame: Frame, t_s: float) -> None:
+        """Count and record the device watchdog's trips (rising edges of its flag)."""
+        wd = bool(frame.flags & Flags.WATCHDOG)
+        # a flag already set on the first frame is the board's power-up timeout
+        # (no host yet), not a trip of this run
+        if wd and not self._wd_prev and self.frames > 0:
+            self.watchdog_trips += 1
+            log.warning("device watchdog tripped: the host did not answer in time")
+            assert self.writer is not None
+            self.writer.event(t_s, "", "watchdog",
+                              f"device zeroed the duties (trip {self.watchdog_trips})")
+            self._degrade("watchdog", f"device watchdog zeroed the heaters "
+                          f"{self.watchdog_trips} time(s)")
+        self._wd_prev = wd
+
+    def _controller_events(self) -> None:
+        """Write the controller's events that came since the last frame."""
+        evs = self.controller.events()
+        if len(evs) > self._n_events:
+            assert self.writer is not None
+            for ev in evs[self._n_events:]:
+                w = ev.get("wire")
+                wname = self.wires[w] if isinstance(w, int) else str(w or "")
+                self.writer.event(ev["t_s"], wname, ev["kind"], str(ev.get("detail", "")))
+            self._n_events = len(evs)
+
+    def _observe_frame(self, step: Step, now: float) -> None:
+        """Refresh the snapshot and hand it to the live view."""
+        snap = self.snapshot
+        t0, count = self._rate
+        count += 1
+        if now - t0 >= 1.0:
+            snap.frame_rate_hz = count / (now - t0)
+            t0, count = now, 0
+        self._rate = (t0, count)
+        out, sample = step.output, step.sample
+        snap.t_s = sample.t_s
+        snap.frames = self.frames
+        snap.bad_frames = self._bad_frames()
+        snap.states = out.states
+        snap.r_ohm = sample.r_ohm
+        snap.r_ref_ohm = out.r_ref_ohm or (None,) * self.n
+        snap.duties = step.duties
+        snap.disp_mm = sample.disp_mm
+        snap.ref_mm = out.ref_mm
+        snap.force_n = sample.force_n
+        snap.state = out.state
+        self._observe("on_frame", snap)
+
+    def _controller_end(self, out: Output) -> tuple[str, str]:
+        """The status of a run the controller ended."""
+        if out.state in FAILED_STATES:
+            cuts = [e for e in self.controller.events() if e.get("kind") == "cut"]
+            why = str(cuts[-1].get("detail", "")) if cuts else ""
+            return Status.FAILED, f"controller cut the heating ({out.state}): {why}".rstrip(": ")
+        return Status.SUCCESS, f"controller finished ({out.state})"

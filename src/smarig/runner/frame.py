@@ -1,0 +1,208 @@
+"""The per-frame signal path, in one place: frame in -> sample, controller output, duties, row.
+
+:class:`FrameProcessor` holds everything a frame goes through between the
+link and the command: taps (counts) -> volts -> resistance (eq. 3-1,
+:meth:`smarig.signal.Calibration.resistance`) -> Butterworth filter per wire
+-> :class:`~smarig.control.Sample` -> controller -> heat budget and
+interlocks -> the duties to command -> the frames.csv row, built by column
+name (:func:`smarig.record.writer.frame_row`). It reads no clock, no port and
+no file: the run loop (:mod:`smarig.runner.loop`) polls, sends, writes and
+observes around it, and the fit's synthetic runs (:mod:`smarig.fit.synth`)
+and in-process closed loops drive it with frames they make themselves.
+
+Build one from a loaded recipe with :meth:`FrameProcessor.from_recipe`, or
+from its parts (a :class:`~smarig.signal.Calibration`, filters, a controller)
+with the constructor.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from smarig.control import Controller, Output, Sample, duty_to_volts
+from smarig.control.base import PWM_MAX
+from smarig.control.heat_budget import HeatSupervisor
+from smarig.errors import InterlockTripped
+from smarig.recipe import LoadedRecipe
+from smarig.record.writer import RowHead, RowTail, WireCells, frame_row
+from smarig.runner.interlocks import Interlocks, heat_limits
+from smarig.runner.modes import build_controller
+from smarig.signal import Calibration, StreamingButter, WireCalibration
+from smarig.types import Flags, Frame
+
+
+@dataclass(frozen=True, slots=True)
+class Step:
+    """What one frame gave.
+
+    Attributes
+    ----------
+    sample : Sample
+        The derived signals the controller saw.
+    output : Output
+        The controller's answer.
+    duties : tuple of int
+        PWM counts to command now (0 once the run's duration is reached or the
+        controller is done), one per wire.
+    row : list
+        The frames.csv row, in :func:`smarig.record.frame_columns` order.
+    """
+
+    sample: Sample
+    output: Output
+    duties: tuple[int, ...]
+    row: list[Any]
+
+
+def recipe_calibration(loaded: LoadedRecipe) -> Calibration:
+    """The counts -> units constants of a recipe (``calibration`` and the wires' shunts)."""
+    recipe = loaded.recipe
+    rc = recipe.calibration
+    return Calibration(
+        wires=tuple(WireCalibration(w.name, w.r_shunt_ohm) for w in recipe.rig.wires),
+        vref_v=rc.vref_v,
+        adc_max=rc.adc_max,
+        disp_mm_per_v=rc.disp_mm_per_v,
+        load_n_per_v=rc.load_n_per_v,
+        load_zero_v=rc.load_zero_v,
+    )
+
+
+class FrameProcessor:
+    """The pure per-frame path of a run (module docstring).
+
+    Parameters
+    ----------
+    cal : Calibration
+        Counts -> volts, ohm, mm, N; one :class:`WireCalibration` per wire.
+    filters : sequence of StreamingButter
+        One resistance filter per wire (state is kept between frames).
+    controller : Controller
+    duration_s : float, s
+        Duties are 0 from this device time on (``math.inf``: never).
+    interlocks : Interlocks or None
+        Per-frame checks on the commanded duties and resistances (raise
+        :class:`~smarig.errors.InterlockTripped`); None: none.
+    heat : HeatSupervisor or None
+        Per-wire heat budget (raises :class:`InterlockTripped` when exceeded); None: none.
+
+    Attributes
+    ----------
+    heat : HeatSupervisor or None
+    interlocks : Interlocks or None
+    controller : Controller
+    """
+
+    def __init__(
+        self,
+        cal: Calibration,
+        filters: Sequence[StreamingButter],
+        controller: Controller,
+        duration_s: float = math.inf,
+        interlocks: Interlocks | None = None,
+        heat: HeatSupervisor | None = None,
+    ) -> None:
+        self.cal = cal
+        self.n = len(cal.wires)
+        if len(filters) != self.n:
+            raise ValueError(f"FrameProcessor: {len(filters)} filter(s) for {self.n} wire(s)")
+        self.filters = list(filters)
+        self.controller = controller
+        self.duration_s = duration_s
+        self.interlocks = interlocks
+        self.heat = heat
+        self._vscale = cal.vref_v / cal.adc_max
+        self._shunts = [w.r_shunt_ohm for w in cal.wires]
+        self._zero_v: float | None = None
+        self._last_cmd: tuple[int, ...] = (0,) * self.n
+
+    @classmethod
+    def from_recipe(
+        cls,
+        loaded: LoadedRecipe,
+        duration_s: float | None = None,
+        controller: Controller | None = None,
+    ) -> FrameProcessor:
+        """The processor a run of ``loaded`` uses: its calibration, filter, controller
+        (built from the recipe's mode unless given), interlocks and heat budget.
+
+        ``duration_s`` overrides the recipe's ``duration_s``.
+        """
+        recipe = loaded.recipe
+        wires = recipe.wire_names()
+        f = recipe.filter
+        fs = float(recipe.rig.sample_rate_hz)
+        return cls(
+            recipe_calibration(loaded),
+            [StreamingButter(f.order, f.cutoff_hz, fs) for _ in wires],
+            controller if controller is not None else build_controller(loaded),
+            duration_s=recipe.duration_s if duration_s is None else duration_s,
+            interlocks=Interlocks(recipe.interlocks, wires),
+            heat=HeatSupervisor(heat_limits(recipe), wires),
+        )
+
+    @property
+    def last_duties(self) -> tuple[int, ...]:
+        """The duties of the last :meth:`step` (0 before the first)."""
+        return self._last_cmd
+
+    def step(self, frame: Frame, t_s: float) -> Step:
+        """Process one frame taken at device time ``t_s`` (s since the run's first frame).
+
+        Raises :class:`~smarig.errors.InterlockTripped` when the heat budget or
+        an interlock trips (nothing is commanded then: the caller stops safely).
+        """
+        n = self.n
+        vscale = self._vscale
+        cal = self.cal
+        resistance = Calibration.resistance
+        r_f = []
+        r_r = []
+        for k in range(n):
+            c1, c2, c3 = frame.taps[k]
+            r = resistance(c1 * vscale, c2 * vscale, c3 * vscale, self._shunts[k])
+            r_r.append(r)
+            r_f.append(self.filters[k](r))
+        if self.heat is not None:
+            # what heated each wire since the previous frame: the larger of what
+            # was commanded and what the device says it applied
+            heating = [max(self._last_cmd[k], frame.duties[k]) for k in range(n)]
+            trip = self.heat.update(t_s, heating, r_f)
+            if trip is not None:
+                raise InterlockTripped(trip)
+        if self._zero_v is None:
+            self._zero_v = frame.disp * vscale
+        disp_mm = (frame.disp * vscale - self._zero_v) * cal.disp_mm_per_v
+        force = (frame.load * vscale - cal.load_zero_v) * cal.load_n_per_v
+        sample = Sample(t_s, tuple(r_f), tuple(r_r), disp_mm, force, frame.duties[:n])
+        out: Output = self.controller.update(sample)
+        duties = tuple(max(0, min(PWM_MAX, int(d))) for d in out.duties)
+        if t_s >= self.duration_s or out.done:
+            duties = (0,) * n
+        if self.interlocks is not None:
+            self.interlocks.check(
+                t_s, duties, sample.r_ohm, bool(frame.flags & Flags.PULSE), sample.r_raw_ohm
+            )
+        self._last_cmd = duties
+        refs = out.r_ref_ohm or (None,) * n
+        states = out.states
+        cells = []
+        for k in range(n):
+            c1, c2, c3 = frame.taps[k]
+            d = frame.duties[k]
+            cells.append(WireCells(
+                c1=c1, c2=c2, c3=c3, v1=c1 * vscale, v2=c2 * vscale, v3=c3 * vscale,
+                r_raw_ohm=r_r[k], r_ohm=r_f[k], duty=d, duty_cmd=duties[k],
+                volts=duty_to_volts(d), state=states[k] if k < len(states) else "",
+                r_ref_ohm=refs[k],
+            ))  # fmt: skip
+        row = frame_row(
+            RowHead(t_s=t_s, seq=frame.seq, device_ms=frame.t_ms, flags=int(frame.flags)),
+            cells,
+            RowTail(disp_counts=frame.disp, disp_mm=disp_mm, load_counts=frame.load,
+                    force_n=force, ref_mm=out.ref_mm, state=out.state),
+        )  # fmt: skip
+        return Step(sample, out, duties, row)

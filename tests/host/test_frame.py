@@ -1,0 +1,125 @@
+"""The per-frame processor (smarig.runner.frame) against recorded runs.
+
+Each recorded row holds the raw frame (seq, device clock, flags, tap counts,
+applied duties, laser and load counts), so the frames of a run can be fed again
+to a fresh :class:`FrameProcessor` built from the recipe as run, and every
+derived column (volts, resistances, filtered resistance, commanded duty, states,
+references, displacement, force) must come out as recorded.
+
+- tests/data/base_runs/: PRFC and PRDFC runs recorded by smarig before the
+  processor existed (commit 7940fb0, the run loop's own per-frame code): the
+  processor reproduces the old loop's rows.
+- a run recorded now by :class:`smarig.runner.Runner` on sim://: the loop adds
+  nothing to the processor's rows (compared as text, byte for byte).
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import gzip
+import io
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from smarig.recipe import load_recipe
+from smarig.record.writer import csv_line, frame_columns
+from smarig.runner import Runner
+from smarig.runner.frame import FrameProcessor
+from smarig.types import Flags, Frame
+
+ROOT = Path(__file__).resolve().parents[2]
+BASE_RUNS = ROOT / "tests/data/base_runs"
+
+
+def _frames(header: list[str], rows: list[list[str]], wires: list[str]):
+    """The raw frames and device times of recorded rows."""
+    col = {name: i for i, name in enumerate(header)}
+    for r in rows:
+        taps = tuple(tuple(int(r[col[f"{w}_c{j}"]]) for j in (1, 2, 3)) for w in wires)
+        duties = tuple(int(r[col[f"{w}_duty"]]) for w in wires)
+        yield float(r[col["t_s"]]), Frame(
+            seq=int(r[col["seq"]]), t_ms=int(r[col["device_ms"]]), flags=Flags(int(r[col["flags"]])),
+            taps=taps, disp=int(r[col["disp_counts"]]), load=int(r[col["load_counts"]]), duties=duties,
+        )  # fmt: skip
+
+
+def _replay(processor: FrameProcessor, header, rows, wires) -> list[str]:
+    return [csv_line(processor.step(f, t).row) for t, f in _frames(header, rows, wires)]
+
+
+def _base_run(mode: str):
+    d = BASE_RUNS / mode
+    meta = yaml.safe_load((d / "run.yaml").read_text(encoding="utf-8"))
+    with gzip.open(d / "frames.csv.gz", "rt", encoding="utf-8", newline="") as f:
+        text = f.read()
+    lines = text.splitlines(keepends=True)
+    header = lines[0].rstrip("\n").split(",")
+    rows = list(csv.reader(io.StringIO("".join(lines[1:]))))
+    loaded = load_recipe(None, data=meta["recipe"])
+    return loaded, meta, header, rows, lines[1:]
+
+
+def _same_cell(a: str, b: str) -> bool:
+    if a == b:
+        return True
+    try:
+        x, y = float(a), float(b)
+    except ValueError:
+        return False
+    # 6 significant digits are recorded; the filter's coefficients (scipy) may differ in
+    # the last bit on another machine, which can move the 6th digit
+    return math.isclose(x, y, rel_tol=2e-6, abs_tol=1e-12)
+
+
+@pytest.mark.parametrize("mode", ["prfc", "prdfc"])
+def test_processor_reproduces_the_old_loops_rows(mode):
+    loaded, meta, header, rows, lines = _base_run(mode)
+    wires = list(meta["wires"])
+    assert header == frame_columns(wires)
+    processor = FrameProcessor.from_recipe(loaded, duration_s=meta["duration_s"])
+    got = _replay(processor, header, rows, wires)
+    bad = []
+    for i, (new, old) in enumerate(zip(got, rows, strict=True)):
+        cells = new.rstrip("\n").split(",")
+        diff = [header[j] for j, (a, b) in enumerate(zip(cells, old, strict=True))
+                if not _same_cell(a, b)]  # fmt: skip
+        if diff:
+            bad.append((i, diff))
+    assert not bad, f"{len(bad)} of {len(rows)} rows differ; first: row {bad[0][0]}: {bad[0][1]}"
+    # the run did something worth comparing: heating, holding, references
+    states = {r[header.index(f"{w}_state")] for r in rows for w in wires}
+    duty = [int(r[header.index(f"{wires[0]}_duty_cmd")]) for r in rows]
+    assert len(states) >= 2 and max(duty) > 0 and min(duty) == 0
+
+
+def test_replay_sees_a_changed_calibration():
+    """The comparison above is sensitive: a 1 % larger shunt changes every resistance."""
+    _, meta, header, rows, _ = _base_run("prfc")
+    wires = list(meta["wires"])
+    data = copy.deepcopy(meta["recipe"])
+    for w in data["rig"]["wires"]:
+        w["r_shunt_ohm"] = 1.01 * w.get("r_shunt_ohm", 1.1)
+    p = FrameProcessor.from_recipe(load_recipe(None, data=data), duration_s=meta["duration_s"])
+    got = _replay(p, header, rows[:50], wires)
+    col = header.index(f"{wires[0]}_r_raw_ohm")
+    changed = [not _same_cell(g.split(",")[col], r[col]) for g, r in zip(got, rows, strict=False)]
+    assert sum(changed) > 40
+
+
+def test_runner_rows_are_the_processors(tmp_path):
+    """A run recorded now: the loop writes exactly the processor's rows."""
+    recipe = ROOT / "configs/binary.yaml"
+    out = tmp_path / "run"
+    res = Runner(load_recipe(recipe), "sim://?seed=7", out, duration_s=20.0).run()
+    assert res.status == "success"
+    lines = (out / "frames.csv").read_text(encoding="utf-8").splitlines(keepends=True)
+    header = lines[0].rstrip("\n").split(",")
+    rows = list(csv.reader(io.StringIO("".join(lines[1:]))))
+    assert len(rows) == 401
+    wires = ["sma1"]
+    got = _replay(FrameProcessor.from_recipe(load_recipe(recipe), duration_s=20.0), header, rows, wires)
+    assert got == lines[1:]
