@@ -8,8 +8,9 @@ with the MOSFET on with probability duty / 255, the PWM phase the tick falls
 on, seeded, so the resistance is measured only then and is nan otherwise, as
 eq. 3-1 by :class:`smarig.signal.calibration.Calibration`) with a command that takes effect at
 the tick it was computed for, and writes frames.csv / run.yaml like the host
-(:mod:`smarig.record`), with the resistance filtered by the thesis's 3rd-order
-2 Hz Butterworth. It is what ``smarig run ... --port sim://`` records, minus
+(:mod:`smarig.record`): each frame goes through the run loop's own per-frame path
+(:class:`smarig.runner.frame.FrameProcessor`, the duty schedule in the controller's
+place), with the resistance filtered by the thesis's 3rd-order 2 Hz Butterworth. It is what ``smarig run ... --port sim://`` records, minus
 the serial link's few-millisecond command latency.
 
 Heating inputs: :func:`binary_duty` (chapter 3) and :func:`triangles_duty`
@@ -23,11 +24,13 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from smarig import __version__
+from smarig.control import Output, Sample
 from smarig.fit.data import DEFAULT_PULSE_US, PULSE_FLAG
 from smarig.plant import Rig, RigParams, WireParams
 from smarig.record.writer import RunWriter
-from smarig.signal.calibration import Calibration
-from smarig.signal.filters import StreamingButter
+from smarig.runner.frame import FrameProcessor
+from smarig.signal import Calibration, StreamingButter, WireCalibration
+from smarig.types import Flags, Frame
 
 DutyFn = Callable[[float], float]
 
@@ -76,6 +79,30 @@ def triangles_duration_s(
 ) -> float:
     """Length of :func:`triangles_duty`'s input, s."""
     return start_s + sum(2 * p / slope_v_s + rest_s for p in peaks_v)
+
+
+class _Schedule:
+    """Open-loop "controller" of a synthetic run: the duty schedule at each frame's tick.
+
+    The schedule is read at ``i * sample_s`` for the i-th frame (the tick, unrounded)
+    and rounded to 0..255 counts as the host does.
+    """
+
+    n_wires = 1
+
+    def __init__(self, duty: DutyFn, sample_s: float) -> None:
+        self.duty = duty
+        self.sample_s = sample_s
+        self.i = 0
+
+    def update(self, sample: Sample) -> Output:
+        t = self.i * self.sample_s
+        self.i += 1
+        cmd = int(round(255 * min(max(self.duty(t), 0.0), 1.0)))
+        return Output(duties=(cmd,), states=("",), state="")
+
+    def events(self) -> list[dict]:
+        return []
 
 
 def synth_run(
@@ -151,59 +178,36 @@ def synth_run(
             },
         }
     )
-    filt = StreamingButter(3, 2.0, 1.0 / sample_s)
-    scale = rig.adc_vref_v / rig.adc_max_count
+    cal = Calibration(
+        wires=(WireCalibration(name, rig.r_shunt_ohm),),
+        vref_v=rig.adc_vref_v,
+        adc_max=rig.adc_max_count,
+        disp_mm_per_v=rig.laser_mm_per_v,
+        load_n_per_v=rig.load_n_per_v,
+        load_zero_v=rig.load_zero_v,
+    )
+    proc = FrameProcessor(cal, [StreamingButter(3, 2.0, 1.0 / sample_s)], _Schedule(duty, sample_s))
     n = int(round(duration_s / sample_s)) + 1
     frac = pulse_us * 1e-6 / sample_s
     if pulse and settle_s > 0:
         for _ in range(int(round(settle_s / sample_s))):
             plant.step(sample_s, [frac])
     applied = 0
-    zero_v = None
+    flags = Flags(PULSE_FLAG if pulse else 0)
     phase = random.Random(seed + 7919)  # PWM phase of each tick with the pulse off
     for i in range(n):
         t = i * sample_s
         on = pulse or applied >= 255 or (applied > 0 and phase.random() * 255.0 < applied)
         reads = [plant.taps_volts(0, mosfet_on=on) for _ in range(3)]
-        counts = [(sum(plant.adc(v[j]) for v in reads) + 1) // 3 for j in range(3)]
+        c1, c2, c3 = ((sum(plant.adc(v[j]) for v in reads) + 1) // 3 for j in range(3))
         disp_c = plant.adc(plant.displacement_volts())
         load_c = plant.adc(plant.load_volts())
-        v1, v2, v3 = (c * scale for c in counts)
-        r_raw = Calibration.resistance(v1, v2, v3, rig.r_shunt_ohm)
-        r_f = filt(r_raw)
-        if zero_v is None:
-            zero_v = disp_c * scale
-        disp_mm = (disp_c * scale - zero_v) * rig.laser_mm_per_v
-        force = (load_c * scale - rig.load_zero_v) * rig.load_n_per_v
-        cmd = int(round(255 * min(max(duty(t), 0.0), 1.0)))
-        writer.row(
-            [
-                round(t, 6),
-                i,
-                int(round(t * 1000)),
-                PULSE_FLAG if pulse else 0,
-                *counts,
-                v1,
-                v2,
-                v3,
-                r_raw,
-                r_f,
-                applied,
-                cmd,
-                5.0 * applied / 255,
-                "",
-                None,
-                disp_c,
-                disp_mm,
-                load_c,
-                force,
-                None,
-                "",
-            ]
-        )
-        applied = cmd
+        frame = Frame(i, int(round(t * 1000)), flags, ((c1, c2, c3),), disp_c, load_c, (applied,))
+        step = proc.step(frame, round(t, 6))
+        writer.row(step.row)
+        applied = step.duties[0]
         if i < n - 1:
-            d = cmd / 255.0
+            d = applied / 255.0
             plant.step(sample_s, [d + (1.0 - d) * frac if pulse else d])
     writer.close(
         {
