@@ -1,8 +1,9 @@
-"""In-process closed loop over the plant, reproducing the runner's signal path.
+"""In-process closed loop over the plant, through the runner's own per-frame path.
 
-taps (3 ADC conversions, rounded mean) -> eq. 3-1 -> StreamingButter (3rd order,
-2 Hz, 20 Hz) -> controller.update(Sample) -> duties, applied for the next tick,
-with the firmware's 1.1 ms measurement pulse folded into each wire's duty.
+taps (3 ADC conversions, rounded mean) -> :class:`smarig.runner.frame.FrameProcessor`
+(eq. 3-1, StreamingButter of 3rd order, 2 Hz at 20 Hz, the controller; no
+interlocks or heat budget) -> duties, applied for the next tick, with the
+firmware's 1.1 ms measurement pulse folded into each wire's duty.
 Used by the tests until ``sim://`` runs end to end, and to cross-check it.
 """
 
@@ -12,13 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from smarig.control import Sample
 from smarig.plant import Rig
-from smarig.signal import Calibration, StreamingButter
+from smarig.runner.frame import FrameProcessor
+from smarig.signal import Calibration, StreamingButter, WireCalibration
+from smarig.types import Flags, Frame
 
 DT_S = 0.05
 PULSE_S = 0.0011
-VSCALE = 5.0 / 1023
 
 
 @dataclass
@@ -66,11 +67,11 @@ def run_closed_loop(controller, presets=("sma1", "sma2"), duration_s=60.0, ambie
     n = rig.n_wires
     if settle_s > 0:  # as sim:// does: the wires warm up under the measurement pulses
         rig.step(settle_s, [PULSE_S / DT_S] * n)
-    filters = [StreamingButter(3, 2.0, 20.0) for _ in range(n)]
+    cal = Calibration(wires=tuple(WireCalibration(w, 1.1) for w in presets))
+    proc = FrameProcessor(cal, [StreamingButter(3, 2.0, 20.0) for _ in range(n)], controller)
     tr = Trace(wires=list(presets))
     duties = (0,) * n
     prev = duties
-    zero_v: float | None = None
     steps = int(round(duration_s / DT_S))
     for i in range(steps + 1):
         if i and split_pulse and duties != prev:
@@ -80,19 +81,20 @@ def run_closed_loop(controller, presets=("sma1", "sma2"), duration_s=60.0, ambie
         elif i:
             rig.step(DT_S, [d / 255 + (1 - d / 255) * PULSE_S / DT_S for d in duties])
         t = i * DT_S
-        r_raw = []
+        taps = []
         for k in range(n):
             a = [rig.taps_volts(k, True) for _ in range(3)]
-            c = [(sum(rig.adc(x[j]) for x in a) + 1) // 3 for j in range(3)]
-            r_raw.append(Calibration.resistance(c[0] * VSCALE, c[1] * VSCALE, c[2] * VSCALE, 1.1))
-        r_f = tuple(f(r) for f, r in zip(filters, r_raw, strict=False))
-        dv = rig.adc(rig.displacement_volts()) * VSCALE
-        if zero_v is None:
-            zero_v = dv
-        disp = dv - zero_v
-        out = controller.update(Sample(t, r_f, tuple(r_raw), disp, 3.27, duties))
+            c1, c2, c3 = ((sum(rig.adc(x[j]) for x in a) + 1) // 3 for j in range(3))
+            taps.append((c1, c2, c3))
+        disp_c = rig.adc(rig.displacement_volts())
+        # the load cell is not read (a read draws sensor noise, which would change every
+        # later sample of the seeded rig): load count 0, a force no controller uses
+        step = proc.step(Frame(i, int(round(t * 1000)), Flags.PULSE, tuple(taps), disp_c, 0,
+                               duties), t)  # fmt: skip
+        out = step.output
         prev = duties
-        duties = tuple(max(0, min(255, int(d))) for d in out.duties)
+        duties = step.duties
+        r_f, disp = step.sample.r_ohm, step.sample.disp_mm
         truth = rig.truth()
         tr.t.append(t)
         tr.r.append(r_f)
