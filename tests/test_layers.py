@@ -20,13 +20,13 @@ from pathlib import Path
 
 import pytest
 
+from _shared import ROOT, SRC
+
 try:
     import tomllib
 except ImportError:  # Python 3.10
     import tomli as tomllib
 
-ROOT = Path(__file__).resolve().parents[1]
-SRC = ROOT / "src"
 LINT = Path(sys.executable).with_name("lint-imports")
 
 pytestmark = pytest.mark.skipif(not LINT.exists(), reason="import-linter is not installed")

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from _shared import ROOT
 
 
 def _tool(name: str) -> list[str]:

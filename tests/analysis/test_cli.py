@@ -12,19 +12,18 @@ sample window rather than as a mean duty).
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 from test_plant_runs import major_heat_s
 
+from _shared import ROOT
 from smarig.analysis.cycle import cycle_figures
 from smarig.cli import EXIT_ANALYSIS, main
 from smarig.plant import Rig
 from smarig.plant.experiments import binary_cycle
 
-ROOT = Path(__file__).resolve().parents[2]
 BINARY = ROOT / "configs" / "binary.yaml"
 DURATION_S = 150.0
 CONTRACT = (

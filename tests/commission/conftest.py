@@ -1,23 +1,7 @@
-import contextlib
-import io
-import sys
-from pathlib import Path
+"""Fixtures of the commissioning tests (helpers: helpers.py)."""
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).parent))
-
-
-def run_commission(tmp: Path, port: str = "sim://", *args: str) -> dict:
-    """``smarig commission`` through the CLI entry point; its output captured."""
-    from smarig.cli import main
-
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main(["commission", "--port", port, "--out", str(tmp / "rig.yaml"),
-                   "--work", str(tmp / "work"), *args])
-    return {"rc": rc, "out": out.getvalue(), "err": err.getvalue(),
-            "fragment": tmp / "rig.yaml", "work": tmp / "work", "tmp": tmp}
+from helpers import run_commission
 
 
 @pytest.fixture(scope="session")

@@ -8,18 +8,19 @@ changes.
 
 from __future__ import annotations
 
+import contextlib
+import io
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from _shared import CONFIGS
 from smarig.analysis.runs import analyze_cycles
 from smarig.recipe import load_recipe
 from smarig.record import read_run
 from smarig.runner import Runner
 
-ROOT = Path(__file__).resolve().parents[2]
-CONFIGS = ROOT / "configs"
 UNLIKE = Path(__file__).with_name("unlike_wire.yaml")
 UNLIKE_RIG = (f"rig.wires=[{{name: sma1, preset: sma1}}, "
               f"{{name: sma2, preset: 'file:{UNLIKE}'}}]")
@@ -82,3 +83,15 @@ def assert_floors(figs: dict[str, dict[str, float]], cycles: int) -> None:
         assert f["gain"] >= 0.20, (w, f)
         assert f["from_bound"] <= 0.10, (w, f)
         assert f["max_t_cd_s"] <= 4.0, (w, f)
+
+
+def run_commission(tmp: Path, port: str = "sim://", *args: str) -> dict:
+    """``smarig commission`` through the CLI entry point; its output captured."""
+    from smarig.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(["commission", "--port", port, "--out", str(tmp / "rig.yaml"),
+                   "--work", str(tmp / "work"), *args])
+    return {"rc": rc, "out": out.getvalue(), "err": err.getvalue(),
+            "fragment": tmp / "rig.yaml", "work": tmp / "work", "tmp": tmp}

@@ -8,8 +8,7 @@ import shutil
 
 import pytest
 import yaml
-from conftest import run_commission
-from helpers import assert_floors, device_s, prfc_figures, prfc_recipe
+from helpers import assert_floors, device_s, prfc_figures, prfc_recipe, run_commission
 
 pytestmark = [pytest.mark.slow, pytest.mark.firmware]
 

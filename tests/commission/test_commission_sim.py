@@ -10,8 +10,7 @@ import json
 
 import pytest
 import yaml
-from conftest import run_commission
-from helpers import assert_floors, device_s, prfc_figures, prfc_recipe
+from helpers import assert_floors, device_s, prfc_figures, prfc_recipe, run_commission
 
 from smarig.cli import EXIT_FAILED, main
 from smarig.record import read_run

@@ -6,8 +6,7 @@ from __future__ import annotations
 
 import pytest
 import yaml
-from conftest import run_commission
-from helpers import UNLIKE_RIG, assert_floors, prfc_figures, prfc_recipe
+from helpers import UNLIKE_RIG, assert_floors, prfc_figures, prfc_recipe, run_commission
 
 pytestmark = pytest.mark.slow
 

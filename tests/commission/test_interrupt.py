@@ -9,8 +9,8 @@ import time
 from pathlib import Path
 
 import pytest
-from helpers import ROOT
 
+from _shared import ROOT
 from smarig.commission import Commissioner, Interrupted
 from smarig.recipe import load_recipe
 from smarig.record import read_run

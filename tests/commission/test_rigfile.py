@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 import yaml
-from helpers import CONFIGS, prfc_recipe
+from helpers import prfc_recipe
 
+from _shared import CONFIGS
 from smarig.errors import RecipeError
 from smarig.recipe import load_recipe
 from smarig.recipe.rigfile import (

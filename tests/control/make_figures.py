@@ -17,8 +17,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).parent))
 from prfc_runs import long_holds  # noqa: E402
 
 from smarig.record import read_run  # noqa: E402

@@ -23,7 +23,8 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+from _shared import ROOT
+
 MARK = re.compile(
     r"^<!--\s*runnable\s*-->\s*$"
 )  # at the start of a line: an indented one is an example

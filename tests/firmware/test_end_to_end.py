@@ -21,9 +21,10 @@ from pathlib import Path
 
 import pytest
 
+from _shared import ROOT
+
 pytestmark = pytest.mark.firmware
 
-ROOT = Path(__file__).resolve().parents[2]
 DURATION_S = 80
 
 

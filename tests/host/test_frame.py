@@ -20,18 +20,17 @@ import csv
 import gzip
 import io
 import math
-from pathlib import Path
 
 import pytest
 import yaml
 
+from _shared import ROOT
 from smarig.recipe import load_recipe
 from smarig.record.writer import csv_line, frame_columns
 from smarig.runner import Runner
 from smarig.runner.frame import FrameProcessor
 from smarig.types import Flags, Frame
 
-ROOT = Path(__file__).resolve().parents[2]
 BASE_RUNS = ROOT / "tests/data/base_runs"
 
 

@@ -1,11 +1,11 @@
-from pathlib import Path
 
 import pytest
 
+from _shared import ROOT
 from smarig.errors import RecipeError
 from smarig.recipe import load_recipe
 
-ROOT = Path(__file__).resolve().parents[2]
+
 def _is_recipe(path):
     """Recipes have a rig (fragments such as rigs/phase_resistances.yaml are included by them)."""
     import yaml

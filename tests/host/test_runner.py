@@ -6,11 +6,11 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from _shared import ROOT
 from smarig.cli import main
 from smarig.protocol import SetDuties, Stop
 from smarig.recipe import load_recipe
@@ -18,7 +18,6 @@ from smarig.record import read_run
 from smarig.runner import Runner
 from smarig.runner.loop import complete_sim_url
 
-ROOT = Path(__file__).resolve().parents[2]
 BINARY = str(ROOT / "configs/binary.yaml")
 INTERLOCK = str(ROOT / "tests/data/interlock_profile.yaml")  # trips max_full_power_s on purpose
 

@@ -18,6 +18,7 @@ import pytest
 import serial
 import yaml
 
+from _shared import ROOT
 from smarig.avrsim import avr_toolchain_missing, toolchain_missing
 from smarig.protocol import SetDuties
 from smarig.protocol.legacy import parse_legacy_line
@@ -64,7 +65,6 @@ def sketches():
     }
 
 
-ROOT = Path(__file__).resolve().parents[2]
 BINARY = ROOT / "configs" / "binary.yaml"
 
 

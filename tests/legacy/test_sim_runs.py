@@ -13,10 +13,10 @@ from pathlib import Path
 import pytest
 import yaml
 
+from _shared import ROOT
 from smarig.cli import main
 from smarig.record import read_run
 
-ROOT = Path(__file__).resolve().parents[2]
 BINARY = ROOT / "configs" / "binary.yaml"
 DURATION = "80"  # the cooling tail must be flat for smarig analyze
 

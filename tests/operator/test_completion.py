@@ -7,7 +7,7 @@ import os
 import subprocess
 import sys
 
-from conftest import ROOT
+from _shared import ROOT
 
 
 def _complete(line: str) -> set[str]:

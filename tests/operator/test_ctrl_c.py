@@ -9,9 +9,10 @@ import signal
 import subprocess
 import time
 
-from conftest import BINARY, ROOT, cli_env, smarig_argv
+from cli_session import cli_env
 from fakedev import PtyDevice
 
+from _shared import BINARY, ROOT, smarig_argv
 from smarig.protocol import HelloRequest, SetDuties, Stop
 from smarig.record import read_run
 

@@ -6,8 +6,8 @@ import json
 import re
 
 import pytest
-from conftest import BINARY, ROOT
 
+from _shared import BINARY, ROOT
 from smarig.cli import main
 
 PRDFC = str(ROOT / "configs" / "prdfc_step.yaml")

@@ -14,9 +14,10 @@ import subprocess
 
 import pytest
 import serial
-from conftest import BINARY, ROOT, cli_env, smarig_argv
+from cli_session import cli_env
 from fakedev import PtyDevice
 
+from _shared import BINARY, ROOT, smarig_argv
 from smarig.cli import main
 from smarig.protocol import HelloRequest, SetDuties, Stop
 from smarig.record import read_run

@@ -7,8 +7,8 @@ import sys
 import time
 
 import numpy as np
-from conftest import BINARY
 
+from _shared import BINARY
 from smarig.cli import main
 from smarig.cli.ui.liveplot import LivePlot, interactive_display
 from smarig.runner import Snapshot

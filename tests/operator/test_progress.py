@@ -7,8 +7,9 @@ import re
 import subprocess
 
 import pytest
-from conftest import ROOT, cli_env, smarig_argv
+from cli_session import cli_env
 
+from _shared import ROOT, smarig_argv
 from smarig.cli.ui.plan import PRFC_TURN_S, Progress, RunPlan
 from smarig.recipe import load_recipe
 from smarig.runner import Snapshot

@@ -7,9 +7,10 @@ import json
 import re
 import subprocess
 
-from conftest import BINARY, INTERLOCK, ROOT, cli_env, smarig_argv, strip_ansi
+from cli_session import cli_env, strip_ansi
 from rich.console import Console
 
+from _shared import BINARY, INTERLOCK, ROOT, smarig_argv
 from smarig.cli.ui.status import Fanout, PlainStatus, RichStatus, make_observer
 from smarig.runner import Snapshot
 

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import yaml
-from conftest import BINARY, ROOT
 
+from _shared import BINARY, ROOT
 from smarig.cli import main
 
 PRFC = str(ROOT / "configs" / "prfc.yaml")

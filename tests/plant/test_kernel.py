@@ -12,15 +12,13 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from _shared import ROOT
 from smarig.plant import PRESETS, RIG_PRESETS, Rig, kernel, preset
 from smarig.plant.lumped_ref import WireSim
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def _schedule(seed: int, n: int, n_wires: int) -> list[tuple[float, np.ndarray]]:

@@ -5,7 +5,6 @@ for every process of the machine)."""
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -14,15 +13,9 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-BINARY = str(ROOT / "configs" / "binary.yaml")
+from _shared import BINARY, ROOT, src_env
+
 BOARD = str(Path(__file__).with_name("board.py"))
-
-
-def env() -> dict[str, str]:
-    e = dict(os.environ)
-    e["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), e.get("PYTHONPATH", "")]).strip(os.pathsep)
-    return e
 
 
 class Board:
@@ -30,7 +23,7 @@ class Board:
 
     def __init__(self, log: Path, *args: str) -> None:
         self.log = log
-        self.proc = subprocess.Popen([sys.executable, BOARD, str(log), *args], env=env(),
+        self.proc = subprocess.Popen([sys.executable, BOARD, str(log), *args], env=src_env(),
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         self.path = self.proc.stdout.readline().strip()
         assert self.path.startswith("/dev/"), self.path
@@ -106,7 +99,7 @@ class Host:
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "smarig", "run", mode, "--port", port, "--recipe", recipe,
              "--out", str(out), "--plain", *extra],
-            env=env(), cwd=ROOT, stdout=subprocess.PIPE, stderr=self._err, text=True,
+            env=src_env(), cwd=ROOT, stdout=subprocess.PIPE, stderr=self._err, text=True,
             start_new_session=True,
         )
 
@@ -167,4 +160,4 @@ def rig(tmp_path):
         m.close()
 
 
-__all__ = ["BINARY", "ROOT", "Board", "Host", "env", "signal"]
+__all__ = ["Board", "Host", "signal"]

@@ -6,13 +6,12 @@ from __future__ import annotations
 
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
+from _shared import ROOT
 from smarig.avrsim import avr_toolchain_missing, toolchain_missing
 
-ROOT = Path(__file__).resolve().parents[2]
 MISSING = avr_toolchain_missing() + toolchain_missing()
 
 CHECK = """

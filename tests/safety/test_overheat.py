@@ -10,12 +10,11 @@ from pathlib import Path
 
 import pytest
 
+from _shared import CONFIGS
 from smarig.recipe import load_recipe
 from smarig.runner import Runner
 from smarig.transport import open_link
 
-ROOT = Path(__file__).resolve().parents[2]
-CONFIGS = ROOT / "configs"
 LIMIT_C = 120.0
 
 

@@ -5,15 +5,8 @@ the same with 10^6 frames."""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
-
-HERE = Path(__file__).parent
-sys.path.insert(0, str(HERE))
-
-from fuzzboard_run import fuzz_over_pty  # noqa: E402
+from fuzzboard_run import fuzz_over_pty
 
 pytestmark = pytest.mark.slow  # two processes per case, a few seconds each
 

@@ -14,9 +14,9 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import BINARY, ROOT, env
 
 import smarig.record.writer as writer_mod
+from _shared import BINARY, ROOT, src_env
 from smarig.errors import SmarigError
 from smarig.recipe import load_recipe
 from smarig.record import RunWriter, new_run_dir, read_run
@@ -139,7 +139,7 @@ def test_a_closed_stdout_is_not_a_failure(tmp_path):
     p = subprocess.Popen(
         [sys.executable, "-m", "smarig", "run", "binary", "--port", "sim://", "--recipe", BINARY,
          "--out", str(out), "--plain", "--duration", "20"],
-        env=env(), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        env=src_env(), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
     )
     p.stdout.readline()  # as `| head -1`: read a line, then close the pipe
     p.stdout.close()

@@ -21,13 +21,13 @@ import smarig.record.writer as writer_mod
 import smarig.runner.loop as loop_mod
 import smarig.runner.signals as signals_mod
 import smarig.transport as transport_mod
+from _shared import ROOT
 from smarig.protocol import SetDuties, Stop
 from smarig.recipe import load_recipe
 from smarig.runner import Runner, StopFlag
 from smarig.runner.signals import RunSignals
 from smarig.transport import open_link
 
-ROOT = Path(__file__).resolve().parents[2]
 FILES = {m.__file__ for m in (loop_mod, writer_mod, transport_mod, signals_mod)}
 
 

@@ -7,15 +7,13 @@ tests/sweep/test_sweep_sim.py runs real points.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
+from _shared import ROOT
 from smarig.parallel import Backend
 from smarig.sweep import SweepDir, SweepError, build_spec, read_table, run_sweep
 from smarig.sweep.store import table_columns
 
-ROOT = Path(__file__).resolve().parents[2]
 RECIPE = ROOT / "configs" / "prfc.yaml"
 
 

@@ -16,15 +16,12 @@ from __future__ import annotations
 import json
 import os
 import time
-from pathlib import Path
 
 import pytest
 
+from _shared import CONFIGS, ROOT
 from smarig.cli import main
 from smarig.sweep import SweepDir, read_table
-
-ROOT = Path(__file__).resolve().parents[2]
-CONFIGS = ROOT / "configs"
 
 
 @pytest.fixture(scope="module")
