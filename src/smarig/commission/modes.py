@@ -90,9 +90,7 @@ def _index(loaded: LoadedRecipe, wire: str) -> int:
     return names.index(wire)
 
 
-@register_mode("pulse")
-def _pulse(loaded: LoadedRecipe) -> Controller:
-    c: PulseCfg = loaded.controller  # type: ignore[assignment]
+def build_pulse(c: PulseCfg, loaded: LoadedRecipe) -> Controller:
     k = _index(loaded, c.wire)
     plans: list[BinaryPlan | None] = [None] * len(loaded.recipe.wire_names())
     plans[k] = BinaryPlan(heat_start_s=c.heat_start_s, heat_s=c.heat_s, volts=c.volts)
@@ -100,12 +98,14 @@ def _pulse(loaded: LoadedRecipe) -> Controller:
                           c.tail.rules())
 
 
-@register_mode("hold_scan")
-def _hold_scan(loaded: LoadedRecipe) -> Controller:
-    c: HoldScanCfg = loaded.controller  # type: ignore[assignment]
+def build_hold_scan(c: HoldScanCfg, loaded: LoadedRecipe) -> Controller:
     k = _index(loaded, c.wire)
     p = c.phase_resistances
     return HoldScan(len(loaded.recipe.wire_names()), k, r_as=p.r_as_ohm, r_af=p.r_af_ohm,
                     r_ms=p.r_ms_ohm, heat_s=c.heat_s, volts=c.volts,
                     gains=PIGains(c.kp, c.ki), ramp_ohm_s=c.ramp_ohm_s,
                     rules=ScanRules(**c.scan.model_dump()), tail=c.tail.rules())
+
+
+register_mode("pulse", PulseCfg, build_pulse)
+register_mode("hold_scan", HoldScanCfg, build_hold_scan)

@@ -13,16 +13,14 @@ from smarig.control.prfc import PhaseResistances, PRFCController, PRFCSettings
 from smarig.control.references import Reference
 from smarig.errors import RecipeError
 from smarig.recipe import LoadedRecipe
-from smarig.recipe.closed_loop import reference_of
-from smarig.runner.modes import register_mode
+from smarig.recipe.closed_loop import DisplacementCfg, PRDFCCfg, PRFCCfg, RefCfg, reference_of
 
 
-def phase_of(loaded: LoadedRecipe) -> tuple[PhaseResistances, ...]:
+def phase_of(c: PRFCCfg | PRDFCCfg, names: list[str]) -> tuple[PhaseResistances, ...]:
     """Phase resistances in channel order (the schema checked every wire has them)."""
-    c = loaded.controller
     out = []
-    for name in loaded.recipe.wire_names():
-        p = c.phase_resistances[name]  # type: ignore[attr-defined]
+    for name in names:
+        p = c.phase_resistances[name]
         out.append(PhaseResistances(p.r_mf_ohm, p.r_as_ohm, p.r_af_ohm, p.r_ms_ohm,
                                     p.stroke_mm if p.stroke_mm is not None else float("nan")))
     return tuple(out)
@@ -56,37 +54,35 @@ def _balance_kwargs(hold, names: list[str]) -> dict:  # noqa: ANN001 - PRFCHoldC
     }
 
 
-@register_mode("prfc")
-def _prfc(loaded: LoadedRecipe) -> Controller:
-    c = loaded.controller
+def build_prfc(c: PRFCCfg, loaded: LoadedRecipe) -> Controller:
     names = loaded.recipe.wire_names()
-    h = c.heating  # type: ignore[attr-defined]
-    order = tuple(names.index(n) for n in c.order) if c.order else ()  # type: ignore[attr-defined]
+    h = c.heating
+    order = tuple(names.index(n) for n in c.order) if c.order else ()
     settings = PRFCSettings(
-        phase=phase_of(loaded),
-        cycles=c.cycles,  # type: ignore[attr-defined]
+        phase=phase_of(c, names),
+        cycles=c.cycles,
         heat_volts=h.volts,
         max_heat_s=tuple(h.max_heat_s_of(n) for n in names),
         heat_s=tuple(h.heat_s_of(n) for n in names),
         min_heat_s=h.min_heat_s,
         heat_end_smoothed=h.smoothed_end,
         heat_end_tau_s=h.smoothed_end_tau_s,
-        hysteresis_ohm=c.hysteresis_ohm,  # type: ignore[attr-defined]
-        detect_tau_s=c.detect_tau_s,  # type: ignore[attr-defined]
-        settle_timeout_s=c.settle_timeout_s,  # type: ignore[attr-defined]
-        martensite_fraction=c.martensite_fraction,  # type: ignore[attr-defined]
-        flat_s=c.flat_s,  # type: ignore[attr-defined]
-        flat_mm=c.flat_mm,  # type: ignore[attr-defined]
-        min_cool_s=c.min_cool_s,  # type: ignore[attr-defined]
-        max_cool_s=c.max_cool_s,  # type: ignore[attr-defined]
-        start_s=c.start_s,  # type: ignore[attr-defined]
-        final_hold_s=c.final_hold_s,  # type: ignore[attr-defined]
-        max_held=c.max_held,  # type: ignore[attr-defined]
-        dwell_s=c.dwell_s,  # type: ignore[attr-defined]
+        hysteresis_ohm=c.hysteresis_ohm,
+        detect_tau_s=c.detect_tau_s,
+        settle_timeout_s=c.settle_timeout_s,
+        martensite_fraction=c.martensite_fraction,
+        flat_s=c.flat_s,
+        flat_mm=c.flat_mm,
+        min_cool_s=c.min_cool_s,
+        max_cool_s=c.max_cool_s,
+        start_s=c.start_s,
+        final_hold_s=c.final_hold_s,
+        max_held=c.max_held,
+        dwell_s=c.dwell_s,
         order=order,
         names=tuple(names),
-        **hold_kwargs(c.hold, names),  # type: ignore[attr-defined]
-        **_balance_kwargs(c.hold, names),  # type: ignore[attr-defined]
+        **hold_kwargs(c.hold, names),
+        **_balance_kwargs(c.hold, names),
     )
     return PRFCController(settings)
 
@@ -123,53 +119,52 @@ def read_table_csv(path: Path) -> tuple[list[float], list[float]]:
     return ts, vs
 
 
-def build_reference(loaded: LoadedRecipe) -> Reference:
-    ref = loaded.controller.reference  # type: ignore[attr-defined]
+def build_reference(ref: RefCfg, loaded: LoadedRecipe) -> Reference:
+    """The displacement reference of a recipe's ``controller.reference`` (a table's CSV
+    is found beside the recipe file)."""
     points = None
     if ref.kind == "table":
+        if ref.csv is None:  # the schema requires it (closed_loop.RefCfg): a guard for mypy
+            raise RecipeError("controller.reference: kind table needs csv (a t_s,mm file)")
         base = loaded.path.parent if loaded.path is not None else Path.cwd()
         points = read_table_csv(base / ref.csv)
     return reference_of(ref, points)
 
 
-@register_mode("displacement")
-def _displacement(loaded: LoadedRecipe) -> Controller:
-    c = loaded.controller
+def build_displacement(c: DisplacementCfg, loaded: LoadedRecipe) -> Controller:
     names = loaded.recipe.wire_names()
-    g = c.gains  # type: ignore[attr-defined]
-    driven = tuple(c.wires is None or n in c.wires for n in names)  # type: ignore[attr-defined]
-    return DisplacementController(build_reference(loaded), PIGains(g.kp, g.ki, g.kd), len(names),
-                                  driven, c.cool_s)  # type: ignore[attr-defined]
+    g = c.gains
+    driven = tuple(c.wires is None or n in c.wires for n in names)
+    return DisplacementController(build_reference(c.reference, loaded), PIGains(g.kp, g.ki, g.kd), len(names),
+                                  driven, c.cool_s)
 
 
-@register_mode("prdfc")
-def _prdfc(loaded: LoadedRecipe) -> Controller:
-    c = loaded.controller
+def build_prdfc(c: PRDFCCfg, loaded: LoadedRecipe) -> Controller:
     names = loaded.recipe.wire_names()
-    order_names = c.order or names  # type: ignore[attr-defined]
-    sizes = c.part_sizes(order_names)  # type: ignore[attr-defined]
-    g = c.gains  # type: ignore[attr-defined]
-    hk = hold_kwargs(c.hold, names)  # type: ignore[attr-defined]
+    order_names = c.order or names
+    sizes = c.part_sizes(order_names)
+    g = c.gains
+    hk = hold_kwargs(c.hold, names)
     settings = PRDFCSettings(
-        reference=build_reference(loaded),
+        reference=build_reference(c.reference, loaded),
         parts_mm=tuple(sizes[n] for n in order_names),
-        phase=phase_of(loaded),
+        phase=phase_of(c, names),
         disp_gains=PIGains(g.kp, g.ki, g.kd),
         hold_gains=hk["hold_gains"],
         order=tuple(names.index(n) for n in order_names),
-        handover_tol_mm=c.handover_tol_mm,  # type: ignore[attr-defined]
-        handover_s=c.handover_s,  # type: ignore[attr-defined]
-        approach=c.approach,  # type: ignore[attr-defined]
-        hold_start_duty=tuple(c.hold_start_duty.get(n, float("nan"))  # type: ignore[attr-defined]
+        handover_tol_mm=c.handover_tol_mm,
+        handover_s=c.handover_s,
+        approach=c.approach,
+        hold_start_duty=tuple(c.hold_start_duty.get(n, float("nan"))
                               for n in names),
-        hold_warm_start=c.hold_warm_start,  # type: ignore[attr-defined]
-        hysteresis_ohm=c.hysteresis_ohm,  # type: ignore[attr-defined]
-        detect_tau_s=c.detect_tau_s,  # type: ignore[attr-defined]
-        settle_timeout_s=c.settle_timeout_s,  # type: ignore[attr-defined]
+        hold_warm_start=c.hold_warm_start,
+        hysteresis_ohm=c.hysteresis_ohm,
+        detect_tau_s=c.detect_tau_s,
+        settle_timeout_s=c.settle_timeout_s,
         hold_max_duty=hk["hold_max_duty"],
         hold_learn_s=hk["hold_learn_s"],
         hold_ceiling_factor=hk["hold_ceiling_factor"],
         hold_ramp_ohm_s=hk["hold_ramp_ohm_s"],
-        cool_s=c.cool_s,  # type: ignore[attr-defined]
+        cool_s=c.cool_s,
     )
     return PRDFCController(settings)
