@@ -5,7 +5,7 @@ import math
 import pytest
 
 from smarig.control import Sample
-from smarig.control.hold import BalanceHold
+from smarig.control.hold import BalanceHold, HoldPhase
 from smarig.control.pi import PIGains
 from smarig.control.prfc import PhaseResistances, PRFCController, PRFCSettings
 
@@ -25,11 +25,11 @@ def test_cold_catch_learns_the_mean_of_its_second_half_and_keeps_it_times_the_fa
     h.start(1.470, 1.470, 0.0, 0.0)
     _feed(h, 1.4725, 0.0, 0.95)  # first half: 10 counts (kp x 2.5 mOhm), not averaged
     _feed(h, 1.4750, 0.95, 1.95)  # second half: 20 counts
-    assert h.phase == "catch"
+    assert h.phase is HoldPhase.CATCH
     last = _feed(h, 1.4750, 1.95, 2.0)[-1]
     assert h.balance == pytest.approx(20.0, rel=0.01)
     assert last == pytest.approx(22.0, rel=0.01)
-    assert h.phase == "keep"
+    assert h.phase is HoldPhase.KEEP
     # Keep: constant, whatever R does (R is a thermometer off the front).
     assert _feed(h, 1.500, 2.0, 5.0) == pytest.approx([22.0] * 60)
     assert h.reference == pytest.approx(1.470)
@@ -40,7 +40,7 @@ def test_warm_hold_starts_at_the_balance_and_does_not_compound():
                     first_duty=20.0)
     for cycle in range(3):
         h.start(1.470, 1.472, 100.0 * cycle, 0.0)
-        assert h.phase == "keep"
+        assert h.phase is HoldPhase.KEEP
         assert _feed(h, 1.480, 100.0 * cycle, 100.0 * cycle + 10)[-1] == pytest.approx(21.0)
     assert h.balance == pytest.approx(20.0)
 

@@ -5,7 +5,9 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy import signal as sps
 
+from smarig.errors import SmarigError
 from smarig.signal import Calibration, StreamingButter, WireCalibration
+from smarig.signal.filters import TimedEMA
 
 
 def test_streaming_butter_matches_lfilter_with_steady_state_start():
@@ -52,3 +54,24 @@ def test_counts_to_units():
     assert cal.volts(1023) == pytest.approx(5.0)
     assert cal.displacement_mm(1023, zero_v=4.0) == pytest.approx(1.0)
     assert cal.force_n(1023) == pytest.approx((5.0 - 0.25) * 2.0)
+
+
+def test_timed_ema_is_the_first_order_lag_on_an_irregular_clock():
+    """A step from 1 to 3: after any sampling the value is 3 - 2 exp(-t / tau), exactly."""
+    rng = np.random.default_rng(4)
+    t = np.concatenate([[0.0], np.cumsum(rng.uniform(0.01, 0.2, 200))])
+    e = TimedEMA(0.7)
+    assert math.isnan(e.value)
+    assert e.update(1.0, 0.0) == 1.0
+    got = [e.update(3.0, float(ti)) for ti in t[1:]]
+    np.testing.assert_allclose(got, 3.0 - 2.0 * np.exp(-t[1:] / 0.7), rtol=1e-12)
+    assert e.t_s == t[-1]
+    before = e.value
+    assert e.update(10.0, t[-1] - 1.0) == before  # time going back moves nothing
+    e.reset()
+    assert e.update(5.0, 100.0) == 5.0  # after a reset the next sample is taken as is
+
+
+def test_timed_ema_refuses_a_time_constant_that_is_not_positive():
+    with pytest.raises(SmarigError, match="time constant"):
+        TimedEMA(0.0)

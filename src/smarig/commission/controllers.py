@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 from smarig.control import Output, Sample
 from smarig.control.base import volts_to_duty
-from smarig.control.hold import BalanceHold
+from smarig.control.hold import BalanceHold, HoldPhase
 from smarig.control.pi import PIGains
+from smarig.signal.filters import ema_alpha
 
 
 @dataclass(frozen=True)
@@ -208,7 +209,7 @@ class HoldScan:
     def _smooth(self, r: float, t: float, tau: float) -> float:
         if math.isfinite(r):
             dt = t - self.t_ema if math.isfinite(self.t_ema) else 0.0
-            a = 1.0 - math.exp(-max(dt, 0.0) / tau)
+            a = ema_alpha(dt, tau)
             self.ema = r if not math.isfinite(self.ema) else self.ema + (r - self.ema) * a
             self.t_ema = t
         return self.ema
@@ -328,7 +329,7 @@ class HoldScan:
         elif st == "catch":
             self.tail.peak = max(self.tail.peak, d)
             self.duty = self.hold.update(r, t)
-            if self.hold.phase == "keep":
+            if self.hold.phase is HoldPhase.KEEP:
                 self.catch_duty = self.hold.balance
                 self.duty = min(self.rules.max_duty, self.catch_duty)
                 self._event("scan_start", t, f"catch learned {self.catch_duty:.2f} counts")

@@ -40,9 +40,18 @@ counts over five SMA1 cycles on sim://).
 
 from __future__ import annotations
 
+import enum
 import math
 
 from smarig.control.pi import PIGains, PILoop
+
+
+class HoldPhase(enum.Enum):
+    """Where a resistance hold is: catching the transformation front (the reference
+    ramps to the target, the PI takes over bumplessly), or keeping the wire there."""
+
+    CATCH = "catch"
+    KEEP = "keep"
 
 
 class BalanceHold:
@@ -90,7 +99,7 @@ class BalanceHold:
         self.loop = PILoop(gains, direction=-1, out_min=0.0, out_max=self.max_duty)
         self.target = math.nan
         self.reference = math.nan
-        self.phase = "catch"
+        self.phase = HoldPhase.CATCH
         self.keep_duty = math.nan
         self._start_ohm = math.nan
         self._t0 = math.nan
@@ -103,7 +112,7 @@ class BalanceHold:
         """Take over at ``current_duty`` counts; with ``warm`` and a learned balance, start there."""
         self.target = target_ohm
         duty = self.balance if warm and math.isfinite(self.balance) else current_duty
-        self.phase = "catch"
+        self.phase = HoldPhase.CATCH
         self._start_ohm = target_ohm if start_ohm is None else min(start_ohm, target_ohm)
         self.reference = self._start_ohm
         self.loop = PILoop(self.gains, direction=-1, out_min=0.0, out_max=self.max_duty)
@@ -112,7 +121,7 @@ class BalanceHold:
         self._sum, self._n = 0.0, 0
         self.keep_duty = math.nan
         if warm and math.isfinite(self.balance) and not self.catch_when_warm:
-            self.phase = "keep"
+            self.phase = HoldPhase.KEEP
             self.reference = target_ohm
             self.keep_duty = min(self.max_duty, self.keep_factor * self.balance)
 
@@ -120,7 +129,7 @@ class BalanceHold:
         """Duty (PWM counts, float) for filtered resistance ``r_ohm`` at device time ``t_s``."""
         dt = t_s - self._t_last if math.isfinite(self._t_last) else 0.0
         self._t_last = t_s
-        if self.phase == "keep":
+        if self.phase is HoldPhase.KEEP:
             return self.keep_duty
         if not math.isfinite(r_ohm):
             return self.loop.last_output
@@ -137,7 +146,7 @@ class BalanceHold:
             self.balance = mean if not math.isfinite(self.balance) else (
                 self.balance + w * (mean - self.balance))
             self.keep_duty = min(self.max_duty, self.keep_factor * self.balance)
-            self.phase = "keep"
+            self.phase = HoldPhase.KEEP
             self.reference = self.target
             return self.keep_duty
         return out

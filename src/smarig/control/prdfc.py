@@ -44,6 +44,7 @@ from smarig.control.base import Output, Sample
 from smarig.control.pi import PIGains, PILoop
 from smarig.control.prfc import PhaseResistances, ResistanceHold
 from smarig.control.references import Reference
+from smarig.signal.filters import TimedEMA
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,18 +117,17 @@ class PRDFCSettings:
 
 
 class _W:
-    __slots__ = ("mode", "pi", "hold", "duty", "since", "ramp_from", "ema", "t_ema", "r_min",
+    __slots__ = ("mode", "pi", "hold", "duty", "since", "ramp_from", "ema", "r_min",
                  "r_max", "fell", "held_at", "h_sum", "h_n", "warm")
 
-    def __init__(self, gains: PIGains, hold: ResistanceHold) -> None:
+    def __init__(self, gains: PIGains, hold: ResistanceHold, detect_tau_s: float) -> None:
         self.mode = "waiting"
         self.pi = PILoop(gains, direction=1)
         self.hold = hold
         self.duty = 0.0
         self.since = 0.0
         self.ramp_from = 0.0
-        self.ema = math.nan
-        self.t_ema = math.nan
+        self.ema = TimedEMA(detect_tau_s)  # R smoothed for the catch rule
         self.r_min = math.inf
         self.r_max = -math.inf
         self.fell = False
@@ -155,7 +155,8 @@ class PRDFCController:
         self.bounds = tuple(bounds)  # bounds[i] .. bounds[i+1]: part of self.order[i]
         cap = s.hold_max_duty or (60.0,) * n
         self._w = [_W(s.disp_gains, ResistanceHold(s.hold_gains, cap[k], s.hold_learn_s,
-                                                   s.hold_ceiling_factor, s.hold_ramp_ohm_s))
+                                                   s.hold_ceiling_factor, s.hold_ramp_ohm_s),
+                      s.detect_tau_s)
                    for k in range(n)]
         self._active = 0  # position in order of the tracking wire
         self._t_last = math.nan
@@ -193,7 +194,8 @@ class PRDFCController:
         if (a < self.n_wires - 1 and wa.mode == "tracking" and ref > self.bounds[a + 1]
                 and disp >= self.bounds[a + 1] - s.handover_tol_mm):
             wa.mode, wa.since, wa.ramp_from = "settling", t, wa.duty
-            wa.ema, wa.t_ema, wa.r_min, wa.r_max, wa.fell = math.nan, math.nan, math.inf, -math.inf, False
+            wa.ema.reset()
+            wa.r_min, wa.r_max, wa.fell = math.inf, -math.inf, False
             nxt = self.order[a + 1]
             self._ev(ka, "handover", t, f"part full at {disp:.3f} mm: {self.bounds[a + 1]:.3f} mm")
             self._active = a = a + 1
@@ -256,20 +258,18 @@ class PRDFCController:
         s, p = self.s, self.s.phase[k]
         if not math.isfinite(r):
             return
-        a = 1.0 - math.exp(-max(t - w.t_ema, 0.0) / s.detect_tau_s) if math.isfinite(w.t_ema) else 1.0
-        w.ema = r if not math.isfinite(w.ema) else w.ema + (r - w.ema) * a
-        w.t_ema = t
+        ema = w.ema.update(r, t)
         timeout = t - w.since >= s.settle_timeout_s
         if t - w.since < s.handover_s and not timeout:
             return  # still ramping down: R is not yet the cooling wire's
         # Martensite start: R falls while the austenite cools (R a thermometer),
         # then turns up as martensite forms. A rise with no fall before it is the
         # heat of the ramp-down still arriving (the filtered R lags), not a turn.
-        w.r_max = max(w.r_max, w.ema)
-        if w.ema < w.r_min:
-            w.r_min = w.ema
+        w.r_max = max(w.r_max, ema)
+        if ema < w.r_min:
+            w.r_min = ema
             w.fell = w.fell or w.r_max - w.r_min >= s.hysteresis_ohm
-        turned = w.fell and w.ema >= w.r_min + s.hysteresis_ohm
+        turned = w.fell and ema >= w.r_min + s.hysteresis_ohm
         if not (turned or timeout):
             return
         # Hold where the front was caught (the minimum plus the turn), never above R_ms:

@@ -66,8 +66,9 @@ from collections import deque
 from dataclasses import dataclass
 
 from smarig.control.base import Output, Sample, volts_to_duty
-from smarig.control.hold import BalanceHold
+from smarig.control.hold import BalanceHold, HoldPhase
 from smarig.control.pi import PIGains, PILoop
+from smarig.signal.filters import ema_alpha
 
 
 @dataclass(frozen=True, slots=True)
@@ -158,7 +159,7 @@ class ResistanceHold:
         self.target = math.nan
         self.reference = math.nan
         self.ceiling = float(max_duty)
-        self.phase = "catch"
+        self.phase = HoldPhase.CATCH
         self._start_ohm = math.nan
         self._t_last = math.nan
         self._t0 = math.nan
@@ -190,7 +191,7 @@ class ResistanceHold:
         self._keep_sum, self._keep_n = 0.0, 0
 
     def _catch(self, r_ohm: float, t_s: float, duty: float, start_ohm: float | None) -> None:
-        self.phase = "catch"
+        self.phase = HoldPhase.CATCH
         self._start_ohm = self.target if start_ohm is None else min(start_ohm, self.target)
         self.reference = self._start_ohm
         self.loop = PILoop(self.gains, direction=-1, out_min=0.0, out_max=self.max_duty)
@@ -207,14 +208,14 @@ class ResistanceHold:
         self._t_last = t_s
         if not math.isfinite(r_ohm):
             return self.loop.last_output
-        self._ema += (r_ohm - self._ema) * (1.0 - math.exp(-max(dt, 0.0) / 1.0))
-        if self.phase == "catch":
+        self._ema += (r_ohm - self._ema) * ema_alpha(dt, 1.0)
+        if self.phase is HoldPhase.CATCH:
             ramp = self.ramp_ohm_s * (t_s - self._t0) if self.ramp_ohm_s > 0 else math.inf
             self.reference = min(self.target, self._start_ohm + ramp)
         elif self._ema > self.reference + self.guard_ohm:
             self._catch(r_ohm, t_s, self.loop.last_output, self._ema)
         out = self.loop.update(self.reference, r_ohm, max(dt, 1e-6))
-        if self.phase == "catch" and self._n >= 0:
+        if self.phase is HoldPhase.CATCH and self._n >= 0:
             if t_s - self._t0 < self.learn_s:
                 self._sum += out
                 self._n += 1
@@ -236,7 +237,7 @@ class ResistanceHold:
         if self.keep_gains is not None:
             r_end = self._r_end if math.isfinite(self._r_end) else r_ohm
             self.reference = max(self.target, r_end) + self.keep_margin_ohm
-            self.phase = "keep"
+            self.phase = HoldPhase.KEEP
             self.loop = PILoop(self.keep_gains, direction=1, out_min=0.0, out_max=self.ceiling)
             out = min(out, self.ceiling)
             self.loop.start(self.reference, r_ohm, out)
@@ -651,7 +652,7 @@ class PRFCController:
 
     def _alpha(self, t: float, w: _Wire, tau_s: float | None = None) -> float:
         dt = t - w.t_ema if math.isfinite(w.t_ema) else 0.0
-        return 1.0 - math.exp(-max(dt, 0.0) / (tau_s or self.s.detect_tau_s))
+        return ema_alpha(dt, tau_s or self.s.detect_tau_s)
 
     def _name(self, k: int) -> str:
         return self.s.names[k] if k < len(self.s.names) else f"wire {k}"

@@ -89,3 +89,64 @@ class StreamingButter:
     def filter_array(self, x: np.ndarray) -> np.ndarray:
         """Filter a whole array sample by sample (same result as streaming)."""
         return np.array([self(float(v)) for v in x])
+
+
+def ema_alpha(dt_s: float, tau_s: float) -> float:
+    """Weight of a new sample in an exponential moving average of time constant ``tau_s``
+    (s) taken ``dt_s`` (s) after the previous one: ``1 - exp(-dt / tau)``; a negative
+    ``dt_s`` counts as 0 (the sample then moves nothing)."""
+    return 1.0 - math.exp(-max(dt_s, 0.0) / tau_s)
+
+
+class TimedEMA:
+    """Exponential moving average of one stream sampled on an irregular clock.
+
+    Each :meth:`update` moves the value toward the new sample by
+    :func:`ema_alpha` of the time since the previous update, so the smoothing is
+    a time constant in seconds whatever the sample rate: the discrete form of
+    ``tau dy/dt = x - y``.
+
+    Parameters
+    ----------
+    tau_s : float, s
+        Time constant (> 0).
+
+    Attributes
+    ----------
+    value : float
+        The average (nan before the first update or after :meth:`reset`).
+    t_s : float, s
+        Time of the last update (nan before the first).
+
+    Examples
+    --------
+    >>> e = TimedEMA(1.0)
+    >>> e.update(2.0, 0.0)      # the first sample is taken as is
+    2.0
+    >>> round(e.update(3.0, 1.0), 6)   # one time constant later: 1 - 1/e of the way
+    2.632121
+    """
+
+    __slots__ = ("tau_s", "value", "t_s")
+
+    def __init__(self, tau_s: float) -> None:
+        if not tau_s > 0:
+            raise SmarigError(f"EMA time constant must be > 0 s, got {tau_s!r}")
+        self.tau_s = tau_s
+        self.value = math.nan
+        self.t_s = math.nan
+
+    def reset(self) -> None:
+        """Forget the history: the next sample is taken as is."""
+        self.value = math.nan
+        self.t_s = math.nan
+
+    def update(self, x: float, t_s: float) -> float:
+        """Add sample ``x`` taken at ``t_s`` (s) and return the average."""
+        if not math.isfinite(self.value):
+            self.value = x
+        else:
+            a = ema_alpha(t_s - self.t_s, self.tau_s) if math.isfinite(self.t_s) else 1.0
+            self.value = self.value + (x - self.value) * a
+        self.t_s = t_s
+        return self.value
