@@ -41,7 +41,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--batch", type=int, help="points per task (default: tasks of about 5 s)")
     p.add_argument("--via-port", action="store_true",
                    help="run every point through sim:// and the runner, as smarig run does "
-                        "(the only path built so far, so also the default)")
+                        "(default: the in-process fast path, the same frames without the "
+                        "serial line)")
     p.add_argument("--keep-runs", action="store_true",
                    help="keep every run directory under SWEEP/runs/ (default: records only)")
     p.add_argument("--no-baseline", action="store_true",
@@ -101,7 +102,8 @@ def sweep(args: argparse.Namespace) -> int:
     try:
         with open_backend(jobs=args.jobs, dask=args.dask) as be:
             print(f"on {be.describe()}")
-            result = run_sweep(out, recipe, mode, spec, be, path="port",
+            result = run_sweep(out, recipe, mode, spec, be,
+                               path="port" if args.via_port else "fast",
                                baseline=not args.no_baseline, keep_runs=args.keep_runs,
                                table_format=fmt, batch=args.batch, on_record=progress)
     except SweepError as exc:

@@ -330,6 +330,18 @@ class SmarigFirmware(PlantDriver):
 
     def _tick(self, tick: int) -> None:
         """The sample tick at ``tick`` µs: watchdog, taps, frame scheduled for transmission."""
+        fields = self._sample(tick)
+        body = b"F," + b",".join(b"%d" % v for v in fields)
+        line = b"%s*%04X\r\n" % (body, crc_hqx(body, 0))
+        self._send(line, tick + self.n_wires * PULSE_US)
+
+    def _sample(self, tick: int) -> list[int]:
+        """The tick's frame fields (``seq, t_ms, flags, taps..., disp, load, duties...``).
+
+        Watchdog, measurement-pulse windows and the taps' conversions happen
+        here; :meth:`_tick` formats and queues the line (the in-process fast
+        path of the sweeps takes the fields as they are).
+        """
         self._last_tick_us = tick
         self._next_tick_us = tick + self.period_us
         t_ms = (tick - self._clock0_us) // 1000
@@ -364,11 +376,9 @@ class SmarigFirmware(PlantDriver):
         fields.append(adc(plant.load_volts()))
         fields.extend(self.duties)
         fields[2] = flags
-        body = b"F," + b",".join(b"%d" % v for v in fields)
-        line = b"%s*%04X\r\n" % (body, crc_hqx(body, 0))
         self.seq += 1
         self._flags = 0
-        self._send(line, tick + n * PULSE_US)
+        return fields
 
     # ------------------------------------------------------------- commands
 

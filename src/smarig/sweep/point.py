@@ -204,8 +204,21 @@ def simulate_via_port(loaded: Any, settings: SimSettings, out_dir: Path) -> SimO
 
 
 #: How a point can be simulated (module docstring: the seam of the fast path).
+def _simulate_fast(loaded: Any, settings: SimSettings, out_dir: Path) -> SimOutcome:
+    """The in-process fast path (:mod:`smarig.sweep.fast`); a rig it does not cover
+    (legacy firmware, real time, a vanishing port) runs through the port instead."""
+    from smarig.sweep.fast import covers, simulate_fast
+
+    if not covers(settings):
+        log.info("fast path: %s not covered, running through sim://", dict(settings.port))
+        return simulate_via_port(loaded, settings, out_dir)
+    out: SimOutcome = simulate_fast(loaded, settings, out_dir)
+    return out
+
+
 SIM_PATHS: dict[str, Callable[[Any, SimSettings, Path], SimOutcome]] = {
     "port": simulate_via_port,
+    "fast": _simulate_fast,
 }
 
 

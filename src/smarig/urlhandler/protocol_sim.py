@@ -89,8 +89,13 @@ def settle_rig(rig: Any, settle_s: float, period_s: float, pulse: bool,
     rig.t_s = 0.0
 
 
-def _build_device(opts: dict[str, Any]) -> Any:
-    """The emulated firmware for parsed URL options (imports the plant lazily)."""
+def build_device(opts: dict[str, Any], firmware: Any = None) -> Any:
+    """The emulated firmware for parsed URL options (imports the plant lazily).
+
+    ``firmware``: the class of the smarig firmware emulation (default
+    :class:`smarig.sim.firmware.SmarigFirmware`; the sweeps' fast path passes a
+    subclass that keeps the frames' fields instead of sending lines).
+    """
     from smarig.plant import PRESETS, Rig  # lazy: an ImportError here must not hide sim://
     from smarig.sim.firmware import MAX_WIRES, SmarigFirmware
     from smarig.sim.legacy import LegacySketch
@@ -123,7 +128,8 @@ def _build_device(opts: dict[str, Any]) -> Any:
             raise UrlError(f"channels: {exc}") from None
     if opts["channels"] is not None:
         raise UrlError("channels: only the legacy firmware (firmware=legacy) takes a channel map")
-    return SmarigFirmware(rig, rate_hz=opts["rate"], pulse=opts["pulse"], seed=opts["seed"])
+    cls = SmarigFirmware if firmware is None else firmware
+    return cls(rig, rate_hz=opts["rate"], pulse=opts["pulse"], seed=opts["seed"])
 
 
 class Serial(VirtualSerial):
@@ -147,7 +153,7 @@ class Serial(VirtualSerial):
             raise SerialException("Port must be configured before it can be used.")
         self._opts = self.from_url(self._port)
         try:
-            self._dev = _build_device(self._opts)
+            self._dev = build_device(self._opts)
         except SmarigError as exc:
             raise SerialException(f"{self._port}: {exc}") from exc
         vanish = self._opts["vanish_s"]

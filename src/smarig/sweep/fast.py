@@ -1,0 +1,191 @@
+"""The in-process fast path of a simulated sweep point: no serial line, no protocol.
+
+:func:`simulate_fast` runs a recipe on the same simulated rig as ``sim://``
+(the URL's plant, settled the same way, :func:`smarig.urlhandler.protocol_sim.build_device`)
+and the same emulated firmware's sample tick (watchdog, measurement-pulse
+windows, the taps' averaged conversions: :meth:`smarig.sim.firmware.SmarigFirmware._sample`),
+but hands each tick's fields to the run's :class:`smarig.runner.frame.FrameProcessor`
+as a :class:`~smarig.types.Frame` directly. What it leaves out is what sits
+between the two on a port: formatting the line and its CRC, the virtual
+serial port, the link's reader thread and parser, the command's formatting and
+parsing. The run's record (frames.csv, events.csv, run.yaml, summary.json) is
+written by the same :class:`smarig.record.RunWriter`, so analysis reads it as
+any run.
+
+Timing, as on ``sim://`` in virtual time: a frame reaches the host when its
+last byte has been sent (the tick, the wires' pulses, then the line at 115200
+baud), and the host's duties take effect at that moment; the device watchdog
+and the heat budget run as on the port. Start: the run's first frame is the
+frame after the board's power-up frame (after the URL's settle), as on
+``sim://``, where the runner's hello exchange takes the power-up frame.
+
+Not covered (use ``--via-port``): the legacy sketch (``firmware=legacy``),
+``realtime=1``, ``vanish_s``, a board reset, transport faults.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+from smarig.errors import InterlockTripped, SmarigError
+from smarig.sim.firmware import PULSE_US, US_PER_BYTE, SmarigFirmware
+from smarig.types import Flags, Frame
+
+
+class _FieldsBoard(SmarigFirmware):
+    """The smarig firmware emulation whose ticks keep their fields instead of sending a line."""
+
+    last: list[int] | None = None
+
+    def _tick(self, tick: int) -> None:
+        self.last = self._sample(tick)
+
+
+def covers(settings: Any) -> bool:
+    """Whether the fast path runs the rig of ``settings`` (else: through the port)."""
+    port = settings.port
+    return (
+        str(port.get("firmware", "smarig")) == "smarig"
+        and str(port.get("realtime", "0")) in ("0", "False", "false")
+        and port.get("vanish_s") in (None, "")
+    )
+
+
+def _line_bytes(fields: list[int]) -> int:
+    """Length of the frame line the firmware would send for ``fields`` (with CRC and CRLF)."""
+    return 2 + sum(len(b"%d" % v) for v in fields) + len(fields) - 1 + 7
+
+
+def simulate_fast(loaded: Any, settings: Any, out_dir: Path) -> Any:
+    """Run ``loaded`` in process on the rig of ``settings``; see the module docstring.
+
+    Returns a :class:`smarig.sweep.point.SimOutcome` like :func:`~smarig.sweep.point.simulate_via_port`.
+    """
+    from smarig import __version__
+    from smarig.record import RunWriter, read_run
+    from smarig.runner.frame import FrameProcessor
+    from smarig.runner.interlocks import DeviceClock
+    from smarig.runner.loop import FAILED_STATES, complete_sim_url
+    from smarig.sweep.point import SimOutcome, _TruthProbe, sim_url
+    from smarig.urlhandler.protocol_sim import Serial as SimSerial
+    from smarig.urlhandler.protocol_sim import build_device
+
+    recipe = loaded.recipe
+    rig = recipe.rig
+    url = complete_sim_url(sim_url(settings, out_dir / "presets"), loaded)
+    opts = SimSerial().from_url(url)
+    if opts["firmware"] != "smarig" or opts["realtime"] or opts["vanish_s"] is not None:
+        raise SmarigError(
+            f"{url}: the fast path runs the smarig firmware in virtual time only; use --via-port"
+        )
+    dev = build_device(opts, firmware=_FieldsBoard)
+    wires = recipe.wire_names()
+    n, n_dev = len(wires), dev.n_wires
+    # the runner's start-up commands, applied as the firmware applies them
+    dev.rate_hz = rig.sample_rate_hz
+    dev.period_us = round(1_000_000 / rig.sample_rate_hz)
+    dev.watchdog_ms = rig.watchdog_ms
+    dev.pulse = rig.pulse
+    # sim:// answers the runner's hello after the power-up frame, and the runner's
+    # clock starts at the next one: the power-up frame is not part of the run
+    dev.run_until(dev._next_tick_us)
+    dev.last = None
+    proc = FrameProcessor.from_recipe(loaded)
+    controller = proc.controller
+    duration = recipe.duration_s
+    run_dir = out_dir / "run"
+    writer = RunWriter(run_dir, wires)
+    h = dev.hello()
+    writer.write_meta({
+        "smarig_version": __version__, "mode": loaded.mode, "port": url,
+        "start_time": None, "command": ["smarig", "sweep", "(fast path)"],
+        "recipe_file": str(loaded.path) if loaded.path else None, "duration_s": duration,
+        "wires": list(wires), "protocol": "smarig",
+        "hello": {"firmware": h.firmware, "firmware_version": h.firmware_version,
+                  "protocol_version": h.protocol_version, "n_wires": h.n_wires,
+                  "rate_hz": dev.rate_hz, "watchdog_ms": dev.watchdog_ms, "pulse": dev.pulse,
+                  "pulse_us": h.pulse_us, "pins": dict(h.pins), "legacy": False},
+        "recipe": loaded.data, "fast_path": True,
+    })  # fmt: skip
+    probe = _TruthProbe(wires)
+    probe.link = SimpleNamespace(port=SimpleNamespace(plant=dev.plant))
+    clock = DeviceClock(url, realtime=False)
+    pad = [0] * (n_dev - n)
+    t0 = time.monotonic()
+    frames, t_s, n_events = 0, 0.0, 0
+    status, reason, interlock = "failed", "internal error", None
+    try:
+        while True:
+            tick = dev._next_tick_us
+            dev.run_until(tick)
+            f = dev.last
+            assert f is not None
+            taps = tuple((f[3 + 3 * k], f[4 + 3 * k], f[5 + 3 * k]) for k in range(n_dev))
+            i = 3 + 3 * n_dev
+            frame = Frame(f[0], f[1], Flags(f[2]), taps, f[i], f[i + 1], tuple(f[i + 2 :]))
+            t_s = clock.update(frame.seq, frame.t_ms, 0.0)
+            step = proc.step(frame, t_s)
+            # the duties reach the board when the frame's line has been sent
+            arrive = tick + n_dev * PULSE_US + round(_line_bytes(f) * US_PER_BYTE)
+            dev.run_until(arrive)
+            dev._run_plant(arrive)  # sim:// steps the plant to each line's end, too
+            new = list(step.duties) + pad
+            if new != dev.duties:
+                dev.duties = new
+            dev._wd_tripped = False
+            dev._last_cmd_ms = dev.millis()
+            writer.row(step.row)
+            frames += 1
+            evs = controller.events()
+            if len(evs) > n_events:
+                for ev in evs[n_events:]:
+                    w = ev.get("wire")
+                    wname = wires[w] if isinstance(w, int) else str(w or "")
+                    writer.event(ev["t_s"], wname, ev["kind"], str(ev.get("detail", "")))
+                n_events = len(evs)
+            probe.on_frame(SimpleNamespace(states=step.output.states, t_s=t_s))
+            if t_s >= duration:
+                status, reason = "success", f"completed {duration:g} s"
+                break
+            if step.output.done:
+                status = "failed" if step.output.state in FAILED_STATES else "success"
+                reason = f"controller finished ({step.output.state})"
+                break
+    except InterlockTripped as exc:
+        interlock = str(exc).split(":")[0]
+        writer.event(t_s, "", "interlock", str(exc))
+        status, reason = "failed", str(exc)
+    dev._run_plant(dev.now_us)
+    dev.duties = [0] * n_dev
+    writer.event(t_s, "", "safe_stop", "heaters off (fast path: duties zeroed in process)")
+    probe.on_end({})
+    summary = writer.close({
+        "status": status, "reason": reason, "degraded": False, "degraded_reasons": [],
+        "interlock": interlock, "frames": frames, "bad_frames": 0,
+        "duration_s": round(t_s, 3), "wall_s": round(time.monotonic() - t0, 3),
+        "duties_zeroed": True, "watchdog_trips": 0, "no_watchdog": False,
+        "heat_budget": _heat_summary(proc, wires), "run_dir": str(run_dir), "fast_path": True,
+    })  # fmt: skip
+    return SimOutcome(read_run(run_dir), dict(summary), url, probe.truth())
+
+
+def _heat_summary(proc: Any, wires: list[str]) -> dict[str, Any]:
+    """The heat budget's part of the summary, as the runner writes it."""
+    out: dict[str, Any] = {}
+    heat = proc.heat
+    if heat is None:
+        return out
+    for k, lim in enumerate(heat.limits):
+        if lim is None:
+            out[wires[k]] = {"disabled": True}
+        else:
+            out[wires[k]] = {
+                "disabled": False,
+                "max_temp_c": lim.max_temp_c,
+                "peak_estimate_c": round(heat.peaks_c[k], 1),
+                "max_full_power_s": lim.max_full_s,
+            }
+    return out

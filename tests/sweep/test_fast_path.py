@@ -1,0 +1,100 @@
+"""The sweeps' in-process fast path against sim:// (the same rig through the runner)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from smarig.analysis.runs import analyze_run
+from smarig.recipe import load_recipe
+from smarig.sweep.point import SIM_PATHS, SimSettings
+
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+COUNTS = ("_c1", "_c2", "_c3", "disp_counts", "load_counts")
+
+
+def _pair(tmp_path_factory, recipe, mode, duration, seed=1):
+    loaded = load_recipe(CONFIGS / recipe, mode=mode, overrides=[f"duration_s={duration}"])
+    st = SimSettings(port={"seed": seed},
+                     wires=tuple((w.name, w.preset or w.name, {}) for w in loaded.recipe.rig.wires))
+    out = {}
+    for path in ("port", "fast"):
+        out[path] = SIM_PATHS[path](loaded, st, tmp_path_factory.mktemp(f"{mode}_{path}"))
+    return out["port"], out["fast"]
+
+
+def _aligned(a, b):
+    ma, mb = a.col("device_ms"), b.col("device_ms")
+    assert np.array_equal(ma, mb), "the two records do not hold the same device ticks"
+    return a, b
+
+
+def _count_diff(a, b):
+    worst = {}
+    for c in a.columns:
+        if c.endswith(COUNTS) or c in COUNTS:
+            worst[c] = float(np.nanmax(np.abs(a.columns[c] - b.columns[c])))
+    return worst
+
+
+def _figures(run):
+    keys = ("T_ab_s", "T_bc_s", "T_cd_s", "T_df_s", "cycle_s")
+    return [(c["wire"], [c[k] for k in keys]) for c in analyze_run(run)["cycles"]]
+
+
+@pytest.fixture(scope="module")
+def prfc(tmp_path_factory):
+    return _pair(tmp_path_factory, "prfc.yaml", "prfc", 300)
+
+
+@pytest.fixture(scope="module")
+def prdfc(tmp_path_factory):
+    return _pair(tmp_path_factory, "prdfc_step.yaml", "prdfc", 200)
+
+
+@pytest.mark.slow
+def test_binary_frames_are_the_ports(tmp_path_factory):
+    port, fast = _pair(tmp_path_factory, "binary.yaml", "binary", 60)
+    a, b = _aligned(port.run, fast.run)
+    assert fast.summary["status"] == port.summary["status"] == "success"
+    for c in a.columns:
+        if a.columns[c].dtype.kind in "fi":
+            np.testing.assert_array_equal(a.columns[c], b.columns[c], err_msg=c)
+
+
+@pytest.mark.slow
+def test_prfc_frames_and_figures_match_the_port(prfc):
+    port, fast = prfc
+    a, b = _aligned(port.run, fast.run)
+    assert max(_count_diff(a, b).values()) <= 1  # within the ADC quantisation
+    fa, fb = _figures(a), _figures(b)
+    assert len(fa) == len(fb) >= 4
+    for (wa, xa), (wb, xb) in zip(fa, fb, strict=True):
+        assert wa == wb
+        np.testing.assert_allclose(xa, xb, atol=0.05)
+    assert fast.truth.keys() == port.truth.keys()
+    assert [e["kind"] for e in a.events if e["kind"] != "safe_stop"] == \
+        [e["kind"] for e in b.events if e["kind"] != "safe_stop"]
+
+
+@pytest.mark.slow
+def test_prdfc_frames_match_the_port_within_the_adc_step(prdfc):
+    port, fast = prdfc
+    a, b = _aligned(port.run, fast.run)
+    assert max(_count_diff(a, b).values()) <= 2
+    ea = a.col("disp_mm") - a.col("ref_mm")
+    eb = b.col("disp_mm") - b.col("ref_mm")
+    m = np.isfinite(ea) & np.isfinite(eb)
+    rms_a, rms_b = np.sqrt(np.mean(ea[m] ** 2)), np.sqrt(np.mean(eb[m] ** 2))
+    assert rms_b == pytest.approx(rms_a, abs=0.005)
+
+
+def test_fast_path_falls_back_to_the_port_for_what_it_does_not_cover():
+    from smarig.sweep.fast import covers
+
+    assert covers(SimSettings(port={"seed": 1, "ambient": 24}, wires=()))
+    assert not covers(SimSettings(port={"firmware": "legacy"}, wires=()))
+    assert not covers(SimSettings(port={"realtime": 1}, wires=()))
+    assert not covers(SimSettings(port={"vanish_s": 5.0}, wires=()))
