@@ -1,6 +1,6 @@
 """Sweep and fit scaling on this machine, each ratio measured within one run.
 
-    PYTHONPATH=src python3 benchmarks/sweep_bench.py [--only scaling,dask,fit,memory]
+    PYTHONPATH=src python3 benchmarks/sweep_bench.py [--only scaling,dask,fit,memory,fastpath]
         [--prfc] [--points 64] [--memory-points 10000] [--json]
 
 - ``scaling``: one 64-point sweep (binary, heating time x ambient x seeds, 150 s runs,
@@ -20,6 +20,9 @@
   the 3 x 3 x 4 PRFC sweep of tests/sweep/test_sweep_sim.py at full length (five
   cycles) with ``--jobs 2`` and ``--dask local``; wall times and whether the tables
   are identical.
+- ``fastpath``: one 500 s PRFC run (configs/prfc.yaml, seed 1) through ``sim://`` and
+  the runner and through the in-process fast path, in the order port, fast, fast, port
+  after one warm-up run of each; the wall times and the ratio of their sums.
 - ``memory``: the coordinator's peak resident memory over a 10 000-point sweep
   whose points are made-up records of the real form (no simulation: the
   coordinator's own cost), on a joblib pool of 2.
@@ -205,9 +208,29 @@ def memory(n: int, tmp: Path) -> dict:
             "rss_before_mb": round(rss0 / 1024, 1)}
 
 
+def fastpath(tmp: Path) -> dict:
+    from smarig.recipe import load_recipe
+    from smarig.sweep.point import SIM_PATHS, SimSettings
+
+    loaded = load_recipe(ROOT / "configs" / "prfc.yaml", mode="prfc",
+                         overrides=["duration_s=500"])
+    st = SimSettings(port={"seed": 1},
+                     wires=tuple((w.name, w.preset or w.name, {}) for w in loaded.recipe.rig.wires))
+    walls: dict[str, list[float]] = {"port": [], "fast": []}
+    for k, path in enumerate(("port", "fast", "port", "fast", "fast", "port")):
+        t0 = time.perf_counter()
+        SIM_PATHS[path](loaded, st, tmp / f"fp{k}")
+        if k >= 2:  # the first of each is the warm-up
+            walls[path].append(time.perf_counter() - t0)
+    return {"port_s": [round(x, 2) for x in walls["port"]],
+            "fast_s": [round(x, 2) for x in walls["fast"]],
+            "speedup": round(sum(walls["port"]) / sum(walls["fast"]), 2),
+            "load_avg": os.getloadavg()}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--only", default="scaling,dask,fit,memory")
+    ap.add_argument("--only", default="scaling,dask,fit,memory,fastpath")
     ap.add_argument("--prfc", action="store_true", help="scaling on full PRFC points")
     ap.add_argument("--memory-points", type=int, default=10000)
     ap.add_argument("--json", action="store_true")
@@ -224,6 +247,8 @@ def main() -> int:
             results["dask"] = dask_overhead(tmp)
         if "fit" in parts:
             results["fit"] = fit_scaling(tmp)
+        if "fastpath" in parts:
+            results["fastpath"] = fastpath(tmp)
         if "identity-full" in parts:
             results["identity_full"] = identity_full(tmp)
     print(json.dumps(results, indent=1))
