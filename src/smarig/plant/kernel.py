@@ -159,144 +159,215 @@ def _cosf(x: float) -> float:
 
 
 @_jit
-def _xi_heating(p: np.ndarray, t: float) -> float:
-    return _cosf((t - p[P_AS]) / (p[P_AF] - p[P_AS]))
+def _xi_heating(P: np.ndarray, w: int, t: float) -> float:
+    return _cosf((t - P[w, P_AS]) / (P[w, P_AF] - P[w, P_AS]))
 
 
 @_jit
-def _interp_inc(p: np.ndarray, x: float, col: int) -> float:
-    n = int(p[P_NINC])
-    if x <= p[P_INC_NT]:
-        return p[col]
+def _interp_inc(P: np.ndarray, w: int, x: float, col: int) -> float:
+    n = int(P[w, P_NINC])
+    if x <= P[w, P_INC_NT]:
+        return P[w, col]
     for i in range(1, n):
-        if x <= p[P_INC_NT + i]:
-            w = (x - p[P_INC_NT + i - 1]) / (p[P_INC_NT + i] - p[P_INC_NT + i - 1])
-            return p[col + i - 1] + w * (p[col + i] - p[col + i - 1])
-    return p[col + n - 1]
+        if x <= P[w, P_INC_NT + i]:
+            f = (x - P[w, P_INC_NT + i - 1]) / (P[w, P_INC_NT + i] - P[w, P_INC_NT + i - 1])
+            return P[w, col + i - 1] + f * (P[w, col + i] - P[w, col + i - 1])
+    return P[w, col + n - 1]
 
 
 @_jit
-def _new_loop(p: np.ndarray, s: np.ndarray, t_peak: float, xi_peak: float) -> None:
-    ts = p[P_TS]
-    tf = p[P_TF]
+def _new_loop(P: np.ndarray, S: np.ndarray, w: int, k: int, t_peak: float, xi_peak: float) -> None:
+    ts = P[w, P_TS]
+    tf = P[w, P_TF]
     in_poly = (not math.isnan(ts)) and ts <= t_peak <= tf
     if in_poly:
         nt = (t_peak - ts) / (tf - ts)
         nt_ms = (
-            ((p[P_POLY] * nt + p[P_POLY + 1]) * nt + p[P_POLY + 2]) * nt + p[P_POLY + 3]
-        ) * nt + p[P_POLY + 4]
-        ms = p[P_MSF] + nt_ms * (p[P_MSS] - p[P_MSF])
-        j = _interp_inc(p, nt, P_INC_J)
-        drop = _interp_inc(p, nt, P_INC_DROP)
+            ((P[w, P_POLY] * nt + P[w, P_POLY + 1]) * nt + P[w, P_POLY + 2]) * nt + P[w, P_POLY + 3]
+        ) * nt + P[w, P_POLY + 4]
+        ms = P[w, P_MSF] + nt_ms * (P[w, P_MSS] - P[w, P_MSF])
+        j = _interp_inc(P, w, nt, P_INC_J)
+        drop = _interp_inc(P, w, nt, P_INC_DROP)
     else:
-        ms = p[P_Q] * _xi_heating(p, t_peak) + p[P_E]
+        ms = P[w, P_Q] * _xi_heating(P, w, t_peak) + P[w, P_E]
         j = 0.0
         drop = 0.0
     if j > 1.0 - xi_peak:
         j = 1.0 - xi_peak
-    s[S_TI] = t_peak
-    s[S_XIR] = xi_peak
-    s[S_J] = j
+    S[w, k, S_TI] = t_peak
+    S[w, k, S_XIR] = xi_peak
+    S[w, k, S_J] = j
     t_ii = t_peak - drop if (j > 0.0 and drop > 0.0) else t_peak
-    s[S_TII] = t_ii
-    s[S_XITOP] = xi_peak + j
+    S[w, k, S_TII] = t_ii
+    S[w, k, S_XITOP] = xi_peak + j
     m = ms if ms < t_ii else t_ii
-    s[S_MSEFF] = m if m > p[P_MS] else p[P_MS]
-    s[S_STAGE] = INCREASE if t_ii < t_peak else MAINTAIN
+    S[w, k, S_MSEFF] = m if m > P[w, P_MS] else P[w, P_MS]
+    S[w, k, S_STAGE] = INCREASE if t_ii < t_peak else MAINTAIN
+
+
+# The per-node kinetics, the enthalpy root and the resistance line take and return plain
+# floats: a compiled function that takes an array counts a reference to it on entry and
+# exit (two atomic operations each), which in the hot loop cost more than the physics and
+# stop the processor from overlapping independent wires. Only the time loops and the rare
+# start of a cooling loop (_new_loop) touch the arrays.
 
 
 @_jit
-def _branch(p: np.ndarray, s: np.ndarray, t_new: float, heating: bool) -> float:
-    xi = s[S_XI]
-    x = (t_new - p[P_AS]) / (p[P_AF] - p[P_AS])
-    xh = 0.0 if x <= 0.0 else (1.0 if x >= 1.0 else 0.5 * (1.0 - math.cos(math.pi * x)))
-    if heating:
-        return xh if xh > xi else xi
-    y = (t_new - p[P_MF]) / (s[S_MSEFF] - p[P_MF])
-    top = s[S_XITOP]
+def _xh(a_s: float, a_f: float, t: float) -> float:
+    """Heating envelope (the major loop's austenite fraction on heating) at ``t``; at most 1.0."""
+    d = t - a_s
+    if d <= 0.0 and a_f > a_s:  # x <= 0 without the division
+        return 0.0
+    x = d / (a_f - a_s)
+    return 0.0 if x <= 0.0 else (1.0 if x >= 1.0 else 0.5 * (1.0 - math.cos(math.pi * x)))
+
+
+@_jit
+def _cool_target(mf: float, mseff: float, top: float, t: float) -> float:
+    """Cooling target of the current loop (from ``top`` at Ms_eff to 0 at Mf) at ``t``."""
+    d = t - mf
+    if d <= 0.0 and mseff > mf:  # y <= 0 without the division
+        return 0.0
+    y = d / (mseff - mf)
     if y <= 0.0:
-        tgt = 0.0
-    elif y >= 1.0:
-        tgt = top
-    else:
-        tgt = top * 0.5 * (1.0 - math.cos(math.pi * y))
-    v = tgt if tgt < xi else xi
-    return xh if xh > v else v
+        return 0.0
+    if y >= 1.0:
+        return top
+    return top * 0.5 * (1.0 - math.cos(math.pi * y))
 
 
 @_jit
-def _update(p: np.ndarray, s: np.ndarray, t_new: float) -> float:
-    t_old = s[S_T]
-    xi = s[S_XI]
-    x = (t_new - p[P_AS]) / (p[P_AF] - p[P_AS])
-    xh = 0.0 if x <= 0.0 else (1.0 if x >= 1.0 else 0.5 * (1.0 - math.cos(math.pi * x)))
+def _branch(
+    a_s: float,
+    a_f: float,
+    mf: float,
+    mseff: float,
+    top: float,
+    xi: float,
+    t_new: float,
+    heating: bool,
+) -> tuple[float, float, float]:
+    """Fraction at ``t_new`` on the current branch from fraction ``xi`` (no state change).
+
+    Returns (fraction, heating envelope at ``t_new``, cooling target at
+    ``t_new``), the last two for :func:`_update`, which would compute the same
+    numbers again. The target is 0 and not computed when ``heating``; the
+    envelope is -1 and not computed where the fraction it is compared with is
+    already 1 (the envelope never exceeds 1.0, so the comparison cannot change
+    the result; this skips a cosine for every step of a fully austenitic wire
+    between Af and As).
+    """
+    if heating:
+        if xi >= 1.0:
+            return xi, -1.0, 0.0
+        xh = _xh(a_s, a_f, t_new)
+        return (xh if xh > xi else xi), xh, 0.0
+    tgt = _cool_target(mf, mseff, top, t_new)
+    v = tgt if tgt < xi else xi
+    if v >= 1.0:
+        return v, -1.0, tgt
+    xh = _xh(a_s, a_f, t_new)
+    return (xh if xh > v else v), xh, tgt
+
+
+@_jit
+def _update(
+    a_s: float,
+    a_f: float,
+    mf: float,
+    t_old: float,
+    xi: float,
+    eng: float,
+    stage: float,
+    ti: float,
+    xir: float,
+    j: float,
+    tii: float,
+    mseff: float,
+    top: float,
+    t_new: float,
+    known: bool,
+    xh_new: float,
+    tgt_new: float,
+) -> tuple[float, float, float]:
+    """Kinetics of one node from ``t_old`` to ``t_new``: the new (xi, engaged flag, stage).
+
+    A cooling step (``t_new < t_old``) of a node still engaged on heating
+    must first start its cooling loop (:func:`_new_loop`, which sets the loop
+    memory ``stage .. top`` and clears ``eng``); the callers do that before
+    reading the state they pass here. With ``known``, ``tgt_new`` is the
+    cooling target at ``t_new`` from :func:`_branch` with this state, and
+    ``xh_new`` the heating envelope there when it is not negative, so they are
+    not computed again. The envelope (at most 1.0) is compared only with a
+    fraction under 1.0.
+    """
     if t_new > t_old:
-        if xh > xi:
-            xi = xh
-            s[S_ENG] = 1.0
+        if xi < 1.0:
+            xh = xh_new if (known and xh_new >= 0.0) else _xh(a_s, a_f, t_new)
+            if xh > xi:
+                xi = xh
+                eng = 1.0
     elif t_new < t_old:
-        if s[S_ENG] != 0.0:
-            _new_loop(p, s, t_old, xi)
-            s[S_ENG] = 0.0
-        stage = s[S_STAGE]
         if stage == INCREASE:
-            if t_new > s[S_TII]:
-                target = s[S_XIR] + s[S_J] * (s[S_TI] - t_new) / (s[S_TI] - s[S_TII])
+            if t_new > tii:
+                target = xir + j * (ti - t_new) / (ti - tii)
                 if target > xi:
                     xi = target
             else:
                 stage = MAINTAIN
-                if s[S_XITOP] > xi:
-                    xi = s[S_XITOP]
-        if stage == MAINTAIN and t_new < s[S_MSEFF]:
+                if top > xi:
+                    xi = top
+        if stage == MAINTAIN and t_new < mseff:
             stage = DECREASE
         if stage == DECREASE:
-            y = (t_new - p[P_MF]) / (s[S_MSEFF] - p[P_MF])
-            top = s[S_XITOP]
-            if y <= 0.0:
-                target = 0.0
-            elif y >= 1.0:
-                target = top
-            else:
-                target = top * 0.5 * (1.0 - math.cos(math.pi * y))
+            target = tgt_new if known else _cool_target(mf, mseff, top, t_new)
             if target < xi:
                 xi = target
-        s[S_STAGE] = stage
-        if xi < xh:
-            xi = xh
-    s[S_T] = t_new
-    s[S_XI] = xi
-    return xi
+        if xi < 1.0:
+            xh = xh_new if (known and xh_new >= 0.0) else _xh(a_s, a_f, t_new)
+            if xi < xh:
+                xi = xh
+    return xi, eng, stage
 
 
 @_jit
 def _enthalpy_root(
-    p: np.ndarray,
-    s: np.ndarray,
+    a_s: float,
+    a_f: float,
+    mf: float,
+    mseff: float,
+    top: float,
+    xi0: float,
     t: float,
     t1: float,
     e: float,
     cap: float,
     lm: float,
     heating: bool,
-) -> float:
-    """T1 with cap (T1 - t) + lm (xi(T1) - xi) = e on the current branch (secant, then Illinois)."""
-    xi0 = s[S_XI]
-    dx = _branch(p, s, t1, heating) - xi0
+) -> tuple[float, bool, float, float]:
+    """T1 with cap (T1 - t) + lm (xi(T1) - xi0) = e on the current branch (secant, then Illinois).
+
+    Returns (T1, known, xh, tgt): with ``known`` the root is the last point
+    :func:`_branch` was evaluated at and ``xh``, ``tgt`` are its envelope and
+    target there (for :func:`_update`).
+    """
+    b1, xh, tg = _branch(a_s, a_f, mf, mseff, top, xi0, t1, heating)
+    dx = b1 - xi0
     span = t1 - t
     sl = dx / span if (dx > 0.0 and span != 0.0) else 0.0
     c = t + e / (cap + lm * sl)
-    gc = cap * (c - t) + lm * (_branch(p, s, c, heating) - xi0) - e
+    bc, xh, tg = _branch(a_s, a_f, mf, mseff, top, xi0, c, heating)
+    gc = cap * (c - t) + lm * (bc - xi0) - e
     tol = 1e-4 * (abs(e) + 1e-12)
     g1 = cap * span + lm * dx - e
     if not (abs(gc) > tol and abs(g1) > tol and e != 0.0 and (g1 > 0.0) == (e > 0.0)):
-        return c
+        return c, True, xh, tg
     a = t
     ga = -e
     b = t1
     gb = g1
     side = 0
-    for k in range(MAX_REFINE):
+    for it in range(MAX_REFINE):
         if (gc > 0.0) == (gb > 0.0):
             b = c
             gb = gc
@@ -310,93 +381,117 @@ def _enthalpy_root(
                 gb *= 0.5
             side = 1
         c = (a * gb - b * ga) / (gb - ga)
-        if k == MAX_REFINE - 1:
+        if it == MAX_REFINE - 1:
             break
-        gc = cap * (c - t) + lm * (_branch(p, s, c, heating) - xi0) - e
+        bc, xh, tg = _branch(a_s, a_f, mf, mseff, top, xi0, c, heating)
+        gc = cap * (c - t) + lm * (bc - xi0) - e
         if abs(gc) <= tol or abs(b - a) < 1e-9:
-            break
-    return c
+            return c, True, xh, tg
+    return c, False, 0.0, 0.0
 
 
 @_jit
-def _node_r(p: np.ndarray, t: float, xi: float) -> float:
+def _line_r(rref: float, ra: float, sa: float, rm: float, sm: float, t: float, xi: float) -> float:
     """Resistance line of the whole wire (leads included) at node state (t, xi), ohm."""
-    d = t - p[P_RREF]
-    return xi * (p[P_RA] + p[P_SA] * d) + (1.0 - xi) * (p[P_RM] + p[P_SM] * d)
+    d = t - rref
+    return xi * (ra + sa * d) + (1.0 - xi) * (rm + sm * d)
 
 
 @_jit
-def _lead_r(p: np.ndarray, e: np.ndarray) -> float:
-    if p[P_GE] > 0.0:
-        te = 0.5 * (e[0] + e[1])
+def _node_r(P: np.ndarray, w: int, t: float, xi: float) -> float:
+    return _line_r(P[w, P_RREF], P[w, P_RA], P[w, P_SA], P[w, P_RM], P[w, P_SM], t, xi)
+
+
+@_jit
+def _lead_r(P: np.ndarray, E: np.ndarray, w: int) -> float:
+    if P[w, P_GE] > 0.0:
+        te = 0.5 * (E[w, 0] + E[w, 1])
     else:
-        te = p[P_RREF]
-    return p[P_RLEAD] * (1.0 + p[P_ALEAD] * (te - p[P_RREF]))
+        te = P[w, P_RREF]
+    return P[w, P_RLEAD] * (1.0 + P[w, P_ALEAD] * (te - P[w, P_RREF]))
 
 
 @_jit
-def _outputs(p: np.ndarray, s: np.ndarray, e: np.ndarray, nn: int, out: np.ndarray) -> None:
-    """Tap resistance, mean T, mean xi, free contraction (m), hottest node (into ``out``)."""
-    rl0 = p[P_RLEAD]
+def _outputs(P: np.ndarray, S: np.ndarray, E: np.ndarray, OUT: np.ndarray, w: int) -> None:
+    """Tap resistance, mean T, mean xi, free contraction (m), hottest node (into ``OUT[w]``)."""
+    nn = int(P[w, P_NN])
+    rl0 = P[w, P_RLEAD]
     rsum = 0.0
     tsum = 0.0
     xsum = 0.0
     exp = 0.0
     tmax = -1e300
-    amb = p[P_AMB]
-    alm = p[P_ALM]
-    ala = p[P_ALA]
+    amb = P[w, P_AMB]
+    alm = P[w, P_ALM]
+    ala = P[w, P_ALA]
     for k in range(nn):
-        t = s[k, S_T]
-        xi = s[k, S_XI]
-        rsum += _node_r(p, t, xi) - rl0
+        t = S[w, k, S_T]
+        xi = S[w, k, S_XI]
+        rsum += _node_r(P, w, t, xi) - rl0
         tsum += t
         xsum += xi
         exp += (alm * (1.0 - xi) + ala * xi) * (t - amb)
         if t > tmax:
             tmax = t
     inv = 1.0 / nn
-    if nn == 1 and p[P_ALEAD] == 0.0:
-        out[O_R] = _node_r(p, s[0, S_T], s[0, S_XI])  # the lumped form, to the last bit
+    if nn == 1 and P[w, P_ALEAD] == 0.0:
+        OUT[w, O_R] = _node_r(P, w, S[w, 0, S_T], S[w, 0, S_XI])  # the lumped form, to the last bit
     else:
-        out[O_R] = rsum * inv + _lead_r(p, e)
-    out[O_T] = tsum * inv
-    out[O_XI] = xsum * inv
-    out[O_U] = p[P_STROKE] * xsum * inv - p[P_LEN] * exp * inv
-    out[O_TMAX] = tmax
+        OUT[w, O_R] = rsum * inv + _lead_r(P, E, w)
+    OUT[w, O_T] = tsum * inv
+    OUT[w, O_XI] = xsum * inv
+    OUT[w, O_U] = P[w, P_STROKE] * xsum * inv - P[w, P_LEN] * exp * inv
+    OUT[w, O_TMAX] = tmax
 
 
 @_jit
 def advance_wire(
-    p: np.ndarray, s: np.ndarray, e: np.ndarray, out: np.ndarray, dt: float, duty: float
+    P: np.ndarray,
+    S: np.ndarray,
+    E: np.ndarray,
+    OUT: np.ndarray,
+    w: int,
+    dt: float,
+    duty: float,
 ) -> None:
-    """Integrate one wire ``dt`` seconds at MOSFET on-fraction ``duty``.
+    """Integrate wire ``w`` ``dt`` seconds at MOSFET on-fraction ``duty``.
 
     Explicit Euler in steps of at most ``P_SUB``: the heat of each node over a
     step (Joule heat of its share of the wire resistance, convection, axial
     conduction from the start-of-step temperatures) is split between sensible
     and latent heat by the enthalpy root; the end nodes take the lead/contact
-    heat and conduct to the frame.
+    heat and conduct to the frame. :func:`step_wires` runs a wire of one node
+    without end nodes (the lumped model) through its own copy of this loop
+    with the node loop and the conduction terms taken out; the results are the
+    same to the last bit.
     """
-    nn = int(p[P_NN])
-    sub = p[P_SUB]
+    nn = int(P[w, P_NN])
+    ge = P[w, P_GE]
+    ends = ge > 0.0
+    sub = P[w, P_SUB]
     n = 1 if dt <= sub else int(math.ceil(dt / sub))
     h = dt / n
-    cap = p[P_CAP]
-    lm = p[P_LM]
-    amb = p[P_AMB]
-    h0 = p[P_H0]
-    hs = p[P_HS]
-    hmin = p[P_HMIN]
-    area = p[P_AREA]
-    gn = p[P_GN]
-    ge = p[P_GE]
-    rl0 = p[P_RLEAD]
-    ends = ge > 0.0
+    cap = P[w, P_CAP]
+    lm = P[w, P_LM]
+    amb = P[w, P_AMB]
+    h0 = P[w, P_H0]
+    hs = P[w, P_HS]
+    hmin = P[w, P_HMIN]
+    area = P[w, P_AREA]
+    gn = P[w, P_GN]
+    rl0 = P[w, P_RLEAD]
+    a_s = P[w, P_AS]
+    a_f = P[w, P_AF]
+    mf = P[w, P_MF]
+    rref = P[w, P_RREF]
+    ra = P[w, P_RA]
+    sa = P[w, P_SA]
+    rm = P[w, P_RM]
+    sm = P[w, P_SM]
     inv = 1.0 / nn
     for _ in range(n):
-        r_tap = out[O_R]
-        i = p[P_V] / (r_tap + p[P_RS])
+        r_tap = OUT[w, O_R]
+        i = P[w, P_V] / (r_tap + P[w, P_RS])
         i2d = duty * i * i
         e0 = 0.0
         e1 = 0.0
@@ -404,16 +499,15 @@ def advance_wire(
         q0 = 0.0
         q1 = 0.0
         if ends:
-            e0 = e[0]
-            e1 = e[1]
-            p_lead = i2d * _lead_r(p, e) * p[P_LEADHEAT] * 0.5
-            q0 = ge * (s[0, S_T] - e0)
-            q1 = ge * (s[nn - 1, S_T] - e1)
+            e0 = E[w, 0]
+            e1 = E[w, 1]
+            p_lead = i2d * _lead_r(P, E, w) * P[w, P_LEADHEAT] * 0.5
+            q0 = ge * (S[w, 0, S_T] - e0)
+            q1 = ge * (S[w, nn - 1, S_T] - e1)
         t_left = 0.0  # start-of-step temperature of node k - 1
         for k in range(nn):
-            sk = s[k]
-            t = sk[S_T]
-            pk = i2d * (_node_r(p, t, sk[S_XI]) - rl0) * inv
+            t = S[w, k, S_T]
+            pk = i2d * (_line_r(rref, ra, sa, rm, sm, t, S[w, k, S_XI]) - rl0) * inv
             dtk = t - amb
             hc = h0 + hs * dtk
             if hc < hmin:
@@ -423,7 +517,7 @@ def advance_wire(
                 if k > 0:
                     cond += gn * (t_left - t)
                 if k < nn - 1:
-                    cond += gn * (s[k + 1, S_T] - t)
+                    cond += gn * (S[w, k + 1, S_T] - t)
                 if ends:
                     if k == 0:
                         cond -= q0
@@ -434,30 +528,150 @@ def advance_wire(
                 ek = h * (pk - hc * area * dtk)
             t_left = t
             t1 = t + ek / cap
+            # a cooling step of a node engaged on heating starts its cooling loop first
+            cooling = t1 < t if (lm > 0.0 and t1 != t) else False
+            if t1 < t and S[w, k, S_ENG] != 0.0:
+                _new_loop(P, S, w, k, t, S[w, k, S_XI])
+                S[w, k, S_ENG] = 0.0
+            xi = S[w, k, S_XI]
+            mseff = S[w, k, S_MSEFF]
+            top = S[w, k, S_XITOP]
+            known = False
+            xh1 = 0.0
+            tg1 = 0.0
             if lm > 0.0 and t1 != t:
-                heating = t1 > t
-                if not heating and sk[S_ENG] != 0.0:
-                    _new_loop(p, sk, t, sk[S_XI])
-                    sk[S_ENG] = 0.0
-                t1 = _enthalpy_root(p, sk, t, t1, ek, cap, lm, heating)
-            _update(p, sk, t1)
+                t1, known, xh1, tg1 = _enthalpy_root(
+                    a_s, a_f, mf, mseff, top, xi, t, t1, ek, cap, lm, not cooling
+                )
+            xi, eng, stage = _update(
+                a_s,
+                a_f,
+                mf,
+                t,
+                xi,
+                S[w, k, S_ENG],
+                S[w, k, S_STAGE],
+                S[w, k, S_TI],
+                S[w, k, S_XIR],
+                S[w, k, S_J],
+                S[w, k, S_TII],
+                mseff,
+                top,
+                t1,
+                known,
+                xh1,
+                tg1,
+            )
+            S[w, k, S_T] = t1
+            S[w, k, S_XI] = xi
+            S[w, k, S_ENG] = eng
+            S[w, k, S_STAGE] = stage
         if ends:
-            ce = p[P_CE]
-            gf = p[P_GF]
-            e[0] = e0 + h * (p_lead + q0 - gf * (e0 - amb)) / ce
-            e[1] = e1 + h * (p_lead + q1 - gf * (e1 - amb)) / ce
-        _outputs(p, s, e, nn, out)
+            ce = P[w, P_CE]
+            gf = P[w, P_GF]
+            E[w, 0] = e0 + h * (p_lead + q0 - gf * (e0 - amb)) / ce
+            E[w, 1] = e1 + h * (p_lead + q1 - gf * (e1 - amb)) / ce
+        _outputs(P, S, E, OUT, w)
 
 
 @_jit
 def step_wires(
     P: np.ndarray, S: np.ndarray, E: np.ndarray, OUT: np.ndarray, dt: float, duties: np.ndarray
 ) -> None:
-    """Advance every wire ``dt`` seconds, wire w at on-fraction ``duties[w]`` (clipped to [0, 1])."""
+    """Advance every wire ``dt`` seconds, wire w at on-fraction ``duties[w]`` (clipped to [0, 1]).
+
+    A wire of one node without end nodes (the lumped model of eq. 6-1) runs
+    here, the loop of :func:`advance_wire` with its node loop and conduction
+    terms taken out: the Joule heat uses the tap resistance ``OUT[w, O_R]``
+    (for one node without ends it *is* the node's resistance line, see
+    :func:`_outputs`) and the outputs are :func:`_outputs`' sums over one node
+    written out, keeping every operation that can change a bit (``0.0 + x``)
+    and dropping only multiplications by ``1 / nn = 1.0``.
+    """
     for w in range(P.shape[0]):
         d = duties[w]
         d = 0.0 if d < 0.0 else (1.0 if d > 1.0 else d)
-        advance_wire(P[w], S[w], E[w], OUT[w], dt, d)
+        if not (P[w, P_NN] == 1.0 and P[w, P_GE] == 0.0 and P[w, P_ALEAD] == 0.0):
+            advance_wire(P, S, E, OUT, w, dt, d)
+            continue
+        sub = P[w, P_SUB]
+        n = 1 if dt <= sub else int(math.ceil(dt / sub))
+        h = dt / n
+        cap = P[w, P_CAP]
+        lm = P[w, P_LM]
+        amb = P[w, P_AMB]
+        h0 = P[w, P_H0]
+        hs = P[w, P_HS]
+        hmin = P[w, P_HMIN]
+        area = P[w, P_AREA]
+        rl0 = P[w, P_RLEAD]
+        v = P[w, P_V]
+        rs = P[w, P_RS]
+        a_s = P[w, P_AS]
+        a_f = P[w, P_AF]
+        mf = P[w, P_MF]
+        rref = P[w, P_RREF]
+        ra = P[w, P_RA]
+        sa = P[w, P_SA]
+        rm = P[w, P_RM]
+        sm = P[w, P_SM]
+        r = OUT[w, O_R]
+        t = S[w, 0, S_T]
+        xi = S[w, 0, S_XI]
+        for _ in range(n):
+            i = v / (r + rs)
+            pk = d * i * i * (r - rl0)
+            dtk = t - amb
+            hc = h0 + hs * dtk
+            if hc < hmin:
+                hc = hmin
+            ek = h * (pk - hc * area * dtk)
+            t1 = t + ek / cap
+            cooling = t1 < t if (lm > 0.0 and t1 != t) else False
+            if t1 < t and S[w, 0, S_ENG] != 0.0:
+                _new_loop(P, S, w, 0, t, xi)
+                S[w, 0, S_ENG] = 0.0
+            mseff = S[w, 0, S_MSEFF]
+            top = S[w, 0, S_XITOP]
+            known = False
+            xh1 = 0.0
+            tg1 = 0.0
+            if lm > 0.0 and t1 != t:
+                t1, known, xh1, tg1 = _enthalpy_root(
+                    a_s, a_f, mf, mseff, top, xi, t, t1, ek, cap, lm, not cooling
+                )
+            xi, eng, stage = _update(
+                a_s,
+                a_f,
+                mf,
+                t,
+                xi,
+                S[w, 0, S_ENG],
+                S[w, 0, S_STAGE],
+                S[w, 0, S_TI],
+                S[w, 0, S_XIR],
+                S[w, 0, S_J],
+                S[w, 0, S_TII],
+                mseff,
+                top,
+                t1,
+                known,
+                xh1,
+                tg1,
+            )
+            t = t1
+            S[w, 0, S_T] = t
+            S[w, 0, S_XI] = xi
+            S[w, 0, S_ENG] = eng
+            S[w, 0, S_STAGE] = stage
+            r = _line_r(rref, ra, sa, rm, sm, t, xi)
+        xsum = 0.0 + xi
+        exp = 0.0 + (P[w, P_ALM] * (1.0 - xi) + P[w, P_ALA] * xi) * (t - amb)
+        OUT[w, O_R] = r
+        OUT[w, O_T] = 0.0 + t
+        OUT[w, O_XI] = xsum
+        OUT[w, O_U] = P[w, P_STROKE] * xsum - P[w, P_LEN] * exp
+        OUT[w, O_TMAX] = t if t > -1e300 else -1e300
 
 
 @_jit
@@ -504,20 +718,28 @@ def replay_wire(
     temp: np.ndarray,
     xis: np.ndarray,
 ) -> None:
-    """The fit's replay of one run (smarig.fit.replay): settle, then sample i before step i."""
+    """The fit's replay of one run (smarig.fit.replay): settle, then sample i before step i.
+
+    ``p, s, e, out`` are one wire's rows (``P[w]``, ...) of C-contiguous arrays.
+    """
+    P = p.reshape((1, p.shape[0]))
+    S = s.reshape((1, s.shape[0], s.shape[1]))
+    E = e.reshape((1, e.shape[0]))
+    OUT = out.reshape((1, out.shape[0]))
+    d1 = np.empty(1)
     for _ in range(settle_steps):
-        advance_wire(p, s, e, out, settle_dt, settle_duty)
+        d1[0] = settle_duty
+        step_wires(P, S, E, OUT, settle_dt, d1)
     n = disp_m.shape[0]
     for i in range(n):
-        xi = out[O_XI]
-        disp_m[i] = (out[O_U] - f0 * cd * xi) / (1.0 + k_spring * (c0 + cd * xi))
-        r_ohm[i] = out[O_R]
-        temp[i] = out[O_T]
+        xi = OUT[0, O_XI]
+        disp_m[i] = (OUT[0, O_U] - f0 * cd * xi) / (1.0 + k_spring * (c0 + cd * xi))
+        r_ohm[i] = OUT[0, O_R]
+        temp[i] = OUT[0, O_T]
         xis[i] = xi
         if i < n - 1:
-            d = duties[i]
-            d = 0.0 if d < 0.0 else (1.0 if d > 1.0 else d)
-            advance_wire(p, s, e, out, dts[i], d)
+            d1[0] = duties[i]
+            step_wires(P, S, E, OUT, dts[i], d1)
 
 
 # ---------------------------------------------------------------- building the arrays (Python)
@@ -581,26 +803,28 @@ def pack(wire: Any, rig: Any) -> np.ndarray:
     return p
 
 
-def init_state(wire: Any, p: np.ndarray, s: np.ndarray, e: np.ndarray, out: np.ndarray) -> None:
-    """Rest state at the wire's ambient (xi0 clipped to the envelope), as the kinetics' PhaseState."""
-    nn = int(p[P_NN])
+def init_state(
+    wire: Any, P: np.ndarray, S: np.ndarray, E: np.ndarray, OUT: np.ndarray, w: int
+) -> None:
+    """Rest state of wire ``w`` at its ambient (xi0 clipped to the envelope), as the kinetics' PhaseState."""
+    nn = int(P[w, P_NN])
     t0 = wire.ambient_c
     lo = _cosf((t0 - wire.as_c) / (wire.af_c - wire.as_c))
     hi = _cosf((t0 - wire.mf_c) / (wire.ms_c - wire.mf_c))
     xi = min(max(wire.xi0, lo), hi)
     for k in range(nn):
-        s[k, S_T] = t0
-        s[k, S_XI] = xi
-        s[k, S_ENG] = 0.0
-        s[k, S_STAGE] = DECREASE
-        s[k, S_TI] = t0
-        s[k, S_XIR] = xi
-        s[k, S_J] = 0.0
-        s[k, S_TII] = t0
-        s[k, S_MSEFF] = wire.ms_c
-        s[k, S_XITOP] = xi if xi > 0.0 else 1.0
-    e[0] = e[1] = t0
-    _outputs(p, s, e, nn, out)
+        S[w, k, S_T] = t0
+        S[w, k, S_XI] = xi
+        S[w, k, S_ENG] = 0.0
+        S[w, k, S_STAGE] = DECREASE
+        S[w, k, S_TI] = t0
+        S[w, k, S_XIR] = xi
+        S[w, k, S_J] = 0.0
+        S[w, k, S_TII] = t0
+        S[w, k, S_MSEFF] = wire.ms_c
+        S[w, k, S_XITOP] = xi if xi > 0.0 else 1.0
+    E[w, 0] = E[w, 1] = t0
+    _outputs(P, S, E, OUT, w)
 
 
 def build(wires: Any, rig: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -613,7 +837,7 @@ def build(wires: Any, rig: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
     OUT = np.zeros((n, NO))
     for k, w in enumerate(wires):
         P[k] = pack(w, rig)
-        init_state(w, P[k], S[k], E[k], OUT[k])
+        init_state(w, P, S, E, OUT, k)
     return P, S, E, OUT
 
 
