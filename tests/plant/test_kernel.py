@@ -72,6 +72,21 @@ def test_compiled_and_pure_python_kernels_agree(name):
     assert worst < 1e-9
 
 
+def test_lumped_branch_of_step_wires_is_the_general_node_loop_to_the_last_bit():
+    # step_wires runs one-node wires without end nodes through its own copy of the
+    # loop; advance_wire (the node loop) must give the same bits for them.
+    wires = [preset("lumped"), preset("sma2", ambient_c=30.0), preset("ch6")]
+    params = RIG_PRESETS["sma1"]
+    a = kernel.build(wires, params)
+    b = kernel.build(wires, params)
+    for dt, d in _schedule(2, 1500, len(wires)):
+        kernel.step_wires(*a, dt, d)
+        for w in range(len(wires)):
+            kernel.advance_wire(*b, w, dt, float(min(max(d[w], 0.0), 1.0)))
+        for x, y in zip(a[1:], b[1:], strict=True):  # state, ends, outputs
+            assert np.array_equal(x, y)
+
+
 def test_time_loop_in_the_kernel_equals_stepping_the_rig():
     names = ["sma1", "sma2"]
     wires = [preset(n) for n in names]
