@@ -52,3 +52,24 @@ def test_csv_table(tmp_path):
     f.write_text("0,0\n10,1\n5,0\n")
     with pytest.raises(RecipeError, match="must not decrease"):
         read_table_csv(f)
+
+
+def test_staircase_with_inner_reversals_and_sine_phase():
+    st = R.staircase(0.0, 1, 10.0, start_s=0.0, levels=[0.2, 0.6, 0.4, 0.5, 0.3])
+    assert [st(t) for t in (5, 15, 25, 35, 45, 55)] == pytest.approx([0.2, 0.6, 0.4, 0.5, 0.3, 0.0])
+    assert st.peak_mm == pytest.approx(0.6) and st.end_s == pytest.approx(50.0)
+    fs = R.from_fields("staircase", step_s=10.0, levels_mm=[0.2, 0.6], start_s=0.0)
+    assert fs(15) == pytest.approx(0.6)
+    sn = R.sine(0.4, 0.3, 100.0, cycles=2, start_s=5.0, phase_deg=-90)
+    assert sn(5.0 + 1e-6) == pytest.approx(0.1, abs=1e-3)  # starts at its trough
+    assert sn(55.0) == pytest.approx(0.7, abs=1e-3) and sn(155.0) == pytest.approx(0.7, abs=1e-3)
+    assert sn(205.0 - 1e-6) == pytest.approx(0.1, abs=1e-3) and sn(206.0) == 0.0
+
+
+def test_recipe_staircase_levels_validate():
+    from smarig.recipe.closed_loop import RefCfg, reference_of
+
+    r = RefCfg(kind="staircase", step_s=20.0, levels_mm=[0.2, 0.5, 0.35])
+    assert r.peak_mm() == pytest.approx(0.5) and reference_of(r)(30.0) == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="staircase reference needs"):
+        RefCfg(kind="staircase", levels_mm=[0.2, 0.5])

@@ -15,6 +15,18 @@ are measured against the reference while it rises or holds:
   finish of the total displacement by the flat-tail rule
   (:func:`smarig.analysis.cycle.cycle_figures`), None when the trace ends
   before the tail is flat or the reference never falls.
+
+Over the *whole reference* (first sample above zero to the last, so a sine's
+or a staircase's falling legs count too):
+
+- ``rmse_full_mm``, ``max_err_full_mm``;
+- ``rmse_rising_mm``, ``max_err_rising_mm``, ``rmse_falling_mm``,
+  ``max_err_falling_mm``: the samples split by the direction of the
+  reference's last change (a hold belongs to the step or ramp before it;
+  before any change the reference counts as rising);
+- ``reversal_overshoot_mm``: the largest excursion past the reference in the
+  direction it last moved (above it on a rising leg, below it on a falling
+  one), 0 when there is none: what a staircase's steps and reversals overshoot.
 """
 
 from __future__ import annotations
@@ -36,13 +48,18 @@ class TrackingFigures:
 
     Attributes
     ----------
-    rmse_mm, max_err_mm, overshoot_mm : float, mm
+    rmse_mm, max_err_mm, overshoot_mm : float, mm (the rise-and-hold window)
     settling_s : float or None, s (None: never settles within the window)
     cooling_done_s : float or None, s
     ref_start_s, ref_fall_s : float, s
         Tracking window (ref_fall_s = end of the run if the reference never falls).
     cooling_error : str
         Why cooling_done_s is None, else empty.
+    ref_end_s : float, s
+        Last sample with the reference above zero (end of the whole-reference window).
+    rmse_full_mm, max_err_full_mm, rmse_rising_mm, max_err_rising_mm, rmse_falling_mm,
+    max_err_falling_mm, reversal_overshoot_mm : float or None, mm
+        Whole-reference figures (module docstring); None for a half with no samples.
     """
 
     rmse_mm: float
@@ -53,6 +70,14 @@ class TrackingFigures:
     ref_start_s: float
     ref_fall_s: float
     cooling_error: str = ""
+    ref_end_s: float | None = None
+    rmse_full_mm: float | None = None
+    max_err_full_mm: float | None = None
+    rmse_rising_mm: float | None = None
+    max_err_rising_mm: float | None = None
+    rmse_falling_mm: float | None = None
+    max_err_falling_mm: float | None = None
+    reversal_overshoot_mm: float | None = None
 
     def as_dict(self) -> dict[str, object]:
         return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in asdict(self).items()}
@@ -132,6 +157,7 @@ def tracking_figures(t_s: np.ndarray, disp_mm: np.ndarray, ref_mm: np.ndarray) -
         except AnalysisError as exc:
             why = str(exc)
             log.info("tracking: no cooling_done_s: %s", exc)
+    full = _full_reference(t, y, r, i0, int(on[-1]))
     return TrackingFigures(
         rmse_mm=float(np.sqrt(np.mean(err**2))),
         max_err_mm=float(np.max(np.abs(err))),
@@ -141,4 +167,48 @@ def tracking_figures(t_s: np.ndarray, disp_mm: np.ndarray, ref_mm: np.ndarray) -
         ref_start_s=float(t[i0]),
         ref_fall_s=float(t[i1]),
         cooling_error=why,
+        **full,
     )
+
+
+def leg_direction(ref: np.ndarray) -> np.ndarray:
+    """+1 / -1 per sample: the direction of the reference's last change (holds inherit it;
+    +1 before the first change)."""
+    d = np.sign(np.diff(np.asarray(ref, float), prepend=ref[0]))
+    d[np.abs(np.diff(np.asarray(ref, float), prepend=ref[0])) < 1e-12] = 0
+    out = np.empty(len(d))
+    last = 1.0
+    for k, v in enumerate(d):
+        if v != 0:
+            last = float(v)
+        out[k] = last
+    return out
+
+
+def _full_reference(t: np.ndarray, y: np.ndarray, r: np.ndarray, i0: int, i_end: int) -> dict:
+    w = slice(i0, i_end + 1)
+    yw, rw = y[w], r[w]
+    dirs = leg_direction(rw)
+    good = np.isfinite(yw)
+    err = yw - rw
+
+    def rm(mask: np.ndarray) -> tuple[float | None, float | None]:
+        e = err[mask & good]
+        if len(e) == 0:
+            return None, None
+        return float(np.sqrt(np.mean(e**2))), float(np.max(np.abs(e)))
+
+    full = rm(np.ones(len(yw), bool))
+    up = rm(dirs > 0)
+    down = rm(dirs < 0)
+    past = np.where(dirs > 0, err, -err)[good]
+    return {
+        "ref_end_s": float(t[i_end]),
+        "rmse_full_mm": full[0],
+        "max_err_full_mm": full[1],
+        "rmse_rising_mm": up[0],
+        "max_err_rising_mm": up[1],
+        "rmse_falling_mm": down[0],
+        "max_err_falling_mm": down[1],
+        "reversal_overshoot_mm": max(0.0, float(np.max(past))) if len(past) else None,
+    }

@@ -19,6 +19,8 @@ MODE_HELP = {
     "prfc": "phase resistance feedback: wires take turns, each held at R_ms",
     "prdfc": "displacement tracking split over the wires, finished wires held at R_ms",
     "displacement": "plain displacement PI, the same duty on every wire",
+    "tracking": "model-based displacement tracking on one wire: inverse-model feedforward, "
+    "observer, PI",
 }
 
 __all__ = ["MODE_HELP", "SECOND_PRESS_S", "register", "run"]
@@ -153,6 +155,10 @@ def recipe_warnings(loaded: Any, port: str) -> list[str]:
 
     out = checked(loaded)
     out += heat_warnings(loaded)
+    if loaded.mode == "tracking":
+        from smarig.runner.closed_loop import tracking_warnings
+
+        out += tracking_warnings(loaded)
     if urlsplit(port).scheme in SIM_SCHEMES:
         return out
     hold = getattr(loaded.controller, "hold", None)

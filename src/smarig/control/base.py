@@ -66,6 +66,9 @@ class Output:
         Displacement reference, None when there is none.
     done : bool
         The controller has finished its programme; the runner ends the run.
+    extra : tuple
+        Values of the controller's ``extra_columns`` (a class attribute, names of
+        additional frames.csv columns after the standard ones), in that order.
     """
 
     duties: tuple[int, ...]
@@ -74,6 +77,7 @@ class Output:
     r_ref_ohm: tuple[float | None, ...] = ()
     ref_mm: float | None = None
     done: bool = False
+    extra: tuple = ()
 
 
 class Controller(Protocol):

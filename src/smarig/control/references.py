@@ -16,8 +16,12 @@ Generators (all displacements in mm, times in s):
 - :func:`triangle`: ``cycles`` rises to ``level`` and falls to ``low``, each
   taking half of ``period_s``;
 - :func:`staircase`: ``steps`` equal steps up to ``level``, each held ``step_s``,
-  then the same steps down;
-- :func:`sine`: ``offset + amplitude sin(2 pi t / period_s)`` for ``cycles`` periods;
+  then the same steps down; or, with ``levels``, those levels in order, each
+  held ``step_s`` (a staircase with reversals inside the loop: minor loops);
+- :func:`sine`: ``offset + amplitude sin(2 pi t / period_s + phase)`` for
+  ``cycles`` periods (``phase_deg`` -90: it starts at its trough, with no jump
+  from the trough up to the offset; ``lead_s``: first a ramp from 0 to the
+  sine's first value over that time);
 - :func:`table`: linear interpolation of (time, mm) points, times relative to ``start_s``.
 """
 
@@ -89,7 +93,11 @@ def triangle(level: float, period_s: float, cycles: int = 1, low: float = 0.0,
                  start_s)
 
 
-def staircase(level: float, steps: int, step_s: float, start_s: float = 5.0) -> Reference:
+def staircase(level: float, steps: int, step_s: float, start_s: float = 5.0,
+              levels: Sequence[float] | None = None) -> Reference:
+    if levels:
+        return _make([dict(kind="hold", value=float(v), duration_s=step_s) for v in levels],
+                     start_s)
     up = [dict(kind="hold", value=level * (i + 1) / steps, duration_s=step_s) for i in range(steps)]
     down = [dict(kind="hold", value=level * i / steps, duration_s=step_s)
             for i in range(steps - 1, 0, -1)]
@@ -97,10 +105,28 @@ def staircase(level: float, steps: int, step_s: float, start_s: float = 5.0) -> 
 
 
 def sine(offset: float, amplitude: float, period_s: float, cycles: int = 1,
-         start_s: float = 5.0) -> Reference:
-    return _make([dict(kind="hold", value=offset, duration_s=0.0),
-                  dict(kind="sine", offset=offset, amplitude=amplitude, period_s=period_s,
-                       cycles=cycles)], start_s)
+         start_s: float = 5.0, phase_deg: float = 0.0, lead_s: float = 0.0) -> Reference:
+    import math
+
+    if lead_s > 0.0:
+        first = offset + amplitude * math.sin(math.radians(phase_deg))
+        body = sine(offset, amplitude, period_s, cycles, start_s + lead_s, phase_deg)
+        lead = [dict(kind="ramp", to=first, duration_s=lead_s)]
+        segs = lead + [dict(kind="table", times_s=[t - body.wave.times[1] for t in
+                                                   body.wave.times[1:-1]],
+                            values=list(body.wave.values[1:-1]))]
+        return _make(segs, start_s)
+    if phase_deg == 0.0:
+        return _make([dict(kind="hold", value=offset, duration_s=0.0),
+                      dict(kind="sine", offset=offset, amplitude=amplitude, period_s=period_s,
+                           cycles=cycles)], start_s)
+    import math
+
+    n = 200 * cycles
+    ph = math.radians(phase_deg)
+    ts = [period_s * cycles * i / n for i in range(n + 1)]
+    vs = [offset + amplitude * math.sin(2 * math.pi * t / period_s + ph) for t in ts]
+    return _make([dict(kind="table", times_s=ts, values=vs)], start_s)
 
 
 def table(times_s: Sequence[float], values_mm: Sequence[float], start_s: float = 0.0) -> Reference:
@@ -118,6 +144,8 @@ def from_fields(kind: str, start_s: float = 5.0, level_mm: float | None = None,
                 first: str = "high",
                 steps: int | None = None, step_s: float | None = None,
                 amplitude_mm: float | None = None, offset_mm: float | None = None,
+                phase_deg: float = 0.0, lead_s: float = 0.0,
+                levels_mm: Sequence[float] | None = None,
                 segs: Sequence[dict] | None = None,
                 points: tuple[Sequence[float], Sequence[float]] | None = None) -> Reference:
     """The reference a recipe's ``reference:`` section names (fields as in the recipe).
@@ -129,7 +157,7 @@ def from_fields(kind: str, start_s: float = 5.0, level_mm: float | None = None,
     """
     need = {"step": (level_mm, duration_s), "ramp": (level_mm, rise_s, duration_s),
             "square": (level_mm, period_s), "triangle": (level_mm, period_s),
-            "staircase": (level_mm, steps, step_s), "sine": (offset_mm, amplitude_mm, period_s),
+            "staircase": (step_s,) if levels_mm else (level_mm, steps, step_s), "sine": (offset_mm, amplitude_mm, period_s),
             "table": (points,), "segments": (segs,)}
     if kind not in need:
         raise ValueError(f"unknown reference kind {kind!r} (known: {', '.join(need)})")
@@ -144,9 +172,9 @@ def from_fields(kind: str, start_s: float = 5.0, level_mm: float | None = None,
     if kind == "triangle":
         return triangle(level_mm, period_s, cycles, low_mm, start_s)  # type: ignore[arg-type]
     if kind == "staircase":
-        return staircase(level_mm, steps, step_s, start_s)  # type: ignore[arg-type]
+        return staircase(level_mm or 0.0, steps or 1, step_s, start_s, levels_mm)  # type: ignore[arg-type]
     if kind == "sine":
-        return sine(offset_mm, amplitude_mm, period_s, cycles, start_s)  # type: ignore[arg-type]
+        return sine(offset_mm, amplitude_mm, period_s, cycles, start_s, phase_deg, lead_s)  # type: ignore[arg-type]
     if kind == "table":
         return table(points[0], points[1], start_s)  # type: ignore[index]
     return segments(segs, start_s)  # type: ignore[arg-type]

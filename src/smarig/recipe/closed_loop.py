@@ -236,8 +236,9 @@ class RefCfg(Strict):
     duration_s; ``square``: cycles periods of period_s between level_mm and
     low_mm (duty: fraction high; first: the level each period starts at);
     ``triangle``: cycles rises to level_mm over period_s; ``staircase``: steps
-    steps of step_s up to level_mm and back; ``sine``: offset_mm + amplitude_mm
-    sin(2 pi t / period_s); ``table``: a CSV file of ``t_s,mm`` (relative to
+    steps of step_s up to level_mm and back, or levels_mm in order, each held
+    step_s (reversals inside the loop); ``sine``: offset_mm + amplitude_mm
+    sin(2 pi t / period_s + phase_deg); ``table``: a CSV file of ``t_s,mm`` (relative to
     the recipe file); ``segments``: waveform segments in mm. All start at
     start_s and end back at 0 mm.
     """
@@ -257,12 +258,22 @@ class RefCfg(Strict):
     step_s: Annotated[float, Field(gt=0)] | None = None
     amplitude_mm: float | None = None
     offset_mm: float | None = None
+    phase_deg: Annotated[float, Field(ge=-360, le=360)] = Field(
+        0.0, description="sine: phase at start_s, degrees (-90: start at the trough)")
+    lead_s: Annotated[float, Field(ge=0, le=600)] = Field(
+        0.0, description="sine: ramp from 0 to the sine's first value over this time first, s")
+    levels_mm: list[Annotated[float, Field(ge=0, le=10)]] | None = Field(
+        None, description="staircase: the levels in order, each held step_s (instead of "
+        "level_mm and steps; a level below the previous one is a reversal)")
     csv: str | None = Field(None, description="CSV file t_s,mm (relative to the recipe)")
     segments: list[Segment] | None = None
 
     @model_validator(mode="after")
     def _needs(self) -> RefCfg:
-        missing = [f for f in _NEEDS[self.kind] if getattr(self, f) is None]
+        needs = _NEEDS[self.kind]
+        if self.kind == "staircase" and self.levels_mm:
+            needs = ("step_s",)
+        missing = [f for f in needs if getattr(self, f) is None]
         if missing:
             raise ValueError(f"a {self.kind} reference needs {', '.join(missing)}")
         return self
@@ -273,6 +284,8 @@ class RefCfg(Strict):
             return None
         if self.kind == "sine":
             return (self.offset_mm or 0.0) + abs(self.amplitude_mm or 0.0)
+        if self.kind == "staircase" and self.levels_mm:
+            return max(self.levels_mm)
         return max(self.level_mm or 0.0, self.low_mm)
 
 
@@ -407,3 +420,51 @@ class PRDFCCfg(Strict):
                        f"{last} (last) is asked for {need:.3f} mm, its identified stroke is "
                        f"{stroke:.3f} mm")
         return out
+
+
+class TrackObserverCfg(Strict):
+    """Observer gains of the tracking mode (docs/tracking.md)."""
+
+    disp_gain: Annotated[float, Field(ge=0, le=1)] = Field(
+        0.3, description="fraction of the displacement innovation removed per sample")
+    resistance_gain: Annotated[float, Field(ge=0, le=1)] = Field(
+        0.01, description="fraction of the resistance-implied temperature error removed per sample")
+    max_step_k: Annotated[float, Field(gt=0, le=20)] = Field(
+        2.0, description="largest temperature correction per sample, K")
+
+
+class TrackGainsCfg(Strict):
+    kp: Annotated[float, Field(ge=0)] = Field(200.0, description="PWM counts per mm")
+    ki: Annotated[float, Field(ge=0)] = Field(40.0, description="PWM counts per (mm s)")
+    kd: Annotated[float, Field(ge=0)] = Field(0.0, description="PWM counts s per mm")
+
+
+@register_controller("tracking")
+class TrackingCfg(Strict):
+    """Model-based tracking: inverse-model feedforward, observer and PI on one wire."""
+
+    reference: RefCfg
+    wire: str | None = Field(None, description="the wire driven (default: the first); the "
+                             "others stay off")
+    model: str | None = Field(
+        None, description="wire model: a preset name or file:PATH (a smarig fit file; "
+        "default: the wire's rig preset)")
+    horizon_s: Annotated[float, Field(gt=0, le=30)] = Field(
+        1.0, description="feedforward horizon, s")
+    gains: TrackGainsCfg = TrackGainsCfg()
+    observer: TrackObserverCfg = TrackObserverCfg()
+    settle_s: Annotated[float, Field(ge=0, le=3600)] = Field(
+        90.0, description="model idles this long at the pulse duty before the run, s")
+    pulse_us: Annotated[float, Field(ge=0, le=10000)] = Field(
+        1100.0, description="measurement pulse on-time, us (ignored with rig.pulse false)")
+    feasibility_tol_mm: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.02, description="the feasibility check warns where the model cannot follow the "
+        "reference within this, mm")
+    cool_s: Annotated[float, Field(ge=0, le=3600)] = 60.0
+
+    def check_against(self, recipe: Recipe, where: str) -> None:
+        names = recipe.wire_names()
+        if self.wire is not None and self.wire not in names:
+            raise RecipeError(f"{where}: controller.wire: no wire named {self.wire!r} "
+                              f"(rig.wires has {', '.join(names)})")
+        _check_duration(self.reference, self.cool_s, recipe, where)

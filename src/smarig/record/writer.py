@@ -45,12 +45,14 @@ HEAD = ("t_s", "seq", "device_ms", "flags")
 TAIL = ("disp_counts", "disp_mm", "load_counts", "force_n", "ref_mm", "state")
 
 
-def frame_columns(wires: Sequence[str]) -> list[str]:
-    """Column names of frames.csv for these wire names, in order."""
+def frame_columns(wires: Sequence[str], extra: Sequence[str] = ()) -> list[str]:
+    """Column names of frames.csv for these wire names, in order (a controller's
+    ``extra`` columns, if any, after the standard ones)."""
     cols = list(HEAD)
     for w in wires:
         cols.extend(f"{w}_{c}" for c in PER_WIRE)
     cols.extend(TAIL)
+    cols.extend(extra)
     return cols
 
 
@@ -137,14 +139,15 @@ class RunWriter:
         Why the record could not be written (e.g. the disk is full).
     """
 
-    def __init__(self, path: str | Path, wires: Sequence[str], flush_s: float = 1.0) -> None:
+    def __init__(self, path: str | Path, wires: Sequence[str], flush_s: float = 1.0,
+                 extra: Sequence[str] = ()) -> None:
         self.path = Path(path)
         check_run_dir(self.path)
         try:
             self.path.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise SmarigError(f"{self.path}: cannot create the run directory: {exc.strerror}") from None
-        self.columns = frame_columns(wires)
+        self.columns = frame_columns(wires, extra)
         self.flush_s = flush_s
         flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
         try:

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-TRACKING_MODES = ("prdfc", "displacement")
+TRACKING_MODES = ("prdfc", "displacement", "tracking")
 CYCLE_MODES = ("binary", "prfc")
 # a 0.5 mm wire's cooling stroke ends about 50 s after heating off (measured: T_cd + T_df
 # 48.6 s on sim:// SMA1, the thesis's 49 s), and point f needs 5 s of flat tail after it

@@ -173,3 +173,86 @@ def _prdfc(loaded: LoadedRecipe) -> Controller:
         cool_s=c.cool_s,  # type: ignore[attr-defined]
     )
     return PRDFCController(settings)
+
+
+def _model_of(name: str, loaded: LoadedRecipe):  # noqa: ANN202 - WireParams
+    from smarig.errors import PlantError
+    from smarig.plant.params import preset
+
+    if name.startswith("file:"):
+        path = Path(name[len("file:"):]).expanduser()
+        if not path.is_absolute() and not path.exists() and loaded.path is not None:
+            alt = loaded.path.parent / path
+            if alt.exists():
+                path = alt
+        name = f"file:{path}"
+    try:
+        return preset(name)
+    except (PlantError, OSError, ValueError) as exc:
+        raise RecipeError(f"controller.model: {exc}") from None
+
+
+def tracking_settings(loaded: LoadedRecipe):  # noqa: ANN201 - TrackingSettings
+    """The tracking controller's settings: model from ``controller.model`` (a preset or a
+    fitted file), circuit and idle wires from the recipe (never from the simulator)."""
+    from dataclasses import replace
+
+    from smarig.control.tracking import ObserverGains, TrackingSettings
+    from smarig.plant.params import PRESETS, RIG_PRESETS, RigParams
+
+    c = loaded.controller
+    rig = loaded.recipe.rig
+    names = loaded.recipe.wire_names()
+    wname = c.wire or names[0]  # type: ignore[attr-defined]
+    w = names.index(wname)
+    wcfg = rig.wires[w]
+    model = _model_of(c.model or f"{wcfg.preset or 'sma1'}", loaded)  # type: ignore[attr-defined]
+    if rig.ambient_c is not None:
+        model = replace(model, ambient_c=float(rig.ambient_c))
+    base = RIG_PRESETS.get(wcfg.preset or "", RigParams())
+    circuit = replace(base, r_shunt_ohm=wcfg.r_shunt_ohm)
+    # The other wires are in series with the driven one: a preset is one wire's physics,
+    # so their compliance is added; a fitted file (smarig fit models one wire, the
+    # others' compliance is in its fitted stroke when its runs came from this rig) not.
+    idle = 0.0
+    mname = c.model or ""  # type: ignore[attr-defined]
+    for k, other in enumerate(rig.wires):
+        if k == w or mname.startswith("file:"):
+            continue
+        ow = PRESETS.get(other.preset or "", PRESETS["sma1"])
+        idle += ow.length_m / (ow.area_m2 * ow.youngs_m_pa)
+    g = c.gains  # type: ignore[attr-defined]
+    ob = c.observer  # type: ignore[attr-defined]
+    return TrackingSettings(
+        reference=build_reference(loaded),
+        model=model,
+        circuit=circuit,
+        wire=w,
+        n_wires=len(names),
+        idle_compliance_m_n=idle,
+        pulse_s=c.pulse_us * 1e-6 if rig.pulse else 0.0,  # type: ignore[attr-defined]
+        settle_s=c.settle_s,  # type: ignore[attr-defined]
+        period_s=1.0 / rig.sample_rate_hz,
+        horizon_s=c.horizon_s,  # type: ignore[attr-defined]
+        gains=PIGains(g.kp, g.ki, g.kd),
+        observer=ObserverGains(ob.disp_gain, ob.resistance_gain, ob.max_step_k),
+        cool_s=c.cool_s,  # type: ignore[attr-defined]
+    )
+
+
+def tracking_warnings(loaded: LoadedRecipe) -> list[str]:
+    """The reference feasibility check of a tracking recipe, as warning lines."""
+    from smarig.control.tracking import feasibility
+
+    st = tracking_settings(loaded)
+    return [x.message() for x in feasibility(st, loaded.controller.feasibility_tol_mm)]  # type: ignore[attr-defined]
+
+
+@register_mode("tracking")
+def _tracking(loaded: LoadedRecipe) -> Controller:
+    from smarig.control.tracking import TrackingController, feasibility
+
+    st = tracking_settings(loaded)
+    ctl = TrackingController(st)
+    ctl.warnings = [x.message() for x in feasibility(st, loaded.controller.feasibility_tol_mm)]  # type: ignore[attr-defined]
+    return ctl

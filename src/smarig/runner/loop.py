@@ -393,7 +393,8 @@ class Runner:
 
     def _body(self, start: Any) -> tuple[str, str, str]:
         """Connect and loop; every exception becomes a status (the caller stops safely)."""
-        self.writer = RunWriter(self.run_dir, self.wires)
+        self.extra_columns = tuple(getattr(self.controller, "extra_columns", ()))
+        self.writer = RunWriter(self.run_dir, self.wires, extra=self.extra_columns)
         writer = self.writer
         try:
             try:
@@ -562,6 +563,7 @@ class Runner:
         pad = (0,) * (n_dev - n)
         last_cmd: tuple[int, ...] = (0,) * n
         n_events = 0
+        n_extra = len(self.extra_columns)
         rate_t0, rate_n = time.monotonic(), 0
         times = self.frame_times
         perf = time.perf_counter
@@ -677,6 +679,9 @@ class Runner:
                         out.states[k] if k < len(out.states) else "", refs[k],
                     ]  # fmt: skip
                 row += [frame.disp, disp_mm, frame.load, force, out.ref_mm, out.state]
+                if n_extra:
+                    ex = tuple(out.extra)[:n_extra]
+                    row += [*ex, *([None] * (n_extra - len(ex)))]
                 writer.row(row)
                 self.frames += 1
                 evs = controller.events()

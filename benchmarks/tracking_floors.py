@@ -1,0 +1,159 @@
+"""Tracking floors of the model-based tracker against the displacement PI (docs/tracking.md).
+
+Everything on sim://, re-measured from scratch by this one command:
+
+    .venv/bin/python benchmarks/tracking_floors.py --out /tmp/tracking-floors
+
+1. Record the fit inputs on the rig the tracking runs use: a binary run and a
+   voltage-triangle run of the driven wire (benchmarks/tracking/fit_*.yaml).
+2. ``smarig fit`` them (``--base`` another preset than the simulated wire, so the
+   model is an equivalent wire, not the truth) into ``fit.yaml``.
+3. For each reference (sine 0.01 Hz over 0.1-0.7 mm, staircase with inner
+   reversals, triangle 0.02 Hz): ``smarig run tracking`` with
+   ``controller.model=file:fit.yaml``; ``smarig run displacement`` (shipped gains,
+   the same wire only) on the same reference; and the tracker again with the
+   simulated ambient ``--ambient-off`` K above the recipe's (the model's) ambient.
+4. ``smarig analyze --json`` on each run; a table and ``floors.json``.
+
+The floors (issue 18): sine RMSE <= 0.5x the PI's and <= 0.03 mm; staircase RMSE
+<= 0.5x the PI's and no overshoot above 0.05 mm at any step or reversal;
+triangle RMSE <= 0.6x the PI's. RMSE here is ``rmse_full_mm`` (the whole
+reference, rising and falling legs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+RIG = {
+    "wires": [
+        {"name": "sma1", "preset": "sma1", "r_shunt_ohm": 1.1},
+        {"name": "sma2", "preset": "sma2", "r_shunt_ohm": 1.1},
+    ],
+    "sample_rate_hz": 20,
+    "ambient_c": 24,
+}
+
+REFERENCES = {
+    "sine": {"kind": "sine", "offset_mm": 0.4, "amplitude_mm": 0.3, "period_s": 100,
+             "cycles": 2, "phase_deg": -90, "lead_s": 20, "start_s": 5},
+    "staircase": {"kind": "staircase", "step_s": 25, "start_s": 5,
+                  "levels_mm": [0.2, 0.4, 0.6, 0.45, 0.55, 0.3, 0.5, 0.25, 0.4, 0.15]},
+    "triangle": {"kind": "triangle", "level_mm": 0.7, "low_mm": 0.1, "period_s": 50,
+                 "cycles": 4, "start_s": 5},
+}
+FLOORS = {"sine": 0.5, "staircase": 0.5, "triangle": 0.6}
+
+
+def smarig(*args: str) -> subprocess.CompletedProcess:
+    exe = Path(sys.executable).with_name("smarig")
+    cmd = [str(exe), *args]
+    print("+", " ".join(cmd), flush=True)
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode not in (0, 4):
+        sys.stderr.write(r.stdout + r.stderr)
+        raise SystemExit(f"failed: {' '.join(cmd)}")
+    return r
+
+
+def recipe(path: Path, mode: str, ref: dict, ambient: float, extra: dict) -> Path:
+    from smarig.control.references import from_fields
+
+    d = {k: v for k, v in ref.items() if k != "kind"}
+    end = from_fields(ref["kind"], **d).end_s
+    rig = dict(RIG, ambient_c=ambient)
+    doc = {"mode": mode, "description": f"{mode} {ref['kind']} (benchmarks/tracking_floors.py)",
+           "duration_s": float(round(end + 85)), "rig": rig,
+           "filter": {"order": 3, "cutoff_hz": 2.0}, "interlocks": {"max_full_power_s": 15},
+           "controller": {"reference": ref, "cool_s": 80, **extra}}
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def figures(run: Path) -> dict:
+    r = smarig("analyze", str(run), "--json")
+    return json.loads(r.stdout)["tracking"]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True, type=Path)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--wires", default="sma1,sma2", help="sim:// wires (the rig's presets)")
+    ap.add_argument("--base", default="sma2", help="fit base preset (not the simulated wire)")
+    ap.add_argument("--ambient-off", type=float, default=3.0, help="K, sim ambient above the model's")
+    ap.add_argument("--only", default="", help="comma list of references (default: all)")
+    ap.add_argument("--model", default="", help="use this model instead of fitting one")
+    args = ap.parse_args()
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    amb = float(RIG["ambient_c"])
+    url = f"sim://?wires={args.wires}&seed={args.seed}"
+    model = args.model
+    if not model:
+        fit = out / "fit.yaml"
+        if not fit.exists():
+            for name, mode in (("binary", "binary"), ("triangle", "profile")):
+                run = out / f"fit-{name}"
+                if not run.exists():
+                    smarig("run", mode, "--port", url, "--recipe",
+                           str(HERE / "tracking" / f"fit_{name}.yaml"), "--out", str(run),
+                           "--quiet")
+            smarig("fit", str(out / "fit-binary"), str(out / "fit-triangle"), "--wire", "sma1",
+                   "--base", args.base, "--starts", "1", "--no-figure", "--out", str(fit))
+        model = f"file:{fit}"
+    rows = {}
+    names = [n for n in REFERENCES if not args.only or n in args.only.split(",")]
+    for name in names:
+        ref = REFERENCES[name]
+        res = {}
+        trk = {"wire": "sma1", "model": model}
+        for tag, mode, extra, port in (
+            ("tracking", "tracking", trk, url),
+            ("pi", "displacement", {"wires": ["sma1"]}, url),
+            ("tracking_amb", "tracking", trk, f"{url}&ambient={amb + args.ambient_off:g}"),
+        ):
+            rec = recipe(out / f"{name}-{tag}.yaml", mode, ref, amb, extra)
+            run = out / f"{name}-{tag}"
+            if not run.exists():
+                smarig("run", mode, "--port", port, "--recipe", str(rec), "--out", str(run),
+                       "--quiet")
+            res[tag] = figures(run)
+        rows[name] = res
+    summary = {}
+    print(f"\n{'reference':10} {'run':13} {'rmse':>7} {'max':>7} {'rise':>7} {'fall':>7} "
+          f"{'overshoot':>9}  (mm, whole reference)")
+    for name, res in rows.items():
+        for tag, f in res.items():
+            print(f"{name:10} {tag:13} {f['rmse_full_mm']:7.4f} {f['max_err_full_mm']:7.4f} "
+                  f"{f['rmse_rising_mm']:7.4f} {f['rmse_falling_mm']:7.4f} "
+                  f"{f['reversal_overshoot_mm']:9.4f}")
+        pi = res["pi"]["rmse_full_mm"]
+        s = {"ratio": round(res["tracking"]["rmse_full_mm"] / pi, 3),
+             "ratio_ambient_off": round(res["tracking_amb"]["rmse_full_mm"] / pi, 3),
+             "floor_ratio": FLOORS[name]}
+        s["met"] = s["ratio"] <= FLOORS[name] and s["ratio_ambient_off"] <= FLOORS[name]
+        if name == "sine":
+            s["met"] = s["met"] and max(res["tracking"]["rmse_full_mm"],
+                                        res["tracking_amb"]["rmse_full_mm"]) <= 0.03
+        if name == "staircase":
+            s["met"] = s["met"] and max(res["tracking"]["reversal_overshoot_mm"],
+                                        res["tracking_amb"]["reversal_overshoot_mm"]) <= 0.05
+        summary[name] = s
+        print(f"{name}: tracking/PI {s['ratio']} (ambient {args.ambient_off:+g} K: "
+              f"{s['ratio_ambient_off']}), floor {FLOORS[name]}: {'met' if s['met'] else 'NOT met'}")
+    (out / "floors.json").write_text(json.dumps({"runs": rows, "floors": summary}, indent=1))
+    print(f"wrote {out / 'floors.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
