@@ -18,7 +18,10 @@ Everything on sim://, re-measured from scratch by this one command:
 The floors (issue 18): sine RMSE <= 0.5x the PI's and <= 0.03 mm; staircase RMSE
 <= 0.5x the PI's and no overshoot above 0.05 mm at any step or reversal;
 triangle RMSE <= 0.6x the PI's. RMSE here is ``rmse_full_mm`` (the whole
-reference, rising and falling legs).
+reference, rising and falling legs), and, second, ``rmse_feasible_mm``: the same
+without the stretches the tracker's feasibility check flagged (a step down
+is never feasible: free cooling takes seconds), for the PI run too. The
+ambient-off runs are compared with a PI run at the same ambient.
 """
 
 from __future__ import annotations
@@ -78,6 +81,10 @@ def recipe(path: Path, mode: str, ref: dict, ambient: float, extra: dict) -> Pat
     return path
 
 
+from smarig.analysis.tracking import infeasible_windows, tracking_figures  # noqa: E402
+from smarig.record.reader import read_run  # noqa: E402
+
+
 def figures(run: Path) -> dict:
     r = smarig("analyze", str(run), "--json")
     return json.loads(r.stdout)["tracking"]
@@ -120,6 +127,8 @@ def main() -> int:
             ("tracking", "tracking", trk, url),
             ("pi", "displacement", {"wires": ["sma1"]}, url),
             ("tracking_amb", "tracking", trk, f"{url}&ambient={amb + args.ambient_off:g}"),
+            ("pi_amb", "displacement", {"wires": ["sma1"]},
+             f"{url}&ambient={amb + args.ambient_off:g}"),
         ):
             rec = recipe(out / f"{name}-{tag}.yaml", mode, ref, amb, extra)
             run = out / f"{name}-{tag}"
@@ -127,20 +136,36 @@ def main() -> int:
                 smarig("run", mode, "--port", port, "--recipe", str(rec), "--out", str(run),
                        "--quiet")
             res[tag] = figures(run)
+        # the PI runs judged on the same feasible samples as the tracker's run
+        for pi_tag, trk_tag in (("pi", "tracking"), ("pi_amb", "tracking_amb")):
+            ev = read_run(out / f"{name}-{trk_tag}").events
+            pr = read_run(out / f"{name}-{pi_tag}")
+            f = tracking_figures(pr.t, pr.col("disp_mm"), pr.col("ref_mm"),
+                                 exclude=infeasible_windows(ev))
+            res[pi_tag]["rmse_feasible_mm"] = f.rmse_feasible_mm
+            res[pi_tag]["infeasible_s"] = f.infeasible_s
         rows[name] = res
     summary = {}
     print(f"\n{'reference':10} {'run':13} {'rmse':>7} {'max':>7} {'rise':>7} {'fall':>7} "
-          f"{'overshoot':>9}  (mm, whole reference)")
+          f"{'overshoot':>9} {'feasible':>8} {'infeas_s':>8}  (mm, whole reference)")
     for name, res in rows.items():
         for tag, f in res.items():
             print(f"{name:10} {tag:13} {f['rmse_full_mm']:7.4f} {f['max_err_full_mm']:7.4f} "
                   f"{f['rmse_rising_mm']:7.4f} {f['rmse_falling_mm']:7.4f} "
-                  f"{f['reversal_overshoot_mm']:9.4f}")
-        pi = res["pi"]["rmse_full_mm"]
-        s = {"ratio": round(res["tracking"]["rmse_full_mm"] / pi, 3),
-             "ratio_ambient_off": round(res["tracking_amb"]["rmse_full_mm"] / pi, 3),
+                  f"{f['reversal_overshoot_mm']:9.4f} {f['rmse_feasible_mm'] or 0:8.4f} "
+                  f"{f['infeasible_s'] or 0:8.1f}")
+
+        def ratio(a: str, b: str, key: str, res: dict = res) -> float:
+            return round(res[a][key] / res[b][key], 3)
+
+        s = {"ratio": ratio("tracking", "pi", "rmse_full_mm"),
+             "ratio_ambient_off": ratio("tracking_amb", "pi_amb", "rmse_full_mm"),
+             "ratio_feasible": ratio("tracking", "pi", "rmse_feasible_mm"),
+             "ratio_feasible_ambient_off": ratio("tracking_amb", "pi_amb", "rmse_feasible_mm"),
              "floor_ratio": FLOORS[name]}
         s["met"] = s["ratio"] <= FLOORS[name] and s["ratio_ambient_off"] <= FLOORS[name]
+        s["met_feasible"] = (s["ratio_feasible"] <= FLOORS[name]
+                             and s["ratio_feasible_ambient_off"] <= FLOORS[name])
         if name == "sine":
             s["met"] = s["met"] and max(res["tracking"]["rmse_full_mm"],
                                         res["tracking_amb"]["rmse_full_mm"]) <= 0.03
@@ -149,7 +174,10 @@ def main() -> int:
                                         res["tracking_amb"]["reversal_overshoot_mm"]) <= 0.05
         summary[name] = s
         print(f"{name}: tracking/PI {s['ratio']} (ambient {args.ambient_off:+g} K: "
-              f"{s['ratio_ambient_off']}), floor {FLOORS[name]}: {'met' if s['met'] else 'NOT met'}")
+              f"{s['ratio_ambient_off']}), floor {FLOORS[name]}: {'met' if s['met'] else 'NOT met'}"
+              f"; on the feasible samples {s['ratio_feasible']} "
+              f"({s['ratio_feasible_ambient_off']}): "
+              f"{'met' if s['met_feasible'] else 'NOT met'}")
     (out / "floors.json").write_text(json.dumps({"runs": rows, "floors": summary}, indent=1))
     print(f"wrote {out / 'floors.json'}")
     return 0

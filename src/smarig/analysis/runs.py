@@ -250,12 +250,13 @@ def analyze_run(run: RunData) -> dict[str, Any]:
     could not be analysed, with the reason) and ``tracking`` (closed-loop
     figures, ``{}`` for a run without a displacement reference).
     """
-    from smarig.analysis.tracking import tracking_figures
+    from smarig.analysis.tracking import infeasible_windows, tracking_figures
 
     results = analyze_cycles(run)
     tracking: dict[str, Any] = {}
     if "ref_mm" in run.columns and np.any(np.isfinite(run.columns["ref_mm"])):
-        tracking = tracking_figures(run.t, run.col("disp_mm"), run.col("ref_mm")).as_dict()
+        tracking = tracking_figures(run.t, run.col("disp_mm"), run.col("ref_mm"),
+                                    exclude=infeasible_windows(run.events)).as_dict()
     return {
         "run": str(run.path),
         "mode": run.mode,

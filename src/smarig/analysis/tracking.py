@@ -24,14 +24,25 @@ or a staircase's falling legs count too):
   ``max_err_falling_mm``: the samples split by the direction of the
   reference's last change (a hold belongs to the step or ramp before it;
   before any change the reference counts as rising);
-- ``reversal_overshoot_mm``: the largest excursion past the reference in the
-  direction it last moved (above it on a rising leg, below it on a falling
-  one), 0 when there is none: what a staircase's steps and reversals overshoot.
+- ``reversal_overshoot_mm``: the largest overshoot of any *leg* of the
+  reference past the level the leg ends at, in the leg's direction (above it on
+  a rising leg, below it on a falling one), 0 when there is none. A leg is a run
+  of samples between reversals of the reference's direction; a change after a
+  hold (a staircase's next step) also starts a new leg, so every step and
+  every reversal is judged against its own level.
+
+With stretches the reference cannot be followed in (``exclude``: the
+``infeasible`` events a tracking run records from its feasibility check,
+:func:`infeasible_windows`), ``rmse_feasible_mm`` and ``max_err_feasible_mm``
+are the whole-reference figures without them and ``infeasible_s`` their total
+length (None without such events).
 """
 
 from __future__ import annotations
 
 import logging
+import re
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -78,6 +89,9 @@ class TrackingFigures:
     rmse_falling_mm: float | None = None
     max_err_falling_mm: float | None = None
     reversal_overshoot_mm: float | None = None
+    rmse_feasible_mm: float | None = None
+    max_err_feasible_mm: float | None = None
+    infeasible_s: float | None = None
 
     def as_dict(self) -> dict[str, object]:
         return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in asdict(self).items()}
@@ -96,7 +110,23 @@ def final_fall_index(ref: np.ndarray) -> int | None:
     return j
 
 
-def tracking_figures(t_s: np.ndarray, disp_mm: np.ndarray, ref_mm: np.ndarray) -> TrackingFigures:
+_WINDOW = re.compile(r"infeasible (-?[0-9.]+)-(-?[0-9.]+) s")
+
+
+def infeasible_windows(events: Sequence[dict]) -> list[tuple[float, float]]:
+    """(start, end) s of the ``infeasible`` events of a run (its feasibility warnings)."""
+    out = []
+    for ev in events:
+        if ev.get("kind") != "infeasible":
+            continue
+        m = _WINDOW.search(str(ev.get("detail", "")))
+        if m:
+            out.append((float(m.group(1)), float(m.group(2))))
+    return out
+
+
+def tracking_figures(t_s: np.ndarray, disp_mm: np.ndarray, ref_mm: np.ndarray,
+                     exclude: Sequence[tuple[float, float]] = ()) -> TrackingFigures:
     """Tracking figures of a displacement trace against its reference (module docstring).
 
     Parameters
@@ -158,6 +188,16 @@ def tracking_figures(t_s: np.ndarray, disp_mm: np.ndarray, ref_mm: np.ndarray) -
             why = str(exc)
             log.info("tracking: no cooling_done_s: %s", exc)
     full = _full_reference(t, y, r, i0, int(on[-1]))
+    if exclude:
+        w = slice(i0, int(on[-1]) + 1)
+        keep = np.ones(len(t), bool)
+        for a, b in exclude:
+            keep &= ~((t >= a) & (t <= b))
+        kw = keep[w] & np.isfinite(y[w])
+        e = (y[w] - r[w])[kw]
+        full["rmse_feasible_mm"] = float(np.sqrt(np.mean(e**2))) if len(e) else None
+        full["max_err_feasible_mm"] = float(np.max(np.abs(e))) if len(e) else None
+        full["infeasible_s"] = float(np.sum(~keep[w]) * np.median(np.diff(t)))
     return TrackingFigures(
         rmse_mm=float(np.sqrt(np.mean(err**2))),
         max_err_mm=float(np.max(np.abs(err))),
@@ -185,6 +225,19 @@ def leg_direction(ref: np.ndarray) -> np.ndarray:
     return out
 
 
+def leg_starts(ref: np.ndarray, dirs: np.ndarray) -> list[int]:
+    """First sample of each leg (module docstring): 0, each reversal of ``dirs``, and each
+    change of the reference that follows a hold."""
+    r = np.asarray(ref, float)
+    out = [0]
+    for i in range(1, len(r)):
+        flip = dirs[i] != dirs[i - 1]
+        after_hold = i >= 2 and abs(r[i] - r[i - 1]) > 1e-12 and abs(r[i - 1] - r[i - 2]) <= 1e-12
+        if flip or after_hold:
+            out.append(i)
+    return out
+
+
 def _full_reference(t: np.ndarray, y: np.ndarray, r: np.ndarray, i0: int, i_end: int) -> dict:
     w = slice(i0, i_end + 1)
     yw, rw = y[w], r[w]
@@ -201,7 +254,16 @@ def _full_reference(t: np.ndarray, y: np.ndarray, r: np.ndarray, i0: int, i_end:
     full = rm(np.ones(len(yw), bool))
     up = rm(dirs > 0)
     down = rm(dirs < 0)
-    past = np.where(dirs > 0, err, -err)[good]
+    over = 0.0
+    starts = leg_starts(rw, dirs)
+    bounds = [*starts, len(rw)]
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        seg = slice(a, b)
+        ok = good[seg]
+        if not ok.any():
+            continue
+        ex = dirs[a] * (yw[seg][ok] - rw[b - 1])
+        over = max(over, float(np.max(ex)))
     return {
         "ref_end_s": float(t[i_end]),
         "rmse_full_mm": full[0],
@@ -210,5 +272,5 @@ def _full_reference(t: np.ndarray, y: np.ndarray, r: np.ndarray, i0: int, i_end:
         "max_err_rising_mm": up[1],
         "rmse_falling_mm": down[0],
         "max_err_falling_mm": down[1],
-        "reversal_overshoot_mm": max(0.0, float(np.max(past))) if len(past) else None,
+        "reversal_overshoot_mm": over if good.any() else None,
     }

@@ -54,6 +54,14 @@ class Reference:
     def __call__(self, t_s: float) -> float:
         return self.wave(t_s)
 
+    def ramp_change(self, t0_s: float, t1_s: float) -> float:
+        """mm the reference changes from t0 to t1 along its ramps (steps left out)."""
+        return self.wave.ramp_change(t0_s, t1_s)
+
+    def slope(self, t_s: float) -> float:
+        """mm/s of the piece in effect at ``t_s`` (0 on holds and after the end)."""
+        return self.wave.slope(t_s)
+
 
 def _make(segments: Iterable[dict], start_s: float) -> Reference:
     segs = [dict(kind="hold", value=0.0, duration_s=0.0), *segments,

@@ -18,9 +18,14 @@ One wire is driven (the others stay off). Each sample, in this order
    ``L_R e_R / (dR/dT)``. Both are constant-gain corrections (a scalar
    steady-state Kalman gain per measurement), chosen on sim://.
 3. **Feedforward.** The duty that, held for ``horizon_s`` from a copy of the
-   corrected state, brings the model's displacement to the reference at
-   ``t + horizon_s`` (:func:`smarig.plant.inverse.duty_for`): bounded to what
-   the wire can do, 0 (free convection is the only cooling) to full supply.
+   corrected state, brings the model's displacement to the target
+   (:func:`smarig.plant.inverse.duty_for`), bounded to what the wire can do: 0
+   (free convection is the only cooling) to full supply. The target
+   (``preview``): ``ramps`` (default) the reference now plus its change along
+   its ramps over the horizon, steps left out (a programmed ramp, sine or
+   triangle is followed ahead, a step is not heated for before it comes);
+   ``future`` ``ref(t + horizon_s)``; ``slope`` ``ref(t) + horizon_s slope(t)``
+   (nothing of the future known, only the slope now).
 4. **Feedback.** A PI on ``ref(t) - D_meas`` is added to it (counts), its
    integral frozen while the sum is saturated in the error's direction
    (anti-windup) and started from zero output at the reference's start
@@ -107,6 +112,16 @@ class TrackingSettings:
     observer: ObserverGains = ObserverGains()
     cool_s: float = 60.0
     iters: int = 10
+    preview: str = "ramps"
+
+    def target_mm(self, t: float) -> float:
+        """Feedforward target, mm, for the sample at ``t`` (module docstring, point 3)."""
+        ref = self.reference
+        if self.preview == "future":
+            return ref(t + self.horizon_s)
+        if self.preview == "slope":
+            return ref(t) + self.horizon_s * ref.slope(t)
+        return ref(t) + ref.ramp_change(t, t + self.horizon_s)
 
 
 #: Extra frames.csv columns written by this controller (after the standard ones).
@@ -263,7 +278,7 @@ class TrackingController:
         ff = 0.0
         if active:
             pf = self._pulse(st.period_s)
-            target_mm = self.reference(t + st.horizon_s)
+            target_mm = st.target_mm(t)
             target_m = target_mm * 1e-3 + self._d0_m
             d_eff = m.duty_for(st.horizon_s, target_m, pf, 1.0, st.iters)
             ff = PWM_MAX * (d_eff - pf) / (1.0 - pf) if pf < 1.0 else 0.0
@@ -361,7 +376,7 @@ def feasibility(settings: TrackingSettings, tol_mm: float = 0.02) -> list[Infeas
         kinds.append((t, kind, abs(err)))
         duty = pf
         if ref.start_s <= t < ref.end_s:
-            target = ref(t + st.horizon_s) * 1e-3 + d0
+            target = st.target_mm(t) * 1e-3 + d0
             duty = m.duty_for(st.horizon_s, target, pf, 1.0, st.iters)
         m.advance(dt, duty)
     out: list[Infeasible] = []

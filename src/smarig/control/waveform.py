@@ -33,6 +33,35 @@ class Waveform:
             return v1
         return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
 
+    def slope(self, t: float) -> float:
+        """Slope of the segment in effect at ``t`` (value per s; 0 outside and on holds;
+        a jump has no slope: the segment after it counts)."""
+        times, values = self.times, self.values
+        if t < times[0] or t >= times[-1]:
+            return 0.0
+        i = bisect.bisect_right(times, t)
+        t0, t1 = times[i - 1], times[i]
+        if t1 <= t0:
+            return 0.0
+        return (values[i] - values[i - 1]) / (t1 - t0)
+
+    def ramp_change(self, t0: float, t1: float) -> float:
+        """Change of the value from ``t0`` to ``t1`` along its sloped pieces only (the
+        jumps left out): what a preview that does not anticipate steps sees."""
+        times, values = self.times, self.values
+        if t1 <= t0:
+            return 0.0
+        total = 0.0
+        i = max(1, bisect.bisect_right(times, t0))
+        while i < len(times) and times[i - 1] < t1:
+            a, b = times[i - 1], times[i]
+            if b > a:
+                lo, hi = max(a, t0), min(b, t1)
+                if hi > lo:
+                    total += (values[i] - values[i - 1]) * (hi - lo) / (b - a)
+            i += 1
+        return total
+
     @property
     def end_s(self) -> float:
         return self.times[-1]

@@ -451,6 +451,10 @@ class TrackingCfg(Strict):
         "default: the wire's rig preset)")
     horizon_s: Annotated[float, Field(gt=0, le=30)] = Field(
         1.0, description="feedforward horizon, s")
+    preview: Literal["ramps", "future", "slope"] = Field(
+        "ramps", description="feedforward target: ref(t) plus its change along its ramps "
+        "over the horizon, steps left out (ramps); ref(t + horizon_s) (future); ref(t) + "
+        "horizon_s * slope(t) (slope)")
     gains: TrackGainsCfg = TrackGainsCfg()
     observer: TrackObserverCfg = TrackObserverCfg()
     settle_s: Annotated[float, Field(ge=0, le=3600)] = Field(

@@ -237,6 +237,7 @@ def tracking_settings(loaded: LoadedRecipe):  # noqa: ANN201 - TrackingSettings
         gains=PIGains(g.kp, g.ki, g.kd),
         observer=ObserverGains(ob.disp_gain, ob.resistance_gain, ob.max_step_k),
         cool_s=c.cool_s,  # type: ignore[attr-defined]
+        preview=c.preview,  # type: ignore[attr-defined]
     )
 
 
