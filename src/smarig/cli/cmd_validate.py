@@ -58,7 +58,12 @@ def validate(args: argparse.Namespace) -> int:
           f"{r.duration_s:g} s at {r.rig.sample_rate_hz} Hz", file=out)
     from smarig.runner.interlocks import heat_warnings
 
-    for w in [*recipe_warnings(loaded), *heat_warnings(loaded)]:
+    extra: list[str] = []
+    if loaded.mode == "tracking":
+        from smarig.runner.closed_loop import tracking_warnings
+
+        extra = tracking_warnings(loaded)
+    for w in [*recipe_warnings(loaded), *heat_warnings(loaded), *extra]:
         print(f"warning: {w}", file=out)
     if args.print_recipe:
         print(yaml.safe_dump(loaded.data, sort_keys=False, default_flow_style=None), end="")

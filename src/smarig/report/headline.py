@@ -7,7 +7,7 @@ figure per run) and by the HTML report's summary. Per mode (docs/cli.md):
 - binary, prfc: per wire the mean cycle time, its parts T_ab..T_df (the
   latency on cooling T_cd is what PRFC shortens), the stroke (max displacement)
   and the heating energy, over the cycles analysed;
-- prdfc, displacement: the tracking figures (RMSE, max error, overshoot,
+- prdfc, displacement, tracking: the tracking figures (RMSE, max error, overshoot,
   settling time);
 - profile: the maximum displacement and the peak heating voltage (a waveform
   has no binary cycles; ``smarig plot`` draws its loops).

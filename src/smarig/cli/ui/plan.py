@@ -53,7 +53,7 @@ class RunPlan:
 
             w = build([s.model_dump() for s in c.segments], start_s=c.start_s)
             return cls(mode, cap, min(cap, float(w.end_s)))
-        if mode in ("prdfc", "displacement"):
+        if mode in ("prdfc", "displacement", "tracking"):
             from smarig.recipe.closed_loop import reference_of
 
             ref = c.reference
