@@ -13,7 +13,8 @@ Everything on sim://, re-measured from scratch by this one command:
    ``controller.model=file:fit.yaml``; ``smarig run displacement`` (shipped gains,
    the same wire only) on the same reference; and the tracker again with the
    simulated ambient ``--ambient-off`` K above the recipe's (the model's) ambient.
-4. ``smarig analyze --json`` on each run; a table and ``floors.json``.
+4. The sine tracker once more through ``avrsim://`` (the real firmware in simavr).
+5. ``smarig analyze --json`` on each run; a table and ``floors.json``.
 
 The floors (issue 18): sine RMSE <= 0.5x the PI's and <= 0.03 mm; staircase RMSE
 <= 0.5x the PI's and no overshoot above 0.05 mm at any step or reversal;
@@ -99,6 +100,8 @@ def main() -> int:
     ap.add_argument("--ambient-off", type=float, default=3.0, help="K, sim ambient above the model's")
     ap.add_argument("--only", default="", help="comma list of references (default: all)")
     ap.add_argument("--model", default="", help="use this model instead of fitting one")
+    ap.add_argument("--no-avrsim", action="store_true",
+                    help="skip the sine through avrsim:// (the firmware in simavr, ~40 s)")
     args = ap.parse_args()
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -178,6 +181,20 @@ def main() -> int:
               f"; on the feasible samples {s['ratio_feasible']} "
               f"({s['ratio_feasible_ambient_off']}): "
               f"{'met' if s['met_feasible'] else 'NOT met'}")
+    if "sine" in rows and not args.no_avrsim:
+        # the same sine, the same model, through the real firmware (avrsim://)
+        rec = out / "sine-tracking.yaml"
+        run = out / "sine-tracking_avrsim"
+        if not run.exists():
+            smarig("run", "tracking", "--port", url.replace("sim://", "avrsim://"), "--recipe",
+                   str(rec), "--out", str(run), "--quiet")
+        f = figures(run)
+        rows["sine"]["tracking_avrsim"] = f
+        dev = f["rmse_full_mm"] / rows["sine"]["tracking"]["rmse_full_mm"] - 1.0
+        summary["sine_avrsim"] = {"rmse_full_mm": f["rmse_full_mm"],
+                                  "vs_sim_pct": round(100 * dev, 1), "met": abs(dev) <= 0.2}
+        print(f"sine through avrsim://: RMSE {f['rmse_full_mm']:.4f} mm, {100 * dev:+.1f} % "
+              f"against sim:// (floor 20 %): {'met' if abs(dev) <= 0.2 else 'NOT met'}")
     (out / "floors.json").write_text(json.dumps({"runs": rows, "floors": summary}, indent=1))
     print(f"wrote {out / 'floors.json'}")
     return 0
