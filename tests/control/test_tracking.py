@@ -107,6 +107,18 @@ def test_tracking_beats_the_displacement_pi_on_a_slow_sine(sine_runs):
                                                       ft["max_err_falling_mm"]))
 
 
+def test_compare_lines_up_pi_and_tracking_runs(sine_runs):
+    from smarig.analysis.compare import compare_runs
+
+    trk, pi = sine_runs
+    cmp = compare_runs([pi, trk])
+    (imp,) = cmp.improvements
+    assert imp["rmse_ratio"] == pytest.approx(
+        analyze_run(trk)["tracking"]["rmse_full_mm"] / analyze_run(pi)["tracking"]["rmse_full_mm"],
+        abs=2e-3)
+    assert imp["rmse_ratio"] < 0.6
+
+
 def test_tracking_records_the_observer_and_stops_safely(sine_runs):
     trk, _ = sine_runs
     c = trk.columns

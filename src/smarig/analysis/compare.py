@@ -6,6 +6,14 @@ with T the mean cycle time. The first ``n_baseline`` runs are the baseline
 (e.g. a binary run of SMA1 and one of SMA2), pooled by wire; every other run
 is compared with it per wire (mean cycle time of the wire's cycles) and over
 all wires (mean of the per-wire means, as the thesis's 54.5 s against 39.8 s).
+
+Runs on a displacement reference (displacement PI, PRDFC, tracking) have no
+binary cycles; when every run has tracking figures and the baseline no cycle,
+they are compared by their whole-reference tracking error instead: each run's
+``rmse_full_mm`` and ``max_err_full_mm`` and the ratio ``rmse_ratio`` of its
+RMSE to the baseline's (the first baseline run), e.g. a PI run first, then
+PRDFC and tracking runs on the same reference; the overlay is then aligned on
+the reference's start.
 """
 
 from __future__ import annotations
@@ -110,6 +118,20 @@ def compare_runs(runs: list[RunData], n_baseline: int = 1) -> Comparison:
     for e in entries[:n_baseline]:
         for w, m in e["wires"].items():
             baseline.setdefault(w, m)
+    tracked = all(e["tracking"].get("rmse_full_mm") is not None for e in entries)
+    if tracked and not any("cycle_s" in m for m in baseline.values()):
+        base = entries[0]["tracking"]
+        for e in entries:  # the plot lines the runs up on their reference, not on heating
+            e["heat_start_s"] = e["tracking"]["ref_start_s"]
+        items = []
+        for e in entries[n_baseline:]:
+            tr = e["tracking"]
+            items.append({"run": e["run"], "per_wire_pct": {},
+                          "baseline_rmse_mm": base["rmse_full_mm"],
+                          "rmse_mm": tr["rmse_full_mm"], "max_err_mm": tr["max_err_full_mm"],
+                          "rmse_ratio": round(tr["rmse_full_mm"] / base["rmse_full_mm"], 3)
+                          if base["rmse_full_mm"] else None})
+        return Comparison(entries, baseline, items)
     if not any("cycle_s" in m for m in baseline.values()):
         raise AnalysisError(
             f"compare: the baseline run(s) {', '.join(e['run'] for e in entries[:n_baseline])} "

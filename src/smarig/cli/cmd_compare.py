@@ -56,10 +56,15 @@ def compare(args: argparse.Namespace) -> int:
         for k in ("n_cycles", *FIGURES)
     ]
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
-    for r in [head, *rows]:
+    for r in [head, *rows] if cols else []:  # tracking runs have no cycle table
         print("  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)))
     for imp in cmp.improvements:
         name = Path(imp["run"]).name
+        if "rmse_ratio" in imp:
+            base = Path(cmp.runs[0]["run"]).name
+            print(f"{name}: tracking RMSE {imp['rmse_mm']:.4f} mm (max {imp['max_err_mm']:.4f} mm) "
+                  f"against {base}'s {imp['baseline_rmse_mm']:.4f} mm: x{imp['rmse_ratio']}")
+            continue
         per = (
             ", ".join(f"{w} {v:+.1f} %" for w, v in imp["per_wire_pct"].items()) or "no common wire"
         )
