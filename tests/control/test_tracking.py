@@ -198,3 +198,17 @@ def test_a_fitted_model_tracks_a_sine_at_half_the_pi_error(tmp_path):
     ft, fp = analyze_run(trk)["tracking"], analyze_run(pi)["tracking"]
     assert ft["rmse_full_mm"] <= 0.5 * fp["rmse_full_mm"]
     assert ft["rmse_full_mm"] <= 0.03
+
+
+def test_a_reference_beyond_the_stroke_is_not_chased_with_full_heat(tmp_path):
+    over = ["controller.reference={kind: step, level_mm: 1.2, duration_s: 40, start_s: 5}",
+            "duration_s=130"]
+    run = _run(RECIPE, tmp_path / "big", over)
+    c, t = run.columns, run.t
+    assert any("beyond the model's stroke" in e["detail"] for e in run.events
+               if e["kind"] == "infeasible")
+    # SMA1 (0.85 mm) is held near the top of its stroke at a moderate duty, not at 255
+    # (measured: 0.846 mm, 86 frames at full duty, mean 33 counts from 20 to 45 s)
+    assert 0.78 < np.max(c["disp_mm"]) < 0.9
+    assert np.mean(c["sma1_duty_cmd"][(t > 20) & (t < 45)]) < 80
+    assert np.max(c["model_t_c"]) < 90

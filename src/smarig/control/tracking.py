@@ -26,6 +26,8 @@ One wire is driven (the others stay off). Each sample, in this order
    triangle is followed ahead, a step is not heated for before it comes);
    ``future`` ``ref(t + horizon_s)``; ``slope`` ``ref(t) + horizon_s slope(t)``
    (nothing of the future known, only the slope now).
+   Feedforward target and PI reference are limited to 98 % of the model's
+   stroke: a reference beyond it is not chased with full heat.
 4. **Feedback.** A PI on ``ref(t) - D_meas`` is added to it (counts), its
    integral frozen while the sum is saturated in the error's direction
    (anti-windup) and started from zero output at the reference's start
@@ -123,6 +125,9 @@ class TrackingSettings:
             return ref(t) + self.horizon_s * ref.slope(t)
         return ref(t) + ref.ramp_change(t, t + self.horizon_s)
 
+
+#: Share of the model's stroke a reference is limited to (feedforward target and PI).
+STROKE_USE = 0.98
 
 #: Extra frames.csv columns written by this controller (after the standard ones).
 EXTRA_COLUMNS = ("model_t_c", "model_xi", "model_disp_mm", "ff_duty")
@@ -237,6 +242,9 @@ class TrackingController:
             n = int(round(st.settle_s / st.period_s))
             for _ in range(n):
                 self.model.advance(st.period_s, pulse_frac)
+        # a reference beyond the model's stroke is tracked to 98 % of that stroke, not
+        # chased with full heat (the feasibility check warns about it)
+        self.max_mm = STROKE_USE * model_stroke_mm(st)
         self.loop = PILoop(st.gains, direction=1, out_min=-PWM_MAX, out_max=PWM_MAX)
         self._t_last = math.nan
         self._d0_m = math.nan
@@ -273,21 +281,22 @@ class TrackingController:
         d_model_mm = (m.disp_m() - self._d0_m) * 1e3
 
         ref = self.reference(t)
+        ref_c = min(ref, self.max_mm)
         active = self.reference.start_s <= t < self.reference.end_s
         u = 0.0
         ff = 0.0
         if active:
             pf = self._pulse(st.period_s)
-            target_mm = st.target_mm(t)
+            target_mm = min(st.target_mm(t), self.max_mm)
             target_m = target_mm * 1e-3 + self._d0_m
             d_eff = m.duty_for(st.horizon_s, target_m, pf, 1.0, st.iters)
             ff = PWM_MAX * (d_eff - pf) / (1.0 - pf) if pf < 1.0 else 0.0
             ff = min(float(PWM_MAX), max(0.0, ff))
             self.loop.out_min, self.loop.out_max = -ff, PWM_MAX - ff
             if not self._started:
-                self.loop.start(ref, sample.disp_mm, 0.0)  # bumpless: the PI starts at 0
+                self.loop.start(ref_c, sample.disp_mm, 0.0)  # bumpless: the PI starts at 0
                 self._started = True
-            fb = self.loop.update(ref, sample.disp_mm, dt) if math.isfinite(sample.disp_mm) else 0.0
+            fb = self.loop.update(ref_c, sample.disp_mm, dt) if math.isfinite(sample.disp_mm) else 0.0
             u = min(float(PWM_MAX), max(0.0, ff + fb))
         self.ff_counts = ff
         duty = int(round(u))
