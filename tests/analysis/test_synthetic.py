@@ -258,7 +258,7 @@ def test_identify_refuses_a_held_wire(tmp_path, t):
 
 
 def test_end_fall_ratio_tells_a_finished_fall_from_one_still_going():
-    from smarig.analysis.identify import end_fall_ratio
+    from smarig.analysis.major_loop import end_fall_ratio
 
     t = np.arange(0.0, 12.0, 0.05)
     on, off = 5.0, 8.0

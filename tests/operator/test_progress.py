@@ -24,7 +24,9 @@ def _plan(name: str, *overrides: str) -> RunPlan:
 def test_each_mode_plans_its_end_from_the_controller_not_the_cap():
     assert _plan("binary.yaml").end_s == 90 and _plan("binary.yaml").turns == 1
     prof = _plan("profile_ch6.yaml")
-    assert 3800 < prof.end_s <= 3910  # six triangles at 5.88e-3 V/s, from 5 s
+    # six triangles at 5.88e-3 V/s from 5 s, then the inner reversals (1790 s), within the
+    # recipe's 5710 s
+    assert 5600 < prof.end_s <= 5710
     step = _plan("prdfc_step.yaml")
     assert step.end_s == pytest.approx(165.0)  # reference end + cool_s (validate's check)
     assert step.cap_s == 200

@@ -246,7 +246,7 @@ def simulate(
             sel = (t >= cf.heat_on_s) & (t <= cf.b_s + 0.5)
             out[f.id] = float(np.min(r.disp_mm[sel]) - base)
         elif f.quantity == "end_fall_ratio":
-            from smarig.analysis.identify import end_fall_ratio
+            from smarig.analysis.major_loop import end_fall_ratio
 
             k = WIRES.index(f.wire)
             out[f.id] = end_fall_ratio(r.t_s, r.r_ohm[:, k], cf.heat_on_s, cf.heat_off_s)

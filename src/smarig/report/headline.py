@@ -7,7 +7,7 @@ figure per run) and by the HTML report's summary. Per mode (docs/cli.md):
 - binary, prfc: per wire the mean cycle time, its parts T_ab..T_df (the
   latency on cooling T_cd is what PRFC shortens), the stroke (max displacement)
   and the heating energy, over the cycles analysed;
-- prdfc, displacement: the tracking figures (RMSE, max error, overshoot,
+- prdfc, displacement, tracking: the tracking figures (RMSE, max error, overshoot,
   settling time);
 - profile: the maximum displacement and the peak heating voltage (a waveform
   has no binary cycles; ``smarig plot`` draws its loops).
@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-TRACKING_MODES = ("prdfc", "displacement")
+TRACKING_MODES = ("prdfc", "displacement", "tracking")
 CYCLE_MODES = ("binary", "prfc")
 # a 0.5 mm wire's cooling stroke ends about 50 s after heating off (measured: T_cd + T_df
 # 48.6 s on sim:// SMA1, the thesis's 49 s), and point f needs 5 s of flat tail after it

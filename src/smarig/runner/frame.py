@@ -118,6 +118,9 @@ class FrameProcessor:
         self._shunts = [w.r_shunt_ohm for w in cal.wires]
         self._zero_v: float | None = None
         self._last_cmd: tuple[int, ...] = (0,) * self.n
+        # a controller's own per-frame columns (e.g. the tracking mode's model state),
+        # written after the standard ones
+        self.extra_columns: tuple[str, ...] = tuple(getattr(controller, "extra_columns", ()))
 
     @classmethod
     def from_recipe(
@@ -205,4 +208,8 @@ class FrameProcessor:
             RowTail(disp_counts=frame.disp, disp_mm=disp_mm, load_counts=frame.load,
                     force_n=force, ref_mm=out.ref_mm, state=out.state),
         )  # fmt: skip
+        n_extra = len(self.extra_columns)
+        if n_extra:
+            ex = tuple(out.extra)[:n_extra]
+            row += [*ex, *([None] * (n_extra - len(ex)))]
         return Step(sample, out, duties, row)

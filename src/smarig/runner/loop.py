@@ -387,7 +387,8 @@ class Runner:
 
     def _body(self, start: Any) -> tuple[str, str, str]:
         """Connect and loop; every exception becomes a status (the caller stops safely)."""
-        self.writer = RunWriter(self.run_dir, self.wires)
+        self.extra_columns = self.processor.extra_columns
+        self.writer = RunWriter(self.run_dir, self.wires, extra=self.extra_columns)
         writer = self.writer
         try:
             try:

@@ -24,9 +24,14 @@ from smarig.control import BinaryController, BinaryPlan, Controller, ProfileCont
 from smarig.control.waveform import build
 from smarig.errors import RecipeError
 from smarig.recipe import LoadedRecipe
-from smarig.recipe.closed_loop import DisplacementCfg, PRDFCCfg, PRFCCfg
+from smarig.recipe.closed_loop import DisplacementCfg, PRDFCCfg, PRFCCfg, TrackingCfg
 from smarig.recipe.schema import BinaryCfg, ProfileCfg
-from smarig.runner.closed_loop import build_displacement, build_prdfc, build_prfc
+from smarig.runner.closed_loop import (
+    build_displacement,
+    build_prdfc,
+    build_prfc,
+    build_tracking,
+)
 
 C = TypeVar("C", bound=BaseModel)
 
@@ -103,3 +108,4 @@ register_mode("profile", ProfileCfg, build_profile)
 register_mode("prfc", PRFCCfg, build_prfc)
 register_mode("displacement", DisplacementCfg, build_displacement)
 register_mode("prdfc", PRDFCCfg, build_prdfc)
+register_mode("tracking", TrackingCfg, build_tracking)
