@@ -9,14 +9,14 @@ commissioned:
   sma1:
     heat_s: 5.0
     phase_resistances:
-      r_mf_ohm: 1.51417
-      r_as_ohm: 1.5334
-      r_af_ohm: 1.47526
-      r_ms_ohm: 1.46886
+      r_mf_ohm: 1.51412
+      r_as_ohm: 1.53406
+      r_af_ohm: 1.47525
+      r_ms_ohm: 1.46894
       stroke_mm: 0.8749
-    hold_duty: 21.72
+    hold_duty: 23.79
     provenance:
-      date: '2026-12-17T20:10:34Z'
+      date: '2026-12-17T22:37:54Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -28,30 +28,35 @@ commissioned:
         - '4 s: runs/commission-sim-sma/sma1/pulse-04.0s'
         - '4.5 s: runs/commission-sim-sma/sma1/pulse-04.5s'
         - '5 s: runs/commission-sim-sma/sma1/pulse-05.0s'
-        - '6 s: runs/commission-sim-sma/sma1/pulse-06.0s'
+        - '5.5 s: runs/commission-sim-sma/sma1/pulse-05.5s'
         chosen: runs/commission-sim-sma/sma1/pulse-05.0s
         hold: runs/commission-sim-sma/sma1/hold
       strokes_mm:
-        '1': 0.0011
+        '1': -0.0037
         '2': 0.0158
         '4': 0.7441
         '4.5': 0.876
         '5': 0.876
-        '6': 0.876
-      catch_duty: 25.57
+        '5.5': 0.8809
+      catch_duty: 25.35
+      scan_duty: 21.58
+      hold_checks:
+      - 'duty 21.58: drifted 0.0196 mm in 7 s (limit 0.015 mm over 60 s)'
+      - 'duty 22.66: drifted 0.0196 mm in 52 s (limit 0.015 mm over 60 s)'
+      - 'duty 23.79: held 0.0098 mm in 60 s (limit 0.015 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 409.1
+      device_s: 718.2
   sma2:
-    heat_s: 3.5
+    heat_s: 3.0
     phase_resistances:
-      r_mf_ohm: 1.4131
-      r_as_ohm: 1.44653
-      r_af_ohm: 1.39161
-      r_ms_ohm: 1.35896
-      stroke_mm: 0.7263
-    hold_duty: 10.65
+      r_mf_ohm: 1.41303
+      r_as_ohm: 1.44743
+      r_af_ohm: 1.3921
+      r_ms_ohm: 1.35991
+      stroke_mm: 0.7253
+    hold_duty: 12.23
     provenance:
-      date: '2026-12-17T20:10:45Z'
+      date: '2026-12-17T22:38:02Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -60,17 +65,22 @@ commissioned:
         pulses:
         - '1 s: runs/commission-sim-sma/sma2/pulse-01.0s'
         - '2 s: runs/commission-sim-sma/sma2/pulse-02.0s'
+        - '2.5 s: runs/commission-sim-sma/sma2/pulse-02.5s'
         - '3 s: runs/commission-sim-sma/sma2/pulse-03.0s'
         - '3.5 s: runs/commission-sim-sma/sma2/pulse-03.5s'
-        - '4 s: runs/commission-sim-sma/sma2/pulse-04.0s'
-        chosen: runs/commission-sim-sma/sma2/pulse-03.5s
+        chosen: runs/commission-sim-sma/sma2/pulse-03.0s
         hold: runs/commission-sim-sma/sma2/hold
       strokes_mm:
         '1': 0.0011
         '2': 0.2553
+        '2.5': 0.5192
         '3': 0.7294
         '3.5': 0.7294
-        '4': 0.7294
-      catch_duty: 37.89
+      catch_duty: 28.16
+      scan_duty: 11.09
+      hold_checks:
+      - 'duty 11.09: drifted 0.0196 mm in 16 s (limit 0.015 mm over 60 s)'
+      - 'duty 11.65: drifted 0.0196 mm in 11 s (limit 0.015 mm over 60 s)'
+      - 'duty 12.23: held 0.0098 mm in 60 s (limit 0.015 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 449.9
+      device_s: 679.1

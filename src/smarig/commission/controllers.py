@@ -159,28 +159,64 @@ class ScanRules:
     detect_tau_s: float = 1.0
 
 
+@dataclass(frozen=True)
+class CheckRules:
+    """The hold check of :class:`HoldScan` after its scan (docs/operating.md, "Commissioning").
+
+    The scan reads its balance duty a few hundredths of a mm down the wire's front,
+    where the wire balances at a lower duty than at the top of the front where PRFC
+    holds it. So the duty is checked the way PRFC uses it: the wire cools to its flat
+    tail, is heated again as at first (full voltage until R_af, at most ``heat_s``),
+    settles, and is held from the turn of its resistance by PRFC's balance hold started warm at the duty (a constant
+    ``keep_factor`` times it, as ``hold.first_duty_per_wire``) for ``hold_s``. If the
+    displacement's range since the hold started exceeds ``max_drift_mm`` (PRFC's 60 s
+    hold floor less a margin; the try stops as soon as it does), the duty is raised
+    by ``raise_fraction`` and checked again, at most ``max_tries`` tries in all.
+    ``max_tries = 0`` skips the check (the scan's duty is used as it is).
+    """
+
+    hold_s: float = 60.0
+    max_drift_mm: float = 0.015
+    raise_fraction: float = 0.05
+    max_tries: int = 4
+    keep_factor: float = 1.02
+
+
 class HoldScan:
     """Heat one wire, catch it at R_ms, then find its balance duty (:class:`ScanRules`).
 
     States of the scanned wire: ``wait``, ``heating``, ``settling``, ``catch``,
-    ``scan``, ``cooling``; the overall state ends ``scanned`` (a duty was found),
-    ``failed`` (no catch, or the wire crept at every duty) or ``cool_timeout``.
-    Results: :attr:`held_duty` (the balance duty, counts),
-    :attr:`catch_duty` (the catch's learned balance), :attr:`steps` (duty, start,
-    end, displacement slope in um/s, held).
+    ``scan``, then per check try (:class:`CheckRules`) ``recool``, ``heating``,
+    ``settling``, ``check``, and finally ``cooling``; the overall state ends ``scanned`` (a duty was
+    found and, with the check, held), ``failed`` (no catch, the wire crept at every
+    duty, or no try held it) or ``cool_timeout``.
+    Results: :attr:`held_duty` (the duty that held, counts), :attr:`scan_duty` (the
+    scan's own estimate), :attr:`catch_duty` (the catch's learned balance),
+    :attr:`steps` (duty, start, end, displacement slope in um/s, held),
+    :attr:`tries` (duty, drift mm, seconds held, held).
     """
 
     def __init__(self, n_wires: int, wire: int, *, r_as: float, r_af: float, r_ms: float,
                  heat_s: float, volts: float = 5.0, gains: PIGains | None = None,
                  ramp_ohm_s: float = 1e-3, rules: ScanRules = ScanRules(),
-                 tail: TailRules = TailRules()) -> None:
+                 tail: TailRules = TailRules(), check: CheckRules = CheckRules(max_tries=0)
+                 ) -> None:
         self.n_wires = n_wires
         self.k = wire
         self.r_as, self.r_af, self.r_ms = r_as, r_af, r_ms
         self.heat_s = heat_s
         self.heat_duty = volts_to_duty(volts)
         self.rules = rules
-        self.hold = BalanceHold(gains or PIGains(4000.0, 200.0), rules.max_duty, rules.learn_s, 1.0, ramp_ohm_s)
+        self.gains = gains or PIGains(4000.0, 200.0)
+        self.ramp_ohm_s = ramp_ohm_s
+        self.hold = BalanceHold(self.gains, rules.max_duty, rules.learn_s, 1.0, ramp_ohm_s)
+        self.check = check
+        self.scan_duty = math.nan
+        self.tries: list[tuple[float, float, float, bool]] = []
+        self._try_duty = math.nan
+        self._d_lo = math.inf
+        self._d_hi = -math.inf
+        self._recool = _Tail(tail)
         self.tail = _Tail(tail)
         self.state = "wait"
         self.since = 0.0
@@ -273,9 +309,54 @@ class HoldScan:
         else:
             est = creeping[0][0] / self.rules.down
             how = "creep speed did not grow as the duty fell: the step above the first creep"
-        self.held_duty = min(max(est, lo), top)
-        self._off(t, f"balance duty {self.held_duty:.2f} counts ({how}; crept at "
-                     f"{', '.join(f'{c[0]:.2f}' for c in creeping)})", "scanned")
+        self.scan_duty = min(max(est, lo), top)
+        why = (f"balance duty {self.scan_duty:.2f} counts ({how}; crept at "
+               f"{', '.join(f'{c[0]:.2f}' for c in creeping)})")
+        if self.check.max_tries <= 0:
+            self.held_duty = self.scan_duty
+            self._off(t, why, "scanned")
+            return
+        self._event("scan_end", t, why)
+        self._reheat(t, self.scan_duty)
+
+    # ---------------------------------------------------------------- check
+    def _reheat(self, t: float, duty: float) -> None:
+        """Start a check try at ``duty``: the wire cools to its flat tail (martensite), then
+        is heated as at first, as PRFC heats a wire before its first hold."""
+        self._try_duty = min(duty, self.rules.max_duty)
+        self.duty = 0.0
+        self._recool = _Tail(self.tail.rules)
+        self._recool.base = self.tail.base
+        self._set("recool", t)
+
+    def _heat_again(self, t: float) -> None:
+        self.duty = float(self.heat_duty)
+        self.ema, self.t_ema, self.peak = math.nan, math.nan, -math.inf
+        self._set("heating", t)
+        self._event("heat_on", t, f"hold check {len(self.tries) + 1} of at most "
+                                  f"{self.check.max_tries}: duty {self._try_duty:.2f} counts")
+
+    def _try_end(self, t: float, drift: float) -> None:
+        c = self.check
+        held_s = t - self.since
+        ok = drift <= c.max_drift_mm + 1e-9
+        self.tries.append((self._try_duty, drift, held_s, ok))
+        self._event("hold_check", t, f"duty {self._try_duty:.2f}: {'held' if ok else 'drifted'} "
+                                     f"{drift:.4f} mm in {held_s:.0f} s (limit "
+                                     f"{c.max_drift_mm:g} mm over {c.hold_s:g} s)")
+        if ok:
+            self.held_duty = self._try_duty
+            tried = ", ".join(f"{d:.2f} {dr:.3f} mm" for d, dr, _, _ in self.tries)
+            self._off(t, f"hold duty {self.held_duty:.2f} counts (scan {self.scan_duty:.2f}; "
+                         f"checked: {tried})", "scanned")
+            return
+        if len(self.tries) >= c.max_tries:
+            self.held_duty = math.nan
+            self._off(t, f"no hold duty held the wire within {c.max_drift_mm:g} mm over "
+                         f"{c.hold_s:g} s in {len(self.tries)} tries (last "
+                         f"{self._try_duty:.2f} counts, drift {drift:.4f} mm)", "failed")
+            return
+        self._reheat(t, self._try_duty * (1.0 + c.raise_fraction))
 
     # ---------------------------------------------------------------- update
     def update(self, sample: Sample) -> Output:
@@ -292,6 +373,13 @@ class HoldScan:
                 self.duty = float(self.heat_duty)
                 self._set("heating", t)
                 self._event("heat_on", t, "hold scan")
+        elif st == "recool":
+            why = self._recool.update(t, d, self.since)
+            if why == "cooled":
+                self._heat_again(t)
+            elif why:
+                self._off(t, "the wire did not cool to a flat displacement before its hold "
+                             "check", "failed")
         elif st == "heating":
             self.tail.peak = max(self.tail.peak, d)
             e = self._smooth(r, t, 0.25)
@@ -321,7 +409,16 @@ class HoldScan:
             elif t - self.since >= self.rules.settle_timeout_s:
                 self._off(t, f"no catch within {self.rules.settle_timeout_s:g} s of heating off "
                              f"(R {e:.4f}, R_ms {self.r_ms:.4f} ohm)", "failed")
-            if go:
+            if go and math.isfinite(self._try_duty):
+                # a check try: PRFC's first hold with a known balance duty (warm start)
+                self.hold = BalanceHold(self.gains, self.rules.max_duty, self.rules.learn_s,
+                                        self.check.keep_factor, self.ramp_ohm_s,
+                                        first_duty=self._try_duty)
+                self.hold.start(target, r, t, 0.0, start_ohm=min(r, self.low + h), warm=True)
+                self._d_lo, self._d_hi = d, d
+                self._event("hold", t, go)
+                self._set("check", t)
+            elif go:
                 self.hold.start(target, r, t, 0.0, start_ohm=min(r, self.low + h), warm=False)
                 self._event("hold", t, go)
                 self._set("catch", t)
@@ -336,6 +433,13 @@ class HoldScan:
         elif st == "scan":
             if t - self.since >= self.rules.step_s:
                 self._next_step(t)
+        elif st == "check":
+            self.tail.peak = max(self.tail.peak, d)
+            self.duty = self.hold.update(r, t)
+            self._d_lo, self._d_hi = min(self._d_lo, d), max(self._d_hi, d)
+            drift = self._d_hi - self._d_lo
+            if drift > self.check.max_drift_mm + 1e-9 or t - self.since >= self.check.hold_s:
+                self._try_end(t, drift)
         if self.state == "cooling":
             why = self.tail.update(t, d, self.t_off)
             if why:
@@ -347,7 +451,7 @@ class HoldScan:
     def _output(self, state: str, done: bool) -> Output:
         duties = [0] * self.n_wires
         if not done and self.duty > 0:
-            if self.state in ("scan",):
+            if self.state in ("scan", "check"):
                 self._acc += self.duty
                 q = int(math.floor(self._acc + 0.5))
                 self._acc -= q
@@ -357,7 +461,7 @@ class HoldScan:
         states = ["off"] * self.n_wires
         states[self.k] = self.state
         ref = [None] * self.n_wires
-        if self.state in ("catch", "scan"):
+        if self.state in ("catch", "scan", "check"):
             ref[self.k] = self.hold.reference  # type: ignore[call-overload]
         return Output(duties=tuple(duties), states=tuple(states), state=state,
                       r_ref_ohm=tuple(ref), done=done)

@@ -4,7 +4,8 @@
   ending once that wire has cooled to its flat displacement tail
   (:class:`smarig.commission.controllers.CoolToFlatTail`);
 - ``hold_scan``: heat one wire, catch it at R_ms and bracket its lowest holding
-  duty (:class:`smarig.commission.controllers.HoldScan`).
+  duty, then check it in PRFC's first hold, raising it until it holds
+  (:class:`smarig.commission.controllers.HoldScan`).
 
 Both record like any run (run.yaml with this mode and its settings, events.csv),
 so ``smarig analyze`` and ``smarig identify`` read them.
@@ -16,7 +17,13 @@ from typing import Annotated
 
 from pydantic import Field
 
-from smarig.commission.controllers import CoolToFlatTail, HoldScan, ScanRules, TailRules
+from smarig.commission.controllers import (
+    CheckRules,
+    CoolToFlatTail,
+    HoldScan,
+    ScanRules,
+    TailRules,
+)
 from smarig.control import BinaryController, BinaryPlan, Controller
 from smarig.control.pi import PIGains
 from smarig.recipe import LoadedRecipe
@@ -65,6 +72,16 @@ class ScanCfg(Strict):
     detect_tau_s: Pos = 1.0
 
 
+class CheckCfg(Strict):
+    """The hold check after the scan (:class:`smarig.commission.controllers.CheckRules`)."""
+
+    hold_s: Pos = 60.0
+    max_drift_mm: Pos = 0.015
+    raise_fraction: Annotated[float, Field(gt=0, le=0.5)] = 0.05
+    max_tries: Annotated[int, Field(ge=0, le=10)] = 4
+    keep_factor: Annotated[float, Field(ge=1.0, le=2.0)] = 1.02
+
+
 @register_controller("hold_scan")
 class HoldScanCfg(Strict):
     """Heat one wire to R_af (at most ``heat_s``), catch it at R_ms, scan its hold duty."""
@@ -77,6 +94,7 @@ class HoldScanCfg(Strict):
     ki: Annotated[float, Field(ge=0)] = 200.0
     ramp_ohm_s: Annotated[float, Field(ge=0)] = 1e-3
     scan: ScanCfg = ScanCfg()
+    check: CheckCfg = CheckCfg()
     tail: TailCfg = TailCfg()
 
 
@@ -108,4 +126,5 @@ def _hold_scan(loaded: LoadedRecipe) -> Controller:
     return HoldScan(len(loaded.recipe.wire_names()), k, r_as=p.r_as_ohm, r_af=p.r_af_ohm,
                     r_ms=p.r_ms_ohm, heat_s=c.heat_s, volts=c.volts,
                     gains=PIGains(c.kp, c.ki), ramp_ohm_s=c.ramp_ohm_s,
-                    rules=ScanRules(**c.scan.model_dump()), tail=c.tail.rules())
+                    rules=ScanRules(**c.scan.model_dump()), tail=c.tail.rules(),
+                    check=CheckRules(**c.check.model_dump()))

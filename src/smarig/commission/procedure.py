@@ -8,7 +8,8 @@ Per wire, one at a time (the others stay cold):
    run that ends at the wire's flat tail, never longer than
    :func:`ladder_budget_s`;
 3. phase resistances of the chosen pulse by ``smarig identify``'s code;
-4. the hold duty from a ``hold_scan`` run;
+4. the hold duty from a ``hold_scan`` run: the scan's estimate, checked in PRFC's
+   first hold (60 s) and raised 5 % at a time until the wire holds;
 
 then the wire's section is merged into the rig fragment (the file is written
 after every wire, so an interrupted commissioning keeps its finished wires).
@@ -90,7 +91,9 @@ class WireOutcome:
     hold_run: Path | None = None
     hold_duty: float = math.nan
     catch_duty: float = math.nan
+    scan_duty: float = math.nan
     scan_steps: list[dict] = field(default_factory=list)
+    checks: list[dict] = field(default_factory=list)
     section: dict[str, Any] = field(default_factory=dict)
     device_s: float = 0.0
     new_device_s: float = 0.0
@@ -156,8 +159,13 @@ class Commissioner:
         The rig fragment, created or merged into.
     """
 
-    #: rough device time of a hold scan run, s (progress estimate only)
-    HOLD_S = 150.0
+    #: rough device time of a hold scan run with its check, s (progress estimate only)
+    HOLD_S = 300.0
+    #: the hold check after the scan (controller.check of the hold_scan run; keep_factor
+    #: comes from the recipe's controller.hold.keep_factor): PRFC's 60 s hold floor is
+    #: 0.03 mm of drift (docs/prfc.md); a duty is accepted at half that, else raised 5 %
+    CHECK: dict[str, Any] = {"hold_s": 60.0, "max_drift_mm": 0.015, "raise_fraction": 0.05,
+                             "max_tries": 4}
 
     def __init__(self, port: str, rig: LoadedRecipe, wires: list[str], work_dir: Path,
                  out: Path, *, ladder: LadderRules | None = None, stop: StopFlag | None = None,
@@ -297,24 +305,36 @@ class Commissioner:
         keep = float(getattr(getattr(self.rig.controller, "hold", None), "keep_factor", 1.0))
         run_dir = self.work / wire / "hold"
         if not run_dir.exists():
-            self.progress(f"{wire}: hold scan at R_ms {ph.r_ms_ohm:.4f} ohm (about {self.HOLD_S / 60:.1f} min of rig time)")
+            self.progress(f"{wire}: hold scan at R_ms {ph.r_ms_ohm:.4f} ohm, then its check in a "
+                          f"{self.CHECK.get('hold_s', 60.0):g} s PRFC hold (about "
+                          f"{self.HOLD_S / 60:.1f} min of rig time)")
         ctrl = {"wire": wire, "heat_s": out.chosen.heat_s, "phase_resistances": {
             "r_mf_ohm": ph.r_mf_ohm, "r_as_ohm": ph.r_as_ohm, "r_af_ohm": ph.r_af_ohm,
-            "r_ms_ohm": ph.r_ms_ohm, "stroke_mm": ph.stroke_mm}}
-        run = self._run(run_dir, "hold_scan", 600.0, ctrl, f"{wire} hold scan")
+            "r_ms_ohm": ph.r_ms_ohm, "stroke_mm": ph.stroke_mm},
+            "check": {**self.CHECK, "keep_factor": keep}}
+        run = self._run(run_dir, "hold_scan", 900.0, ctrl, f"{wire} hold scan and check")
         end = [e for e in run.events if e["kind"] == "release"]
         steps = [e for e in run.events if e["kind"] == "scan_step"]
         start = [e for e in run.events if e["kind"] == "scan_start"]
+        scan_end = [e for e in run.events if e["kind"] == "scan_end"]
         out.hold_run = run_dir
         out.scan_steps = [{"t_s": float(e["t_s"]), "detail": e["detail"]} for e in steps]
+        out.checks = [{"t_s": float(e["t_s"]), "detail": e["detail"]}
+                      for e in run.events if e["kind"] == "hold_check"]
         if run.summary.get("reason", "").find("scanned") < 0:
             why = end[-1]["detail"] if end else run.summary.get("reason", "")
             raise CommissionError(f"{wire}: hold scan found no holding duty: {why}; record: {run_dir}")
         out.catch_duty = _number_after(start[0]["detail"], "catch learned") if start else math.nan
-        balance = _number_after(end[-1]["detail"], "balance duty")
-        out.hold_duty = balance
-        self.progress(f"{wire}: balance duty {balance:.2f} counts (PRFC keeps {keep:g} x it; "
-                      f"the catch alone learned {out.catch_duty:.2f}): {end[-1]['detail']}")
+        if scan_end:  # checked: the scan's estimate, then the duty that held
+            out.scan_duty = _number_after(scan_end[0]["detail"], "balance duty")
+            out.hold_duty = _number_after(end[-1]["detail"], "hold duty")
+        else:
+            out.hold_duty = out.scan_duty = _number_after(end[-1]["detail"], "balance duty")
+        for c in out.checks:
+            self.progress(f"{wire}: hold check at {c['detail']}")
+        self.progress(f"{wire}: hold duty {out.hold_duty:.2f} counts (PRFC keeps {keep:g} x it; "
+                      f"the scan read {out.scan_duty:.2f}, the catch alone learned "
+                      f"{out.catch_duty:.2f}): {end[-1]['detail']}")
 
     # ----------------------------------------------------------------- all
     def run(self) -> CommissionResult:
@@ -366,6 +386,8 @@ class Commissioner:
                          "hold": str(o.hold_run)},
                 "strokes_mm": {f"{r.heat_s:g}": round(r.stroke_mm, 4) for r, _ in o.pulses},
                 "catch_duty": round(o.catch_duty, 2),
+                "scan_duty": round(o.scan_duty, 2),
+                "hold_checks": [c["detail"] for c in o.checks],
                 "load_zero_n": round(load_zero_n(checks), 3),
                 "device_s": round(o.device_s, 1),
             },
