@@ -7,7 +7,7 @@
 mode: prdfc
 description: PRDFC, square wave 0.2 to 1.2 mm, 80 s period (40 s low, then 40 s high), 3 cycles (the thesis's suggested next test)
 duration_s: 420
-include: rigs/phase_resistances.yaml
+include: rigs/sim-sma.yaml   # phase resistances and first hold duties (smarig commission)
 
 rig:
   wires:
@@ -37,9 +37,8 @@ controller:
     learn_s: 10
     ceiling_factor: 1.1
     ramp_ohm_s: 0.001
-  # SMA1's first hold starts from about the duty that holds it at its front (PRFC's
-  # balance: 23.0 counts; the catch's mean on sim:// 20-35 counts, docs/prdfc.md);
-  # from 0 the catch lets it extend about 0.05 mm.
-  # A real rig: remove (the first hold starts from 0) or measure your own.
-  hold_start_duty: {sma1: 22}
+  # Each wire's first hold starts from about the duty that holds it at its front
+  # (hold_start_duty, counts): the rig fragment's commissioned hold_duty (the catch's
+  # mean on sim:// 20-35 counts for SMA1, docs/prdfc.md); from 0 the catch lets it
+  # extend about 0.05 mm. Set it here to override.
   cool_s: 160

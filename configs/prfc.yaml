@@ -3,12 +3,14 @@
 # R_ms by the resistance PI while the other heats, and is released the moment
 # the other reaches R_af: it extends without the cooling latency T_cd.
 #   smarig run prfc --port sim:// --recipe configs/prfc.yaml
-# On a real rig only --port changes; identify your own wires first
-# (docs/prfc.md) and point the include at that file.
+# The wire constants (heating time, phase resistances, first hold duty) come from
+# the rig fragment made by `smarig commission` (here the simulated wires':
+# bash scripts/commission-sim.sh). On a real rig: commission your wires
+# (docs/operating.md) and point the include at your fragment; --port changes.
 mode: prfc
 description: PRFC of SMA1 and SMA2, five cycles each (thesis section 4)
 duration_s: 1500
-include: rigs/phase_resistances.yaml
+include: rigs/sim-sma.yaml
 
 rig:
   wires:
@@ -30,9 +32,8 @@ controller:
     volts: 5.0
     max_heat_s: 10      # safety: a wire not at R_af after 10 s of heating is cut
     # Heating time (thesis: "5 V for its heating time, until R_af"): heating also ends
-    # after this long once the wire contracts; the thesis's 5 s (SMA1) and 3 s (SMA2).
-    # A real rig: the binary heating times that do not overheat your wires.
-    heat_s_per_wire: {sma1: 5, sma2: 3}
+    # after this long once the wire contracts. heat_s_per_wire comes from the rig
+    # fragment (each wire's commissioned heat_s); set it here to override.
     min_heat_s: 0.5
     smoothed_end: true  # R_af tested on R smoothed 0.25 s: one noisy frame no longer ends heating early
   hold:
@@ -44,10 +45,9 @@ controller:
     learn_s: 10         # catch window the balance duty is learned from, s
     ceiling_factor: 1.1 # (mode catch only)
     keep_factor: 1.02   # keep duty over the balance duty: the wire sits just warmer than its front
-    # Balance duties before a wire's first hold, counts: measured on sim:// (a cold
-    # catch learned 24-25 and 11-11.6; docs/prfc.md). A real rig: remove, so
-    # the first hold learns them, or set your own.
-    first_duty_per_wire: {sma1: 23.0, sma2: 12.4}
+    # Balance duties before a wire's first hold (first_duty_per_wire, counts) come
+    # from the rig fragment (each wire's commissioned hold_duty, checked there in a
+    # 60 s hold); without one the first hold's catch learns them.
     dither: true        # hold duty dithered between counts to its fractional mean
     ramp_ohm_s: 0.001   # the hold reference approaches R_ms from below, ohm/s
     warm_start: true

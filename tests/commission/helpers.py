@@ -1,9 +1,8 @@
 """Shared by the commissioning tests: commission through the CLI, then PRFC with the fragment.
 
-``prfc_recipe`` is configs/prfc.yaml with the switch the shipped recipe gets once the
-fragment is adopted: ``include`` points at the fragment and the two wire-constant keys
-(``heating.heat_s_per_wire``, ``hold.first_duty_per_wire``) are gone; nothing else
-changes.
+``prfc_recipe`` is configs/prfc.yaml with its ``include`` pointed at another fragment
+(the shipped recipe includes configs/rigs/sim-sma.yaml and carries no wire constants of
+its own); nothing else changes.
 """
 
 from __future__ import annotations
@@ -36,8 +35,9 @@ def device_s(text: str) -> float:
 def prfc_recipe(tmp: Path, fragment: Path, name: str = "prfc.yaml") -> Path:
     doc = yaml.safe_load((CONFIGS / "prfc.yaml").read_text(encoding="utf-8"))
     doc["include"] = str(fragment.resolve())
-    del doc["controller"]["heating"]["heat_s_per_wire"]
-    del doc["controller"]["hold"]["first_duty_per_wire"]
+    # the shipped recipe takes both from its fragment; none may be left to mask this one's
+    doc["controller"]["heating"].pop("heat_s_per_wire", None)
+    doc["controller"]["hold"].pop("first_duty_per_wire", None)
     p = tmp / name
     p.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
     return p

@@ -58,7 +58,7 @@ def test_the_recipe_and_set_win_over_the_fragment(tmp_path, fragment):
 def test_prdfc_takes_phase_resistances_and_the_hold_start_duty(tmp_path, fragment):
     doc = yaml.safe_load((CONFIGS / "prdfc_step.yaml").read_text())
     doc["include"] = str(fragment)
-    del doc["controller"]["hold_start_duty"]
+    assert "hold_start_duty" not in doc["controller"]  # the shipped recipe takes it from its fragment
     p = tmp_path / "prdfc.yaml"
     p.write_text(yaml.safe_dump(doc))
     c = load_recipe(p).controller
@@ -114,6 +114,34 @@ def test_the_shipped_simulated_fragment_loads_into_prfc_and_prdfc_and_says_it_is
     p = tmp_path / "prdfc.yaml"
     p.write_text(yaml.safe_dump(doc))
     assert set(load_recipe(p).controller.hold_start_duty) == {"sma1", "sma2"}
+
+
+@pytest.mark.parametrize("name", ["prfc.yaml", "prdfc_step.yaml", "prdfc_ramp.yaml",
+                                  "prdfc_square.yaml"])
+def test_the_shipped_recipes_take_their_wire_constants_from_the_simulated_fragment(name):
+    text = (CONFIGS / name).read_text()
+    for key in ("heat_s_per_wire:", "first_duty_per_wire:", "hold_start_duty:", "r_ms_ohm"):
+        assert key not in [w for line in text.splitlines()
+                           if not line.lstrip().startswith("#") for w in line.split()], (name, key)
+    frag = yaml.safe_load((CONFIGS / "rigs" / "sim-sma.yaml").read_text())["commissioned"]
+    loaded = load_recipe(CONFIGS / name)
+    c = loaded.controller
+    for w, sec in frag.items():
+        assert c.phase_resistances[w].r_ms_ohm == sec["phase_resistances"]["r_ms_ohm"]
+        if loaded.mode == "prfc":
+            assert c.heating.heat_s_per_wire[w] == sec["heat_s"]
+            assert c.hold.first_duty_per_wire[w] == sec["hold_duty"]
+        else:
+            assert c.hold_start_duty[w] == sec["hold_duty"]
+
+
+def test_a_prfc_recipe_without_a_fragment_says_what_is_missing(tmp_path):
+    doc = yaml.safe_load((CONFIGS / "prfc.yaml").read_text())
+    del doc["include"]
+    p = tmp_path / "bare.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    with pytest.raises(RecipeError, match=r"controller\.phase_resistances: required key is missing"):
+        load_recipe(p)
 
 
 def test_commission_fit_runs_smarig_fit_on_each_wires_moving_pulses(tmp_path, monkeypatch):

@@ -190,20 +190,22 @@ def test_too_few_wire_channels_still_gets_a_valid_duties_zero(capsys, tmp_path):
 
 
 def test_a_real_port_run_warns_about_hold_duties_measured_on_the_simulator(capsys, tmp_path):
-    # configs/prfc.yaml carries the simulated wires' balance duties; on a real port the
+    # configs/prfc.yaml includes the simulated wires' rig fragment; on a real port the
     # operator is told before anything heats (here the port is missing, so nothing does).
     prfc = str(ROOT / "configs" / "prfc.yaml")
     rc = main(["run", "prfc", "--port", "/dev/ttyNOPE", "--recipe", prfc, "--out", str(tmp_path / "r")])
     err = capsys.readouterr().err
     assert rc == 3
-    assert ("warning: controller.hold.first_duty_per_wire is set (sma1 23, sma2 12.4 counts): "
-            "holds start from these duties instead of learning them") in err
+    assert ("warning: the rig fragment's sections of sma1, sma2 were commissioned on "
+            "sim://") in err
+    assert "first_duty_per_wire is set" not in err  # the fragment's, not typed in the recipe
     assert main(["run", "prfc", "--port", "sim://", "--recipe", prfc, "--out", str(tmp_path / "s"),
                  "--duration", "1", "--quiet"]) == 0
-    assert "first_duty_per_wire" not in capsys.readouterr().err  # the simulator's own wires
+    assert "commissioned on" not in capsys.readouterr().err  # the simulator's own wires
     rc = main(["run", "prfc", "--port", "/dev/ttyNOPE", "--recipe", prfc, "--out", str(tmp_path / "n"),
-               "--set", "controller.hold.first_duty_per_wire={}"])
-    assert "first_duty_per_wire" not in capsys.readouterr().err
+               "--set", "controller.hold.first_duty_per_wire={sma1: 20}"])
+    assert ("warning: controller.hold.first_duty_per_wire is set (sma1 20 counts): holds start "
+            "from these duties instead of learning them") in capsys.readouterr().err
 
 
 def test_run_prints_the_recipe_warnings_validate_prints(capsys, tmp_path):

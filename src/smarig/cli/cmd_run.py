@@ -142,9 +142,11 @@ def _say(text: str, err: bool = False) -> None:
 
 
 def recipe_warnings(loaded: Any, port: str) -> list[str]:
-    """What ``smarig validate`` warns about, plus, on a real port, the hold duties that
-    skip learning: the shipped recipes carry the simulated wires' (docs/prfc.md,
-    docs/prdfc.md), and a real wire with another balance would creep or warm."""
+    """What ``smarig validate`` warns about, plus, on a real port, wire constants that were
+    not measured on it: a rig fragment commissioned on a simulated port (the shipped
+    recipes include the simulated wires', configs/rigs/sim-sma.yaml), and hold duties the
+    recipe sets itself, which skip learning (a real wire with another balance would
+    creep or warm)."""
     from urllib.parse import urlsplit
 
     from smarig.recipe.checks import recipe_warnings as checked
@@ -155,16 +157,31 @@ def recipe_warnings(loaded: Any, port: str) -> list[str]:
     out += heat_warnings(loaded)
     if urlsplit(port).scheme in SIM_SCHEMES:
         return out
+    names = set(loaded.recipe.wire_names())
+    sections = loaded.data.get("commissioned") or {}
+    simulated = sorted(
+        w for w, sec in sections.items()
+        if w in names and isinstance(sec, dict)
+        and urlsplit(str((sec.get("provenance") or {}).get("port", ""))).scheme in SIM_SCHEMES)
+    if simulated:
+        ports = sorted({str(sections[w]["provenance"]["port"]) for w in simulated})
+        out.append(
+            f"the rig fragment's sections of {', '.join(simulated)} were commissioned on "
+            f"{', '.join(ports)}: their heating times, phase resistances and hold duties are "
+            "the simulated wires', not yours; commission your rig (smarig commission --port "
+            "...) and include that fragment (docs/operating.md)")
     hold = getattr(loaded.controller, "hold", None)
     for key, duties in (("hold.first_duty_per_wire", getattr(hold, "first_duty_per_wire", {})),
                         ("hold_start_duty", getattr(loaded.controller, "hold_start_duty", {}))):
-        if duties:
-            given = ", ".join(f"{n} {d:g}" for n, d in duties.items())
+        # duties the recipe itself sets (a commissioned section's are measured on a rig)
+        own = {n: d for n, d in duties.items()
+               if not (isinstance(sections.get(n), dict) and sections[n].get("hold_duty") == d)}
+        if own:
+            given = ", ".join(f"{n} {d:g}" for n, d in own.items())
             out.append(
                 f"controller.{key} is set ({given} counts): holds start from these duties "
-                "instead of learning them; the shipped recipes carry the simulated wires' "
-                "values, so on a real rig remove the key or set your wires' own "
-                "(docs/operating.md)"
+                "instead of learning them; on a real rig remove the key or set your wires' "
+                "own, or commission them (docs/operating.md)"
             )
     return out
 

@@ -26,7 +26,9 @@ prdfc      ``controller.phase_resistances``, ``controller.hold_start_duty`` (``h
 displacement ``controller.phase_resistances``
 ========== ==============================================================
 
-Sections of wires the rig does not name are ignored (one fragment serves a
+A per-wire mapping the recipe (or ``--set``) gives empty, e.g.
+``--set controller.heating.heat_s_per_wire={}``, stays empty: no wire gets the
+fragment's value for that key. Sections of wires the rig does not name are ignored (one fragment serves a
 recipe that uses only some of the rig's wires).
 
 Older fragments of the shape ``controller: {phase_resistances: {...}}`` (what
@@ -80,6 +82,14 @@ def apply_commissioned(data: dict[str, Any], mode: str, where: str) -> dict[str,
     ctrl = data.setdefault("controller", {})
     if not isinstance(ctrl, dict):
         return sections
+    # a per-wire mapping the recipe (or --set) gives as {} means "none for any wire"
+    empty: set[tuple[str, ...]] = set()
+    for _key, path in _FILLS.get(mode, ()):
+        node: Any = ctrl
+        for part in path:
+            node = node.get(part) if isinstance(node, dict) else None
+        if isinstance(node, dict) and not node:
+            empty.add(path)
     for wire, sec in sections.items():
         if not isinstance(sec, dict):
             raise RecipeError(f"{where}: {KEY}.{wire}: expected a mapping (heat_s, "
@@ -87,7 +97,7 @@ def apply_commissioned(data: dict[str, Any], mode: str, where: str) -> dict[str,
         if wire not in names:
             continue
         for key, path in _FILLS.get(mode, ()):
-            if key not in sec or sec[key] is None:
+            if key not in sec or sec[key] is None or path in empty:
                 continue
             node = ctrl
             for p in path:
