@@ -76,3 +76,59 @@ def test_the_hold_duty_is_clamped_to_the_catchs_balance():
     h = _scan([], catch=20.0)
     h._finish(40.0, [(17.4, 3.0), (15.3, 3.1)])  # nearly flat speeds: the line runs far up
     assert h.held_duty == pytest.approx(20.0)
+
+
+def _checked(balance, rules):
+    """Run a HoldScan from the end of its scan (estimate 20 counts) through its check on a
+    scripted wire that creeps at 2 um/s per count its keep duty lies below ``balance``."""
+    from smarig.commission.controllers import CheckRules
+
+    h = HoldScan(1, 0, r_as=1.53, r_af=1.47, r_ms=1.46, heat_s=5.0,
+                 check=CheckRules(**rules))
+    h.scan_duty = 20.0
+    h.tail.base = 0.5  # the displacement before the scan's first heating
+    h._reheat(0.0, 20.0)
+    disp, sent, t, out = 0.5, [], 0.0, None
+    for i in range(1, 20000):
+        t = i * 0.05
+        since = t - h.since
+        if h.state == "heating":
+            r = 1.52 if since < 1.0 else 1.46
+        elif h.state == "settling":
+            r = 1.455 if since < 2.0 else 1.465
+        else:
+            r = 1.51 if h.state == "recool" else 1.46
+        if h.state == "check":
+            keep = rules.get("keep_factor", 1.02) * h._try_duty
+            disp -= 0.05 * 2e-3 * max(0.0, balance - keep)
+            sent.append((h._try_duty, out.duties[0] if out else 0))
+        out = h.update(Sample(t, (r,), (r,), disp, 3.0, (0,)))
+        if out.done:
+            break
+    return h, out, sent
+
+
+def test_the_check_raises_the_duty_until_a_60_s_hold_stays_within_the_drift_limit():
+    h, out, sent = _checked(22.3, {"max_tries": 4})
+    # 20 -> 21 -> 22.05 counts: keep 1.02 x 22.05 = 22.49 is above the scripted balance
+    assert [round(d, 2) for d, _, _, _ in h.tries] == [20.0, 21.0, 22.05]
+    assert [ok for *_, ok in h.tries] == [False, False, True]
+    assert h.tries[0][2] < 10 and h.tries[1][2] < 20  # a drifting try stops at once
+    assert h.tries[2][2] == pytest.approx(60.0, abs=0.1) and h.tries[2][1] <= 0.015
+    assert h.held_duty == pytest.approx(22.05) and h.scan_duty == 20.0
+    assert out.state == "scanned" and out.duties == (0,)
+    # the hold sends 1.02 x the try's duty, dithered between counts to that mean
+    last = [s for d, s in sent if d == h.held_duty]
+    assert sum(last) / len(last) == pytest.approx(1.02 * 22.05, abs=0.05)
+    kinds = [e["kind"] for e in h.events()]
+    assert kinds.count("hold_check") == 3 and kinds.count("heat_on") == 3
+    assert "hold duty 22.05 counts (scan 20.00" in [e for e in h.events()
+                                                   if e["kind"] == "release"][0]["detail"]
+
+
+def test_the_check_gives_up_after_its_tries_and_says_so():
+    h, out, _ = _checked(40.0, {"max_tries": 2})
+    assert len(h.tries) == 2 and not any(ok for *_, ok in h.tries)
+    assert out.state == "failed" and math.isnan(h.held_duty)
+    why = [e for e in h.events() if e["kind"] == "release"][0]["detail"]
+    assert why.startswith("no hold duty held the wire within 0.015 mm over 60 s in 2 tries")
