@@ -16,7 +16,7 @@ commissioned:
       stroke_mm: 0.8749
     hold_duty: 23.79
     provenance:
-      date: '2026-12-17T22:37:54Z'
+      date: '2026-12-17T22:58:35Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -56,7 +56,7 @@ commissioned:
       stroke_mm: 0.7253
     hold_duty: 12.23
     provenance:
-      date: '2026-12-17T22:38:02Z'
+      date: '2026-12-17T22:58:39Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0

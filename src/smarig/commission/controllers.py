@@ -178,7 +178,7 @@ class CheckRules:
     hold_s: float = 60.0
     max_drift_mm: float = 0.015
     raise_fraction: float = 0.05
-    max_tries: int = 4
+    max_tries: int = 6
     keep_factor: float = 1.02
 
 

@@ -78,7 +78,7 @@ class CheckCfg(Strict):
     hold_s: Pos = 60.0
     max_drift_mm: Pos = 0.015
     raise_fraction: Annotated[float, Field(gt=0, le=0.5)] = 0.05
-    max_tries: Annotated[int, Field(ge=0, le=10)] = 4
+    max_tries: Annotated[int, Field(ge=0, le=10)] = 6
     keep_factor: Annotated[float, Field(ge=1.0, le=2.0)] = 1.02
 
 

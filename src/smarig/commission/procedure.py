@@ -165,7 +165,7 @@ class Commissioner:
     #: comes from the recipe's controller.hold.keep_factor): PRFC's 60 s hold floor is
     #: 0.03 mm of drift (docs/prfc.md); a duty is accepted at half that, else raised 5 %
     CHECK: dict[str, Any] = {"hold_s": 60.0, "max_drift_mm": 0.015, "raise_fraction": 0.05,
-                             "max_tries": 4}
+                             "max_tries": 6}
 
     def __init__(self, port: str, rig: LoadedRecipe, wires: list[str], work_dir: Path,
                  out: Path, *, ladder: LadderRules | None = None, stop: StopFlag | None = None,
