@@ -21,8 +21,10 @@
   cycles) with ``--jobs 2`` and ``--dask local``; wall times and whether the tables
   are identical.
 - ``fastpath``: one 500 s PRFC run (configs/prfc.yaml, seed 1) through ``sim://`` and
-  the runner and through the in-process fast path, in the order port, fast, fast, port
-  after one warm-up run of each; the wall times and the ratio of their sums.
+  the runner, through the in-process fast path writing its run directory, and through
+  the fast path keeping the record in memory (what a sweep does when it keeps no runs),
+  twice each after one warm-up run of each, interleaved; the wall times and the ratios
+  of their sums.
 - ``memory``: the coordinator's peak resident memory over a 10 000-point sweep
   whose points are made-up records of the real form (no simulation: the
   coordinator's own cost), on a joblib pool of 2.
@@ -210,21 +212,30 @@ def memory(n: int, tmp: Path) -> dict:
 
 def fastpath(tmp: Path) -> dict:
     from smarig.recipe import load_recipe
+    from smarig.sweep.fast import simulate_fast
     from smarig.sweep.point import SIM_PATHS, SimSettings
 
     loaded = load_recipe(ROOT / "configs" / "prfc.yaml", mode="prfc",
                          overrides=["duration_s=500"])
     st = SimSettings(port={"seed": 1},
                      wires=tuple((w.name, w.preset or w.name, {}) for w in loaded.recipe.rig.wires))
-    walls: dict[str, list[float]] = {"port": [], "fast": []}
-    for k, path in enumerate(("port", "fast", "port", "fast", "fast", "port")):
+    paths = {
+        "port": SIM_PATHS["port"],
+        "fast": SIM_PATHS["fast"],
+        "memory": lambda ld, s, d: simulate_fast(ld, s, d, record=False),
+    }
+    walls: dict[str, list[float]] = {k: [] for k in paths}
+    order = ("port", "fast", "memory", "memory", "fast", "port", "port", "fast", "memory")
+    for k, name in enumerate(order):
         t0 = time.perf_counter()
-        SIM_PATHS[path](loaded, st, tmp / f"fp{k}")
-        if k >= 2:  # the first of each is the warm-up
-            walls[path].append(time.perf_counter() - t0)
+        paths[name](loaded, st, tmp / f"fp{k}")
+        if k >= 3:  # the first of each is the warm-up
+            walls[name].append(time.perf_counter() - t0)
     return {"port_s": [round(x, 2) for x in walls["port"]],
             "fast_s": [round(x, 2) for x in walls["fast"]],
-            "speedup": round(sum(walls["port"]) / sum(walls["fast"]), 2),
+            "memory_s": [round(x, 2) for x in walls["memory"]],
+            "speedup_fast": round(sum(walls["port"]) / sum(walls["fast"]), 2),
+            "speedup_memory": round(sum(walls["port"]) / sum(walls["memory"]), 2),
             "load_avg": os.getloadavg()}
 
 

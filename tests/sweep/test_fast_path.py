@@ -98,3 +98,28 @@ def test_fast_path_falls_back_to_the_port_for_what_it_does_not_cover():
     assert not covers(SimSettings(port={"firmware": "legacy"}, wires=()))
     assert not covers(SimSettings(port={"realtime": 1}, wires=()))
     assert not covers(SimSettings(port={"vanish_s": 5.0}, wires=()))
+
+
+@pytest.mark.slow
+def test_in_memory_record_is_the_written_one(tmp_path_factory, prfc):
+    from smarig.sweep.fast import simulate_fast
+
+    port, fast = prfc
+    loaded = load_recipe(CONFIGS / "prfc.yaml", mode="prfc", overrides=["duration_s=300"])
+    st = SimSettings(port={"seed": 1},
+                     wires=tuple((w.name, w.preset or w.name, {}) for w in loaded.recipe.rig.wires))
+    mem = simulate_fast(loaded, st, tmp_path_factory.mktemp("mem"), record=False)
+    assert not (mem.run.path / "frames.csv").exists()  # nothing written
+    a, b = fast.run, mem.run
+    assert list(a.columns) == list(b.columns)
+    for c in a.columns:
+        if a.columns[c].dtype.kind == "f":
+            np.testing.assert_allclose(b.columns[c], a.columns[c], rtol=2e-6, atol=0, err_msg=c)
+        else:
+            assert list(a.columns[c]) == list(b.columns[c]), c
+    assert [(e["kind"], e["t_s"]) for e in a.events] == [(e["kind"], e["t_s"]) for e in b.events]
+    fa, fb = _figures(a), _figures(b)
+    assert len(fa) == len(fb)
+    for (wa, xa), (wb, xb) in zip(fa, fb, strict=True):
+        assert wa == wb
+        np.testing.assert_allclose(xa, xb, atol=1e-3)

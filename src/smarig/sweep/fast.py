@@ -59,9 +59,72 @@ def _line_bytes(fields: list[int]) -> int:
     return 2 + sum(len(b"%d" % v) for v in fields) + len(fields) - 1 + 7
 
 
-def simulate_fast(loaded: Any, settings: Any, out_dir: Path) -> Any:
+class _MemoryRecord:
+    """A run's record kept in memory, in the form :func:`smarig.record.read_run` gives it.
+
+    The same rows, events, meta and summary a :class:`~smarig.record.RunWriter`
+    writes; float cells rounded to the 6 significant digits frames.csv holds, so
+    the analysis sees the numbers it would read back from the files.
+    """
+
+    def __init__(self, path: Path, wires: list[str], extra: tuple[str, ...] = ()) -> None:
+        from smarig.record import frame_columns
+
+        self.path = path
+        self.wires = wires
+        self.columns = frame_columns(wires, extra)
+        self.rows: list[list[Any]] = []
+        self.events: list[dict[str, Any]] = []
+        self.meta: dict[str, Any] = {}
+
+    def write_meta(self, meta: dict[str, Any]) -> None:
+        self.meta = meta
+
+    def row(self, values: list[Any]) -> None:
+        self.rows.append(values)
+
+    def event(self, t_s: float, wire: str, kind: str, detail: str = "") -> None:
+        self.events.append({"t_s": float(f"{t_s:.6g}"), "wire": wire, "kind": kind,
+                            "detail": detail})
+
+    def close(self, summary: dict[str, Any]) -> dict[str, Any]:
+        return summary
+
+    def run_data(self, summary: dict[str, Any]) -> Any:
+        import numpy as np
+
+        from smarig.record import RunData
+        from smarig.record.reader import STRING_COLUMNS, STRING_SUFFIXES
+
+        cols: dict[str, Any] = {}
+        by_col = list(zip(*self.rows, strict=True)) if self.rows else [()] * len(self.columns)
+        for name, vals in zip(self.columns, by_col, strict=True):
+            if name in STRING_COLUMNS or name.endswith(STRING_SUFFIXES):
+                cols[name] = np.array(["" if v is None else str(v) for v in vals], dtype=str)
+                continue
+            a = np.array([np.nan if v is None else v for v in vals], dtype=float)
+            if any(isinstance(v, float) for v in vals):
+                a = _six_digits(a)
+            cols[name] = a
+        return RunData(self.path, cols, self.meta, summary, self.events, list(self.wires))
+
+
+def _six_digits(a: Any) -> Any:
+    """``a`` rounded to 6 significant digits (as frames.csv's ``%.6g`` keeps them)."""
+    import numpy as np
+
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        mag = np.floor(np.log10(np.abs(a)))
+        mag[~np.isfinite(mag)] = 0.0
+        scale = 10.0 ** (5.0 - mag)
+        return np.where(np.isfinite(a) & (a != 0.0), np.round(a * scale) / scale, a)
+
+
+def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True) -> Any:
     """Run ``loaded`` in process on the rig of ``settings``; see the module docstring.
 
+    ``record=False`` keeps the run in memory (no run directory: the sweeps do so
+    when the runs are not kept), else it is written under ``out_dir/run``.
     Returns a :class:`smarig.sweep.point.SimOutcome` like :func:`~smarig.sweep.point.simulate_via_port`.
     """
     from smarig import __version__
@@ -97,7 +160,8 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path) -> Any:
     controller = proc.controller
     duration = recipe.duration_s
     run_dir = out_dir / "run"
-    writer = RunWriter(run_dir, wires)
+    writer: Any = (RunWriter(run_dir, wires, extra=proc.extra_columns) if record
+                   else _MemoryRecord(run_dir, wires, proc.extra_columns))
     h = dev.hello()
     writer.write_meta({
         "smarig_version": __version__, "mode": loaded.mode, "port": url,
@@ -169,7 +233,8 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path) -> Any:
         "duties_zeroed": True, "watchdog_trips": 0, "no_watchdog": False,
         "heat_budget": _heat_summary(proc, wires), "run_dir": str(run_dir), "fast_path": True,
     })  # fmt: skip
-    return SimOutcome(read_run(run_dir), dict(summary), url, probe.truth())
+    run = read_run(run_dir) if record else writer.run_data(dict(summary))
+    return SimOutcome(run, dict(summary), url, probe.truth())
 
 
 def _heat_summary(proc: Any, wires: list[str]) -> dict[str, Any]:

@@ -216,6 +216,15 @@ def _simulate_fast(loaded: Any, settings: SimSettings, out_dir: Path) -> SimOutc
     return out
 
 
+def _simulate_fast_in_memory(loaded: Any, settings: SimSettings, out_dir: Path) -> SimOutcome:
+    from smarig.sweep.fast import covers, simulate_fast
+
+    if not covers(settings):
+        return simulate_via_port(loaded, settings, out_dir)
+    out: SimOutcome = simulate_fast(loaded, settings, out_dir, record=False)
+    return out
+
+
 SIM_PATHS: dict[str, Callable[[Any, SimSettings, Path], SimOutcome]] = {
     "port": simulate_via_port,
     "fast": _simulate_fast,
@@ -367,6 +376,9 @@ def execute_point(task: PointTask) -> dict[str, Any]:
                            "mode": task.mode}
     try:
         sim = SIM_PATHS[task.path]
+        if task.path == "fast" and task.keep_dir is None:
+            # runs not kept: the fast path keeps them in memory (no CSV round trip)
+            sim = _simulate_fast_in_memory
     except KeyError:
         raise SmarigError(
             f"sweep point {task.point}: no simulation path {task.path!r}; "
