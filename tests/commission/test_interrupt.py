@@ -69,6 +69,42 @@ def test_an_interrupted_pulse_leaves_the_heaters_off_and_the_next_run_continues(
     assert (tmp_path / "rig.yaml").exists()
 
 
+def test_an_interrupted_hold_check_is_run_again_and_the_pulses_are_reused(tmp_path):
+    rig = load_recipe(ROOT / "configs" / "prfc.yaml")
+    stop = StopFlag()
+    # the hold run of sma2 (scan, then its hold check): stopped during the check's first
+    # hold (on sim:// the scan ends near 120 s, the first check holds from about 180 s)
+    at = {"sma2 hold scan and check": 185.0}
+    lines: list[str] = []
+    c = Commissioner("sim://", rig, ["sma2"], tmp_path / "work", tmp_path / "rig.yaml",
+                     stop=stop, progress=lines.append,
+                     observer_factory=lambda label: _StopAt(stop, label, at))
+    with pytest.raises(Interrupted, match="heaters off, finished runs kept"):
+        c.run()
+    work = tmp_path / "work" / "sma2"
+    aborted = read_run(work / "hold")
+    assert aborted.summary["status"] == "aborted" and aborted.summary["duties_zeroed"] is True
+    states = list(aborted.col("sma2_state"))
+    assert states[-1] == "check" and aborted.col("sma2_duty_cmd")[-1] > 0  # stopped holding
+    assert [e["kind"] for e in aborted.events].count("hold_check") == 0
+    pulses = sorted(work.glob("pulse-*"))
+    kept = {p: (p / "frames.csv").stat().st_mtime_ns for p in pulses}
+
+    c2 = Commissioner("sim://", rig, ["sma2"], tmp_path / "work", tmp_path / "rig.yaml",
+                      progress=lines.append)
+    res = c2.run()
+    assert (work / "hold-aborted-1").exists()
+    hold = read_run(work / "hold")
+    assert hold.summary["status"] == "success"
+    assert [e["kind"] for e in hold.events].count("hold_check") >= 1
+    for p, mtime in kept.items():  # no pulse repeated
+        assert (p / "frames.csv").stat().st_mtime_ns == mtime
+    assert res.new_device_s == pytest.approx(float(hold.summary["duration_s"]) + 0.8, abs=3.0)
+    sec = res.wires[0].section
+    assert sec["hold_duty"] >= sec["provenance"]["scan_duty"]
+    assert sec["provenance"]["hold_checks"][-1].split(": ")[1].startswith("held")
+
+
 def test_ctrl_c_on_the_command_line_exits_130_with_the_heaters_off(tmp_path):
     # paced to the wall clock so the signal lands inside the first pulse's heating
     port = "sim://?realtime=1"

@@ -100,8 +100,12 @@ def build_report(result) -> str:  # type: ignore[no-untyped-def]
                      f"{_wire_figure(o)}'>")
         if o.hold_run is not None:
             steps = "".join(f"<li>{s['t_s']:.1f} s: {e(s['detail'])}</li>" for s in o.scan_steps)
-            parts.append(f"<h3>Hold scan</h3><ul>{steps}</ul><img alt='hold scan of "
-                         f"{e(o.wire)}' src='data:image/png;base64,{_hold_figure(o)}'>")
+            checks = "".join(f"<li>{c['t_s']:.1f} s: {e(c['detail'])}</li>" for c in o.checks)
+            parts.append(f"<h3>Hold scan</h3><ul>{steps}</ul>"
+                         + (f"<p>Scan's estimate {o.scan_duty:.2f} counts, checked in PRFC's "
+                            f"first hold (60 s):</p><ul>{checks}</ul>" if o.checks else "")
+                         + f"<img alt='hold scan of {e(o.wire)}' "
+                         f"src='data:image/png;base64,{_hold_figure(o)}'>")
     parts.append("</body></html>")
     return "\n".join(parts)
 
