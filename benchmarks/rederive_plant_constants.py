@@ -6,11 +6,12 @@
    sim:// at 3..6 s, `smarig identify`'s code on each, the shortest pulse identify
    accepts whose stroke is within 2 % of the largest accepted (tests/control/sim_runs.py,
    the procedure the closed-loop tests use).
-2. With --holds, PRFC's first balance duties (configs/prfc.yaml
-   hold.first_duty_per_wire): 60 s holds of each wire (PRFC, one cycle, 75 s dwell, the
-   wire first) at a range of first duties; the recipe takes the lowest duty whose 60 s
+2. With --holds, PRFC's first balance duties: 60 s holds of each wire (PRFC, one cycle,
+   75 s dwell, the wire first) at a range of first duties, and the lowest duty whose 60 s
    displacement drift is within 0.005 mm (one ADC count of the laser) of the smallest
-   drift among the candidates (docs/prfc.md).
+   drift among the candidates (docs/prfc.md). configs/prfc.yaml no longer types them:
+   its hold.first_duty_per_wire is the rig fragment's hold_duty (smarig commission,
+   bash scripts/commission-sim.sh); this is a cross-check of those.
 
 Prints what to write; changes no file.
 """
