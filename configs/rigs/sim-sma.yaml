@@ -14,9 +14,9 @@ commissioned:
       r_af_ohm: 1.47525
       r_ms_ohm: 1.46894
       stroke_mm: 0.8749
-    hold_duty: 23.79
+    hold_duty: 22.66
     provenance:
-      date: '2026-12-17T22:58:35Z'
+      date: '2026-12-17T23:01:03Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -41,11 +41,10 @@ commissioned:
       catch_duty: 25.35
       scan_duty: 21.58
       hold_checks:
-      - 'duty 21.58: drifted 0.0196 mm in 7 s (limit 0.015 mm over 60 s)'
-      - 'duty 22.66: drifted 0.0196 mm in 52 s (limit 0.015 mm over 60 s)'
-      - 'duty 23.79: held 0.0098 mm in 60 s (limit 0.015 mm over 60 s)'
+      - 'duty 21.58: drifted 0.0152 mm in 10 s (limit 0.015 mm over 60 s)'
+      - 'duty 22.66: held 0.0024 mm in 60 s (limit 0.015 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 718.2
+      device_s: 604.7
   sma2:
     heat_s: 3.0
     phase_resistances:
@@ -56,7 +55,7 @@ commissioned:
       stroke_mm: 0.7253
     hold_duty: 12.23
     provenance:
-      date: '2026-12-17T22:58:39Z'
+      date: '2026-12-17T23:01:06Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -79,8 +78,8 @@ commissioned:
       catch_duty: 28.16
       scan_duty: 11.09
       hold_checks:
-      - 'duty 11.09: drifted 0.0196 mm in 16 s (limit 0.015 mm over 60 s)'
-      - 'duty 11.65: drifted 0.0196 mm in 11 s (limit 0.015 mm over 60 s)'
-      - 'duty 12.23: held 0.0098 mm in 60 s (limit 0.015 mm over 60 s)'
+      - 'duty 11.09: drifted 0.0152 mm in 24 s (limit 0.015 mm over 60 s)'
+      - 'duty 11.65: drifted 0.0152 mm in 54 s (limit 0.015 mm over 60 s)'
+      - 'duty 12.23: held 0.0095 mm in 60 s (limit 0.015 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 679.1
+      device_s: 729.6

@@ -86,8 +86,8 @@ def test_no_pulse_reaches_the_budget_and_the_others_stay_cold(sim_commissioned):
             assert not run.col(f"{other}_duty").any(), d
 
 
-@pytest.mark.xfail(strict=True, reason="not met since the hold check (60 s PRFC holds, three "
-                   "tries per wire on sim://, each after a cooling): 1398 s of device time, "
+@pytest.mark.xfail(strict=True, reason="not met since the hold check (60 s PRFC holds, two and three "
+                   "tries per wire on sim://, each after a cooling): 1335 s of device time, "
                    "810 s before it (docs/operating.md, 'Time')")
 def test_two_wires_take_at_most_15_minutes_of_device_time(sim_commissioned):
     total = device_s(sim_commissioned["out"])

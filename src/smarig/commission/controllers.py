@@ -169,13 +169,15 @@ class CheckRules:
     tail, is heated again as at first (full voltage until R_af, at most ``heat_s``),
     settles, and is held from the turn of its resistance by PRFC's balance hold started warm at the duty (a constant
     ``keep_factor`` times it, as ``hold.first_duty_per_wire``) for ``hold_s``. If the
-    displacement's range since the hold started exceeds ``max_drift_mm`` (PRFC's 60 s
-    hold floor less a margin; the try stops as soon as it does), the duty is raised
+    range of the displacement's mean over ``mean_s`` since the hold started exceeds
+    ``max_drift_mm`` (half PRFC's 60 s hold floor; the try stops as soon as it does),
+    the duty is raised
     by ``raise_fraction`` and checked again, at most ``max_tries`` tries in all.
     ``max_tries = 0`` skips the check (the scan's duty is used as it is).
     """
 
     hold_s: float = 60.0
+    mean_s: float = 1.0
     max_drift_mm: float = 0.015
     raise_fraction: float = 0.05
     max_tries: int = 6
@@ -216,6 +218,7 @@ class HoldScan:
         self._try_duty = math.nan
         self._d_lo = math.inf
         self._d_hi = -math.inf
+        self._d_win: deque[tuple[float, float]] = deque()
         self._recool = _Tail(tail)
         self.tail = _Tail(tail)
         self.state = "wait"
@@ -415,7 +418,8 @@ class HoldScan:
                                         self.check.keep_factor, self.ramp_ohm_s,
                                         first_duty=self._try_duty)
                 self.hold.start(target, r, t, 0.0, start_ohm=min(r, self.low + h), warm=True)
-                self._d_lo, self._d_hi = d, d
+                self._d_lo, self._d_hi = math.inf, -math.inf
+                self._d_win.clear()
                 self._event("hold", t, go)
                 self._set("check", t)
             elif go:
@@ -436,8 +440,15 @@ class HoldScan:
         elif st == "check":
             self.tail.peak = max(self.tail.peak, d)
             self.duty = self.hold.update(r, t)
-            self._d_lo, self._d_hi = min(self._d_lo, d), max(self._d_hi, d)
-            drift = self._d_hi - self._d_lo
+            # the range of the displacement's mean over the last mean_s (the laser's steps
+            # of about 5 um and its noise are not creep)
+            self._d_win.append((t, d))
+            while self._d_win[0][0] <= t - self.check.mean_s:
+                self._d_win.popleft()
+            if t - self.since >= self.check.mean_s - 1e-9:
+                m = sum(v for _, v in self._d_win) / len(self._d_win)
+                self._d_lo, self._d_hi = min(self._d_lo, m), max(self._d_hi, m)
+            drift = max(0.0, self._d_hi - self._d_lo)
             if drift > self.check.max_drift_mm + 1e-9 or t - self.since >= self.check.hold_s:
                 self._try_end(t, drift)
         if self.state == "cooling":

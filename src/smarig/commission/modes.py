@@ -76,6 +76,7 @@ class CheckCfg(Strict):
     """The hold check after the scan (:class:`smarig.commission.controllers.CheckRules`)."""
 
     hold_s: Pos = 60.0
+    mean_s: Annotated[float, Field(gt=0, le=10)] = 1.0
     max_drift_mm: Pos = 0.015
     raise_fraction: Annotated[float, Field(gt=0, le=0.5)] = 0.05
     max_tries: Annotated[int, Field(ge=0, le=10)] = 6

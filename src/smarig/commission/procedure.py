@@ -163,8 +163,10 @@ class Commissioner:
     HOLD_S = 300.0
     #: the hold check after the scan (controller.check of the hold_scan run; keep_factor
     #: comes from the recipe's controller.hold.keep_factor): PRFC's 60 s hold floor is
-    #: 0.03 mm of drift (docs/prfc.md); a duty is accepted at half that, else raised 5 %
-    CHECK: dict[str, Any] = {"hold_s": 60.0, "max_drift_mm": 0.015, "raise_fraction": 0.05,
+    #: 0.03 mm of drift (docs/prfc.md); a duty is accepted when the displacement's 1 s
+    #: mean stays within half that, else raised 5 %
+    CHECK: dict[str, Any] = {"hold_s": 60.0, "mean_s": 1.0, "max_drift_mm": 0.015,
+                             "raise_fraction": 0.05,
                              "max_tries": 6}
 
     def __init__(self, port: str, rig: LoadedRecipe, wires: list[str], work_dir: Path,
