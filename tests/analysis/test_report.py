@@ -57,7 +57,7 @@ def test_summary_is_the_headline(reports):
 def test_closed_loop_run_shows_the_phase_resistances_it_used(reports):
     html = reports["prfc"]
     assert "Phase resistances used by the run" in html
-    assert "include rigs/phase_resistances.yaml" in html
+    assert "include rigs/sim-sma.yaml" in html  # configs/prfc.yaml's rig fragment
     rows = _table(html, "phase")
     assert [r[0] for r in rows[1:]] == ["sma1", "sma2"]
     assert all(re.fullmatch(r"1\.\d{4}", v) for r in rows[1:] for v in r[1:5])

@@ -111,8 +111,14 @@ def test_report_fits_1280_px_with_every_table_and_figure(reports, name, tmp_path
     assert r["tables"] == html.count("<table"), r
     assert r["images"] == html.count("<img") and r["decoded"] == r["images"], r
     # tables: run facts, cycles or tracking, phase resistances; figures: time series,
-    # states, the resistance-displacement loop
-    expected = {"binary": (3, 3), "prfc": (3, 3), "prdfc": (3, 3), "failed": (1, 0)}[name]
+    # states, the resistance-displacement loop (a PRDFC run: only when the analysis
+    # finds a heating cycle in it, which depends on the fragment's hold duties)
+    from smarig.analysis.runs import analyze_run
+
+    loop = 1
+    if name == "prdfc":
+        loop = 1 if analyze_run(read_run(path.parent)).get("cycles") else 0
+    expected = {"binary": (3, 3), "prfc": (3, 3), "prdfc": (3, 2 + loop), "failed": (1, 0)}[name]
     assert (r["tables"], r["images"]) == expected, r
 
 
