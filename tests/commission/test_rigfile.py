@@ -66,6 +66,14 @@ def test_prdfc_takes_phase_resistances_and_the_hold_start_duty(tmp_path, fragmen
     assert c.phase_resistances["sma1"].stroke_mm == pytest.approx(0.87)
 
 
+def test_one_phase_resistance_set_on_the_command_line_keeps_the_fragments_others(tmp_path,
+                                                                               fragment):
+    c = load_recipe(prfc_recipe(tmp_path, fragment),
+                    overrides=["controller.phase_resistances.sma2.r_af_ohm=1.37"]).controller
+    assert c.phase_resistances["sma2"].r_af_ohm == 1.37
+    assert c.phase_resistances["sma2"].r_ms_ohm == pytest.approx(1.359)  # the fragment's
+
+
 def test_a_malformed_section_names_its_key(tmp_path):
     p = tmp_path / "bad.yaml"
     p.write_text("commissioned:\n  sma1: 3\n")

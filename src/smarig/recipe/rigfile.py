@@ -15,7 +15,8 @@ with one section per wire under the top-level key ``commissioned``::
 
 When a recipe is loaded (:func:`apply_commissioned`), each section of a wire
 the recipe's rig names fills the keys of the recipe's mode that the recipe
-does not set itself (a recipe's own value, or ``--set``, always wins):
+does not set itself (a recipe's own value, or ``--set``, always wins, down to one
+phase resistance of one wire):
 
 ========== ==============================================================
 mode       keys filled per wire
@@ -106,7 +107,13 @@ def apply_commissioned(data: dict[str, Any], mode: str, where: str) -> dict[str,
                 node = node[p]
                 if not isinstance(node, dict):
                     raise RecipeError(f"{where}: controller.{'.'.join(path)}: expected a mapping")
-            node.setdefault(wire, copy.deepcopy(sec[key]))
+            mine = node.get(wire)
+            if isinstance(mine, dict) and isinstance(sec[key], dict):
+                # the recipe (or --set) gives some of the wire's values: the fragment the rest
+                for k, v in sec[key].items():
+                    mine.setdefault(k, copy.deepcopy(v))
+            else:
+                node.setdefault(wire, copy.deepcopy(sec[key]))
     return sections
 
 
