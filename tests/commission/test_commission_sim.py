@@ -52,6 +52,12 @@ def test_commissioning_succeeds_and_writes_one_section_per_wire(sim_commissioned
         assert prov["firmware"].startswith("smarig")
         assert prov["smarig_version"] and prov["date"]
         assert read_run(prov["runs"]["chosen"]).summary["status"] == "success"
+        # the scan's duty was checked in a 60 s PRFC hold, raised 5 % per try that drifted
+        checks = prov["hold_checks"]
+        assert checks and checks[-1].split(": ")[1].startswith("held"), checks
+        assert all(c.split(": ")[1].startswith("drifted") for c in checks[:-1]), checks
+        assert sec["hold_duty"] == pytest.approx(
+            prov["scan_duty"] * 1.05 ** (len(checks) - 1), abs=0.02 * len(checks))
     assert sim_commissioned["fragment"].read_text().startswith("# Rig fragment produced by")
     assert sim_commissioned["fragment"].with_suffix(".report.html").stat().st_size > 10_000
 
@@ -79,8 +85,8 @@ def test_no_pulse_reaches_the_budget_and_the_others_stay_cold(sim_commissioned):
             assert not run.col(f"{other}_duty").any(), d
 
 
-@pytest.mark.xfail(strict=True, reason="not met since the hold check (60 s PRFC holds, three "
-                   "tries per wire on sim://, each after a cooling): 1398 s of device time, "
+@pytest.mark.xfail(strict=True, reason="not met since the hold check (60 s PRFC holds, two and three "
+                   "tries per wire on sim://, each after a cooling): 1335 s of device time, "
                    "810 s before it (docs/operating.md, 'Time')")
 def test_two_wires_take_at_most_15_minutes_of_device_time(sim_commissioned):
     total = device_s(sim_commissioned["out"])
