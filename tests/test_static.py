@@ -60,3 +60,12 @@ def test_run_help_and_recipe_parsing_do_not_import_numba():
                        timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT / "src")})
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == "False", r.stdout
+
+
+def test_no_two_test_files_share_a_name():
+    # the test folders are not packages: two files of one basename collide at collection
+    # ("import file mismatch") when pytest runs both
+    from collections import Counter
+
+    names = Counter(p.name for p in (ROOT / "tests").rglob("test_*.py"))
+    assert [n for n, c in names.items() if c > 1] == []

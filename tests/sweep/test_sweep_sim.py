@@ -152,7 +152,10 @@ def test_ctrl_c_on_a_pool_keeps_the_finished_points_and_the_same_command_resumes
     out = tmp_path / "sw"
     args = ["sweep", str(CONFIGS / "binary.yaml"), "--grid", "controller.heat_s=2:5:1",
             "--grid", "duration_s=60", "--seeds", "1:3", "--jobs", "2", "--batch", "1",
-            "--out", str(out), "--quiet", "--no-plots"]
+            "--out", str(out), "--quiet", "--no-plots",
+            # through the port: slow enough per point for the interrupt to land mid-sweep
+            # (on the fast path the 12 points can finish before it)
+            "--via-port"]
     proc = subprocess.Popen([sys.executable, "-m", "smarig", *args], cwd=ROOT,
                             start_new_session=True, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
