@@ -23,12 +23,12 @@ import serial
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from smarig.avrsim import build_firmware  # noqa: E402
 from smarig.protocol import FrameReader, SetDuties, SetWatchdog, format_command  # noqa: E402
+from smarig.sim.avr import build_firmware  # noqa: E402
 from smarig.types import Flags, Frame  # noqa: E402
 
-if "smarig.urlhandler" not in serial.protocol_handler_packages:
-    serial.protocol_handler_packages.append("smarig.urlhandler")
+if "smarig.sim" not in serial.protocol_handler_packages:
+    serial.protocol_handler_packages.append("smarig.sim")
 
 
 def session(elf: Path, hz: int, seconds: float) -> dict:

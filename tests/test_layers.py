@@ -2,7 +2,7 @@
 
 The contracts are in pyproject.toml (``[tool.importlinter]``): ``plant`` and
 ``control`` import no serial link, runner, record or cli; the simulated board
-(``sim``, ``urlhandler``, ``avrsim``) never imports the runner or the cli; nothing
+(``sim``: URL handlers, emulated firmware, simavr machinery) never imports the runner or the cli; nothing
 imports ``cli``. Forbidden imports count directly and through any chain of
 other modules.
 

@@ -1,6 +1,6 @@
 """Open serial ports by URL and talk protocol v1 over them (the only importer of ``serial``).
 
-Importing this module registers :mod:`smarig.urlhandler` with pyserial, so
+Importing this module registers :mod:`smarig.sim` with pyserial, so
 every URL pyserial knows works, plus ``sim://`` (and ``avrsim://``)::
 
     from smarig.transport import open_link
@@ -48,8 +48,8 @@ __all__ = ["DEFAULT_TIMEOUT_S", "Link", "open_link", "open_port"]
 
 log = logging.getLogger(__name__)
 
-if "smarig.urlhandler" not in serial.protocol_handler_packages:
-    serial.protocol_handler_packages.append("smarig.urlhandler")
+if "smarig.sim" not in serial.protocol_handler_packages:
+    serial.protocol_handler_packages.append("smarig.sim")
 
 DEFAULT_TIMEOUT_S = 0.25  # read timeout: how long one poll() may block on a silent port
 #: Write timeout: a port that stops accepting bytes (a stalled USB adapter, a board

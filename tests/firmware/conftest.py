@@ -10,7 +10,7 @@ from __future__ import annotations
 import pytest
 from fwsession import Session, close, open_port
 
-from smarig.avrsim import avr_toolchain_missing, build_firmware, toolchain_missing
+from smarig.sim.avr import avr_toolchain_missing, build_firmware, toolchain_missing
 
 _MISSING = avr_toolchain_missing() + toolchain_missing()
 

@@ -14,8 +14,8 @@ try:
     import smarig.transport  # noqa: F401  (registers sim:// and avrsim:// with pyserial)
 except ImportError:  # pragma: no cover - transport is another engineer's module
     pass
-if "smarig.urlhandler" not in serial.protocol_handler_packages:
-    serial.protocol_handler_packages.append("smarig.urlhandler")
+if "smarig.sim" not in serial.protocol_handler_packages:
+    serial.protocol_handler_packages.append("smarig.sim")
 
 
 @dataclass

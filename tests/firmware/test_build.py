@@ -6,7 +6,7 @@ import subprocess
 
 import pytest
 
-from smarig.avrsim import firmware_dir
+from smarig.sim.avr import firmware_dir
 
 pytestmark = pytest.mark.firmware
 

@@ -7,8 +7,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from smarig.avrsim import firmware_dir
 from smarig.protocol import HelloRequest, SetDuties, SetPulse, SetRate, SetWatchdog
+from smarig.sim.avr import firmware_dir
 from smarig.types import Flags
 
 pytestmark = pytest.mark.firmware

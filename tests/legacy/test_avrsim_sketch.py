@@ -19,9 +19,9 @@ import serial
 import yaml
 
 from _shared import ROOT
-from smarig.avrsim import avr_toolchain_missing, toolchain_missing
 from smarig.protocol import SetDuties
 from smarig.protocol.legacy import parse_legacy_line
+from smarig.sim.avr import avr_toolchain_missing, toolchain_missing
 from smarig.transport import open_link
 from smarig.types import Frame
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from smarig.avrsim._lib import AvrSimError
-from smarig.avrsim.machine import MEGA_WIRES, THESIS_PINS, parse_pin_map
+from smarig.sim.avr._lib import AvrSimError
+from smarig.sim.avr.machine import MEGA_WIRES, THESIS_PINS, parse_pin_map
 
 
 def test_thesis_map_is_the_sketchs_wiring():

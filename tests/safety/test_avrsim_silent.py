@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from _shared import ROOT
-from smarig.avrsim import avr_toolchain_missing, toolchain_missing
+from smarig.sim.avr import avr_toolchain_missing, toolchain_missing
 
 MISSING = avr_toolchain_missing() + toolchain_missing()
 

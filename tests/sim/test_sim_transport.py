@@ -15,9 +15,9 @@ from smarig.transport import Link, _explain_open, open_link, open_port
 def test_handler_package_is_registered_once() -> None:
     import smarig.transport  # noqa: F401
 
-    assert serial.protocol_handler_packages.count("smarig.urlhandler") == 1
+    assert serial.protocol_handler_packages.count("smarig.sim") == 1
     assert type(serial.serial_for_url("sim://", do_not_open=True)).__module__ == (
-        "smarig.urlhandler.protocol_sim"
+        "smarig.sim.protocol_sim"
     )
 
 

@@ -1,7 +1,7 @@
 """Emulation of the smarig firmware (docs/protocol.md v1), driving a plant model.
 
 Pure and deterministic: a device clock in integer microseconds, no I/O, no
-wall clock. The pyserial handler (:mod:`smarig.urlhandler.protocol_sim`)
+wall clock. The pyserial handler (:mod:`smarig.sim.protocol_sim`)
 decides when device time advances (virtual or paced to the wall clock).
 
 Timing model of one sample tick at device time ``T`` (µs):

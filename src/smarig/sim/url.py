@@ -1,6 +1,6 @@
 """Query-string parsing for the simulated rigs' pyserial URLs.
 
-Shared by ``sim://`` (:mod:`smarig.urlhandler.protocol_sim`) and
+Shared by ``sim://`` (:mod:`smarig.sim.protocol_sim`) and
 ``avrsim://``. A URL has the form::
 
     <scheme>://[?key=value[&key=value...]]

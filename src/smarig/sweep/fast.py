@@ -1,7 +1,7 @@
 """The in-process fast path of a simulated sweep point: no serial line, no protocol.
 
 :func:`simulate_fast` runs a recipe on the same simulated rig as ``sim://``
-(the URL's plant, settled the same way, :func:`smarig.urlhandler.protocol_sim.build_device`)
+(the URL's plant, settled the same way, :func:`smarig.sim.protocol_sim.build_device`)
 and the same emulated firmware's sample tick (watchdog, measurement-pulse
 windows, the taps' averaged conversions: :meth:`smarig.sim.firmware.SmarigFirmware._sample`),
 but hands each tick's fields to the run's :class:`smarig.runner.frame.FrameProcessor`
@@ -132,9 +132,9 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
     from smarig.runner.frame import FrameProcessor
     from smarig.runner.interlocks import DeviceClock
     from smarig.runner.loop import FAILED_STATES, complete_sim_url
+    from smarig.sim.protocol_sim import Serial as SimSerial
+    from smarig.sim.protocol_sim import build_device
     from smarig.sweep.point import SimOutcome, _TruthProbe, sim_url
-    from smarig.urlhandler.protocol_sim import Serial as SimSerial
-    from smarig.urlhandler.protocol_sim import build_device
 
     recipe = loaded.recipe
     rig = recipe.rig

@@ -275,8 +275,8 @@ def point_setup(task: PointTask) -> tuple[Any, SimSettings]:
         A value the recipe, the plant or the URL grammar refuses.
     """
     from smarig.recipe import load_recipe
+    from smarig.sim.protocol_sim import ACCEPTED
     from smarig.sim.url import parse_query
-    from smarig.urlhandler.protocol_sim import ACCEPTED
 
     overrides = [override_text(k.name, task.values[k.name]) for k in task.keys if k.kind == "recipe"]
     loaded = load_recipe(task.recipe_path, mode=task.mode, overrides=overrides,

@@ -54,7 +54,7 @@ class SweepError(SmarigError):
 
 def port_keys() -> tuple[str, ...]:
     """URL parameters of ``sim://`` a sweep may vary."""
-    from smarig.urlhandler.protocol_sim import ACCEPTED
+    from smarig.sim.protocol_sim import ACCEPTED
 
     return tuple(k for k in ACCEPTED if k not in RESERVED_PORT_KEYS)
 

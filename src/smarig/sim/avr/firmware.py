@@ -15,7 +15,7 @@ import subprocess
 import threading
 from pathlib import Path
 
-from smarig.avrsim._lib import AvrSimError, cache_dir
+from smarig.sim.avr._lib import AvrSimError, cache_dir
 
 log = logging.getLogger(__name__)
 

@@ -3,7 +3,7 @@
 :class:`AvrMachine` knows the pin maps (the smarig firmware's, the thesis
 sketch's, or an explicit one: docs/firmware.md) but nothing of
 the plant: it runs cycles, exchanges UART0 bytes, takes voltage tables for the
-ADC and reports every wire's MOSFET on-time. :class:`smarig.avrsim.loop.FirmwareInTheLoop`
+ADC and reports every wire's MOSFET on-time. :class:`smarig.sim.avr.loop.FirmwareInTheLoop`
 couples it to the plant model.
 """
 
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 from pathlib import Path
 
-from smarig.avrsim._lib import AvrSimError, load_library
+from smarig.sim.avr._lib import AvrSimError, load_library
 
 log = logging.getLogger(__name__)
 

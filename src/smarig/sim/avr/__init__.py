@@ -5,14 +5,14 @@
 - :mod:`.machine`: :class:`AvrMachine`, a simulated ATmega2560 with the smarig pin map.
 - :mod:`.loop`: :class:`FirmwareInTheLoop`, the machine coupled to a plant.
 
-The pyserial URL ``avrsim://`` (:mod:`smarig.urlhandler.protocol_avrsim`) puts
+The pyserial URL ``avrsim://`` (:mod:`smarig.sim.protocol_avrsim`) puts
 the host on its UART. See docs/firmware.md.
 """
 
-from smarig.avrsim._lib import AvrSimError, build_library, toolchain_missing
-from smarig.avrsim.firmware import avr_toolchain_missing, build_firmware, elf_path, firmware_dir
-from smarig.avrsim.loop import FirmwareInTheLoop
-from smarig.avrsim.machine import F_CPU, MEGA_WIRES, AvrMachine, RunStop, millivolts_for_count
+from smarig.sim.avr._lib import AvrSimError, build_library, toolchain_missing
+from smarig.sim.avr.firmware import avr_toolchain_missing, build_firmware, elf_path, firmware_dir
+from smarig.sim.avr.loop import FirmwareInTheLoop
+from smarig.sim.avr.machine import F_CPU, MEGA_WIRES, AvrMachine, RunStop, millivolts_for_count
 
 __all__ = [
     "F_CPU",

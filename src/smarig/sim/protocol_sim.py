@@ -43,6 +43,7 @@ from typing import Any
 from serial.serialutil import PortNotOpenError, SerialException
 
 from smarig.errors import SmarigError
+from smarig.sim._virtual import VirtualSerial
 from smarig.sim.url import (
     Param,
     UrlError,
@@ -53,7 +54,6 @@ from smarig.sim.url import (
     name_list,
     optional,
 )
-from smarig.urlhandler._virtual import VirtualSerial
 
 __all__ = ["ACCEPTED", "Serial"]
 

@@ -27,8 +27,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Protocol
 
-from smarig.avrsim._lib import AvrSimError
-from smarig.avrsim.machine import F_CPU, RING, SMARIG_PINS, AvrMachine, PinMap, RunStop
+from smarig.sim.avr._lib import AvrSimError
+from smarig.sim.avr.machine import F_CPU, RING, SMARIG_PINS, AvrMachine, PinMap, RunStop
 
 log = logging.getLogger(__name__)
 
@@ -58,7 +58,7 @@ class FirmwareInTheLoop:
     plant : PlantLike
         The rig model; its wire count must match the firmware build.
     elf : str or Path
-        Firmware ELF (see :func:`smarig.avrsim.firmware.build_firmware`).
+        Firmware ELF (see :func:`smarig.sim.avr.firmware.build_firmware`).
     stale_s : float, s
         Maximum age of the ADC tables when a conversion starts; longer than
         one sample's burst of readings (about 2.3 ms for two wires), shorter

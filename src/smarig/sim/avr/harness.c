@@ -1,6 +1,6 @@
 /*
  * smarig firmware-in-the-loop harness: a thin C layer over libsimavr, driven
- * from Python through ctypes (smarig/avrsim/_lib.py compiles it at run time).
+ * from Python through ctypes (smarig/sim/avr/_lib.py compiles it at run time).
  *
  * It runs an ATmega2560 ELF and
  *   - feeds ADC conversions (ADC0..ADC15; simavr 1.6 models only ADC0..7,

@@ -43,6 +43,7 @@ from typing import Any
 from serial.serialutil import PortNotOpenError, SerialException
 
 from smarig.errors import SmarigError
+from smarig.sim._virtual import VirtualSerial
 from smarig.sim.url import (  # the URL parser shared with sim://
     Param,
     UrlError,
@@ -52,7 +53,6 @@ from smarig.sim.url import (  # the URL parser shared with sim://
     name_list,
     optional,
 )
-from smarig.urlhandler._virtual import VirtualSerial
 
 __all__ = ["ACCEPTED", "Serial"]
 
@@ -73,14 +73,14 @@ ACCEPTED: dict[str, Param] = {
 
 _SLICE_S = 0.05  # longest uninterrupted simulation slice inside one read, s
 _NONBLOCK_MAX_S = 1.0  # longest device time a non-blocking read may simulate, s
-_F_CPU = 16_000_000  # the ATmega2560 clock, Hz (smarig.avrsim.machine.F_CPU)
+_F_CPU = 16_000_000  # the ATmega2560 clock, Hz (smarig.sim.avr.machine.F_CPU)
 
 
 def _build(opts: dict[str, Any]) -> Any:
     """The firmware-in-the-loop bench for parsed URL options."""
-    from smarig.avrsim import FirmwareInTheLoop, build_firmware
-    from smarig.avrsim.firmware import MAX_FIRMWARE_WIRES
     from smarig.plant import PRESETS, Rig
+    from smarig.sim.avr import FirmwareInTheLoop, build_firmware
+    from smarig.sim.avr.firmware import MAX_FIRMWARE_WIRES
 
     names = opts["wires"]
     unknown = [n for n in names if n not in PRESETS and not n.startswith("file:")]
@@ -93,7 +93,7 @@ def _build(opts: dict[str, Any]) -> Any:
         raise UrlError(
             f"wires: {len(names)} wires given; the firmware drives 1..{MAX_FIRMWARE_WIRES}"
         )
-    from smarig.avrsim.machine import parse_pin_map
+    from smarig.sim.avr.machine import parse_pin_map
 
     pins = parse_pin_map(opts["pins"])
     pins.check(len(names))
@@ -103,7 +103,7 @@ def _build(opts: dict[str, Any]) -> Any:
     rig = Rig.from_presets(
         list(names), ambient_c=opts["ambient"], seed=opts["seed"], noise=opts["noise"]
     )
-    from smarig.urlhandler.protocol_sim import settle_rig
+    from smarig.sim.protocol_sim import settle_rig
 
     settle_rig(rig, opts["settle_s"], 0.05, True)  # the firmware boots at 20 Hz, pulse on
     return FirmwareInTheLoop(rig, elf, pins=pins)
@@ -152,7 +152,7 @@ class Serial(VirtualSerial):
 
     @property
     def bench(self) -> Any:
-        """The :class:`~smarig.avrsim.FirmwareInTheLoop` behind the port."""
+        """The :class:`~smarig.sim.avr.FirmwareInTheLoop` behind the port."""
         return self._dev
 
     @property
