@@ -28,7 +28,7 @@ def firmware_dir() -> Path:
     env = os.environ.get("SMARIG_FIRMWARE_DIR")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[3] / "firmware" / "arduino_mega"
+    return Path(__file__).resolve().parents[4] / "firmware" / "arduino_mega"
 
 
 def _objdir(n_wires: int, max_rate_hz: int) -> str:
