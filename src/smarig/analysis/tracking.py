@@ -133,6 +133,8 @@ def tracking_figures(t_s: np.ndarray, disp_mm: np.ndarray, ref_mm: np.ndarray,
     ----------
     t_s : array, s
     disp_mm, ref_mm : array, mm (ref nan where there is none, counted as 0)
+    exclude : sequence of (start, end), s
+        Stretches left out of the feasible-part figures (module docstring).
 
     Raises
     ------

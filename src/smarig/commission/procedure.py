@@ -157,6 +157,18 @@ class Commissioner:
         Where every run is recorded (and found again on resume).
     out : Path
         The rig fragment, created or merged into.
+    ladder : LadderRules or None
+        The pulse ladder's rules (default :class:`LadderRules`).
+    stop : StopFlag or None
+        Set to stop between and inside runs (Ctrl-C).
+    progress : callable
+        ``progress(line)`` for the operator's progress lines.
+    observer_factory : callable or None
+        ``observer_factory(label)``: a live view for each run.
+    budget : callable
+        ``budget(rig, wire)``: the longest full-power pulse the ladder may use, s.
+    command : str
+        The command recorded in each run's run.yaml.
     """
 
     #: rough device time of a hold scan run with its check, s (progress estimate only)

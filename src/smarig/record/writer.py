@@ -183,6 +183,8 @@ class RunWriter:
         Wire names (column prefixes).
     flush_s : float, s
         Longest wall time between two flushes to disk.
+    extra : sequence of str
+        A controller's own columns, after the standard ones (:func:`frame_columns`).
 
     Attributes
     ----------

@@ -153,6 +153,10 @@ class Runner:
     open_link : callable or None
         ``open_link(url, protocol, n_wires) -> link``; defaults to
         :func:`smarig.transport.open_link` (tests inject fakes).
+    command_line : list of str or None
+        The command recorded in run.yaml (default ``sys.argv``).
+    timing : bool
+        Keep each frame's processing time in :attr:`frame_times` (``smarig bench``).
     """
 
     def __init__(

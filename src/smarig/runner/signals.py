@@ -58,6 +58,8 @@ class RunSignals:
     say : callable or None
         ``say(text)`` for operator messages (default: stderr); ``quiet=True``
         drops them.
+    quiet : bool
+        Say nothing.
     """
 
     def __init__(self, stop: Any, say: Callable[[str], None] | None = None,

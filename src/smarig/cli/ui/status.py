@@ -139,6 +139,8 @@ class RichStatus:
         Where to draw (default: a console on stderr).
     refresh_hz : float, Hz
         Redraws per second.
+    plan : RunPlan or None
+        The run's plan, for its progress and time left.
     """
 
     def __init__(self, console: Any = None, refresh_hz: float = 4.0, plan: Any = None) -> None:
