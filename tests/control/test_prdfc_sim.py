@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pytest
+import yaml
 from harness import run_closed_loop
 from sim_runs import CONFIGS, identify_wires, phase_override, run
 
@@ -131,9 +132,17 @@ def test_validate_warns_when_a_part_exceeds_the_stroke(runs):
 def test_recipe_errors_name_the_key():
     ph = {"sma1": {"r_mf_ohm": 1.5, "r_as_ohm": 1.53, "r_af_ohm": 1.47, "r_ms_ohm": 1.46},
           "sma2": {"r_mf_ohm": 1.4, "r_as_ohm": 1.44, "r_af_ohm": 1.38, "r_ms_ohm": 1.34}}
+    # without the rig fragment nothing completes the corners: the stroke is asked for
+    data = yaml.safe_load((CONFIGS / "prdfc_step.yaml").read_text())
+    data.pop("include", None)
+    data["controller"]["phase_resistances"] = ph
     with pytest.raises(RecipeError, match=r"phase_resistances.sma1.stroke_mm: needed"):
-        load_recipe(CONFIGS / "prdfc_step.yaml",
-                    overrides=["controller.phase_resistances=" + json.dumps(ph)])
+        load_recipe(None, mode="prdfc", data=data)
+    # with it, a wire given in part (its corners) takes the rest (the stroke) from it
+    part = load_recipe(CONFIGS / "prdfc_step.yaml",
+                       overrides=["controller.phase_resistances=" + json.dumps(ph)])
+    assert part.controller.phase_resistances["sma1"].r_ms_ohm == 1.46
+    assert part.controller.phase_resistances["sma1"].stroke_mm > 0.5
     with pytest.raises(RecipeError, match=r"duration_s: 50 s ends before the reference"):
         load_recipe(CONFIGS / "prdfc_step.yaml", overrides=["duration_s=50"])
     with pytest.raises(RecipeError, match=r"hold_start_duty: unknown wire\(s\) sma3"):
