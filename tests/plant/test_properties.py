@@ -37,11 +37,20 @@ dts = st.sampled_from([0.001, 0.01, 0.05, 0.2])
 
 
 def drive(rig: Rig, segs, dt: float):
+    """Step ``rig`` through ``segs``; states recorded after every internal step.
+
+    A step longer than the plant's internal step is integrated in several, and a node's
+    temperature can turn inside it (cool, then warm): its fraction then moves with the
+    path, not with the net change. So a step of ``dt`` is made as the ``m`` calls of
+    ``dt / m`` the kernel would make of it, and each is recorded.
+    """
+    sub = rig.params.max_substep_s
+    m = max(1, math.ceil(dt / sub - 1e-9))
     states = [rig.truth()]
     nodes = [_nodes(rig)]
     for d0, d1, n in segs:
-        for _ in range(n):
-            rig.step(dt, [d0, d1])
+        for _ in range(n * m):
+            rig.step(dt / m, [d0, d1])
             states.append(rig.truth())
             nodes.append(_nodes(rig))
     drive.nodes = nodes  # type: ignore[attr-defined]
