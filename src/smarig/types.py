@@ -1,4 +1,5 @@
-"""Small value types shared by every layer: frames, flags, the hello reply.
+"""Small value types and constants shared by every layer: frames, flags, the hello reply,
+the PWM full scale and the heating supply.
 
 These are the decoded form of the wire protocol (docs/protocol.md). They carry
 raw ADC counts only; calibration to volts, ohm, mm and N lives in
@@ -9,6 +10,12 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
+
+PWM_MAX = 255
+"""PWM full scale: duty 255 keeps the MOSFET on (``analogWrite`` on the Mega's 8-bit timers)."""
+
+SUPPLY_V = 5.0
+"""Heating supply, V: the thesis's heating voltage is ``SUPPLY_V * duty / PWM_MAX`` (eq. 4-7)."""
 
 
 class Flags(enum.IntFlag):

@@ -22,10 +22,10 @@ import numpy as np
 
 from smarig.errors import AnalysisError
 from smarig.record import RunData
+from smarig.types import PWM_MAX
 
 log = logging.getLogger(__name__)
 
-PWM_MAX = 255.0
 MIN_SHUNT_V = 0.05  # below this shunt voltage the taps show no current, V
 
 

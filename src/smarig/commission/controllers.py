@@ -19,6 +19,7 @@ from smarig.control.base import volts_to_duty
 from smarig.control.hold import BalanceHold, HoldPhase
 from smarig.control.pi import PIGains
 from smarig.signal.filters import ema_alpha
+from smarig.types import PWM_MAX, SUPPLY_V
 
 
 @dataclass(frozen=True)
@@ -198,7 +199,7 @@ class HoldScan:
     """
 
     def __init__(self, n_wires: int, wire: int, *, r_as: float, r_af: float, r_ms: float,
-                 heat_s: float, volts: float = 5.0, gains: PIGains | None = None,
+                 heat_s: float, volts: float = SUPPLY_V, gains: PIGains | None = None,
                  ramp_ohm_s: float = 1e-3, rules: ScanRules = ScanRules(),
                  tail: TailRules = TailRules(), check: CheckRules = CheckRules(max_tries=0)
                  ) -> None:
@@ -456,9 +457,9 @@ class HoldScan:
                 self._acc += self.duty
                 q = int(math.floor(self._acc + 0.5))
                 self._acc -= q
-                duties[self.k] = max(0, min(255, q))
+                duties[self.k] = max(0, min(PWM_MAX, q))
             else:
-                duties[self.k] = max(0, min(255, int(round(self.duty))))
+                duties[self.k] = max(0, min(PWM_MAX, int(round(self.duty))))
         states = ["off"] * self.n_wires
         states[self.k] = self.state
         ref = [None] * self.n_wires

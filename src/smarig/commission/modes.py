@@ -30,6 +30,7 @@ from smarig.recipe import LoadedRecipe
 from smarig.recipe.closed_loop import PhaseResCfg
 from smarig.recipe.schema import Strict, register_controller
 from smarig.runner.modes import register_mode
+from smarig.types import PWM_MAX, SUPPLY_V
 
 Pos = Annotated[float, Field(gt=0)]
 
@@ -53,7 +54,7 @@ class PulseCfg(Strict):
     wire: str
     heat_start_s: Annotated[float, Field(ge=0)] = 5.0
     heat_s: Annotated[float, Field(gt=0, le=600)]
-    volts: Annotated[float, Field(gt=0, le=5.0)] = 5.0
+    volts: Annotated[float, Field(gt=0, le=SUPPLY_V)] = SUPPLY_V
     tail: TailCfg = TailCfg()
 
 
@@ -66,7 +67,7 @@ class ScanCfg(Strict):
     creep_um_s: Pos = 0.25
     creep_steps: Annotated[int, Field(ge=2, le=6)] = 2
     min_duty: Pos = 1.0
-    max_duty: Annotated[float, Field(gt=0, le=255)] = 60.0
+    max_duty: Annotated[float, Field(gt=0, le=PWM_MAX)] = 60.0
     hysteresis_ohm: Annotated[float, Field(ge=0)] = 0.002
     settle_timeout_s: Pos = 40.0
     detect_tau_s: Pos = 1.0
@@ -88,7 +89,7 @@ class HoldScanCfg(Strict):
 
     wire: str
     heat_s: Annotated[float, Field(gt=0, le=600)]
-    volts: Annotated[float, Field(gt=0, le=5.0)] = 5.0
+    volts: Annotated[float, Field(gt=0, le=SUPPLY_V)] = SUPPLY_V
     phase_resistances: PhaseResCfg
     kp: Annotated[float, Field(ge=0)] = 4000.0
     ki: Annotated[float, Field(ge=0)] = 200.0

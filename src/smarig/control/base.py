@@ -5,8 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
-PWM_MAX = 255
-SUPPLY_V = 5.0
+from smarig.types import PWM_MAX, SUPPLY_V
+
+__all__ = ["PWM_MAX", "SUPPLY_V", "Controller", "Output", "Sample", "duty_to_volts", "volts_to_duty"]
 
 
 def volts_to_duty(volts: float, supply_v: float = SUPPLY_V) -> int:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from smarig.control.base import Output, Sample, volts_to_duty
+from smarig.types import SUPPLY_V
 
 
 @dataclass(frozen=True, slots=True)
@@ -27,7 +28,7 @@ class BinaryPlan:
 
     heat_start_s: float
     heat_s: float
-    volts: float = 5.0
+    volts: float = SUPPLY_V
     period_s: float | None = None
     cycles: int = 1
 

@@ -36,6 +36,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from smarig.plant.params import WireParams
+from smarig.types import PWM_MAX, SUPPLY_V
 
 __all__ = [
     "DEFAULT_MAX_TEMP_C",
@@ -66,7 +67,7 @@ class Circuit:
         sample period (``n_wires * 1100 µs * rate``, per wire ``1100 µs * rate``).
     """
 
-    supply_v: float = 5.0
+    supply_v: float = SUPPLY_V
     r_shunt_ohm: float = 1.1
     r_ds_on_ohm: float = 0.08
     r_series_ohm: float = 0.0
@@ -117,7 +118,7 @@ class HeatLimits:
     energy_j: float
 
     def on_fraction(self, duty: float) -> float:
-        d = min(max(duty, 0.0), 255.0) / 255.0
+        d = min(max(duty, 0.0), float(PWM_MAX)) / PWM_MAX
         return d + (1.0 - d) * self.circuit.pulse_fraction
 
     def power_w(self, duty: float, r_ohm: float = math.nan) -> float:
@@ -194,13 +195,13 @@ def budget_for(
         wire.r_a_ohm,
     )
     c = wire.heat_capacity_j_k
-    base = HeatLimits(wire, circuit, float(max_temp_c), amb, r_hot, 0.0, 0.0, math.inf, 255,
+    base = HeatLimits(wire, circuit, float(max_temp_c), amb, r_hot, 0.0, 0.0, math.inf, PWM_MAX,
                       c * (max_temp_c - amb))
-    full_w = base.power_w(255)
-    steady_full = _steady_c(base, 255)
-    lo, hi = 0, 255  # highest duty with a steady estimate below the limit
+    full_w = base.power_w(PWM_MAX)
+    steady_full = _steady_c(base, PWM_MAX)
+    lo, hi = 0, PWM_MAX  # highest duty with a steady estimate below the limit
     if steady_full < max_temp_c:
-        lo = 255
+        lo = PWM_MAX
     else:
         while lo < hi:
             mid = (lo + hi + 1) // 2
@@ -211,10 +212,10 @@ def budget_for(
     limits = HeatLimits(wire, circuit, float(max_temp_c), amb, r_hot, full_w, steady_full,
                         math.inf, lo, c * (max_temp_c - amb))
     return HeatLimits(wire, circuit, float(max_temp_c), amb, r_hot, full_w, steady_full,
-                      max_pulse_s(limits, 255), lo, c * (max_temp_c - amb))
+                      max_pulse_s(limits, PWM_MAX), lo, c * (max_temp_c - amb))
 
 
-def max_pulse_s(limits: HeatLimits, duty: float = 255, start_c: float | None = None,
+def max_pulse_s(limits: HeatLimits, duty: float = PWM_MAX, start_c: float | None = None,
                 dt_s: float = 0.01) -> float:
     """Longest pulse at ``duty`` (0..255) from ``start_c`` (default ambient) before the
     estimate reaches the limit, s (``inf`` when the steady estimate stays below it)."""

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from simple_pid import PID
 
-from smarig.control.base import PWM_MAX
+from smarig.types import PWM_MAX
 
 
 @dataclass(frozen=True, slots=True)

@@ -69,6 +69,7 @@ from smarig.control.base import Output, Sample, volts_to_duty
 from smarig.control.hold import BalanceHold, HoldPhase
 from smarig.control.pi import PIGains, PILoop
 from smarig.signal.filters import ema_alpha
+from smarig.types import SUPPLY_V
 
 
 @dataclass(frozen=True, slots=True)
@@ -360,7 +361,7 @@ class PRFCSettings:
     phase: tuple[PhaseResistances, ...]
     hold_gains: PIGains
     cycles: int = 5
-    heat_volts: float = 5.0
+    heat_volts: float = SUPPLY_V
     max_heat_s: tuple[float, ...] = ()
     heat_s: tuple[float, ...] = ()
     min_heat_s: float = 0.5

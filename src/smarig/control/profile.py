@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from smarig.control.base import Output, Sample, volts_to_duty
 from smarig.control.waveform import Waveform
+from smarig.types import SUPPLY_V
 
 
 class ProfileController:
@@ -16,7 +17,7 @@ class ProfileController:
         Supply voltage used to turn volts into PWM counts (eq. 4-7).
     """
 
-    def __init__(self, waveforms: tuple[Waveform | None, ...], supply_v: float = 5.0) -> None:
+    def __init__(self, waveforms: tuple[Waveform | None, ...], supply_v: float = SUPPLY_V) -> None:
         self.waveforms = waveforms
         self.n_wires = len(waveforms)
         self.supply_v = supply_v

@@ -41,12 +41,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from smarig.control.base import PWM_MAX, Output, Sample
+from smarig.control.base import Output, Sample
 from smarig.control.pi import PIGains, PILoop
 from smarig.control.references import Reference
 from smarig.plant import kernel
 from smarig.plant.inverse import disp_m, duty_for
 from smarig.plant.params import RigParams, WireParams
+from smarig.types import PWM_MAX
 
 
 @dataclass(frozen=True)

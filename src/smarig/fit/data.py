@@ -34,10 +34,10 @@ import numpy as np
 
 from smarig.errors import AnalysisError
 from smarig.plant.params import PRESETS, RIG_PRESETS, RigParams
+from smarig.types import PWM_MAX, Flags
 
 log = logging.getLogger(__name__)
 
-PULSE_FLAG = 2  # docs/protocol.md, flags bit 1
 DEFAULT_PULSE_US = 1100
 DEFAULT_SETTLE_S = 90.0
 
@@ -103,7 +103,7 @@ class FitData:
     @property
     def volts(self) -> np.ndarray:
         """Thesis heating voltage 5 duty / 255 per frame, V (eq. 4-7)."""
-        return self.rig.supply_v * self.duty_pwm / 255.0
+        return self.rig.supply_v * self.duty_pwm / PWM_MAX
 
 
 def noise_level(y: np.ndarray, floor: float) -> float:
@@ -209,10 +209,10 @@ def from_arrays(
         )
     if np.any(np.diff(t) <= 0):
         raise FitError(f"{where}: expected strictly increasing t_s")
-    if d.min() < 0 or d.max() > 255:
+    if d.min() < 0 or d.max() > PWM_MAX:
         raise FitError(f"{where}: expected duties 0..255, got {d.min():g}..{d.max():g}")
     dt = np.diff(t)
-    on = d[1:] / 255.0
+    on = d[1:] / PWM_MAX
     frac = np.where(pulse_arr[:-1], np.minimum(pulse_us * 1e-6 / dt, 1.0), 0.0)
     duty_eff = on + (1.0 - on) * frac
     q_disp = rig.adc_vref_v / rig.adc_max_count * rig.laser_mm_per_v
@@ -286,7 +286,7 @@ def load_run(
     )
     flags = run.columns.get("flags")
     if flags is not None and np.all(np.isfinite(flags)):
-        pulse = (flags.astype(np.int64) & PULSE_FLAG) != 0
+        pulse = (flags.astype(np.int64) & Flags.PULSE) != 0
     else:
         pulse = bool(((meta.get("recipe") or {}).get("rig") or {}).get("pulse", True))
     r = run.wire(wire, "r_raw_ohm")

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from smarig.types import PWM_MAX, SUPPLY_V
+
 
 @dataclass(frozen=True)
 class Loop:
@@ -76,7 +78,7 @@ def _plateau_ends(duty: np.ndarray, disp: np.ndarray) -> dict[int, float]:
 
 
 def triangle_loops(
-    t_s: np.ndarray, duty_pwm: np.ndarray, disp_mm: np.ndarray, supply_v: float = 5.0
+    t_s: np.ndarray, duty_pwm: np.ndarray, disp_mm: np.ndarray, supply_v: float = SUPPLY_V
 ) -> list[Loop]:
     """Split a triangle-profile run into its loops (module docstring).
 
@@ -100,12 +102,12 @@ def triangle_loops(
         d_max = float(yy.max())
         half = 0.5 * (d_max + float(yy[-1]))
         below = np.nonzero(yy[ip:] < half)[0]
-        v_half = supply_v * float(dd[ip + int(below[0])]) / 255.0 if len(below) else float("nan")
+        v_half = supply_v * float(dd[ip + int(below[0])]) / PWM_MAX if len(below) else float("nan")
         loops.append(
             Loop(
                 float(t[a]),
                 float(t[b]),
-                supply_v * top / 255.0,
+                supply_v * top / PWM_MAX,
                 float(yy[0]),
                 float(yy[-1]),
                 float(yy[ip]),

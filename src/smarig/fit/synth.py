@@ -25,18 +25,18 @@ from pathlib import Path
 
 from smarig import __version__
 from smarig.control import Output, Sample
-from smarig.fit.data import DEFAULT_PULSE_US, PULSE_FLAG
+from smarig.fit.data import DEFAULT_PULSE_US
 from smarig.plant import Rig, RigParams, WireParams
 from smarig.record.writer import RunWriter
 from smarig.runner.frame import FrameProcessor
 from smarig.signal import Calibration, StreamingButter, WireCalibration
-from smarig.types import Flags, Frame
+from smarig.types import PWM_MAX, SUPPLY_V, Flags, Frame
 
 DutyFn = Callable[[float], float]
 
 
 def binary_duty(
-    heat_on_s: float, heat_s: float, volts: float = 5.0, supply_v: float = 5.0
+    heat_on_s: float, heat_s: float, volts: float = SUPPLY_V, supply_v: float = SUPPLY_V
 ) -> DutyFn:
     """Duty in [0, 1]: ``volts`` (PWM average of ``supply_v``) from ``heat_on_s`` for ``heat_s``."""
     eps = 1e-9
@@ -51,7 +51,7 @@ def triangles_duty(
     peaks_v: Sequence[float],
     slope_v_s: float,
     start_s: float = 5.0,
-    supply_v: float = 5.0,
+    supply_v: float = SUPPLY_V,
     rest_s: float = 0.0,
 ) -> DutyFn:
     """Duty of a train of triangles from 0 V to each peak and back at ``slope_v_s`` (V/s),
@@ -98,7 +98,7 @@ class _Schedule:
     def update(self, sample: Sample) -> Output:
         t = self.i * self.sample_s
         self.i += 1
-        cmd = int(round(255 * min(max(self.duty(t), 0.0), 1.0)))
+        cmd = int(round(PWM_MAX * min(max(self.duty(t), 0.0), 1.0)))
         return Output(duties=(cmd,), states=("",), state="")
 
     def events(self) -> list[dict]:
@@ -193,11 +193,11 @@ def synth_run(
         for _ in range(int(round(settle_s / sample_s))):
             plant.step(sample_s, [frac])
     applied = 0
-    flags = Flags(PULSE_FLAG if pulse else 0)
+    flags = Flags.PULSE if pulse else Flags.NONE
     phase = random.Random(seed + 7919)  # PWM phase of each tick with the pulse off
     for i in range(n):
         t = i * sample_s
-        on = pulse or applied >= 255 or (applied > 0 and phase.random() * 255.0 < applied)
+        on = pulse or applied >= PWM_MAX or (applied > 0 and phase.random() * PWM_MAX < applied)
         reads = [plant.taps_volts(0, mosfet_on=on) for _ in range(3)]
         c1, c2, c3 = ((sum(plant.adc(v[j]) for v in reads) + 1) // 3 for j in range(3))
         disp_c = plant.adc(plant.displacement_volts())
@@ -207,7 +207,7 @@ def synth_run(
         writer.row(step.row)
         applied = step.duties[0]
         if i < n - 1:
-            d = applied / 255.0
+            d = applied / PWM_MAX
             plant.step(sample_s, [d + (1.0 - d) * frac if pulse else d])
     writer.close(
         {

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 from smarig.errors import ProtocolError
 from smarig.protocol.lines import MAX_HOST_LINE, ErrorCode
+from smarig.types import PWM_MAX
 
 __all__ = [
     "Command",
@@ -118,7 +119,7 @@ def format_command(cmd: Command) -> bytes:
     """
     if isinstance(cmd, SetDuties):
         d = cmd.duties
-        if not d or min(d) < 0 or max(d) > 255:
+        if not d or min(d) < 0 or max(d) > PWM_MAX:
             raise ProtocolError(f"D: expected 1 or more duties in 0..255, got {d!r}")
         return _seal(b"D," + b",".join(b"%d" % int(v) for v in d))
     if isinstance(cmd, SetRate):
@@ -197,9 +198,9 @@ def parse_command(line: bytes, n_wires: int | None = None) -> Command:
             raise CommandRejected(ErrorCode.SYNTAX, "no duties")
         if n_wires is not None and len(duties) != n_wires:
             raise CommandRejected(ErrorCode.COUNT, f"{len(duties)} duties for {n_wires} wires")
-        if max(duties) > 255:
+        if max(duties) > PWM_MAX:
             for i, d in enumerate(duties):
-                _in(d, 0, 255, f"duty {i + 1}")
+                _in(d, 0, PWM_MAX, f"duty {i + 1}")
         return SetDuties(duties)
     if letter in (b"R", b"W", b"P"):
         if len(args) != 1:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 from smarig.errors import ProtocolError
 from smarig.protocol.lines import LineError
-from smarig.types import Flags, Frame
+from smarig.types import PWM_MAX, Flags, Frame
 
 __all__ = [
     "LEGACY_CHANNELS",
@@ -139,8 +139,8 @@ def analog_write_level(value: int) -> int:
     v = ((int(value) + 0x8000) & 0xFFFF) - 0x8000
     if v == 0:
         return 0
-    if v == 255:
-        return 255
+    if v == PWM_MAX:
+        return PWM_MAX
     return v & 0xFF
 
 
@@ -270,7 +270,7 @@ def format_legacy_command(duties: Sequence[int]) -> bytes:
         More than three duties or one outside 0..255.
     """
     d = [int(x) for x in duties]
-    if len(d) > LEGACY_CHANNELS or any(not 0 <= x <= 255 for x in d):
+    if len(d) > LEGACY_CHANNELS or any(not 0 <= x <= PWM_MAX for x in d):
         raise ProtocolError(f"legacy command: expected up to 3 duties in 0..255, got {d!r}")
     d += [0] * (LEGACY_CHANNELS - len(d))
     return b"%d,%d,%d" % tuple(d)

@@ -13,7 +13,7 @@ from binascii import crc_hqx
 from dataclasses import dataclass
 
 from smarig.errors import ProtocolError
-from smarig.types import Flags, Frame, Hello
+from smarig.types import PWM_MAX, Flags, Frame, Hello
 
 __all__ = [
     "MAX_DEVICE_LINE",
@@ -201,7 +201,7 @@ def _parse_frame(body: bytes) -> Frame:
     if max(counts) > 1023:
         raise LineError("range", f"an ADC count is over 1023: {max(counts)}")
     duties = vals[5 + 3 * n :]
-    if max(duties) > 255:
+    if max(duties) > PWM_MAX:
         raise LineError("range", f"a duty is over 255: {max(duties)}")
     it = iter(counts[: 3 * n])
     return Frame(

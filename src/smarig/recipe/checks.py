@@ -23,6 +23,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from smarig.errors import RecipeError
+from smarig.types import PWM_MAX, SUPPLY_V
 
 
 def suggest_key(model: type[BaseModel] | None, loc: tuple, overridden: bool = False) -> str:
@@ -110,7 +111,7 @@ def check_binary_heating(mode: str, controller: Any, recipe: Any, where: str) ->
     if mode != "binary":
         return
     lim = recipe.interlocks.max_full_power_s
-    full = 5.0 * recipe.interlocks.full_power_duty / 255
+    full = SUPPLY_V * recipe.interlocks.full_power_duty / PWM_MAX
     if controller.volts < full:
         return
     for key, s in [

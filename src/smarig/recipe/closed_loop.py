@@ -17,6 +17,7 @@ from pydantic import Field, model_validator
 
 from smarig.errors import RecipeError
 from smarig.recipe.schema import Recipe, Segment, Strict, register_controller
+from smarig.types import PWM_MAX, SUPPLY_V
 
 Ohm = Annotated[float, Field(gt=0, le=100)]
 
@@ -54,8 +55,8 @@ class HoldCfg(Strict):
     kp: Annotated[float, Field(ge=0)] = Field(4000.0, description="PWM counts per ohm (thesis 4000)")
     ki: Annotated[float, Field(ge=0)] = Field(200.0, description="PWM counts per (ohm s)")
     kd: Annotated[float, Field(ge=0)] = Field(0.0, description="PWM counts s per ohm")
-    max_duty: Annotated[float, Field(gt=0, le=255)] = Field(60.0, description="hard cap, counts")
-    max_duty_per_wire: dict[str, Annotated[float, Field(gt=0, le=255)]] = Field(default_factory=dict)
+    max_duty: Annotated[float, Field(gt=0, le=PWM_MAX)] = Field(60.0, description="hard cap, counts")
+    max_duty_per_wire: dict[str, Annotated[float, Field(gt=0, le=PWM_MAX)]] = Field(default_factory=dict)
     learn_s: Annotated[float, Field(gt=0, le=120)] = 10.0
     ceiling_factor: Annotated[float, Field(ge=0, le=10)] = 1.1
     ramp_ohm_s: Annotated[float, Field(ge=0)] = 1e-3
@@ -81,7 +82,7 @@ class PRFCHoldCfg(HoldCfg):
         0.5, description="balance hold: last fraction of the catch averaged for the balance")
     balance_weight: Annotated[float, Field(gt=0, le=1)] = Field(
         1.0, description="balance hold: weight of a new catch in the learned balance")
-    first_duty_per_wire: dict[str, Annotated[float, Field(ge=0, le=255)]] = Field(
+    first_duty_per_wire: dict[str, Annotated[float, Field(ge=0, le=PWM_MAX)]] = Field(
         default_factory=dict,
         description="balance hold: balance duty (counts) before a wire's first hold")
     dither: bool = Field(False, description="hold duties dithered to their fractional mean")
@@ -91,7 +92,7 @@ class PRFCHoldCfg(HoldCfg):
 
 
 class HeatingCfg(Strict):
-    volts: Annotated[float, Field(gt=0, le=5.0)] = 5.0
+    volts: Annotated[float, Field(gt=0, le=SUPPLY_V)] = SUPPLY_V
     max_heat_s: Annotated[float, Field(gt=0, le=600)] = Field(
         8.0, description="safety limit to reach R_af, s; the wire is cut past it"
     )
@@ -206,7 +207,7 @@ class PRFCCfg(Strict):
 
 def _check_heat_limit(h: HeatingCfg, recipe: Recipe, where: str) -> None:
     lim = recipe.interlocks.max_full_power_s
-    full = 5.0 * recipe.interlocks.full_power_duty / 255
+    full = SUPPLY_V * recipe.interlocks.full_power_duty / PWM_MAX
     if h.volts >= full:
         for name, s in [("(all)", h.max_heat_s), *h.max_heat_s_per_wire.items()]:
             if s >= lim:
@@ -359,7 +360,7 @@ class PRDFCCfg(Strict):
     approach: Literal["reference", "part_end"] = Field(
         "reference", description="target of a wire whose part the reference exceeds: the "
         "reference (hands over with any Kp, also Ki = 0) or the end of its part")
-    hold_start_duty: dict[str, Annotated[float, Field(ge=0, le=255)]] = Field(
+    hold_start_duty: dict[str, Annotated[float, Field(ge=0, le=PWM_MAX)]] = Field(
         default_factory=dict, description="duty a wire's first hold starts from, counts "
         "(default: 0, the duty at the catch)")
     hold_warm_start: bool = Field(False, description="later holds start from the previous "

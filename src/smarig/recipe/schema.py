@@ -11,6 +11,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from smarig.types import PWM_MAX, SUPPLY_V
+
 
 class Strict(BaseModel):
     # inf and nan are refused everywhere: every float of a recipe is a finite
@@ -36,7 +38,7 @@ class HeatBudgetCfg(Strict):
         "else the preset's)"
     )
     supply_v: Annotated[float, Field(gt=0, le=48)] = Field(
-        default=5.0, description="heating supply, V"
+        default=SUPPLY_V, description="heating supply, V"
     )
     disable: bool = Field(
         False, description="turn this wire's heat budget off (logged in events.csv and "
@@ -115,7 +117,7 @@ class InterlockCfg(Strict):
     max_full_power_s: Annotated[float, Field(gt=0, le=600)] = Field(
         default=15.0, description="longest continuous heating at >= full_power_duty per wire, s"
     )
-    full_power_duty: Annotated[int, Field(ge=1, le=255)] = 230
+    full_power_duty: Annotated[int, Field(ge=1, le=PWM_MAX)] = 230
     silence_timeout_s: Annotated[float, Field(gt=0, le=60)] = Field(
         default=2.0, description="wall-clock seconds without a valid frame before the run fails"
     )
@@ -174,7 +176,7 @@ class BinaryCfg(Strict):
 
     heat_start_s: Annotated[float, Field(ge=0)] = 5.0
     heat_s: Annotated[float, Field(gt=0, le=600)] = 5.0
-    volts: Annotated[float, Field(ge=0, le=5.0)] = 5.0
+    volts: Annotated[float, Field(ge=0, le=SUPPLY_V)] = SUPPLY_V
     period_s: Annotated[float, Field(gt=0)] | None = None
     cycles: Annotated[int, Field(ge=1, le=10000)] = 1
     wires: list[str] | None = Field(None, description="wires to heat (default: all)")

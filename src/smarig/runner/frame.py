@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from typing import Any
 
 from smarig.control import Controller, Output, Sample, duty_to_volts
-from smarig.control.base import PWM_MAX
 from smarig.control.heat_budget import HeatSupervisor
 from smarig.errors import InterlockTripped
 from smarig.recipe import LoadedRecipe
@@ -31,7 +30,7 @@ from smarig.record.writer import RowHead, RowTail, WireCells, frame_row
 from smarig.runner.interlocks import Interlocks, heat_limits
 from smarig.runner.modes import build_controller
 from smarig.signal import Calibration, StreamingButter, WireCalibration
-from smarig.types import Flags, Frame
+from smarig.types import PWM_MAX, Flags, Frame
 
 
 @dataclass(frozen=True, slots=True)

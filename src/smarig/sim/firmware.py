@@ -58,7 +58,7 @@ from smarig.protocol.lines import (
     format_error,
     format_hello,
 )
-from smarig.types import Flags, Hello
+from smarig.types import PWM_MAX, Flags, Hello
 
 __all__ = [
     "MAX_WIRES",
@@ -145,7 +145,7 @@ class PlantDriver:
         if t_us <= p:
             return
         span = t_us - p
-        duties = [d / 255.0 for d in self.duties]
+        duties = [d / PWM_MAX for d in self.duties]
         for j, (a, b) in enumerate(self._pulse_windows):
             lo = a if a > p else p
             hi = b if b < t_us else t_us
@@ -370,7 +370,7 @@ class SmarigFirmware(PlantDriver):
                 on = True
             else:
                 d = self.duties[k]
-                on = d >= 255 or (d > 0 and rnd() * 255.0 < d)
+                on = d >= PWM_MAX or (d > 0 and rnd() * PWM_MAX < d)
             fields.extend(self._read_taps(k, on))
         fields.append(adc(plant.displacement_volts()))
         fields.append(adc(plant.load_volts()))

@@ -27,12 +27,13 @@ import time
 from typing import Any
 
 from smarig.runner import Snapshot
+from smarig.types import PWM_MAX, SUPPLY_V
 
 log = logging.getLogger(__name__)
 
 __all__ = ["Fanout", "PlainStatus", "RichStatus", "make_observer", "use_rich"]
 
-VOLTS_PER_DUTY = 5.0 / 255.0  # the thesis's heating voltage scale (docs/architecture.md)
+VOLTS_PER_DUTY = SUPPLY_V / PWM_MAX  # the thesis's heating voltage scale (docs/architecture.md)
 BAR_WIDTH = 50  # characters
 
 
@@ -288,7 +289,7 @@ class RichStatus:
                 (w, snap.states[k] if k < len(snap.states) and snap.states[k] else "-",
                  _fmt_r(snap.r_ohm[k] if k < len(snap.r_ohm) else None),
                  _fmt_r(refs[k] if k < len(refs) else None),
-                 f"{d:3d}/255", f"{d * VOLTS_PER_DUTY:.2f} V"),
+                 f"{d:3d}/{PWM_MAX}", f"{d * VOLTS_PER_DUTY:.2f} V"),
                 d > 0,
             ))
         header = ("wire", "state", "R (ohm)", "R ref (ohm)", "duty", "heating V")
