@@ -79,7 +79,7 @@ def _errno_of(exc: BaseException) -> int | None:
     return int(m.group(1)) if m else None
 
 
-def _explain_open(url: str, exc: BaseException) -> str:
+def explain_open(url: str, exc: BaseException) -> str:
     """One line: what failed opening ``url`` and what to do about it."""
     cause = exc.__cause__
     if isinstance(cause, SmarigError):
@@ -134,7 +134,7 @@ def open_port(url: str, baudrate: int = 115200, timeout: float | None = DEFAULT_
         return serial.serial_for_url(url, baudrate=baudrate, timeout=timeout,
                                      write_timeout=write_timeout, exclusive=True)
     except (serial.SerialException, OSError, ValueError) as exc:
-        raise TransportError(_explain_open(url, exc)) from exc
+        raise TransportError(explain_open(url, exc)) from exc
 
 
 def open_link(

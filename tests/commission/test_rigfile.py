@@ -150,7 +150,7 @@ def test_commission_fit_runs_smarig_fit_on_each_wires_moving_pulses(tmp_path, mo
     from types import SimpleNamespace
 
     import smarig.cli.cmd_fit as cmd_fit
-    from smarig.cli.cmd_commission import _fit
+    from smarig.cli.cmd_commission import fit_presets
     from smarig.commission.ladder import PulseResult
 
     calls = []
@@ -158,7 +158,7 @@ def test_commission_fit_runs_smarig_fit_on_each_wires_moving_pulses(tmp_path, mo
     o = SimpleNamespace(wire="sma2", pulses=[(PulseResult(1.0, 0.001, False), tmp_path / "a"),
                                              (PulseResult(3.0, 0.7, True), tmp_path / "b")])
     out = tmp_path / "rig.yaml"
-    got = _fit(SimpleNamespace(wires=[o]), out, {"sma2": "sma2"})
+    got = fit_presets(SimpleNamespace(wires=[o]), out, {"sma2": "sma2"})
     assert got == {"sma2": tmp_path / "rig-sma2.fit.yaml"}
     (args,) = calls
     assert args.runs == [str(tmp_path / "b")] and args.wire == "sma2"

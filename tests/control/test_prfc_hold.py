@@ -104,10 +104,10 @@ def test_unknown_hold_mode_is_refused():
 
 
 def test_balance_mode_uses_the_balance_hold_and_catch_mode_does_not():
-    assert isinstance(PRFCController(_settings())._w[0].hold, BalanceHold)
+    assert isinstance(PRFCController(_settings()).wire(0).hold, BalanceHold)
     s = PRFCSettings(phase=(P, P), hold_gains=PIGains(4000.0))
-    assert not isinstance(PRFCController(s)._w[0].hold, BalanceHold)
-    assert math.isnan(PRFCController(_settings())._w[0].hold.balance)
+    assert not isinstance(PRFCController(s).wire(0).hold, BalanceHold)
+    assert math.isnan(PRFCController(_settings()).wire(0).hold.balance)
 
 
 def test_early_hold_starts_above_the_front_of_a_wire_whose_front_starts_at_r_ms():
@@ -115,11 +115,11 @@ def test_early_hold_starts_above_the_front_of_a_wire_whose_front_starts_at_r_ms(
     _hold_then(ctrl, 12.0, 20)  # first hold: at the turn-up (no minimum known yet)
     hold_events = [e for e in ctrl.events() if e["kind"] == "hold"]
     assert len(hold_events) == 1 and "turned up" in hold_events[0]["detail"]
-    w = ctrl._w[0]
+    w = ctrl.wire(0)
     assert abs(w.last_min - P.r_ms_ohm) <= 0.002  # within hysteresis_ohm: early allowed
     # Second settling of the same wire: R falls from R_af towards R_ms.
-    ctrl._release(0, 99.0, "test")
-    ctrl._settle(0, 100.0)
+    ctrl.release(0, 99.0, "test")
+    ctrl.settle(0, 100.0)
     t, started = 100.0, None
     while started is None and t < 110.0:
         t += 0.05

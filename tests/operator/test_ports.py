@@ -9,7 +9,7 @@ import pytest
 import serial.tools.list_ports as lp
 
 from smarig.cli import main
-from smarig.cli.ui.portscan import _from_pyserial, board_name, format_ports, list_ports
+from smarig.cli.ui.portscan import board_name, format_ports, list_ports, port_info
 
 
 def _raw(device, description="n/a", vid=None, pid=None, serial_number=None, manufacturer=None):
@@ -79,6 +79,6 @@ def test_smarig_ports_json_and_empty(monkeypatch, capsys):
 
 
 def test_format_ports_aligns_columns():
-    lines = format_ports([_from_pyserial(r, {}) for r in BENCH[1:3]])
+    lines = format_ports([port_info(r, {}) for r in BENCH[1:3]])
     starts = {ln.index("USB") if i == 0 else ln.index(ln.split()[2]) for i, ln in enumerate(lines)}
     assert len(starts) == 1  # the USB ID column starts at the same place on every line

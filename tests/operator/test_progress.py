@@ -101,7 +101,7 @@ def test_rich_panel_uses_the_plan():
     from smarig.cli.ui.status import RichStatus
 
     view = RichStatus(console=Console(file=io.StringIO(), width=120), plan=_plan("prdfc_step.yaml"))
-    view._info = {"mode": "prdfc", "port": "sim://", "run_dir": "r"}
+    view.info = {"mode": "prdfc", "port": "sim://", "run_dir": "r"}
     view._snap = Snapshot(t_s=33.0, duration_s=200.0, wires=["sma1", "sma2"])
     out = io.StringIO()
     Console(file=out, width=120).print(view._panel())

@@ -32,7 +32,7 @@ def _render(view: RichStatus) -> str:
 
 def test_panel_shows_every_field_the_operator_needs():
     view = RichStatus(console=Console(file=io.StringIO()))
-    view._info = {"mode": "prfc", "port": "/dev/ttyACM0", "run_dir": "runs/x", "wires": ["sma1", "sma2"]}
+    view.info = {"mode": "prfc", "port": "/dev/ttyACM0", "run_dir": "runs/x", "wires": ["sma1", "sma2"]}
     view.on_frame(_snap())
     out = _render(view)
     assert "smarig run prfc" in out and "/dev/ttyACM0" in out and "runs/x" in out
@@ -49,12 +49,12 @@ def test_panel_shows_every_field_the_operator_needs():
 
 def test_panel_without_duration_and_with_tripped_interlock():
     view = RichStatus(console=Console(file=io.StringIO()))
-    view._info = {"mode": "binary", "port": "sim://", "run_dir": "r", "wires": ["sma1"]}
+    view.info = {"mode": "binary", "port": "sim://", "run_dir": "r", "wires": ["sma1"]}
     view.on_frame(_snap(duration_s=float("inf"), wires=["sma1"], states=("heating",),
                         r_ohm=(1.5,), r_ref_ohm=(), duties=(255,), ref_mm=None))
     out = _render(view)
     assert "no fixed duration" in out and "%" not in out
-    view._summary = {"status": "failed", "reason": "interlock max_full_power: sma1 ...",
+    view.summary = {"status": "failed", "reason": "interlock max_full_power: sma1 ...",
                      "interlock": "interlock max_full_power", "duties_zeroed": True, "wall_s": 9.0}
     out = _render(view)
     assert "interlock TRIPPED: interlock max_full_power" in out
@@ -316,6 +316,6 @@ def test_a_broken_view_never_ends_the_experiment(tmp_path, caplog):
 
 def test_a_drawing_error_shows_in_the_panel_instead_of_killing_rich():
     view = RichStatus(console=Console(file=io.StringIO()))
-    view._info = {"mode": "binary", "port": "sim://", "run_dir": "r", "wires": ["sma1"]}
+    view.info = {"mode": "binary", "port": "sim://", "run_dir": "r", "wires": ["sma1"]}
     view.on_frame(_snap(wires=["sma1"], duties=("not a number",)))
     assert "(status view error: ValueError" in _render(view)

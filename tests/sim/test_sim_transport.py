@@ -9,7 +9,7 @@ import serial
 
 from smarig.errors import TransportError
 from smarig.protocol import HelloRequest, ProtocolMode, SetDuties, SetPulse, SetRate
-from smarig.transport import Link, _explain_open, open_link, open_port
+from smarig.transport import Link, explain_open, open_link, open_port
 
 
 def test_handler_package_is_registered_once() -> None:
@@ -57,7 +57,7 @@ def test_unknown_scheme() -> None:
     ],
 )
 def test_open_errors_are_one_line_with_a_fix(code: int, text: str, fragment: str) -> None:
-    msg = _explain_open("/dev/ttyACM0", serial.SerialException(code, text))
+    msg = explain_open("/dev/ttyACM0", serial.SerialException(code, text))
     assert fragment in msg and msg.startswith("/dev/ttyACM0: ") and "\n" not in msg
 
 

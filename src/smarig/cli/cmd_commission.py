@@ -138,7 +138,7 @@ def commission(args: argparse.Namespace) -> int:
     if not args.no_report:
         result.report = write_report(result, out.with_suffix(".report.html"))
     if args.fit:
-        result.fitted = _fit(result, out, {w.name: w.preset for w in rig.recipe.rig.wires})
+        result.fitted = fit_presets(result, out, {w.name: w.preset for w in rig.recipe.rig.wires})
     _say(f"rig device time {result.device_s:.0f} s ({result.device_s / 60:.1f} min; "
          f"{result.new_device_s:.0f} s run now, the rest reused from {work}), wall "
          f"{time.monotonic() - t0:.0f} s")
@@ -150,7 +150,7 @@ def commission(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _fit(result: Any, out: Path, presets: dict[str, str | None] | None = None) -> dict[str, Path]:
+def fit_presets(result: Any, out: Path, presets: dict[str, str | None] | None = None) -> dict[str, Path]:
     """``smarig fit`` on each wire's recorded pulses that moved it; a wire simulated with a
     built-in preset starts from that preset (``--base``), any other from fit's default."""
     from smarig.cli import build_parser

@@ -494,7 +494,12 @@ class PRFCController:
         level = p.r_ms_ohm + s.martensite_fraction * (p.r_mf_ohm - p.r_ms_ohm)
         return w.ema >= level and abs(w.d_ema - w.hist[0][1]) < s.flat_mm
 
-    def _release(self, k: int, t: float, why: str) -> None:
+    def wire(self, k: int) -> _Wire:
+        """Wire ``k``'s tracked state (phase, hold, filters), for reports and tests."""
+        return self._w[k]
+
+    def release(self, k: int, t: float, why: str) -> None:
+        """Power wire ``k`` off at ``t`` (``release`` event with ``why``); it cools to martensite."""
         w = self._w[k]
         self._set(k, WireState.RELEASED, t)
         w.released_at = t
@@ -539,7 +544,7 @@ class PRFCController:
                         done = f"heating time {self.heat_time[k]:g} s"
                     if done:
                         self._event(k, "heat_off", t, done)
-                        self._settle(k, t)
+                        self.settle(k, t)
                     elif heated >= min(self.heat_time[k], self.max_heat[k]):
                         if heated >= self.heat_time[k]:
                             kind, why = "heating time", (
@@ -601,7 +606,9 @@ class PRFCController:
         w, p = self._w[k], self.s.phase[k]
         return self._armed(k) and w.r_peak - w.r_min >= 0.4 * (p.r_as_ohm - p.r_af_ohm)
 
-    def _settle(self, k: int, t: float) -> None:
+    def settle(self, k: int, t: float) -> None:
+        """Wire ``k`` reached R_af at ``t``: stop heating, hold it from its minimum resistance
+        (releasing the oldest held wires beyond ``max_held``)."""
         w = self._w[k]
         self._set(k, WireState.SETTLING, t)
         w.duty = 0.0
@@ -613,7 +620,7 @@ class PRFCController:
         # The heater reached R_af: release the oldest held wires beyond max_held.
         while len(self._held) > self.s.max_held:
             j = self._held[0]
-            self._release(j, t, f"{self._name(k)} reached R_af")
+            self.release(j, t, f"{self._name(k)} reached R_af")
 
     def _settling(self, k: int, r: float, t: float) -> None:
         w, p, s = self._w[k], self.s.phase[k], self.s
@@ -691,7 +698,7 @@ class PRFCController:
         for j in list(self._held):
             if (others_done and self._w[j].state is WireState.HOLDING
                     and t - self._w[j].since >= self.s.final_hold_s):
-                self._release(j, t, "programme finished")
+                self.release(j, t, "programme finished")
         if all(w.state is WireState.MARTENSITE for w in self._w):
             self._done = True
 

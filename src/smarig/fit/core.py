@@ -52,10 +52,10 @@ from smarig.fit.space import (
 )
 from smarig.fit.uncertainty import (
     ParamEstimate,
-    _assess,
-    _correlations,
-    _flag_spread,
-    _start_spread,
+    assess,
+    correlations,
+    flag_spread,
+    start_spread,
 )
 from smarig.parallel import Backend
 from smarig.plant import WireParams
@@ -127,7 +127,7 @@ class FitResult:
         raise KeyError(name)
 
 
-class _Problem:
+class FitProblem:
     """Residuals and Jacobian of the stacked runs for one set of free parameter names."""
 
     def __init__(
@@ -259,14 +259,14 @@ def _solve_start(
 ) -> tuple[int, float, np.ndarray, int, tuple | None, tuple | None]:
     """One start of a multi-start, in a backend worker: (index, cost, x, nfev, caches)."""
     base, names, runs, x0, max_nfev, k = job
-    prob = _Problem(base, names, runs)
+    prob = FitProblem(base, names, runs)
     _solve(prob, [x0], max_nfev)
     cost, x = prob.solutions[0]
     return k, cost, x, prob.nfev, prob._cache, prob._jcache
 
 
 def _solve(
-    prob: _Problem, starts: list[np.ndarray], max_nfev: int, backend: Backend | None = None
+    prob: FitProblem, starts: list[np.ndarray], max_nfev: int, backend: Backend | None = None
 ) -> tuple[np.ndarray, list[float]]:
     """least_squares from each start; the best point and every start's final cost.
 
@@ -335,7 +335,7 @@ def _solve(
     return best_x, costs
 
 
-def _starts(prob: _Problem, x_base: np.ndarray, n_starts: int, seed: int) -> list[np.ndarray]:
+def _starts(prob: FitProblem, x_base: np.ndarray, n_starts: int, seed: int) -> list[np.ndarray]:
     """The base point, then the best of a seeded random screen (4 candidates per extra start)."""
     starts = [x_base]
     if n_starts <= 1 or prob.p == 0:
@@ -433,18 +433,18 @@ def fit(
                 backend)
 
 
-def _subproblem(prob: _Problem, x: np.ndarray, keep: list[str]) -> tuple[_Problem, np.ndarray]:
+def _subproblem(prob: FitProblem, x: np.ndarray, keep: list[str]) -> tuple[FitProblem, np.ndarray]:
     """The problem with only ``keep`` free, and the point carried over in optimiser coordinates.
 
     Carrying u (not x) matters when h0 is dropped: the transformation temperatures then
     become those of the equivalent wire at the base h0 (module Coordinates)."""
-    new = _Problem(prob.base, keep, prob.runs, prob.pool, prob.workers)
+    new = FitProblem(prob.base, keep, prob.runs, prob.pool, prob.workers)
     u = np.array([x[prob.names.index(n)] for n in keep])
     return new, np.concatenate([u, x[prob.p :]])
 
 
 def _fix_undetermined(
-    prob: _Problem,
+    prob: FitProblem,
     x: np.ndarray,
     rel_tol: float,
     fix: bool,
@@ -454,7 +454,7 @@ def _fix_undetermined(
     stage: str,
     restart: bool = False,
     backend: Backend | None = None,
-) -> tuple[_Problem, np.ndarray, list[ParamEstimate], np.ndarray, float, int]:
+) -> tuple[FitProblem, np.ndarray, list[ParamEstimate], np.ndarray, float, int]:
     """Assess; while a parameter is undetermined, fix the worst one (all dead ones at once) and refit.
 
     The refit starts from the current point and, with ``restart``, also from the base (a
@@ -462,7 +462,7 @@ def _fix_undetermined(
     others somewhere odd); the better one is kept."""
     nfev = 0
     while True:
-        est, cov, s2, ratio = _assess(prob, x, rel_tol)
+        est, cov, s2, ratio = assess(prob, x, rel_tol)
         bad = [e for e in est if not e.determined and not e.at_bound]
         if not (fix and bad):
             return prob, x, est, cov, s2, nfev
@@ -511,13 +511,13 @@ def _fit(
     # jump with small parameter changes (which later loops "engage" flips), so stage 2
     # must start close; the first cycle has no memory and gives that start. What the first
     # cycles cannot determine (h0 on a slow profile, say) is fixed here already.
-    prob = _Problem(base, names, runs, pool, workers)
+    prob = FitProblem(base, names, runs, pool, workers)
     x_start = prob.x0()
     major = [n for n in names if parse_name(n)[0] not in MINOR_LOOP_FIELDS]
     cycles = [window(d, float(d.t_s[0]), first_cycle_end_s(d)) for d in runs]
     staged = bool(major) and sum(c.n for c in cycles) < 0.8 * sum(d.n for d in runs)
     if staged:
-        p1 = _Problem(base, major, cycles)
+        p1 = FitProblem(base, major, cycles)
         x1, c1 = _solve(p1, [p1.x0()], max_nfev)
         # What the first cycles alone cannot pin down goes back to the base for the start
         # (the full runs may well determine it; nothing is fixed for good here).
@@ -553,12 +553,12 @@ def _fit(
         prob, x_start = _subproblem(prob, x_start, [n for n in prob.names if n not in dead])
     x, costs = _solve(prob, _starts(prob, x_start, n_starts, seed), max_nfev, backend)
     nfev += prob.nfev
-    spread = _start_spread(prob, x, rel_tol)
+    spread = start_spread(prob, x, rel_tol)
     prob, x, est, cov, s2, n2 = _fix_undetermined(
         prob, x, rel_tol, fix_undetermined, max_nfev, warnings, fixed, "full runs"
     )
     nfev += n2
-    est = [_flag_spread(e, spread.get(e.name), warnings) for e in est]
+    est = [flag_spread(e, spread.get(e.name), warnings) for e in est]
     for e in est:
         if e.at_bound:
             warnings.append(
@@ -600,7 +600,7 @@ def _fit(
         for n in fixed
     ]
     out_est.sort(key=lambda e: names.index(e.name))
-    corr = _correlations(prob, cov)
+    corr = correlations(prob, cov)
     wire = prob.wire(x)
     run_fits = _run_fits(prob, x)
     elapsed = time.perf_counter() - t0
@@ -621,20 +621,20 @@ def _fit(
     )
 
 
-def _minor_stage(prob: _Problem, x: np.ndarray, minor: list[str], max_nfev: int) -> np.ndarray:
+def _minor_stage(prob: FitProblem, x: np.ndarray, minor: list[str], max_nfev: int) -> np.ndarray:
     """``x`` with the ``minor`` parameters fitted on the full runs, every other one held.
 
     The held wire is ``prob``'s at ``x`` (physical values), so the sub-problem needs no
     hidden-temperature coordinates; what it cannot see keeps its value at ``x``."""
     held = prob.wire(x)
-    sub = _Problem(held, minor, prob.runs, prob.pool, prob.workers)
+    sub = FitProblem(held, minor, prob.runs, prob.pool, prob.workers)
     jac0 = sub.jacobian(np.concatenate([sub.x0()[: sub.p], x[prob.p :]]))
     effect = np.linalg.norm(jac0[:, : sub.p], axis=0) * sub.scales()[: sub.p]
     seen = [n for n, e in zip(minor, effect, strict=True) if e >= SCREEN_EFFECT]
     if not seen:
         prob.nfev += sub.nfev
         return x
-    sub = _Problem(held, seen, prob.runs, prob.pool, prob.workers)
+    sub = FitProblem(held, seen, prob.runs, prob.pool, prob.workers)
     xs, _ = _solve(sub, [np.concatenate([sub.x0()[: sub.p], x[prob.p :]])], max_nfev)
     prob.nfev += sub.nfev
     log.info("stage 1b (minor loops, %d parameters): cost %.6g", sub.p, sub.solutions[0][0])
@@ -652,7 +652,7 @@ def _with_ambient(base: WireParams, ambient_c: float) -> WireParams:
     return base if base.ambient_c == ambient_c else replace(base, ambient_c=ambient_c)
 
 
-def _run_fits(prob: _Problem, x: np.ndarray) -> tuple[RunFit, ...]:
+def _run_fits(prob: FitProblem, x: np.ndarray) -> tuple[RunFit, ...]:
     w = prob.wire(x)
     out = []
     for k, d in enumerate(prob.runs):

@@ -121,7 +121,7 @@ def noise_level(y: np.ndarray, floor: float) -> float:
     return max(sd, floor)
 
 
-def _recipe_wire(meta: dict[str, Any], wire: str) -> dict[str, Any]:
+def recipe_wire(meta: dict[str, Any], wire: str) -> dict[str, Any]:
     for w in ((meta.get("recipe") or {}).get("rig") or {}).get("wires") or []:
         if isinstance(w, dict) and w.get("name") == wire:
             return w
@@ -133,7 +133,7 @@ def run_ambient_c(meta: dict[str, Any], wire: str, fallback_c: float) -> float:
     rig = (meta.get("recipe") or {}).get("rig") or {}
     if rig.get("ambient_c") is not None:
         return float(rig["ambient_c"])
-    p = _recipe_wire(meta, wire).get("preset")
+    p = recipe_wire(meta, wire).get("preset")
     if isinstance(p, str) and p in PRESETS:
         return PRESETS[p].ambient_c
     return float(fallback_c)
@@ -160,7 +160,7 @@ def run_rig_params(meta: dict[str, Any], wire: str, base: RigParams) -> RigParam
     """Rig constants of a run: the base with the recipe's shunt (and the preset's pretension)."""
     from dataclasses import replace
 
-    w = _recipe_wire(meta, wire)
+    w = recipe_wire(meta, wire)
     p = w.get("preset")
     rig = RIG_PRESETS[p] if isinstance(p, str) and p in RIG_PRESETS else base
     if w.get("r_shunt_ohm") is not None:

@@ -20,7 +20,7 @@ import numpy as np
 from smarig.fit.space import ParamSpec, get_value, parse_name
 
 if TYPE_CHECKING:
-    from smarig.fit.core import _Problem
+    from smarig.fit.core import FitProblem
 
 _TEMPERATURE_FIELDS = ("as_c", "af_c", "ms_c", "mf_c", "ms_s_c", "ms_f_c", "e_c", "q_c")
 
@@ -77,8 +77,8 @@ def _yardstick(spec: ParamSpec, value: float) -> float:
     return max(abs(value), 0.1 * spec.scale)
 
 
-def _assess(
-    prob: _Problem, x: np.ndarray, rel_tol: float
+def assess(
+    prob: FitProblem, x: np.ndarray, rel_tol: float
 ) -> tuple[list[ParamEstimate], np.ndarray, float, np.ndarray]:
     """Estimates in field units, their covariance, s^2, and each parameter's standard error in
     optimiser coordinates over its yardstick (the choice of what to fix first: there h0 and
@@ -131,7 +131,7 @@ def _assess(
     return est, cov, s2, ratio
 
 
-def _correlations(prob: _Problem, cov: np.ndarray) -> tuple[tuple[str, str, float], ...]:
+def correlations(prob: FitProblem, cov: np.ndarray) -> tuple[tuple[str, str, float], ...]:
     out = []
     d = np.sqrt(np.diag(cov))
     for i in range(prob.p):
@@ -143,7 +143,7 @@ def _correlations(prob: _Problem, cov: np.ndarray) -> tuple[tuple[str, str, floa
     return tuple(out)
 
 
-def _start_spread(prob: _Problem, x: np.ndarray, rel_tol: float) -> dict[str, tuple[float, float]]:
+def start_spread(prob: FitProblem, x: np.ndarray, rel_tol: float) -> dict[str, tuple[float, float]]:
     """Parameters on which another start reached an equally good fit (cost within
     max(0.5 per parameter, 0.1 %) of the best) with a value off by more than ``rel_tol``
     of the yardstick: name -> (that value, its cost)."""
@@ -163,7 +163,7 @@ def _start_spread(prob: _Problem, x: np.ndarray, rel_tol: float) -> dict[str, tu
     return out
 
 
-def _flag_spread(
+def flag_spread(
     e: ParamEstimate, alt: tuple[float, float] | None, warnings: list[str]
 ) -> ParamEstimate:
     if alt is None or e.fixed:

@@ -111,7 +111,8 @@ def _by_id_links(directory: Path = Path("/dev/serial/by-id")) -> dict[str, str]:
     return links
 
 
-def _from_pyserial(raw: object, links: dict[str, str]) -> PortInfo:
+def port_info(raw: object, links: dict[str, str]) -> PortInfo:
+    """One pyserial ``ListPortInfo`` as a :class:`PortInfo` (``links``: device -> /dev/serial/by-id)."""
     vid = getattr(raw, "vid", None)
     pid = getattr(raw, "pid", None)
     device = str(getattr(raw, "device", ""))
@@ -143,7 +144,7 @@ def list_ports(include_all: bool = False) -> list[PortInfo]:
     from serial.tools import list_ports as lp  # pyserial; imported late, the CLI starts faster
 
     links = _by_id_links()
-    ports = [_from_pyserial(p, links) for p in lp.comports()]
+    ports = [port_info(p, links) for p in lp.comports()]
     if not include_all:
         ports = [p for p in ports if p.vid is not None or p.description not in ("n/a", "")]
     ports.sort(key=lambda p: (not p.board, p.device))

@@ -154,8 +154,8 @@ class RichStatus:
         self._next_copy = 0.0
         self._snap: Snapshot | None = None
         self._ref: Snapshot | None = None
-        self._info: dict[str, Any] = {}
-        self._summary: dict[str, Any] | None = None
+        self.info: dict[str, Any] = {}
+        self.summary: dict[str, Any] | None = None
         self._wall0 = time.monotonic()
         self._live: Any = None
         self._rehomed: list[tuple[logging.StreamHandler, Any]] = []
@@ -166,7 +166,7 @@ class RichStatus:
     def on_start(self, info: dict[str, Any]) -> None:
         from rich.live import Live
 
-        self._info = dict(info)
+        self.info = dict(info)
         self._wall0 = time.monotonic()
         self._live = Live(self, console=self.console, refresh_per_second=self.refresh_hz,
                           transient=False, redirect_stdout=True, redirect_stderr=True)
@@ -195,7 +195,7 @@ class RichStatus:
             self._snap = copy.copy(self._ref)  # the last frame's numbers, not a throttled copy
         if summary.get("interlock") and self._snap is not None:
             self._snap.interlock = str(summary["interlock"])
-        self._summary = dict(summary)
+        self.summary = dict(summary)
         live, self._live = self._live, None
         if live is None:
             return
@@ -229,30 +229,30 @@ class RichStatus:
         from rich.console import Group
         from rich.panel import Panel
 
-        snap = self._snap or Snapshot(duration_s=self._info.get("duration_s") or 0.0,
-                                      wires=list(self._info.get("wires", [])))
+        snap = self._snap or Snapshot(duration_s=self.info.get("duration_s") or 0.0,
+                                      wires=list(self.info.get("wires", [])))
         parts = [self._header(), self._progress(snap), self._wires(snap), self._signals(snap),
                  self._interlock_line(snap)]
-        if self._summary is not None:
+        if self.summary is not None:
             parts.append(self._status_line())
-        title = f"smarig run {self._info.get('mode', '')}"
+        title = f"smarig run {self.info.get('mode', '')}"
         return Panel(Group(*parts), title=title, title_align="left", expand=False)
 
     def _header(self) -> Any:
         from rich.text import Text
 
-        return Text.assemble(("port ", "dim"), str(self._info.get("port", "")),
-                             ("  ->  ", "dim"), str(self._info.get("run_dir", "")))
+        return Text.assemble(("port ", "dim"), str(self.info.get("port", "")),
+                             ("  ->  ", "dim"), str(self.info.get("run_dir", "")))
 
     def _progress(self, snap: Snapshot) -> Any:
         from rich.text import Text
 
         wall = time.monotonic() - self._wall0
-        if self._summary is not None:
-            wall = float(self._summary.get("wall_s", wall))
+        if self.summary is not None:
+            wall = float(self.summary.get("wall_s", wall))
         if self.progress.plan is not None:
             frac, line = self.progress.text(snap.t_s, _fmt_s)
-            if self._summary is not None and frac is not None:
+            if self.summary is not None and frac is not None:
                 frac = 1.0  # finished: the plan's estimate no longer matters
             if frac is not None:
                 filled = round(BAR_WIDTH * frac)
@@ -322,7 +322,7 @@ class RichStatus:
     def _interlock_line(self, snap: Snapshot) -> Any:
         from rich.text import Text
 
-        tripped = snap.interlock or (self._summary or {}).get("interlock")
+        tripped = snap.interlock or (self.summary or {}).get("interlock")
         if tripped:
             return Text(f"interlock TRIPPED: {tripped}", style="bold white on red")
         return Text("interlocks armed, none tripped", style="green")
@@ -330,7 +330,7 @@ class RichStatus:
     def _status_line(self) -> Any:
         from rich.text import Text
 
-        s = self._summary or {}
+        s = self.summary or {}
         status = str(s.get("status", ""))
         style = {"success": "bold green", "aborted": "bold yellow"}.get(status, "bold red")
         heaters = "heaters commanded off" if s.get("duties_zeroed") else \
