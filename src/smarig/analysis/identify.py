@@ -58,8 +58,10 @@ log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
-class PhaseResistances:
-    """Corner resistances (ohm) and stroke (mm) of one wire, with where they were read (s)."""
+class IdentifiedPhase:
+    """Corner resistances (ohm) and stroke (mm) of one wire as read from a recorded run, with
+    where they were read (s). The controllers take the corners alone
+    (:class:`smarig.control.prfc.PhaseResistances`)."""
 
     wire: str
     r_mf_ohm: float
@@ -74,7 +76,7 @@ class PhaseResistances:
     fall_end_s: float
 
     def as_json(self) -> dict[str, object]:
-        """The ``smarig identify --json`` object (issue 4 keys)."""
+        """The ``smarig identify --json`` object (the keys of docs/analysis.md, "identify")."""
         return {
             "wire": self.wire,
             "R_mf_ohm": round(self.r_mf_ohm, 5),
@@ -116,7 +118,7 @@ def _cutoff(run: RunData, rules: MajorLoopRules) -> float:
 
 def phase_resistances(
     run: RunData, result: CycleResult, rules: MajorLoopRules = MajorLoopRules()
-) -> PhaseResistances:
+) -> IdentifiedPhase:
     """Corner resistances of one analysed binary cycle; refuses a loop that is not major.
 
     Raises
@@ -183,7 +185,7 @@ def phase_resistances(
         )
     local = Polynomial.fit(t[near_d], r_raw[near_d], 2 if np.count_nonzero(near_d) >= 8 else 1)
     r_ms = float(local(fig.ms_s))
-    return PhaseResistances(
+    return IdentifiedPhase(
         wire=c.wire,
         r_mf_ohm=r_mf,
         r_as_ohm=r_as,
@@ -200,7 +202,7 @@ def phase_resistances(
 
 def identify_run(
     run: RunData, rules: MajorLoopRules = MajorLoopRules(), wires: list[str] | None = None
-) -> list[PhaseResistances]:
+) -> list[IdentifiedPhase]:
     """Phase resistances of each heated wire of ``run`` from its first analysable cycle.
 
     Raises
@@ -227,7 +229,7 @@ def identify_run(
     return out
 
 
-def fragment_yaml(values: list[PhaseResistances]) -> str:
+def fragment_yaml(values: list[IdentifiedPhase]) -> str:
     """The recipe fragment PRFC and PRDFC recipes include (docs/analysis.md), as YAML text."""
     lines = [
         "# Phase resistances identified by smarig identify (ohm; stroke in mm).",

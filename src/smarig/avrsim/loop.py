@@ -23,31 +23,13 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
 from pathlib import Path
-from typing import Protocol
 
 from smarig.avrsim._lib import AvrSimError
 from smarig.avrsim.machine import F_CPU, RING, SMARIG_PINS, AvrMachine, PinMap, RunStop
+from smarig.sim.firmware import PlantLike
 
 log = logging.getLogger(__name__)
-
-
-class PlantLike(Protocol):
-    """What the harness needs from a plant (:class:`smarig.plant.Rig` has it)."""
-
-    @property
-    def n_wires(self) -> int: ...
-
-    def step(self, dt_s: float, duties: Sequence[float]) -> None: ...
-
-    def taps_volts(self, k: int, mosfet_on: bool) -> tuple[float, float, float]: ...
-
-    def displacement_volts(self) -> float: ...
-
-    def load_volts(self) -> float: ...
-
-    def adc(self, volts: float) -> int: ...
 
 
 class FirmwareInTheLoop:

@@ -35,7 +35,7 @@ import numpy as np
 
 import smarig.commission.modes  # noqa: F401  (registers the pulse and hold_scan modes)
 from smarig import __version__
-from smarig.analysis.identify import PhaseResistances, identify_run
+from smarig.analysis.identify import IdentifiedPhase, identify_run
 from smarig.commission.checks import check_rig, displacement_alive, load_zero_n
 from smarig.commission.ladder import LadderRules, PulseResult, decide, planned_pulses
 from smarig.errors import AnalysisError, DeviceError, RecipeError, SmarigError
@@ -87,7 +87,7 @@ class WireOutcome:
     wire: str
     pulses: list[tuple[PulseResult, Path]] = field(default_factory=list)
     chosen: PulseResult | None = None
-    phase: PhaseResistances | None = None
+    phase: IdentifiedPhase | None = None
     hold_run: Path | None = None
     hold_duty: float = math.nan
     catch_duty: float = math.nan

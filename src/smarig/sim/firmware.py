@@ -85,7 +85,8 @@ _CMD_ERROR, _OVERRUN = int(Flags.CMD_ERROR), int(Flags.OVERRUN)
 
 
 class PlantLike(Protocol):
-    """What the emulated firmware needs from a plant (:class:`smarig.plant.Rig` has it)."""
+    """What the emulated firmware and the simavr harness (:mod:`smarig.avrsim.loop`) need from
+    a plant (:class:`smarig.plant.Rig` has it)."""
 
     @property
     def n_wires(self) -> int: ...
