@@ -31,12 +31,9 @@ MIN_SHUNT_V = 0.05  # below this shunt voltage the taps show no current, V
 
 def shunt_ohm(run: RunData, wire: str, default: float = 1.1) -> float:
     """The wire's shunt from run.yaml (``recipe.rig.wires[].r_shunt_ohm``), ohm."""
-    try:
-        for w in run.meta["recipe"]["rig"]["wires"]:
-            if w.get("name") == wire and "r_shunt_ohm" in w:
-                return float(w["r_shunt_ohm"])
-    except (KeyError, TypeError):
-        pass
+    for w in run.run_meta.wires:
+        if w.get("name") == wire and "r_shunt_ohm" in w:
+            return float(w["r_shunt_ohm"])
     log.info("%s: no r_shunt_ohm for %s in run.yaml: using %.3g ohm", run.path, wire, default)
     return default
 

@@ -111,7 +111,7 @@ def _cutoff(run: RunData, rules: MajorLoopRules) -> float:
     if rules.cutoff_hz is not None:
         return rules.cutoff_hz
     try:
-        return float(run.meta["recipe"]["filter"]["cutoff_hz"])
+        return float(run.run_meta.filter["cutoff_hz"])
     except (KeyError, TypeError, ValueError):
         return 2.0
 

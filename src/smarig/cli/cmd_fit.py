@@ -75,15 +75,14 @@ def _free(spec: str | None, base) -> list[str] | None:  # type: ignore[no-untype
 
 
 def _base(arg: str | None, runs: list[str]):  # type: ignore[no-untyped-def]
-    from smarig.fit.data import FitError, recipe_wire
+    from smarig.fit.data import FitError
     from smarig.plant import PRESETS, load_preset_file
     from smarig.record import read_run
 
     if arg is None:
         for r in runs:
-            meta = read_run(r).meta
-            for w in ((meta.get("recipe") or {}).get("rig") or {}).get("wires") or []:
-                p = recipe_wire(meta, w.get("name")).get("preset")
+            for w in read_run(r).run_meta.wires:
+                p = w.get("preset")
                 if p in PRESETS:
                     return p, PRESETS[p]
         return "sma1", PRESETS["sma1"]

@@ -14,9 +14,12 @@ import json
 import re
 from datetime import datetime, timedelta, timezone
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from smarig.errors import RecipeError
+
+if TYPE_CHECKING:
+    from smarig.record.meta import RunMeta
 
 STATUSES = ("success", "aborted", "failed", "incomplete")
 
@@ -47,15 +50,15 @@ def _read_json(p: Path) -> dict:
     return d if isinstance(d, dict) else {}
 
 
-def _read_meta(p: Path) -> dict:
+def _read_meta(p: Path) -> RunMeta:
     from smarig.errors import SmarigError
     from smarig.recipe import read_yaml
+    from smarig.record.meta import RunMeta
 
     try:
-        d = read_yaml(p)
+        return RunMeta.from_dict(read_yaml(p), str(p))
     except SmarigError:
-        return {}
-    return d if isinstance(d, dict) else {}
+        return RunMeta()
 
 
 def _run_dirs(root: Path) -> list[Path]:
@@ -69,14 +72,16 @@ def _run_dirs(root: Path) -> list[Path]:
 
 def run_row(d: Path, figures: bool = True) -> dict[str, Any]:
     """The row of one run directory (``figure`` computed by the end-of-run code)."""
-    meta = _read_meta(d / "run.yaml") if (d / "run.yaml").is_file() else {}
+    from smarig.record.meta import RunMeta
+
+    meta = _read_meta(d / "run.yaml") if (d / "run.yaml").is_file() else RunMeta()
     summ = _read_json(d / "summary.json")
-    start = summ.get("start_time") or meta.get("start_time")
+    start = summ.get("start_time") or meta.start_time
     row: dict[str, Any] = {
         "run": str(d),
         "start_time": start,
-        "mode": meta.get("mode", "?"),
-        "port": meta.get("port", ""),
+        "mode": "?" if meta.mode is None else meta.mode,
+        "port": "" if meta.port is None else meta.port,
         "status": summ.get("status", "incomplete"),
         "reason": summ.get("reason", "no summary.json: the run did not finish"),
         "duration_s": summ.get("duration_s"),

@@ -29,7 +29,7 @@ RAIL = 3  # counts from 0 or the ADC's top that count as railed
 
 def check_rig(run: RunData, wire: str, rig: LoadedRecipe) -> str:
     """'' if ``wire`` of the rig passes the checks before heat, else the diagnosis."""
-    hello = run.meta.get("hello") or {}
+    hello = run.run_meta.hello
     if hello.get("legacy"):
         return ("firmware: the thesis's legacy sketch answers (no watchdog, no hello): "
                 "flash firmware/arduino_mega (docs/firmware.md)")

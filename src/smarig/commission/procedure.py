@@ -369,7 +369,8 @@ class Commissioner:
     def section(self, o: WireOutcome, checks: RunData) -> dict[str, Any]:
         assert o.phase is not None and o.chosen is not None and o.hold_run is not None
         ph = o.phase
-        hello = checks.meta.get("hello") or {}
+        meta = checks.run_meta
+        hello = meta.hello
         return {
             "heat_s": float(o.chosen.heat_s),
             "phase_resistances": phase_dict(ph.r_mf_ohm, ph.r_as_ohm, ph.r_af_ohm, ph.r_ms_ohm,
@@ -377,7 +378,7 @@ class Commissioner:
             "hold_duty": round(o.hold_duty, 2),
             "provenance": {
                 "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-                "port": str(checks.meta.get("port", self.port)),
+                "port": meta.port if meta.port is not None else str(self.port),
                 "firmware": f"{hello.get('firmware', '?')} {hello.get('firmware_version', '')}".strip(),
                 "smarig_version": __version__,
                 "ambient_c": self.rig.recipe.rig.ambient_c,

@@ -28,13 +28,16 @@ import logging
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from smarig.errors import AnalysisError
 from smarig.plant.params import PRESETS, RIG_PRESETS, RigParams
 from smarig.types import PWM_MAX, Flags
+
+if TYPE_CHECKING:
+    from smarig.record.meta import RunMeta
 
 log = logging.getLogger(__name__)
 
@@ -121,29 +124,22 @@ def noise_level(y: np.ndarray, floor: float) -> float:
     return max(sd, floor)
 
 
-def recipe_wire(meta: dict[str, Any], wire: str) -> dict[str, Any]:
-    for w in ((meta.get("recipe") or {}).get("rig") or {}).get("wires") or []:
-        if isinstance(w, dict) and w.get("name") == wire:
-            return w
-    return {}
-
-
-def run_ambient_c(meta: dict[str, Any], wire: str, fallback_c: float) -> float:
+def run_ambient_c(meta: RunMeta, wire: str, fallback_c: float) -> float:
     """Ambient of a run: recipe ``rig.ambient_c``, else the wire's recipe preset's, else ``fallback_c``."""
-    rig = (meta.get("recipe") or {}).get("rig") or {}
+    rig = meta.rig
     if rig.get("ambient_c") is not None:
         return float(rig["ambient_c"])
-    p = recipe_wire(meta, wire).get("preset")
+    p = meta.wire(wire).get("preset")
     if isinstance(p, str) and p in PRESETS:
         return PRESETS[p].ambient_c
     return float(fallback_c)
 
 
-def run_settle_s(meta: dict[str, Any]) -> float | None:
+def run_settle_s(meta: RunMeta) -> float | None:
     """Pre-run idle time: run.yaml ``settle_s``, else the sim URL's ``settle_s``, else None (default)."""
-    if meta.get("settle_s") is not None:
-        return float(meta["settle_s"])
-    port = str(meta.get("port") or "")
+    if meta.settle_s is not None:
+        return meta.settle_s
+    port = meta.port or ""
     if port.startswith(("sim:", "avrsim:")) and "?" in port:
         from urllib.parse import parse_qs
 
@@ -156,11 +152,11 @@ def run_settle_s(meta: dict[str, Any]) -> float | None:
     return None
 
 
-def run_rig_params(meta: dict[str, Any], wire: str, base: RigParams) -> RigParams:
+def run_rig_params(meta: RunMeta, wire: str, base: RigParams) -> RigParams:
     """Rig constants of a run: the base with the recipe's shunt (and the preset's pretension)."""
     from dataclasses import replace
 
-    w = recipe_wire(meta, wire)
+    w = meta.wire(wire)
     p = w.get("preset")
     rig = RIG_PRESETS[p] if isinstance(p, str) and p in RIG_PRESETS else base
     if w.get("r_shunt_ohm") is not None:
@@ -275,20 +271,15 @@ def load_run(
             f"{where}: wire(s) {others} were heated too; their stroke adds to the "
             f"displacement, so this run cannot identify {wire!r} alone"
         )
-    meta = run.meta
+    meta = run.run_meta
     rig = run_rig_params(meta, wire, base_rig or RigParams())
     amb = ambient_c if ambient_c is not None else run_ambient_c(meta, wire, 24.0)
-    hello = meta.get("hello") or {}
-    pulse_us = (
-        float(hello.get("pulse_us") or DEFAULT_PULSE_US)
-        if isinstance(hello, dict)
-        else DEFAULT_PULSE_US
-    )
+    pulse_us = float(meta.hello.get("pulse_us") or DEFAULT_PULSE_US)
     flags = run.columns.get("flags")
     if flags is not None and np.all(np.isfinite(flags)):
         pulse = (flags.astype(np.int64) & Flags.PULSE) != 0
     else:
-        pulse = bool(((meta.get("recipe") or {}).get("rig") or {}).get("pulse", True))
+        pulse = bool(meta.rig.get("pulse", True))
     r = run.wire(wire, "r_raw_ohm")
     settle = run_settle_s(meta)
     log.info(

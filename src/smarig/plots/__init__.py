@@ -30,8 +30,7 @@ log = logging.getLogger(__name__)
 def used_phase_resistances(run: RunData) -> dict[str, SimpleNamespace]:
     """The phase resistances of the run's recipe (``controller.phase_resistances``, what a
     PRFC or PRDFC run used), by wire; empty for a run without them."""
-    recipe = run.meta.get("recipe") if isinstance(run.meta.get("recipe"), dict) else {}
-    pr = ((recipe or {}).get("controller") or {}).get("phase_resistances") or {}
+    pr = run.run_meta.controller.get("phase_resistances") or {}
     keys = ("r_mf_ohm", "r_as_ohm", "r_af_ohm", "r_ms_ohm")
     return {w: SimpleNamespace(wire=w, **{k: float(p[k]) for k in keys})
             for w, p in pr.items()

@@ -12,6 +12,7 @@ import numpy as np
 import yaml
 
 from smarig.errors import AnalysisError
+from smarig.record.meta import RunMeta
 
 STRING_SUFFIXES = ("_state",)
 STRING_COLUMNS = ("state",)
@@ -44,8 +45,14 @@ class RunData:
     wires: list[str] = field(default_factory=list)
 
     @property
+    def run_meta(self) -> RunMeta:
+        """run.yaml as a typed record (:class:`smarig.record.meta.RunMeta`)."""
+        return RunMeta.from_dict(self.meta, f"{self.path}/run.yaml")
+
+    @property
     def mode(self) -> str:
-        return str(self.meta.get("mode", "unknown"))
+        mode = self.run_meta.mode
+        return "unknown" if mode is None else mode
 
     @property
     def t(self) -> np.ndarray:

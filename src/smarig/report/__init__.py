@@ -136,8 +136,8 @@ def _mean_rows(cycles: list[dict]) -> list[dict]:
 def _used_phase_resistances(run: RunData) -> tuple[list[dict], str]:
     """The phase resistances a closed-loop run used (its recipe's, usually from an
     include) and where they came from."""
-    recipe = run.meta.get("recipe") if isinstance(run.meta.get("recipe"), dict) else {}
-    pr = ((recipe or {}).get("controller") or {}).get("phase_resistances") or {}
+    meta = run.run_meta
+    pr = meta.controller.get("phase_resistances") or {}
     rows = []
     for w, p in pr.items():
         if isinstance(p, dict):
@@ -145,7 +145,7 @@ def _used_phase_resistances(run: RunData) -> tuple[list[dict], str]:
                          "R_af_ohm": p.get("r_af_ohm"), "R_ms_ohm": p.get("r_ms_ohm"),
                          "stroke_mm": p.get("stroke_mm")})
     source = "the recipe as run"
-    rf = run.meta.get("recipe_file")
+    rf = meta.recipe_file
     if rows and rf:
         from smarig.errors import SmarigError
         from smarig.recipe import read_yaml
@@ -178,19 +178,20 @@ def build_report(run: RunData) -> str:
         f"<title>{html.escape(title)}</title><style>{CSS}</style></head><body>"
         f"<h1>{html.escape(title)}</h1>"
     ]
-    recipe = run.meta.get("recipe", {}) if isinstance(run.meta.get("recipe"), dict) else {}
+    meta = run.run_meta
+    recipe = meta.recipe
     facts = {
         "mode": run.mode,
         "description": recipe.get("description"),
         "status": run.summary.get("status", "incomplete (no summary.json)"),
         "reason": run.summary.get("reason"),
-        "port": run.meta.get("port"),
-        "start time (UTC)": run.meta.get("start_time"),
+        "port": meta.port,
+        "start time (UTC)": meta.start_time,
         "frames": run.summary.get("frames", len(run.t)),
         "bad frames": run.summary.get("bad_frames"),
         "duration_s": run.summary.get("duration_s"),
         "wires": ", ".join(run.wires),
-        "smarig version": run.meta.get("smarig_version"),
+        "smarig version": meta.smarig_version,
     }
     facts = {k: v for k, v in facts.items() if v not in (None, "")}
     if len(run.t) < 2:
