@@ -49,7 +49,7 @@ MS_FRACTION = 0.9  # the thesis's 90 % rule for martensite start
 
 @dataclass(frozen=True)
 class CycleFigures:
-    """Figures of one binary cycle; keys are those of ``smarig analyze`` (issue 4).
+    """Figures of one binary cycle; keys are those of ``smarig analyze`` (docs/analysis.md).
 
     Attributes
     ----------

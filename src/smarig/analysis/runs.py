@@ -204,7 +204,7 @@ class CycleResult:
     error: str = ""
 
     def as_dict(self) -> dict[str, object]:
-        """The ``smarig analyze`` JSON object of this cycle (issue 4 keys, plus ``b_s``, ``energy_j``)."""
+        """The ``smarig analyze`` JSON object of this cycle (the keys of docs/analysis.md, plus ``b_s``, ``energy_j``)."""
         if self.figures is None:
             raise AnalysisError(
                 f"cycle of {self.cycle.wire} at {self.cycle.heat_on_s:.2f} s: {self.error}"
@@ -243,7 +243,7 @@ def analyze_cycles(run: RunData, cycles: list[HeatingCycle] | None = None) -> li
 
 
 def analyze_run(run: RunData) -> dict[str, Any]:
-    """The ``smarig analyze --json`` document of ``run`` (issue 4 contract).
+    """The ``smarig analyze --json`` document of ``run`` (its keys are documented in docs/analysis.md).
 
     Keys: ``run`` (directory), ``mode``, ``status`` (summary.json, or
     ``incomplete``), ``cycles`` (analysed cycles), ``skipped`` (cycles that

@@ -1,4 +1,4 @@
-"""What every controller sees and returns (controllers are pure: design.md)."""
+"""What every controller sees and returns (controllers are pure: no I/O, no clock; docs/architecture.md)."""
 
 from __future__ import annotations
 

@@ -91,9 +91,8 @@ class PRDFCSettings:
         after its ``hold_learn_s`` catch instead of ``hold_start_duty``. Off
         by default: on sim:// each hold ends warmer than it started (R a
         thermometer under the catch loop), so warm starts creep up from hold
-        to hold (SMA1 on the square, sim:// 2026-12-17: 25, 31, 30 counts; 25, 38,
-        47 before the SMA2 recalibration) and the wire cools later (1.9 s on the
-        square, docs/prdfc.md).
+        to hold and the wire cools later (figures in docs/prdfc.md, "No warm
+        start").
     """
 
     reference: Reference
@@ -285,8 +284,7 @@ class PRDFCController:
             return
         # Hold where the front was caught (the minimum plus the turn), never above R_ms:
         # a target up at R_ms lets a wire whose front starts below R_ms extend down to it
-        # first (sim://, SMA1 with R_ms read 1.470 ohm at point d: 0.04-0.13 mm of drift
-        # over noise seeds 1-3; held at its catch: docs/prdfc.md).
+        # first (the drift it cost is in docs/prdfc.md, "What SMA1 tracks").
         target = min(p.r_ms_ohm, w.r_min + s.hysteresis_ohm)
         first = s.hold_start_duty[k] if k < len(s.hold_start_duty) else math.nan
         duty0 = (w.warm if s.hold_warm_start and math.isfinite(w.warm) else

@@ -181,8 +181,8 @@ class ResistanceHold:
         With ``warm``, the catch starts instead from ``warm_fraction`` (1.0)
         times the mean duty of the previous hold after its catch (when there
         was one): the duty that held this wire at its transformation front
-        last time. (0.85 was tried against the ceiling's creep from cycle to
-        cycle on sim://; it lengthened SMA1's latency, docs/prfc.md.)
+        last time. A smaller fraction slows the wire's next contraction
+        (docs/prfc.md, "Tried and not kept").
         """
         self.target = target_ohm
         duty = (self.warm_fraction * self.last_keep_duty if warm and math.isfinite(self.last_keep_duty)

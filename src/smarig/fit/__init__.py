@@ -1,4 +1,4 @@
-"""Model identification: fit the plant's parameters for one wire to recorded runs (issue 9).
+"""Model identification: fit the plant's parameters for one wire to recorded runs (docs/fitting.md).
 
 Public API::
 

@@ -9,8 +9,9 @@ by eq. 3-1, filtered by the thesis's 3rd-order 2 Hz Butterworth (zero-phase
 here, since this is offline), read at the cycle's points.
 
 :func:`calibration_rows` gives thesis value, simulated value and error for
-each item of issue 2; :func:`calibration_markdown` renders the table of
-docs/simulator.md. :func:`solve_resistance_lines` is the step that fits a
+each row of the calibration table (SMA1's latency and stroke against heating
+time, both wires' cycle times, corner resistances); :func:`calibration_markdown`
+renders that table in docs/simulator.md. :func:`solve_resistance_lines` is the step that fits a
 preset's R(T, xi) lines through the four corner resistances.
 """
 
@@ -207,7 +208,7 @@ def _row(item: str, quantity: str, thesis: float, sim: float, tol: str, ok: bool
 
 
 def calibration_rows(seed: int = 1) -> list[Row]:
-    """Thesis value against simulated value for items 1-3 of issue 2."""
+    """Thesis value against simulated value, per row of the table of docs/simulator.md."""
     rows: list[Row] = []
     for heat, (t_cd, d_max) in sorted(THESIS_LATENCY_SMA1.items()):
         f = run_binary("sma1", heat, seed=seed).figures

@@ -401,7 +401,7 @@ SMA2 = replace(
     r_a_slope_ohm_k=1.239e-3,
 )
 
-#: The node wires (issue 12, docs/simulator.md): 24 nodes between two ends, written by
+#: The node wires (docs/simulator.md): 24 nodes between two ends, written by
 #: ``smarig calibrate-presets``. Not yet the defaults: the closed-loop constants
 #: re-derived on them do not yet meet every PRFC floor (docs/simulator.md).
 SMA1_NODES = _data_preset("sma1_nodes")

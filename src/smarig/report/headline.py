@@ -26,8 +26,9 @@ import numpy as np
 
 TRACKING_MODES = ("prdfc", "displacement", "tracking")
 CYCLE_MODES = ("binary", "prfc")
-# a 0.5 mm wire's cooling stroke ends about 50 s after heating off (measured: T_cd + T_df
-# 48.6 s on sim:// SMA1, the thesis's 49 s), and point f needs 5 s of flat tail after it
+# a 0.5 mm wire's cooling stroke ends about 50 s after heating off (T_cd + T_df: the
+# simulated SMA1's and the thesis's are in docs/cli.md), and point f needs 5 s of flat
+# tail after it
 COOL_AFTER_OFF_S = 70.0
 
 

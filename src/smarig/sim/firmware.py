@@ -189,7 +189,7 @@ class SmarigFirmware(PlantDriver):
     Parameters
     ----------
     plant : PlantLike
-        The rig model (``n_wires`` 1..4).
+        The rig model (``n_wires`` 1..``MAX_WIRES``).
     rate_hz : int
         Power-up sample rate, 10..100 Hz (the real firmware powers up at 20).
     pulse : bool

@@ -19,8 +19,8 @@ The two readings of where the ``while (Serial.available())`` body ends
 (``sketch=`` in the URL): ``stream``, the pass runs forever and prints every
 time; ``reply``, the whole pass sits inside the ``while``: silent until a
 command comes, then one line per command. The timing constants below were
-measured on tests/legacy/sketch in simavr (a pass of 25.1 ms with a 5-byte
-command, 29.3 ms with 7 bytes, 15.1 ms without; tests/legacy compares).
+measured on tests/legacy/sketch in simavr (the pass lengths are in
+docs/simulated-rig.md; tests/legacy compares).
 """
 
 from __future__ import annotations

@@ -10,10 +10,10 @@
   wire settles); the expected end is the latest turn's start plus the turns
   left times the mean spacing of the turns from the second on (the second
   wire heats as soon as the first settles), plus the last turn's heating and
-  cooling (1.9 turn spacings, measured on sim:// with configs/prfc.yaml: last
-  heating at 423 s, end 518 s, turns 50.6 s apart). Before three turns have
-  been seen it uses 50 s per turn (the same run). The time shown is marked as
-  an estimate (``~``).
+  cooling (``PRFC_LAST_TURNS`` turn spacings). Before three turns have been
+  seen it uses ``PRFC_TURN_S`` per turn. Both constants come from a
+  ``sim://`` run of configs/prfc.yaml (the figures are in docs/cli.md, the
+  progress table). The time shown is marked as an estimate (``~``).
 
 :class:`Progress` is fed every frame (cheap: it compares the wire states with
 the previous frame's) and answers ``(elapsed, expected end, label)``.
