@@ -76,6 +76,7 @@ def test_profile_loops(tmp_path):
     assert_png(paths["v_disp_loops.png"], (650, 500))
 
 
+@pytest.mark.slow
 def test_follow_redraws_until_summary(tmp_path):
     """plot --follow draws from a run directory another process is still writing, and ends with it."""
     rig = Rig.from_presets(["sma1"], ambient_c=24.0, seed=1, noise=True)
@@ -131,6 +132,7 @@ def _save_many(path: str) -> int:
     return 0
 
 
+@pytest.mark.slow
 def test_figures_written_at_once_to_one_path_do_not_collide(tmp_path):
     # Two `smarig compare` in one directory write compare.png at the same time: each
     # save uses its own temporary file, so both succeed and one whole PNG remains.

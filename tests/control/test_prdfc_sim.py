@@ -38,6 +38,7 @@ def runs(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", KINDS)
 def test_tracking_within_1_5_times_the_traditional_rmse(runs, kind):
     # Measured (docs/prdfc.md, seed 0, SMA2 recalibrated): ratios 1.23 / 1.36 / 0.92.
@@ -45,6 +46,7 @@ def test_tracking_within_1_5_times_the_traditional_rmse(runs, kind):
     assert p.rmse_mm <= 1.5 * d.rmse_mm, (kind, p.rmse_mm, d.rmse_mm)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", KINDS)
 def test_prdfc_finishes_cooling_earlier(runs, kind):
     # docs/prdfc.md: the step's margin is the thinnest (2.1-8.4 s over seeds 0-3: SMA2,
@@ -57,6 +59,7 @@ def test_prdfc_finishes_cooling_earlier(runs, kind):
     assert p.cooling_done_s < d_done - margin, (kind, p.cooling_done_s, d.cooling_done_s)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", KINDS)
 def test_hand_overs_are_bumpless(runs, kind):
     r = runs["prdfc", kind][0]
@@ -84,6 +87,7 @@ def test_hand_overs_are_bumpless(runs, kind):
             assert jump <= allowed, (kind, ev, w, cmd[i - 1], cmd[i], allowed)
 
 
+@pytest.mark.slow
 def test_square_wave_hands_over_and_releases_each_period(runs):
     kinds = [(ev["wire"], ev["kind"]) for ev in runs["prdfc", "square"][0].events]
     assert kinds.count(("sma1", "handover")) == 3
@@ -103,18 +107,21 @@ def held_step(runs, request):
     return a["t"][held] - t0, a["contraction"][held, 0], loaded.controller.hold.learn_s
 
 
+@pytest.mark.slow
 def test_held_wire_drifts_less_than_0_05_mm_while_the_other_tracks(held_step):
     # Measured: 0.010, 0.023, 0.029 mm at seeds 1-3 (0.049-0.057 without hold_start_duty).
     _, c, _ = held_step
     assert c.max() - c.min() < 0.05, (c.min(), c.max())
 
 
+@pytest.mark.slow
 def test_held_wire_is_steady_after_the_catch(held_step):
     t, c, learn_s = held_step
     after = c[t >= learn_s]  # measured: 0.003, 0.001, 0.013 mm at seeds 1-3
     assert after.max() - after.min() < 0.02, (after.min(), after.max())
 
 
+@pytest.mark.slow
 def test_validate_warns_when_a_part_exceeds_the_stroke(runs):
     stroke = runs["ident"]["sma1"][2].stroke_mm
     loaded = load_recipe(CONFIGS / "prdfc_step.yaml",
@@ -164,6 +171,7 @@ def square_seeds(runs, tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 def test_square_floors_hold_on_other_seeds(square_seeds, seed):
     # Measured: ratios 0.84 / 0.96 / 0.91, earlier by 11.4 / 8.6 / 11.5 s (seeds 1-3).
@@ -178,6 +186,7 @@ def _handovers(loaded):
     return [ev for ev in tr.events if ev["kind"] == "handover"], tr
 
 
+@pytest.mark.slow
 def test_proportional_loop_hands_over(runs):
     """Ki = 0: tracking the reference (approach: reference) reaches the part's end and hands
     over; capped at the part's end (approach: part_end) the P loop settles short of it."""

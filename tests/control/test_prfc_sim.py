@@ -45,6 +45,7 @@ def tuned(chain):
     return run_closed_loop(controller([chain["override"]]), duration_s=1500)
 
 
+@pytest.mark.slow
 def test_every_cycle_is_recorded_and_analysed(chain):
     kinds = [(e["wire"], e["kind"]) for e in chain["prfc"].events]
     for w in WIRES:
@@ -56,6 +57,7 @@ def test_every_cycle_is_recorded_and_analysed(chain):
     assert {"martensite", "heating", "settling", "holding", "released"} <= set(st)
 
 
+@pytest.mark.slow
 def test_release_s_comes_from_the_release_events(chain):
     for w in WIRES:
         rel = sorted(float(e["t_s"]) for e in chain["prfc"].events
@@ -64,6 +66,7 @@ def test_release_s_comes_from_the_release_events(chain):
             assert min(abs(c.figures.release_s - r) for r in rel) < 1e-6
 
 
+@pytest.mark.slow
 def test_latency_after_release_at_most_4_s_against_binary(chain):
     for w in WIRES:
         t_cd = [c.figures.T_cd_s for c in chain["cycles"][w]]
@@ -85,6 +88,7 @@ def _means(chain):
     return out
 
 
+@pytest.mark.slow
 def test_cycle_time_at_least_20_percent_shorter_than_binary(chain):
     m = _means(chain)
     gains = {w: 100 * (b - p) / b for w, (b, p, _) in m.items()}
@@ -92,6 +96,7 @@ def test_cycle_time_at_least_20_percent_shorter_than_binary(chain):
     assert all(g >= 20.0 for g in gains.values()), gains
 
 
+@pytest.mark.slow
 def test_cycle_time_near_the_latency_free_bound(chain):
     m = _means(chain)
     rel = {w: abs(p - bound) / bound for w, (_, p, bound) in m.items()}
@@ -99,6 +104,7 @@ def test_cycle_time_near_the_latency_free_bound(chain):
     assert all(r <= 0.10 for r in rel.values()), rel
 
 
+@pytest.mark.slow
 def test_cycle_time_shorter_than_binary(chain):
     for w, (b, p, bound) in _means(chain).items():
         assert p < b - 5.0, (w, b, p)
@@ -110,6 +116,7 @@ def _handed(tuned):
     return {k: lv[:-1] for k, lv in held_levels(tuned).items()}
 
 
+@pytest.mark.slow
 def test_held_level_does_not_drift_over_five_cycles(tuned):
     # Issue 5: at least five consecutive cycles without drift of the held level beyond
     # 0.05 mm (measured 0.028 / 0.026 mm, seed 1, 2026-12-17; docs/prfc.md).
@@ -118,6 +125,7 @@ def test_held_level_does_not_drift_over_five_cycles(tuned):
         assert max(lv) - min(lv) <= 0.05, (k, lv)
 
 
+@pytest.mark.slow
 def test_held_level_stays_near_the_stroke_every_cycle(tuned):
     # Regression guard: a hold that lost its wire would hand over near 0 mm.
     for k, lv in _handed(tuned).items():
@@ -125,6 +133,7 @@ def test_held_level_stays_near_the_stroke_every_cycle(tuned):
         assert max(lv) - min(lv) <= 0.15 and min(lv) > 0.5, (k, lv)
 
 
+@pytest.mark.slow
 def test_no_wire_heats_while_another_heats_and_one_is_held(tuned):
     for st in tuned.states:
         assert sum(s == "heating" for s in st) <= 1
@@ -160,16 +169,19 @@ def holds(chain, tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_held_60_s_without_extending_far(holds):
     # Regression guard: a hold that lost its grip extends by the whole stroke (0.8 mm).
     for w, (_, drift) in holds.items():
         assert drift < 0.1, (w, drift)
 
 
+@pytest.mark.slow
 def test_held_60_s_drift_below_0_03_mm(holds):
     assert max(d for _, d in holds.values()) < 0.03, holds
 
 
+@pytest.mark.slow
 def test_held_60_s_within_3_mohm_rms(holds):
     # Issue 5: measured 1.8 / 1.6 mOhm (SMA1 / SMA2); plant seeds 1-5: 1.6-2.9 / 1.4-2.0
     # (docs/prfc.md). It hinges on identify reading R_ms from a local fit, not one
@@ -178,6 +190,7 @@ def test_held_60_s_within_3_mohm_rms(holds):
     assert max(rms for rms, _ in holds.values()) <= 3.0, holds
 
 
+@pytest.mark.slow
 def test_thesis_findings_p_alone_extends_too_much_ki_overheats(chain):
     """In-process rig with true temperature and contraction: the tuned hold against
     proportional gain alone (thesis Kp = 500) and against a large integral gain."""

@@ -199,6 +199,7 @@ def _loop_peaks_c(truth, data):
     ]
 
 
+@pytest.mark.slow
 def test_ch6_recipe_slope_fit_reproduces_the_nested_loops(ch6_short_run):
     """Three of configs/profile_ch6.yaml's triangles (2.35, 1.822, 1.47 V) at its slope and with
     its pulse off; default free set from a base with every free parameter off the truth."""

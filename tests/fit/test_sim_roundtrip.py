@@ -38,6 +38,7 @@ def record(out: Path, heat_s: float, port: str = "sim://") -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_sim_run_replays_at_noise_level_and_fitted_file_runs_on_sim(tmp_path):
     run5 = load_run(record(tmp_path / "r5", 5.0))
     assert run5.settle_s == 90.0  # the sim's default pre-run settle, from the port URL

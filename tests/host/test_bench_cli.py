@@ -6,10 +6,13 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from smarig.cli import main
 from smarig.cli.cmd_bench import TARGETS
 
 
+@pytest.mark.slow
 def test_bench_json_has_the_issue_keys_and_a_verdict_per_target(capsys):
     assert main(["bench", "--json", "--duration", "30"]) == 0
     out = json.loads(capsys.readouterr().out)

@@ -132,6 +132,7 @@ def test_every_exit_path_commands_duties_zero(tmp_path):
     assert any(isinstance(c, SetDuties) and c.duties[0] == 255 for c in sent)  # it was heating
 
 
+@pytest.mark.slow
 def test_sigkill_mid_run_leaves_readable_frames(tmp_path):
     out = tmp_path / "k"
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))

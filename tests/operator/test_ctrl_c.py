@@ -9,6 +9,7 @@ import signal
 import subprocess
 import time
 
+import pytest
 from cli_session import cli_env
 from fakedev import PtyDevice
 
@@ -31,6 +32,7 @@ def _heating(dev: PtyDevice) -> bool:
     return any(d.duties[0] == 255 for d in dev.sent(SetDuties))
 
 
+@pytest.mark.slow
 def test_first_ctrl_c_stops_gracefully_with_heaters_off(tmp_path):
     out = tmp_path / "g"
     with PtyDevice() as dev:

@@ -7,6 +7,7 @@ import sys
 import time
 
 import numpy as np
+import pytest
 
 from _shared import BINARY
 from smarig.cli import main
@@ -122,6 +123,7 @@ def _wait_for_display(timeout_s: float = 15.0) -> None:
         time.sleep(0.1)
 
 
+@pytest.mark.slow
 def test_plot_window_on_a_virtual_display(tmp_path, monkeypatch):
     """With a display the drawing process opens a window (TkAgg on Xvfb here), keeps
     drawing while rows stream in, and keeps the window open after the run."""

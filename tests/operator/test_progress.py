@@ -64,6 +64,7 @@ def test_prfc_counts_turns_and_refines_its_estimate():
     assert 0.2 < frac < 0.25 and text.startswith("elapsed 121 of ~") and "turn 4 of 10" in text
 
 
+@pytest.mark.slow
 def test_plain_lines_of_a_prfc_run_show_turns_and_the_estimated_end(tmp_path):
     p = subprocess.run(
         smarig_argv(

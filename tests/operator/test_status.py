@@ -7,6 +7,7 @@ import json
 import re
 import subprocess
 
+import pytest
 from cli_session import cli_env, strip_ansi
 from rich.console import Console
 
@@ -103,6 +104,7 @@ def test_make_observer_choices():
 # ------------------------------------------------------------------ the CLI itself
 
 
+@pytest.mark.slow
 def test_cli_under_a_terminal_draws_a_live_panel(pty_run, tmp_path):
     out = tmp_path / "run"
     r = pty_run(["run", "binary", "--port", "sim://?realtime=1", "--recipe", BINARY,
@@ -122,6 +124,7 @@ def test_cli_under_a_terminal_draws_a_live_panel(pty_run, tmp_path):
     assert "\x1b[" in r.raw.decode()  # it really was the rich view, with escapes
 
 
+@pytest.mark.slow
 def test_ctrl_c_typed_at_the_terminal_aborts_with_heaters_off(pty_run, tmp_path):
     out = tmp_path / "c"
     r = pty_run(["run", "binary", "--port", "sim://?realtime=1", "--recipe", BINARY,
@@ -168,6 +171,7 @@ def test_cli_without_terminal_prints_plain_lines(tmp_path):
     assert json.loads((out / "summary.json").read_text())["status"] == "success"
 
 
+@pytest.mark.slow
 def test_dumb_terminal_and_plain_flag_fall_back_to_lines(pty_run, tmp_path):
     r = pty_run(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out",
                  str(tmp_path / "d"), "--duration", "6"], env=cli_env(TERM="dumb"))
@@ -263,6 +267,7 @@ def test_rich_view_restores_everything_even_without_on_end():
         root.removeHandler(handler)
 
 
+@pytest.mark.slow
 def test_panel_and_plot_file_together_under_a_terminal(pty_run, tmp_path):
     png = tmp_path / "live.png"
     r = pty_run(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out",

@@ -27,6 +27,7 @@ def _loaded(*over: str):
     return load_recipe(Path(BINARY), mode="binary", overrides=list(over))
 
 
+@pytest.mark.slow
 def test_a_slow_fsync_does_not_trip_the_device_watchdog(rig, monkeypatch, tmp_path):
     real = os.fsync
 
@@ -134,6 +135,7 @@ def test_run_dirs_made_in_the_same_second_are_distinct(tmp_path):
     assert dirs[1].name == "20260101T000000Z-binary-2"
 
 
+@pytest.mark.slow
 def test_a_closed_stdout_is_not_a_failure(tmp_path):
     out = tmp_path / "pipe"
     p = subprocess.Popen(
