@@ -20,6 +20,7 @@ import numpy as np
 
 from smarig.errors import PlantError
 from smarig.plant.rig import Rig
+from smarig.types import SUPPLY_V
 
 DEFAULT_PULSE_S = 1.1e-3
 
@@ -134,7 +135,7 @@ def binary_cycle(
     rig: Rig,
     wire: int,
     heat_s: float,
-    volts: float = 5.0,
+    volts: float = SUPPLY_V,
     pre_s: float = 5.0,
     post_s: float = 100.0,
     sample_s: float = 0.05,

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from smarig.plant.params import RigParams, WireParams
+from smarig.types import SUPPLY_V
 
 DEFAULT_PULSE_S = 1.1e-3
 
@@ -103,7 +104,7 @@ def binary(
     rig: RigParams,
     index: int,
     heat_s: float,
-    volts: float = 5.0,
+    volts: float = SUPPLY_V,
     pre_s: float = 5.0,
     post_s: float = 110.0,
     pulse_s: float = DEFAULT_PULSE_S,

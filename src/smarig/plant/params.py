@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from smarig.errors import PlantError
+from smarig.types import SUPPLY_V
 
 
 @dataclass(frozen=True)
@@ -279,7 +280,7 @@ class RigParams:
         Longest internal integration step.
     """
 
-    supply_v: float = 5.0
+    supply_v: float = SUPPLY_V
     r_shunt_ohm: float = 1.1
     r_ds_on_ohm: float = 0.08
     r_series_ohm: float = 0.0
