@@ -64,6 +64,7 @@ def test_prfc_counts_turns_and_refines_its_estimate():
     assert 0.2 < frac < 0.25 and text.startswith("elapsed 121 of ~") and "turn 4 of 10" in text
 
 
+@pytest.mark.slow
 def test_plain_lines_of_a_prfc_run_show_turns_and_the_estimated_end(tmp_path):
     p = subprocess.run(
         smarig_argv(
@@ -101,7 +102,7 @@ def test_rich_panel_uses_the_plan():
     from smarig.cli.ui.status import RichStatus
 
     view = RichStatus(console=Console(file=io.StringIO(), width=120), plan=_plan("prdfc_step.yaml"))
-    view._info = {"mode": "prdfc", "port": "sim://", "run_dir": "r"}
+    view.info = {"mode": "prdfc", "port": "sim://", "run_dir": "r"}
     view._snap = Snapshot(t_s=33.0, duration_s=200.0, wires=["sma1", "sma2"])
     out = io.StringIO()
     Console(file=out, width=120).print(view._panel())

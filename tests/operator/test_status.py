@@ -7,6 +7,7 @@ import json
 import re
 import subprocess
 
+import pytest
 from cli_session import cli_env, strip_ansi
 from rich.console import Console
 
@@ -32,7 +33,7 @@ def _render(view: RichStatus) -> str:
 
 def test_panel_shows_every_field_the_operator_needs():
     view = RichStatus(console=Console(file=io.StringIO()))
-    view._info = {"mode": "prfc", "port": "/dev/ttyACM0", "run_dir": "runs/x", "wires": ["sma1", "sma2"]}
+    view.info = {"mode": "prfc", "port": "/dev/ttyACM0", "run_dir": "runs/x", "wires": ["sma1", "sma2"]}
     view.on_frame(_snap())
     out = _render(view)
     assert "smarig run prfc" in out and "/dev/ttyACM0" in out and "runs/x" in out
@@ -49,12 +50,12 @@ def test_panel_shows_every_field_the_operator_needs():
 
 def test_panel_without_duration_and_with_tripped_interlock():
     view = RichStatus(console=Console(file=io.StringIO()))
-    view._info = {"mode": "binary", "port": "sim://", "run_dir": "r", "wires": ["sma1"]}
+    view.info = {"mode": "binary", "port": "sim://", "run_dir": "r", "wires": ["sma1"]}
     view.on_frame(_snap(duration_s=float("inf"), wires=["sma1"], states=("heating",),
                         r_ohm=(1.5,), r_ref_ohm=(), duties=(255,), ref_mm=None))
     out = _render(view)
     assert "no fixed duration" in out and "%" not in out
-    view._summary = {"status": "failed", "reason": "interlock max_full_power: sma1 ...",
+    view.summary = {"status": "failed", "reason": "interlock max_full_power: sma1 ...",
                      "interlock": "interlock max_full_power", "duties_zeroed": True, "wall_s": 9.0}
     out = _render(view)
     assert "interlock TRIPPED: interlock max_full_power" in out
@@ -103,6 +104,7 @@ def test_make_observer_choices():
 # ------------------------------------------------------------------ the CLI itself
 
 
+@pytest.mark.slow
 def test_cli_under_a_terminal_draws_a_live_panel(pty_run, tmp_path):
     out = tmp_path / "run"
     r = pty_run(["run", "binary", "--port", "sim://?realtime=1", "--recipe", BINARY,
@@ -122,6 +124,7 @@ def test_cli_under_a_terminal_draws_a_live_panel(pty_run, tmp_path):
     assert "\x1b[" in r.raw.decode()  # it really was the rich view, with escapes
 
 
+@pytest.mark.slow
 def test_ctrl_c_typed_at_the_terminal_aborts_with_heaters_off(pty_run, tmp_path):
     out = tmp_path / "c"
     r = pty_run(["run", "binary", "--port", "sim://?realtime=1", "--recipe", BINARY,
@@ -168,6 +171,7 @@ def test_cli_without_terminal_prints_plain_lines(tmp_path):
     assert json.loads((out / "summary.json").read_text())["status"] == "success"
 
 
+@pytest.mark.slow
 def test_dumb_terminal_and_plain_flag_fall_back_to_lines(pty_run, tmp_path):
     r = pty_run(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out",
                  str(tmp_path / "d"), "--duration", "6"], env=cli_env(TERM="dumb"))
@@ -263,6 +267,7 @@ def test_rich_view_restores_everything_even_without_on_end():
         root.removeHandler(handler)
 
 
+@pytest.mark.slow
 def test_panel_and_plot_file_together_under_a_terminal(pty_run, tmp_path):
     png = tmp_path / "live.png"
     r = pty_run(["run", "binary", "--port", "sim://", "--recipe", BINARY, "--out",
@@ -316,6 +321,6 @@ def test_a_broken_view_never_ends_the_experiment(tmp_path, caplog):
 
 def test_a_drawing_error_shows_in_the_panel_instead_of_killing_rich():
     view = RichStatus(console=Console(file=io.StringIO()))
-    view._info = {"mode": "binary", "port": "sim://", "run_dir": "r", "wires": ["sma1"]}
+    view.info = {"mode": "binary", "port": "sim://", "run_dir": "r", "wires": ["sma1"]}
     view.on_frame(_snap(wires=["sma1"], duties=("not a number",)))
     assert "(status view error: ValueError" in _render(view)

@@ -35,7 +35,7 @@ import numpy as np
 
 import smarig.commission.modes  # noqa: F401  (registers the pulse and hold_scan modes)
 from smarig import __version__
-from smarig.analysis.identify import PhaseResistances, identify_run
+from smarig.analysis.identify import IdentifiedPhase, identify_run
 from smarig.commission.checks import check_rig, displacement_alive, load_zero_n
 from smarig.commission.ladder import LadderRules, PulseResult, decide, planned_pulses
 from smarig.errors import AnalysisError, DeviceError, RecipeError, SmarigError
@@ -87,7 +87,7 @@ class WireOutcome:
     wire: str
     pulses: list[tuple[PulseResult, Path]] = field(default_factory=list)
     chosen: PulseResult | None = None
-    phase: PhaseResistances | None = None
+    phase: IdentifiedPhase | None = None
     hold_run: Path | None = None
     hold_duty: float = math.nan
     catch_duty: float = math.nan
@@ -383,7 +383,8 @@ class Commissioner:
     def section(self, o: WireOutcome, checks: RunData) -> dict[str, Any]:
         assert o.phase is not None and o.chosen is not None and o.hold_run is not None
         ph = o.phase
-        hello = checks.meta.get("hello") or {}
+        meta = checks.run_meta
+        hello = meta.hello
         return {
             "heat_s": float(o.chosen.heat_s),
             "phase_resistances": phase_dict(ph.r_mf_ohm, ph.r_as_ohm, ph.r_af_ohm, ph.r_ms_ohm,
@@ -391,7 +392,7 @@ class Commissioner:
             "hold_duty": round(o.hold_duty, 2),
             "provenance": {
                 "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-                "port": str(checks.meta.get("port", self.port)),
+                "port": meta.port if meta.port is not None else str(self.port),
                 "firmware": f"{hello.get('firmware', '?')} {hello.get('firmware_version', '')}".strip(),
                 "smarig_version": __version__,
                 "ambient_c": self.rig.recipe.rig.ambient_c,

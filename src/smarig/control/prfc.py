@@ -69,6 +69,7 @@ from smarig.control.base import Output, Sample, volts_to_duty
 from smarig.control.hold import BalanceHold, HoldPhase
 from smarig.control.pi import PIGains, PILoop
 from smarig.signal.filters import ema_alpha
+from smarig.types import SUPPLY_V
 
 
 @dataclass(frozen=True, slots=True)
@@ -180,8 +181,8 @@ class ResistanceHold:
         With ``warm``, the catch starts instead from ``warm_fraction`` (1.0)
         times the mean duty of the previous hold after its catch (when there
         was one): the duty that held this wire at its transformation front
-        last time. (0.85 was tried against the ceiling's creep from cycle to
-        cycle on sim://; it lengthened SMA1's latency, docs/prfc.md.)
+        last time. A smaller fraction slows the wire's next contraction
+        (docs/prfc.md, "Tried and not kept").
         """
         self.target = target_ohm
         duty = (self.warm_fraction * self.last_keep_duty if warm and math.isfinite(self.last_keep_duty)
@@ -360,7 +361,7 @@ class PRFCSettings:
     phase: tuple[PhaseResistances, ...]
     hold_gains: PIGains
     cycles: int = 5
-    heat_volts: float = 5.0
+    heat_volts: float = SUPPLY_V
     max_heat_s: tuple[float, ...] = ()
     heat_s: tuple[float, ...] = ()
     min_heat_s: float = 0.5
@@ -493,7 +494,12 @@ class PRFCController:
         level = p.r_ms_ohm + s.martensite_fraction * (p.r_mf_ohm - p.r_ms_ohm)
         return w.ema >= level and abs(w.d_ema - w.hist[0][1]) < s.flat_mm
 
-    def _release(self, k: int, t: float, why: str) -> None:
+    def wire(self, k: int) -> _Wire:
+        """Wire ``k``'s tracked state (phase, hold, filters), for reports and tests."""
+        return self._w[k]
+
+    def release(self, k: int, t: float, why: str) -> None:
+        """Power wire ``k`` off at ``t`` (``release`` event with ``why``); it cools to martensite."""
         w = self._w[k]
         self._set(k, WireState.RELEASED, t)
         w.released_at = t
@@ -538,7 +544,7 @@ class PRFCController:
                         done = f"heating time {self.heat_time[k]:g} s"
                     if done:
                         self._event(k, "heat_off", t, done)
-                        self._settle(k, t)
+                        self.settle(k, t)
                     elif heated >= min(self.heat_time[k], self.max_heat[k]):
                         if heated >= self.heat_time[k]:
                             kind, why = "heating time", (
@@ -600,7 +606,9 @@ class PRFCController:
         w, p = self._w[k], self.s.phase[k]
         return self._armed(k) and w.r_peak - w.r_min >= 0.4 * (p.r_as_ohm - p.r_af_ohm)
 
-    def _settle(self, k: int, t: float) -> None:
+    def settle(self, k: int, t: float) -> None:
+        """Wire ``k`` reached R_af at ``t``: stop heating, hold it from its minimum resistance
+        (releasing the oldest held wires beyond ``max_held``)."""
         w = self._w[k]
         self._set(k, WireState.SETTLING, t)
         w.duty = 0.0
@@ -612,7 +620,7 @@ class PRFCController:
         # The heater reached R_af: release the oldest held wires beyond max_held.
         while len(self._held) > self.s.max_held:
             j = self._held[0]
-            self._release(j, t, f"{self._name(k)} reached R_af")
+            self.release(j, t, f"{self._name(k)} reached R_af")
 
     def _settling(self, k: int, r: float, t: float) -> None:
         w, p, s = self._w[k], self.s.phase[k], self.s
@@ -690,7 +698,7 @@ class PRFCController:
         for j in list(self._held):
             if (others_done and self._w[j].state is WireState.HOLDING
                     and t - self._w[j].since >= self.s.final_hold_s):
-                self._release(j, t, "programme finished")
+                self.release(j, t, "programme finished")
         if all(w.state is WireState.MARTENSITE for w in self._w):
             self._done = True
 

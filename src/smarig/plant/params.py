@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from smarig.errors import PlantError
+from smarig.types import SUPPLY_V
 
 
 @dataclass(frozen=True)
@@ -279,7 +280,7 @@ class RigParams:
         Longest internal integration step.
     """
 
-    supply_v: float = 5.0
+    supply_v: float = SUPPLY_V
     r_shunt_ohm: float = 1.1
     r_ds_on_ohm: float = 0.08
     r_series_ohm: float = 0.0
@@ -401,7 +402,7 @@ SMA2 = replace(
     r_a_slope_ohm_k=1.239e-3,
 )
 
-#: The node wires (issue 12, docs/simulator.md): 24 nodes between two ends, written by
+#: The node wires (docs/simulator.md): 24 nodes between two ends, written by
 #: ``smarig calibrate-presets``. Not yet the defaults: the closed-loop constants
 #: re-derived on them do not yet meet every PRFC floor (docs/simulator.md).
 SMA1_NODES = _data_preset("sma1_nodes")

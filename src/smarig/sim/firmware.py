@@ -58,7 +58,7 @@ from smarig.protocol.lines import (
     format_error,
     format_hello,
 )
-from smarig.types import Flags, Hello
+from smarig.types import PWM_MAX, Flags, Hello
 
 __all__ = [
     "MAX_WIRES",
@@ -85,7 +85,8 @@ _CMD_ERROR, _OVERRUN = int(Flags.CMD_ERROR), int(Flags.OVERRUN)
 
 
 class PlantLike(Protocol):
-    """What the emulated firmware needs from a plant (:class:`smarig.plant.Rig` has it)."""
+    """What the emulated firmware and the simavr harness (:mod:`smarig.avrsim.loop`) need from
+    a plant (:class:`smarig.plant.Rig` has it)."""
 
     @property
     def n_wires(self) -> int: ...
@@ -145,7 +146,7 @@ class PlantDriver:
         if t_us <= p:
             return
         span = t_us - p
-        duties = [d / 255.0 for d in self.duties]
+        duties = [d / PWM_MAX for d in self.duties]
         for j, (a, b) in enumerate(self._pulse_windows):
             lo = a if a > p else p
             hi = b if b < t_us else t_us
@@ -188,7 +189,7 @@ class SmarigFirmware(PlantDriver):
     Parameters
     ----------
     plant : PlantLike
-        The rig model (``n_wires`` 1..4).
+        The rig model (``n_wires`` 1..``MAX_WIRES``).
     rate_hz : int
         Power-up sample rate, 10..100 Hz (the real firmware powers up at 20).
     pulse : bool
@@ -370,7 +371,7 @@ class SmarigFirmware(PlantDriver):
                 on = True
             else:
                 d = self.duties[k]
-                on = d >= 255 or (d > 0 and rnd() * 255.0 < d)
+                on = d >= PWM_MAX or (d > 0 and rnd() * PWM_MAX < d)
             fields.extend(self._read_taps(k, on))
         fields.append(adc(plant.displacement_volts()))
         fields.append(adc(plant.load_volts()))
