@@ -194,6 +194,14 @@ def _model_of(name: str, loaded: LoadedRecipe):  # noqa: ANN202 - WireParams
         raise RecipeError(f"controller.model: {exc}") from None
 
 
+def _tracking_cfg(loaded: LoadedRecipe) -> TrackingCfg:
+    c = loaded.controller
+    if not isinstance(c, TrackingCfg):
+        raise RecipeError(f"mode {loaded.mode!r}: expected a tracking controller section, got "
+                          f"{type(c).__name__}")
+    return c
+
+
 def tracking_settings(loaded: LoadedRecipe):  # noqa: ANN201 - TrackingSettings
     """The tracking controller's settings: model from ``controller.model`` (a preset or a
     fitted file), circuit and idle wires from the recipe (never from the simulator)."""
@@ -202,13 +210,13 @@ def tracking_settings(loaded: LoadedRecipe):  # noqa: ANN201 - TrackingSettings
     from smarig.control.tracking import ObserverGains, TrackingSettings
     from smarig.plant.params import PRESETS, RIG_PRESETS, RigParams
 
-    c = loaded.controller
+    c = _tracking_cfg(loaded)
     rig = loaded.recipe.rig
     names = loaded.recipe.wire_names()
-    wname = c.wire or names[0]  # type: ignore[attr-defined]
+    wname = c.wire or names[0]
     w = names.index(wname)
     wcfg = rig.wires[w]
-    model = _model_of(c.model or f"{wcfg.preset or 'sma1'}", loaded)  # type: ignore[attr-defined]
+    model = _model_of(c.model or f"{wcfg.preset or 'sma1'}", loaded)
     if rig.ambient_c is not None:
         model = replace(model, ambient_c=float(rig.ambient_c))
     base = RIG_PRESETS.get(wcfg.preset or "", RigParams())
@@ -217,29 +225,29 @@ def tracking_settings(loaded: LoadedRecipe):  # noqa: ANN201 - TrackingSettings
     # so their compliance is added; a fitted file (smarig fit models one wire, the
     # others' compliance is in its fitted stroke when its runs came from this rig) not.
     idle = 0.0
-    mname = c.model or ""  # type: ignore[attr-defined]
+    mname = c.model or ""
     for k, other in enumerate(rig.wires):
         if k == w or mname.startswith("file:"):
             continue
         ow = PRESETS.get(other.preset or "", PRESETS["sma1"])
         idle += ow.length_m / (ow.area_m2 * ow.youngs_m_pa)
-    g = c.gains  # type: ignore[attr-defined]
-    ob = c.observer  # type: ignore[attr-defined]
+    g = c.gains
+    ob = c.observer
     return TrackingSettings(
-        reference=build_reference(c.reference, loaded),  # type: ignore[attr-defined]
+        reference=build_reference(c.reference, loaded),
         model=model,
         circuit=circuit,
         wire=w,
         n_wires=len(names),
         idle_compliance_m_n=idle,
-        pulse_s=c.pulse_us * 1e-6 if rig.pulse else 0.0,  # type: ignore[attr-defined]
-        settle_s=c.settle_s,  # type: ignore[attr-defined]
+        pulse_s=c.pulse_us * 1e-6 if rig.pulse else 0.0,
+        settle_s=c.settle_s,
         period_s=1.0 / rig.sample_rate_hz,
-        horizon_s=c.horizon_s,  # type: ignore[attr-defined]
+        horizon_s=c.horizon_s,
         gains=PIGains(g.kp, g.ki, g.kd),
         observer=ObserverGains(ob.disp_gain, ob.resistance_gain, ob.max_step_k),
-        cool_s=c.cool_s,  # type: ignore[attr-defined]
-        preview=c.preview,  # type: ignore[attr-defined]
+        cool_s=c.cool_s,
+        preview=c.preview,
     )
 
 
@@ -248,7 +256,7 @@ def tracking_warnings(loaded: LoadedRecipe) -> list[str]:
     from smarig.control.tracking import feasibility
 
     st = tracking_settings(loaded)
-    return [x.message() for x in feasibility(st, loaded.controller.feasibility_tol_mm)]  # type: ignore[attr-defined]
+    return [x.message() for x in feasibility(st, _tracking_cfg(loaded).feasibility_tol_mm)]
 
 
 def build_tracking(c: TrackingCfg, loaded: LoadedRecipe) -> Controller:
