@@ -157,6 +157,7 @@ def fit_scaling(tmp: Path) -> dict:
                    af_c=truth.af_c - 1.5, stroke_m=truth.stroke_m * 0.95,
                    r_m_ohm=truth.r_m_ohm + 0.004)
     out: dict = {"starts": 3, "load_before": _load()}
+    fit([data], base, names, n_starts=1, workers=1)  # warm-up: imports, the kernel's cache
     t0 = time.perf_counter()
     serial = fit([data], base, names, n_starts=3, workers=1)
     out["serial_s"] = round(time.perf_counter() - t0, 3)
