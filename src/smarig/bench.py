@@ -14,6 +14,9 @@ Figures (keys of ``smarig bench --json``):
   one temperature per wire), time loop in the kernel; floor 1e6.
   ``batch_wire_seconds_per_s_<preset>``: the same for each thermal preset
   (``lumped``; ``sma1_nodes``, the node wire with its ends).
+  ``batch_wire_seconds_per_s_threads``: the lumped batch on all cores (numba's
+  threads over blocks of wires; floor 1e6 on the machine), ``batch_threads`` their
+  number.
 - ``rig_loop_speedup``: one two-wire ``sma1,sma2`` rig with the time loop in
   the kernel; floor 20,000. ``rig_loop_speedup_lumped`` (two lumped wires) and
   ``rig_loop_speedup_nodes`` (``sma1_nodes,sma2_nodes``) beside it.
@@ -113,6 +116,13 @@ def run_all(duration_s: float = 600.0) -> dict[str, Any]:
     out["batch_wire_seconds_per_s_sma1_nodes"] = float(
         plant_bench.batch_wire_seconds_per_s(wire="sma1_nodes")
     )
+    out["batch_wire_seconds_per_s_threads"] = float(plant_bench.batch_wire_seconds_per_s_threads())
+    try:
+        import numba
+
+        out["batch_threads"] = int(numba.get_num_threads())
+    except ImportError:  # the pure-Python plant: one thread
+        out["batch_threads"] = 1
     out["rig_loop_speedup"] = float(plant_bench.rig_loop_speedup(("sma1", "sma2")))
     out["rig_loop_speedup_nodes"] = float(
         plant_bench.rig_loop_speedup(("sma1_nodes", "sma2_nodes"))

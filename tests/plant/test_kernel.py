@@ -124,3 +124,23 @@ def test_runs_without_numba_with_a_warning():
     rig = Rig.from_presets(["sma1", "sma2"], noise=False)
     rig.step(1.0, [1.0, 0.0])
     assert float(lines[1]) == pytest.approx(rig.truth().temperature_c[0], rel=1e-9)
+
+
+def test_threaded_batch_is_the_serial_batch_to_the_last_bit():
+    import numpy as np
+
+    from smarig.plant import kernel
+    from smarig.plant.bench import _schedule
+    from smarig.plant.params import RIG_PRESETS, preset
+
+    names = ["lumped", "sma1_nodes", "lumped", "ch6", "sma2_nodes", "lumped", "lumped"]
+    wires = [preset(n) for n in names]
+    d = _schedule(600, len(names), 0.05)
+    a = kernel.build(wires, RIG_PRESETS["sma1"])
+    b = kernel.build(wires, RIG_PRESETS["sma1"])
+    ra = np.empty((60, len(names), kernel.NO))
+    rb = np.empty_like(ra)
+    kernel.run_wires(*a, 0.05, d, 10, ra)
+    kernel.run_wires_threads(*b, 0.05, d, 10, rb, 3)  # blocks of 3, 3 and 1 wires
+    assert np.array_equal(ra, rb)
+    assert all(np.array_equal(x, y, equal_nan=True) for x, y in zip(a, b, strict=True))

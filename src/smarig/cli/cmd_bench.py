@@ -14,6 +14,8 @@ TARGETS = {
     "frame_p99_ms": ("<", 1.0),
     "plant_speedup": (">=", 1000.0),
     "batch_wire_seconds_per_s": (">=", 1e6),
+    # the same batch on all the machine's cores (numba threads over blocks of wires)
+    "batch_wire_seconds_per_s_threads": (">=", 1e6),
     "rig_loop_speedup": (">=", 20000.0),
     # the sim:// loop on the default (node) wires against the same loop on the lumped
     # wire, measured in the same run: no slower, within the run-to-run scatter (5 %)
@@ -70,6 +72,8 @@ MEANING = {
                      "calibrations take longer",
     "batch_wire_seconds_per_s": "the compiled plant's batch is slower: smarig fit and the "
                                 "calibration take longer",
+    "batch_wire_seconds_per_s_threads": "the batch on all cores is slower: large batches "
+                                        "(calibration sweeps) take longer",
     "rig_loop_speedup": "one two-wire rig stepped alone is slower than its target: every "
                         "simulated run's plant share grows",
     "loop_ratio_vs_lumped": "the node-wire presets slow the sim:// loop more than expected "

@@ -11,6 +11,8 @@
   preset stepped at 50 ms with varied duties, the time loop inside the
   kernel; wire-seconds simulated per wall-clock second. Floor: 1e6 with 1000
   wires of the ``lumped`` preset.
+- :func:`batch_wire_seconds_per_s_threads`: the same batch on all cores (numba's
+  threads over blocks of wires; the same numbers to the last bit).
 
 Each repeats the measurement and returns the best of ``repeats`` (the least
 disturbed by other processes). The first call compiles the kernel (numba
@@ -63,7 +65,9 @@ def _schedule(n_steps: int, n_wires: int, dt: float) -> np.ndarray:
     return np.where((t % 50.0) < 5.0, 1.0, 0.022)
 
 
-def _run(names: list[str], sim_s: float, repeats: int) -> float:
+def _run(names: list[str], sim_s: float, repeats: int, block: int = 0) -> float:
+    """Best simulated seconds per wall second; ``block`` > 0: the wires in blocks of that
+    many on numba's threads (:func:`smarig.plant.kernel.run_wires_threads`)."""
     from smarig.plant import kernel
 
     dt = 0.05
@@ -76,7 +80,10 @@ def _run(names: list[str], sim_s: float, repeats: int) -> float:
     for _ in range(repeats + 1):  # the first run compiles (or loads the cache)
         P, S, E, OUT = kernel.build(wires, rig)
         t0 = time.perf_counter()
-        kernel.run_wires(P, S, E, OUT, dt, duties, 0, rec)
+        if block > 0:
+            kernel.run_wires_threads(P, S, E, OUT, dt, duties, 0, rec, block)
+        else:
+            kernel.run_wires(P, S, E, OUT, dt, duties, 0, rec)
         best = max(best, sim_s / (time.perf_counter() - t0))
     return best
 
@@ -93,6 +100,15 @@ def batch_wire_seconds_per_s(
 ) -> float:
     """Wire-seconds per wall second of ``n_wires`` wires of preset ``wire`` at 50 ms steps."""
     return n_wires * _run([wire] * n_wires, sim_s, repeats)
+
+
+def batch_wire_seconds_per_s_threads(
+    n_wires: int = 1000, sim_s: float = 50.0, repeats: int = 3, wire: str = "lumped",
+    block: int = 64,
+) -> float:
+    """:func:`batch_wire_seconds_per_s` with the wires on all of numba's threads (the
+    machine's cores, ``NUMBA_NUM_THREADS``) in blocks of ``block``."""
+    return n_wires * _run([wire] * n_wires, sim_s, repeats, block)
 
 
 def compile_time_s() -> dict[str, float]:

@@ -40,11 +40,15 @@ import numpy as np
 
 _PURE = __name__.endswith("_kernel_ref") or os.environ.get("SMARIG_NO_NUMBA", "") not in ("", "0")
 
+prange: Any = range  # numba.prange when compiled (parallel loops), else the builtin
+
 if _PURE:
     COMPILED = False
 
     def _jit(f: Any) -> Any:
         return f
+
+    _pjit = _jit
 
 else:
     try:
@@ -54,6 +58,11 @@ else:
 
         def _jit(f: Any) -> Any:
             return numba.njit(cache=True, error_model="numpy")(f)
+
+        def _pjit(f: Any) -> Any:
+            return numba.njit(cache=True, error_model="numpy", parallel=True)(f)
+
+        prange = numba.prange
 
     except ImportError:  # pragma: no cover - exercised by the SMARIG_NO_NUMBA test instead
         COMPILED = False
@@ -66,6 +75,8 @@ else:
 
         def _jit(f: Any) -> Any:
             return f
+
+        _pjit = _jit
 
 
 if _PURE and not __name__.endswith("_kernel_ref"):
@@ -578,7 +589,22 @@ def advance_wire(
 def step_wires(
     P: np.ndarray, S: np.ndarray, E: np.ndarray, OUT: np.ndarray, dt: float, duties: np.ndarray
 ) -> None:
-    """Advance every wire ``dt`` seconds, wire w at on-fraction ``duties[w]`` (clipped to [0, 1]).
+    """Advance every wire ``dt`` seconds, wire w at on-fraction ``duties[w]`` (clipped to [0, 1])."""
+    _step_range(P, S, E, OUT, dt, duties, 0, P.shape[0])
+
+
+@_jit
+def _step_range(
+    P: np.ndarray,
+    S: np.ndarray,
+    E: np.ndarray,
+    OUT: np.ndarray,
+    dt: float,
+    duties: np.ndarray,
+    w0: int,
+    w1: int,
+) -> None:
+    """Advance wires ``w0 .. w1 - 1`` (see :func:`step_wires`).
 
     A wire of one node without end nodes (the lumped model of eq. 6-1) runs
     here, the loop of :func:`advance_wire` with its node loop and conduction
@@ -588,7 +614,7 @@ def step_wires(
     written out, keeping every operation that can change a bit (``0.0 + x``)
     and dropping only multiplications by ``1 / nn = 1.0``.
     """
-    for w in range(P.shape[0]):
+    for w in range(w0, w1):
         d = duties[w]
         d = 0.0 if d < 0.0 else (1.0 if d > 1.0 else d)
         if not (P[w, P_NN] == 1.0 and P[w, P_GE] == 0.0 and P[w, P_ALEAD] == 0.0):
@@ -696,6 +722,40 @@ def run_wires(
             j = (i + 1) // every - 1
             if j < rec.shape[0]:
                 rec[j] = OUT
+
+
+@_pjit
+def run_wires_threads(
+    P: np.ndarray,
+    S: np.ndarray,
+    E: np.ndarray,
+    OUT: np.ndarray,
+    dt: float,
+    duties: np.ndarray,
+    every: int,
+    rec: np.ndarray,
+    block: int,
+) -> None:
+    """:func:`run_wires` with the wires split into blocks of ``block`` run on numba's threads.
+
+    The wires are independent, so each block's time loop runs on its own, on as many
+    threads as numba has (``NUMBA_NUM_THREADS``, default the core count); every wire's
+    numbers are those of :func:`run_wires` to the last bit (tested). For large batches
+    (the benchmarks); the rig and the fit step their wires with one thread.
+    """
+    nw = P.shape[0]
+    nb = (nw + block - 1) // block
+    for b in prange(nb):
+        w0 = b * block
+        w1 = min(nw, w0 + block)
+        for i in range(duties.shape[0]):
+            _step_range(P, S, E, OUT, dt, duties[i], w0, w1)
+            if every > 0 and (i + 1) % every == 0:
+                j = (i + 1) // every - 1
+                if j < rec.shape[0]:
+                    for w in range(w0, w1):
+                        for q in range(OUT.shape[1]):
+                            rec[j, w, q] = OUT[w, q]
 
 
 @_jit
