@@ -136,6 +136,7 @@ def test_bench_says_what_a_shortfall_means_and_check_fails_it(capsys, monkeypatc
         "parse_us_per_frame": 50.0,
         "plant_speedup": 2000.0,
         "batch_wire_seconds_per_s": 2e6,
+        "batch_wire_seconds_per_s_threads": 2e6,
         "rig_loop_speedup": 3e4,
         "loop_ratio_vs_lumped": 1.1,
     }
