@@ -276,6 +276,18 @@ class HeatSupervisor:
         self.peaks_c = list(self.temps_c)
         self._t: float | None = None
 
+    def summary(self) -> dict[str, dict[str, float | bool]]:
+        """Per wire, what the run's summary.json records of its budget."""
+        out: dict[str, dict[str, float | bool]] = {}
+        for k, lim in enumerate(self.limits):
+            if lim is None:
+                out[self.names[k]] = {"disabled": True}
+            else:
+                out[self.names[k]] = {"disabled": False, "max_temp_c": lim.max_temp_c,
+                                      "peak_estimate_c": round(self.peaks_c[k], 1),
+                                      "max_full_power_s": lim.max_full_s}
+        return out
+
     def update(self, t_s: float, duties: Sequence[float], r_ohm: Sequence[float]) -> str | None:
         """Advance the estimates to device time ``t_s``.
 

@@ -376,7 +376,7 @@ class Runner:
             "end_time": utc_now().isoformat(),
             "duties_zeroed": zeroed,
             "watchdog_trips": self.watchdog_trips,
-            "heat_budget": self._heat_summary(),
+            "heat_budget": self.heat.summary(),
             "no_watchdog": self.no_watchdog,
             "run_dir": str(self.run_dir),
             "reader": self._reader_stats(),
@@ -464,18 +464,6 @@ class Runner:
     def _degrade(self, kind: str, text: str) -> None:
         if self.degraded.get(kind) != text:
             self.degraded[kind] = text
-
-    def _heat_summary(self) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for k, lim in enumerate(self.heat.limits):
-            w = self.wires[k]
-            if lim is None:
-                out[w] = {"disabled": True}
-            else:
-                out[w] = {"disabled": False, "max_temp_c": lim.max_temp_c,
-                          "peak_estimate_c": round(self.heat.peaks_c[k], 1),
-                          "max_full_power_s": lim.max_full_s}
-        return out
 
     def _bad_frames(self) -> int:
         st = getattr(self.link, "stats", None)

@@ -231,26 +231,7 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
         "interlock": interlock, "frames": frames, "bad_frames": 0,
         "duration_s": round(t_s, 3), "wall_s": round(time.monotonic() - t0, 3),
         "duties_zeroed": True, "watchdog_trips": 0, "no_watchdog": False,
-        "heat_budget": _heat_summary(proc, wires), "run_dir": str(run_dir), "fast_path": True,
+        "heat_budget": {} if proc.heat is None else proc.heat.summary(), "run_dir": str(run_dir), "fast_path": True,
     })  # fmt: skip
     run = read_run(run_dir) if record else writer.run_data(dict(summary))
     return SimOutcome(run, dict(summary), url, probe.truth())
-
-
-def _heat_summary(proc: Any, wires: list[str]) -> dict[str, Any]:
-    """The heat budget's part of the summary, as the runner writes it."""
-    out: dict[str, Any] = {}
-    heat = proc.heat
-    if heat is None:
-        return out
-    for k, lim in enumerate(heat.limits):
-        if lim is None:
-            out[wires[k]] = {"disabled": True}
-        else:
-            out[wires[k]] = {
-                "disabled": False,
-                "max_temp_c": lim.max_temp_c,
-                "peak_estimate_c": round(heat.peaks_c[k], 1),
-                "max_full_power_s": lim.max_full_s,
-            }
-    return out
