@@ -22,6 +22,7 @@ as it is.
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import shutil
@@ -203,28 +204,22 @@ def simulate_via_port(loaded: Any, settings: SimSettings, out_dir: Path) -> SimO
     return SimOutcome(read_run(run_dir), dict(result.summary), runner.port_url, probe.truth())
 
 
-#: How a point can be simulated (module docstring: the seam of the fast path).
-def _simulate_fast(loaded: Any, settings: SimSettings, out_dir: Path) -> SimOutcome:
-    """The in-process fast path (:mod:`smarig.sweep.fast`); a rig it does not cover
-    (legacy firmware, real time, a vanishing port) runs through the port instead."""
+def _simulate_fast(
+    loaded: Any, settings: SimSettings, out_dir: Path, record: bool = True
+) -> SimOutcome:
+    """The in-process fast path (:mod:`smarig.sweep.fast`; ``record=False`` keeps the run
+    in memory); a rig it does not cover (legacy firmware, real time, a vanishing port)
+    runs through the port instead."""
     from smarig.sweep.fast import covers, simulate_fast
 
     if not covers(settings):
         log.info("fast path: %s not covered, running through sim://", dict(settings.port))
         return simulate_via_port(loaded, settings, out_dir)
-    out: SimOutcome = simulate_fast(loaded, settings, out_dir)
+    out: SimOutcome = simulate_fast(loaded, settings, out_dir, record=record)
     return out
 
 
-def _simulate_fast_in_memory(loaded: Any, settings: SimSettings, out_dir: Path) -> SimOutcome:
-    from smarig.sweep.fast import covers, simulate_fast
-
-    if not covers(settings):
-        return simulate_via_port(loaded, settings, out_dir)
-    out: SimOutcome = simulate_fast(loaded, settings, out_dir, record=False)
-    return out
-
-
+#: How a point can be simulated (module docstring: the seam of the fast path).
 SIM_PATHS: dict[str, Callable[[Any, SimSettings, Path], SimOutcome]] = {
     "port": simulate_via_port,
     "fast": _simulate_fast,
@@ -378,7 +373,7 @@ def execute_point(task: PointTask) -> dict[str, Any]:
         sim = SIM_PATHS[task.path]
         if task.path == "fast" and task.keep_dir is None:
             # runs not kept: the fast path keeps them in memory (no CSV round trip)
-            sim = _simulate_fast_in_memory
+            sim = functools.partial(_simulate_fast, record=False)
     except KeyError:
         raise SmarigError(
             f"sweep point {task.point}: no simulation path {task.path!r}; "
