@@ -434,10 +434,11 @@ class TrackObserverCfg(Strict):
         2.0, description="largest temperature correction per sample, K")
 
 
-class TrackGainsCfg(Strict):
+class TrackGainsCfg(DispGainsCfg):
+    """The displacement PI's gains, with the tracker's lower defaults (feedforward does the rest)."""
+
     kp: Annotated[float, Field(ge=0)] = Field(200.0, description="PWM counts per mm")
     ki: Annotated[float, Field(ge=0)] = Field(40.0, description="PWM counts per (mm s)")
-    kd: Annotated[float, Field(ge=0)] = Field(0.0, description="PWM counts s per mm")
 
 
 @register_controller("tracking")
