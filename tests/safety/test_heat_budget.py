@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from smarig.control.heat_budget import (
@@ -14,34 +15,94 @@ from smarig.control.heat_budget import (
     HeatSupervisor,
     budget_for,
     estimate_peak,
+    idle_c,
     max_pulse_s,
 )
-from smarig.plant import Rig
-from smarig.plant.params import PRESETS, preset
+from smarig.plant import Rig, fastsim
+from smarig.plant.params import PRESETS, RIG_PRESETS, preset
 
 PULSE = Circuit(pulse_fraction=1100e-6 * 20)  # the measurement pulse at 20 Hz
 
 
+@pytest.mark.parametrize("latent", [False, True])
 @pytest.mark.parametrize("name", sorted(PRESETS))
-def test_the_estimate_never_runs_cooler_than_the_simulated_wire(name):
-    """Full power from cold until the budget trips: the true wire is still below the
-    limit, and at every step below the estimate (latent heat left out)."""
-    lim = budget_for(preset(name), PULSE)
+def test_the_estimate_never_runs_cooler_than_the_simulated_wire(name, latent):
+    """Full power from the idle estimate until the budget trips: the true wire (from
+    ambient, the colder start) is still below the limit, and at every step below the
+    estimate, with the latent heat left out or counted on the shifted window."""
+    lim = budget_for(preset(name), PULSE, latent=latent)
     rig = Rig.from_presets([name], ambient_c=lim.ambient_c, seed=1, noise=False)
-    t_est, dt, t = lim.ambient_c, 0.01, 0.0
+    t_est, xi, dt, t = idle_c(lim), 0.0, 0.01, 0.0
     while t_est < lim.max_temp_c:
         rig.step(dt, [lim.on_fraction(255)])
-        t_est = lim.step_c(t_est, 255, dt)
+        t_est, xi = lim.step(t_est, xi, 255, dt)
         t += dt
         assert rig.truth().temperature_c[0] <= t_est + 0.5
     assert t == pytest.approx(lim.max_full_s, abs=0.02)
-    # at the limit (a wire without latent heat, ch6, is estimated exactly)
     assert rig.truth().temperature_c[0] < lim.max_temp_c + 0.5
+
+
+def _schedules(max_full_s: float) -> dict[str, list[tuple[float, float]]]:
+    """(start, length) of full-power pulses: one at the budget, and partial pulses at
+    short pauses (partial loops, the wire rarely back to martensite)."""
+    return {
+        "single": [(5.0, max_full_s)],
+        "repeated": [(5.0, 0.8 * max_full_s), (25.0, 0.5 * max_full_s), (40.0, 0.6 * max_full_s),
+                     (70.0, 0.7 * max_full_s), (100.0, 0.4 * max_full_s)],
+    }
+
+
+@pytest.mark.parametrize("name", ["sma1", "sma2", "sma1_nodes", "sma2_nodes"])
+def test_with_latent_heat_the_estimate_stays_above_the_hottest_node_where_it_matters(name):
+    """The latent heat counted on the shifted major loop (the runner's estimate for a
+    wire with a preset) against the simulated wire settled with the pulse: above 80 °C
+    the estimate is within 0.5 K of (or above) the wire's hottest node, it is never below
+    the wire's mean temperature by more than 2 K, and its peak is at least the node's."""
+    lim = budget_for(preset(name), PULSE, latent=True)
+    dt = 0.05
+    t = np.arange(int(160 / dt)) * dt
+    for label, pulses in _schedules(lim.max_full_s).items():
+        duty = np.zeros((t.size, 1))
+        for t0, length in pulses:
+            duty[(t >= t0) & (t < t0 + length), 0] = 1.0
+        run = fastsim.run([preset(name)], RIG_PRESETS["sma1"], duty)
+        est, t_c, xi = np.empty(t.size), idle_c(lim), 0.0
+        for i in range(t.size):
+            t_c, xi = lim.step(t_c, xi, 255.0 * duty[i, 0], dt)
+            est[i] = t_c
+        hot = run.t_max_c[:, 0] > 80.0
+        assert np.all(est[hot] >= run.t_max_c[hot, 0] - 0.5), label
+        assert np.all(est >= run.temperature_c[:, 0] - 2.0), label
+        assert est.max() >= run.t_max_c[:, 0].max(), label
+
+
+def test_the_latent_heat_lengthens_the_budget_by_about_its_share_of_the_heat():
+    """4.3 J of latent heat is about 29 K of a 0.15 J/K wire: at 25 K/s of full power
+    about a second more, and never more than the heat it stands for."""
+    w = preset("sma1")
+    off, on = budget_for(w, PULSE), budget_for(w, PULSE, latent=True)
+    assert on.latent_j == pytest.approx(w.latent_heat_j_kg * w.mass_kg)
+    assert off.latent_j == 0.0
+    extra_j = (on.max_full_s - off.max_full_s) * on.full_power_w
+    assert 0.5 * on.latent_j < extra_j < 2.0 * on.latent_j
+
+
+def test_the_idle_estimate_is_the_pulse_steady_state_even_for_a_tiny_fitted_slope():
+    """h(T) = h0 + k (T - T_amb) with k = 1e-17 (a fit at its bound) gives the same idle
+    temperature as k = 0; the quadratic's textbook root used to return ambient."""
+    w = replace(preset("sma1"), h_slope_w_m2k2=0.0)
+    lim0 = budget_for(w, PULSE)
+    lim1 = budget_for(replace(w, h_slope_w_m2k2=1e-17), PULSE)
+    expect = lim0.ambient_c + lim0.power_w(0) / (w.h0_w_m2k * w.surface_m2)
+    assert idle_c(lim0) == pytest.approx(expect, rel=1e-12)
+    assert idle_c(lim1) == pytest.approx(expect, rel=1e-9)
+    assert idle_c(lim0) > lim0.ambient_c + 3.0  # the pulse warms an idle wire by several K
+    assert idle_c(budget_for(w, Circuit())) == pytest.approx(lim0.ambient_c)
 
 
 @pytest.mark.parametrize("name, heat_s", [("sma1", 5.0), ("sma2", 3.0)])
 def test_the_thesis_pulses_fit_with_headroom(name, heat_s):
-    lim = budget_for(preset(name), PULSE)
+    lim = budget_for(preset(name), PULSE, latent=True)  # as the runner builds it for a preset
     assert lim.max_full_s > heat_s * 1.15  # the documented headroom: about 1 s at 5 V
     peak, _, trip = estimate_peak(lim, lambda t: 255 if t < heat_s else 0, heat_s + 30)
     assert trip is None and peak < lim.max_temp_c

@@ -5,15 +5,23 @@ estimate of each wire's temperature from what it knows for sure: the duty it
 commands (and the duty the device echoes), the circuit, and the wire's
 thermal constants. The estimate is the lumped heat balance
 
-    C dT/dt = P(duty, R) - h(T) A_s (T - T_amb)
+    C dT/dt + L m dxi/dt = P(duty, R) - h(T) A_s (T - T_amb)
 
-*without* the transformation's latent heat. Leaving the latent heat out makes
-the estimate rise faster than the wire really does (the heat that transforms
-the wire is counted as if it warmed it), so the budget trips before the wire
-reaches the limit, never after. The estimate is the "energy since the wire was
-last cold": it rises with every joule sent in and leaks away as the wire cools,
-so repeated pulses, a long pulse at a lower duty and a closed loop that keeps
-heating are all covered by the same number, in every mode.
+The latent heat L m of the transformation is counted only for a wire whose
+transformation temperatures are known (a preset or a fitted ``file:`` wire;
+``latent=True``), on the major loop of its own temperatures shifted up by
+``LATENT_MARGIN_K``: on heating the estimate's wire absorbs the heat over
+As + 5 .. Af + 5 °C, i.e. later than the wire (its sensible part rises first,
+the estimate is the hotter); on cooling it gives it back over Mf + 5 .. Ms + 5
+°C, earlier than the wire (the estimate stays the warmer). Once the wire is
+past Af both have absorbed the same heat. For a wire of unknown temperatures
+(no preset) the latent heat is left out, which makes the estimate rise faster
+than any wire does (the heat that transforms the wire is counted as if it
+warmed it). Either way the budget trips before the wire reaches the limit,
+never after. The estimate is the "energy since the wire was last cold": it
+rises with every joule sent in and leaks away as the wire cools, so repeated
+pulses, a long pulse at a lower duty and a closed loop that keeps heating are
+all covered by the same number, in every mode.
 
 Heating power uses the wire's tap-to-tap resistance: the larger of the measured
 (filtered) resistance and the wire's nominal hottest resistance, since at these
@@ -23,8 +31,8 @@ API (used by the runner and by ``smarig validate``; commissioning uses it to
 size pulses)::
 
     limits = budget_for(wire_params, Circuit(r_shunt_ohm=1.1), max_temp_c=120)
-    limits.max_full_s         # longest full-power pulse from ambient, s
-    max_pulse_s(limits, 128)  # longest pulse at duty 128/255 from ambient, s
+    limits.max_full_s         # longest full-power pulse from the idle wire, s
+    max_pulse_s(limits, 128)  # longest pulse at duty 128/255 from the idle wire, s
     sup = HeatSupervisor([limits])
     trip = sup.update(t_s, duties_heating, r_ohm)   # None or a reason
 """
@@ -40,17 +48,21 @@ from smarig.types import PWM_MAX, SUPPLY_V
 
 __all__ = [
     "DEFAULT_MAX_TEMP_C",
+    "LATENT_MARGIN_K",
     "Circuit",
     "HeatLimits",
     "HeatSupervisor",
     "budget_for",
     "estimate_peak",
+    "idle_c",
     "max_pulse_s",
 ]
 
 #: Default estimated-temperature limit, °C: far below where NiTi loses its
 #: training (around 150-200 °C for these wires), above the thesis's pulses.
 DEFAULT_MAX_TEMP_C = 120.0
+#: Shift of the estimate's transformation window above the wire's, K (see above).
+LATENT_MARGIN_K = 5.0
 _SUBSTEP_S = 0.05  # longest integration step of the estimate (tau is ~15 s)
 
 
@@ -98,12 +110,14 @@ class HeatLimits:
     steady_full_c : float, °C
         Estimated steady temperature at duty 255.
     max_full_s : float, s
-        Longest full-power pulse from ambient before the estimate reaches the
+        Longest full-power pulse from the idle wire (:func:`idle_c`) before the estimate reaches the
         limit (``inf`` if full power never gets there).
     max_steady_duty : int
         Highest constant duty (0..255) whose steady estimate stays below the limit.
     energy_j : float, J
         Heat the wire may hold above ambient: ``C (max_temp - ambient)``.
+    latent_j : float, J
+        Latent heat of the whole transformation the estimate counts (0: left out).
     """
 
     wire: WireParams
@@ -116,6 +130,7 @@ class HeatLimits:
     max_full_s: float
     max_steady_duty: int
     energy_j: float
+    latent_j: float = 0.0
 
     def on_fraction(self, duty: float) -> float:
         d = min(max(duty, 0.0), float(PWM_MAX)) / PWM_MAX
@@ -125,16 +140,43 @@ class HeatLimits:
         r = self.r_hot_ohm if not math.isfinite(r_ohm) else max(r_ohm, self.r_hot_ohm)
         return self.circuit.power_w(self.wire, r, self.on_fraction(duty))
 
-    def step_c(self, t_c: float, duty: float, dt_s: float, r_ohm: float = math.nan) -> float:
-        """The estimate after ``dt_s`` at ``duty`` from ``t_c`` (°C)."""
+    def step(self, t_c: float, xi: float, duty: float, dt_s: float,
+             r_ohm: float = math.nan) -> tuple[float, float]:
+        """The estimate ``(T °C, austenite fraction)`` after ``dt_s`` at ``duty``."""
         w = self.wire
         c = w.heat_capacity_j_k
         p = self.power_w(duty, r_ohm)
         n = max(1, math.ceil(dt_s / _SUBSTEP_S))
         h = dt_s / n
+        lat = self.latent_j
         for _ in range(n):
-            t_c += h * (p - _loss_w(w, t_c)) / c
-        return t_c
+            de = h * (p - _loss_w(w, t_c))
+            if lat <= 0.0:
+                t_c += de / c
+                continue
+            if de >= 0.0:  # heating: xi = max(xi, xi_h(T)) on the shifted window
+                lo, hi = w.as_c + LATENT_MARGIN_K, w.af_c + LATENT_MARGIN_K
+                s = _branch_slope(t_c, lo, hi) if xi < 1.0 and _cosine(t_c, lo, hi) >= xi else 0.0
+                t_c += de / (c + lat * s)
+                xi = max(xi, _cosine(t_c, lo, hi))
+            else:  # cooling: xi = min(xi, xi_c(T)), the heat given back
+                lo, hi = w.mf_c - LATENT_MARGIN_K, w.ms_c + LATENT_MARGIN_K
+                s = _branch_slope(t_c, lo, hi) if xi > 0.0 and _cosine(t_c, lo, hi) <= xi else 0.0
+                t_c += de / (c + lat * s)
+                xi = min(xi, _cosine(t_c, lo, hi))
+        return t_c, xi
+
+
+def _cosine(t_c: float, lo: float, hi: float) -> float:
+    """Major-branch austenite fraction 0.5 (1 - cos(pi (T - lo) / (hi - lo)))."""
+    x = (t_c - lo) / (hi - lo)
+    return 0.0 if x <= 0.0 else (1.0 if x >= 1.0 else 0.5 * (1.0 - math.cos(math.pi * x)))
+
+
+def _branch_slope(t_c: float, lo: float, hi: float) -> float:
+    """d(fraction)/dT of the branch at ``t_c``, 1/K (0 outside the window)."""
+    x = (t_c - lo) / (hi - lo)
+    return 0.0 if x <= 0.0 or x >= 1.0 else 0.5 * math.pi * math.sin(math.pi * x) / (hi - lo)
 
 
 def _with_ambient(wire: WireParams, ambient_c: float) -> WireParams:
@@ -145,9 +187,9 @@ def _with_ambient(wire: WireParams, ambient_c: float) -> WireParams:
 
 # The estimate's own heat balance: one lumped wire with the wire's convection
 # h(T) = h0 + k (T - T_amb) (never below h0 / 2) over its whole surface, no
-# conduction to the clamps and no latent heat. The simulated plant is more
-# detailed (nodes, clamps, latent heat); every term it adds takes heat away or
-# delays warming, so this estimate is the hotter of the two.
+# conduction to the clamps, the latent heat (if counted) on a shifted major
+# loop. The simulated plant is more detailed (nodes, clamps); every term it adds
+# takes heat away or delays warming, so this estimate is the hotter of the two.
 
 
 def _loss_w(wire: WireParams, t_c: float) -> float:
@@ -161,10 +203,16 @@ def _steady_c(limits_like: HeatLimits, duty: float) -> float:
     w = _with_ambient(limits_like.wire, limits_like.ambient_c)
     p = limits_like.power_w(duty)
     a, h0, k = w.surface_m2, w.h0_w_m2k, w.h_slope_w_m2k2
-    if k == 0.0:
-        return w.ambient_c + p / (h0 * a)
-    # k a x^2 + h0 a x - P = 0, x = T - T_amb
-    return w.ambient_c + (-h0 * a + ((h0 * a) ** 2 + 4.0 * k * a * p) ** 0.5) / (2.0 * k * a)
+    # k a x^2 + h0 a x - P = 0, x = T - T_amb; the root in the form that stays exact as
+    # k -> 0 (the textbook form cancels catastrophically for a tiny fitted slope)
+    return w.ambient_c + 2.0 * p / (h0 * a + ((h0 * a) ** 2 + 4.0 * k * a * p) ** 0.5)
+
+
+def idle_c(limits: HeatLimits) -> float:
+    """Where the estimate starts: the steady temperature of an idle wire (duty 0, the
+    measurement pulse only; ambient without it), °C. A bench that has been
+    streaming holds its wires there, and a hotter start is the safe side."""
+    return _steady_c(limits, 0.0)
 
 
 def budget_for(
@@ -172,9 +220,11 @@ def budget_for(
     circuit: Circuit | None = None,
     max_temp_c: float = DEFAULT_MAX_TEMP_C,
     ambient_c: float | None = None,
+    latent: bool = False,
 ) -> HeatLimits:
     """The heat budget of ``wire`` (a preset, a ``file:`` preset or an identified wire)
-    in ``circuit``, limited to an estimated ``max_temp_c``.
+    in ``circuit``, limited to an estimated ``max_temp_c``; ``latent``: count the
+    latent heat on the wire's own transformation temperatures (module docstring).
 
     Raises
     ------
@@ -195,8 +245,9 @@ def budget_for(
         wire.r_a_ohm,
     )
     c = wire.heat_capacity_j_k
+    lat = wire.latent_heat_j_kg * wire.mass_kg if latent else 0.0
     base = HeatLimits(wire, circuit, float(max_temp_c), amb, r_hot, 0.0, 0.0, math.inf, PWM_MAX,
-                      c * (max_temp_c - amb))
+                      c * (max_temp_c - amb), lat)
     full_w = base.power_w(PWM_MAX)
     steady_full = _steady_c(base, PWM_MAX)
     lo, hi = 0, PWM_MAX  # highest duty with a steady estimate below the limit
@@ -210,41 +261,44 @@ def budget_for(
             else:
                 hi = mid - 1
     limits = HeatLimits(wire, circuit, float(max_temp_c), amb, r_hot, full_w, steady_full,
-                        math.inf, lo, c * (max_temp_c - amb))
+                        math.inf, lo, c * (max_temp_c - amb), lat)
     return HeatLimits(wire, circuit, float(max_temp_c), amb, r_hot, full_w, steady_full,
-                      max_pulse_s(limits, PWM_MAX), lo, c * (max_temp_c - amb))
+                      max_pulse_s(limits, PWM_MAX), lo, c * (max_temp_c - amb), lat)
 
 
 def max_pulse_s(limits: HeatLimits, duty: float = PWM_MAX, start_c: float | None = None,
                 dt_s: float = 0.01) -> float:
-    """Longest pulse at ``duty`` (0..255) from ``start_c`` (default ambient) before the
+    """Longest pulse at ``duty`` (0..255) from ``start_c`` (default: the idle wire,
+    :func:`idle_c`) before the
     estimate reaches the limit, s (``inf`` when the steady estimate stays below it)."""
-    t_c = limits.ambient_c if start_c is None else start_c
+    t_c = idle_c(limits) if start_c is None else start_c
+    # from a warm start the wire may already be austenite: no latent heat left to absorb
+    xi = 0.0 if start_c is None or start_c <= limits.wire.mf_c else 1.0
     if t_c >= limits.max_temp_c:
         return 0.0
     if _steady_c(limits, duty) < limits.max_temp_c:
         return math.inf
     t = 0.0
     while t_c < limits.max_temp_c:
-        t_c = limits.step_c(t_c, duty, dt_s)
+        t_c, xi = limits.step(t_c, xi, duty, dt_s)
         t += dt_s
     return round(t, 3)
 
 
 def estimate_peak(limits: HeatLimits, duty_at: Callable[[float], float], t_end_s: float,
                   dt_s: float = 0.05) -> tuple[float, float, float | None]:
-    """Run the estimate over a duty schedule ``duty_at(t)`` (0..255) from ambient.
+    """Run the estimate over a duty schedule ``duty_at(t)`` (0..255) from the idle wire.
 
     Returns
     -------
     (peak_c, t_peak_s, t_trip_s)
         Estimated peak, its time, and when the budget would trip (None: never).
     """
-    t_c = limits.ambient_c
+    t_c, xi = idle_c(limits), 0.0
     peak, t_peak, trip = t_c, 0.0, None
     n = int(math.ceil(t_end_s / dt_s))
     for i in range(n):
-        t_c = limits.step_c(t_c, duty_at(i * dt_s), dt_s)
+        t_c, xi = limits.step(t_c, xi, duty_at(i * dt_s), dt_s)
         if t_c > peak:
             peak, t_peak = t_c, (i + 1) * dt_s
         if trip is None and t_c >= limits.max_temp_c:
@@ -266,14 +320,17 @@ class HeatSupervisor:
     ----------
     temps_c : list of float
         Current estimate per wire (nan for a disabled wire).
+    fractions : list of float
+        The estimate's austenite fraction per wire (0 where the latent heat is not counted).
     peaks_c : list of float
     """
 
     def __init__(self, limits: Sequence[HeatLimits | None], names: Sequence[str]) -> None:
         self.limits = list(limits)
         self.names = list(names)
-        self.temps_c = [lim.ambient_c if lim else math.nan for lim in self.limits]
+        self.temps_c = [idle_c(lim) if lim else math.nan for lim in self.limits]
         self.peaks_c = list(self.temps_c)
+        self.fractions = [0.0] * len(self.limits)
         self._t: float | None = None
 
     def summary(self) -> dict[str, dict[str, float | bool]]:
@@ -310,13 +367,13 @@ class HeatSupervisor:
                 continue
             r = r_ohm[k] if k < len(r_ohm) else math.nan
             d = float(duties[k])
-            t_c = lim.step_c(self.temps_c[k], d, dt, r)
-            self.temps_c[k] = t_c
+            t_c, xi = lim.step(self.temps_c[k], self.fractions[k], d, dt, r)
+            self.temps_c[k], self.fractions[k] = t_c, xi
             self.peaks_c[k] = max(self.peaks_c[k], t_c)
             # one interval ahead: the heaters go off before the estimate passes the
             # limit, not one frame after
             if trip is None and (t_c >= lim.max_temp_c or (
-                    d > 0 and lim.step_c(t_c, d, dt, r) >= lim.max_temp_c)):
+                    d > 0 and lim.step(t_c, xi, d, dt, r)[0] >= lim.max_temp_c)):
                 trip = (
                     f"interlock heat_budget: {self.names[k]} estimated at {t_c:.0f} °C, reaching "
                     f"its limit of {lim.max_temp_c:g} °C (budget: {lim.max_full_s:.1f} s at full "

@@ -204,7 +204,9 @@ def heat_limits(recipe: Any) -> list[Any]:
 
     Wire constants come from the wire's ``preset`` (``sma1``, ``sma2``, ``ch6``
     or ``file:PATH`` of an identified wire); a wire without one gets the
-    generic 0.5 mm x 140 mm NiTi wire of :class:`smarig.plant.WireParams`.
+    generic 0.5 mm x 140 mm NiTi wire of :class:`smarig.plant.WireParams`,
+    whose estimate leaves the latent heat out (its transformation temperatures
+    are not known; see :mod:`smarig.control.heat_budget`).
     The circuit: ``heat_budget.supply_v``, the wire's ``r_shunt_ohm``, the
     MOSFET and series resistance of the bench (:class:`smarig.plant.RigParams`),
     and the measurement pulse's on-time at the recipe's sample rate.
@@ -230,7 +232,8 @@ def heat_limits(recipe: Any) -> list[Any]:
         amb = hb.ambient_c if hb.ambient_c is not None else rig.ambient_c
         circuit = Circuit(hb.supply_v, w.r_shunt_ohm, bench.r_ds_on_ohm, bench.r_series_ohm, pulse)
         try:
-            out.append(budget_for(params, circuit, hb.max_temp_c, amb))
+            # the latent heat counts only on a wire whose temperatures are known
+            out.append(budget_for(params, circuit, hb.max_temp_c, amb, latent=bool(name)))
         except ValueError as exc:
             raise RecipeError(f"rig.wires {w.name}: {exc}") from None
     return out
