@@ -78,21 +78,25 @@ def test_sma2_three_second_pulse_is_a_complete_major_loop():
     assert f4.max_disp_mm == pytest.approx(f.max_disp_mm, abs=0.02)
 
 
-def _pulse_delay(name: str) -> float:
+def _pulse_delay(name: str, pulse_s: float = 1.1e-3) -> float:
     # as `smarig run` with rig.pulse true (settled) and false (from ambient), one wire
-    with_p = fastsim.binary([preset(name)], RIG, 0, 5.0)
+    with_p = fastsim.binary([preset(name)], RIG, 0, 5.0, pulse_s=pulse_s)
     without = fastsim.binary([preset(name)], RIG, 0, 5.0, pulse_s=0.0, settle_s=0.0)
     f1 = cycle_figures(with_p.t_s, with_p.disp_mm, 5.0, 10.0)
     f0 = cycle_figures(without.t_s, without.disp_mm, 5.0, 10.0)
     return f1.mf_s - f0.mf_s
 
 
-def test_measurement_pulse_delays_martensite_finish_less_than_the_lumped_wire():
-    # The thesis's 3 s (1.5-5 s asked) is NOT reached: 8.2 s on the node wire, 14.4 s on
-    # the lumped one (docs/simulator.md, "The measurement pulse"). Held as a band.
-    d_nodes, d_lumped = _pulse_delay(A), _pulse_delay("lumped")
-    assert 6.0 <= d_nodes <= 10.0, d_nodes
-    assert d_lumped > d_nodes + 4.0, (d_lumped, d_nodes)
+def test_measurement_pulse_delay_grows_faster_than_the_pulse():
+    # The thesis's 3 s (1.5-5 s asked) is NOT reached with the firmware's 1.1 ms pulse:
+    # 15.0 s, the price of its 36 s T_df (docs/simulator.md, "The measurement pulse":
+    # the two cannot both hold for a wire cooled by free convection). Held as a band;
+    # the mechanism: the idle wire sits nearer Mf the stronger the pulse, so half the
+    # pulse gives well under half the delay (6.0 s) and a quarter 2.7 s.
+    full, half, quarter = (_pulse_delay(A, p) for p in (1.1e-3, 0.55e-3, 0.275e-3))
+    assert 12.0 <= full <= 18.0, full
+    assert 0.3 * full <= half <= 0.5 * full, (full, half)
+    assert 0.3 * half <= quarter <= 0.6 * half, (half, quarter)
 
 
 def test_ends_take_the_lead_heat_and_the_wire_is_colder_near_them():
@@ -115,3 +119,44 @@ def test_lumped_preset_is_one_node_without_ends():
     rig = Rig.from_presets(["lumped"], noise=False)
     rig.step(1.0, [1.0])
     assert rig.end_temperatures(0) == (w.ambient_c, w.ambient_c)
+
+
+def test_node_shifts_are_a_zero_mean_uniform_spread_unrelated_to_position():
+    from smarig.plant.kernel import node_shifts
+
+    assert np.all(node_shifts(1, 5.0) == 0.0) and np.all(node_shifts(24, 0.0) == 0.0)
+    for nn in (2, 7, 24, 25):
+        d = node_shifts(nn, 4.0)
+        grid = 4.0 * (-1.0 + (2.0 * np.arange(nn) + 1.0) / nn)
+        assert np.allclose(np.sort(d), grid)  # every grid value once: mean 0, |d| < spread
+        if nn >= 24:  # not ordered along the wire
+            assert abs(np.corrcoef(np.arange(nn), d)[0, 1]) < 0.3
+
+
+def test_a_node_with_a_higher_shift_transforms_later():
+    """Mid-way through a heating, among the wire's interior nodes (clear of the ends) the
+    fraction falls with the shift, and the nodes behind are the hotter (they have
+    absorbed less latent heat)."""
+    from smarig.plant.kernel import node_shifts
+
+    w = replace(preset(A), ttr_spread_k=8.0)
+    rig = Rig([w], RIG, noise=False)
+    while rig.truth().xi[0] < 0.5:
+        rig.step(0.05, [1.0])
+    inner = slice(3, w.n_nodes - 3)
+    xi = rig.node_fractions(0)[inner]
+    d = node_shifts(w.n_nodes, w.ttr_spread_k)[inner]
+    t = rig.node_temperatures(0)[inner]
+    assert np.ptp(xi) > 0.3  # 16 K of spread over a 30 K transformation
+    assert np.corrcoef(d, xi)[0, 1] < -0.9
+    assert np.corrcoef(d, t)[0, 1] > 0.5
+
+
+def test_spread_lengthens_the_cooling_stroke():
+    """The nodes with the lowest Mf finish last: T_df grows with the spread."""
+    tdf = []
+    for s in (0.0, 6.0):
+        w = replace(preset(A), ttr_spread_k=s)
+        r = fastsim.binary([w], RIG, 0, 5.0)
+        tdf.append(cycle_figures(r.t_s, r.disp_mm, 5.0, 10.0).T_df_s)
+    assert tdf[1] > tdf[0] + 3.0, tdf

@@ -115,6 +115,9 @@ SHARED = [
     # the bare 0.5 mm x 140 mm wire: about 4.3 ohm/m in actuator-wire datasheets (0.60 ohm);
     # the fit is allowed up to twice that (contacts inside the crimps heat the wire ends)
     ("r_bare_ohm", 0.55, 1.2, 0.95),
+    # half-width of the transformation temperatures' spread along the wire (composition
+    # and heat-treatment variation; a DSC peak of a commercial wire spans 10-30 K)
+    ("ttr_spread_k", 0.0, 15.0, 8.0),
 ]
 #: (name, lower, upper, start) per wire: As, Af - As, As - Ms, Ms - Mf, e - Ms, stroke, end C.
 PER_WIRE = [
@@ -174,6 +177,7 @@ def wires_from_x(
             h_slope_w_m2k2=sh["h_slope_w_m2k2"],
             alpha_a_per_k=sh["alpha_a_per_k"],
             alpha_m_per_k=sh["alpha_m_per_k"],
+            ttr_spread_k=sh["ttr_spread_k"],
             as_c=as_c,
             af_c=as_c + v["d_af"],
             ms_c=ms,
@@ -409,6 +413,9 @@ def _x_of(wires: dict[str, WireParams]) -> np.ndarray | None:
         a.alpha_a_per_k,
         a.alpha_m_per_k,
         1.515 - a.r_lead_ohm,
+        # a preset without a spread starts the fit from the table's start value, inside
+        # the bounds
+        a.ttr_spread_k if a.ttr_spread_k > 0.0 else SHARED[-1][3],
     ]
     for w in (a, b):
         x += [

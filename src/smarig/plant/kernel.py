@@ -129,7 +129,7 @@ P_V = 63  # supply, V
 P_RS = 64  # shunt + r_ds_on + series, ohm
 P_SUB = 65  # longest internal step, s
 P_NN = 66  # number of wire nodes (as float)
-P_XIMIN = 67  # fraction threshold used by nothing yet (kept 0)
+P_SPREAD = 67  # half-width of the nodes' transformation-temperature spread, K
 NP = 68
 MAX_INC = 8
 
@@ -144,7 +144,8 @@ S_J = 6
 S_TII = 7
 S_MSEFF = 8
 S_XITOP = 9
-NS = 10
+S_SHIFT = 10  # this node's transformation-temperature offset, K (constant; see node_shifts)
+NS = 11
 
 O_R = 0
 O_T = 1
@@ -188,19 +189,20 @@ def _interp_inc(P: np.ndarray, w: int, x: float, col: int) -> float:
 
 @_jit
 def _new_loop(P: np.ndarray, S: np.ndarray, w: int, k: int, t_peak: float, xi_peak: float) -> None:
-    ts = P[w, P_TS]
-    tf = P[w, P_TF]
+    d = S[w, k, S_SHIFT]  # the node's transformation temperatures are the wire's + d
+    ts = P[w, P_TS] + d
+    tf = P[w, P_TF] + d
     in_poly = (not math.isnan(ts)) and ts <= t_peak <= tf
     if in_poly:
         nt = (t_peak - ts) / (tf - ts)
         nt_ms = (
             ((P[w, P_POLY] * nt + P[w, P_POLY + 1]) * nt + P[w, P_POLY + 2]) * nt + P[w, P_POLY + 3]
         ) * nt + P[w, P_POLY + 4]
-        ms = P[w, P_MSF] + nt_ms * (P[w, P_MSS] - P[w, P_MSF])
+        ms = P[w, P_MSF] + nt_ms * (P[w, P_MSS] - P[w, P_MSF]) + d
         j = _interp_inc(P, w, nt, P_INC_J)
         drop = _interp_inc(P, w, nt, P_INC_DROP)
     else:
-        ms = P[w, P_Q] * _xi_heating(P, w, t_peak) + P[w, P_E]
+        ms = P[w, P_Q] * _xi_heating(P, w, t_peak - d) + P[w, P_E] + d
         j = 0.0
         drop = 0.0
     if j > 1.0 - xi_peak:
@@ -212,7 +214,7 @@ def _new_loop(P: np.ndarray, S: np.ndarray, w: int, k: int, t_peak: float, xi_pe
     S[w, k, S_TII] = t_ii
     S[w, k, S_XITOP] = xi_peak + j
     m = ms if ms < t_ii else t_ii
-    S[w, k, S_MSEFF] = m if m > P[w, P_MS] else P[w, P_MS]
+    S[w, k, S_MSEFF] = m if m > P[w, P_MS] + d else P[w, P_MS] + d
     S[w, k, S_STAGE] = INCREASE if t_ii < t_peak else MAINTAIN
 
 
@@ -547,17 +549,21 @@ def advance_wire(
             xi = S[w, k, S_XI]
             mseff = S[w, k, S_MSEFF]
             top = S[w, k, S_XITOP]
+            dk = S[w, k, S_SHIFT]
+            a_sk = a_s + dk
+            a_fk = a_f + dk
+            mfk = mf + dk
             known = False
             xh1 = 0.0
             tg1 = 0.0
             if lm > 0.0 and t1 != t:
                 t1, known, xh1, tg1 = _enthalpy_root(
-                    a_s, a_f, mf, mseff, top, xi, t, t1, ek, cap, lm, not cooling
+                    a_sk, a_fk, mfk, mseff, top, xi, t, t1, ek, cap, lm, not cooling
                 )
             xi, eng, stage = _update(
-                a_s,
-                a_f,
-                mf,
+                a_sk,
+                a_fk,
+                mfk,
                 t,
                 xi,
                 S[w, k, S_ENG],
@@ -860,7 +866,29 @@ def pack(wire: Any, rig: Any) -> np.ndarray:
     p[P_RS] = rig.r_shunt_ohm + rig.r_ds_on_ohm + rig.r_series_ohm
     p[P_SUB] = rig.max_substep_s
     p[P_NN] = nn
+    p[P_SPREAD] = wire.ttr_spread_k
     return p
+
+
+def node_shifts(nn: int, spread_k: float) -> np.ndarray:
+    """Transformation-temperature offset of each of ``nn`` nodes, K.
+
+    The offsets are the evenly spaced values spread (-1 + (2 m + 1) / nn), m = 0 ..
+    nn - 1 (mean 0, uniform over +-spread), put on the nodes in the order m = (a k)
+    mod nn with a the integer nearest 0.618 nn that is coprime to nn (a
+    golden-ratio stride): neighbouring nodes get unrelated offsets, so the spread is
+    not tied to the ends' cooling. A one-node wire has none.
+    """
+    out = np.zeros(nn)
+    if nn <= 1 or spread_k == 0.0:
+        return out
+    a = max(1, int(round(0.6180339887498949 * nn)))
+    while math.gcd(a, nn) != 1:
+        a += 1
+    for k in range(nn):
+        m = (a * k) % nn
+        out[k] = spread_k * (-1.0 + (2.0 * m + 1.0) / nn)
+    return out
 
 
 def init_state(
@@ -869,10 +897,13 @@ def init_state(
     """Rest state of wire ``w`` at its ambient (xi0 clipped to the envelope), as the kinetics' PhaseState."""
     nn = int(P[w, P_NN])
     t0 = wire.ambient_c
-    lo = _cosf((t0 - wire.as_c) / (wire.af_c - wire.as_c))
-    hi = _cosf((t0 - wire.mf_c) / (wire.ms_c - wire.mf_c))
-    xi = min(max(wire.xi0, lo), hi)
+    shifts = node_shifts(nn, wire.ttr_spread_k)
     for k in range(nn):
+        d = shifts[k]
+        lo = _cosf((t0 - d - wire.as_c) / (wire.af_c - wire.as_c))
+        hi = _cosf((t0 - d - wire.mf_c) / (wire.ms_c - wire.mf_c))
+        xi = min(max(wire.xi0, lo), hi)
+        S[w, k, S_SHIFT] = d
         S[w, k, S_T] = t0
         S[w, k, S_XI] = xi
         S[w, k, S_ENG] = 0.0
@@ -881,7 +912,7 @@ def init_state(
         S[w, k, S_XIR] = xi
         S[w, k, S_J] = 0.0
         S[w, k, S_TII] = t0
-        S[w, k, S_MSEFF] = wire.ms_c
+        S[w, k, S_MSEFF] = wire.ms_c + d
         S[w, k, S_XITOP] = xi if xi > 0.0 else 1.0
     E[w, 0] = E[w, 1] = t0
     _outputs(P, S, E, OUT, w)

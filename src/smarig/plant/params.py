@@ -105,6 +105,12 @@ class WireParams:
         ambient. Used only with end nodes.
     lead_tcr_per_k : float, 1/K
         Temperature coefficient of the end part of ``r_lead_ohm`` (copper 3.9e-3).
+    ttr_spread_k : float, K
+        Spread of the transformation temperatures along the wire: node k's As, Af,
+        Ms, Mf, e and polynomial range are the wire's plus an offset, the offsets
+        evenly spread over +-ttr_spread_k in an order unrelated to the position
+        (``kernel.node_shifts``). 0: every node transforms at the same temperatures.
+        Needs ``n_nodes`` > 1.
     """
 
     name: str = "wire"
@@ -149,6 +155,7 @@ class WireParams:
     end_frame_w_k: float = 0.01
     lead_heat_fraction: float = 0.3
     lead_tcr_per_k: float = 3.9e-3
+    ttr_spread_k: float = 0.0
 
     def __post_init__(self) -> None:
         where = f"WireParams({self.name!r})"
@@ -171,6 +178,10 @@ class WireParams:
             raise PlantError(
                 f"{where}: r_lead_ohm: expected 0 <= r_lead_ohm < r_m_ohm, r_a_ohm, got {self.r_lead_ohm}"
             )
+        if not (math.isfinite(self.ttr_spread_k) and self.ttr_spread_k >= 0.0):
+            raise PlantError(f"{where}: ttr_spread_k: expected a number >= 0, got {self.ttr_spread_k}")
+        if self.ttr_spread_k > 0.0 and self.n_nodes < 2:
+            raise PlantError(f"{where}: ttr_spread_k needs a wire of nodes (n_nodes >= 2)")
         if self.latent_heat_j_kg < 0 or self.h_slope_w_m2k2 < 0:
             raise PlantError(f"{where}: latent_heat_j_kg and h_slope_w_m2k2 must be >= 0")
         if not (self.as_c < self.af_c):

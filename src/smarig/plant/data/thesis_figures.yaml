@@ -53,7 +53,7 @@ figures:
   - {id: sma2_dip, source: "ch. 4 corner table (SMA2 minimum)", wire: sma2, run: {heat_s: 3}, quantity: dip_mm, value: -0.02, tol: 0.03, use: calibration}
   # Chapter 4, Fig. 4-23: binary run at 24 °C with and without reading resistance while
   # cooling: martensite finish at 71 s with reading, 68 s without.
-  - {id: sma1_pulse_delay, source: "ch. 4 Fig. 4-23 (martensite finish 71 s vs 68 s)", wire: sma1, run: {heat_s: 5}, quantity: pulse_delay_s, value: 3.0, tol: 1.0, use: calibration}
+  - {id: sma1_pulse_delay, source: "ch. 4 Fig. 4-23 (martensite finish 71 s vs 68 s)", wire: sma1, run: {heat_s: 5}, quantity: pulse_delay_s, value: 3.0, tol: 1.0, use: check}
 
 # Chapter 4 corner-resistance table: the resistance lines of each wire are solved through
 # these (after the thermal fit), at the simulated states of the corner points.
