@@ -5,8 +5,9 @@ import math
 import pytest
 
 from smarig.control import Sample
+from smarig.control.hold import ResistanceHold
 from smarig.control.pi import PIGains
-from smarig.control.prfc import PhaseResistances, PRFCController, PRFCSettings, ResistanceHold
+from smarig.control.prfc import PhaseResistances, PRFCController, PRFCSettings
 
 P = PhaseResistances(r_mf_ohm=1.515, r_as_ohm=1.535, r_af_ohm=1.480, r_ms_ohm=1.470, stroke_mm=0.84)
 

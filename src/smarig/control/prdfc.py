@@ -20,7 +20,7 @@ stroke minus a margin). Per wire:
     has reached ``B_(k+1) - handover_tol_mm``, the wire hands over: its duty ramps down to 0
     over ``handover_s`` (no jump), it cools through its no-strain range, and
     from its martensite start it is held at R_ms by the resistance hold of
-    PRFC (:class:`smarig.control.prfc.ResistanceHold`, same catch rule),
+    PRFC (:class:`smarig.control.hold.ResistanceHold`, same catch rule),
     started from ``hold_start_duty`` (or, with ``hold_warm_start``, the
     previous hold's mean duty). The
     next wire starts tracking at that sample, bumplessly from duty 0.
@@ -42,8 +42,9 @@ import math
 from dataclasses import dataclass
 
 from smarig.control.base import Output, Sample
+from smarig.control.hold import ResistanceHold
 from smarig.control.pi import PIGains, PILoop
-from smarig.control.prfc import PhaseResistances, ResistanceHold
+from smarig.control.prfc import PhaseResistances
 from smarig.control.references import Reference
 from smarig.signal.filters import TimedEMA
 
@@ -77,7 +78,7 @@ class PRDFCSettings:
         Catch rule of the hold (as in PRFC).
     hold_max_duty : tuple of float, PWM counts
     hold_learn_s, hold_ceiling_factor, hold_ramp_ohm_s :
-        See :class:`smarig.control.prfc.ResistanceHold`.
+        See :class:`smarig.control.hold.ResistanceHold`.
     cool_s : float, s
         The run goes on this long after the reference ends, every wire off.
     hold_start_duty : tuple of float, PWM counts

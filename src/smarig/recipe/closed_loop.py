@@ -50,7 +50,7 @@ class GainsCfg(Strict):
 
 
 class HoldCfg(Strict):
-    """Resistance hold at R_ms (:class:`smarig.control.prfc.ResistanceHold`)."""
+    """Resistance hold at R_ms (:class:`smarig.control.hold.ResistanceHold`)."""
 
     kp: Annotated[float, Field(ge=0)] = Field(4000.0, description="PWM counts per ohm (thesis 4000)")
     ki: Annotated[float, Field(ge=0)] = Field(200.0, description="PWM counts per (ohm s)")
