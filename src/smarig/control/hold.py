@@ -49,7 +49,6 @@ import enum
 import math
 
 from smarig.control.pi import PIGains, PILoop
-from smarig.signal.filters import ema_alpha
 
 
 class HoldPhase(enum.Enum):
@@ -63,9 +62,8 @@ class HoldPhase(enum.Enum):
 class ResistanceHold:
     """Resistance hold: keeps a contracted wire at the edge of its reverse transformation.
 
-    Two phases, both PI loops on the filtered resistance, output in PWM counts:
-
-    *catch* (the thesis's loop): more heat when R is above the reference
+    One PI loop on the filtered resistance for the whole hold (the thesis's
+    structure), output in PWM counts: more heat when R is above the reference
     (direction -1). When the hold starts the wire is cooling through its
     martensite start and re-transforming, which raises R, so heat stops it.
     The transformation cannot be undone by heat below the austenite start,
@@ -73,27 +71,20 @@ class ResistanceHold:
     starts at ``start_ohm`` (where the transformation was caught) and ramps
     up to the target at ``ramp_ohm_s``, approaching it from below.
 
-    *keep*, after ``learn_s`` seconds: once the transformation has stopped,
-    the phase fraction is frozen and R is a thermometer (it rises with
-    temperature), so the catch loop's sign would now be positive feedback:
-    heat raises R, which asks for more heat, and the wire runs away towards
-    austenite (the thesis's "too much integral gain overheats and
-    oscillates"). The keep loop heats when R is *below* its reference
-    (direction +1), the reference being the resistance reached at the end of
-    the catch (at least the target) plus ``keep_margin_ohm``, which keeps the
-    wire a little warmer than its transformation front. Its output is capped
-    at ``ceiling_factor`` times the catch's mean duty. Should R rise more
-    than ``guard_ohm`` above the keep reference (the wire re-transforming),
-    the catch starts again from there.
-
-    With ``keep_gains`` None the catch loop runs for the whole hold (the
-    thesis's structure), its output capped after ``learn_s`` as above.
+    Phases (:class:`HoldPhase`): *catch*, the first ``learn_s`` seconds, in
+    which the loop is capped at ``max_duty`` only; then *keep*, the same loop
+    capped at ``ceiling_factor`` times the catch's mean duty. Once the
+    transformation has stopped, the phase fraction is frozen and R is a
+    thermometer (it rises with temperature), so the loop's sign is positive
+    feedback there: heat raises R, which asks for more heat, and the wire runs
+    away towards austenite (the thesis's "too much integral gain overheats and
+    oscillates"). The ceiling bounds that runaway.
 
     Parameters
     ----------
     gains : PIGains
-        Catch loop: ``kp`` in counts/ohm (thesis 4000), ``ki`` in
-        counts/(ohm s), ``kd`` in counts s/ohm.
+        ``kp`` in counts/ohm (thesis 4000), ``ki`` in counts/(ohm s), ``kd``
+        in counts s/ohm.
     max_duty : float, PWM counts
         Hard cap of the hold duty.
     learn_s : float, s
@@ -102,24 +93,16 @@ class ResistanceHold:
         Cap after the catch over the catch's mean duty; 0: only ``max_duty``.
     ramp_ohm_s : float, ohm/s
         Rate of the catch reference ramp.
-    keep_gains : PIGains or None
-        Keep loop gains, counts/ohm and counts/(ohm s).
-    keep_margin_ohm, guard_ohm : float, ohm
     """
 
     def __init__(self, gains: PIGains, max_duty: float = 60.0, learn_s: float = 10.0,
-                 ceiling_factor: float = 1.1, ramp_ohm_s: float = 1e-3,
-                 keep_gains: PIGains | None = None, keep_margin_ohm: float = 5e-4,
-                 guard_ohm: float = 3e-3) -> None:
+                 ceiling_factor: float = 1.1, ramp_ohm_s: float = 1e-3) -> None:
         self.gains = gains
-        self.keep_gains = keep_gains
         self.loop = PILoop(gains, direction=-1, out_min=0.0, out_max=float(max_duty))
         self.max_duty = float(max_duty)
         self.learn_s = learn_s
         self.ceiling_factor = ceiling_factor
         self.ramp_ohm_s = ramp_ohm_s
-        self.keep_margin_ohm = keep_margin_ohm
-        self.guard_ohm = guard_ohm
         self.target = math.nan
         self.reference = math.nan
         self.ceiling = float(max_duty)
@@ -127,10 +110,7 @@ class ResistanceHold:
         self._start_ohm = math.nan
         self._t_last = math.nan
         self._t0 = math.nan
-        self._sum = 0.0
-        self._n = 0
-        self._r_end = math.nan
-        self._ema = math.nan
+        self._catch_sum, self._catch_n = 0.0, 0
         self._keep_sum, self._keep_n = 0.0, 0
         self.last_keep_duty = math.nan
         self.warm_fraction = 1.0
@@ -150,11 +130,6 @@ class ResistanceHold:
         self.target = target_ohm
         duty = (self.warm_fraction * self.last_keep_duty if warm and math.isfinite(self.last_keep_duty)
                 else current_duty)
-        self._catch(r_ohm, t_s, duty, start_ohm)
-        self.ceiling = self.max_duty
-        self._keep_sum, self._keep_n = 0.0, 0
-
-    def _catch(self, r_ohm: float, t_s: float, duty: float, start_ohm: float | None) -> None:
         self.phase = HoldPhase.CATCH
         self._start_ohm = self.target if start_ohm is None else min(start_ohm, self.target)
         self.reference = self._start_ohm
@@ -162,9 +137,9 @@ class ResistanceHold:
         self.loop.start(self.reference, r_ohm, min(duty, self.max_duty))
         self._t_last = t_s
         self._t0 = t_s
-        self._sum, self._n = 0.0, 0
-        self._r_end = math.nan
-        self._ema = r_ohm
+        self._catch_sum, self._catch_n = 0.0, 0
+        self.ceiling = self.max_duty
+        self._keep_sum, self._keep_n = 0.0, 0
 
     def update(self, r_ohm: float, t_s: float) -> float:
         """Duty (PWM counts, float) for filtered resistance ``r_ohm`` at device time ``t_s``."""
@@ -172,20 +147,13 @@ class ResistanceHold:
         self._t_last = t_s
         if not math.isfinite(r_ohm):
             return self.loop.last_output
-        self._ema += (r_ohm - self._ema) * ema_alpha(dt, 1.0)
-        if self.phase is HoldPhase.CATCH:
-            ramp = self.ramp_ohm_s * (t_s - self._t0) if self.ramp_ohm_s > 0 else math.inf
-            self.reference = min(self.target, self._start_ohm + ramp)
-        elif self._ema > self.reference + self.guard_ohm:
-            self._catch(r_ohm, t_s, self.loop.last_output, self._ema)
+        ramp = self.ramp_ohm_s * (t_s - self._t0) if self.ramp_ohm_s > 0 else math.inf
+        self.reference = min(self.target, self._start_ohm + ramp)
         out = self.loop.update(self.reference, r_ohm, max(dt, 1e-6))
-        if self.phase is HoldPhase.CATCH and self._n >= 0:
+        if self.phase is HoldPhase.CATCH:
             if t_s - self._t0 < self.learn_s:
-                self._sum += out
-                self._n += 1
-                if t_s - self._t0 >= 0.7 * self.learn_s:
-                    self._r_end = r_ohm if not math.isfinite(self._r_end) else (
-                        self._r_end + 0.1 * (r_ohm - self._r_end))
+                self._catch_sum += out
+                self._catch_n += 1
             else:
                 out = self._end_catch(r_ohm, out)
         else:
@@ -195,17 +163,10 @@ class ResistanceHold:
         return out
 
     def _end_catch(self, r_ohm: float, out: float) -> float:
-        if self.ceiling_factor > 0 and self._n:
-            self.ceiling = min(self.max_duty, max(1.0, self.ceiling_factor * self._sum / self._n))
-        self._n = -1
-        if self.keep_gains is not None:
-            r_end = self._r_end if math.isfinite(self._r_end) else r_ohm
-            self.reference = max(self.target, r_end) + self.keep_margin_ohm
-            self.phase = HoldPhase.KEEP
-            self.loop = PILoop(self.keep_gains, direction=1, out_min=0.0, out_max=self.ceiling)
-            out = min(out, self.ceiling)
-            self.loop.start(self.reference, r_ohm, out)
-            return out
+        """The catch is over: cap the loop at the learned ceiling from now on (keep)."""
+        if self.ceiling_factor > 0 and self._catch_n:
+            self.ceiling = min(self.max_duty, max(1.0, self.ceiling_factor * self._catch_sum / self._catch_n))
+        self.phase = HoldPhase.KEEP
         self.loop.out_max = self.ceiling
         if out > self.ceiling:
             self.loop.start(self.reference, r_ohm, self.ceiling)

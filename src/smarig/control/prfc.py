@@ -166,11 +166,6 @@ class PRFCSettings:
     hold_ramp_ohm_s : float, ohm/s
         Rate at which the hold reference rises from where the transformation
         was caught to R_ms.
-    keep_gains : PIGains or None
-        Gains of the keep loop after the catch (None: the catch loop holds
-        throughout), counts/ohm and counts/(ohm s).
-    keep_margin_ohm : float, ohm
-        Keep reference above the resistance reached by the catch.
     warm_start : bool
         Start each catch from the previous hold's keep duty of that wire.
     hold_update_s : float, s
@@ -229,8 +224,6 @@ class PRFCSettings:
     hold_learn_s: float = 10.0
     hold_ceiling_factor: float = 1.1
     hold_ramp_ohm_s: float = 1e-3
-    keep_gains: PIGains | None = None
-    keep_margin_ohm: float = 5e-4
     warm_start: bool = True
     hold_update_s: float = 0.0
     names: tuple[str, ...] = ()
@@ -306,7 +299,7 @@ class PRFCController:
                                s.hold_ramp_ohm_s, s.hold_balance_fraction, s.hold_balance_weight,
                                None if not math.isfinite(first) else first)
         return ResistanceHold(s.hold_gains, cap, s.hold_learn_s, s.hold_ceiling_factor,
-                              s.hold_ramp_ohm_s, s.keep_gains, s.keep_margin_ohm)
+                              s.hold_ramp_ohm_s)
 
     # -------------------------------------------------------------- helpers
 

@@ -41,14 +41,6 @@ class PhaseResCfg(Strict):
         return self
 
 
-class GainsCfg(Strict):
-    """PI(D) gains; units depend on the loop (see the field that holds them)."""
-
-    kp: Annotated[float, Field(ge=0)]
-    ki: Annotated[float, Field(ge=0)] = 0.0
-    kd: Annotated[float, Field(ge=0)] = 0.0
-
-
 class HoldCfg(Strict):
     """Resistance hold at R_ms (:class:`smarig.control.hold.ResistanceHold`)."""
 
@@ -60,10 +52,6 @@ class HoldCfg(Strict):
     learn_s: Annotated[float, Field(gt=0, le=120)] = 10.0
     ceiling_factor: Annotated[float, Field(ge=0, le=10)] = 1.1
     ramp_ohm_s: Annotated[float, Field(ge=0)] = 1e-3
-    keep: GainsCfg | None = Field(
-        None, description="gains of the thermometer keep loop after the catch (counts/ohm)"
-    )
-    keep_margin_ohm: Annotated[float, Field(ge=0, le=0.05)] = 5e-4
     warm_start: bool = True
     update_s: Annotated[float, Field(ge=0, le=10)] = Field(
         0.0, description="the commanded hold duty changes at most this often, s (0: every frame)")

@@ -41,8 +41,6 @@ def hold_kwargs(hold, names: list[str]) -> dict:  # noqa: ANN001 - HoldCfg
         "hold_learn_s": hold.learn_s,
         "hold_ceiling_factor": hold.ceiling_factor,
         "hold_ramp_ohm_s": hold.ramp_ohm_s,
-        "keep_gains": PIGains(hold.keep.kp, hold.keep.ki, hold.keep.kd) if hold.keep else None,
-        "keep_margin_ohm": hold.keep_margin_ohm,
         "warm_start": hold.warm_start,
         "hold_update_s": hold.update_s,
     }
