@@ -5,7 +5,7 @@ import math
 import pytest
 
 from smarig.control import Sample
-from smarig.control.hold import ResistanceHold
+from smarig.control.hold import HoldPhase, ResistanceHold
 from smarig.control.pi import PIGains
 from smarig.control.prfc import PhaseResistances, PRFCController, PRFCSettings
 
@@ -47,7 +47,9 @@ def test_hold_learns_its_ceiling_from_the_catch():
     h = ResistanceHold(PIGains(4000.0, 0.0), max_duty=60, learn_s=2.0, ceiling_factor=1.5)
     h.start(1.470, 1.4725, 0.0, 0.0)
     for i in range(1, 41):  # 2 s at 2.5 mOhm above: 10 counts
+        assert h.phase is HoldPhase.CATCH
         h.update(1.4725, i * 0.05)
+    assert h.phase is HoldPhase.KEEP  # the frame at learn_s ends the catch
     assert h.ceiling == pytest.approx(15.0, rel=0.01)
     assert h.update(1.480, 2.1) == pytest.approx(15.0)  # 40 counts asked, 15 allowed
 
