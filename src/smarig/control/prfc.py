@@ -68,7 +68,7 @@ from dataclasses import dataclass
 from smarig.control.base import Output, Sample, volts_to_duty
 from smarig.control.hold import BalanceHold, ResistanceHold
 from smarig.control.pi import PIGains
-from smarig.signal.filters import ema_alpha
+from smarig.signal.filters import TimedEMA
 from smarig.types import SUPPLY_V
 
 
@@ -238,12 +238,21 @@ class PRFCSettings:
     hold_early_ohm: float = 0.0
 
 
-class _Wire:
-    __slots__ = ("state", "since", "cycles", "r_min", "ref", "hold", "duty", "released_at",
-                 "ema", "t_ema", "r_peak", "hist", "d_ema", "sent", "sent_t", "carry",
-                 "last_min", "end_ema")
+#: Time constant of the smoothing of R while heating, from which the peak and the
+#: end of the fall are read, s.
+HEAT_TURN_TAU_S = 0.25
 
-    def __init__(self, hold: ResistanceHold | BalanceHold) -> None:
+
+class _Wire:
+    """One wire's tracked state. Each smoothed signal is its own :class:`TimedEMA`
+    (its own clock), reset when the phase that reads it begins."""
+
+    __slots__ = ("state", "since", "cycles", "r_min", "ref", "hold", "duty", "released_at",
+                 "r_peak", "heat_r", "heat_end_r", "settle_r", "cool_r", "cool_disp", "hist",
+                 "sent", "sent_t", "carry", "last_min")
+
+    def __init__(self, hold: ResistanceHold | BalanceHold, detect_tau_s: float,
+                 heat_end_tau_s: float) -> None:
         self.state = WireState.MARTENSITE
         self.since = 0.0
         self.cycles = 0
@@ -252,16 +261,21 @@ class _Wire:
         self.hold = hold
         self.duty = 0.0
         self.released_at = -math.inf
-        self.ema = math.nan
-        self.t_ema = math.nan
         self.r_peak = -math.inf
-        self.hist: deque[tuple[float, float]] = deque()
-        self.d_ema = math.nan
+        #: heating: R for the peak and the turn (HEAT_TURN_TAU_S)
+        self.heat_r = TimedEMA(HEAT_TURN_TAU_S)
+        #: heating: R for the R_af test with ``heat_end_smoothed`` (None: tau 0, R itself)
+        self.heat_end_r = TimedEMA(heat_end_tau_s) if heat_end_tau_s > 0 else None
+        #: settling: R for the turn-up (``detect_tau_s``)
+        self.settle_r = TimedEMA(detect_tau_s)
+        #: released: R and the displacement for the recovery (``detect_tau_s``)
+        self.cool_r = TimedEMA(detect_tau_s)
+        self.cool_disp = TimedEMA(detect_tau_s)
+        self.hist: deque[tuple[float, float]] = deque()  # (t, smoothed displacement)
         self.sent = -1
         self.sent_t = -math.inf
         self.carry = 0.0
         self.last_min = math.nan
-        self.end_ema = math.nan
 
 
 class PRFCController:
@@ -284,7 +298,8 @@ class PRFCController:
         cap = settings.hold_max_duty or (60.0,) * n
         if settings.hold_mode not in ("catch", "balance"):
             raise ValueError(f"hold_mode must be 'catch' or 'balance', got {settings.hold_mode!r}")
-        self._w = [_Wire(self._hold(k, cap[k])) for k in range(n)]
+        self._w = [_Wire(self._hold(k, cap[k]), settings.detect_tau_s, settings.heat_end_tau_s)
+                   for k in range(n)]
         self._turn = 0  # position in self.order of the next wire to heat
         self._held: list[int] = []  # contracted wires, oldest first
         self._events: list[dict] = []
@@ -311,28 +326,26 @@ class PRFCController:
         w.state = state
         w.since = t
 
-    def _recovered(self, k: int, r: float, t: float, disp_mm: float) -> bool:
-        """A released wire is martensite again (see the module docstring)."""
+    def _smooth_cooling(self, w: _Wire, r: float, t: float, disp_mm: float) -> None:
+        """Released wire: smooth R and the displacement, keep ``flat_s`` of the latter."""
+        if not math.isfinite(r):
+            return
+        w.cool_r.update(r, t)
+        d = w.cool_disp.update(disp_mm, t)
+        w.hist.append((t, d))
+        while len(w.hist) > 1 and w.hist[1][0] <= t - self.s.flat_s:
+            w.hist.popleft()
+
+    def _is_martensite_again(self, k: int, t: float) -> bool:
+        """Released wire ``k`` has recovered (see the module docstring); reads, changes nothing."""
         w, p, s = self._w[k], self.s.phase[k], self.s
-        if w.state is WireState.MARTENSITE:
-            return True
-        if w.state is not WireState.RELEASED:
-            return False
-        if math.isfinite(r):
-            a = self._alpha(t, w)
-            w.ema = r if not math.isfinite(w.ema) else w.ema + (r - w.ema) * a
-            w.d_ema = disp_mm if not math.isfinite(w.d_ema) else w.d_ema + (disp_mm - w.d_ema) * a
-            w.t_ema = t
-            w.hist.append((t, w.d_ema))
-            while len(w.hist) > 1 and w.hist[1][0] <= t - s.flat_s:
-                w.hist.popleft()
         dt = t - w.released_at
         if dt >= s.max_cool_s:
             return True
         if dt < s.min_cool_s or not w.hist or w.hist[0][0] > t - s.flat_s + 0.1:
             return False
         level = p.r_ms_ohm + s.martensite_fraction * (p.r_mf_ohm - p.r_ms_ohm)
-        return w.ema >= level and abs(w.d_ema - w.hist[0][1]) < s.flat_mm
+        return w.cool_r.value >= level and abs(w.cool_disp.value - w.hist[0][1]) < s.flat_mm
 
     def wire(self, k: int) -> _Wire:
         """Wire ``k``'s tracked state (phase, hold, filters), for reports and tests."""
@@ -343,7 +356,8 @@ class PRFCController:
         w = self._w[k]
         self._set(k, WireState.RELEASED, t)
         w.released_at = t
-        w.ema, w.t_ema, w.d_ema = math.nan, math.nan, math.nan
+        w.cool_r.reset()
+        w.cool_disp.reset()
         w.hist.clear()
         w.duty = 0.0
         w.ref = None
@@ -379,7 +393,10 @@ class PRFCController:
                 p = s.phase[k]
                 if w.state is WireState.HEATING:
                     heated = t - w.since
-                    done = self._heating_done(k, r, t) if heated >= s.min_heat_s else ""
+                    done = ""
+                    if heated >= s.min_heat_s and math.isfinite(r):
+                        self._smooth_heating(w, r, t)
+                        done = self._heating_end_reason(k, r)
                     if not done and heated >= self.heat_time[k] and self._contracting(k):
                         done = f"heating time {self.heat_time[k]:g} s"
                     if done:
@@ -398,37 +415,43 @@ class PRFCController:
                         self._event(k, "heat_off", t, kind)
                         self._cut_all(k, t, why)
                         break
-                elif w.state is WireState.SETTLING:
-                    self._settling(k, r, t)
+                elif w.state is WireState.SETTLING and math.isfinite(r):
+                    self._smooth_settling(w, r, t)
+                    start = self._hold_start(k, r, t)
+                    if start is not None:
+                        self._start_hold(k, r, t, *start)
                 elif w.state is WireState.HOLDING:
                     w.duty = w.hold.update(r, t)
                     w.ref = w.hold.reference
-                elif w.state is WireState.RELEASED and self._recovered(k, r, t, sample.disp_mm):
-                    self._set(k, WireState.MARTENSITE, t)
+                elif w.state is WireState.RELEASED:
+                    self._smooth_cooling(w, r, t, sample.disp_mm)
+                    if self._is_martensite_again(k, t):
+                        self._set(k, WireState.MARTENSITE, t)
             if not self._done:
                 self._schedule(sample)
         return self._output(t)
 
-    def _heating_done(self, k: int, r: float, t: float) -> str:
+    @staticmethod
+    def _smooth_heating(w: _Wire, r: float, t: float) -> None:
+        """Heating wire: smooth R (finite) and track its peak and its minimum since the peak."""
+        if w.heat_end_r is not None:
+            w.heat_end_r.update(r, t)
+        x = w.heat_r.update(r, t)
+        if x > w.r_peak:
+            w.r_peak = w.r_min = x  # the fall is measured from the peak on
+        w.r_min = min(w.r_min, x)
+
+    def _heating_end_reason(self, k: int, r: float) -> str:
         """Why heating wire k ends now ('' if it goes on): R_af reached, or R has
         stopped falling after falling most of the way from R_as to R_af (the
-        contraction is over; more heat only overheats)."""
+        contraction is over; more heat only overheats). Reads, changes nothing."""
         w, p, s = self._w[k], self.s.phase[k], self.s
-        if not math.isfinite(r):
-            return ""
-        a_end = self._alpha(t, w, s.heat_end_tau_s) if s.heat_end_tau_s > 0 else 1.0
-        w.end_ema = r if not math.isfinite(w.end_ema) else w.end_ema + (r - w.end_ema) * a_end
-        w.ema = r if not math.isfinite(w.ema) else w.ema + (r - w.ema) * self._alpha(t, w, 0.25)
-        w.t_ema = t
-        if w.ema > w.r_peak:
-            w.r_peak = w.r_min = w.ema  # the fall is measured from the peak on
-        w.r_min = min(w.r_min, w.ema)
         if not self._armed(k):
             return ""
-        r_end = w.end_ema if s.heat_end_smoothed else r
+        r_end = w.heat_end_r.value if s.heat_end_smoothed and w.heat_end_r is not None else r
         if r_end <= p.r_af_ohm:
             return f"R_af reached: R {r_end:.4f} <= {p.r_af_ohm:.4f} ohm"
-        if self._contracting(k) and w.ema >= w.r_min + s.hysteresis_ohm:
+        if self._contracting(k) and w.heat_r.value >= w.r_min + s.hysteresis_ohm:
             return (f"R stopped falling at {w.r_min:.4f} ohm, above R_af {p.r_af_ohm:.4f} ohm: "
                     "contraction over")
         return ""
@@ -453,8 +476,7 @@ class PRFCController:
         self._set(k, WireState.SETTLING, t)
         w.duty = 0.0
         w.r_min = math.inf
-        w.ema = math.nan
-        w.t_ema = math.nan
+        w.settle_r.reset()
         w.ref = self.s.phase[k].r_ms_ohm
         self._held.append(k)
         # The heater reached R_af: release the oldest held wires beyond max_held.
@@ -462,45 +484,48 @@ class PRFCController:
             j = self._held[0]
             self.release(j, t, f"{self._name(k)} reached R_af")
 
-    def _settling(self, k: int, r: float, t: float) -> None:
+    @staticmethod
+    def _smooth_settling(w: _Wire, r: float, t: float) -> None:
+        """Settling wire: smooth R (finite) and track its minimum."""
+        w.r_min = min(w.r_min, w.settle_r.update(r, t))
+
+    def _hold_start(self, k: int, r: float, t: float) -> tuple[float, str] | None:
+        """The hold's target (ohm) and the ``hold`` event's detail if settling wire ``k``
+        starts its hold now, else None. Reads, changes nothing."""
         w, p, s = self._w[k], self.s.phase[k], self.s
-        if not math.isfinite(r):
-            return
-        w.ema = r if not math.isfinite(w.ema) else w.ema + (r - w.ema) * self._alpha(t, w)
-        w.t_ema = t
-        w.r_min = min(w.r_min, w.ema)
-        target, why = p.r_ms_ohm, ""
+        x = w.settle_r.value
+        target = p.r_ms_ohm
         early = (s.hold_early_ohm > 0 and isinstance(w.hold, BalanceHold)
                  and math.isfinite(w.hold.balance) and abs(w.last_min - p.r_ms_ohm) <= s.hysteresis_ohm
                  and t - w.since >= s.detect_tau_s)
-        if early and w.ema <= p.r_ms_ohm + s.hold_early_ohm:
+        if early and x <= p.r_ms_ohm + s.hold_early_ohm:
             # The balance duty is known and this wire's front starts at its R_ms (its last
             # settling minimum was there): hold from above the front, before it transforms.
-            why = (f"R fell to {w.ema:.4f} ohm, within {1e3 * s.hold_early_ohm:.1f} mOhm of R_ms "
-                   f"{p.r_ms_ohm:.4f} ohm: balance duty before the front")
-        elif w.ema >= w.r_min + s.hysteresis_ohm and w.r_min < p.r_ms_ohm + s.hysteresis_ohm:
-            why = f"R turned up at {w.r_min:.4f} ohm: ramping to R_ms {p.r_ms_ohm:.4f} ohm"
+            return target, (f"R fell to {x:.4f} ohm, within {1e3 * s.hold_early_ohm:.1f} mOhm of R_ms "
+                            f"{p.r_ms_ohm:.4f} ohm: balance duty before the front")
+        if x >= w.r_min + s.hysteresis_ohm and w.r_min < p.r_ms_ohm + s.hysteresis_ohm:
             if w.r_min > p.r_ms_ohm - s.hysteresis_ohm:
                 target = max(p.r_ms_ohm, w.r_min + s.hysteresis_ohm)
-                why = f"R turned up at {w.r_min:.4f} ohm, near R_ms {p.r_ms_ohm:.4f}: holding at {target:.4f} ohm"
-        elif w.ema >= w.r_min + 3 * s.hysteresis_ohm and t - w.since >= 3 * s.detect_tau_s:
+                return target, (f"R turned up at {w.r_min:.4f} ohm, near R_ms {p.r_ms_ohm:.4f}: "
+                                f"holding at {target:.4f} ohm")
+            return target, f"R turned up at {w.r_min:.4f} ohm: ramping to R_ms {p.r_ms_ohm:.4f} ohm"
+        if x >= w.r_min + 3 * s.hysteresis_ohm and t - w.since >= 3 * s.detect_tau_s:
             # A clear turn far above R_ms (not the noise of a slowly cooling wire).
-            target = w.r_min + s.hysteresis_ohm
-            why = f"R turned up at {w.r_min:.4f} ohm, above R_ms {p.r_ms_ohm:.4f} ohm: holding there"
-        elif t - w.since >= s.settle_timeout_s:
-            why = f"settle timeout {s.settle_timeout_s:g} s: R {r:.4f} ohm"
-        else:
-            return
+            return w.r_min + s.hysteresis_ohm, (f"R turned up at {w.r_min:.4f} ohm, above R_ms "
+                                                f"{p.r_ms_ohm:.4f} ohm: holding there")
+        if t - w.since >= s.settle_timeout_s:
+            return target, f"settle timeout {s.settle_timeout_s:g} s: R {r:.4f} ohm"
+        return None
+
+    def _start_hold(self, k: int, r: float, t: float, target: float, why: str) -> None:
+        """Settling wire ``k`` starts its resistance hold at ``target`` ohm (``hold`` event)."""
+        w, s = self._w[k], self.s
         w.last_min = w.r_min
         w.hold.start(target, r, t, w.duty, start_ohm=min(r, w.r_min + s.hysteresis_ohm),
                      warm=s.warm_start)
         w.ref = w.hold.reference
         self._set(k, WireState.HOLDING, t)
         self._event(k, "hold", t, why)
-
-    def _alpha(self, t: float, w: _Wire, tau_s: float | None = None) -> float:
-        dt = t - w.t_ema if math.isfinite(w.t_ema) else 0.0
-        return ema_alpha(dt, tau_s or self.s.detect_tau_s)
 
     def _name(self, k: int) -> str:
         return self.s.names[k] if k < len(self.s.names) else f"wire {k}"
@@ -520,8 +545,10 @@ class PRFCController:
         if w.cycles < self.s.cycles:
             if w.state is WireState.MARTENSITE:
                 w.cycles += 1
-                w.r_peak, w.r_min, w.ema, w.t_ema = -math.inf, math.inf, math.nan, math.nan
-                w.end_ema = math.nan
+                w.r_peak, w.r_min = -math.inf, math.inf
+                w.heat_r.reset()
+                if w.heat_end_r is not None:
+                    w.heat_end_r.reset()
                 w.duty = float(self._heat_duty)
                 w.ref = self.s.phase[k].r_af_ohm
                 self._set(k, WireState.HEATING, t)
