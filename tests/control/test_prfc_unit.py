@@ -254,3 +254,32 @@ def test_recipe_builds_the_controller_with_units_and_warns_on_an_overheated_iden
         "a": {"r_mf_ohm": 1.515, "r_as_ohm": 1.535, "r_af_ohm": 1.465, "r_ms_ohm": 1.47},
         "b": {"r_mf_ohm": 1.413, "r_as_ohm": 1.445, "r_af_ohm": 1.39, "r_ms_ohm": 1.36}})
     assert [w for w in hot.controller.warnings() if w.startswith("a: R_ms 1.4700")]
+
+
+def _hold_duty_changes(update_s):
+    """Times at which a held wire's commanded duty changes, with R swinging 3 mOhm in the hold."""
+    c = PRFCController(_settings(hold_update_s=update_s))
+    base = _plant((P, P))
+
+    def r_of_t(k, t, outs):
+        held = outs and outs[-1][1].states[k] == "holding"
+        return base(k, t, outs) + (0.003 * math.sin(2 * math.pi * t / 3.0) if held else 0.0)
+
+    changes = []
+    prev = [None, None]
+    for t, o in _run(c, r_of_t, 200):
+        for k in range(2):
+            held = o.states[k] == "holding"
+            if held and prev[k] is not None and o.duties[k] != prev[k]:
+                changes.append((k, t))
+            prev[k] = o.duties[k] if held else None
+    return changes
+
+
+def test_hold_update_s_keeps_each_commanded_hold_duty_that_long():
+    every_frame = _hold_duty_changes(0.0)
+    held = _hold_duty_changes(1.0)
+    assert len(held) >= 10 and len(every_frame) > 3 * len(held)
+    for k in range(2):
+        times = [t for j, t in held if j == k]
+        assert min(b - a for a, b in zip(times, times[1:], strict=False)) >= 1.0 - 1e-9

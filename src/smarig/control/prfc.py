@@ -272,7 +272,7 @@ class _Wire:
         self.cool_r = TimedEMA(detect_tau_s)
         self.cool_disp = TimedEMA(detect_tau_s)
         self.hist: deque[tuple[float, float]] = deque()  # (t, smoothed displacement)
-        self.sent = -1
+        self.sent: int | None = None  # the duty last commanded (None: none yet)
         self.sent_t = -math.inf
         self.carry = 0.0
         self.last_min = math.nan
@@ -582,7 +582,7 @@ class PRFCController:
             else:
                 w.carry = 0.0
             if (w.state is WireState.HOLDING and self.s.hold_update_s > 0
-                    and t - w.sent_t < self.s.hold_update_s and w.sent >= 0):
+                    and t - w.sent_t < self.s.hold_update_s and w.sent is not None):
                 d = w.sent  # zero-order hold of the hold duty between updates
             elif d != w.sent:
                 w.sent, w.sent_t = d, t
