@@ -135,7 +135,7 @@ def test_early_hold_starts_above_the_front_of_a_wire_whose_front_starts_at_r_ms(
 
 @pytest.mark.parametrize("smoothed, ends_at_the_spike", [(False, True), (True, False)])
 def test_one_noisy_frame_below_r_af_ends_the_heating_only_unsmoothed(smoothed, ends_at_the_spike):
-    ctrl = PRFCController(_settings(heat_end_smoothed=smoothed))
+    ctrl = PRFCController(_settings(smoothed_end=smoothed))
 
     def r0(t):
         if t < 1.0:

@@ -110,6 +110,13 @@ class WireState(enum.Enum):
 class PRFCSettings:
     """Settings of the PRFC coordinator (all wires).
 
+    Each field is the recipe key it comes from (``smarig.runner.closed_loop.build_prfc``):
+    a key of ``controller`` or ``controller.heating`` by its own name (``heating.volts``
+    is ``heat_volts``), a key of ``controller.hold`` with the prefix ``hold_`` (its
+    ``kp``, ``ki``, ``kd`` together as ``hold_gains``); a key and its ``_per_wire``
+    mapping are one tuple per wire (``hold.first_duty_per_wire`` is ``hold_first_duty``);
+    ``phase_resistances`` is ``phase``, and ``names`` are the rig's wire names.
+
     Parameters
     ----------
     phase : tuple of PhaseResistances
@@ -166,7 +173,7 @@ class PRFCSettings:
     hold_ramp_ohm_s : float, ohm/s
         Rate at which the hold reference rises from where the transformation
         was caught to R_ms.
-    warm_start : bool
+    hold_warm_start : bool
         Start each catch from the previous hold's keep duty of that wire.
     hold_update_s : float, s
         The commanded hold duty changes at most this often (0: every frame);
@@ -189,8 +196,8 @@ class PRFCSettings:
         minimum lay within ``hysteresis_ohm`` of its R_ms starts its hold when
         the smoothed R has fallen to R_ms + this (0: off), i.e. just above its
         front instead of after the turn-up.
-    heat_end_smoothed : bool
-        R_af is tested on R smoothed once more (time constant ``heat_end_tau_s``),
+    smoothed_end : bool
+        R_af is tested on R smoothed once more (time constant ``smoothed_end_tau_s``),
         not on the filtered R:
         a single noisy frame (about 1 mOhm) no longer ends the heating 2-3 K
         early, which scattered the stroke, and so the held level, by up to
@@ -224,7 +231,7 @@ class PRFCSettings:
     hold_learn_s: float = 10.0
     hold_ceiling_factor: float = 1.1
     hold_ramp_ohm_s: float = 1e-3
-    warm_start: bool = True
+    hold_warm_start: bool = True
     hold_update_s: float = 0.0
     names: tuple[str, ...] = ()
     hold_mode: str = "catch"
@@ -233,8 +240,8 @@ class PRFCSettings:
     hold_balance_weight: float = 1.0
     hold_first_duty: tuple[float, ...] = ()
     hold_dither: bool = False
-    heat_end_smoothed: bool = False
-    heat_end_tau_s: float = 0.25
+    smoothed_end: bool = False
+    smoothed_end_tau_s: float = 0.25
     hold_early_ohm: float = 0.0
 
 
@@ -248,11 +255,11 @@ class _Wire:
     (its own clock), reset when the phase that reads it begins."""
 
     __slots__ = ("state", "since", "cycles", "r_min", "ref", "hold", "duty", "released_at",
-                 "r_peak", "heat_r", "heat_end_r", "settle_r", "cool_r", "cool_disp", "hist",
+                 "r_peak", "heat_r", "smoothed_end_r", "settle_r", "cool_r", "cool_disp", "hist",
                  "sent", "sent_t", "carry", "last_min")
 
     def __init__(self, hold: ResistanceHold | BalanceHold, detect_tau_s: float,
-                 heat_end_tau_s: float) -> None:
+                 smoothed_end_tau_s: float) -> None:
         self.state = WireState.MARTENSITE
         self.since = 0.0
         self.cycles = 0
@@ -264,8 +271,8 @@ class _Wire:
         self.r_peak = -math.inf
         #: heating: R for the peak and the turn (HEAT_TURN_TAU_S)
         self.heat_r = TimedEMA(HEAT_TURN_TAU_S)
-        #: heating: R for the R_af test with ``heat_end_smoothed`` (None: tau 0, R itself)
-        self.heat_end_r = TimedEMA(heat_end_tau_s) if heat_end_tau_s > 0 else None
+        #: heating: R for the R_af test with ``smoothed_end`` (None: tau 0, R itself)
+        self.smoothed_end_r = TimedEMA(smoothed_end_tau_s) if smoothed_end_tau_s > 0 else None
         #: settling: R for the turn-up (``detect_tau_s``)
         self.settle_r = TimedEMA(detect_tau_s)
         #: released: R and the displacement for the recovery (``detect_tau_s``)
@@ -298,7 +305,7 @@ class PRFCController:
         cap = settings.hold_max_duty or (60.0,) * n
         if settings.hold_mode not in ("catch", "balance"):
             raise ValueError(f"hold_mode must be 'catch' or 'balance', got {settings.hold_mode!r}")
-        self._w = [_Wire(self._hold(k, cap[k]), settings.detect_tau_s, settings.heat_end_tau_s)
+        self._w = [_Wire(self._hold(k, cap[k]), settings.detect_tau_s, settings.smoothed_end_tau_s)
                    for k in range(n)]
         self._turn = 0  # position in self.order of the next wire to heat
         self._held: list[int] = []  # contracted wires, oldest first
@@ -434,8 +441,8 @@ class PRFCController:
     @staticmethod
     def _smooth_heating(w: _Wire, r: float, t: float) -> None:
         """Heating wire: smooth R (finite) and track its peak and its minimum since the peak."""
-        if w.heat_end_r is not None:
-            w.heat_end_r.update(r, t)
+        if w.smoothed_end_r is not None:
+            w.smoothed_end_r.update(r, t)
         x = w.heat_r.update(r, t)
         if x > w.r_peak:
             w.r_peak = w.r_min = x  # the fall is measured from the peak on
@@ -448,7 +455,7 @@ class PRFCController:
         w, p, s = self._w[k], self.s.phase[k], self.s
         if not self._armed(k):
             return ""
-        r_end = w.heat_end_r.value if s.heat_end_smoothed and w.heat_end_r is not None else r
+        r_end = w.smoothed_end_r.value if s.smoothed_end and w.smoothed_end_r is not None else r
         if r_end <= p.r_af_ohm:
             return f"R_af reached: R {r_end:.4f} <= {p.r_af_ohm:.4f} ohm"
         if self._contracting(k) and w.heat_r.value >= w.r_min + s.hysteresis_ohm:
@@ -522,7 +529,7 @@ class PRFCController:
         w, s = self._w[k], self.s
         w.last_min = w.r_min
         w.hold.start(target, r, t, w.duty, start_ohm=min(r, w.r_min + s.hysteresis_ohm),
-                     warm=s.warm_start)
+                     warm=s.hold_warm_start)
         w.ref = w.hold.reference
         self._set(k, WireState.HOLDING, t)
         self._event(k, "hold", t, why)
@@ -547,8 +554,8 @@ class PRFCController:
                 w.cycles += 1
                 w.r_peak, w.r_min = -math.inf, math.inf
                 w.heat_r.reset()
-                if w.heat_end_r is not None:
-                    w.heat_end_r.reset()
+                if w.smoothed_end_r is not None:
+                    w.smoothed_end_r.reset()
                 w.duty = float(self._heat_duty)
                 w.ref = self.s.phase[k].r_af_ohm
                 self._set(k, WireState.HEATING, t)

@@ -41,7 +41,7 @@ def hold_kwargs(hold, names: list[str]) -> dict:  # noqa: ANN001 - HoldCfg
         "hold_learn_s": hold.learn_s,
         "hold_ceiling_factor": hold.ceiling_factor,
         "hold_ramp_ohm_s": hold.ramp_ohm_s,
-        "warm_start": hold.warm_start,
+        "hold_warm_start": hold.warm_start,
         "hold_update_s": hold.update_s,
     }
 
@@ -70,8 +70,8 @@ def build_prfc(c: PRFCCfg, loaded: LoadedRecipe) -> Controller:
         max_heat_s=tuple(h.max_heat_s_of(n) for n in names),
         heat_s=tuple(h.heat_s_of(n) for n in names),
         min_heat_s=h.min_heat_s,
-        heat_end_smoothed=h.smoothed_end,
-        heat_end_tau_s=h.smoothed_end_tau_s,
+        smoothed_end=h.smoothed_end,
+        smoothed_end_tau_s=h.smoothed_end_tau_s,
         hysteresis_ohm=c.hysteresis_ohm,
         detect_tau_s=c.detect_tau_s,
         settle_timeout_s=c.settle_timeout_s,
