@@ -13,6 +13,10 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from smarig.plant import WireParams
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -56,7 +60,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_fit)
 
 
-def _free(spec: str | None, base) -> list[str] | None:  # type: ignore[no-untyped-def]
+def _free(spec: str | None, base: WireParams) -> list[str] | None:
     from smarig.fit.space import default_free, expand
 
     if spec is None:
@@ -74,7 +78,7 @@ def _free(spec: str | None, base) -> list[str] | None:  # type: ignore[no-untype
     return items
 
 
-def _base(arg: str | None, runs: list[str]):  # type: ignore[no-untyped-def]
+def _base(arg: str | None, runs: list[str]) -> tuple[str | None, WireParams]:
     from smarig.fit.data import FitError
     from smarig.plant import PRESETS, load_preset_file
     from smarig.record import read_run

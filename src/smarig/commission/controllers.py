@@ -473,9 +473,9 @@ class HoldScan:
                 duties[self.k] = max(0, min(PWM_MAX, int(round(self.duty))))
         states = ["off"] * self.n_wires
         states[self.k] = self.state
-        ref = [None] * self.n_wires
+        ref: list[float | None] = [None] * self.n_wires
         if self.state in ("catch", "scan", "check"):
-            ref[self.k] = self.hold.reference  # type: ignore[call-overload]
+            ref[self.k] = self.hold.reference
         return Output(duties=tuple(duties), states=tuple(states), state=state,
                       r_ref_ohm=tuple(ref), done=done)
 

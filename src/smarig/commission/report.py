@@ -9,20 +9,26 @@ import base64
 import html
 import io
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from smarig.record import read_run
 from smarig.report import CSS
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
-def _png(fig) -> str:  # type: ignore[no-untyped-def]
+    from smarig.commission.procedure import CommissionResult, WireOutcome
+
+
+def _png(fig: Figure) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def _wire_figure(o) -> str:  # type: ignore[no-untyped-def]
+def _wire_figure(o: WireOutcome) -> str:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -52,10 +58,10 @@ def _wire_figure(o) -> str:  # type: ignore[no-untyped-def]
     return _png(fig)
 
 
-def _hold_figure(o) -> str:  # type: ignore[no-untyped-def]
+def _hold_figure(o: WireOutcome, hold_run: Path) -> str:
     from matplotlib.figure import Figure
 
-    run = read_run(o.hold_run)
+    run = read_run(hold_run)
     t = run.t
     fig = Figure(figsize=(11, 4.5))
     ax_d, ax_u = fig.subplots(2, 1, sharex=True)
@@ -74,7 +80,7 @@ def _hold_figure(o) -> str:  # type: ignore[no-untyped-def]
     return _png(fig)
 
 
-def build_report(result) -> str:  # type: ignore[no-untyped-def]
+def build_report(result: CommissionResult) -> str:
     e = html.escape
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>commissioning "
              f"{e(str(result.out))}</title><style>{CSS}</style></head><body>",
@@ -105,12 +111,12 @@ def build_report(result) -> str:  # type: ignore[no-untyped-def]
                          + (f"<p>Scan's estimate {o.scan_duty:.2f} counts, checked in PRFC's "
                             f"first hold (60 s):</p><ul>{checks}</ul>" if o.checks else "")
                          + f"<img alt='hold scan of {e(o.wire)}' "
-                         f"src='data:image/png;base64,{_hold_figure(o)}'>")
+                         f"src='data:image/png;base64,{_hold_figure(o, o.hold_run)}'>")
     parts.append("</body></html>")
     return "\n".join(parts)
 
 
-def write_report(result, path: str | Path) -> Path:  # type: ignore[no-untyped-def]
+def write_report(result: CommissionResult, path: str | Path) -> Path:
     p = Path(path)
     p.write_text(build_report(result), encoding="utf-8")
     return p

@@ -29,8 +29,11 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TypeVar
 
 from smarig.control.waveform import Waveform, build
+
+_T = TypeVar("_T")
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,6 +149,13 @@ def segments(segs: Iterable[dict], start_s: float = 5.0) -> Reference:
     return _make(list(segs), start_s)
 
 
+def _given(v: _T | None) -> _T:
+    """``v``, which ``from_fields``'s check of the fields a kind needs has found set."""
+    if v is None:
+        raise ValueError("a reference misses a field it needs")
+    return v
+
+
 def from_fields(kind: str, start_s: float = 5.0, level_mm: float | None = None,
                 low_mm: float = 0.0, duration_s: float | None = None, rise_s: float | None = None,
                 period_s: float | None = None, cycles: int = 1, duty: float = 0.5,
@@ -172,17 +182,19 @@ def from_fields(kind: str, start_s: float = 5.0, level_mm: float | None = None,
     if any(v is None for v in need[kind]):
         raise ValueError(f"a {kind} reference misses a field it needs")
     if kind == "step":
-        return step(level_mm, duration_s, start_s)  # type: ignore[arg-type]
+        return step(_given(level_mm), _given(duration_s), start_s)
     if kind == "ramp":
-        return ramp(level_mm, rise_s, duration_s, start_s)  # type: ignore[arg-type]
+        return ramp(_given(level_mm), _given(rise_s), _given(duration_s), start_s)
     if kind == "square":
-        return square(level_mm, period_s, cycles, low_mm, duty, start_s, first)  # type: ignore[arg-type]
+        return square(_given(level_mm), _given(period_s), cycles, low_mm, duty, start_s, first)
     if kind == "triangle":
-        return triangle(level_mm, period_s, cycles, low_mm, start_s)  # type: ignore[arg-type]
+        return triangle(_given(level_mm), _given(period_s), cycles, low_mm, start_s)
     if kind == "staircase":
-        return staircase(level_mm or 0.0, steps or 1, step_s, start_s, levels_mm)  # type: ignore[arg-type]
+        return staircase(level_mm or 0.0, steps or 1, _given(step_s), start_s, levels_mm)
     if kind == "sine":
-        return sine(offset_mm, amplitude_mm, period_s, cycles, start_s, phase_deg, lead_s)  # type: ignore[arg-type]
+        return sine(_given(offset_mm), _given(amplitude_mm), _given(period_s), cycles, start_s,
+                    phase_deg, lead_s)
     if kind == "table":
-        return table(points[0], points[1], start_s)  # type: ignore[index]
-    return segments(segs, start_s)  # type: ignore[arg-type]
+        xs, ys = _given(points)
+        return table(xs, ys, start_s)
+    return segments(_given(segs), start_s)

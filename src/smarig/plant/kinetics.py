@@ -80,11 +80,16 @@ def _interp(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
 
 def in_poly_range(wire: WireParams, t_peak_c: float) -> bool:
     """True when eqs. 6-10..6-13 apply to a loop peaking at ``t_peak_c``."""
-    return (
-        wire.t_minor_s_c is not None
-        and wire.t_minor_f_c is not None
-        and wire.t_minor_s_c <= t_peak_c <= wire.t_minor_f_c
-    )
+    return _poly_nt(wire, t_peak_c) is not None
+
+
+def _poly_nt(wire: WireParams, t_peak_c: float) -> float | None:
+    """Normalised peak NT in [T_minors, T_minorf] of a loop peaking at ``t_peak_c``, or
+    None outside that range (or when the wire has none)."""
+    ts, tf = wire.t_minor_s_c, wire.t_minor_f_c
+    if ts is None or tf is None or not ts <= t_peak_c <= tf:
+        return None
+    return (t_peak_c - ts) / (tf - ts)
 
 
 def loop_ms(wire: WireParams, t_peak_c: float) -> float:
@@ -92,9 +97,8 @@ def loop_ms(wire: WireParams, t_peak_c: float) -> float:
 
     Eq. 6-13 inside [T_minors, T_minorf], eq. 6-14 outside.
     """
-    if in_poly_range(wire, t_peak_c):
-        ts, tf = wire.t_minor_s_c, wire.t_minor_f_c
-        nt = (t_peak_c - ts) / (tf - ts)  # type: ignore[operator]
+    nt = _poly_nt(wire, t_peak_c)
+    if nt is not None:
         m4, m3, m2, m1, m0 = wire.ms_poly
         nt_ms = (((m4 * nt + m3) * nt + m2) * nt + m1) * nt + m0
         return wire.ms_f_c + nt_ms * (wire.ms_s_c - wire.ms_f_c)
@@ -103,10 +107,9 @@ def loop_ms(wire: WireParams, t_peak_c: float) -> float:
 
 def loop_increase(wire: WireParams, t_peak_c: float) -> tuple[float, float]:
     """Increase stage (j_i, T_i - T_ii in K) of a loop peaking at ``t_peak_c`` (eqs. 6-7, 6-8, 6-11)."""
-    if not in_poly_range(wire, t_peak_c):
+    nt = _poly_nt(wire, t_peak_c)
+    if nt is None:
         return 0.0, 0.0
-    ts, tf = wire.t_minor_s_c, wire.t_minor_f_c
-    nt = (t_peak_c - ts) / (tf - ts)  # type: ignore[operator]
     return (
         _interp(nt, wire.increase_nt, wire.increase_j),
         _interp(nt, wire.increase_nt, wire.increase_drop_k),

@@ -181,7 +181,8 @@ class WireParams:
             )
         if (self.t_minor_s_c is None) != (self.t_minor_f_c is None):
             raise PlantError(f"{where}: t_minor_s_c and t_minor_f_c must both be set or both None")
-        if self.t_minor_s_c is not None and not (self.t_minor_s_c < self.t_minor_f_c):  # type: ignore[operator]
+        if (self.t_minor_s_c is not None and self.t_minor_f_c is not None
+                and not (self.t_minor_s_c < self.t_minor_f_c)):
             raise PlantError(
                 f"{where}: expected t_minor_s_c < t_minor_f_c, got {self.t_minor_s_c}, {self.t_minor_f_c}"
             )

@@ -13,6 +13,7 @@ import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -105,7 +106,7 @@ class Rig:
         ambient_c: float | None = None,
         seed: int = 0,
         noise: bool = True,
-        **rig_overrides: float,
+        **rig_overrides: Any,  # RigParams fields of several types; replace checks the names
     ) -> Rig:
         """Build a rig from preset names, e.g. ``["sma1", "sma2"]``.
 
@@ -119,7 +120,7 @@ class Rig:
         wires = [preset(n, **over) for n in names]
         base = RIG_PRESETS.get(names[0], RigParams())
         try:
-            params = replace(base, **rig_overrides)  # type: ignore[arg-type]  # names checked by replace
+            params = replace(base, **rig_overrides)
         except TypeError as exc:
             raise PlantError(f"Rig.from_presets: bad RigParams override: {exc}") from None
         return cls(wires, params, seed=seed, noise=noise)

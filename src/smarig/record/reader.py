@@ -103,9 +103,9 @@ def read_run(path: str | Path) -> RunData:
             for r in csv.DictReader(f):
                 if r.get("t_s"):
                     try:
-                        r["t_s"] = float(r["t_s"])  # type: ignore[assignment]
+                        t_s = float(r["t_s"])
                     except ValueError:
                         continue
-                    events.append(dict(r))
+                    events.append({**r, "t_s": t_s})
     wires = [h[: -len("_r_ohm")] for h in header if h.endswith("_r_ohm") and not h.endswith("_r_raw_ohm")]
     return RunData(path, cols, meta, summary, events, wires)

@@ -105,8 +105,10 @@ class PlantLike(Protocol):
 def _adc_gain(plant: PlantLike) -> tuple[int, float] | None:
     """(full-scale count, reference V) of a :class:`smarig.plant.Rig`, or None for other plants."""
     params = getattr(plant, "params", None)
+    if params is None:
+        return None
     try:
-        return int(params.adc_max_count), float(params.adc_vref_v)  # type: ignore[union-attr]
+        return int(params.adc_max_count), float(params.adc_vref_v)
     except AttributeError:
         return None
 

@@ -96,7 +96,8 @@ def table_rows(rec: Mapping[str, Any], key_names: Sequence[str],
     cycles = doc.get("cycles", [])
     if not cycles:
         return [row]
-    out, seen = [], {}  # type: ignore[var-annotated]
+    out: list[dict[str, Any]] = []
+    seen: dict[Any, int] = {}
     for c in cycles:
         n = seen.get(c["wire"], 0)
         seen[c["wire"]] = n + 1
