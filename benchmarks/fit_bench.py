@@ -9,7 +9,7 @@ pulse off. Its input:
 
 - default, the issue's "1000 s profile run": the first 1000 s of the recipe
   (its slope, 5.88e-3 V/s: the 2.35 V triangle and the 2.174 V one's rise to
-  about 1.15 V; 20 000 frames). The digest's slope and its "about 1000 s"
+  about 1.15 V; 20 000 frames). The thesis's slope and its "about 1000 s"
   cannot both hold; at 4 x the slope the six triangles do fit in 1000 s, but
   the wire is then still half austenite (25 °C) at the first troughs and no
   loop closes: not the chapter's figure (docs/fitting.md: that fit reaches the

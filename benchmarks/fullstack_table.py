@@ -4,7 +4,7 @@
 
 Runs on the thesis bench (``sim://?wires=sma1,sma2&ambient=24``: both wires
 in series, one heated) and prints a Markdown table of the analysis figures
-beside the thesis's values (digest section 3). docs/analysis.md quotes it.
+beside the thesis's values (chapter 3). docs/analysis.md quotes it.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
-"""Through the full stack: the thesis's SMA1 latency table (digest section 3) from ``smarig run`` + ``analyze``.
+"""Through the full stack: the thesis's SMA1 latency table (chapter 3) from ``smarig run`` + ``analyze``.
 
-5 V pulses of 4..10 s on sim:// (preset sma1, 24 °C). Tolerances are issue 2's
-calibration targets: T_cd within 25 % of the thesis and rising with the
+5 V pulses of 4..10 s on sim:// (preset sma1, 24 °C). Tolerances are the
+simulator's calibration targets (docs/simulator.md): T_cd within 25 % of the thesis and rising with the
 heating time; maximum displacement within 0.05 mm for 5..10 s (the 4 s pulse's
 0.66 mm against 0.75 mm is a calibration gap named in docs/analysis.md).
 """

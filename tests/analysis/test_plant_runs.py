@@ -163,8 +163,7 @@ def test_identify_both_wires_of_one_sequential_run(sequential):
 def test_identify_reads_r_ms_within_noise_of_the_truth_on_every_seed(name, tmp_path):
     # R_ms is the holds' set point, so it must not carry one sample's noise: over six
     # noise seeds the local fit reads it within 2 mOhm of the model's R at point d
-    # (measured max 1.0 mOhm SMA1, 1.1 SMA2); the filtered sample at d, as read before,
-    # was off by up to 2.1 / 3.5 mOhm on these seeds, 4.7 on one sim:// SMA1 run.
+    # (docs/analysis.md has the measured errors, and the filtered sample's).
     hs = major_heat_s(name)
     errs = []
     for seed in range(1, 7):

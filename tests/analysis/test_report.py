@@ -1,4 +1,4 @@
-"""The HTML report's content (issue 16): summary, one number format per quantity, mean
+"""The HTML report's content: summary, one number format per quantity, mean
 rows, the phase resistances a closed-loop run used, a report for a run without frames.
 The same reports viewed in Chromium: test_report_browser.py."""
 

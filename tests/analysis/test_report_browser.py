@@ -1,6 +1,6 @@
 """The HTML report in a real headless Chromium (Debian package ``chromium``, installed by
 scripts/install-avr.sh): at 1280 px no horizontal overflow, every table and every figure
-present and decoded (issue 16).
+present and decoded.
 
 A measuring script is appended to a copy of each report; ``chromium --dump-dom`` runs it
 after the page's load event and the test reads its JSON back from the DOM.

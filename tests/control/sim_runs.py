@@ -40,7 +40,7 @@ def binary_run(wire: str, heat_s: float, out: Path):
 def identify_wires(tmp: Path, wires=("sma1", "sma2"), heat_times=(3, 3.5, 4, 4.5, 5, 5.5, 6)):
     """Per wire: the heating time of its major loop, its run and values.
 
-    As the thesis chose its heating times (digest section 3: the shortest pulse that
+    As the thesis chose its heating times (chapter 3: the shortest pulse that
     gives the full stroke): among the pulses identify accepts, the shortest whose
     stroke is within 2 % of the largest accepted stroke. identify alone cannot tell
     a pulse that stops just short of Af from a complete one when R flattens there

@@ -118,7 +118,7 @@ def test_held_wire_drifts_less_than_0_05_mm_while_the_other_tracks(held_step):
 @pytest.mark.slow
 def test_held_wire_is_steady_after_the_catch(held_step):
     t, c, learn_s = held_step
-    after = c[t >= learn_s]  # measured: 0.003, 0.001, 0.013 mm at seeds 1-3
+    after = c[t >= learn_s]  # per-seed figures in docs/prdfc.md
     assert after.max() - after.min() < 0.02, (after.min(), after.max())
 
 

@@ -17,7 +17,7 @@ from smarig.recipe import load_recipe
 from smarig.runner.loop import complete_sim_url
 
 WIRES = ("sma1", "sma2")
-THESIS_HEAT_S = {"sma1": 5, "sma2": 3}  # digest section 3; configs/prfc.yaml heating.heat_s_per_wire
+THESIS_HEAT_S = {"sma1": 5, "sma2": 3}  # thesis chapter 3; configs/prfc.yaml heating.heat_s_per_wire
 
 
 @pytest.fixture(scope="module")
@@ -118,8 +118,8 @@ def _handed(tuned):
 
 @pytest.mark.slow
 def test_held_level_does_not_drift_over_five_cycles(tuned):
-    # Issue 5: at least five consecutive cycles without drift of the held level beyond
-    # 0.05 mm (measured 0.028 / 0.026 mm, seed 1, 2026-12-17; docs/prfc.md).
+    # At least five consecutive cycles without drift of the held level beyond 0.05 mm
+    # (the measured levels are in docs/prfc.md).
     for k, lv in _handed(tuned).items():
         assert len(lv) >= 4
         assert max(lv) - min(lv) <= 0.05, (k, lv)
@@ -183,9 +183,8 @@ def test_held_60_s_drift_below_0_03_mm(holds):
 
 @pytest.mark.slow
 def test_held_60_s_within_3_mohm_rms(holds):
-    # Issue 5: measured 1.8 / 1.6 mOhm (SMA1 / SMA2); plant seeds 1-5: 1.6-2.9 / 1.4-2.0
-    # (docs/prfc.md). It hinges on identify reading R_ms from a local fit, not one
-    # filtered sample (4.7 mOhm low on this seed's SMA1 run before).
+    # The measured RMS per wire and plant seed is in docs/prfc.md. It hinges on identify
+    # reading R_ms from a local fit, not one filtered sample (docs/analysis.md).
     print("60 s holds (RMS from R_ms mOhm, drift mm):", holds)
     assert max(rms for rms, _ in holds.values()) <= 3.0, holds
 

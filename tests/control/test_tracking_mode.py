@@ -97,7 +97,7 @@ def sine_runs(tmp_path_factory):
 def test_tracking_beats_the_displacement_pi_on_a_slow_sine(sine_runs):
     trk, pi = sine_runs
     ft, fp = analyze_run(trk)["tracking"], analyze_run(pi)["tracking"]
-    # preset model (the simulated wire's own constants): measured 0.0101 against 0.0201 mm
+    # preset model (the simulated wire's own constants): figures in docs/tracking.md
     assert ft["rmse_full_mm"] < 0.6 * fp["rmse_full_mm"]
     assert ft["rmse_full_mm"] < 0.015
     for k in ("rmse_rising_mm", "rmse_falling_mm", "max_err_rising_mm", "max_err_falling_mm",
@@ -127,7 +127,7 @@ def test_tracking_records_the_observer_and_stops_safely(sine_runs):
     assert 25 < np.min(t_c) and np.max(t_c) < 110  # plausible wire temperatures, °C
     assert np.max(xi) > 0.7  # the 0.7 mm crest is most of SMA1's stroke
     # the corrected model follows the measured displacement within two laser ADC steps
-    # (4.9 µm each) RMS (measured 7.0 µm)
+    # (4.9 µm each) RMS (docs/tracking.md, the observer's gains)
     assert np.sqrt(np.mean((d_model - c["disp_mm"]) ** 2)) < 0.01
     assert np.all(c["sma2_duty_cmd"] == 0)  # one wire tracks, the other stays off
     assert c["sma1_duty_cmd"][-1] == 0 and trk.summary["status"] == "success"
@@ -196,7 +196,7 @@ def test_a_fitted_model_tracks_a_sine_at_half_the_pi_error(tmp_path):
     trk = _run(RECIPE, tmp_path / "trk", over, port=PORT + "&ambient=27")
     pi = _run(_pi_recipe(tmp_path), tmp_path / "pi", SHORT, port=PORT + "&ambient=27")
     ft, fp = analyze_run(trk)["tracking"], analyze_run(pi)["tracking"]
-    # measured: tracking 0.0090 mm, PI 0.0206 mm (0.44x)
+    # the floor of docs/tracking.md (its table has the measured figures)
     assert ft["rmse_full_mm"] <= 0.5 * fp["rmse_full_mm"]
     assert ft["rmse_full_mm"] <= 0.03
 
@@ -209,7 +209,7 @@ def test_a_reference_beyond_the_stroke_is_not_chased_with_full_heat(tmp_path):
     assert any("beyond the model's stroke" in e["detail"] for e in run.events
                if e["kind"] == "infeasible")
     # SMA1 (0.85 mm) is held near the top of its stroke at a moderate duty, not at 255
-    # (measured: 0.846 mm, 86 frames at full duty, mean 33 counts from 20 to 45 s)
+    # (docs/tracking.md has the measured run)
     assert 0.78 < np.max(c["disp_mm"]) < 0.9
     assert np.mean(c["sma1_duty_cmd"][(t > 20) & (t < 45)]) < 80
     assert np.max(c["model_t_c"]) < 90

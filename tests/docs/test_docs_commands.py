@@ -1,5 +1,5 @@
 """The README's everyday section and every block of docs/*.md marked runnable, run
-command by command on a fresh clone of this tree (issue 16), so the docs cannot drift.
+command by command on a fresh clone of this tree, so the docs cannot drift.
 
 Marking convention (docs/cli.md, "Runnable examples"): an HTML comment line
 ``<!-- runnable -->`` directly above a code block (fenced or indented) makes the

@@ -134,17 +134,17 @@ def test_default_fit_of_two_binary_runs_recovers_sma1(binary_run):
         assert f_pred.T_cd_s == pytest.approx(f_meas.T_cd_s, rel=0.15)
 
 
-# The chapter 6 figure (configs/profile_ch6.yaml): tolerances from the two runs below
-# (three triangles, seed 5; the recipe, seed 7), measured as in docs/fitting.md,
-# "The nested loops". The displacement's ADC step is 4.89 µm.
+# The chapter 6 figure (configs/profile_ch6.yaml): tolerances over the two runs below
+# (three triangles, seed 5; the recipe, seed 7); the figures they bound are measured in
+# docs/fitting.md, "The nested loops". The displacement's ADC step is 4.89 µm.
 ADC_MM = 5.0 / 1023
-HEATING_SPREAD_FIT_MM = 0.005  # fitted model: 1.7 / 1.9 µm measured
-HEATING_SPREAD_MEAS_MM = 3 * ADC_MM  # recorded: 9.8 µm (2 ADC steps) measured
-CLOSE_MM = 0.025  # |end - start| and end: 13.7 / 15.0 µm measured (the first loop starts cold)
-COOL_ORDER_SLACK_MM = 0.003  # higher peak's cooling branch below the lower one's: -0.76 µm
-COOL_GAP_MM = 0.05  # partial loops: 0.087 mm smallest measured gap to the next higher peak
-INCREASE_SMALL_MM = 0.1  # small peaks: 0.159 / 0.160 mm measured
-FIT_VS_MEAS_RMS_MM, FIT_VS_MEAS_MAX_MM = 0.004, 3 * ADC_MM  # 2.3 µm and 7.0 µm measured
+HEATING_SPREAD_FIT_MM = 0.005  # fitted model: spread of the heating branches
+HEATING_SPREAD_MEAS_MM = 3 * ADC_MM  # recorded: the same, within 3 ADC steps
+CLOSE_MM = 0.025  # |end - start| and end of each loop (the first loop starts cold)
+COOL_ORDER_SLACK_MM = 0.003  # higher peak's cooling branch below the lower one's
+COOL_GAP_MM = 0.05  # partial loops: gap to the next higher peak
+INCREASE_SMALL_MM = 0.1  # small peaks: the increase stage
+FIT_VS_MEAS_RMS_MM, FIT_VS_MEAS_MAX_MM = 0.004, 3 * ADC_MM  # fitted against recorded
 
 
 def _branch_diffs(a, b):

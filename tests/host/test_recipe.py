@@ -27,7 +27,7 @@ def test_binary_contract_keys():
     loaded = load_recipe(ROOT / "configs/binary.yaml")
     c = loaded.controller
     assert (c.heat_start_s, c.heat_s, c.volts) == (5, 5, 5.0)
-    assert loaded.recipe.duration_s == 90  # long enough for analyze (issue 16)
+    assert loaded.recipe.duration_s == 90  # long enough for analyze
     assert [w.preset for w in loaded.recipe.rig.wires] == ["sma1"]
 
 

@@ -1,4 +1,4 @@
-"""The everyday tools of issue 16: the end-of-run summary, smarig runs, smarig recipes."""
+"""The everyday tools: the end-of-run summary, smarig runs, smarig recipes."""
 
 from __future__ import annotations
 

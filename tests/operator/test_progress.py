@@ -1,4 +1,4 @@
-"""Progress and time left from the controller's plan, for every mode (issue 16)."""
+"""Progress and time left from the controller's plan, for every mode."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""smarig validate rejects what smarig run would reject, naming file and key (issue 16)."""
+"""smarig validate rejects what smarig run would reject, naming file and key."""
 
 from __future__ import annotations
 

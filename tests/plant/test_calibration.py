@@ -1,4 +1,4 @@
-"""Items 1-3 of issue 2: the presets against the digest's tables.
+"""The presets against the thesis's chapter 3 and 4 tables (docs/simulator.md).
 
 Every simulated figure comes from the noisy 20 Hz ADC trace of a settled two-wire
 rig with the measurement pulse, analysed by smarig.analysis.cycle (not from the

@@ -1,4 +1,4 @@
-"""Item 4 of issue 2: the ch6 preset under the chapter's decaying triangular voltage."""
+"""The ch6 preset under the chapter's decaying triangular voltage."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ def heating_curve(t):
 
 
 def expected_ms(t_i: float) -> float:
-    """Eqs. 6-10..6-14 with the digest's numbers, written out independently of the model."""
+    """Eqs. 6-10..6-14 with the thesis's numbers, written out independently of the model."""
     if 60.8 <= t_i <= 75.9:
         nt = (t_i - 60.8) / (75.9 - 60.8)
         p = 5.24 * nt**4 - 12.80 * nt**3 + 11.50 * nt**2 - 4.94 * nt + 1.00

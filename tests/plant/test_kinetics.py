@@ -40,7 +40,7 @@ def test_full_cooling_follows_eq_6_5_with_ms():
     np.testing.assert_allclose(xi, cos_branch(down, 22.0, ms), atol=1e-12)
 
 
-def test_polynomial_ms_matches_the_digest_checks():
+def test_polynomial_ms_matches_the_thesis_checks():
     # "the polynomial gives MS_2 = 39.4, MS_3 = 31.7, MS_4 = 29.8 °C"
     for t_i, ms in [(63.1, 39.4), (68.5, 31.7), (71.5, 29.8)]:
         assert loop_ms(CH6, t_i) == pytest.approx(ms, abs=0.06)

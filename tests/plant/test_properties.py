@@ -1,4 +1,4 @@
-"""Item 5 of issue 2: properties over random duty sequences (hypothesis)."""
+"""Properties over random duty sequences (hypothesis)."""
 
 from __future__ import annotations
 

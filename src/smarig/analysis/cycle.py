@@ -1,4 +1,4 @@
-"""Latency and cycle figures of one binary heating cycle, by the thesis's criteria (digest section 3).
+"""Latency and cycle figures of one binary heating cycle, by the thesis's criteria (chapter 3).
 
 Given a displacement trace (contraction positive) and the heating times,
 :func:`cycle_figures` finds

@@ -1,4 +1,4 @@
-"""Phase resistances and stroke of a wire from a major binary loop (digest section 4).
+"""Phase resistances and stroke of a wire from a major binary loop (thesis chapter 4).
 
 On the resistance-displacement loop of one binary cycle (``smarig identify``):
 
@@ -17,10 +17,10 @@ On the resistance-displacement loop of one binary cycle (``smarig identify``):
   criterion, :func:`smarig.analysis.cycle.cycle_figures`), read from a
   least-squares quadratic through the raw resistance within ``ms_window_s``
   of d (``numpy.polynomial.Polynomial.fit``). One sample of the zero-phase
-  filtered trace still carries about 1.5-2 mOhm of noise on the simulated
-  rig (the ADC step is 3 mOhm), and R_ms is the set point of the PRFC and
-  PRDFC holds: on one simulated SMA1 run the filtered value at d read
-  4.7 mOhm below the wire's true R there, the local fit 0.5 mOhm;
+  filtered trace still carries noise of the order of the ADC step, and R_ms
+  is the set point of the PRFC and PRDFC holds: the local fit reads it much
+  closer to the wire's true R than the sample at d (docs/analysis.md has
+  the figures);
 - ``stroke_mm``: the cycle's maximum displacement above the pre-heating level.
 
 Resistances are read from the raw resistance passed forwards and backwards

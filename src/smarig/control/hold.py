@@ -6,14 +6,13 @@ with ``hold.mode: catch``). :class:`BalanceHold` (PRFC's ``hold.mode: balance``,
 the recipe's choice) ends in the duty that balances the wire's loss.
 
 Why not a resistance loop for the whole hold (docs/prfc.md, "The resistance
-hold"): at the transformation front, the filtered resistance of a held wire
-is V-shaped in temperature. Cooling past the front re-transforms the wire and
-raises R by 0.9-1.5 mOhm per percent of stroke; warming off the front freezes
-the phase fraction and raises R too, by the metal's own temperature
-coefficient (0.5 mOhm/K for the simulated SMA1, 1.2 mOhm/K for SMA2), against
-a filtered-R noise of about 2 mOhm RMS. A signed loop on R is therefore right
-on one side of the front only, and the heat that holds the wire must be found
-otherwise: a contracted wire whose phase fraction is frozen stays at a fixed
+hold", has the figures): at the transformation front, the filtered resistance
+of a held wire is V-shaped in temperature. Cooling past the front
+re-transforms the wire and raises R; warming off the front freezes the phase
+fraction and raises R too, by the metal's own temperature coefficient, by
+amounts of the order of the filtered R's noise. A signed loop on R is
+therefore right on one side of the front only, and the heat that holds the
+wire must be found otherwise: a contracted wire whose phase fraction is frozen stays at a fixed
 temperature under a constant duty, the one where the Joule power balances the
 loss, P = h A (T - T_amb).
 
@@ -36,11 +35,10 @@ transformation is frozen, instead of creeping down it.
 A warm start (the balance known, from an earlier hold of the wire or from
 ``first_duty``) goes straight to *keep*. With ``catch_when_warm`` it runs a
 catch from the balance duty instead and blends its mean in with weight
-``balance_weight``; on sim:// that let the catch's positive feedback off the
-front push SMA2 to the duty cap by its third cycle, so the PRFC recipe does
-not use it. Either way the learned value does not compound from cycle to
-cycle (which the previous hold's warm start from its keep duty did: 20 -> 45
-counts over five SMA1 cycles on sim://).
+``balance_weight``; the catch's positive feedback off the front can then
+push the duty up to its cap (docs/prfc.md, "Tried and not kept"), so the PRFC
+recipe does not use it. Either way the learned value does not compound from
+cycle to cycle, as a warm start from the previous keep duty does.
 """
 
 from __future__ import annotations

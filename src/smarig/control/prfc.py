@@ -5,7 +5,7 @@ resistance R_ms by a resistance PI (:mod:`smarig.control.hold`): it stays
 contracted at the edge of the reverse transformation, so when it is released
 it extends at once, without the cooling latency T_cd of binary control.
 
-Coordination (digest section 5), generalised to N wires taking turns in a
+Coordination (the thesis's chapter 4), generalised to N wires taking turns in a
 ring: one wire heats at a time (full heating voltage until its filtered
 resistance falls to R_af); it then settles (power off, R falls from R_af to
 R_ms) and is held. When the next wire reaches R_af, the wire held longest is
@@ -198,13 +198,13 @@ class PRFCSettings:
         front instead of after the turn-up.
     smoothed_end : bool
         R_af is tested on R smoothed once more (time constant ``smoothed_end_tau_s``),
-        not on the filtered R:
-        a single noisy frame (about 1 mOhm) no longer ends the heating 2-3 K
-        early, which scattered the stroke, and so the held level, by up to
-        0.04 mm (SMA2 on sim://).
+        not on the filtered R, so that a single noisy frame does not end the
+        heating early (docs/prfc.md, ``heating.smoothed_end``).
     hold_dither : bool
         Hold duties are dithered between neighbouring counts so that their mean
-        is the fractional duty (one count is 4-9 % of a hold duty of 11-25).
+        is the fractional duty (a hold duty is at most ``hold_max_duty``, 60
+        counts by default, so one count is a sizeable step; docs/prfc.md, the
+        balance hold's dither).
     """
 
     phase: tuple[PhaseResistances, ...]
@@ -582,8 +582,8 @@ class PRFCController:
             d = int(round(w.duty))
             if w.state is WireState.HOLDING and self.s.hold_dither:
                 # First-order error feedback: the mean of the integer duties is the
-                # fractional hold duty (the wire's thermal time constant, ~14 s,
-                # averages the one-count steps).
+                # fractional hold duty (the wire's thermal time constant averages the
+                # one-count steps).
                 d = int(math.floor(w.duty + w.carry + 0.5))
                 w.carry += w.duty - d
             else:

@@ -1,4 +1,4 @@
-"""Calibration of the presets against the thesis's measurements (digest sections 3 and 4).
+"""Calibration of the presets against the thesis's measurements (chapters 3 and 4).
 
 Every simulated figure here is computed the way the thesis measured it: a
 binary 5 V pulse on a settled two-wire rig sampled at 20 Hz with the

@@ -1,4 +1,4 @@
-"""Heating and sensing circuit of one wire (digest section 1).
+"""Heating and sensing circuit of one wire (the thesis's rig).
 
     5 V --- v1 --[ wire R ]-- v2 --[ shunt 1.1 ohm ]-- v3 --[ MOSFET R_ds(on) ]-- ground
 

@@ -7,8 +7,8 @@ temperature of the thesis is quoted in °C; temperature *differences* are in K.
 Presets (``PRESETS`` / :func:`preset`):
 
 - ``sma1``, ``sma2``: the two 0.5 mm x 140 mm wires of chapters 3-5 (24 °C
-  ambient). Thermal and kinetic constants calibrated against the digest's
-  section 3 and 4 tables (docs/simulator.md).
+  ambient). Thermal and kinetic constants calibrated against the thesis's
+  chapter 3 and 4 tables (docs/simulator.md).
 - ``sma1_nodes``, ``sma2_nodes``: the same wires as 24 nodes between two ends
   (clamps and crimps), calibrated by ``smarig calibrate-presets``.
 - ``lumped``: the lumped SMA1 (eq. 6-1), kept for comparison.
@@ -354,8 +354,8 @@ def _data_preset(name: str) -> WireParams:
 
 
 SMA1 = WireParams(
-    # Fitted to the digest's section 3 tables with the measurement pulse on and the
-    # rig settled (docs/simulator.md); resistance lines solved through the section 4 corners.
+    # Fitted to the thesis's chapter 3 tables with the measurement pulse on and the
+    # rig settled (docs/simulator.md); resistance lines solved through the chapter 4 corners.
     name="sma1",
     ambient_c=24.0,
     h0_w_m2k=46.2,
@@ -385,7 +385,7 @@ LUMPED = replace(SMA1, name="lumped")
 
 SMA2 = replace(
     SMA1,
-    # Same wire type and air as SMA1; fitted to the SMA2 row of the digest's cycle table
+    # Same wire type and air as SMA1; fitted to the SMA2 row of the thesis's chapter 3 cycle table
     # with SMA1's values as prior (docs/simulator.md).
     name="sma2",
     as_c=70.9,

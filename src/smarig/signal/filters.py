@@ -1,7 +1,7 @@
 """Streaming (causal, sample-by-sample) filters for the control loop.
 
 The thesis filters each wire's resistance with a third-order Butterworth
-low-pass, 2 Hz cut-off at 20 Hz sampling (digest section 2). scipy designs the
+low-pass, 2 Hz cut-off at 20 Hz sampling (the thesis's choice). scipy designs the
 filter; the per-sample update is a direct-form II transposed step written out
 for scalars, because calling ``scipy.signal.lfilter`` for one sample at a time
 costs ~20 µs of overhead per call, more than the rest of the host loop.

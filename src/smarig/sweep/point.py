@@ -41,8 +41,8 @@ log = logging.getLogger(__name__)
 
 #: Length of a binary baseline run, s: heating from 5 s, then free cooling to the flat tail.
 #: A baseline whose cycle could not be analysed (its tail not flat by then: a warm ambient
-#: cools slowly, e.g. SMA2 heated 4 s at 30 °C ends its cycle at about 137 s) runs again
-#: twice as long, up to BASELINE_MAX_S.
+#: cools slowly; docs/sweeps.md has an example) runs again twice as long, up to
+#: BASELINE_MAX_S.
 BASELINE_DURATION_S = 150.0
 BASELINE_MAX_S = 600.0
 BASELINE_HEAT_START_S = 5.0
