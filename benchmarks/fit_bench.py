@@ -7,7 +7,7 @@ The run is synthetic (:func:`smarig.fit.synth.synth_run`, sensor noise on, the
 ch6 preset, 20 Hz frames) and, as configs/profile_ch6.yaml, has the measurement
 pulse off. Its input:
 
-- default, the issue's "1000 s profile run": the first 1000 s of the recipe
+- default, the 1000 s benchmark input of docs/fitting.md: the first 1000 s of the recipe
   (its slope, 5.88e-3 V/s: the 2.35 V triangle and the 2.174 V one's rise to
   about 1.15 V; 20 000 frames). The thesis's slope and its "about 1000 s"
   cannot both hold; at 4 x the slope the six triangles do fit in 1000 s, but

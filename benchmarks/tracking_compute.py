@@ -5,7 +5,7 @@
 Runs the recipe once on sim:// (recorded in a temporary directory), then feeds the
 recorded frames to a fresh controller built from the same recipe and times each
 ``update`` (time.perf_counter_ns): p50, p99 and max per sample, and the margin of the
-p99 against the 50 ms sample period of a 20 Hz bench. The floor (issue 18): p99 under
+p99 against the 50 ms sample period of a 20 Hz bench. The floor (docs/tracking.md): p99 under
 2 ms on this machine.
 """
 

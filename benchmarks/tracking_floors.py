@@ -16,7 +16,7 @@ Everything on sim://, re-measured from scratch by this one command:
 4. The sine tracker once more through ``avrsim://`` (the real firmware in simavr).
 5. ``smarig analyze --json`` on each run; a table and ``floors.json``.
 
-The floors (issue 18): sine RMSE <= 0.5x the PI's and <= 0.03 mm; staircase RMSE
+The floors (docs/tracking.md): sine RMSE <= 0.5x the PI's and <= 0.03 mm; staircase RMSE
 <= 0.5x the PI's and no overshoot above 0.05 mm at any step or reversal;
 triangle RMSE <= 0.6x the PI's. RMSE here is ``rmse_full_mm`` (the whole
 reference, rising and falling legs), and, second, ``rmse_feasible_mm``: the same
