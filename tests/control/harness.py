@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from smarig.plant import Rig
+from smarig.plant import Rig, tap_counts
 from smarig.runner.frame import FrameProcessor
 from smarig.signal import Calibration, StreamingButter, WireCalibration
 from smarig.types import Flags, Frame
@@ -81,11 +81,7 @@ def run_closed_loop(controller, presets=("sma1", "sma2"), duration_s=60.0, ambie
         elif i:
             rig.step(DT_S, [d / 255 + (1 - d / 255) * PULSE_S / DT_S for d in duties])
         t = i * DT_S
-        taps = []
-        for k in range(n):
-            a = [rig.taps_volts(k, True) for _ in range(3)]
-            c1, c2, c3 = ((sum(rig.adc(x[j]) for x in a) + 1) // 3 for j in range(3))
-            taps.append((c1, c2, c3))
+        taps = [tap_counts(rig, k, True) for k in range(n)]
         disp_c = rig.adc(rig.displacement_volts())
         # the load cell is not read (a read draws sensor noise, which would change every
         # later sample of the seeded rig): load count 0, a force no controller uses

@@ -26,7 +26,7 @@ from pathlib import Path
 from smarig import __version__
 from smarig.control import Output, Sample
 from smarig.fit.data import DEFAULT_PULSE_US
-from smarig.plant import Rig, RigParams, WireParams
+from smarig.plant import Rig, RigParams, WireParams, tap_counts
 from smarig.record.writer import RunWriter
 from smarig.runner.frame import FrameProcessor
 from smarig.signal import Calibration, StreamingButter, WireCalibration
@@ -198,11 +198,10 @@ def synth_run(
     for i in range(n):
         t = i * sample_s
         on = pulse or applied >= PWM_MAX or (applied > 0 and phase.random() * PWM_MAX < applied)
-        reads = [plant.taps_volts(0, mosfet_on=on) for _ in range(3)]
-        c1, c2, c3 = ((sum(plant.adc(v[j]) for v in reads) + 1) // 3 for j in range(3))
+        taps = tap_counts(plant, 0, on)
         disp_c = plant.adc(plant.displacement_volts())
         load_c = plant.adc(plant.load_volts())
-        frame = Frame(i, int(round(t * 1000)), flags, ((c1, c2, c3),), disp_c, load_c, (applied,))
+        frame = Frame(i, int(round(t * 1000)), flags, (taps,), disp_c, load_c, (applied,))
         step = proc.step(frame, round(t, 6))
         writer.row(step.row)
         applied = step.duties[0]

@@ -20,6 +20,7 @@ import numpy as np
 
 from smarig.errors import PlantError
 from smarig.plant.rig import Rig
+from smarig.plant.sensors import tap_counts
 from smarig.types import SUPPLY_V
 
 DEFAULT_PULSE_S = 1.1e-3
@@ -90,13 +91,7 @@ def run_schedule(
     for i in range(n):
         t[i] = rig.t_s - t_start
         for k in range(w):
-            acc = [0, 0, 0]
-            for _ in range(3):
-                v = rig.taps_volts(k, mosfet_on=pulse)
-                acc[0] += rig.adc(v[0])
-                acc[1] += rig.adc(v[1])
-                acc[2] += rig.adc(v[2])
-            taps[i, k] = [int(round(a / 3.0)) for a in acc]
+            taps[i, k] = tap_counts(rig, k, pulse)
         disp_c[i] = rig.adc(rig.displacement_volts())
         load_c[i] = rig.adc(rig.load_volts())
         tr = rig.truth()

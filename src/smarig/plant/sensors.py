@@ -2,9 +2,37 @@
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from smarig.plant.params import RigParams
+
+
+class TapSource(Protocol):
+    """What :func:`tap_counts` reads: a plant's analog taps and its ADC (a :class:`Rig`)."""
+
+    def taps_volts(self, k: int, mosfet_on: bool) -> tuple[float, float, float]: ...
+
+    def adc(self, volts: float) -> int: ...
+
+
+def tap_counts(plant: TapSource, k: int, mosfet_on: bool) -> tuple[int, int, int]:
+    """Wire ``k``'s taps (v1, v2, v3) as the firmware reads them, counts.
+
+    Each tap is converted three times (three reads of ``plant.taps_volts``, in that
+    order, so a seeded plant draws its noise as the firmware's reads do) and the
+    frame carries the rounded mean of the three counts, ``(sum + 1) // 3``.
+    """
+    a = plant.taps_volts(k, mosfet_on)
+    b = plant.taps_volts(k, mosfet_on)
+    c = plant.taps_volts(k, mosfet_on)
+    adc = plant.adc
+    return (
+        (adc(a[0]) + adc(b[0]) + adc(c[0]) + 1) // 3,
+        (adc(a[1]) + adc(b[1]) + adc(c[1]) + 1) // 3,
+        (adc(a[2]) + adc(b[2]) + adc(c[2]) + 1) // 3,
+    )
 
 
 class NoiseSource:

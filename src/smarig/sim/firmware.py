@@ -38,6 +38,7 @@ from collections.abc import Sequence
 from typing import Protocol
 
 from smarig import __version__
+from smarig.plant.sensors import tap_counts
 from smarig.protocol.commands import (
     CommandRejected,
     HelloRequest,
@@ -161,22 +162,18 @@ class PlantDriver:
     def _read_taps(self, k: int, on: bool) -> tuple[int, int, int]:
         """Wire k's taps, each the rounded mean of 3 conversions (counts)."""
         plant = self.plant
+        gain = self._gain
+        if gain is None:
+            return tap_counts(plant, k, on)
         taps = plant.taps_volts
         a = taps(k, on)
         b = taps(k, on)
         c = taps(k, on)
-        gain = self._gain
-        if gain is None:
-            adc = plant.adc
-            return (
-                (adc(a[0]) + adc(b[0]) + adc(c[0]) + 1) // 3,
-                (adc(a[1]) + adc(b[1]) + adc(c[1]) + 1) // 3,
-                (adc(a[2]) + adc(b[2]) + adc(c[2]) + 1) // 3,
-            )
         top, vref = gain
         out = []
         for x, y, z in zip(a, b, c, strict=True):
-            # same rounding and clipping as smarig.plant.sensors.adc_count, inlined for speed
+            # smarig.plant.sensors.tap_counts with adc_count's rounding and clipping,
+            # inlined for speed (a Rig's ADC gain read once)
             s = 0
             for v in (x, y, z):
                 n = round(v * top / vref)
