@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from smarig.record import RunWriter
-from smarig.signal import StreamingButter
+from smarig.record.writer import RowHead, RowTail, WireCells, frame_row
+from smarig.signal import Calibration, StreamingButter
 
 PWM = 255
 
@@ -56,29 +57,20 @@ def write_run(
     force_n = np.full(n, 3.27) if force_n is None else force_n
     applied = np.vstack([np.zeros((1, nw)), duty_cmd[:-1]])
     for i in range(n):
-        row: list = [t[i], i, int(round(t[i] * 1000)), 0]
+        cells = []
         for k in range(nw):
             v1, v2, v3 = taps_v[i, k]
-            r = r_shunt_ohm * (v1 - v2) / (v2 - v3) if v2 - v3 > 0.05 else float("nan")
-            rf = filters[k](r)
-            st = "" if states is None else states[i, k]
-            row += [
-                round(v1 * 1023 / 5),
-                round(v2 * 1023 / 5),
-                round(v3 * 1023 / 5),
-                v1,
-                v2,
-                v3,
-                r,
-                rf,
-                int(applied[i, k]),
-                int(duty_cmd[i, k]),
-                5.0 * applied[i, k] / PWM,
-                st,
-                None,
-            ]
-        row += [0, disp_mm[i], 0, force_n[i], None if ref_mm is None else ref_mm[i], "run"]
-        w.row(row)
+            r = Calibration.resistance(v1, v2, v3, r_shunt_ohm)  # eq. 3-1, as the host computes it
+            cells.append(WireCells(
+                c1=round(v1 * 1023 / 5), c2=round(v2 * 1023 / 5), c3=round(v3 * 1023 / 5),
+                v1=v1, v2=v2, v3=v3, r_raw_ohm=r, r_ohm=filters[k](r),
+                duty=int(applied[i, k]), duty_cmd=int(duty_cmd[i, k]),
+                volts=5.0 * applied[i, k] / PWM, state="" if states is None else states[i, k],
+                r_ref_ohm=None))
+        head = RowHead(t_s=t[i], seq=i, device_ms=int(round(t[i] * 1000)), flags=0)
+        tail = RowTail(disp_counts=0, disp_mm=disp_mm[i], load_counts=0, force_n=force_n[i],
+                       ref_mm=None if ref_mm is None else ref_mm[i], state="run")
+        w.row(frame_row(head, cells, tail))
     for ev in events:
         w.event(*ev)
     w.close({"status": "success", "reason": "test", "frames": n} if summary else {})
