@@ -18,7 +18,8 @@ from smarig.control import Output, Sample
 from smarig.control.base import volts_to_duty
 from smarig.control.hold import BalanceHold, HoldPhase
 from smarig.control.pi import PIGains
-from smarig.signal.filters import ema_alpha
+from smarig.control.prfc import HEAT_TURN_TAU_S
+from smarig.signal.filters import TimedEMA
 from smarig.types import PWM_MAX, SUPPLY_V
 
 
@@ -227,8 +228,8 @@ class HoldScan:
         self.since = 0.0
         self.duty = 0.0
         self._acc = 0.0  # dither error
-        self.ema = math.nan
-        self.t_ema = math.nan
+        self.heat_r = TimedEMA(HEAT_TURN_TAU_S)  # heating: R for the peak and the R_af test, as PRFC
+        self.settle_r = TimedEMA(rules.detect_tau_s)  # settling: R for the turn-up
         self.peak = -math.inf
         self.low = math.inf
         self.recent: deque[tuple[float, float]] = deque()
@@ -246,13 +247,10 @@ class HoldScan:
     def _set(self, state: str, t: float) -> None:
         self.state, self.since = state, t
 
-    def _smooth(self, r: float, t: float, tau: float) -> float:
-        if math.isfinite(r):
-            dt = t - self.t_ema if math.isfinite(self.t_ema) else 0.0
-            a = ema_alpha(dt, tau)
-            self.ema = r if not math.isfinite(self.ema) else self.ema + (r - self.ema) * a
-            self.t_ema = t
-        return self.ema
+    @staticmethod
+    def _smooth(ema: TimedEMA, r: float, t: float) -> float:
+        """``ema`` updated with ``r`` when it is finite; its value either way."""
+        return ema.update(r, t) if math.isfinite(r) else ema.value
 
     def _off(self, t: float, why: str, result: str) -> None:
         self.duty = 0.0
@@ -336,7 +334,8 @@ class HoldScan:
 
     def _heat_again(self, t: float) -> None:
         self.duty = float(self.heat_duty)
-        self.ema, self.t_ema, self.peak = math.nan, math.nan, -math.inf
+        self.heat_r.reset()
+        self.peak = -math.inf
         self._set("heating", t)
         self._event("heat_on", t, f"hold check {len(self.tries) + 1} of at most "
                                   f"{self.check.max_tries}: duty {self._try_duty:.2f} counts")
@@ -387,7 +386,7 @@ class HoldScan:
                              "check", "failed")
         elif st == "heating":
             self.tail.peak = max(self.tail.peak, d)
-            e = self._smooth(r, t, 0.25)
+            e = self._smooth(self.heat_r, r, t)
             self.peak = max(self.peak, e)
             armed = self.peak >= self.r_af + 0.5 * (self.r_as - self.r_af)
             why = ""
@@ -398,11 +397,12 @@ class HoldScan:
             if why:
                 self.duty = 0.0
                 self._event("heat_off", t, why)
-                self.ema, self.t_ema, self.low = math.nan, math.nan, math.inf
+                self.settle_r.reset()
+                self.low = math.inf
                 self._set("settling", t)
         elif st == "settling":
             self.tail.peak = max(self.tail.peak, d)
-            e = self._smooth(r, t, self.rules.detect_tau_s)
+            e = self._smooth(self.settle_r, r, t)
             if math.isfinite(e):
                 self.low = min(self.low, e)
             h = self.rules.hysteresis_ohm
