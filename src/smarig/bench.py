@@ -134,3 +134,80 @@ def run_all(duration_s: float = 600.0) -> dict[str, Any]:
     out["loop_speedup_nodes"] = nodes["loop_speedup"]
     out["loop_ratio_vs_lumped"] = nodes["loop_speedup"] / lumped["loop_speedup"]
     return out
+
+
+# ----------------------------------------------------------------- the other benchmarks
+
+#: Benchmarks inside the package (they run from an installed smarig too): name -> module.
+MODULES: dict[str, str] = {"sim": "smarig.sim.bench"}
+
+
+def scripts_dir() -> Path | None:
+    """The source tree's ``benchmarks/`` folder, or None (an installed package has none)."""
+    d = Path(__file__).resolve().parents[2] / "benchmarks"
+    return d if d.is_dir() and (d.parent / "src" / "smarig").is_dir() else None
+
+
+def _first_line(source: str) -> str:
+    import ast
+
+    doc = ast.get_docstring(ast.parse(source)) or ""
+    return doc.strip().splitlines()[0] if doc.strip() else ""
+
+
+def scripts() -> dict[str, str]:
+    """Every benchmark ``smarig bench NAME`` runs: name -> the first line of its docstring.
+
+    The scripts of the source tree's ``benchmarks/`` (by file name, without ``.py``) and
+    the package's own benchmark modules (:data:`MODULES`)."""
+    import importlib.util
+
+    out: dict[str, str] = {}
+    for name, module in MODULES.items():
+        spec = importlib.util.find_spec(module)
+        origin = spec.origin if spec is not None else None
+        out[name] = _first_line(Path(origin).read_text(encoding="utf-8")) if origin else ""
+    d = scripts_dir()
+    if d is not None:
+        for path in sorted(d.glob("*.py")):
+            out[path.stem] = _first_line(path.read_text(encoding="utf-8"))
+    return out
+
+
+def run_script(name: str, args: list[str]) -> int:
+    """Run benchmark ``name`` (one of :func:`scripts`) with ``args``, in this interpreter,
+    from the repository root (a script's relative paths are the repository's); its exit
+    status.
+
+    Raises
+    ------
+    SmarigError
+        ``name`` is no benchmark (the message lists them, and says where the scripts
+        live when there is no source tree).
+    """
+    import os
+    import subprocess
+    import sys
+
+    from smarig.errors import SmarigError
+
+    known = scripts()
+    if name not in known:
+        d = scripts_dir()
+        where = ("" if d is not None else
+                 "; the scripts of benchmarks/ come with the source tree, not with an "
+                 "installed package: run smarig from a checkout")
+        raise SmarigError(f"smarig bench: no benchmark {name!r} (known: {', '.join(known)}{where})")
+    src = Path(__file__).resolve().parents[1]
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(src), env.get("PYTHONPATH", "")) if p)
+    if name in MODULES:
+        argv = [sys.executable, "-m", MODULES[name], *args]
+        cwd = Path.cwd()
+    else:
+        d = scripts_dir()
+        if d is None:  # scripts() found the name there: only if benchmarks/ vanished since
+            raise SmarigError(f"smarig bench: benchmarks/ is gone, {name!r} cannot run")
+        argv = [sys.executable, str(d / f"{name}.py"), *args]
+        cwd = d.parent
+    return subprocess.call(argv, cwd=cwd, env=env)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 TARGETS = {
     "loop_speedup": (">=", 300.0),
@@ -24,7 +25,16 @@ TARGETS = {
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("bench", help="measure the speed of the loop on sim:// and of the plant")
+    p = sub.add_parser(
+        "bench", help="measure the speed of the loop on sim:// and of the plant",
+        description="Without NAME: the loop, frame and plant speed against their targets. "
+        "With NAME: run that benchmark (smarig bench --list names them), ARGS passed on "
+        "(smarig bench NAME --help: its own options).")
+    p.add_argument("name", nargs="?", metavar="NAME",
+                   help="a benchmark of --list to run instead (the scripts of benchmarks/)")
+    p.add_argument("script_args", nargs=argparse.REMAINDER, metavar="ARGS",
+                   help="its arguments")
+    p.add_argument("--list", action="store_true", help="list the benchmarks NAME can be")
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
     p.add_argument("--duration", type=float, default=600.0,
                    help="device seconds of the simulated loop run (default 600)")
@@ -34,8 +44,25 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def bench(args: argparse.Namespace) -> int:
-    from smarig.bench import run_all
+    from smarig.bench import run_all, run_script, scripts
+    from smarig.errors import SmarigError
 
+    if args.list:
+        known = scripts()
+        width = max(map(len, known), default=0)
+        for name, what in known.items():
+            print(f"{name:{width}s}  {what}")
+        return 0
+    if args.name is not None:
+        if args.json or args.check:
+            print("error: smarig bench NAME: --json and --check are the speed bench's; give "
+                  "a script's own options after its name", file=sys.stderr)
+            return 2
+        try:
+            return run_script(args.name, list(args.script_args))
+        except SmarigError as exc:  # no such benchmark: a usage error
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
     res = run_all(args.duration)
     met = {}
     for k, (op, target) in TARGETS.items():

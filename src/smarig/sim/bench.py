@@ -1,6 +1,6 @@
-"""Speed of the protocol and of ``sim://`` (used by the report and by ``smarig bench``).
+"""Speed of the protocol and of ``sim://``: ``smarig bench sim`` (or ``python -m smarig.sim.bench``).
 
-``python -m smarig.sim.bench`` prints a JSON object with:
+It prints a JSON object with:
 
 - ``parse_us_median`` / ``parse_us_p99``: :func:`smarig.protocol.parse_line` on a
   two-wire frame, µs per frame;
