@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from smarig.commission.controllers import CoolToFlatTail, HoldScan, TailRules
+from smarig.commission.controllers import CoolToFlatTail, HoldScan, ScanState, TailRules
 from smarig.control import BinaryController, BinaryPlan, Sample
 
 
@@ -62,7 +62,7 @@ def test_the_scan_repeats_the_first_creeping_duty_then_reads_the_line_off_two_st
     for k in range(6):
         duties.append(h.duty)
         h._next_step(8.0 * (k + 1))
-        if h.state == "cooling":
+        if h.state is ScanState.COOLING:
             break
     d1 = 25.0 * 0.88**3
     assert duties == pytest.approx([25.0, 22.0, 19.36, d1, d1, d1 * 0.88])
@@ -92,13 +92,13 @@ def _checked(balance, rules):
     for i in range(1, 20000):
         t = i * 0.05
         since = t - h.since
-        if h.state == "heating":
+        if h.state is ScanState.HEATING:
             r = 1.52 if since < 1.0 else 1.46
-        elif h.state == "settling":
+        elif h.state is ScanState.SETTLING:
             r = 1.455 if since < 2.0 else 1.465
         else:
-            r = 1.51 if h.state == "recool" else 1.46
-        if h.state == "check":
+            r = 1.51 if h.state is ScanState.RECOOL else 1.46
+        if h.state is ScanState.CHECK:
             keep = rules.get("keep_factor", 1.02) * h._try_duty
             disp -= 0.05 * 2e-3 * max(0.0, balance - keep)
             sent.append((h._try_duty, out.duties[0] if out else 0))

@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import enum
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -187,10 +188,23 @@ class CheckRules:
     keep_factor: float = 1.02
 
 
+class ScanState(enum.Enum):
+    """Where :class:`HoldScan`'s wire is (its ``<wire>_state`` label in frames.csv)."""
+
+    WAIT = "wait"
+    HEATING = "heating"
+    SETTLING = "settling"
+    CATCH = "catch"
+    SCAN = "scan"
+    RECOOL = "recool"
+    CHECK = "check"
+    COOLING = "cooling"
+
+
 class HoldScan:
     """Heat one wire, catch it at R_ms, then find its balance duty (:class:`ScanRules`).
 
-    States of the scanned wire: ``wait``, ``heating``, ``settling``, ``catch``,
+    States of the scanned wire (:class:`ScanState`): ``wait``, ``heating``, ``settling``, ``catch``,
     ``scan``, then per check try (:class:`CheckRules`) ``recool``, ``heating``,
     ``settling``, ``check``, and finally ``cooling``; the overall state ends ``scanned`` (a duty was
     found and, with the check, held), ``failed`` (no catch, the wire crept at every
@@ -224,7 +238,7 @@ class HoldScan:
         self._d_win: deque[tuple[float, float]] = deque()
         self._recool = _Tail(tail)
         self.tail = _Tail(tail)
-        self.state = "wait"
+        self.state = ScanState.WAIT
         self.since = 0.0
         self.duty = 0.0
         self._acc = 0.0  # dither error
@@ -244,7 +258,7 @@ class HoldScan:
     def _event(self, kind: str, t: float, detail: str = "") -> None:
         self._events.append({"wire": self.k, "kind": kind, "t_s": t, "detail": detail})
 
-    def _set(self, state: str, t: float) -> None:
+    def _set(self, state: ScanState, t: float) -> None:
         self.state, self.since = state, t
 
     @staticmethod
@@ -256,7 +270,7 @@ class HoldScan:
         self.duty = 0.0
         self.result = result
         self.t_off = t
-        self._set("cooling", t)
+        self._set(ScanState.COOLING, t)
         self._event("release", t, why)
 
     def _slope_um_s(self, t: float) -> float:
@@ -296,7 +310,7 @@ class HoldScan:
             self._off(t, f"held down to {d:.2f} counts: no front found", "failed")
             return
         self.duty = nxt
-        self._set("scan", t)
+        self._set(ScanState.SCAN, t)
 
     def _finish(self, t: float, creeping: list[tuple[float, float]]) -> None:
         top = max(self.catch_duty, creeping[0][0])
@@ -330,13 +344,13 @@ class HoldScan:
         self.duty = 0.0
         self._recool = _Tail(self.tail.rules)
         self._recool.base = self.tail.base
-        self._set("recool", t)
+        self._set(ScanState.RECOOL, t)
 
     def _heat_again(self, t: float) -> None:
         self.duty = float(self.heat_duty)
         self.heat_r.reset()
         self.peak = -math.inf
-        self._set("heating", t)
+        self._set(ScanState.HEATING, t)
         self._event("heat_on", t, f"hold check {len(self.tries) + 1} of at most "
                                   f"{self.check.max_tries}: duty {self._try_duty:.2f} counts")
 
@@ -370,21 +384,21 @@ class HoldScan:
         while self.recent and self.recent[0][0] < t - self.rules.fit_s - 0.5:
             self.recent.popleft()
         st = self.state
-        if st == "wait":
+        if st is ScanState.WAIT:
             self.tail.pre(d)
             if t >= self.rules.start_s:
                 self.tail.start()
                 self.duty = float(self.heat_duty)
-                self._set("heating", t)
+                self._set(ScanState.HEATING, t)
                 self._event("heat_on", t, "hold scan")
-        elif st == "recool":
+        elif st is ScanState.RECOOL:
             why = self._recool.update(t, d, self.since)
             if why == "cooled":
                 self._heat_again(t)
             elif why:
                 self._off(t, "the wire did not cool to a flat displacement before its hold "
                              "check", "failed")
-        elif st == "heating":
+        elif st is ScanState.HEATING:
             self.tail.peak = max(self.tail.peak, d)
             e = self._smooth(self.heat_r, r, t)
             self.peak = max(self.peak, e)
@@ -399,8 +413,8 @@ class HoldScan:
                 self._event("heat_off", t, why)
                 self.settle_r.reset()
                 self.low = math.inf
-                self._set("settling", t)
-        elif st == "settling":
+                self._set(ScanState.SETTLING, t)
+        elif st is ScanState.SETTLING:
             self.tail.peak = max(self.tail.peak, d)
             e = self._smooth(self.settle_r, r, t)
             if math.isfinite(e):
@@ -423,23 +437,23 @@ class HoldScan:
                 self._d_lo, self._d_hi = math.inf, -math.inf
                 self._d_win.clear()
                 self._event("hold", t, go)
-                self._set("check", t)
+                self._set(ScanState.CHECK, t)
             elif go:
                 self.hold.start(target, r, t, 0.0, start_ohm=min(r, self.low + h), warm=False)
                 self._event("hold", t, go)
-                self._set("catch", t)
-        elif st == "catch":
+                self._set(ScanState.CATCH, t)
+        elif st is ScanState.CATCH:
             self.tail.peak = max(self.tail.peak, d)
             self.duty = self.hold.update(r, t)
             if self.hold.phase is HoldPhase.KEEP:
                 self.catch_duty = self.hold.balance
                 self.duty = min(self.rules.max_duty, self.catch_duty)
                 self._event("scan_start", t, f"catch learned {self.catch_duty:.2f} counts")
-                self._set("scan", t)
-        elif st == "scan":
+                self._set(ScanState.SCAN, t)
+        elif st is ScanState.SCAN:
             if t - self.since >= self.rules.step_s:
                 self._next_step(t)
-        elif st == "check":
+        elif st is ScanState.CHECK:
             self.tail.peak = max(self.tail.peak, d)
             self.duty = self.hold.update(r, t)
             # the range of the displacement's mean over the last mean_s (the laser's steps
@@ -453,18 +467,18 @@ class HoldScan:
             drift = max(0.0, self._d_hi - self._d_lo)
             if drift > self.check.max_drift_mm + 1e-9 or t - self.since >= self.check.hold_s:
                 self._try_end(t, drift)
-        if self.state == "cooling":
+        if self.state is ScanState.COOLING:
             why = self.tail.update(t, d, self.t_off)
             if why:
                 done = self.result if why == "cooled" else why
                 self._event(why, t, "")
                 return self._output(done, True)
-        return self._output(self.state, False)
+        return self._output(self.state.value, False)
 
     def _output(self, state: str, done: bool) -> Output:
         duties = [0] * self.n_wires
         if not done and self.duty > 0:
-            if self.state in ("scan", "check"):
+            if self.state in (ScanState.SCAN, ScanState.CHECK):
                 self._acc += self.duty
                 q = int(math.floor(self._acc + 0.5))
                 self._acc -= q
@@ -472,9 +486,9 @@ class HoldScan:
             else:
                 duties[self.k] = max(0, min(PWM_MAX, int(round(self.duty))))
         states = ["off"] * self.n_wires
-        states[self.k] = self.state
+        states[self.k] = self.state.value
         ref: list[float | None] = [None] * self.n_wires
-        if self.state in ("catch", "scan", "check"):
+        if self.state in (ScanState.CATCH, ScanState.SCAN, ScanState.CHECK):
             ref[self.k] = self.hold.reference
         return Output(duties=tuple(duties), states=tuple(states), state=state,
                       r_ref_ohm=tuple(ref), done=done)
