@@ -1,14 +1,18 @@
-"""Balance hold: the PRFC resistance hold that ends in the duty that balances the wire's loss.
+"""The resistance holds: what keeps a contracted wire at its martensite start R_ms.
+
+:class:`ResistanceHold` is the thesis's hold: a PI on the filtered resistance
+with a duty ceiling learned from its first ``learn_s`` (PRDFC's hold, and PRFC's
+with ``hold.mode: catch``). :class:`BalanceHold` (PRFC's ``hold.mode: balance``,
+the recipe's choice) ends in the duty that balances the wire's loss.
 
 Why not a resistance loop for the whole hold (docs/prfc.md, "The resistance
-hold"): at the transformation front, the filtered resistance of a held wire
-is V-shaped in temperature. Cooling past the front re-transforms the wire and
-raises R by 0.9-1.5 mOhm per percent of stroke; warming off the front freezes
-the phase fraction and raises R too, by the metal's own temperature
-coefficient (0.5 mOhm/K for the simulated SMA1, 1.2 mOhm/K for SMA2), against
-a filtered-R noise of about 2 mOhm RMS. A signed loop on R is therefore right
-on one side of the front only, and the heat that holds the wire must be found
-otherwise: a contracted wire whose phase fraction is frozen stays at a fixed
+hold", has the figures): at the transformation front, the filtered resistance
+of a held wire is V-shaped in temperature. Cooling past the front
+re-transforms the wire and raises R; warming off the front freezes the phase
+fraction and raises R too, by the metal's own temperature coefficient, by
+amounts of the order of the filtered R's noise. A signed loop on R is
+therefore right on one side of the front only, and the heat that holds the
+wire must be found otherwise: a contracted wire whose phase fraction is frozen stays at a fixed
 temperature under a constant duty, the one where the Joule power balances the
 loss, P = h A (T - T_amb).
 
@@ -31,11 +35,10 @@ transformation is frozen, instead of creeping down it.
 A warm start (the balance known, from an earlier hold of the wire or from
 ``first_duty``) goes straight to *keep*. With ``catch_when_warm`` it runs a
 catch from the balance duty instead and blends its mean in with weight
-``balance_weight``; on sim:// that let the catch's positive feedback off the
-front push SMA2 to the duty cap by its third cycle, so the PRFC recipe does
-not use it. Either way the learned value does not compound from cycle to
-cycle (which the previous hold's warm start from its keep duty did: 20 -> 45
-counts over five SMA1 cycles on sim://).
+``balance_weight``; the catch's positive feedback off the front can then
+push the duty up to its cap (docs/prfc.md, "Tried and not kept"), so the PRFC
+recipe does not use it. Either way the learned value does not compound from
+cycle to cycle, as a warm start from the previous keep duty does.
 """
 
 from __future__ import annotations
@@ -52,6 +55,121 @@ class HoldPhase(enum.Enum):
 
     CATCH = "catch"
     KEEP = "keep"
+
+
+class ResistanceHold:
+    """Resistance hold: keeps a contracted wire at the edge of its reverse transformation.
+
+    One PI loop on the filtered resistance for the whole hold (the thesis's
+    structure), output in PWM counts: more heat when R is above the reference
+    (direction -1). When the hold starts the wire is cooling through its
+    martensite start and re-transforming, which raises R, so heat stops it.
+    The transformation cannot be undone by heat below the austenite start,
+    so an overshoot of R costs stroke for good: the reference therefore
+    starts at ``start_ohm`` (where the transformation was caught) and ramps
+    up to the target at ``ramp_ohm_s``, approaching it from below.
+
+    Phases (:class:`HoldPhase`): *catch*, the first ``learn_s`` seconds, in
+    which the loop is capped at ``max_duty`` only; then *keep*, the same loop
+    capped at ``ceiling_factor`` times the catch's mean duty. Once the
+    transformation has stopped, the phase fraction is frozen and R is a
+    thermometer (it rises with temperature), so the loop's sign is positive
+    feedback there: heat raises R, which asks for more heat, and the wire runs
+    away towards austenite (the thesis's "too much integral gain overheats and
+    oscillates"). The ceiling bounds that runaway.
+
+    Parameters
+    ----------
+    gains : PIGains
+        ``kp`` in counts/ohm (thesis 4000), ``ki`` in counts/(ohm s), ``kd``
+        in counts s/ohm.
+    max_duty : float, PWM counts
+        Hard cap of the hold duty.
+    learn_s : float, s
+        Length of the catch.
+    ceiling_factor : float
+        Cap after the catch over the catch's mean duty; 0: only ``max_duty``.
+    ramp_ohm_s : float, ohm/s
+        Rate of the catch reference ramp.
+    """
+
+    def __init__(self, gains: PIGains, max_duty: float = 60.0, learn_s: float = 10.0,
+                 ceiling_factor: float = 1.1, ramp_ohm_s: float = 1e-3) -> None:
+        self.gains = gains
+        self.loop = PILoop(gains, direction=-1, out_min=0.0, out_max=float(max_duty))
+        self.max_duty = float(max_duty)
+        self.learn_s = learn_s
+        self.ceiling_factor = ceiling_factor
+        self.ramp_ohm_s = ramp_ohm_s
+        self.target = math.nan
+        self.reference = math.nan
+        self.ceiling = float(max_duty)
+        self.phase = HoldPhase.CATCH
+        self._start_ohm = math.nan
+        self._t_last = math.nan
+        self._t0 = math.nan
+        self._catch_sum, self._catch_n = 0.0, 0
+        self._keep_sum, self._keep_n = 0.0, 0
+        self.last_keep_duty = math.nan
+        self.warm_fraction = 1.0
+
+    def start(self, target_ohm: float, r_ohm: float, t_s: float, current_duty: float,
+              start_ohm: float | None = None, warm: bool = False) -> None:
+        """Take over bumplessly from whatever drove the wire at ``current_duty`` counts.
+
+        The catch reference ramps from ``start_ohm`` (default: the target) up
+        to ``target_ohm``; a start above the target starts at the target.
+        With ``warm``, the catch starts instead from ``warm_fraction`` (1.0)
+        times the mean duty of the previous hold after its catch (when there
+        was one): the duty that held this wire at its transformation front
+        last time. A smaller fraction slows the wire's next contraction
+        (docs/prfc.md, "Tried and not kept").
+        """
+        self.target = target_ohm
+        duty = (self.warm_fraction * self.last_keep_duty if warm and math.isfinite(self.last_keep_duty)
+                else current_duty)
+        self.phase = HoldPhase.CATCH
+        self._start_ohm = self.target if start_ohm is None else min(start_ohm, self.target)
+        self.reference = self._start_ohm
+        self.loop = PILoop(self.gains, direction=-1, out_min=0.0, out_max=self.max_duty)
+        self.loop.start(self.reference, r_ohm, min(duty, self.max_duty))
+        self._t_last = t_s
+        self._t0 = t_s
+        self._catch_sum, self._catch_n = 0.0, 0
+        self.ceiling = self.max_duty
+        self._keep_sum, self._keep_n = 0.0, 0
+
+    def update(self, r_ohm: float, t_s: float) -> float:
+        """Duty (PWM counts, float) for filtered resistance ``r_ohm`` at device time ``t_s``."""
+        dt = t_s - self._t_last if math.isfinite(self._t_last) else 0.0
+        self._t_last = t_s
+        if not math.isfinite(r_ohm):
+            return self.loop.last_output
+        ramp = self.ramp_ohm_s * (t_s - self._t0) if self.ramp_ohm_s > 0 else math.inf
+        self.reference = min(self.target, self._start_ohm + ramp)
+        out = self.loop.update(self.reference, r_ohm, max(dt, 1e-6))
+        if self.phase is HoldPhase.CATCH:
+            if t_s - self._t0 < self.learn_s:
+                self._catch_sum += out
+                self._catch_n += 1
+            else:
+                out = self._end_catch(r_ohm, out)
+        else:
+            self._keep_sum += out
+            self._keep_n += 1
+            self.last_keep_duty = self._keep_sum / self._keep_n
+        return out
+
+    def _end_catch(self, r_ohm: float, out: float) -> float:
+        """The catch is over: cap the loop at the learned ceiling from now on (keep)."""
+        if self.ceiling_factor > 0 and self._catch_n:
+            self.ceiling = min(self.max_duty, max(1.0, self.ceiling_factor * self._catch_sum / self._catch_n))
+        self.phase = HoldPhase.KEEP
+        self.loop.out_max = self.ceiling
+        if out > self.ceiling:
+            self.loop.start(self.reference, r_ohm, self.ceiling)
+            out = self.ceiling
+        return out
 
 
 class BalanceHold:

@@ -1,11 +1,11 @@
 """PRFC: phase resistance feedback control of N >= 2 wires in series (thesis chapter 4).
 
 A wire that has finished contracting is held at its martensite-start
-resistance R_ms by a resistance PI (:class:`ResistanceHold`): it stays
+resistance R_ms by a resistance PI (:mod:`smarig.control.hold`): it stays
 contracted at the edge of the reverse transformation, so when it is released
 it extends at once, without the cooling latency T_cd of binary control.
 
-Coordination (digest section 5), generalised to N wires taking turns in a
+Coordination (the thesis's chapter 4), generalised to N wires taking turns in a
 ring: one wire heats at a time (full heating voltage until its filtered
 resistance falls to R_af); it then settles (power off, R falls from R_af to
 R_ms) and is held. When the next wire reaches R_af, the wire held longest is
@@ -39,13 +39,13 @@ States of one wire (``<wire>_state`` in frames.csv):
     starts (``hold`` event) when the smoothed R has turned up by
     ``hysteresis_ohm`` from its minimum: the reverse transformation has begun.
     Its reference then ramps from there up to R_ms (from below, see
-    :class:`ResistanceHold`); if the minimum lies above R_ms (the wire passed
+    :class:`smarig.control.hold.ResistanceHold`); if the minimum lies above R_ms (the wire passed
     its martensite start above the identified R_ms: a turn of ``3
     hysteresis_ohm``, at least ``3 detect_tau_s`` after heating off), it holds
     just above the minimum instead. After ``settle_timeout_s`` the hold starts whatever R
     does. The event's detail names the case.
 ``holding``
-    The resistance hold: :class:`ResistanceHold` (``hold_mode`` "catch", PI at
+    The resistance hold: :class:`smarig.control.hold.ResistanceHold` (``hold_mode`` "catch", PI at
     the reference throughout) or :class:`smarig.control.hold.BalanceHold`
     ("balance": a PI catch while the wire's balance duty is unknown, then a
     constant duty just above that balance).
@@ -66,9 +66,9 @@ from collections import deque
 from dataclasses import dataclass
 
 from smarig.control.base import Output, Sample, volts_to_duty
-from smarig.control.hold import BalanceHold, HoldPhase
-from smarig.control.pi import PIGains, PILoop
-from smarig.signal.filters import ema_alpha
+from smarig.control.hold import BalanceHold, ResistanceHold
+from smarig.control.pi import PIGains
+from smarig.signal.filters import TimedEMA
 from smarig.types import SUPPLY_V
 
 
@@ -97,159 +97,6 @@ class PhaseResistances:
     stroke_mm: float = math.nan
 
 
-class ResistanceHold:
-    """Resistance hold: keeps a contracted wire at the edge of its reverse transformation.
-
-    Two phases, both PI loops on the filtered resistance, output in PWM counts:
-
-    *catch* (the thesis's loop): more heat when R is above the reference
-    (direction -1). When the hold starts the wire is cooling through its
-    martensite start and re-transforming, which raises R, so heat stops it.
-    The transformation cannot be undone by heat below the austenite start,
-    so an overshoot of R costs stroke for good: the reference therefore
-    starts at ``start_ohm`` (where the transformation was caught) and ramps
-    up to the target at ``ramp_ohm_s``, approaching it from below.
-
-    *keep*, after ``learn_s`` seconds: once the transformation has stopped,
-    the phase fraction is frozen and R is a thermometer (it rises with
-    temperature), so the catch loop's sign would now be positive feedback:
-    heat raises R, which asks for more heat, and the wire runs away towards
-    austenite (the thesis's "too much integral gain overheats and
-    oscillates"). The keep loop heats when R is *below* its reference
-    (direction +1), the reference being the resistance reached at the end of
-    the catch (at least the target) plus ``keep_margin_ohm``, which keeps the
-    wire a little warmer than its transformation front. Its output is capped
-    at ``ceiling_factor`` times the catch's mean duty. Should R rise more
-    than ``guard_ohm`` above the keep reference (the wire re-transforming),
-    the catch starts again from there.
-
-    With ``keep_gains`` None the catch loop runs for the whole hold (the
-    thesis's structure), its output capped after ``learn_s`` as above.
-
-    Parameters
-    ----------
-    gains : PIGains
-        Catch loop: ``kp`` in counts/ohm (thesis 4000), ``ki`` in
-        counts/(ohm s), ``kd`` in counts s/ohm.
-    max_duty : float, PWM counts
-        Hard cap of the hold duty.
-    learn_s : float, s
-        Length of the catch.
-    ceiling_factor : float
-        Cap after the catch over the catch's mean duty; 0: only ``max_duty``.
-    ramp_ohm_s : float, ohm/s
-        Rate of the catch reference ramp.
-    keep_gains : PIGains or None
-        Keep loop gains, counts/ohm and counts/(ohm s).
-    keep_margin_ohm, guard_ohm : float, ohm
-    """
-
-    def __init__(self, gains: PIGains, max_duty: float = 60.0, learn_s: float = 10.0,
-                 ceiling_factor: float = 1.1, ramp_ohm_s: float = 1e-3,
-                 keep_gains: PIGains | None = None, keep_margin_ohm: float = 5e-4,
-                 guard_ohm: float = 3e-3) -> None:
-        self.gains = gains
-        self.keep_gains = keep_gains
-        self.loop = PILoop(gains, direction=-1, out_min=0.0, out_max=float(max_duty))
-        self.max_duty = float(max_duty)
-        self.learn_s = learn_s
-        self.ceiling_factor = ceiling_factor
-        self.ramp_ohm_s = ramp_ohm_s
-        self.keep_margin_ohm = keep_margin_ohm
-        self.guard_ohm = guard_ohm
-        self.target = math.nan
-        self.reference = math.nan
-        self.ceiling = float(max_duty)
-        self.phase = HoldPhase.CATCH
-        self._start_ohm = math.nan
-        self._t_last = math.nan
-        self._t0 = math.nan
-        self._sum = 0.0
-        self._n = 0
-        self._r_end = math.nan
-        self._ema = math.nan
-        self._keep_sum, self._keep_n = 0.0, 0
-        self.last_keep_duty = math.nan
-        self.warm_fraction = 1.0
-
-    def start(self, target_ohm: float, r_ohm: float, t_s: float, current_duty: float,
-              start_ohm: float | None = None, warm: bool = False) -> None:
-        """Take over bumplessly from whatever drove the wire at ``current_duty`` counts.
-
-        The catch reference ramps from ``start_ohm`` (default: the target) up
-        to ``target_ohm``; a start above the target starts at the target.
-        With ``warm``, the catch starts instead from ``warm_fraction`` (1.0)
-        times the mean duty of the previous hold after its catch (when there
-        was one): the duty that held this wire at its transformation front
-        last time. A smaller fraction slows the wire's next contraction
-        (docs/prfc.md, "Tried and not kept").
-        """
-        self.target = target_ohm
-        duty = (self.warm_fraction * self.last_keep_duty if warm and math.isfinite(self.last_keep_duty)
-                else current_duty)
-        self._catch(r_ohm, t_s, duty, start_ohm)
-        self.ceiling = self.max_duty
-        self._keep_sum, self._keep_n = 0.0, 0
-
-    def _catch(self, r_ohm: float, t_s: float, duty: float, start_ohm: float | None) -> None:
-        self.phase = HoldPhase.CATCH
-        self._start_ohm = self.target if start_ohm is None else min(start_ohm, self.target)
-        self.reference = self._start_ohm
-        self.loop = PILoop(self.gains, direction=-1, out_min=0.0, out_max=self.max_duty)
-        self.loop.start(self.reference, r_ohm, min(duty, self.max_duty))
-        self._t_last = t_s
-        self._t0 = t_s
-        self._sum, self._n = 0.0, 0
-        self._r_end = math.nan
-        self._ema = r_ohm
-
-    def update(self, r_ohm: float, t_s: float) -> float:
-        """Duty (PWM counts, float) for filtered resistance ``r_ohm`` at device time ``t_s``."""
-        dt = t_s - self._t_last if math.isfinite(self._t_last) else 0.0
-        self._t_last = t_s
-        if not math.isfinite(r_ohm):
-            return self.loop.last_output
-        self._ema += (r_ohm - self._ema) * ema_alpha(dt, 1.0)
-        if self.phase is HoldPhase.CATCH:
-            ramp = self.ramp_ohm_s * (t_s - self._t0) if self.ramp_ohm_s > 0 else math.inf
-            self.reference = min(self.target, self._start_ohm + ramp)
-        elif self._ema > self.reference + self.guard_ohm:
-            self._catch(r_ohm, t_s, self.loop.last_output, self._ema)
-        out = self.loop.update(self.reference, r_ohm, max(dt, 1e-6))
-        if self.phase is HoldPhase.CATCH and self._n >= 0:
-            if t_s - self._t0 < self.learn_s:
-                self._sum += out
-                self._n += 1
-                if t_s - self._t0 >= 0.7 * self.learn_s:
-                    self._r_end = r_ohm if not math.isfinite(self._r_end) else (
-                        self._r_end + 0.1 * (r_ohm - self._r_end))
-            else:
-                out = self._end_catch(r_ohm, out)
-        else:
-            self._keep_sum += out
-            self._keep_n += 1
-            self.last_keep_duty = self._keep_sum / self._keep_n
-        return out
-
-    def _end_catch(self, r_ohm: float, out: float) -> float:
-        if self.ceiling_factor > 0 and self._n:
-            self.ceiling = min(self.max_duty, max(1.0, self.ceiling_factor * self._sum / self._n))
-        self._n = -1
-        if self.keep_gains is not None:
-            r_end = self._r_end if math.isfinite(self._r_end) else r_ohm
-            self.reference = max(self.target, r_end) + self.keep_margin_ohm
-            self.phase = HoldPhase.KEEP
-            self.loop = PILoop(self.keep_gains, direction=1, out_min=0.0, out_max=self.ceiling)
-            out = min(out, self.ceiling)
-            self.loop.start(self.reference, r_ohm, out)
-            return out
-        self.loop.out_max = self.ceiling
-        if out > self.ceiling:
-            self.loop.start(self.reference, r_ohm, self.ceiling)
-            out = self.ceiling
-        return out
-
-
 class WireState(enum.Enum):
     MARTENSITE = "martensite"
     HEATING = "heating"
@@ -262,6 +109,13 @@ class WireState(enum.Enum):
 @dataclass(frozen=True, slots=True)
 class PRFCSettings:
     """Settings of the PRFC coordinator (all wires).
+
+    Each field is the recipe key it comes from (``smarig.runner.closed_loop.build_prfc``):
+    a key of ``controller`` or ``controller.heating`` by its own name (``heating.volts``
+    is ``heat_volts``), a key of ``controller.hold`` with the prefix ``hold_`` (its
+    ``kp``, ``ki``, ``kd`` together as ``hold_gains``); a key and its ``_per_wire``
+    mapping are one tuple per wire (``hold.first_duty_per_wire`` is ``hold_first_duty``);
+    ``phase_resistances`` is ``phase``, and ``names`` are the rig's wire names.
 
     Parameters
     ----------
@@ -313,18 +167,13 @@ class PRFCSettings:
     hold_max_duty : tuple of float, PWM counts
         Per wire, the hard cap of the hold PI (default 60).
     hold_learn_s : float, s
-        Catch window of the learned hold ceiling (:class:`ResistanceHold`).
+        Catch window of the learned hold ceiling (:class:`smarig.control.hold.ResistanceHold`).
     hold_ceiling_factor : float
         Learned ceiling over the catch window's mean duty (0: off).
     hold_ramp_ohm_s : float, ohm/s
         Rate at which the hold reference rises from where the transformation
         was caught to R_ms.
-    keep_gains : PIGains or None
-        Gains of the keep loop after the catch (None: the catch loop holds
-        throughout), counts/ohm and counts/(ohm s).
-    keep_margin_ohm : float, ohm
-        Keep reference above the resistance reached by the catch.
-    warm_start : bool
+    hold_warm_start : bool
         Start each catch from the previous hold's keep duty of that wire.
     hold_update_s : float, s
         The commanded hold duty changes at most this often (0: every frame);
@@ -333,7 +182,7 @@ class PRFCSettings:
         Wire names, for event details.
     hold_mode : str
         ``"balance"``: :class:`smarig.control.hold.BalanceHold` (catch, then
-        the learned balance duty); ``"catch"``: :class:`ResistanceHold`.
+        the learned balance duty); ``"catch"``: :class:`smarig.control.hold.ResistanceHold`.
     hold_keep_factor : float
         Balance hold: keep duty over the learned balance duty.
     hold_balance_fraction, hold_balance_weight : float
@@ -347,15 +196,15 @@ class PRFCSettings:
         minimum lay within ``hysteresis_ohm`` of its R_ms starts its hold when
         the smoothed R has fallen to R_ms + this (0: off), i.e. just above its
         front instead of after the turn-up.
-    heat_end_smoothed : bool
-        R_af is tested on R smoothed once more (time constant ``heat_end_tau_s``),
-        not on the filtered R:
-        a single noisy frame (about 1 mOhm) no longer ends the heating 2-3 K
-        early, which scattered the stroke, and so the held level, by up to
-        0.04 mm (SMA2 on sim://).
+    smoothed_end : bool
+        R_af is tested on R smoothed once more (time constant ``smoothed_end_tau_s``),
+        not on the filtered R, so that a single noisy frame does not end the
+        heating early (docs/prfc.md, ``heating.smoothed_end``).
     hold_dither : bool
         Hold duties are dithered between neighbouring counts so that their mean
-        is the fractional duty (one count is 4-9 % of a hold duty of 11-25).
+        is the fractional duty (a hold duty is at most ``hold_max_duty``, 60
+        counts by default, so one count is a sizeable step; docs/prfc.md, the
+        balance hold's dither).
     """
 
     phase: tuple[PhaseResistances, ...]
@@ -382,9 +231,7 @@ class PRFCSettings:
     hold_learn_s: float = 10.0
     hold_ceiling_factor: float = 1.1
     hold_ramp_ohm_s: float = 1e-3
-    keep_gains: PIGains | None = None
-    keep_margin_ohm: float = 5e-4
-    warm_start: bool = True
+    hold_warm_start: bool = True
     hold_update_s: float = 0.0
     names: tuple[str, ...] = ()
     hold_mode: str = "catch"
@@ -393,17 +240,26 @@ class PRFCSettings:
     hold_balance_weight: float = 1.0
     hold_first_duty: tuple[float, ...] = ()
     hold_dither: bool = False
-    heat_end_smoothed: bool = False
-    heat_end_tau_s: float = 0.25
+    smoothed_end: bool = False
+    smoothed_end_tau_s: float = 0.25
     hold_early_ohm: float = 0.0
 
 
-class _Wire:
-    __slots__ = ("state", "since", "cycles", "r_min", "ref", "hold", "duty", "released_at",
-                 "ema", "t_ema", "r_peak", "hist", "d_ema", "sent", "sent_t", "carry",
-                 "last_min", "end_ema")
+#: Time constant of the smoothing of R while heating, from which the peak and the
+#: end of the fall are read, s.
+HEAT_TURN_TAU_S = 0.25
 
-    def __init__(self, hold: ResistanceHold | BalanceHold) -> None:
+
+class _Wire:
+    """One wire's tracked state. Each smoothed signal is its own :class:`TimedEMA`
+    (its own clock), reset when the phase that reads it begins."""
+
+    __slots__ = ("state", "since", "cycles", "r_min", "ref", "hold", "duty", "released_at",
+                 "r_peak", "heat_r", "smoothed_end_r", "settle_r", "cool_r", "cool_disp", "hist",
+                 "sent", "sent_t", "carry", "last_min")
+
+    def __init__(self, hold: ResistanceHold | BalanceHold, detect_tau_s: float,
+                 smoothed_end_tau_s: float) -> None:
         self.state = WireState.MARTENSITE
         self.since = 0.0
         self.cycles = 0
@@ -412,16 +268,21 @@ class _Wire:
         self.hold = hold
         self.duty = 0.0
         self.released_at = -math.inf
-        self.ema = math.nan
-        self.t_ema = math.nan
         self.r_peak = -math.inf
-        self.hist: deque[tuple[float, float]] = deque()
-        self.d_ema = math.nan
-        self.sent = -1
+        #: heating: R for the peak and the turn (HEAT_TURN_TAU_S)
+        self.heat_r = TimedEMA(HEAT_TURN_TAU_S)
+        #: heating: R for the R_af test with ``smoothed_end`` (None: tau 0, R itself)
+        self.smoothed_end_r = TimedEMA(smoothed_end_tau_s) if smoothed_end_tau_s > 0 else None
+        #: settling: R for the turn-up (``detect_tau_s``)
+        self.settle_r = TimedEMA(detect_tau_s)
+        #: released: R and the displacement for the recovery (``detect_tau_s``)
+        self.cool_r = TimedEMA(detect_tau_s)
+        self.cool_disp = TimedEMA(detect_tau_s)
+        self.hist: deque[tuple[float, float]] = deque()  # (t, smoothed displacement)
+        self.sent: int | None = None  # the duty last commanded (None: none yet)
         self.sent_t = -math.inf
         self.carry = 0.0
         self.last_min = math.nan
-        self.end_ema = math.nan
 
 
 class PRFCController:
@@ -444,7 +305,8 @@ class PRFCController:
         cap = settings.hold_max_duty or (60.0,) * n
         if settings.hold_mode not in ("catch", "balance"):
             raise ValueError(f"hold_mode must be 'catch' or 'balance', got {settings.hold_mode!r}")
-        self._w = [_Wire(self._hold(k, cap[k])) for k in range(n)]
+        self._w = [_Wire(self._hold(k, cap[k]), settings.detect_tau_s, settings.smoothed_end_tau_s)
+                   for k in range(n)]
         self._turn = 0  # position in self.order of the next wire to heat
         self._held: list[int] = []  # contracted wires, oldest first
         self._events: list[dict] = []
@@ -459,7 +321,7 @@ class PRFCController:
                                s.hold_ramp_ohm_s, s.hold_balance_fraction, s.hold_balance_weight,
                                None if not math.isfinite(first) else first)
         return ResistanceHold(s.hold_gains, cap, s.hold_learn_s, s.hold_ceiling_factor,
-                              s.hold_ramp_ohm_s, s.keep_gains, s.keep_margin_ohm)
+                              s.hold_ramp_ohm_s)
 
     # -------------------------------------------------------------- helpers
 
@@ -471,28 +333,26 @@ class PRFCController:
         w.state = state
         w.since = t
 
-    def _recovered(self, k: int, r: float, t: float, disp_mm: float) -> bool:
-        """A released wire is martensite again (see the module docstring)."""
+    def _smooth_cooling(self, w: _Wire, r: float, t: float, disp_mm: float) -> None:
+        """Released wire: smooth R and the displacement, keep ``flat_s`` of the latter."""
+        if not math.isfinite(r):
+            return
+        w.cool_r.update(r, t)
+        d = w.cool_disp.update(disp_mm, t)
+        w.hist.append((t, d))
+        while len(w.hist) > 1 and w.hist[1][0] <= t - self.s.flat_s:
+            w.hist.popleft()
+
+    def _is_martensite_again(self, k: int, t: float) -> bool:
+        """Released wire ``k`` has recovered (see the module docstring); reads, changes nothing."""
         w, p, s = self._w[k], self.s.phase[k], self.s
-        if w.state is WireState.MARTENSITE:
-            return True
-        if w.state is not WireState.RELEASED:
-            return False
-        if math.isfinite(r):
-            a = self._alpha(t, w)
-            w.ema = r if not math.isfinite(w.ema) else w.ema + (r - w.ema) * a
-            w.d_ema = disp_mm if not math.isfinite(w.d_ema) else w.d_ema + (disp_mm - w.d_ema) * a
-            w.t_ema = t
-            w.hist.append((t, w.d_ema))
-            while len(w.hist) > 1 and w.hist[1][0] <= t - s.flat_s:
-                w.hist.popleft()
         dt = t - w.released_at
         if dt >= s.max_cool_s:
             return True
         if dt < s.min_cool_s or not w.hist or w.hist[0][0] > t - s.flat_s + 0.1:
             return False
         level = p.r_ms_ohm + s.martensite_fraction * (p.r_mf_ohm - p.r_ms_ohm)
-        return w.ema >= level and abs(w.d_ema - w.hist[0][1]) < s.flat_mm
+        return w.cool_r.value >= level and abs(w.cool_disp.value - w.hist[0][1]) < s.flat_mm
 
     def wire(self, k: int) -> _Wire:
         """Wire ``k``'s tracked state (phase, hold, filters), for reports and tests."""
@@ -503,7 +363,8 @@ class PRFCController:
         w = self._w[k]
         self._set(k, WireState.RELEASED, t)
         w.released_at = t
-        w.ema, w.t_ema, w.d_ema = math.nan, math.nan, math.nan
+        w.cool_r.reset()
+        w.cool_disp.reset()
         w.hist.clear()
         w.duty = 0.0
         w.ref = None
@@ -539,7 +400,10 @@ class PRFCController:
                 p = s.phase[k]
                 if w.state is WireState.HEATING:
                     heated = t - w.since
-                    done = self._heating_done(k, r, t) if heated >= s.min_heat_s else ""
+                    done = ""
+                    if heated >= s.min_heat_s and math.isfinite(r):
+                        self._smooth_heating(w, r, t)
+                        done = self._heating_end_reason(k, r)
                     if not done and heated >= self.heat_time[k] and self._contracting(k):
                         done = f"heating time {self.heat_time[k]:g} s"
                     if done:
@@ -558,37 +422,43 @@ class PRFCController:
                         self._event(k, "heat_off", t, kind)
                         self._cut_all(k, t, why)
                         break
-                elif w.state is WireState.SETTLING:
-                    self._settling(k, r, t)
+                elif w.state is WireState.SETTLING and math.isfinite(r):
+                    self._smooth_settling(w, r, t)
+                    start = self._hold_start(k, r, t)
+                    if start is not None:
+                        self._start_hold(k, r, t, *start)
                 elif w.state is WireState.HOLDING:
                     w.duty = w.hold.update(r, t)
                     w.ref = w.hold.reference
-                elif w.state is WireState.RELEASED and self._recovered(k, r, t, sample.disp_mm):
-                    self._set(k, WireState.MARTENSITE, t)
+                elif w.state is WireState.RELEASED:
+                    self._smooth_cooling(w, r, t, sample.disp_mm)
+                    if self._is_martensite_again(k, t):
+                        self._set(k, WireState.MARTENSITE, t)
             if not self._done:
                 self._schedule(sample)
         return self._output(t)
 
-    def _heating_done(self, k: int, r: float, t: float) -> str:
+    @staticmethod
+    def _smooth_heating(w: _Wire, r: float, t: float) -> None:
+        """Heating wire: smooth R (finite) and track its peak and its minimum since the peak."""
+        if w.smoothed_end_r is not None:
+            w.smoothed_end_r.update(r, t)
+        x = w.heat_r.update(r, t)
+        if x > w.r_peak:
+            w.r_peak = w.r_min = x  # the fall is measured from the peak on
+        w.r_min = min(w.r_min, x)
+
+    def _heating_end_reason(self, k: int, r: float) -> str:
         """Why heating wire k ends now ('' if it goes on): R_af reached, or R has
         stopped falling after falling most of the way from R_as to R_af (the
-        contraction is over; more heat only overheats)."""
+        contraction is over; more heat only overheats). Reads, changes nothing."""
         w, p, s = self._w[k], self.s.phase[k], self.s
-        if not math.isfinite(r):
-            return ""
-        a_end = self._alpha(t, w, s.heat_end_tau_s) if s.heat_end_tau_s > 0 else 1.0
-        w.end_ema = r if not math.isfinite(w.end_ema) else w.end_ema + (r - w.end_ema) * a_end
-        w.ema = r if not math.isfinite(w.ema) else w.ema + (r - w.ema) * self._alpha(t, w, 0.25)
-        w.t_ema = t
-        if w.ema > w.r_peak:
-            w.r_peak = w.r_min = w.ema  # the fall is measured from the peak on
-        w.r_min = min(w.r_min, w.ema)
         if not self._armed(k):
             return ""
-        r_end = w.end_ema if s.heat_end_smoothed else r
+        r_end = w.smoothed_end_r.value if s.smoothed_end and w.smoothed_end_r is not None else r
         if r_end <= p.r_af_ohm:
             return f"R_af reached: R {r_end:.4f} <= {p.r_af_ohm:.4f} ohm"
-        if self._contracting(k) and w.ema >= w.r_min + s.hysteresis_ohm:
+        if self._contracting(k) and w.heat_r.value >= w.r_min + s.hysteresis_ohm:
             return (f"R stopped falling at {w.r_min:.4f} ohm, above R_af {p.r_af_ohm:.4f} ohm: "
                     "contraction over")
         return ""
@@ -613,8 +483,7 @@ class PRFCController:
         self._set(k, WireState.SETTLING, t)
         w.duty = 0.0
         w.r_min = math.inf
-        w.ema = math.nan
-        w.t_ema = math.nan
+        w.settle_r.reset()
         w.ref = self.s.phase[k].r_ms_ohm
         self._held.append(k)
         # The heater reached R_af: release the oldest held wires beyond max_held.
@@ -622,45 +491,48 @@ class PRFCController:
             j = self._held[0]
             self.release(j, t, f"{self._name(k)} reached R_af")
 
-    def _settling(self, k: int, r: float, t: float) -> None:
+    @staticmethod
+    def _smooth_settling(w: _Wire, r: float, t: float) -> None:
+        """Settling wire: smooth R (finite) and track its minimum."""
+        w.r_min = min(w.r_min, w.settle_r.update(r, t))
+
+    def _hold_start(self, k: int, r: float, t: float) -> tuple[float, str] | None:
+        """The hold's target (ohm) and the ``hold`` event's detail if settling wire ``k``
+        starts its hold now, else None. Reads, changes nothing."""
         w, p, s = self._w[k], self.s.phase[k], self.s
-        if not math.isfinite(r):
-            return
-        w.ema = r if not math.isfinite(w.ema) else w.ema + (r - w.ema) * self._alpha(t, w)
-        w.t_ema = t
-        w.r_min = min(w.r_min, w.ema)
-        target, why = p.r_ms_ohm, ""
+        x = w.settle_r.value
+        target = p.r_ms_ohm
         early = (s.hold_early_ohm > 0 and isinstance(w.hold, BalanceHold)
                  and math.isfinite(w.hold.balance) and abs(w.last_min - p.r_ms_ohm) <= s.hysteresis_ohm
                  and t - w.since >= s.detect_tau_s)
-        if early and w.ema <= p.r_ms_ohm + s.hold_early_ohm:
+        if early and x <= p.r_ms_ohm + s.hold_early_ohm:
             # The balance duty is known and this wire's front starts at its R_ms (its last
             # settling minimum was there): hold from above the front, before it transforms.
-            why = (f"R fell to {w.ema:.4f} ohm, within {1e3 * s.hold_early_ohm:.1f} mOhm of R_ms "
-                   f"{p.r_ms_ohm:.4f} ohm: balance duty before the front")
-        elif w.ema >= w.r_min + s.hysteresis_ohm and w.r_min < p.r_ms_ohm + s.hysteresis_ohm:
-            why = f"R turned up at {w.r_min:.4f} ohm: ramping to R_ms {p.r_ms_ohm:.4f} ohm"
+            return target, (f"R fell to {x:.4f} ohm, within {1e3 * s.hold_early_ohm:.1f} mOhm of R_ms "
+                            f"{p.r_ms_ohm:.4f} ohm: balance duty before the front")
+        if x >= w.r_min + s.hysteresis_ohm and w.r_min < p.r_ms_ohm + s.hysteresis_ohm:
             if w.r_min > p.r_ms_ohm - s.hysteresis_ohm:
                 target = max(p.r_ms_ohm, w.r_min + s.hysteresis_ohm)
-                why = f"R turned up at {w.r_min:.4f} ohm, near R_ms {p.r_ms_ohm:.4f}: holding at {target:.4f} ohm"
-        elif w.ema >= w.r_min + 3 * s.hysteresis_ohm and t - w.since >= 3 * s.detect_tau_s:
+                return target, (f"R turned up at {w.r_min:.4f} ohm, near R_ms {p.r_ms_ohm:.4f}: "
+                                f"holding at {target:.4f} ohm")
+            return target, f"R turned up at {w.r_min:.4f} ohm: ramping to R_ms {p.r_ms_ohm:.4f} ohm"
+        if x >= w.r_min + 3 * s.hysteresis_ohm and t - w.since >= 3 * s.detect_tau_s:
             # A clear turn far above R_ms (not the noise of a slowly cooling wire).
-            target = w.r_min + s.hysteresis_ohm
-            why = f"R turned up at {w.r_min:.4f} ohm, above R_ms {p.r_ms_ohm:.4f} ohm: holding there"
-        elif t - w.since >= s.settle_timeout_s:
-            why = f"settle timeout {s.settle_timeout_s:g} s: R {r:.4f} ohm"
-        else:
-            return
+            return w.r_min + s.hysteresis_ohm, (f"R turned up at {w.r_min:.4f} ohm, above R_ms "
+                                                f"{p.r_ms_ohm:.4f} ohm: holding there")
+        if t - w.since >= s.settle_timeout_s:
+            return target, f"settle timeout {s.settle_timeout_s:g} s: R {r:.4f} ohm"
+        return None
+
+    def _start_hold(self, k: int, r: float, t: float, target: float, why: str) -> None:
+        """Settling wire ``k`` starts its resistance hold at ``target`` ohm (``hold`` event)."""
+        w, s = self._w[k], self.s
         w.last_min = w.r_min
         w.hold.start(target, r, t, w.duty, start_ohm=min(r, w.r_min + s.hysteresis_ohm),
-                     warm=s.warm_start)
+                     warm=s.hold_warm_start)
         w.ref = w.hold.reference
         self._set(k, WireState.HOLDING, t)
         self._event(k, "hold", t, why)
-
-    def _alpha(self, t: float, w: _Wire, tau_s: float | None = None) -> float:
-        dt = t - w.t_ema if math.isfinite(w.t_ema) else 0.0
-        return ema_alpha(dt, tau_s or self.s.detect_tau_s)
 
     def _name(self, k: int) -> str:
         return self.s.names[k] if k < len(self.s.names) else f"wire {k}"
@@ -680,8 +552,10 @@ class PRFCController:
         if w.cycles < self.s.cycles:
             if w.state is WireState.MARTENSITE:
                 w.cycles += 1
-                w.r_peak, w.r_min, w.ema, w.t_ema = -math.inf, math.inf, math.nan, math.nan
-                w.end_ema = math.nan
+                w.r_peak, w.r_min = -math.inf, math.inf
+                w.heat_r.reset()
+                if w.smoothed_end_r is not None:
+                    w.smoothed_end_r.reset()
                 w.duty = float(self._heat_duty)
                 w.ref = self.s.phase[k].r_af_ohm
                 self._set(k, WireState.HEATING, t)
@@ -708,14 +582,14 @@ class PRFCController:
             d = int(round(w.duty))
             if w.state is WireState.HOLDING and self.s.hold_dither:
                 # First-order error feedback: the mean of the integer duties is the
-                # fractional hold duty (the wire's thermal time constant, ~14 s,
-                # averages the one-count steps).
+                # fractional hold duty (the wire's thermal time constant averages the
+                # one-count steps).
                 d = int(math.floor(w.duty + w.carry + 0.5))
                 w.carry += w.duty - d
             else:
                 w.carry = 0.0
             if (w.state is WireState.HOLDING and self.s.hold_update_s > 0
-                    and t - w.sent_t < self.s.hold_update_s and w.sent >= 0):
+                    and t - w.sent_t < self.s.hold_update_s and w.sent is not None):
                 d = w.sent  # zero-order hold of the hold duty between updates
             elif d != w.sent:
                 w.sent, w.sent_t = d, t
