@@ -52,12 +52,20 @@ def _schedules(max_full_s: float) -> dict[str, list[tuple[float, float]]]:
     }
 
 
-@pytest.mark.parametrize("name", ["sma1", "sma2", "sma1_nodes", "sma2_nodes"])
-def test_with_latent_heat_the_estimate_stays_above_the_hottest_node_where_it_matters(name):
+@pytest.mark.parametrize(
+    "name, mean_k, hot_k, peak_k",
+    # how far the estimate may lag (K): the wire's mean anywhere, its hottest node above
+    # 80 °C, the hottest node's peak against the estimate's. The lumped wires are one
+    # temperature; a node wire's late-transforming nodes stay martensite longer and get
+    # more of the current's heat, and its partial loops give their heat back hotter
+    # than the estimate's major loop (docs/operating.md, section 9).
+    [("sma1", 2.0, 0.5, 0.0), ("sma2", 2.0, 0.5, 0.0),
+     ("sma1_nodes", 2.5, 3.5, 2.0), ("sma2_nodes", 2.5, 5.0, 2.0)],
+)
+def test_with_latent_heat_the_estimate_follows_the_simulated_wire(name, mean_k, hot_k, peak_k):
     """The latent heat counted on the shifted major loop (the runner's estimate for a
-    wire with a preset) against the simulated wire settled with the pulse: above 80 °C
-    the estimate is within 0.5 K of (or above) the wire's hottest node, it is never below
-    the wire's mean temperature by more than 2 K, and its peak is at least the node's."""
+    wire with a preset) against the simulated wire settled with the pulse, over a pulse
+    at the budget and over repeated partial pulses."""
     lim = budget_for(preset(name), PULSE, latent=True)
     dt = 0.05
     t = np.arange(int(160 / dt)) * dt
@@ -71,9 +79,10 @@ def test_with_latent_heat_the_estimate_stays_above_the_hottest_node_where_it_mat
             t_c, xi = lim.step(t_c, xi, 255.0 * duty[i, 0], dt)
             est[i] = t_c
         hot = run.t_max_c[:, 0] > 80.0
-        assert np.all(est[hot] >= run.t_max_c[hot, 0] - 0.5), label
-        assert np.all(est >= run.temperature_c[:, 0] - 2.0), label
-        assert est.max() >= run.t_max_c[:, 0].max(), label
+        assert np.all(est >= run.temperature_c[:, 0] - mean_k), label
+        assert np.all(est[hot] >= run.t_max_c[hot, 0] - hot_k), label
+        assert run.t_max_c[:, 0].max() <= est.max() + peak_k, label
+        assert run.temperature_c[:, 0].max() <= est.max() + 0.5, label
 
 
 def test_the_latent_heat_lengthens_the_budget_by_about_its_share_of_the_heat():

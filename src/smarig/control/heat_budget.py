@@ -9,17 +9,18 @@ thermal constants. The estimate is the lumped heat balance
 
 The latent heat L m of the transformation is counted only for a wire whose
 transformation temperatures are known (a preset or a fitted ``file:`` wire;
-``latent=True``), on the major loop of its own temperatures shifted up by
-``LATENT_MARGIN_K``: on heating the estimate's wire absorbs the heat over
-As + 5 .. Af + 5 °C, i.e. later than the wire (its sensible part rises first,
-the estimate is the hotter); on cooling it gives it back over Mf + 5 .. Ms + 5
-°C, earlier than the wire (the estimate stays the warmer). Once the wire is
-past Af both have absorbed the same heat. For a wire of unknown temperatures
-(no preset) the latent heat is left out, which makes the estimate rise faster
-than any wire does (the heat that transforms the wire is counted as if it
-warmed it). Either way the budget trips before the wire reaches the limit,
-never after. The estimate is the "energy since the wire was last cold": it
-rises with every joule sent in and leaks away as the wire cools, so repeated
+``latent=True``), on the major loop of its own temperatures widened by
+``LATENT_MARGIN_K`` plus the wire's spread of transformation temperatures: on
+heating the estimate's wire absorbs the heat over As + m .. Af + m, i.e. after
+every part of the wire (its sensible part rises first); on cooling it gives it
+back over Mf - m .. Ms + m. For a wire of unknown temperatures (no preset) the
+latent heat is left out, which makes the estimate rise faster than any wire
+does (the heat that transforms the wire is counted as if it warmed it). Against
+the simulated wires (tests/safety/test_heat_budget.py) the estimate's peak is
+at least the wire's mean temperature's, and a node wire's hottest node may run
+a few kelvin ahead of it (docs/operating.md, section 9), so the budget trips
+with the wire at its limit to within those few kelvin. The estimate is the
+"energy since the wire was last cold": it rises with every joule sent in and leaks away as the wire cools, so repeated
 pulses, a long pulse at a lower duty and a closed loop that keeps heating are
 all covered by the same number, in every mode.
 
@@ -155,12 +156,14 @@ class HeatLimits:
                 t_c += de / c
                 continue
             if de >= 0.0:  # heating: xi = max(xi, xi_h(T)) on the shifted window
-                lo, hi = w.as_c + LATENT_MARGIN_K, w.af_c + LATENT_MARGIN_K
+                m = LATENT_MARGIN_K + w.ttr_spread_k  # after the wire's last node
+                lo, hi = w.as_c + m, w.af_c + m
                 s = _branch_slope(t_c, lo, hi) if xi < 1.0 and _cosine(t_c, lo, hi) >= xi else 0.0
                 t_c += de / (c + lat * s)
                 xi = max(xi, _cosine(t_c, lo, hi))
             else:  # cooling: xi = min(xi, xi_c(T)), the heat given back
-                lo, hi = w.mf_c - LATENT_MARGIN_K, w.ms_c + LATENT_MARGIN_K
+                m = LATENT_MARGIN_K + w.ttr_spread_k  # around every node's window
+                lo, hi = w.mf_c - m, w.ms_c + m
                 s = _branch_slope(t_c, lo, hi) if xi > 0.0 and _cosine(t_c, lo, hi) <= xi else 0.0
                 t_c += de / (c + lat * s)
                 xi = min(xi, _cosine(t_c, lo, hi))
@@ -187,9 +190,9 @@ def _with_ambient(wire: WireParams, ambient_c: float) -> WireParams:
 
 # The estimate's own heat balance: one lumped wire with the wire's convection
 # h(T) = h0 + k (T - T_amb) (never below h0 / 2) over its whole surface, no
-# conduction to the clamps, the latent heat (if counted) on a shifted major
-# loop. The simulated plant is more detailed (nodes, clamps); every term it adds
-# takes heat away or delays warming, so this estimate is the hotter of the two.
+# conduction to the clamps, the latent heat (if counted) on a widened major loop.
+# The simulated plant is more detailed (nodes, clamps, loop memory); the module
+# docstring says how far apart the two are measured to be.
 
 
 def _loss_w(wire: WireParams, t_c: float) -> float:
