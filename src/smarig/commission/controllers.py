@@ -159,6 +159,7 @@ class ScanRules:
     hysteresis_ohm: float = 0.002
     settle_timeout_s: float = 40.0
     detect_tau_s: float = 1.0
+    floor_at_held: bool = False
 
 
 @dataclass(frozen=True)
@@ -184,6 +185,11 @@ class CheckRules:
     raise_fraction: float = 0.05
     max_tries: int = 6
     keep_factor: float = 1.02
+    recool: bool = False
+    top_mean_s: float = 0.5
+    top_fraction: float = 0.01
+    top_mm: float = 0.005
+    reheat_fraction: float = 0.5
 
 
 class HoldScan:
@@ -223,6 +229,8 @@ class HoldScan:
         self._d_win: deque[tuple[float, float]] = deque()
         self._recool = _Tail(tail)
         self.tail = _Tail(tail)
+        self._d_top: deque[tuple[float, float]] = deque()
+        self._top = -math.inf  # the highest mean displacement before the scan, mm
         self.state = "wait"
         self.since = 0.0
         self.duty = 0.0
@@ -303,6 +311,10 @@ class HoldScan:
     def _finish(self, t: float, creeping: list[tuple[float, float]]) -> None:
         top = max(self.catch_duty, creeping[0][0])
         lo = min(c[0] for c in creeping)
+        held = [st[0] for st in self.steps[1:] if st[4]]
+        if self.rules.floor_at_held and held:
+            # the wire held at the last duty above its first creep, higher up its front
+            lo = max(lo, min(held))
         n = len(creeping)
         md = sum(c[0] for c in creeping) / n
         mc = sum(c[1] for c in creeping) / n
@@ -326,20 +338,55 @@ class HoldScan:
 
     # ---------------------------------------------------------------- check
     def _reheat(self, t: float, duty: float) -> None:
-        """Start a check try at ``duty``: the wire cools to its flat tail (martensite), then
-        is heated as at first, as PRFC heats a wire before its first hold."""
+        """Start a check try at ``duty``.
+
+        With ``check.recool`` the wire cools to its flat tail (martensite), then is heated
+        as at first. Otherwise (the default) it is re-heated at full voltage from where
+        it stands, a little down its front, until its displacement is back at the top
+        of its stroke (:meth:`_top_reached`), so that the try starts, like PRFC's first
+        hold, from a fully contracted wire cooling onto its front.
+        """
         self._try_duty = min(duty, self.rules.max_duty)
-        self.duty = 0.0
-        self._recool = _Tail(self.tail.rules)
-        self._recool.base = self.tail.base
-        self._set("recool", t)
+        if self.check.recool:
+            self.duty = 0.0
+            self._recool = _Tail(self.tail.rules)
+            self._recool.base = self.tail.base
+            self._set("recool", t)
+            return
+        self._heat_again(t)
+        self._set("reheat", t)
 
     def _heat_again(self, t: float) -> None:
         self.duty = float(self.heat_duty)
         self.ema, self.t_ema, self.peak = math.nan, math.nan, -math.inf
         self._set("heating", t)
+        how = "" if self.check.recool else (
+            f", re-heated to the top of its stroke ({self._top - self.tail.base:.3f} mm)")
         self._event("heat_on", t, f"hold check {len(self.tries) + 1} of at most "
-                                  f"{self.check.max_tries}: duty {self._try_duty:.2f} counts")
+                                  f"{self.check.max_tries}: duty {self._try_duty:.2f} counts{how}")
+
+    def _mean_disp(self, t: float, d: float) -> float:
+        """The displacement's mean over the last ``check.top_mean_s``, mm."""
+        self._d_top.append((t, d))
+        while self._d_top[0][0] <= t - self.check.top_mean_s:
+            self._d_top.popleft()
+        return sum(v for _, v in self._d_top) / len(self._d_top)
+
+    def _top_reached(self, t: float, m: float) -> str:
+        """'' while re-heating, else why the re-heat ends: the mean displacement is back
+        within ``check.top_fraction`` of the stroke (at least ``check.top_mm``) of the top
+        the first heating reached, or ``check.reheat_fraction`` of the heating time has
+        passed (a wire that does not come back up: the try goes on from there)."""
+        c = self.check
+        stroke = self._top - self.tail.base
+        tol = max(c.top_mm, c.top_fraction * stroke)
+        if m >= self._top - tol:
+            return (f"back at the top of its stroke: {m - self.tail.base:.3f} of "
+                    f"{stroke:.3f} mm after {t - self.since:.2f} s")
+        if t - self.since >= c.reheat_fraction * self.heat_s:
+            return (f"re-heat cut at {c.reheat_fraction:g} x the heating time "
+                    f"({t - self.since:.2f} s): {m - self.tail.base:.3f} of {stroke:.3f} mm")
+        return ""
 
     def _try_end(self, t: float, drift: float) -> None:
         c = self.check
@@ -371,6 +418,9 @@ class HoldScan:
         while self.recent and self.recent[0][0] < t - self.rules.fit_s - 0.5:
             self.recent.popleft()
         st = self.state
+        m = self._mean_disp(t, d)
+        if st in ("heating", "settling", "catch") and not self.steps:
+            self._top = max(self._top, m)
         if st == "wait":
             self.tail.pre(d)
             if t >= self.rules.start_s:
@@ -385,6 +435,13 @@ class HoldScan:
             elif why:
                 self._off(t, "the wire did not cool to a flat displacement before its hold "
                              "check", "failed")
+        elif st == "reheat":
+            why = self._top_reached(t, m)
+            if why:
+                self.duty = 0.0
+                self._event("heat_off", t, why)
+                self.ema, self.t_ema, self.low = math.nan, math.nan, math.inf
+                self._set("settling", t)
         elif st == "heating":
             self.tail.peak = max(self.tail.peak, d)
             e = self._smooth(r, t, 0.25)

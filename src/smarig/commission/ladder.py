@@ -6,7 +6,10 @@ that gives the full stroke. The ladder finds it on the wire:
 1. pulses from ``first_s``, ``step_s`` longer each, while the stroke still
    grows (a pulse's stroke more than ``growth`` above every shorter pulse's, or
    no stroke yet), never reaching the heat budget; while no pulse has moved the
-   wire by ``min_stroke_mm`` yet, each pulse is twice the last (if that is more);
+   wire by ``min_stroke_mm`` yet, each pulse is twice the last (if that is more).
+   When the longest pulse is a major loop but still grew, the pulse
+   ``resolution_s`` below it is tried first: if that one gives the same stroke
+   (within ``growth``), the stroke has stopped growing without a longer pulse;
 2. once it stops growing, the *candidate* is the shortest pulse that
    ``identify`` accepts as a major loop and whose stroke is within ``growth``
    of the largest stroke (the thesis's 2 % rule);
@@ -107,6 +110,12 @@ def decide(results: list[PulseResult], budget_s: float, rules: LadderRules = Lad
     tried = {_grid(r.heat_s, rules.resolution_s) for r in by}
     longest = by[-1].heat_s
     if still_growing(by, rules):
+        below = _grid(longest - rules.resolution_s, rules.resolution_s)
+        if by[-1].major and below > 0 and below not in tried:
+            # the longest pulse is a major loop yet still grew: the pulse just below it
+            # may already give the same stroke, which settles the question without a
+            # longer pulse (nearer the budget)
+            return LadderDecision("next", below)
         step = rules.step_s
         if max(r.stroke_mm for r in by) < rules.min_stroke_mm:
             step = max(step, longest)  # nothing moved yet: double the pulse

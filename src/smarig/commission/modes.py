@@ -71,6 +71,7 @@ class ScanCfg(Strict):
     hysteresis_ohm: Annotated[float, Field(ge=0)] = 0.002
     settle_timeout_s: Pos = 40.0
     detect_tau_s: Pos = 1.0
+    floor_at_held: bool = False
 
 
 class CheckCfg(Strict):
@@ -82,6 +83,11 @@ class CheckCfg(Strict):
     raise_fraction: Annotated[float, Field(gt=0, le=0.5)] = 0.05
     max_tries: Annotated[int, Field(ge=0, le=10)] = 6
     keep_factor: Annotated[float, Field(ge=1.0, le=2.0)] = 1.02
+    recool: bool = False
+    top_mean_s: Annotated[float, Field(gt=0, le=5)] = 0.5
+    top_fraction: Annotated[float, Field(ge=0, lt=0.5)] = 0.01
+    top_mm: Annotated[float, Field(ge=0)] = 0.005
+    reheat_fraction: Annotated[float, Field(gt=0, le=1)] = 0.5
 
 
 @register_controller("hold_scan")

@@ -171,6 +171,15 @@ class Commissioner:
         The command recorded in each run's run.yaml.
     """
 
+    #: when each pulse (and the hold run's first heating) starts in its run, s
+    HEAT_START_S = 5.0
+    #: the cooling to the flat tail that ends every run (controllers.TailRules): flat
+    #: within 0.01 mm over 3 s (and back below 5 % of the peak)
+    TAIL: dict[str, Any] = {"max_cool_s": 150.0, "flat_s": 3.0}
+    #: the hold scan (controllers.ScanRules): its heating from 3 s into its run (no
+    #: identify on it: 3 s give the pre-heating level), the estimate never below the
+    #: lowest duty that held
+    SCAN: dict[str, Any] = {"start_s": 3.0, "floor_at_held": True}
     #: rough device time of a hold scan run with its check, s (progress estimate only)
     HOLD_S = 300.0
     #: the hold check after the scan (controller.check of the hold_scan run; keep_factor
@@ -257,9 +266,10 @@ class Commissioner:
         fresh = not run_dir.exists()
         if fresh:
             self.progress(f"{label} at 5 V{so_far}")
-        tail = {"max_cool_s": 150.0}
-        run = self._run(run_dir, "pulse", 5.0 + heat_s + tail["max_cool_s"] + 1.0,
-                        {"wire": wire, "heat_s": heat_s, "tail": tail}, label)
+        tail = dict(self.TAIL)
+        run = self._run(run_dir, "pulse", self.HEAT_START_S + heat_s + tail["max_cool_s"] + 1.0,
+                        {"wire": wire, "heat_s": heat_s, "heat_start_s": self.HEAT_START_S,
+                         "tail": tail}, label)
         if any(e["kind"] == "cool_timeout" for e in run.events):
             raise CommissionError(f"{label}: the wire did not cool to a flat displacement "
                                   f"within {tail['max_cool_s']:g} s of heating off; record: {run_dir}")
@@ -325,7 +335,8 @@ class Commissioner:
         ctrl = {"wire": wire, "heat_s": out.chosen.heat_s, "phase_resistances": {
             "r_mf_ohm": ph.r_mf_ohm, "r_as_ohm": ph.r_as_ohm, "r_af_ohm": ph.r_af_ohm,
             "r_ms_ohm": ph.r_ms_ohm, "stroke_mm": ph.stroke_mm},
-            "check": {**self.CHECK, "keep_factor": keep}}
+            "check": {**self.CHECK, "keep_factor": keep}, "tail": dict(self.TAIL),
+            "scan": dict(self.SCAN)}
         run = self._run(run_dir, "hold_scan", 900.0, ctrl, f"{wire} hold scan and check")
         end = [e for e in run.events if e["kind"] == "release"]
         steps = [e for e in run.events if e["kind"] == "scan_step"]
