@@ -16,35 +16,32 @@ commissioned:
       stroke_mm: 0.8749
     hold_duty: 22.66
     provenance:
-      date: '2026-12-17T23:01:03Z'
+      date: '2026-12-18T01:07:32Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
       ambient_c: 24.0
       runs:
         pulses:
-        - '1 s: runs/commission-sim-sma/sma1/pulse-01.0s'
         - '2 s: runs/commission-sim-sma/sma1/pulse-02.0s'
         - '4 s: runs/commission-sim-sma/sma1/pulse-04.0s'
         - '4.5 s: runs/commission-sim-sma/sma1/pulse-04.5s'
         - '5 s: runs/commission-sim-sma/sma1/pulse-05.0s'
-        - '5.5 s: runs/commission-sim-sma/sma1/pulse-05.5s'
         chosen: runs/commission-sim-sma/sma1/pulse-05.0s
         hold: runs/commission-sim-sma/sma1/hold
       strokes_mm:
-        '1': -0.0037
         '2': 0.0158
         '4': 0.7441
         '4.5': 0.876
         '5': 0.876
-        '5.5': 0.8809
       catch_duty: 25.35
       scan_duty: 21.58
       hold_checks:
-      - 'duty 21.58: drifted 0.0152 mm in 10 s (limit 0.015 mm over 60 s)'
-      - 'duty 22.66: held 0.0024 mm in 60 s (limit 0.015 mm over 60 s)'
+      - 'duty 21.58: drifted 0.0139 mm in 10 s; creeping 1.52 um/s over the last 10 s: 0.090 mm by 60
+        s (limit 0.015 mm over 60 s)'
+      - 'duty 22.66: held 0.0020 mm in 60 s (limit 0.015 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 604.7
+      device_s: 427.7
   sma2:
     heat_s: 3.0
     phase_resistances:
@@ -55,31 +52,31 @@ commissioned:
       stroke_mm: 0.7253
     hold_duty: 12.23
     provenance:
-      date: '2026-12-17T23:01:06Z'
+      date: '2026-12-18T01:07:35Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
       ambient_c: 24.0
       runs:
         pulses:
-        - '1 s: runs/commission-sim-sma/sma2/pulse-01.0s'
-        - '2 s: runs/commission-sim-sma/sma2/pulse-02.0s'
+        - '1.5 s: runs/commission-sim-sma/sma2/pulse-01.5s'
         - '2.5 s: runs/commission-sim-sma/sma2/pulse-02.5s'
         - '3 s: runs/commission-sim-sma/sma2/pulse-03.0s'
         - '3.5 s: runs/commission-sim-sma/sma2/pulse-03.5s'
         chosen: runs/commission-sim-sma/sma2/pulse-03.0s
         hold: runs/commission-sim-sma/sma2/hold
       strokes_mm:
-        '1': 0.0011
-        '2': 0.2553
+        '1.5': 0.0109
         '2.5': 0.5192
         '3': 0.7294
         '3.5': 0.7294
       catch_duty: 28.16
       scan_duty: 11.09
       hold_checks:
-      - 'duty 11.09: drifted 0.0152 mm in 24 s (limit 0.015 mm over 60 s)'
-      - 'duty 11.65: drifted 0.0152 mm in 54 s (limit 0.015 mm over 60 s)'
-      - 'duty 12.23: held 0.0095 mm in 60 s (limit 0.015 mm over 60 s)'
+      - 'duty 11.09: drifted 0.0108 mm in 10 s; creeping 1.17 um/s over the last 10 s: 0.069 mm by 60
+        s (limit 0.015 mm over 60 s)'
+      - 'duty 11.65: drifted 0.0066 mm in 10 s; creeping 0.68 um/s over the last 10 s: 0.041 mm by 60
+        s (limit 0.015 mm over 60 s)'
+      - 'duty 12.23: held 0.0103 mm in 60 s (limit 0.015 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 729.6
+      device_s: 493.7

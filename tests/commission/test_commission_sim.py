@@ -85,9 +85,9 @@ def test_no_pulse_reaches_the_budget_and_the_others_stay_cold(sim_commissioned):
             assert not run.col(f"{other}_duty").any(), d
 
 
-@pytest.mark.xfail(strict=True, reason="not met since the hold check (60 s PRFC holds, two and three "
-                   "tries per wire on sim://, each after a cooling): 1335 s of device time, "
-                   "810 s before it (docs/operating.md, 'Time')")
+@pytest.mark.xfail(strict=True, reason="not met: 922 s of device time on sim:// (1335 s before "
+                   "the check tries re-heated instead of cooling; the ladders 407 s, the hold runs "
+                   "515 s: docs/operating.md, 'Time')")
 def test_two_wires_take_at_most_15_minutes_of_device_time(sim_commissioned):
     total = device_s(sim_commissioned["out"])
     print(f"commissioning sma1 + sma2 on sim://: {total:.0f} s of device time")

@@ -144,7 +144,9 @@ class ScanRules:
     part way through (thermal lag), so its duty is repeated for one more step,
     then lowered once more: the balance duty is where the straight line through
     those two steps' (duty, creep speed) points reaches zero speed (clamped
-    between the lower duty and the catch's balance).
+    between the lower duty and the catch's balance; with ``floor_at_held``, never
+    below the lowest duty at which a step held: that step held the wire higher up its
+    front, nearer where PRFC holds it).
     """
 
     start_s: float = 5.0
@@ -160,6 +162,7 @@ class ScanRules:
     settle_timeout_s: float = 40.0
     detect_tau_s: float = 1.0
     floor_at_held: bool = False
+    held_step_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -168,10 +171,14 @@ class CheckRules:
 
     The scan reads its balance duty a few hundredths of a mm down the wire's front,
     where the wire balances at a lower duty than at the top of the front where PRFC
-    holds it. So the duty is checked the way PRFC uses it: the wire cools to its flat
-    tail, is heated again as at first (full voltage until R_af, at most ``heat_s``),
-    settles, and is held from the turn of its resistance by PRFC's balance hold started warm at the duty (a constant
-    ``keep_factor`` times it, as ``hold.first_duty_per_wire``) for ``hold_s``. If the
+    holds it. So the duty is checked the way PRFC uses it: the wire is brought back to
+    a fully contracted state (re-heated at full voltage until its displacement's
+    ``top_mean_s`` mean is back within ``top_fraction`` of its stroke, at least
+    ``top_mm``, of the top its first heating reached, or for at most
+    ``reheat_fraction`` of ``heat_s``; with ``recool``: cooled to its flat tail and
+    heated again as at first), settles, and is held from the turn of its resistance
+    by PRFC's balance hold started warm at the duty (a constant ``keep_factor`` times
+    it, as ``hold.first_duty_per_wire``) for ``hold_s``. If the
     range of the displacement's mean over ``mean_s`` since the hold started exceeds
     ``max_drift_mm`` (half PRFC's 60 s hold floor; the try stops as soon as it does),
     the duty is raised
@@ -190,14 +197,16 @@ class CheckRules:
     top_fraction: float = 0.01
     top_mm: float = 0.005
     reheat_fraction: float = 0.5
+    early_s: float = 10.0
+    early_factor: float = 2.0
 
 
 class HoldScan:
     """Heat one wire, catch it at R_ms, then find its balance duty (:class:`ScanRules`).
 
     States of the scanned wire: ``wait``, ``heating``, ``settling``, ``catch``,
-    ``scan``, then per check try (:class:`CheckRules`) ``recool``, ``heating``,
-    ``settling``, ``check``, and finally ``cooling``; the overall state ends ``scanned`` (a duty was
+    ``scan``, then per check try (:class:`CheckRules`) ``reheat`` (``recool`` and
+    ``heating`` with ``recool``), ``settling``, ``check``, and finally ``cooling``; the overall state ends ``scanned`` (a duty was
     found and, with the check, held), ``failed`` (no catch, the wire crept at every
     duty, or no try held it) or ``cool_timeout``.
     Results: :attr:`held_duty` (the duty that held, counts), :attr:`scan_duty` (the
@@ -230,6 +239,7 @@ class HoldScan:
         self._recool = _Tail(tail)
         self.tail = _Tail(tail)
         self._d_top: deque[tuple[float, float]] = deque()
+        self._d_all: deque[tuple[float, float]] = deque()
         self._top = -math.inf  # the highest mean displacement before the scan, mm
         self.state = "wait"
         self.since = 0.0
@@ -388,13 +398,36 @@ class HoldScan:
                     f"({t - self.since:.2f} s): {m - self.tail.base:.3f} of {stroke:.3f} mm")
         return ""
 
-    def _try_end(self, t: float, drift: float) -> None:
+    def _heading_mm(self, t: float, drift: float) -> str:
+        """'' unless the try is plainly creeping out: after ``check.early_s`` of hold, its
+        drift so far plus the creep speed of the last ``early_s`` (least squares over the
+        raw displacement) carried on to the end of the hold exceeds ``check.early_factor``
+        times the limit. Then the try ends there (its drift would pass the limit later)."""
+        c = self.check
+        held = t - self.since
+        if c.early_factor <= 0 or held < c.early_s or held >= c.hold_s:
+            return ""
+        pts = [(ts, v) for ts, v in self._d_all if ts >= t - c.early_s]
+        if len(pts) < 10:
+            return ""
+        n = len(pts)
+        mt = sum(p[0] for p in pts) / n
+        mv = sum(p[1] for p in pts) / n
+        var = sum((p[0] - mt) ** 2 for p in pts)
+        slope = sum((p[0] - mt) * (p[1] - mv) for p in pts) / var if var > 0 else 0.0
+        ahead = drift + max(0.0, -slope) * (c.hold_s - held)
+        if ahead <= c.early_factor * c.max_drift_mm:
+            return ""
+        return (f", creeping {-1e3 * slope:.2f} um/s over the last {c.early_s:g} s: "
+                f"{ahead:.3f} mm by {c.hold_s:g} s")
+
+    def _try_end(self, t: float, drift: float, heading: str = "") -> None:
         c = self.check
         held_s = t - self.since
-        ok = drift <= c.max_drift_mm + 1e-9
+        ok = drift <= c.max_drift_mm + 1e-9 and not heading
         self.tries.append((self._try_duty, drift, held_s, ok))
         self._event("hold_check", t, f"duty {self._try_duty:.2f}: {'held' if ok else 'drifted'} "
-                                     f"{drift:.4f} mm in {held_s:.0f} s (limit "
+                                     f"{drift:.4f} mm in {held_s:.0f} s{heading} (limit "
                                      f"{c.max_drift_mm:g} mm over {c.hold_s:g} s)")
         if ok:
             self.held_duty = self._try_duty
@@ -479,6 +512,7 @@ class HoldScan:
                 self.hold.start(target, r, t, 0.0, start_ohm=min(r, self.low + h), warm=True)
                 self._d_lo, self._d_hi = math.inf, -math.inf
                 self._d_win.clear()
+                self._d_all.clear()
                 self._event("hold", t, go)
                 self._set("check", t)
             elif go:
@@ -494,7 +528,11 @@ class HoldScan:
                 self._event("scan_start", t, f"catch learned {self.catch_duty:.2f} counts")
                 self._set("scan", t)
         elif st == "scan":
-            if t - self.since >= self.rules.step_s:
+            # the two steps whose creep speeds are read last step_s; the others are only
+            # judged held or creeping, after held_step_s
+            measuring = bool(self.steps) and not self.steps[-1][4]
+            length = self.rules.step_s if measuring else (self.rules.held_step_s or self.rules.step_s)
+            if t - self.since >= length:
                 self._next_step(t)
         elif st == "check":
             self.tail.peak = max(self.tail.peak, d)
@@ -502,13 +540,19 @@ class HoldScan:
             # the range of the displacement's mean over the last mean_s (the laser's steps
             # of about 5 um and its noise are not creep)
             self._d_win.append((t, d))
+            self._d_all.append((t, d))
+            while self._d_all[0][0] < t - self.check.early_s - 0.5:
+                self._d_all.popleft()
             while self._d_win[0][0] <= t - self.check.mean_s:
                 self._d_win.popleft()
             if t - self.since >= self.check.mean_s - 1e-9:
                 m = sum(v for _, v in self._d_win) / len(self._d_win)
                 self._d_lo, self._d_hi = min(self._d_lo, m), max(self._d_hi, m)
             drift = max(0.0, self._d_hi - self._d_lo)
-            if drift > self.check.max_drift_mm + 1e-9 or t - self.since >= self.check.hold_s:
+            heading = self._heading_mm(t, drift)
+            if heading:
+                self._try_end(t, drift, heading)
+            elif drift > self.check.max_drift_mm + 1e-9 or t - self.since >= self.check.hold_s:
                 self._try_end(t, drift)
         if self.state == "cooling":
             why = self.tail.update(t, d, self.t_off)

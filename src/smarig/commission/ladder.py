@@ -3,7 +3,8 @@
 The thesis chose each wire's heating time as the shortest full-voltage pulse
 that gives the full stroke. The ladder finds it on the wire:
 
-1. pulses from ``first_s``, ``step_s`` longer each, while the stroke still
+1. pulses from ``first_fraction`` of the heat budget (to the nearest ``resolution_s``,
+   at least one ``resolution_s``; ``first_s`` when given), ``step_s`` longer each, while the stroke still
    grows (a pulse's stroke more than ``growth`` above every shorter pulse's, or
    no stroke yet), never reaching the heat budget; while no pulse has moved the
    wire by ``min_stroke_mm`` yet, each pulse is twice the last (if that is more).
@@ -30,7 +31,8 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class LadderRules:
-    first_s: float = 1.0
+    first_s: float | None = None
+    first_fraction: float = 1.0 / 3.0
     step_s: float = 1.0
     resolution_s: float = 0.5
     growth: float = 0.02
@@ -75,6 +77,16 @@ def longest_pulse_s(budget_s: float, rules: LadderRules) -> float:
     return round(k * rules.resolution_s, 6)
 
 
+def first_pulse_s(budget_s: float, rules: LadderRules) -> float:
+    """The ladder's first pulse: ``first_s``, else ``first_fraction`` of the budget on the
+    grid (at least one grid step). A third of the budget heats the wire well inside it (the
+    supervisor's lumped estimate rises about 40 % of the way to its limit) and skips the
+    pulses too short to move any wire whose loop fits the budget."""
+    if rules.first_s is not None:
+        return rules.first_s
+    return max(rules.resolution_s, _grid(rules.first_fraction * budget_s, rules.resolution_s))
+
+
 def candidate(results: list[PulseResult], rules: LadderRules) -> PulseResult | None:
     """The shortest major pulse whose stroke is within ``growth`` of the largest."""
     if not results:
@@ -101,7 +113,7 @@ def decide(results: list[PulseResult], budget_s: float, rules: LadderRules = Lad
            ) -> LadderDecision:
     """Next step of the ladder given the pulses done so far (any order)."""
     top = longest_pulse_s(budget_s, rules)
-    first = min(rules.first_s, top)
+    first = min(first_pulse_s(budget_s, rules), top)
     if first <= 0:
         return LadderDecision("budget", why=f"the heat budget {budget_s:g} s leaves no pulse")
     if not results:

@@ -72,6 +72,7 @@ class ScanCfg(Strict):
     settle_timeout_s: Pos = 40.0
     detect_tau_s: Pos = 1.0
     floor_at_held: bool = False
+    held_step_s: Annotated[float, Field(ge=0)] = 0.0
 
 
 class CheckCfg(Strict):
@@ -88,6 +89,8 @@ class CheckCfg(Strict):
     top_fraction: Annotated[float, Field(ge=0, lt=0.5)] = 0.01
     top_mm: Annotated[float, Field(ge=0)] = 0.005
     reheat_fraction: Annotated[float, Field(gt=0, le=1)] = 0.5
+    early_s: Pos = 10.0
+    early_factor: Annotated[float, Field(ge=0)] = 2.0
 
 
 @register_controller("hold_scan")

@@ -9,7 +9,8 @@ Per wire, one at a time (the others stay cold):
    :func:`ladder_budget_s`;
 3. phase resistances of the chosen pulse by ``smarig identify``'s code;
 4. the hold duty from a ``hold_scan`` run: the scan's estimate, checked in PRFC's
-   first hold (60 s) and raised 5 % at a time until the wire holds;
+   first hold (60 s) from the top of the wire's stroke (re-heated there, not cooled
+   and heated from cold) and raised 5 % at a time until the wire holds;
 
 then the wire's section is merged into the rig fragment (the file is written
 after every wire, so an interrupted commissioning keeps its finished wires).
@@ -173,15 +174,18 @@ class Commissioner:
 
     #: when each pulse (and the hold run's first heating) starts in its run, s
     HEAT_START_S = 5.0
-    #: the cooling to the flat tail that ends every run (controllers.TailRules): flat
-    #: within 0.01 mm over 3 s (and back below 5 % of the peak)
-    TAIL: dict[str, Any] = {"max_cool_s": 150.0, "flat_s": 3.0}
-    #: the hold scan (controllers.ScanRules): its heating from 3 s into its run (no
-    #: identify on it: 3 s give the pre-heating level), the estimate never below the
-    #: lowest duty that held
-    SCAN: dict[str, Any] = {"start_s": 3.0, "floor_at_held": True}
+    #: the cooling to the flat tail that ends every pulse run (controllers.TailRules):
+    #: within 0.01 mm over 5 s, as the analysis wants a pulse's tail (back below 5 % of
+    #: the peak too); the hold run's over 3 s (nothing reads its tail)
+    TAIL: dict[str, Any] = {"max_cool_s": 150.0}
+    HOLD_TAIL: dict[str, Any] = {"flat_s": 3.0}
+    #: the hold scan (controllers.ScanRules). Its estimate moves by several per cent
+    #: with the noise (the unlike wire's read 20.70 or 22.24 counts as its heating began
+    #: 5 or 3 s into the run, and PRFC's latency after release went over its 4 s floor
+    #: at the higher duty), so it is left as it was; floor_at_held stays off likewise
+    SCAN: dict[str, Any] = {}
     #: rough device time of a hold scan run with its check, s (progress estimate only)
-    HOLD_S = 300.0
+    HOLD_S = 240.0
     #: the hold check after the scan (controller.check of the hold_scan run; keep_factor
     #: comes from the recipe's controller.hold.keep_factor): PRFC's 60 s hold floor is
     #: 0.03 mm of drift (docs/prfc.md); a duty is accepted when the displacement's 1 s
@@ -335,7 +339,7 @@ class Commissioner:
         ctrl = {"wire": wire, "heat_s": out.chosen.heat_s, "phase_resistances": {
             "r_mf_ohm": ph.r_mf_ohm, "r_as_ohm": ph.r_as_ohm, "r_af_ohm": ph.r_af_ohm,
             "r_ms_ohm": ph.r_ms_ohm, "stroke_mm": ph.stroke_mm},
-            "check": {**self.CHECK, "keep_factor": keep}, "tail": dict(self.TAIL),
+            "check": {**self.CHECK, "keep_factor": keep}, "tail": {**self.TAIL, **self.HOLD_TAIL},
             "scan": dict(self.SCAN)}
         run = self._run(run_dir, "hold_scan", 900.0, ctrl, f"{wire} hold scan and check")
         end = [e for e in run.events if e["kind"] == "release"]
