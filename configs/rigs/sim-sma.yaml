@@ -16,7 +16,7 @@ commissioned:
       stroke_mm: 0.8749
     hold_duty: 22.66
     provenance:
-      date: '2026-12-18T01:07:32Z'
+      date: '2026-12-18T01:17:02Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -50,9 +50,9 @@ commissioned:
       r_af_ohm: 1.3921
       r_ms_ohm: 1.35991
       stroke_mm: 0.7253
-    hold_duty: 12.23
+    hold_duty: 11.77
     provenance:
-      date: '2026-12-18T01:07:35Z'
+      date: '2026-12-18T01:17:05Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -64,19 +64,20 @@ commissioned:
         - '3 s: runs/commission-sim-sma/sma2/pulse-03.0s'
         - '3.5 s: runs/commission-sim-sma/sma2/pulse-03.5s'
         chosen: runs/commission-sim-sma/sma2/pulse-03.0s
-        hold: runs/commission-sim-sma/sma2/hold
+        hold: runs/commission-sim-sma/sma2/pulse-03.5s
       strokes_mm:
         '1.5': 0.0109
         '2.5': 0.5192
         '3': 0.7294
         '3.5': 0.7294
-      catch_duty: 28.16
-      scan_duty: 11.09
+      catch_duty: 32.45
+      scan_duty: 10.17
       hold_checks:
-      - 'duty 11.09: drifted 0.0108 mm in 10 s; creeping 1.17 um/s over the last 10 s: 0.069 mm by 60
+      - 'duty 10.17: drifted 0.0152 mm in 4 s (limit 0.015 mm over 60 s)'
+      - 'duty 10.68: drifted 0.0144 mm in 10 s; creeping 1.60 um/s over the last 10 s: 0.094 mm by 60
         s (limit 0.015 mm over 60 s)'
-      - 'duty 11.65: drifted 0.0066 mm in 10 s; creeping 0.68 um/s over the last 10 s: 0.041 mm by 60
+      - 'duty 11.21: drifted 0.0117 mm in 10 s; creeping 1.28 um/s over the last 10 s: 0.076 mm by 60
         s (limit 0.015 mm over 60 s)'
-      - 'duty 12.23: held 0.0103 mm in 60 s (limit 0.015 mm over 60 s)'
+      - 'duty 11.77: held 0.0061 mm in 60 s (limit 0.015 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 493.7
+      device_s: 464.5

@@ -7,6 +7,7 @@ The tests assert the procedure's rules and PRFC's floors, not the values measure
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 import yaml
@@ -78,16 +79,15 @@ def test_the_heating_time_is_the_shortest_pulse_within_2_percent_of_the_largest_
 
 def test_no_pulse_reaches_the_budget_and_the_others_stay_cold(sim_commissioned):
     work = sim_commissioned["work"]
+    doc = yaml.safe_load(sim_commissioned["fragment"].read_text())
     for w, other in (("sma1", "sma2"), ("sma2", "sma1")):
-        for d in [*_pulses(work, w), work / w / "hold"]:
+        hold = doc["commissioned"][w]["provenance"]["runs"]["hold"]
+        for d in [*_pulses(work, w), Path(hold)]:
             assert _heated_s(d, w) < BUDGET_S
             run = read_run(d)
             assert not run.col(f"{other}_duty").any(), d
 
 
-@pytest.mark.xfail(strict=True, reason="not met: 922 s of device time on sim:// (1335 s before "
-                   "the check tries re-heated instead of cooling; the ladders 407 s, the hold runs "
-                   "515 s: docs/operating.md, 'Time')")
 def test_two_wires_take_at_most_15_minutes_of_device_time(sim_commissioned):
     total = device_s(sim_commissioned["out"])
     print(f"commissioning sma1 + sma2 on sim://: {total:.0f} s of device time")

@@ -132,3 +132,48 @@ def test_the_check_gives_up_after_its_tries_and_says_so():
     assert out.state == "failed" and math.isnan(h.held_duty)
     why = [e for e in h.events() if e["kind"] == "release"][0]["detail"]
     assert why.startswith("no hold duty held the wire within 0.015 mm over 60 s in 2 tries")
+
+
+def _ladder_pulse(stroke_mm, limit_s=200.0):
+    """A HoldScan run as a 2 s ladder pulse that may go on into the scan when its stroke
+    lies within 0.5 .. 0.9 mm; a scripted wire that contracts by ``stroke_mm`` while
+    heated, turns 2 s after heating off and then cools back."""
+    h = HoldScan(1, 0, r_as=1.53, r_af=1.47, r_ms=1.46, heat_s=5.0, pulse_s=2.0,
+                 continue_stroke_mm=(0.5, 0.9),
+                 tail=TailRules(min_cool_s=5, flat_s=5, flat_mm=0.01))
+    heated, out, t = [], None, 0.0
+    for i in range(int(limit_s / 0.05)):
+        t = i * 0.05
+        if t < 5.0:
+            r, d = 1.50, 0.0
+        elif t < 7.0:
+            r, d = 1.52 - 0.03 * (t - 5.0), stroke_mm * (t - 5.0) / 2.0
+        elif t < 9.0:
+            r, d = 1.455, stroke_mm
+        else:
+            r, d = 1.465, stroke_mm * math.exp(-(t - 9.0) / 4.0)
+        out = h.update(Sample(t, (r,), (r,), d, 3.0, (0,)))
+        if out.duties[0] > 0:
+            heated.append(t)
+        if out.done or h.state == "catch":
+            break
+    return h, out, heated
+
+
+def test_a_ladder_pulse_whose_stroke_says_go_on_stays_a_plain_pulse():
+    h, out, heated = _ladder_pulse(0.3)
+    # exactly the 2 s binary pulse at full voltage (no R_af end), then its flat tail
+    assert min(heated) == pytest.approx(5.0) and max(heated) == pytest.approx(6.95)
+    assert out.done and out.state == "cooled"
+    # no hold and no release: identify reads the record as a binary pulse
+    assert [e["kind"] for e in h.events()] == ["heat_on", "heat_off", "cooled"]
+
+
+def test_a_ladder_pulse_that_ends_the_ladder_runs_on_into_the_scan_at_its_turn():
+    h, out, heated = _ladder_pulse(0.7)
+    assert max(heated) == pytest.approx(6.95)
+    kinds = [e["kind"] for e in h.events()]
+    assert kinds == ["heat_on", "heat_off", "continue", "hold"]
+    assert h.state == "catch" and not out.done
+    ev = next(e for e in h.events() if e["kind"] == "continue")
+    assert 9.0 <= ev["t_s"] < 11.0 and "stroke 0.7000 mm" in ev["detail"]

@@ -40,7 +40,7 @@ class _StopAt:
 def test_an_interrupted_pulse_leaves_the_heaters_off_and_the_next_run_continues(tmp_path):
     rig = load_recipe(ROOT / "configs" / "prfc.yaml")
     stop = StopFlag()
-    # stop pulse 3 of sma2 while it heats (its heating runs from 5 s)
+    # stop pulse 3 of sma2 (1.5, 3, then 2.5 s) while it heats (its heating runs from 5 s)
     at = {"sma2 pulse 3": 6.0}
     lines: list[str] = []
     c = Commissioner("sim://", rig, ["sma2"], tmp_path / "work", tmp_path / "rig.yaml",
@@ -50,19 +50,19 @@ def test_an_interrupted_pulse_leaves_the_heaters_off_and_the_next_run_continues(
         c.run()
     work = tmp_path / "work" / "sma2"
     done = sorted(p.name for p in work.iterdir())
-    assert done == ["pulse-01.0s", "pulse-02.0s", "pulse-03.0s"]
-    aborted = read_run(work / "pulse-03.0s")
+    assert done == ["pulse-01.5s", "pulse-02.5s", "pulse-03.0s"]
+    aborted = read_run(work / "pulse-02.5s")
     assert aborted.summary["status"] == "aborted"
     assert aborted.summary["duties_zeroed"] is True  # ... and the heaters commanded off
     assert aborted.col("sma2_duty_cmd")[-1] == 255  # stopped while heating ...
     assert not (tmp_path / "rig.yaml").exists()
-    kept = {p: (work / p / "frames.csv").stat().st_mtime_ns for p in ("pulse-01.0s", "pulse-02.0s")}
+    kept = {p: (work / p / "frames.csv").stat().st_mtime_ns for p in ("pulse-01.5s", "pulse-03.0s")}
 
     c2 = Commissioner("sim://", rig, ["sma2"], tmp_path / "work", tmp_path / "rig.yaml",
                       progress=lines.append)
     res = c2.run()
-    assert (work / "pulse-03.0s-aborted-1").exists()  # the partial record is kept aside
-    assert read_run(work / "pulse-03.0s").summary["status"] == "success"
+    assert (work / "pulse-02.5s-aborted-1").exists()  # the partial record is kept aside
+    assert read_run(work / "pulse-02.5s").summary["status"] == "success"
     for p, mtime in kept.items():  # the finished pulses were read back, not repeated
         assert (work / p / "frames.csv").stat().st_mtime_ns == mtime
     assert res.new_device_s < res.device_s
@@ -72,9 +72,10 @@ def test_an_interrupted_pulse_leaves_the_heaters_off_and_the_next_run_continues(
 def test_an_interrupted_hold_check_is_run_again_and_the_pulses_are_reused(tmp_path):
     rig = load_recipe(ROOT / "configs" / "prfc.yaml")
     stop = StopFlag()
-    # the hold run of sma2 (scan, then its hold check): stopped during the check's first
-    # hold (on sim:// the scan ends near 120 s, the first check holds from about 180 s)
-    at = {"sma2 hold scan and check": 185.0}
+    # sma2's last ladder pulse (3.5 s) runs on into its hold scan and check: stopped
+    # during the check's first hold (on sim:// the scan ends near 140 s, the first check
+    # holds from about 154 s)
+    at = {"sma2 pulse 4": 155.0}
     lines: list[str] = []
     c = Commissioner("sim://", rig, ["sma2"], tmp_path / "work", tmp_path / "rig.yaml",
                      stop=stop, progress=lines.append,
@@ -82,19 +83,19 @@ def test_an_interrupted_hold_check_is_run_again_and_the_pulses_are_reused(tmp_pa
     with pytest.raises(Interrupted, match="heaters off, finished runs kept"):
         c.run()
     work = tmp_path / "work" / "sma2"
-    aborted = read_run(work / "hold")
+    aborted = read_run(work / "pulse-03.5s")
     assert aborted.summary["status"] == "aborted" and aborted.summary["duties_zeroed"] is True
     states = list(aborted.col("sma2_state"))
     assert states[-1] == "check" and aborted.col("sma2_duty_cmd")[-1] > 0  # stopped holding
     assert [e["kind"] for e in aborted.events].count("hold_check") == 0
-    pulses = sorted(work.glob("pulse-*"))
+    pulses = sorted(p for p in work.glob("pulse-*") if p.name != "pulse-03.5s")
     kept = {p: (p / "frames.csv").stat().st_mtime_ns for p in pulses}
 
     c2 = Commissioner("sim://", rig, ["sma2"], tmp_path / "work", tmp_path / "rig.yaml",
                       progress=lines.append)
     res = c2.run()
-    assert (work / "hold-aborted-1").exists()
-    hold = read_run(work / "hold")
+    assert (work / "pulse-03.5s-aborted-1").exists()
+    hold = read_run(work / "pulse-03.5s")
     assert hold.summary["status"] == "success"
     assert [e["kind"] for e in hold.events].count("hold_check") >= 1
     for p, mtime in kept.items():  # no pulse repeated
@@ -113,11 +114,11 @@ def test_ctrl_c_on_the_command_line_exits_130_with_the_heaters_off(tmp_path):
            "--set", "rig.wires=[{name: sma1, preset: sma1}, {name: sma2, preset: sma2}]"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
-    pulse = tmp_path / "work" / "sma1" / "pulse-01.0s"
+    pulse = tmp_path / "work" / "sma1" / "pulse-02.0s"  # a third of its 5.85 s budget
     t0 = time.monotonic()
     while not (pulse / "frames.csv").exists() and time.monotonic() - t0 < 30:
         time.sleep(0.1)
-    time.sleep(5.5)  # into the heating (from 5 s to 6 s of device time)
+    time.sleep(5.5)  # into the heating (from 5 s to 7 s of device time)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=30)
     assert proc.returncode == 130, (out, err)

@@ -106,3 +106,32 @@ def test_candidate_takes_the_shortest_major_within_2_percent():
     res = [PulseResult(4.0, 0.744, False, "short"), PulseResult(4.5, 0.87, False, "short"),
            PulseResult(5.0, 0.876, True), PulseResult(6.0, 0.877, True)]
     assert candidate(res, RULES).heat_s == 5.0
+
+
+def test_the_last_pulse_runs_on_into_the_hold_only_where_the_ladder_is_done_either_way(
+        monkeypatch, tmp_path):
+    from pathlib import Path
+
+    import smarig.commission.procedure as proc
+    from smarig.recipe import load_recipe
+
+    monkeypatch.setattr(proc, "read_run", lambda d: d)
+    monkeypatch.setattr(proc, "identify_run", lambda run, wires: [f"phase of {run}"])
+    rig = load_recipe(Path(__file__).parents[2] / "configs" / "prfc.yaml")
+    c = proc.Commissioner("sim://", rig, ["sma2"], tmp_path, tmp_path / "rig.yaml")
+    # sim:// SMA2: 1.5 s (no stroke), 3 s (major), 2.5 s (short of 2 %): the 3.5 s pulse
+    # ends the ladder at 3 s unless it grows the stroke by more than 2 %
+    res = [PulseResult(1.5, 0.011, False), PulseResult(3.0, 0.729, True),
+           PulseResult(2.5, 0.519, False)]
+    cont = c._continuation("sma2", res, 3.5, 3.82, {3.0: "run-3.0"})
+    assert cont["chosen_s"] == 3.0 and cont["phase"] == "phase of run-3.0"
+    lo, hi = cont["stroke_mm"]
+    assert lo == 0.0 and hi == pytest.approx(1.02 * 0.729, abs=0.002)
+    # sim:// SMA1's 4.5 s pulse below its 5 s candidate: a stroke short of 2 % below 5 s's
+    # leaves 5 s still growing (a 5.5 s pulse follows); a stroke within 2 % makes its own
+    # verdict decide (a major 4.5 s pulse would be the heating time): never done either way
+    res1 = [PulseResult(2.0, 0.016, False), PulseResult(4.0, 0.744, False),
+            PulseResult(5.0, 0.876, True)]
+    assert c._continuation("sma1", res1, 4.5, 5.85, {5.0: "run-5.0"}) is None
+    # nothing decided yet: no run-on
+    assert c._continuation("sma1", res1[:2], 5.0, 5.85, {}) is None

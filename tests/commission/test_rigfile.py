@@ -163,8 +163,11 @@ def test_commission_fit_runs_smarig_fit_on_each_wires_moving_pulses(tmp_path, mo
 
     calls = []
     monkeypatch.setattr(cmd_fit, "run_fit", lambda args: calls.append(args) or 0)
+    # "c": the last pulse, which ran on into the hold scan (not a binary pulse to fit)
     o = SimpleNamespace(wire="sma2", pulses=[(PulseResult(1.0, 0.001, False), tmp_path / "a"),
-                                             (PulseResult(3.0, 0.7, True), tmp_path / "b")])
+                                             (PulseResult(3.0, 0.7, True), tmp_path / "b"),
+                                             (PulseResult(3.5, 0.7, False), tmp_path / "c")],
+                        hold_run=tmp_path / "c")
     out = tmp_path / "rig.yaml"
     got = fit_presets(SimpleNamespace(wires=[o]), out, {"sma2": "sma2"})
     assert got == {"sma2": tmp_path / "rig-sma2.fit.yaml"}

@@ -158,7 +158,8 @@ def fit_presets(result: Any, out: Path, presets: dict[str, str | None] | None = 
 
     done = {}
     for o in result.wires:
-        runs = [str(d) for r, d in o.pulses if r.stroke_mm >= 0.05]
+        # not a pulse that ran on into the hold scan (a hold is not a binary pulse)
+        runs = [str(d) for r, d in o.pulses if r.stroke_mm >= 0.05 and d != o.hold_run]
         if not runs:
             continue
         path = out.with_name(f"{out.stem}-{o.wire}.fit.yaml")

@@ -218,9 +218,15 @@ class HoldScan:
     def __init__(self, n_wires: int, wire: int, *, r_as: float, r_af: float, r_ms: float,
                  heat_s: float, volts: float = SUPPLY_V, gains: PIGains | None = None,
                  ramp_ohm_s: float = 1e-3, rules: ScanRules = ScanRules(),
-                 tail: TailRules = TailRules(), check: CheckRules = CheckRules(max_tries=0)
-                 ) -> None:
+                 tail: TailRules = TailRules(), check: CheckRules = CheckRules(max_tries=0),
+                 pulse_s: float | None = None,
+                 continue_stroke_mm: tuple[float, float] | None = None) -> None:
         self.n_wires = n_wires
+        # a ladder pulse that may run on into the scan: a binary pulse of pulse_s, then,
+        # at the turn of R, the scan only if the stroke lies within continue_stroke_mm
+        self.pulse_s = pulse_s
+        self.continue_stroke_mm = continue_stroke_mm
+        self.t_heat_off = math.nan
         self.k = wire
         self.r_as, self.r_af, self.r_ms = r_as, r_af, r_ms
         self.heat_s = heat_s
@@ -271,6 +277,20 @@ class HoldScan:
             self.ema = r if not math.isfinite(self.ema) else self.ema + (r - self.ema) * a
             self.t_ema = t
         return self.ema
+
+    def _pulse_only(self) -> bool:
+        """The first heating was a ladder pulse that has not yet run on into the scan."""
+        return (self.pulse_s is not None and not self.steps and not self.tries
+                and not any(e["kind"] == "continue" for e in self._events))
+
+    def _just_a_pulse(self) -> None:
+        """The ladder pulse's stroke says the ladder goes on: the run stays a plain binary
+        pulse and ends at the flat tail (no hold, no release event)."""
+        self.duty = 0.0
+        self.result = "cooled"
+        self.t_off = self.t_heat_off
+        self.pulse_s = None
+        self._set("cooling", self.t_heat_off)
 
     def _off(self, t: float, why: str, result: str) -> None:
         self.duty = 0.0
@@ -460,7 +480,7 @@ class HoldScan:
                 self.tail.start()
                 self.duty = float(self.heat_duty)
                 self._set("heating", t)
-                self._event("heat_on", t, "hold scan")
+                self._event("heat_on", t, "hold scan" if self.pulse_s is None else "")
         elif st == "recool":
             why = self._recool.update(t, d, self.since)
             if why == "cooled":
@@ -481,14 +501,19 @@ class HoldScan:
             self.peak = max(self.peak, e)
             armed = self.peak >= self.r_af + 0.5 * (self.r_as - self.r_af)
             why = ""
-            if armed and math.isfinite(e) and e <= self.r_af:
+            if self._pulse_only():
+                # the ladder pulse: exactly pulse_s at full voltage, as the pulse mode's
+                if t - self.since >= self.pulse_s - 1e-9:  # type: ignore[operator]
+                    why = " "
+            elif armed and math.isfinite(e) and e <= self.r_af:
                 why = f"R_af reached: R {e:.4f} <= {self.r_af:.4f} ohm"
             elif t - self.since >= self.heat_s:
                 why = f"heating time {self.heat_s:g} s"
             if why:
                 self.duty = 0.0
-                self._event("heat_off", t, why)
+                self._event("heat_off", t, why.strip())
                 self.ema, self.t_ema, self.low = math.nan, math.nan, math.inf
+                self.t_heat_off = t
                 self._set("settling", t)
         elif st == "settling":
             self.tail.peak = max(self.tail.peak, d)
@@ -502,8 +527,19 @@ class HoldScan:
                 target = max(self.r_ms, self.low + h) if self.low > self.r_ms - h else self.r_ms
                 go = f"R turned up at {self.low:.4f} ohm: holding at {target:.4f} ohm"
             elif t - self.since >= self.rules.settle_timeout_s:
+                if self._pulse_only():
+                    self._just_a_pulse()
+                    return self._output(self.state, False)
                 self._off(t, f"no catch within {self.rules.settle_timeout_s:g} s of heating off "
                              f"(R {e:.4f}, R_ms {self.r_ms:.4f} ohm)", "failed")
+            if go and self._pulse_only():
+                stroke = self.tail.peak - self.tail.base
+                lo, hi = self.continue_stroke_mm or (math.inf, -math.inf)
+                if not lo <= stroke <= hi:
+                    self._just_a_pulse()
+                    return self._output(self.state, False)
+                self._event("continue", t, f"stroke {stroke:.4f} mm (within {lo:.4f} .. "
+                                           f"{hi:.4f} mm: the ladder is done): on into the scan")
             if go and math.isfinite(self._try_duty):
                 # a check try: PRFC's first hold with a known balance duty (warm start)
                 self.hold = BalanceHold(self.gains, self.rules.max_duty, self.rules.learn_s,

@@ -107,6 +107,10 @@ class HoldScanCfg(Strict):
     scan: ScanCfg = ScanCfg()
     check: CheckCfg = CheckCfg()
     tail: TailCfg = TailCfg()
+    #: a ladder pulse of pulse_s that runs on into the scan only if its stroke lies
+    #: within continue_stroke_mm (else the run ends as a plain pulse at its flat tail)
+    pulse_s: Annotated[float, Field(gt=0, le=600)] | None = None
+    continue_stroke_mm: tuple[float, float] | None = None
 
 
 def _index(loaded: LoadedRecipe, wire: str) -> int:
@@ -134,7 +138,8 @@ def build_hold_scan(c: HoldScanCfg, loaded: LoadedRecipe) -> Controller:
                     r_ms=p.r_ms_ohm, heat_s=c.heat_s, volts=c.volts,
                     gains=PIGains(c.kp, c.ki), ramp_ohm_s=c.ramp_ohm_s,
                     rules=ScanRules(**c.scan.model_dump()), tail=c.tail.rules(),
-                    check=CheckRules(**c.check.model_dump()))
+                    check=CheckRules(**c.check.model_dump()), pulse_s=c.pulse_s,
+                    continue_stroke_mm=c.continue_stroke_mm)
 
 
 register_mode("pulse", PulseCfg, build_pulse)

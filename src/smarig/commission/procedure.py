@@ -114,14 +114,21 @@ class CommissionResult:
 Progress = Callable[[str], None]
 
 
-def _stroke(run: RunData, wire: str) -> float:
-    """Peak displacement over the 3 s before heating on, mm (the pulse's heat_on event)."""
+def _stroke(run: RunData, wire: str, until: float = math.inf) -> float:
+    """Peak displacement over the 3 s before heating on, mm (the pulse's heat_on event),
+    up to ``until`` (a pulse that ran on into the hold scan: its turn)."""
     t, d = run.t, run.col("disp_mm")
     ons = [float(e["t_s"]) for e in run.events if e["wire"] == wire and e["kind"] == "heat_on"]
     t_on = ons[0] if ons else 0.0
     pre = (t >= t_on - 3.0) & (t < t_on)
     base = float(np.mean(d[pre])) if np.any(pre) else float(d[0])
-    return float(np.max(d[t >= t_on]) - base)
+    return float(np.max(d[(t >= t_on) & (t <= until)]) - base)
+
+
+def _continued_at(run: RunData) -> float | None:
+    """When a ladder pulse ran on into the hold scan (its ``continue`` event), else None."""
+    ts = [float(e["t_s"]) for e in run.events if e["kind"] == "continue"]
+    return ts[0] if ts else None
 
 
 def _finished(run_dir: Path) -> RunData | None:
@@ -184,6 +191,8 @@ class Commissioner:
     #: 5 or 3 s into the run, and PRFC's latency after release went over its 4 s floor
     #: at the higher duty), so it is left as it was; floor_at_held stays off likewise
     SCAN: dict[str, Any] = {}
+    #: let the ladder's last pulse run on into the hold scan (_continuation)
+    CONTINUE = True
     #: rough device time of a hold scan run with its check, s (progress estimate only)
     HOLD_S = 240.0
     #: the hold check after the scan (controller.check of the hold_scan run; keep_factor
@@ -214,6 +223,7 @@ class Commissioner:
         self._device_s = 0.0
         self._new_device_s = 0.0
         self._pulse_s: list[float] = []  # device time of each ladder pulse, s
+        self._held: dict[str, Path] = {}  # a wire's ladder pulse that ran on into its hold scan
 
     # ----------------------------------------------------------------- runs
     def _base(self, mode: str, duration_s: float, controller: dict[str, Any]) -> dict[str, Any]:
@@ -264,29 +274,89 @@ class Commissioner:
         run = self._run(run_dir, "binary", dur, {"wires": [], "heat_s": 0.1}, "checks")
         return run
 
-    def _pulse(self, wire: str, heat_s: float, n: int, of: int, so_far: str) -> tuple[PulseResult, Path]:
+    def _continuation(self, wire: str, results: list[PulseResult], heat_s: float,
+                      budget: float, dirs: dict[float, Path]) -> dict[str, Any] | None:
+        """How pulse ``heat_s`` may run on into the hold scan: when, whatever identify says
+        of it, the ladder is done after it for every stroke within an interval (the
+        candidate's heating time already known and identified), the pulse's run carries
+        on from its turn into the hold scan if its stroke lies within that interval,
+        instead of cooling to its tail and heating the wire again from cold."""
+        if not self.CONTINUE or not results:
+            return None
+        full = max(r.stroke_mm for r in results)
+        grid = np.linspace(0.0, 2.0 * max(full, 0.1), 801)
+        ok: list[float] = []
+        chosen: set[float] = set()
+        for st in grid:
+            ds = [decide([*results, PulseResult(heat_s, float(st), m)], budget, self.ladder)
+                  for m in (True, False)]
+            if all(d.kind == "done" for d in ds) and ds[0].heat_s == ds[1].heat_s != heat_s:
+                ok.append(float(st))
+                chosen.add(ds[0].heat_s)
+        if not ok or len(chosen) != 1:
+            return None
+        lo, hi = min(ok), max(ok)
+        step = float(grid[1] - grid[0])
+        if len(ok) != round((hi - lo) / step) + 1:  # not one interval
+            return None
+        c = chosen.pop()
+        try:
+            (ph,) = identify_run(read_run(dirs[c]), wires=[wire])
+        except (AnalysisError, KeyError):
+            return None
+        return {"chosen_s": c, "phase": ph, "stroke_mm": (round(lo, 4), round(hi, 4))}
+
+    def _hold_ctrl(self, wire: str, heat_s: float, ph: IdentifiedPhase) -> dict[str, Any]:
+        keep = float(getattr(getattr(self.rig.controller, "hold", None), "keep_factor", 1.0))
+        return {"wire": wire, "heat_s": heat_s, "phase_resistances": {
+            "r_mf_ohm": ph.r_mf_ohm, "r_as_ohm": ph.r_as_ohm, "r_af_ohm": ph.r_af_ohm,
+            "r_ms_ohm": ph.r_ms_ohm, "stroke_mm": ph.stroke_mm},
+            "check": {**self.CHECK, "keep_factor": keep}, "tail": {**self.TAIL, **self.HOLD_TAIL},
+            "scan": dict(self.SCAN)}
+
+    def _pulse(self, wire: str, heat_s: float, n: int, of: int, so_far: str,
+               cont: dict[str, Any] | None = None) -> tuple[PulseResult, Path]:
         run_dir = self.work / wire / f"pulse-{heat_s:04.1f}s"
         label = f"{wire} pulse {n} of ~{of} ({heat_s:g} s)"
         fresh = not run_dir.exists()
-        if fresh:
-            self.progress(f"{label} at 5 V{so_far}")
         tail = dict(self.TAIL)
-        run = self._run(run_dir, "pulse", self.HEAT_START_S + heat_s + tail["max_cool_s"] + 1.0,
-                        {"wire": wire, "heat_s": heat_s, "heat_start_s": self.HEAT_START_S,
-                         "tail": tail}, label)
+        if cont is None:
+            if fresh:
+                self.progress(f"{label} at 5 V{so_far}")
+            run = self._run(run_dir, "pulse", self.HEAT_START_S + heat_s + tail["max_cool_s"] + 1.0,
+                            {"wire": wire, "heat_s": heat_s, "heat_start_s": self.HEAT_START_S,
+                             "tail": tail}, label)
+        else:
+            lo, hi = cont["stroke_mm"]
+            if fresh:
+                self.progress(f"{label} at 5 V{so_far}; with a stroke of {lo:.3f} .. {hi:.3f} mm "
+                              f"the heating time is {cont['chosen_s']:g} s and the run goes on "
+                              "into the hold scan")
+            ctrl = self._hold_ctrl(wire, cont["chosen_s"], cont["phase"])
+            ctrl.update(pulse_s=heat_s, continue_stroke_mm=[lo, hi], tail=tail,
+                        scan={**ctrl["scan"], "start_s": self.HEAT_START_S})
+            run = self._run(run_dir, "hold_scan", 900.0, ctrl, label)
         if any(e["kind"] == "cool_timeout" for e in run.events):
             raise CommissionError(f"{label}: the wire did not cool to a flat displacement "
                                   f"within {tail['max_cool_s']:g} s of heating off; record: {run_dir}")
-        self._pulse_s.append(float(run.summary.get("duration_s", 0.0)))
-        stroke = _stroke(run, wire)
-        try:
-            identify_run(run, wires=[wire])
-            major, note = True, ""
-        except AnalysisError as exc:
-            major, note = False, str(exc).split(": ", 3)[-1]
+        t_cont = _continued_at(run)
+        if t_cont is not None:
+            # the ladder is done whatever identify would say of this pulse (_continuation)
+            stroke = _stroke(run, wire, until=t_cont)
+            major, note = False, "held on into the hold scan"
+            self._held[wire] = run_dir
+        else:
+            self._pulse_s.append(float(run.summary.get("duration_s", 0.0)))
+            stroke = _stroke(run, wire)
+            try:
+                identify_run(run, wires=[wire])
+                major, note = True, ""
+            except AnalysisError as exc:
+                major, note = False, str(exc).split(": ", 3)[-1]
         r = PulseResult(heat_s, stroke, major, note)
-        self.progress(f"{label}: stroke {stroke:.3f} mm"
-                      f"{'' if major else ' (not a major loop: ' + note.split(':')[0] + ')'}")
+        self.progress(f"{label}: stroke {stroke:.3f} mm" + (
+            " (on into the hold scan)" if t_cont is not None else
+            "" if major else " (not a major loop: " + note.split(":")[0] + ")"))
         alive = displacement_alive(run, wire)
         if alive:
             raise CommissionError(f"{wire}: {alive}; record: {run_dir}")
@@ -307,7 +377,8 @@ class Commissioner:
                 mean = sum(self._pulse_s) / len(self._pulse_s) if self._pulse_s else 60.0
                 left = mean * (of - len(results)) + self.HOLD_S
                 so_far += f"; about {left / 60:.1f} min of rig time left for {wire}"
-                r, d = self._pulse(wire, dec.heat_s, len(results) + 1, of, so_far)
+                cont = self._continuation(wire, results, dec.heat_s, budget, dirs)
+                r, d = self._pulse(wire, dec.heat_s, len(results) + 1, of, so_far, cont)
                 results.append(r)
                 dirs[r.heat_s] = d
                 continue
@@ -331,17 +402,19 @@ class Commissioner:
         assert out.phase is not None and out.chosen is not None
         ph = out.phase
         keep = float(getattr(getattr(self.rig.controller, "hold", None), "keep_factor", 1.0))
-        run_dir = self.work / wire / "hold"
-        if not run_dir.exists():
-            self.progress(f"{wire}: hold scan at R_ms {ph.r_ms_ohm:.4f} ohm, then its check in a "
-                          f"{self.CHECK.get('hold_s', 60.0):g} s PRFC hold (about "
-                          f"{self.HOLD_S / 60:.1f} min of rig time)")
-        ctrl = {"wire": wire, "heat_s": out.chosen.heat_s, "phase_resistances": {
-            "r_mf_ohm": ph.r_mf_ohm, "r_as_ohm": ph.r_as_ohm, "r_af_ohm": ph.r_af_ohm,
-            "r_ms_ohm": ph.r_ms_ohm, "stroke_mm": ph.stroke_mm},
-            "check": {**self.CHECK, "keep_factor": keep}, "tail": {**self.TAIL, **self.HOLD_TAIL},
-            "scan": dict(self.SCAN)}
-        run = self._run(run_dir, "hold_scan", 900.0, ctrl, f"{wire} hold scan and check")
+        held = self._held.get(wire)
+        if held is not None:  # the ladder's last pulse ran on into the scan
+            run_dir = held
+            run = read_run(run_dir)
+        else:
+            run_dir = self.work / wire / "hold"
+            if not run_dir.exists():
+                self.progress(f"{wire}: hold scan at R_ms {ph.r_ms_ohm:.4f} ohm, then its check "
+                              f"in a {self.CHECK.get('hold_s', 60.0):g} s PRFC hold (about "
+                              f"{self.HOLD_S / 60:.1f} min of rig time)")
+            run = self._run(run_dir, "hold_scan", 900.0,
+                            self._hold_ctrl(wire, out.chosen.heat_s, ph),
+                            f"{wire} hold scan and check")
         end = [e for e in run.events if e["kind"] == "release"]
         steps = [e for e in run.events if e["kind"] == "scan_step"]
         start = [e for e in run.events if e["kind"] == "scan_start"]
