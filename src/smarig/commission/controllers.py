@@ -162,7 +162,6 @@ class ScanRules:
     settle_timeout_s: float = 40.0
     detect_tau_s: float = 1.0
     floor_at_held: bool = False
-    held_step_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -183,6 +182,9 @@ class CheckRules:
     ``max_drift_mm`` (half PRFC's 60 s hold floor; the try stops as soon as it does),
     the duty is raised
     by ``raise_fraction`` and checked again, at most ``max_tries`` tries in all.
+    A try also ends, as drifted, once ``early_s`` or more into its hold its drift so far
+    plus its creep speed over the last ``early_s`` (least squares) carried on to
+    ``hold_s`` exceeds ``early_factor`` times ``max_drift_mm`` (0: never early).
     ``max_tries = 0`` skips the check (the scan's duty is used as it is).
     """
 
@@ -438,7 +440,7 @@ class HoldScan:
         ahead = drift + max(0.0, -slope) * (c.hold_s - held)
         if ahead <= c.early_factor * c.max_drift_mm:
             return ""
-        return (f", creeping {-1e3 * slope:.2f} um/s over the last {c.early_s:g} s: "
+        return (f"; creeping {-1e3 * slope:.2f} um/s over the last {c.early_s:g} s: "
                 f"{ahead:.3f} mm by {c.hold_s:g} s")
 
     def _try_end(self, t: float, drift: float, heading: str = "") -> None:
@@ -564,11 +566,7 @@ class HoldScan:
                 self._event("scan_start", t, f"catch learned {self.catch_duty:.2f} counts")
                 self._set("scan", t)
         elif st == "scan":
-            # the two steps whose creep speeds are read last step_s; the others are only
-            # judged held or creeping, after held_step_s
-            measuring = bool(self.steps) and not self.steps[-1][4]
-            length = self.rules.step_s if measuring else (self.rules.held_step_s or self.rules.step_s)
-            if t - self.since >= length:
+            if t - self.since >= self.rules.step_s:
                 self._next_step(t)
         elif st == "check":
             self.tail.peak = max(self.tail.peak, d)

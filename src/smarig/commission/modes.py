@@ -72,7 +72,6 @@ class ScanCfg(Strict):
     settle_timeout_s: Pos = 40.0
     detect_tau_s: Pos = 1.0
     floor_at_held: bool = False
-    held_step_s: Annotated[float, Field(ge=0)] = 0.0
 
 
 class CheckCfg(Strict):
