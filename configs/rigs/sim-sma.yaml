@@ -14,9 +14,9 @@ commissioned:
       r_af_ohm: 1.47525
       r_ms_ohm: 1.46894
       stroke_mm: 0.8749
-    hold_duty: 22.66
+    hold_duty: 23.23
     provenance:
-      date: '2026-12-18T01:17:02Z'
+      date: '2026-12-18T01:39:47Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -28,20 +28,21 @@ commissioned:
         - '4.5 s: runs/commission-sim-sma/sma1/pulse-04.5s'
         - '5 s: runs/commission-sim-sma/sma1/pulse-05.0s'
         chosen: runs/commission-sim-sma/sma1/pulse-05.0s
-        hold: runs/commission-sim-sma/sma1/hold
+        hold: runs/commission-sim-sma/sma1/pulse-04.5s
       strokes_mm:
         '2': 0.0158
         '4': 0.7441
         '4.5': 0.876
         '5': 0.876
-      catch_duty: 25.35
-      scan_duty: 21.58
+      catch_duty: 26.0
+      scan_duty: 21.07
       hold_checks:
-      - 'duty 21.58: drifted 0.0139 mm in 10 s; creeping 1.52 um/s over the last 10 s: 0.090 mm by 60
-        s (limit 0.015 mm over 60 s)'
-      - 'duty 22.66: held 0.0020 mm in 60 s (limit 0.015 mm over 60 s)'
+      - 'duty 21.07: drifted 0.0100 mm in 7 s (limit 0.01 mm over 60 s)'
+      - 'duty 22.13: drifted 0.0044 mm in 10 s; creeping 0.40 um/s over the last 10 s: 0.024 mm by 60
+        s (limit 0.01 mm over 60 s)'
+      - 'duty 23.23: held 0.0068 mm in 60 s (limit 0.01 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 427.7
+      device_s: 382.3
   sma2:
     heat_s: 3.0
     phase_resistances:
@@ -50,9 +51,9 @@ commissioned:
       r_af_ohm: 1.3921
       r_ms_ohm: 1.35991
       stroke_mm: 0.7253
-    hold_duty: 11.77
+    hold_duty: 12.36
     provenance:
-      date: '2026-12-18T01:17:05Z'
+      date: '2026-12-18T01:39:53Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -73,11 +74,10 @@ commissioned:
       catch_duty: 32.45
       scan_duty: 10.17
       hold_checks:
-      - 'duty 10.17: drifted 0.0152 mm in 4 s (limit 0.015 mm over 60 s)'
-      - 'duty 10.68: drifted 0.0144 mm in 10 s; creeping 1.60 um/s over the last 10 s: 0.094 mm by 60
-        s (limit 0.015 mm over 60 s)'
-      - 'duty 11.21: drifted 0.0117 mm in 10 s; creeping 1.28 um/s over the last 10 s: 0.076 mm by 60
-        s (limit 0.015 mm over 60 s)'
-      - 'duty 11.77: held 0.0061 mm in 60 s (limit 0.015 mm over 60 s)'
+      - 'duty 10.17: drifted 0.0100 mm in 3 s (limit 0.01 mm over 60 s)'
+      - 'duty 10.68: drifted 0.0100 mm in 7 s (limit 0.01 mm over 60 s)'
+      - 'duty 11.21: drifted 0.0100 mm in 9 s (limit 0.01 mm over 60 s)'
+      - 'duty 11.77: drifted 0.0100 mm in 9 s (limit 0.01 mm over 60 s)'
+      - 'duty 12.36: held 0.0034 mm in 60 s (limit 0.01 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 464.5
+      device_s: 485.1

@@ -134,12 +134,13 @@ def test_the_check_gives_up_after_its_tries_and_says_so():
     assert why.startswith("no hold duty held the wire within 0.015 mm over 60 s in 2 tries")
 
 
-def _ladder_pulse(stroke_mm, limit_s=200.0):
+def _ladder_pulse(stroke_mm, limit_s=200.0, **ranges):
     """A HoldScan run as a 2 s ladder pulse that may go on into the scan when its stroke
-    lies within 0.5 .. 0.9 mm; a scripted wire that contracts by ``stroke_mm`` while
-    heated, turns 2 s after heating off and then cools back."""
+    lies within 0.5 .. 0.9 mm (or ``ranges``); a scripted wire that contracts by
+    ``stroke_mm`` while heated (its resistance still falling fast at heating off: too short
+    a pulse for identify), turns 2 s after heating off and then cools back."""
     h = HoldScan(1, 0, r_as=1.53, r_af=1.47, r_ms=1.46, heat_s=5.0, pulse_s=2.0,
-                 continue_stroke_mm=(0.5, 0.9),
+                 **(ranges or {"continue_stroke_mm": (0.5, 0.9)}),
                  tail=TailRules(min_cool_s=5, flat_s=5, flat_mm=0.01))
     heated, out, t = [], None, 0.0
     for i in range(int(limit_s / 0.05)):
@@ -177,3 +178,15 @@ def test_a_ladder_pulse_that_ends_the_ladder_runs_on_into_the_scan_at_its_turn()
     assert h.state == "catch" and not out.done
     ev = next(e for e in h.events() if e["kind"] == "continue")
     assert 9.0 <= ev["t_s"] < 11.0 and "stroke 0.7000 mm" in ev["detail"]
+
+
+def test_a_ladder_pulse_identify_refuses_runs_on_where_only_a_major_loop_would_go_on():
+    # within continue_if_short_mm the run goes on only if identify's heating test refuses
+    # the pulse: here its resistance still falls at heating off (too short a pulse)
+    h, out, _ = _ladder_pulse(0.7, continue_if_short_mm=(0.6, 0.8))
+    ev = next(e for e in h.events() if e["kind"] == "continue")
+    assert "identify refuses it: not a major loop: too short a pulse (2.00 s)" in ev["detail"]
+    assert h.state == "catch"
+    # outside that range it stays a plain pulse
+    h, out, _ = _ladder_pulse(0.5, continue_if_short_mm=(0.6, 0.8))
+    assert out.state == "cooled" and "continue" not in [e["kind"] for e in h.events()]

@@ -127,11 +127,17 @@ def test_the_last_pulse_runs_on_into_the_hold_only_where_the_ladder_is_done_eith
     assert cont["chosen_s"] == 3.0 and cont["phase"] == "phase of run-3.0"
     lo, hi = cont["stroke_mm"]
     assert lo == 0.0 and hi == pytest.approx(1.02 * 0.729, abs=0.002)
+    assert cont["short_mm"][0] > cont["short_mm"][1]  # (no "unless major" range)
     # sim:// SMA1's 4.5 s pulse below its 5 s candidate: a stroke short of 2 % below 5 s's
-    # leaves 5 s still growing (a 5.5 s pulse follows); a stroke within 2 % makes its own
-    # verdict decide (a major 4.5 s pulse would be the heating time): never done either way
+    # leaves 5 s still growing (a 5.5 s pulse follows), so never done either way; a stroke
+    # from 0.876 / 1.02 to 1.02 x 0.876 ends the ladder at 5 s only if identify refuses
+    # the 4.5 s pulse (a major 4.5 s pulse would be the heating time)
     res1 = [PulseResult(2.0, 0.016, False), PulseResult(4.0, 0.744, False),
             PulseResult(5.0, 0.876, True)]
-    assert c._continuation("sma1", res1, 4.5, 5.85, {5.0: "run-5.0"}) is None
+    cont1 = c._continuation("sma1", res1, 4.5, 5.85, {5.0: "run-5.0"})
+    assert cont1["chosen_s"] == 5.0
+    assert cont1["stroke_mm"][0] > cont1["stroke_mm"][1]
+    lo, hi = cont1["short_mm"]
+    assert lo == pytest.approx(0.876 / 1.02, abs=0.003) and hi == pytest.approx(1.02 * 0.876, abs=0.003)
     # nothing decided yet: no run-on
     assert c._continuation("sma1", res1[:2], 5.0, 5.85, {}) is None

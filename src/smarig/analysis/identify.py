@@ -116,6 +116,73 @@ def _cutoff(run: RunData, rules: MajorLoopRules) -> float:
         return 2.0
 
 
+@dataclass(frozen=True)
+class HeatingCorners:
+    """What the heating part of one binary pulse gives (:func:`heating_corners`)."""
+
+    r_mf: float
+    r_as: float
+    r_af: float
+    i_as: int
+    i_af: int
+    t_end: float
+
+
+def heating_corners(t: np.ndarray, r_raw: np.ndarray, heat_on_s: float, heat_off_s: float,
+                    rules: MajorLoopRules = MajorLoopRules(), cutoff_hz: float = 2.0
+                    ) -> HeatingCorners:
+    """R_mf, R_as and R_af of a pulse heated from ``heat_on_s`` to ``heat_off_s``, from its
+    heating alone; refuses a pulse too short or overheated (the major-loop test's heating
+    half, module docstring). The record may end any time after heating off (commissioning
+    asks while the wire cools).
+
+    Raises
+    ------
+    AnalysisError
+        No pre-heating window, no transformation, too short a pulse, or overheated.
+    """
+    pre = (t >= heat_on_s - rules.pre_s) & (t < heat_on_s) & np.isfinite(r_raw)
+    if np.count_nonzero(pre) < 3:
+        raise AnalysisError(
+            f"expected at least 3 resistance samples in the {rules.pre_s:g} s "
+            f"before heating on, got {np.count_nonzero(pre)}"
+        )
+    r_mf = float(trim_mean(r_raw[pre], 0.1))
+    rf = zero_phase_r(t, r_raw, cutoff_hz, rules.order)
+    sigma = float(np.std(rf[pre])) if np.count_nonzero(pre) > 3 else 0.0
+    tol = max(rules.tol_ohm, 3.0 * sigma)
+
+    heat = np.nonzero((t >= heat_on_s) & (t <= heat_off_s))[0]
+    if len(heat) < 5:
+        raise AnalysisError(f"expected at least 5 samples while heating, got {len(heat)}")
+    i_pk, i_lo = peak_and_trough(rf[heat], 3.0 * tol)
+    if i_pk is None or i_lo is None:
+        fell = float(np.max(np.maximum.accumulate(rf[heat]) - rf[heat]))
+        raise AnalysisError(
+            f"resistance fell only {1e3 * fell:.1f} mOhm while heating "
+            f"(expected a fall of at least {3e3 * tol:.1f} mOhm): no transformation, "
+            "heating too weak or too short"
+        )
+    i_as, i_af = int(heat[i_pk]), int(heat[i_lo])
+    r_as, r_af = float(rf[i_as]), float(rf[i_af])
+    t_end, mean_rate, end_rate = fall_rates(t, rf, heat, i_as, i_af, tol, heat_off_s, rules)
+    if end_rate > rules.short_fraction * mean_rate:
+        raise AnalysisError(
+            f"not a major loop: too short a pulse ({heat_off_s - heat_on_s:.2f} s): at heating "
+            f"off the resistance still fell at {1e3 * end_rate:.1f} mOhm/s, more than "
+            f"{rules.short_fraction:.0%} of its mean fall rate {1e3 * mean_rate:.1f} mOhm/s; "
+            f"heat longer: try {heat_off_s - heat_on_s + 0.5:.1f} s (the thesis's wires needed 5 s "
+            "(SMA1) and 3 s (SMA2) at 5 V; the simulated SMA2 needs 3.5 s for identify)"
+        )
+    if heat_off_s - t_end > rules.overheat_s:
+        raise AnalysisError(
+            f"not a major loop: overheated: heating went on {heat_off_s - t_end:.2f} s after the "
+            f"resistance stopped falling at {t_end:.2f} s (at most {rules.overheat_s:g} s allowed); "
+            f"shorten the pulse to about {t_end - heat_on_s + 0.5:.1f} s"
+        )
+    return HeatingCorners(r_mf, r_as, r_af, i_as, i_af, t_end)
+
+
 def phase_resistances(
     run: RunData, result: CycleResult, rules: MajorLoopRules = MajorLoopRules()
 ) -> IdentifiedPhase:
@@ -137,45 +204,11 @@ def phase_resistances(
         )
     t = run.t
     r_raw = run.wire(c.wire, "r_raw_ohm")
-    pre = (t >= c.heat_on_s - rules.pre_s) & (t < c.heat_on_s) & np.isfinite(r_raw)
-    if np.count_nonzero(pre) < 3:
-        raise AnalysisError(
-            f"{where}: expected at least 3 resistance samples in the {rules.pre_s:g} s "
-            f"before heating on, got {np.count_nonzero(pre)}"
-        )
-    r_mf = float(trim_mean(r_raw[pre], 0.1))
-    rf = zero_phase_r(t, r_raw, _cutoff(run, rules), rules.order)
-    sigma = float(np.std(rf[pre])) if np.count_nonzero(pre) > 3 else 0.0
-    tol = max(rules.tol_ohm, 3.0 * sigma)
-
-    heat = np.nonzero((t >= c.heat_on_s) & (t <= c.heat_off_s))[0]
-    if len(heat) < 5:
-        raise AnalysisError(f"{where}: expected at least 5 samples while heating, got {len(heat)}")
-    i_pk, i_lo = peak_and_trough(rf[heat], 3.0 * tol)
-    if i_pk is None or i_lo is None:
-        fell = float(np.max(np.maximum.accumulate(rf[heat]) - rf[heat]))
-        raise AnalysisError(
-            f"{where}: resistance fell only {1e3 * fell:.1f} mOhm while heating "
-            f"(expected a fall of at least {3e3 * tol:.1f} mOhm): no transformation, "
-            "heating too weak or too short"
-        )
-    i_as, i_af = int(heat[i_pk]), int(heat[i_lo])
-    r_as, r_af = float(rf[i_as]), float(rf[i_af])
-    t_end, mean_rate, end_rate = fall_rates(t, rf, heat, i_as, i_af, tol, c.heat_off_s, rules)
-    if end_rate > rules.short_fraction * mean_rate:
-        raise AnalysisError(
-            f"{where}: not a major loop: too short a pulse ({c.heat_off_s - c.heat_on_s:.2f} s): at heating "
-            f"off the resistance still fell at {1e3 * end_rate:.1f} mOhm/s, more than "
-            f"{rules.short_fraction:.0%} of its mean fall rate {1e3 * mean_rate:.1f} mOhm/s; "
-            f"heat longer: try {c.heat_off_s - c.heat_on_s + 0.5:.1f} s (the thesis's wires needed 5 s "
-            "(SMA1) and 3 s (SMA2) at 5 V; the simulated SMA2 needs 3.5 s for identify)"
-        )
-    if c.heat_off_s - t_end > rules.overheat_s:
-        raise AnalysisError(
-            f"{where}: not a major loop: overheated: heating went on {c.heat_off_s - t_end:.2f} s after the "
-            f"resistance stopped falling at {t_end:.2f} s (at most {rules.overheat_s:g} s allowed); "
-            f"shorten the pulse to about {t_end - c.heat_on_s + 0.5:.1f} s"
-        )
+    try:
+        h = heating_corners(t, r_raw, c.heat_on_s, c.heat_off_s, rules, _cutoff(run, rules))
+    except AnalysisError as exc:
+        raise AnalysisError(f"{where}: {exc}") from None
+    r_mf, r_as, r_af, i_as, i_af, t_end = h.r_mf, h.r_as, h.r_af, h.i_as, h.i_af, h.t_end
     near_d = (np.abs(t - fig.ms_s) <= rules.ms_window_s) & np.isfinite(r_raw)
     if np.count_nonzero(near_d) < 5:
         raise AnalysisError(

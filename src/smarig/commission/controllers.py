@@ -14,10 +14,14 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
+import numpy as np
+
+from smarig.analysis.identify import heating_corners
 from smarig.control import Output, Sample
 from smarig.control.base import volts_to_duty
 from smarig.control.hold import BalanceHold, HoldPhase
 from smarig.control.pi import PIGains
+from smarig.errors import AnalysisError
 from smarig.signal.filters import ema_alpha
 from smarig.types import PWM_MAX, SUPPLY_V
 
@@ -200,7 +204,7 @@ class CheckRules:
     top_mm: float = 0.005
     reheat_fraction: float = 0.5
     early_s: float = 10.0
-    early_factor: float = 2.0
+    early_factor: float = 3.0
 
 
 class HoldScan:
@@ -222,13 +226,21 @@ class HoldScan:
                  ramp_ohm_s: float = 1e-3, rules: ScanRules = ScanRules(),
                  tail: TailRules = TailRules(), check: CheckRules = CheckRules(max_tries=0),
                  pulse_s: float | None = None,
-                 continue_stroke_mm: tuple[float, float] | None = None) -> None:
+                 continue_stroke_mm: tuple[float, float] | None = None,
+                 continue_if_short_mm: tuple[float, float] | None = None,
+                 cutoff_hz: float = 2.0) -> None:
         self.n_wires = n_wires
         # a ladder pulse that may run on into the scan: a binary pulse of pulse_s, then,
-        # at the turn of R, the scan only if the stroke lies within continue_stroke_mm
+        # at the turn of R, the scan if the stroke lies within continue_stroke_mm, or
+        # within continue_if_short_mm and identify's heating test refuses the pulse as a
+        # major loop (its resistance, low-passed at cutoff_hz as identify does)
         self.pulse_s = pulse_s
         self.continue_stroke_mm = continue_stroke_mm
+        self.continue_if_short_mm = continue_if_short_mm
+        self.cutoff_hz = cutoff_hz
+        self._rec: list[tuple[float, float]] = []  # (t, raw R) of the ladder pulse
         self.t_heat_off = math.nan
+        self._heat_on_s = math.nan
         self.k = wire
         self.r_as, self.r_af, self.r_ms = r_as, r_af, r_ms
         self.heat_s = heat_s
@@ -284,6 +296,27 @@ class HoldScan:
         """The first heating was a ladder pulse that has not yet run on into the scan."""
         return (self.pulse_s is not None and not self.steps and not self.tries
                 and not any(e["kind"] == "continue" for e in self._events))
+
+    def _run_on(self) -> str:
+        """Why the ladder pulse runs on into the scan at its turn ('' if it does not)."""
+        stroke = self.tail.peak - self.tail.base
+        lo, hi = self.continue_stroke_mm or (math.inf, -math.inf)
+        if lo <= stroke <= hi:
+            return (f"stroke {stroke:.4f} mm (within {lo:.4f} .. {hi:.4f} mm: the ladder is "
+                    "done): on into the scan")
+        lo, hi = self.continue_if_short_mm or (math.inf, -math.inf)
+        if not lo <= stroke <= hi:
+            return ""
+        ts = np.array([p[0] for p in self._rec])
+        rs = np.array([p[1] for p in self._rec])
+        t_on = self._heat_on_s
+        try:
+            heating_corners(ts, rs, t_on, t_on + float(self.pulse_s or 0.0), cutoff_hz=self.cutoff_hz)
+        except AnalysisError as exc:
+            return (f"stroke {stroke:.4f} mm (within {lo:.4f} .. {hi:.4f} mm, where the ladder "
+                    f"is done unless this pulse is a major loop), and identify refuses it: {exc}; "
+                    "on into the scan")
+        return ""
 
     def _just_a_pulse(self) -> None:
         """The ladder pulse's stroke says the ladder goes on: the run stays a plain binary
@@ -473,6 +506,8 @@ class HoldScan:
         while self.recent and self.recent[0][0] < t - self.rules.fit_s - 0.5:
             self.recent.popleft()
         st = self.state
+        if self._pulse_only():
+            self._rec.append((t, sample.r_raw_ohm[self.k]))
         m = self._mean_disp(t, d)
         if st in ("heating", "settling", "catch") and not self.steps:
             self._top = max(self._top, m)
@@ -483,6 +518,7 @@ class HoldScan:
                 self.duty = float(self.heat_duty)
                 self._set("heating", t)
                 self._event("heat_on", t, "hold scan" if self.pulse_s is None else "")
+                self._heat_on_s = t
         elif st == "recool":
             why = self._recool.update(t, d, self.since)
             if why == "cooled":
@@ -535,13 +571,11 @@ class HoldScan:
                 self._off(t, f"no catch within {self.rules.settle_timeout_s:g} s of heating off "
                              f"(R {e:.4f}, R_ms {self.r_ms:.4f} ohm)", "failed")
             if go and self._pulse_only():
-                stroke = self.tail.peak - self.tail.base
-                lo, hi = self.continue_stroke_mm or (math.inf, -math.inf)
-                if not lo <= stroke <= hi:
+                why_on = self._run_on()
+                if not why_on:
                     self._just_a_pulse()
                     return self._output(self.state, False)
-                self._event("continue", t, f"stroke {stroke:.4f} mm (within {lo:.4f} .. "
-                                           f"{hi:.4f} mm: the ladder is done): on into the scan")
+                self._event("continue", t, why_on)
             if go and math.isfinite(self._try_duty):
                 # a check try: PRFC's first hold with a known balance duty (warm start)
                 self.hold = BalanceHold(self.gains, self.rules.max_duty, self.rules.learn_s,

@@ -89,7 +89,7 @@ class CheckCfg(Strict):
     top_mm: Annotated[float, Field(ge=0)] = 0.005
     reheat_fraction: Annotated[float, Field(gt=0, le=1)] = 0.5
     early_s: Pos = 10.0
-    early_factor: Annotated[float, Field(ge=0)] = 2.0
+    early_factor: Annotated[float, Field(ge=0)] = 3.0
 
 
 @register_controller("hold_scan")
@@ -110,6 +110,7 @@ class HoldScanCfg(Strict):
     #: within continue_stroke_mm (else the run ends as a plain pulse at its flat tail)
     pulse_s: Annotated[float, Field(gt=0, le=600)] | None = None
     continue_stroke_mm: tuple[float, float] | None = None
+    continue_if_short_mm: tuple[float, float] | None = None
 
 
 def _index(loaded: LoadedRecipe, wire: str) -> int:
@@ -138,7 +139,9 @@ def build_hold_scan(c: HoldScanCfg, loaded: LoadedRecipe) -> Controller:
                     gains=PIGains(c.kp, c.ki), ramp_ohm_s=c.ramp_ohm_s,
                     rules=ScanRules(**c.scan.model_dump()), tail=c.tail.rules(),
                     check=CheckRules(**c.check.model_dump()), pulse_s=c.pulse_s,
-                    continue_stroke_mm=c.continue_stroke_mm)
+                    continue_stroke_mm=c.continue_stroke_mm,
+                    continue_if_short_mm=c.continue_if_short_mm,
+                    cutoff_hz=loaded.recipe.filter.cutoff_hz)
 
 
 register_mode("pulse", PulseCfg, build_pulse)

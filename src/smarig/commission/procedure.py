@@ -125,6 +125,15 @@ def _stroke(run: RunData, wire: str, until: float = math.inf) -> float:
     return float(np.max(d[(t >= t_on) & (t <= until)]) - base)
 
 
+def _interval(grid: np.ndarray, mask: list[bool]) -> tuple[float, float]:
+    """The one interval of ``grid`` where ``mask`` holds, (lo, hi) rounded to 0.1 um
+    inwards; (inf, -inf) when it holds nowhere or not on one interval."""
+    idx = [i for i, m in enumerate(mask) if m]
+    if not idx or idx[-1] - idx[0] + 1 != len(idx):
+        return (math.inf, -math.inf)
+    return (math.ceil(float(grid[idx[0]]) * 1e4) / 1e4, math.floor(float(grid[idx[-1]]) * 1e4) / 1e4)
+
+
 def _continued_at(run: RunData) -> float | None:
     """When a ladder pulse ran on into the hold scan (its ``continue`` event), else None."""
     ts = [float(e["t_s"]) for e in run.events if e["kind"] == "continue"]
@@ -198,10 +207,11 @@ class Commissioner:
     #: the hold check after the scan (controller.check of the hold_scan run; keep_factor
     #: comes from the recipe's controller.hold.keep_factor): PRFC's 60 s hold floor is
     #: 0.03 mm of drift (docs/prfc.md); a duty is accepted when the displacement's 1 s
-    #: mean stays within half that, else raised 5 %
-    CHECK: dict[str, Any] = {"hold_s": 60.0, "mean_s": 1.0, "max_drift_mm": 0.015,
-                             "raise_fraction": 0.05,
-                             "max_tries": 6}
+    #: mean stays within a third of that, else raised 5 % (with half, duties that held
+    #: 0.013 and 0.006 mm here drifted 0.024 and 0.029 mm, raw range, in PRFC's 60 s
+    #: holds on sim://, docs/operating.md); a try heading for twice that by 60 s ends early
+    CHECK: dict[str, Any] = {"hold_s": 60.0, "mean_s": 1.0, "max_drift_mm": 0.010,
+                             "raise_fraction": 0.05, "max_tries": 6, "early_factor": 2.0}
 
     def __init__(self, port: str, rig: LoadedRecipe, wires: list[str], work_dir: Path,
                  out: Path, *, ladder: LadderRules | None = None, stop: StopFlag | None = None,
@@ -223,7 +233,8 @@ class Commissioner:
         self._device_s = 0.0
         self._new_device_s = 0.0
         self._pulse_s: list[float] = []  # device time of each ladder pulse, s
-        self._held: dict[str, Path] = {}  # a wire's ladder pulse that ran on into its hold scan
+        # a wire's ladder pulse that ran on into its hold scan, and the heating time it held for
+        self._held: dict[str, tuple[Path, float]] = {}
 
     # ----------------------------------------------------------------- runs
     def _base(self, mode: str, duration_s: float, controller: dict[str, Any]) -> dict[str, Any]:
@@ -276,35 +287,42 @@ class Commissioner:
 
     def _continuation(self, wire: str, results: list[PulseResult], heat_s: float,
                       budget: float, dirs: dict[float, Path]) -> dict[str, Any] | None:
-        """How pulse ``heat_s`` may run on into the hold scan: when, whatever identify says
-        of it, the ladder is done after it for every stroke within an interval (the
-        candidate's heating time already known and identified), the pulse's run carries
-        on from its turn into the hold scan if its stroke lies within that interval,
-        instead of cooling to its tail and heating the wire again from cold."""
+        """How pulse ``heat_s`` may run on into the hold scan.
+
+        Worked out on the ladder's rules before the pulse: the strokes after which the
+        ladder is done whatever identify says of this pulse (``stroke_mm``), and those
+        after which it is done only if identify refuses it as a major loop
+        (``short_mm``), both with one heating time already run and identified. The
+        pulse's run goes on from its turn into the hold scan if its stroke lies in the
+        first range, or in the second and identify's heating test (too short a pulse,
+        overheated, no transformation: :func:`smarig.analysis.identify.heating_corners`)
+        refuses it, instead of cooling to its tail and heating the wire again from cold.
+        """
         if not self.CONTINUE or not results:
             return None
         full = max(r.stroke_mm for r in results)
         grid = np.linspace(0.0, 2.0 * max(full, 0.1), 801)
-        ok: list[float] = []
+        either: list[bool] = []
+        if_short: list[bool] = []
         chosen: set[float] = set()
         for st in grid:
-            ds = [decide([*results, PulseResult(heat_s, float(st), m)], budget, self.ladder)
-                  for m in (True, False)]
-            if all(d.kind == "done" for d in ds) and ds[0].heat_s == ds[1].heat_s != heat_s:
-                ok.append(float(st))
-                chosen.add(ds[0].heat_s)
-        if not ok or len(chosen) != 1:
-            return None
-        lo, hi = min(ok), max(ok)
-        step = float(grid[1] - grid[0])
-        if len(ok) != round((hi - lo) / step) + 1:  # not one interval
+            major, minor = (decide([*results, PulseResult(heat_s, float(st), m)], budget,
+                                   self.ladder) for m in (True, False))
+            done_minor = minor.kind == "done" and minor.heat_s != heat_s
+            both = done_minor and major.kind == "done" and major.heat_s == minor.heat_s
+            either.append(both)
+            if_short.append(done_minor and not both)
+            if done_minor:
+                chosen.add(minor.heat_s)
+        ranges = [_interval(grid, either), _interval(grid, if_short)]
+        if len(chosen) != 1 or all(lo > hi for lo, hi in ranges):
             return None
         c = chosen.pop()
         try:
             (ph,) = identify_run(read_run(dirs[c]), wires=[wire])
         except (AnalysisError, KeyError):
             return None
-        return {"chosen_s": c, "phase": ph, "stroke_mm": (round(lo, 4), round(hi, 4))}
+        return {"chosen_s": c, "phase": ph, "stroke_mm": ranges[0], "short_mm": ranges[1]}
 
     def _hold_ctrl(self, wire: str, heat_s: float, ph: IdentifiedPhase) -> dict[str, Any]:
         keep = float(getattr(getattr(self.rig.controller, "hold", None), "keep_factor", 1.0))
@@ -327,14 +345,19 @@ class Commissioner:
                             {"wire": wire, "heat_s": heat_s, "heat_start_s": self.HEAT_START_S,
                              "tail": tail}, label)
         else:
-            lo, hi = cont["stroke_mm"]
             if fresh:
-                self.progress(f"{label} at 5 V{so_far}; with a stroke of {lo:.3f} .. {hi:.3f} mm "
+                ways = [f"{lo:.3f} .. {hi:.3f} mm" for lo, hi in [cont["stroke_mm"]] if lo <= hi]
+                ways += [f"{lo:.3f} .. {hi:.3f} mm if it is not a major loop"
+                         for lo, hi in [cont["short_mm"]] if lo <= hi]
+                self.progress(f"{label} at 5 V{so_far}; with a stroke of {' or '.join(ways)} "
                               f"the heating time is {cont['chosen_s']:g} s and the run goes on "
                               "into the hold scan")
             ctrl = self._hold_ctrl(wire, cont["chosen_s"], cont["phase"])
-            ctrl.update(pulse_s=heat_s, continue_stroke_mm=[lo, hi], tail=tail,
-                        scan={**ctrl["scan"], "start_s": self.HEAT_START_S})
+            ctrl.update(pulse_s=heat_s, tail=tail, scan={**ctrl["scan"], "start_s": self.HEAT_START_S})
+            for key, got in (("continue_stroke_mm", cont["stroke_mm"]),
+                             ("continue_if_short_mm", cont["short_mm"])):
+                if got[0] <= got[1]:
+                    ctrl[key] = list(got)
             run = self._run(run_dir, "hold_scan", 900.0, ctrl, label)
         if any(e["kind"] == "cool_timeout" for e in run.events):
             raise CommissionError(f"{label}: the wire did not cool to a flat displacement "
@@ -343,8 +366,11 @@ class Commissioner:
         if t_cont is not None:
             # the ladder is done whatever identify would say of this pulse (_continuation)
             stroke = _stroke(run, wire, until=t_cont)
-            major, note = False, "held on into the hold scan"
-            self._held[wire] = run_dir
+            why = next(e["detail"] for e in run.events if e["kind"] == "continue")
+            major = False
+            note = (why.split("identify refuses it: ", 1)[1].rsplit("; on into", 1)[0]
+                    if "identify refuses it: " in why else "held on into the hold scan")
+            self._held[wire] = (run_dir, float(cont["chosen_s"]) if cont else math.nan)
         else:
             self._pulse_s.append(float(run.summary.get("duration_s", 0.0)))
             stroke = _stroke(run, wire)
@@ -403,8 +429,8 @@ class Commissioner:
         ph = out.phase
         keep = float(getattr(getattr(self.rig.controller, "hold", None), "keep_factor", 1.0))
         held = self._held.get(wire)
-        if held is not None:  # the ladder's last pulse ran on into the scan
-            run_dir = held
+        if held is not None and held[1] == out.chosen.heat_s:  # the last pulse ran on into it
+            run_dir = held[0]
             run = read_run(run_dir)
         else:
             run_dir = self.work / wire / "hold"
