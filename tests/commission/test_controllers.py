@@ -190,3 +190,25 @@ def test_a_ladder_pulse_identify_refuses_runs_on_where_only_a_major_loop_would_g
     # outside that range it stays a plain pulse
     h, out, _ = _ladder_pulse(0.5, continue_if_short_mm=(0.6, 0.8))
     assert out.state == "cooled" and "continue" not in [e["kind"] for e in h.events()]
+
+
+def test_the_check_with_recool_cools_to_the_tail_before_each_try_and_finds_the_same_duty():
+    h, out, _ = _checked(22.3, {"max_tries": 4, "recool": True})
+    assert [round(d, 2) for d, _, _, _ in h.tries] == [20.0, 21.0, 22.05]
+    assert h.held_duty == pytest.approx(22.05) and out.state == "scanned"
+    details = [e["detail"] for e in h.events() if e["kind"] == "heat_on"]
+    assert details and not any("re-heated" in d for d in details)
+
+
+def test_a_try_heading_past_twice_the_limit_ends_early():
+    # the first try (keep 1.02 x 20 = 20.4 counts, 0.6 below the scripted balance of 21)
+    # creeps 1.2 um/s: it would pass a 0.05 mm limit only after 42 s, but by 10 s it is
+    # heading for 0.012 + 0.0012 x 50 = 0.072 mm by 60 s, over 1.2 x 0.05 mm
+    h, _, _ = _checked(21.0, {"max_tries": 1, "max_drift_mm": 0.05, "early_factor": 1.2})
+    (duty, drift, held_s, ok), = h.tries
+    assert not ok and held_s == pytest.approx(10.0, abs=0.1) and drift < 0.05
+    why = [e["detail"] for e in h.events() if e["kind"] == "hold_check"][0]
+    assert "creeping 1.20 um/s over the last 10 s: 0.071 mm by 60 s" in why
+    # without the early end the same try runs until its drift passes the limit
+    h, _, _ = _checked(21.0, {"max_tries": 1, "max_drift_mm": 0.05, "early_factor": 0.0})
+    assert h.tries[0][2] == pytest.approx(0.05 / 1.2e-3, abs=2.0)
