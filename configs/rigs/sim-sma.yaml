@@ -14,37 +14,35 @@ commissioned:
       r_af_ohm: 1.47525
       r_ms_ohm: 1.46894
       stroke_mm: 0.8749
-    hold_duty: 22.66
+    hold_duty: 23.23
     provenance:
-      date: '2026-12-17T23:01:03Z'
+      date: '2026-12-18T01:39:47Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
       ambient_c: 24.0
       runs:
         pulses:
-        - '1 s: runs/commission-sim-sma/sma1/pulse-01.0s'
         - '2 s: runs/commission-sim-sma/sma1/pulse-02.0s'
         - '4 s: runs/commission-sim-sma/sma1/pulse-04.0s'
         - '4.5 s: runs/commission-sim-sma/sma1/pulse-04.5s'
         - '5 s: runs/commission-sim-sma/sma1/pulse-05.0s'
-        - '5.5 s: runs/commission-sim-sma/sma1/pulse-05.5s'
         chosen: runs/commission-sim-sma/sma1/pulse-05.0s
-        hold: runs/commission-sim-sma/sma1/hold
+        hold: runs/commission-sim-sma/sma1/pulse-04.5s
       strokes_mm:
-        '1': -0.0037
         '2': 0.0158
         '4': 0.7441
         '4.5': 0.876
         '5': 0.876
-        '5.5': 0.8809
-      catch_duty: 25.35
-      scan_duty: 21.58
+      catch_duty: 26.0
+      scan_duty: 21.07
       hold_checks:
-      - 'duty 21.58: drifted 0.0152 mm in 10 s (limit 0.015 mm over 60 s)'
-      - 'duty 22.66: held 0.0024 mm in 60 s (limit 0.015 mm over 60 s)'
+      - 'duty 21.07: drifted 0.0100 mm in 7 s (limit 0.01 mm over 60 s)'
+      - 'duty 22.13: drifted 0.0044 mm in 10 s; creeping 0.40 um/s over the last 10 s: 0.024 mm by 60
+        s (limit 0.01 mm over 60 s)'
+      - 'duty 23.23: held 0.0068 mm in 60 s (limit 0.01 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 604.7
+      device_s: 382.3
   sma2:
     heat_s: 3.0
     phase_resistances:
@@ -53,33 +51,33 @@ commissioned:
       r_af_ohm: 1.3921
       r_ms_ohm: 1.35991
       stroke_mm: 0.7253
-    hold_duty: 12.23
+    hold_duty: 12.36
     provenance:
-      date: '2026-12-17T23:01:06Z'
+      date: '2026-12-18T01:39:53Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
       ambient_c: 24.0
       runs:
         pulses:
-        - '1 s: runs/commission-sim-sma/sma2/pulse-01.0s'
-        - '2 s: runs/commission-sim-sma/sma2/pulse-02.0s'
+        - '1.5 s: runs/commission-sim-sma/sma2/pulse-01.5s'
         - '2.5 s: runs/commission-sim-sma/sma2/pulse-02.5s'
         - '3 s: runs/commission-sim-sma/sma2/pulse-03.0s'
         - '3.5 s: runs/commission-sim-sma/sma2/pulse-03.5s'
         chosen: runs/commission-sim-sma/sma2/pulse-03.0s
-        hold: runs/commission-sim-sma/sma2/hold
+        hold: runs/commission-sim-sma/sma2/pulse-03.5s
       strokes_mm:
-        '1': 0.0011
-        '2': 0.2553
+        '1.5': 0.0109
         '2.5': 0.5192
         '3': 0.7294
         '3.5': 0.7294
-      catch_duty: 28.16
-      scan_duty: 11.09
+      catch_duty: 32.45
+      scan_duty: 10.17
       hold_checks:
-      - 'duty 11.09: drifted 0.0152 mm in 24 s (limit 0.015 mm over 60 s)'
-      - 'duty 11.65: drifted 0.0152 mm in 54 s (limit 0.015 mm over 60 s)'
-      - 'duty 12.23: held 0.0095 mm in 60 s (limit 0.015 mm over 60 s)'
+      - 'duty 10.17: drifted 0.0100 mm in 3 s (limit 0.01 mm over 60 s)'
+      - 'duty 10.68: drifted 0.0100 mm in 7 s (limit 0.01 mm over 60 s)'
+      - 'duty 11.21: drifted 0.0100 mm in 9 s (limit 0.01 mm over 60 s)'
+      - 'duty 11.77: drifted 0.0100 mm in 9 s (limit 0.01 mm over 60 s)'
+      - 'duty 12.36: held 0.0034 mm in 60 s (limit 0.01 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 729.6
+      device_s: 485.1

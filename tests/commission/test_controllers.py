@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from smarig.commission.controllers import CoolToFlatTail, HoldScan, ScanState, TailRules
+from smarig.commission.controllers import CoolToFlatTail, HoldScan, TailRules
 from smarig.control import BinaryController, BinaryPlan, Sample
 
 
@@ -62,7 +62,7 @@ def test_the_scan_repeats_the_first_creeping_duty_then_reads_the_line_off_two_st
     for k in range(6):
         duties.append(h.duty)
         h._next_step(8.0 * (k + 1))
-        if h.state is ScanState.COOLING:
+        if h.state == "cooling":
             break
     d1 = 25.0 * 0.88**3
     assert duties == pytest.approx([25.0, 22.0, 19.36, d1, d1, d1 * 0.88])
@@ -92,13 +92,13 @@ def _checked(balance, rules):
     for i in range(1, 20000):
         t = i * 0.05
         since = t - h.since
-        if h.state is ScanState.HEATING:
+        if h.state == "heating":
             r = 1.52 if since < 1.0 else 1.46
-        elif h.state is ScanState.SETTLING:
+        elif h.state == "settling":
             r = 1.455 if since < 2.0 else 1.465
         else:
-            r = 1.51 if h.state is ScanState.RECOOL else 1.46
-        if h.state is ScanState.CHECK:
+            r = 1.51 if h.state == "recool" else 1.46
+        if h.state == "check":
             keep = rules.get("keep_factor", 1.02) * h._try_duty
             disp -= 0.05 * 2e-3 * max(0.0, balance - keep)
             sent.append((h._try_duty, out.duties[0] if out else 0))
@@ -132,3 +132,83 @@ def test_the_check_gives_up_after_its_tries_and_says_so():
     assert out.state == "failed" and math.isnan(h.held_duty)
     why = [e for e in h.events() if e["kind"] == "release"][0]["detail"]
     assert why.startswith("no hold duty held the wire within 0.015 mm over 60 s in 2 tries")
+
+
+def _ladder_pulse(stroke_mm, limit_s=200.0, **ranges):
+    """A HoldScan run as a 2 s ladder pulse that may go on into the scan when its stroke
+    lies within 0.5 .. 0.9 mm (or ``ranges``); a scripted wire that contracts by
+    ``stroke_mm`` while heated (its resistance still falling fast at heating off: too short
+    a pulse for identify), turns 2 s after heating off and then cools back."""
+    h = HoldScan(1, 0, r_as=1.53, r_af=1.47, r_ms=1.46, heat_s=5.0, pulse_s=2.0,
+                 **(ranges or {"continue_stroke_mm": (0.5, 0.9)}),
+                 tail=TailRules(min_cool_s=5, flat_s=5, flat_mm=0.01))
+    heated, out, t = [], None, 0.0
+    for i in range(int(limit_s / 0.05)):
+        t = i * 0.05
+        if t < 5.0:
+            r, d = 1.50, 0.0
+        elif t < 7.0:
+            r, d = 1.52 - 0.03 * (t - 5.0), stroke_mm * (t - 5.0) / 2.0
+        elif t < 9.0:
+            r, d = 1.455, stroke_mm
+        else:
+            r, d = 1.465, stroke_mm * math.exp(-(t - 9.0) / 4.0)
+        out = h.update(Sample(t, (r,), (r,), d, 3.0, (0,)))
+        if out.duties[0] > 0:
+            heated.append(t)
+        if out.done or h.state == "catch":
+            break
+    return h, out, heated
+
+
+def test_a_ladder_pulse_whose_stroke_says_go_on_stays_a_plain_pulse():
+    h, out, heated = _ladder_pulse(0.3)
+    # exactly the 2 s binary pulse at full voltage (no R_af end), then its flat tail
+    assert min(heated) == pytest.approx(5.0) and max(heated) == pytest.approx(6.95)
+    assert out.done and out.state == "cooled"
+    # no hold and no release: identify reads the record as a binary pulse
+    assert [e["kind"] for e in h.events()] == ["heat_on", "heat_off", "cooled"]
+
+
+def test_a_ladder_pulse_that_ends_the_ladder_runs_on_into_the_scan_at_its_turn():
+    h, out, heated = _ladder_pulse(0.7)
+    assert max(heated) == pytest.approx(6.95)
+    kinds = [e["kind"] for e in h.events()]
+    assert kinds == ["heat_on", "heat_off", "continue", "hold"]
+    assert h.state == "catch" and not out.done
+    ev = next(e for e in h.events() if e["kind"] == "continue")
+    assert 9.0 <= ev["t_s"] < 11.0 and "stroke 0.7000 mm" in ev["detail"]
+
+
+def test_a_ladder_pulse_identify_refuses_runs_on_where_only_a_major_loop_would_go_on():
+    # within continue_if_short_mm the run goes on only if identify's heating test refuses
+    # the pulse: here its resistance still falls at heating off (too short a pulse)
+    h, out, _ = _ladder_pulse(0.7, continue_if_short_mm=(0.6, 0.8))
+    ev = next(e for e in h.events() if e["kind"] == "continue")
+    assert "identify refuses it: not a major loop: too short a pulse (2.00 s)" in ev["detail"]
+    assert h.state == "catch"
+    # outside that range it stays a plain pulse
+    h, out, _ = _ladder_pulse(0.5, continue_if_short_mm=(0.6, 0.8))
+    assert out.state == "cooled" and "continue" not in [e["kind"] for e in h.events()]
+
+
+def test_the_check_with_recool_cools_to_the_tail_before_each_try_and_finds_the_same_duty():
+    h, out, _ = _checked(22.3, {"max_tries": 4, "recool": True})
+    assert [round(d, 2) for d, _, _, _ in h.tries] == [20.0, 21.0, 22.05]
+    assert h.held_duty == pytest.approx(22.05) and out.state == "scanned"
+    details = [e["detail"] for e in h.events() if e["kind"] == "heat_on"]
+    assert details and not any("re-heated" in d for d in details)
+
+
+def test_a_try_heading_past_twice_the_limit_ends_early():
+    # the first try (keep 1.02 x 20 = 20.4 counts, 0.6 below the scripted balance of 21)
+    # creeps 1.2 um/s: it would pass a 0.05 mm limit only after 42 s, but by 10 s it is
+    # heading for 0.012 + 0.0012 x 50 = 0.072 mm by 60 s, over 1.2 x 0.05 mm
+    h, _, _ = _checked(21.0, {"max_tries": 1, "max_drift_mm": 0.05, "early_factor": 1.2})
+    (duty, drift, held_s, ok), = h.tries
+    assert not ok and held_s == pytest.approx(10.0, abs=0.1) and drift < 0.05
+    why = [e["detail"] for e in h.events() if e["kind"] == "hold_check"][0]
+    assert "creeping 1.20 um/s over the last 10 s: 0.071 mm by 60 s" in why
+    # without the early end the same try runs until its drift passes the limit
+    h, _, _ = _checked(21.0, {"max_tries": 1, "max_drift_mm": 0.05, "early_factor": 0.0})
+    assert h.tries[0][2] == pytest.approx(0.05 / 1.2e-3, abs=2.0)

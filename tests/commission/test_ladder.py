@@ -10,6 +10,7 @@ from smarig.commission.ladder import (
     PulseResult,
     candidate,
     decide,
+    first_pulse_s,
     longest_pulse_s,
 )
 
@@ -45,10 +46,17 @@ def test_longest_pulse_lies_strictly_below_the_budget():
     assert longest_pulse_s(0.5, RULES) == pytest.approx(0.0)
 
 
+def test_the_first_pulse_is_a_third_of_the_budget_on_the_grid():
+    assert first_pulse_s(5.85, RULES) == pytest.approx(2.0)  # sim:// SMA1
+    assert first_pulse_s(3.82, RULES) == pytest.approx(1.5)  # sim:// SMA2
+    assert first_pulse_s(1.0, RULES) == pytest.approx(0.5)  # at least one grid step
+    assert first_pulse_s(9.0, LadderRules(first_s=1.0)) == 1.0
+
+
 def test_starts_short_and_stops_at_the_shortest_full_stroke_pulse():
     d, results = ladder(wire(full_s=5.0), 10.0)
     assert d.kind == "done"
-    assert results[0].heat_s == RULES.first_s
+    assert results[0].heat_s == pytest.approx(3.5)  # a third of the budget, to 0.5 s
     assert d.heat_s == pytest.approx(5.0)
     # the ladder resolved it: the pulse 0.5 s shorter was tried and fell short of 2 %
     assert any(abs(r.heat_s - 4.5) < 1e-9 for r in results)
@@ -98,3 +106,38 @@ def test_candidate_takes_the_shortest_major_within_2_percent():
     res = [PulseResult(4.0, 0.744, False, "short"), PulseResult(4.5, 0.87, False, "short"),
            PulseResult(5.0, 0.876, True), PulseResult(6.0, 0.877, True)]
     assert candidate(res, RULES).heat_s == 5.0
+
+
+def test_the_last_pulse_runs_on_into_the_hold_only_where_the_ladder_is_done_either_way(
+        monkeypatch, tmp_path):
+    from pathlib import Path
+
+    import smarig.commission.procedure as proc
+    from smarig.recipe import load_recipe
+
+    monkeypatch.setattr(proc, "read_run", lambda d: d)
+    monkeypatch.setattr(proc, "identify_run", lambda run, wires: [f"phase of {run}"])
+    rig = load_recipe(Path(__file__).parents[2] / "configs" / "prfc.yaml")
+    c = proc.Commissioner("sim://", rig, ["sma2"], tmp_path, tmp_path / "rig.yaml")
+    # sim:// SMA2: 1.5 s (no stroke), 3 s (major), 2.5 s (short of 2 %): the 3.5 s pulse
+    # ends the ladder at 3 s unless it grows the stroke by more than 2 %
+    res = [PulseResult(1.5, 0.011, False), PulseResult(3.0, 0.729, True),
+           PulseResult(2.5, 0.519, False)]
+    cont = c._continuation("sma2", res, 3.5, 3.82, {3.0: "run-3.0"})
+    assert cont["chosen_s"] == 3.0 and cont["phase"] == "phase of run-3.0"
+    lo, hi = cont["stroke_mm"]
+    assert lo == 0.0 and hi == pytest.approx(1.02 * 0.729, abs=0.002)
+    assert cont["short_mm"][0] > cont["short_mm"][1]  # (no "unless major" range)
+    # sim:// SMA1's 4.5 s pulse below its 5 s candidate: a stroke short of 2 % below 5 s's
+    # leaves 5 s still growing (a 5.5 s pulse follows), so never done either way; a stroke
+    # from 0.876 / 1.02 to 1.02 x 0.876 ends the ladder at 5 s only if identify refuses
+    # the 4.5 s pulse (a major 4.5 s pulse would be the heating time)
+    res1 = [PulseResult(2.0, 0.016, False), PulseResult(4.0, 0.744, False),
+            PulseResult(5.0, 0.876, True)]
+    cont1 = c._continuation("sma1", res1, 4.5, 5.85, {5.0: "run-5.0"})
+    assert cont1["chosen_s"] == 5.0
+    assert cont1["stroke_mm"][0] > cont1["stroke_mm"][1]
+    lo, hi = cont1["short_mm"]
+    assert lo == pytest.approx(0.876 / 1.02, abs=0.003) and hi == pytest.approx(1.02 * 0.876, abs=0.003)
+    # nothing decided yet: no run-on
+    assert c._continuation("sma1", res1[:2], 5.0, 5.85, {}) is None

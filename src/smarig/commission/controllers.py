@@ -10,17 +10,19 @@
 
 from __future__ import annotations
 
-import enum
 import math
 from collections import deque
 from dataclasses import dataclass
 
+import numpy as np
+
+from smarig.analysis.identify import heating_corners
 from smarig.control import Output, Sample
 from smarig.control.base import volts_to_duty
 from smarig.control.hold import BalanceHold, HoldPhase
 from smarig.control.pi import PIGains
-from smarig.control.prfc import HEAT_TURN_TAU_S
-from smarig.signal.filters import TimedEMA
+from smarig.errors import AnalysisError
+from smarig.signal.filters import ema_alpha
 from smarig.types import PWM_MAX, SUPPLY_V
 
 
@@ -146,7 +148,9 @@ class ScanRules:
     part way through (thermal lag), so its duty is repeated for one more step,
     then lowered once more: the balance duty is where the straight line through
     those two steps' (duty, creep speed) points reaches zero speed (clamped
-    between the lower duty and the catch's balance).
+    between the lower duty and the catch's balance; with ``floor_at_held``, never
+    below the lowest duty at which a step held: that step held the wire higher up its
+    front, nearer where PRFC holds it).
     """
 
     start_s: float = 5.0
@@ -161,6 +165,7 @@ class ScanRules:
     hysteresis_ohm: float = 0.002
     settle_timeout_s: float = 40.0
     detect_tau_s: float = 1.0
+    floor_at_held: bool = False
 
 
 @dataclass(frozen=True)
@@ -169,14 +174,21 @@ class CheckRules:
 
     The scan reads its balance duty a few hundredths of a mm down the wire's front,
     where the wire balances at a lower duty than at the top of the front where PRFC
-    holds it. So the duty is checked the way PRFC uses it: the wire cools to its flat
-    tail, is heated again as at first (full voltage until R_af, at most ``heat_s``),
-    settles, and is held from the turn of its resistance by PRFC's balance hold started warm at the duty (a constant
-    ``keep_factor`` times it, as ``hold.first_duty_per_wire``) for ``hold_s``. If the
+    holds it. So the duty is checked the way PRFC uses it: the wire is brought back to
+    a fully contracted state (re-heated at full voltage until its displacement's
+    ``top_mean_s`` mean is back within ``top_fraction`` of its stroke, at least
+    ``top_mm``, of the top its first heating reached, or for at most
+    ``reheat_fraction`` of ``heat_s``; with ``recool``: cooled to its flat tail and
+    heated again as at first), settles, and is held from the turn of its resistance
+    by PRFC's balance hold started warm at the duty (a constant ``keep_factor`` times
+    it, as ``hold.first_duty_per_wire``) for ``hold_s``. If the
     range of the displacement's mean over ``mean_s`` since the hold started exceeds
     ``max_drift_mm`` (half PRFC's 60 s hold floor; the try stops as soon as it does),
     the duty is raised
     by ``raise_fraction`` and checked again, at most ``max_tries`` tries in all.
+    A try also ends, as drifted, once ``early_s`` or more into its hold its drift so far
+    plus its creep speed over the last ``early_s`` (least squares) carried on to
+    ``hold_s`` exceeds ``early_factor`` times ``max_drift_mm`` (0: never early).
     ``max_tries = 0`` skips the check (the scan's duty is used as it is).
     """
 
@@ -186,27 +198,21 @@ class CheckRules:
     raise_fraction: float = 0.05
     max_tries: int = 6
     keep_factor: float = 1.02
-
-
-class ScanState(enum.Enum):
-    """Where :class:`HoldScan`'s wire is (its ``<wire>_state`` label in frames.csv)."""
-
-    WAIT = "wait"
-    HEATING = "heating"
-    SETTLING = "settling"
-    CATCH = "catch"
-    SCAN = "scan"
-    RECOOL = "recool"
-    CHECK = "check"
-    COOLING = "cooling"
+    recool: bool = False
+    top_mean_s: float = 0.5
+    top_fraction: float = 0.01
+    top_mm: float = 0.005
+    reheat_fraction: float = 0.5
+    early_s: float = 10.0
+    early_factor: float = 3.0
 
 
 class HoldScan:
     """Heat one wire, catch it at R_ms, then find its balance duty (:class:`ScanRules`).
 
-    States of the scanned wire (:class:`ScanState`): ``wait``, ``heating``, ``settling``, ``catch``,
-    ``scan``, then per check try (:class:`CheckRules`) ``recool``, ``heating``,
-    ``settling``, ``check``, and finally ``cooling``; the overall state ends ``scanned`` (a duty was
+    States of the scanned wire: ``wait``, ``heating``, ``settling``, ``catch``,
+    ``scan``, then per check try (:class:`CheckRules`) ``reheat`` (``recool`` and
+    ``heating`` with ``recool``), ``settling``, ``check``, and finally ``cooling``; the overall state ends ``scanned`` (a duty was
     found and, with the check, held), ``failed`` (no catch, the wire crept at every
     duty, or no try held it) or ``cool_timeout``.
     Results: :attr:`held_duty` (the duty that held, counts), :attr:`scan_duty` (the
@@ -218,9 +224,23 @@ class HoldScan:
     def __init__(self, n_wires: int, wire: int, *, r_as: float, r_af: float, r_ms: float,
                  heat_s: float, volts: float = SUPPLY_V, gains: PIGains | None = None,
                  ramp_ohm_s: float = 1e-3, rules: ScanRules = ScanRules(),
-                 tail: TailRules = TailRules(), check: CheckRules = CheckRules(max_tries=0)
-                 ) -> None:
+                 tail: TailRules = TailRules(), check: CheckRules = CheckRules(max_tries=0),
+                 pulse_s: float | None = None,
+                 continue_stroke_mm: tuple[float, float] | None = None,
+                 continue_if_short_mm: tuple[float, float] | None = None,
+                 cutoff_hz: float = 2.0) -> None:
         self.n_wires = n_wires
+        # a ladder pulse that may run on into the scan: a binary pulse of pulse_s, then,
+        # at the turn of R, the scan if the stroke lies within continue_stroke_mm, or
+        # within continue_if_short_mm and identify's heating test refuses the pulse as a
+        # major loop (its resistance, low-passed at cutoff_hz as identify does)
+        self.pulse_s = pulse_s
+        self.continue_stroke_mm = continue_stroke_mm
+        self.continue_if_short_mm = continue_if_short_mm
+        self.cutoff_hz = cutoff_hz
+        self._rec: list[tuple[float, float]] = []  # (t, raw R) of the ladder pulse
+        self.t_heat_off = math.nan
+        self._heat_on_s = math.nan
         self.k = wire
         self.r_as, self.r_af, self.r_ms = r_as, r_af, r_ms
         self.heat_s = heat_s
@@ -238,12 +258,15 @@ class HoldScan:
         self._d_win: deque[tuple[float, float]] = deque()
         self._recool = _Tail(tail)
         self.tail = _Tail(tail)
-        self.state = ScanState.WAIT
+        self._d_top: deque[tuple[float, float]] = deque()
+        self._d_all: deque[tuple[float, float]] = deque()
+        self._top = -math.inf  # the highest mean displacement before the scan, mm
+        self.state = "wait"
         self.since = 0.0
         self.duty = 0.0
         self._acc = 0.0  # dither error
-        self.heat_r = TimedEMA(HEAT_TURN_TAU_S)  # heating: R for the peak and the R_af test, as PRFC
-        self.settle_r = TimedEMA(rules.detect_tau_s)  # settling: R for the turn-up
+        self.ema = math.nan
+        self.t_ema = math.nan
         self.peak = -math.inf
         self.low = math.inf
         self.recent: deque[tuple[float, float]] = deque()
@@ -258,19 +281,57 @@ class HoldScan:
     def _event(self, kind: str, t: float, detail: str = "") -> None:
         self._events.append({"wire": self.k, "kind": kind, "t_s": t, "detail": detail})
 
-    def _set(self, state: ScanState, t: float) -> None:
+    def _set(self, state: str, t: float) -> None:
         self.state, self.since = state, t
 
-    @staticmethod
-    def _smooth(ema: TimedEMA, r: float, t: float) -> float:
-        """``ema`` updated with ``r`` when it is finite; its value either way."""
-        return ema.update(r, t) if math.isfinite(r) else ema.value
+    def _smooth(self, r: float, t: float, tau: float) -> float:
+        if math.isfinite(r):
+            dt = t - self.t_ema if math.isfinite(self.t_ema) else 0.0
+            a = ema_alpha(dt, tau)
+            self.ema = r if not math.isfinite(self.ema) else self.ema + (r - self.ema) * a
+            self.t_ema = t
+        return self.ema
+
+    def _pulse_only(self) -> bool:
+        """The first heating was a ladder pulse that has not yet run on into the scan."""
+        return (self.pulse_s is not None and not self.steps and not self.tries
+                and not any(e["kind"] == "continue" for e in self._events))
+
+    def _run_on(self) -> str:
+        """Why the ladder pulse runs on into the scan at its turn ('' if it does not)."""
+        stroke = self.tail.peak - self.tail.base
+        lo, hi = self.continue_stroke_mm or (math.inf, -math.inf)
+        if lo <= stroke <= hi:
+            return (f"stroke {stroke:.4f} mm (within {lo:.4f} .. {hi:.4f} mm: the ladder is "
+                    "done): on into the scan")
+        lo, hi = self.continue_if_short_mm or (math.inf, -math.inf)
+        if not lo <= stroke <= hi:
+            return ""
+        ts = np.array([p[0] for p in self._rec])
+        rs = np.array([p[1] for p in self._rec])
+        t_on = self._heat_on_s
+        try:
+            heating_corners(ts, rs, t_on, t_on + float(self.pulse_s or 0.0), cutoff_hz=self.cutoff_hz)
+        except AnalysisError as exc:
+            return (f"stroke {stroke:.4f} mm (within {lo:.4f} .. {hi:.4f} mm, where the ladder "
+                    f"is done unless this pulse is a major loop), and identify refuses it: {exc}; "
+                    "on into the scan")
+        return ""
+
+    def _just_a_pulse(self) -> None:
+        """The ladder pulse's stroke says the ladder goes on: the run stays a plain binary
+        pulse and ends at the flat tail (no hold, no release event)."""
+        self.duty = 0.0
+        self.result = "cooled"
+        self.t_off = self.t_heat_off
+        self.pulse_s = None
+        self._set("cooling", self.t_heat_off)
 
     def _off(self, t: float, why: str, result: str) -> None:
         self.duty = 0.0
         self.result = result
         self.t_off = t
-        self._set(ScanState.COOLING, t)
+        self._set("cooling", t)
         self._event("release", t, why)
 
     def _slope_um_s(self, t: float) -> float:
@@ -310,11 +371,15 @@ class HoldScan:
             self._off(t, f"held down to {d:.2f} counts: no front found", "failed")
             return
         self.duty = nxt
-        self._set(ScanState.SCAN, t)
+        self._set("scan", t)
 
     def _finish(self, t: float, creeping: list[tuple[float, float]]) -> None:
         top = max(self.catch_duty, creeping[0][0])
         lo = min(c[0] for c in creeping)
+        held = [st[0] for st in self.steps[1:] if st[4]]
+        if self.rules.floor_at_held and held:
+            # the wire held at the last duty above its first creep, higher up its front
+            lo = max(lo, min(held))
         n = len(creeping)
         md = sum(c[0] for c in creeping) / n
         mc = sum(c[1] for c in creeping) / n
@@ -338,29 +403,86 @@ class HoldScan:
 
     # ---------------------------------------------------------------- check
     def _reheat(self, t: float, duty: float) -> None:
-        """Start a check try at ``duty``: the wire cools to its flat tail (martensite), then
-        is heated as at first, as PRFC heats a wire before its first hold."""
+        """Start a check try at ``duty``.
+
+        With ``check.recool`` the wire cools to its flat tail (martensite), then is heated
+        as at first. Otherwise (the default) it is re-heated at full voltage from where
+        it stands, a little down its front, until its displacement is back at the top
+        of its stroke (:meth:`_top_reached`), so that the try starts, like PRFC's first
+        hold, from a fully contracted wire cooling onto its front.
+        """
         self._try_duty = min(duty, self.rules.max_duty)
-        self.duty = 0.0
-        self._recool = _Tail(self.tail.rules)
-        self._recool.base = self.tail.base
-        self._set(ScanState.RECOOL, t)
+        if self.check.recool:
+            self.duty = 0.0
+            self._recool = _Tail(self.tail.rules)
+            self._recool.base = self.tail.base
+            self._set("recool", t)
+            return
+        self._heat_again(t)
+        self._set("reheat", t)
 
     def _heat_again(self, t: float) -> None:
         self.duty = float(self.heat_duty)
-        self.heat_r.reset()
-        self.peak = -math.inf
-        self._set(ScanState.HEATING, t)
+        self.ema, self.t_ema, self.peak = math.nan, math.nan, -math.inf
+        self._set("heating", t)
+        how = "" if self.check.recool else (
+            f", re-heated to the top of its stroke ({self._top - self.tail.base:.3f} mm)")
         self._event("heat_on", t, f"hold check {len(self.tries) + 1} of at most "
-                                  f"{self.check.max_tries}: duty {self._try_duty:.2f} counts")
+                                  f"{self.check.max_tries}: duty {self._try_duty:.2f} counts{how}")
 
-    def _try_end(self, t: float, drift: float) -> None:
+    def _mean_disp(self, t: float, d: float) -> float:
+        """The displacement's mean over the last ``check.top_mean_s``, mm."""
+        self._d_top.append((t, d))
+        while self._d_top[0][0] <= t - self.check.top_mean_s:
+            self._d_top.popleft()
+        return sum(v for _, v in self._d_top) / len(self._d_top)
+
+    def _top_reached(self, t: float, m: float) -> str:
+        """'' while re-heating, else why the re-heat ends: the mean displacement is back
+        within ``check.top_fraction`` of the stroke (at least ``check.top_mm``) of the top
+        the first heating reached, or ``check.reheat_fraction`` of the heating time has
+        passed (a wire that does not come back up: the try goes on from there)."""
+        c = self.check
+        stroke = self._top - self.tail.base
+        tol = max(c.top_mm, c.top_fraction * stroke)
+        if m >= self._top - tol:
+            return (f"back at the top of its stroke: {m - self.tail.base:.3f} of "
+                    f"{stroke:.3f} mm after {t - self.since:.2f} s")
+        if t - self.since >= c.reheat_fraction * self.heat_s:
+            return (f"re-heat cut at {c.reheat_fraction:g} x the heating time "
+                    f"({t - self.since:.2f} s): {m - self.tail.base:.3f} of {stroke:.3f} mm")
+        return ""
+
+    def _heading_mm(self, t: float, drift: float) -> str:
+        """'' unless the try is plainly creeping out: after ``check.early_s`` of hold, its
+        drift so far plus the creep speed of the last ``early_s`` (least squares over the
+        raw displacement) carried on to the end of the hold exceeds ``check.early_factor``
+        times the limit. Then the try ends there (its drift would pass the limit later)."""
+        c = self.check
+        held = t - self.since
+        if c.early_factor <= 0 or held < c.early_s or held >= c.hold_s:
+            return ""
+        pts = [(ts, v) for ts, v in self._d_all if ts >= t - c.early_s]
+        if len(pts) < 10:
+            return ""
+        n = len(pts)
+        mt = sum(p[0] for p in pts) / n
+        mv = sum(p[1] for p in pts) / n
+        var = sum((p[0] - mt) ** 2 for p in pts)
+        slope = sum((p[0] - mt) * (p[1] - mv) for p in pts) / var if var > 0 else 0.0
+        ahead = drift + max(0.0, -slope) * (c.hold_s - held)
+        if ahead <= c.early_factor * c.max_drift_mm:
+            return ""
+        return (f"; creeping {-1e3 * slope:.2f} um/s over the last {c.early_s:g} s: "
+                f"{ahead:.3f} mm by {c.hold_s:g} s")
+
+    def _try_end(self, t: float, drift: float, heading: str = "") -> None:
         c = self.check
         held_s = t - self.since
-        ok = drift <= c.max_drift_mm + 1e-9
+        ok = drift <= c.max_drift_mm + 1e-9 and not heading
         self.tries.append((self._try_duty, drift, held_s, ok))
         self._event("hold_check", t, f"duty {self._try_duty:.2f}: {'held' if ok else 'drifted'} "
-                                     f"{drift:.4f} mm in {held_s:.0f} s (limit "
+                                     f"{drift:.4f} mm in {held_s:.0f} s{heading} (limit "
                                      f"{c.max_drift_mm:g} mm over {c.hold_s:g} s)")
         if ok:
             self.held_duty = self._try_duty
@@ -384,39 +506,56 @@ class HoldScan:
         while self.recent and self.recent[0][0] < t - self.rules.fit_s - 0.5:
             self.recent.popleft()
         st = self.state
-        if st is ScanState.WAIT:
+        if self._pulse_only():
+            self._rec.append((t, sample.r_raw_ohm[self.k]))
+        m = self._mean_disp(t, d)
+        if st in ("heating", "settling", "catch") and not self.steps:
+            self._top = max(self._top, m)
+        if st == "wait":
             self.tail.pre(d)
             if t >= self.rules.start_s:
                 self.tail.start()
                 self.duty = float(self.heat_duty)
-                self._set(ScanState.HEATING, t)
-                self._event("heat_on", t, "hold scan")
-        elif st is ScanState.RECOOL:
+                self._set("heating", t)
+                self._event("heat_on", t, "hold scan" if self.pulse_s is None else "")
+                self._heat_on_s = t
+        elif st == "recool":
             why = self._recool.update(t, d, self.since)
             if why == "cooled":
                 self._heat_again(t)
             elif why:
                 self._off(t, "the wire did not cool to a flat displacement before its hold "
                              "check", "failed")
-        elif st is ScanState.HEATING:
+        elif st == "reheat":
+            why = self._top_reached(t, m)
+            if why:
+                self.duty = 0.0
+                self._event("heat_off", t, why)
+                self.ema, self.t_ema, self.low = math.nan, math.nan, math.inf
+                self._set("settling", t)
+        elif st == "heating":
             self.tail.peak = max(self.tail.peak, d)
-            e = self._smooth(self.heat_r, r, t)
+            e = self._smooth(r, t, 0.25)
             self.peak = max(self.peak, e)
             armed = self.peak >= self.r_af + 0.5 * (self.r_as - self.r_af)
             why = ""
-            if armed and math.isfinite(e) and e <= self.r_af:
+            if self._pulse_only():
+                # the ladder pulse: exactly pulse_s at full voltage, as the pulse mode's
+                if t - self.since >= self.pulse_s - 1e-9:  # type: ignore[operator]
+                    why = " "
+            elif armed and math.isfinite(e) and e <= self.r_af:
                 why = f"R_af reached: R {e:.4f} <= {self.r_af:.4f} ohm"
             elif t - self.since >= self.heat_s:
                 why = f"heating time {self.heat_s:g} s"
             if why:
                 self.duty = 0.0
-                self._event("heat_off", t, why)
-                self.settle_r.reset()
-                self.low = math.inf
-                self._set(ScanState.SETTLING, t)
-        elif st is ScanState.SETTLING:
+                self._event("heat_off", t, why.strip())
+                self.ema, self.t_ema, self.low = math.nan, math.nan, math.inf
+                self.t_heat_off = t
+                self._set("settling", t)
+        elif st == "settling":
             self.tail.peak = max(self.tail.peak, d)
-            e = self._smooth(self.settle_r, r, t)
+            e = self._smooth(r, t, self.rules.detect_tau_s)
             if math.isfinite(e):
                 self.low = min(self.low, e)
             h = self.rules.hysteresis_ohm
@@ -426,8 +565,17 @@ class HoldScan:
                 target = max(self.r_ms, self.low + h) if self.low > self.r_ms - h else self.r_ms
                 go = f"R turned up at {self.low:.4f} ohm: holding at {target:.4f} ohm"
             elif t - self.since >= self.rules.settle_timeout_s:
+                if self._pulse_only():
+                    self._just_a_pulse()
+                    return self._output(self.state, False)
                 self._off(t, f"no catch within {self.rules.settle_timeout_s:g} s of heating off "
                              f"(R {e:.4f}, R_ms {self.r_ms:.4f} ohm)", "failed")
+            if go and self._pulse_only():
+                why_on = self._run_on()
+                if not why_on:
+                    self._just_a_pulse()
+                    return self._output(self.state, False)
+                self._event("continue", t, why_on)
             if go and math.isfinite(self._try_duty):
                 # a check try: PRFC's first hold with a known balance duty (warm start)
                 self.hold = BalanceHold(self.gains, self.rules.max_duty, self.rules.learn_s,
@@ -436,49 +584,56 @@ class HoldScan:
                 self.hold.start(target, r, t, 0.0, start_ohm=min(r, self.low + h), warm=True)
                 self._d_lo, self._d_hi = math.inf, -math.inf
                 self._d_win.clear()
+                self._d_all.clear()
                 self._event("hold", t, go)
-                self._set(ScanState.CHECK, t)
+                self._set("check", t)
             elif go:
                 self.hold.start(target, r, t, 0.0, start_ohm=min(r, self.low + h), warm=False)
                 self._event("hold", t, go)
-                self._set(ScanState.CATCH, t)
-        elif st is ScanState.CATCH:
+                self._set("catch", t)
+        elif st == "catch":
             self.tail.peak = max(self.tail.peak, d)
             self.duty = self.hold.update(r, t)
             if self.hold.phase is HoldPhase.KEEP:
                 self.catch_duty = self.hold.balance
                 self.duty = min(self.rules.max_duty, self.catch_duty)
                 self._event("scan_start", t, f"catch learned {self.catch_duty:.2f} counts")
-                self._set(ScanState.SCAN, t)
-        elif st is ScanState.SCAN:
+                self._set("scan", t)
+        elif st == "scan":
             if t - self.since >= self.rules.step_s:
                 self._next_step(t)
-        elif st is ScanState.CHECK:
+        elif st == "check":
             self.tail.peak = max(self.tail.peak, d)
             self.duty = self.hold.update(r, t)
             # the range of the displacement's mean over the last mean_s (the laser's steps
             # of about 5 um and its noise are not creep)
             self._d_win.append((t, d))
+            self._d_all.append((t, d))
+            while self._d_all[0][0] < t - self.check.early_s - 0.5:
+                self._d_all.popleft()
             while self._d_win[0][0] <= t - self.check.mean_s:
                 self._d_win.popleft()
             if t - self.since >= self.check.mean_s - 1e-9:
                 m = sum(v for _, v in self._d_win) / len(self._d_win)
                 self._d_lo, self._d_hi = min(self._d_lo, m), max(self._d_hi, m)
             drift = max(0.0, self._d_hi - self._d_lo)
-            if drift > self.check.max_drift_mm + 1e-9 or t - self.since >= self.check.hold_s:
+            heading = self._heading_mm(t, drift)
+            if heading:
+                self._try_end(t, drift, heading)
+            elif drift > self.check.max_drift_mm + 1e-9 or t - self.since >= self.check.hold_s:
                 self._try_end(t, drift)
-        if self.state is ScanState.COOLING:
+        if self.state == "cooling":
             why = self.tail.update(t, d, self.t_off)
             if why:
                 done = self.result if why == "cooled" else why
                 self._event(why, t, "")
                 return self._output(done, True)
-        return self._output(self.state.value, False)
+        return self._output(self.state, False)
 
     def _output(self, state: str, done: bool) -> Output:
         duties = [0] * self.n_wires
         if not done and self.duty > 0:
-            if self.state in (ScanState.SCAN, ScanState.CHECK):
+            if self.state in ("scan", "check"):
                 self._acc += self.duty
                 q = int(math.floor(self._acc + 0.5))
                 self._acc -= q
@@ -486,10 +641,10 @@ class HoldScan:
             else:
                 duties[self.k] = max(0, min(PWM_MAX, int(round(self.duty))))
         states = ["off"] * self.n_wires
-        states[self.k] = self.state.value
-        ref: list[float | None] = [None] * self.n_wires
-        if self.state in (ScanState.CATCH, ScanState.SCAN, ScanState.CHECK):
-            ref[self.k] = self.hold.reference
+        states[self.k] = self.state
+        ref = [None] * self.n_wires
+        if self.state in ("catch", "scan", "check"):
+            ref[self.k] = self.hold.reference  # type: ignore[call-overload]
         return Output(duties=tuple(duties), states=tuple(states), state=state,
                       r_ref_ohm=tuple(ref), done=done)
 

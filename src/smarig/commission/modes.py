@@ -71,6 +71,7 @@ class ScanCfg(Strict):
     hysteresis_ohm: Annotated[float, Field(ge=0)] = 0.002
     settle_timeout_s: Pos = 40.0
     detect_tau_s: Pos = 1.0
+    floor_at_held: bool = False
 
 
 class CheckCfg(Strict):
@@ -82,6 +83,13 @@ class CheckCfg(Strict):
     raise_fraction: Annotated[float, Field(gt=0, le=0.5)] = 0.05
     max_tries: Annotated[int, Field(ge=0, le=10)] = 6
     keep_factor: Annotated[float, Field(ge=1.0, le=2.0)] = 1.02
+    recool: bool = False
+    top_mean_s: Annotated[float, Field(gt=0, le=5)] = 0.5
+    top_fraction: Annotated[float, Field(ge=0, lt=0.5)] = 0.01
+    top_mm: Annotated[float, Field(ge=0)] = 0.005
+    reheat_fraction: Annotated[float, Field(gt=0, le=1)] = 0.5
+    early_s: Pos = 10.0
+    early_factor: Annotated[float, Field(ge=0)] = 3.0
 
 
 @register_controller("hold_scan")
@@ -98,6 +106,11 @@ class HoldScanCfg(Strict):
     scan: ScanCfg = ScanCfg()
     check: CheckCfg = CheckCfg()
     tail: TailCfg = TailCfg()
+    #: a ladder pulse of pulse_s that runs on into the scan only if its stroke lies
+    #: within continue_stroke_mm (else the run ends as a plain pulse at its flat tail)
+    pulse_s: Annotated[float, Field(gt=0, le=600)] | None = None
+    continue_stroke_mm: tuple[float, float] | None = None
+    continue_if_short_mm: tuple[float, float] | None = None
 
 
 def _index(loaded: LoadedRecipe, wire: str) -> int:
@@ -125,7 +138,10 @@ def build_hold_scan(c: HoldScanCfg, loaded: LoadedRecipe) -> Controller:
                     r_ms=p.r_ms_ohm, heat_s=c.heat_s, volts=c.volts,
                     gains=PIGains(c.kp, c.ki), ramp_ohm_s=c.ramp_ohm_s,
                     rules=ScanRules(**c.scan.model_dump()), tail=c.tail.rules(),
-                    check=CheckRules(**c.check.model_dump()))
+                    check=CheckRules(**c.check.model_dump()), pulse_s=c.pulse_s,
+                    continue_stroke_mm=c.continue_stroke_mm,
+                    continue_if_short_mm=c.continue_if_short_mm,
+                    cutoff_hz=loaded.recipe.filter.cutoff_hz)
 
 
 register_mode("pulse", PulseCfg, build_pulse)

@@ -9,7 +9,8 @@ Per wire, one at a time (the others stay cold):
    :func:`ladder_budget_s`;
 3. phase resistances of the chosen pulse by ``smarig identify``'s code;
 4. the hold duty from a ``hold_scan`` run: the scan's estimate, checked in PRFC's
-   first hold (60 s) and raised 5 % at a time until the wire holds;
+   first hold (60 s) from the top of the wire's stroke (re-heated there, not cooled
+   and heated from cold) and raised 5 % at a time until the wire holds;
 
 then the wire's section is merged into the rig fragment (the file is written
 after every wire, so an interrupted commissioning keeps its finished wires).
@@ -113,14 +114,30 @@ class CommissionResult:
 Progress = Callable[[str], None]
 
 
-def _stroke(run: RunData, wire: str) -> float:
-    """Peak displacement over the 3 s before heating on, mm (the pulse's heat_on event)."""
+def _stroke(run: RunData, wire: str, until: float = math.inf) -> float:
+    """Peak displacement over the 3 s before heating on, mm (the pulse's heat_on event),
+    up to ``until`` (a pulse that ran on into the hold scan: its turn)."""
     t, d = run.t, run.col("disp_mm")
     ons = [float(e["t_s"]) for e in run.events if e["wire"] == wire and e["kind"] == "heat_on"]
     t_on = ons[0] if ons else 0.0
     pre = (t >= t_on - 3.0) & (t < t_on)
     base = float(np.mean(d[pre])) if np.any(pre) else float(d[0])
-    return float(np.max(d[t >= t_on]) - base)
+    return float(np.max(d[(t >= t_on) & (t <= until)]) - base)
+
+
+def _interval(grid: np.ndarray, mask: list[bool]) -> tuple[float, float]:
+    """The one interval of ``grid`` where ``mask`` holds, (lo, hi) rounded to 0.1 um
+    inwards; (inf, -inf) when it holds nowhere or not on one interval."""
+    idx = [i for i, m in enumerate(mask) if m]
+    if not idx or idx[-1] - idx[0] + 1 != len(idx):
+        return (math.inf, -math.inf)
+    return (math.ceil(float(grid[idx[0]]) * 1e4) / 1e4, math.floor(float(grid[idx[-1]]) * 1e4) / 1e4)
+
+
+def _continued_at(run: RunData) -> float | None:
+    """When a ladder pulse ran on into the hold scan (its ``continue`` event), else None."""
+    ts = [float(e["t_s"]) for e in run.events if e["kind"] == "continue"]
+    return ts[0] if ts else None
 
 
 def _finished(run_dir: Path) -> RunData | None:
@@ -171,15 +188,30 @@ class Commissioner:
         The command recorded in each run's run.yaml.
     """
 
+    #: when each pulse (and the hold run's first heating) starts in its run, s
+    HEAT_START_S = 5.0
+    #: the cooling to the flat tail that ends every pulse run (controllers.TailRules):
+    #: within 0.01 mm over 5 s, as the analysis wants a pulse's tail (back below 5 % of
+    #: the peak too); the hold run's over 3 s (nothing reads its tail)
+    TAIL: dict[str, Any] = {"max_cool_s": 150.0}
+    HOLD_TAIL: dict[str, Any] = {"flat_s": 3.0}
+    #: the hold scan (controllers.ScanRules). Its estimate moves by several per cent
+    #: with the noise (the unlike wire's read 20.70 or 22.24 counts as its heating began
+    #: 5 or 3 s into the run, and PRFC's latency after release went over its 4 s floor
+    #: at the higher duty), so it is left as it was; floor_at_held stays off likewise
+    SCAN: dict[str, Any] = {}
+    #: let the ladder's last pulse run on into the hold scan (_continuation)
+    CONTINUE = True
     #: rough device time of a hold scan run with its check, s (progress estimate only)
-    HOLD_S = 300.0
+    HOLD_S = 240.0
     #: the hold check after the scan (controller.check of the hold_scan run; keep_factor
     #: comes from the recipe's controller.hold.keep_factor): PRFC's 60 s hold floor is
     #: 0.03 mm of drift (docs/prfc.md); a duty is accepted when the displacement's 1 s
-    #: mean stays within half that, else raised 5 %
-    CHECK: dict[str, Any] = {"hold_s": 60.0, "mean_s": 1.0, "max_drift_mm": 0.015,
-                             "raise_fraction": 0.05,
-                             "max_tries": 6}
+    #: mean stays within a third of that, else raised 5 % (with half, duties that held
+    #: 0.013 and 0.006 mm here drifted 0.024 and 0.029 mm, raw range, in PRFC's 60 s
+    #: holds on sim://, docs/operating.md); a try heading for twice that by 60 s ends early
+    CHECK: dict[str, Any] = {"hold_s": 60.0, "mean_s": 1.0, "max_drift_mm": 0.010,
+                             "raise_fraction": 0.05, "max_tries": 6, "early_factor": 2.0}
 
     def __init__(self, port: str, rig: LoadedRecipe, wires: list[str], work_dir: Path,
                  out: Path, *, ladder: LadderRules | None = None, stop: StopFlag | None = None,
@@ -201,6 +233,8 @@ class Commissioner:
         self._device_s = 0.0
         self._new_device_s = 0.0
         self._pulse_s: list[float] = []  # device time of each ladder pulse, s
+        # a wire's ladder pulse that ran on into its hold scan, and the heating time it held for
+        self._held: dict[str, tuple[Path, float]] = {}
 
     # ----------------------------------------------------------------- runs
     def _base(self, mode: str, duration_s: float, controller: dict[str, Any]) -> dict[str, Any]:
@@ -251,28 +285,104 @@ class Commissioner:
         run = self._run(run_dir, "binary", dur, {"wires": [], "heat_s": 0.1}, "checks")
         return run
 
-    def _pulse(self, wire: str, heat_s: float, n: int, of: int, so_far: str) -> tuple[PulseResult, Path]:
+    def _continuation(self, wire: str, results: list[PulseResult], heat_s: float,
+                      budget: float, dirs: dict[float, Path]) -> dict[str, Any] | None:
+        """How pulse ``heat_s`` may run on into the hold scan.
+
+        Worked out on the ladder's rules before the pulse: the strokes after which the
+        ladder is done whatever identify says of this pulse (``stroke_mm``), and those
+        after which it is done only if identify refuses it as a major loop
+        (``short_mm``), both with one heating time already run and identified. The
+        pulse's run goes on from its turn into the hold scan if its stroke lies in the
+        first range, or in the second and identify's heating test (too short a pulse,
+        overheated, no transformation: :func:`smarig.analysis.identify.heating_corners`)
+        refuses it, instead of cooling to its tail and heating the wire again from cold.
+        """
+        if not self.CONTINUE or not results:
+            return None
+        full = max(r.stroke_mm for r in results)
+        grid = np.linspace(0.0, 2.0 * max(full, 0.1), 801)
+        either: list[bool] = []
+        if_short: list[bool] = []
+        chosen: set[float] = set()
+        for st in grid:
+            major, minor = (decide([*results, PulseResult(heat_s, float(st), m)], budget,
+                                   self.ladder) for m in (True, False))
+            done_minor = minor.kind == "done" and minor.heat_s != heat_s
+            both = done_minor and major.kind == "done" and major.heat_s == minor.heat_s
+            either.append(both)
+            if_short.append(done_minor and not both)
+            if done_minor:
+                chosen.add(minor.heat_s)
+        ranges = [_interval(grid, either), _interval(grid, if_short)]
+        if len(chosen) != 1 or all(lo > hi for lo, hi in ranges):
+            return None
+        c = chosen.pop()
+        try:
+            (ph,) = identify_run(read_run(dirs[c]), wires=[wire])
+        except (AnalysisError, KeyError):
+            return None
+        return {"chosen_s": c, "phase": ph, "stroke_mm": ranges[0], "short_mm": ranges[1]}
+
+    def _hold_ctrl(self, wire: str, heat_s: float, ph: IdentifiedPhase) -> dict[str, Any]:
+        keep = float(getattr(getattr(self.rig.controller, "hold", None), "keep_factor", 1.0))
+        return {"wire": wire, "heat_s": heat_s, "phase_resistances": {
+            "r_mf_ohm": ph.r_mf_ohm, "r_as_ohm": ph.r_as_ohm, "r_af_ohm": ph.r_af_ohm,
+            "r_ms_ohm": ph.r_ms_ohm, "stroke_mm": ph.stroke_mm},
+            "check": {**self.CHECK, "keep_factor": keep}, "tail": {**self.TAIL, **self.HOLD_TAIL},
+            "scan": dict(self.SCAN)}
+
+    def _pulse(self, wire: str, heat_s: float, n: int, of: int, so_far: str,
+               cont: dict[str, Any] | None = None) -> tuple[PulseResult, Path]:
         run_dir = self.work / wire / f"pulse-{heat_s:04.1f}s"
         label = f"{wire} pulse {n} of ~{of} ({heat_s:g} s)"
         fresh = not run_dir.exists()
-        if fresh:
-            self.progress(f"{label} at 5 V{so_far}")
-        tail = {"max_cool_s": 150.0}
-        run = self._run(run_dir, "pulse", 5.0 + heat_s + tail["max_cool_s"] + 1.0,
-                        {"wire": wire, "heat_s": heat_s, "tail": tail}, label)
+        tail = dict(self.TAIL)
+        if cont is None:
+            if fresh:
+                self.progress(f"{label} at 5 V{so_far}")
+            run = self._run(run_dir, "pulse", self.HEAT_START_S + heat_s + tail["max_cool_s"] + 1.0,
+                            {"wire": wire, "heat_s": heat_s, "heat_start_s": self.HEAT_START_S,
+                             "tail": tail}, label)
+        else:
+            if fresh:
+                ways = [f"{lo:.3f} .. {hi:.3f} mm" for lo, hi in [cont["stroke_mm"]] if lo <= hi]
+                ways += [f"{lo:.3f} .. {hi:.3f} mm if it is not a major loop"
+                         for lo, hi in [cont["short_mm"]] if lo <= hi]
+                self.progress(f"{label} at 5 V{so_far}; with a stroke of {' or '.join(ways)} "
+                              f"the heating time is {cont['chosen_s']:g} s and the run goes on "
+                              "into the hold scan")
+            ctrl = self._hold_ctrl(wire, cont["chosen_s"], cont["phase"])
+            ctrl.update(pulse_s=heat_s, tail=tail, scan={**ctrl["scan"], "start_s": self.HEAT_START_S})
+            for key, got in (("continue_stroke_mm", cont["stroke_mm"]),
+                             ("continue_if_short_mm", cont["short_mm"])):
+                if got[0] <= got[1]:
+                    ctrl[key] = list(got)
+            run = self._run(run_dir, "hold_scan", 900.0, ctrl, label)
         if any(e["kind"] == "cool_timeout" for e in run.events):
             raise CommissionError(f"{label}: the wire did not cool to a flat displacement "
                                   f"within {tail['max_cool_s']:g} s of heating off; record: {run_dir}")
-        self._pulse_s.append(float(run.summary.get("duration_s", 0.0)))
-        stroke = _stroke(run, wire)
-        try:
-            identify_run(run, wires=[wire])
-            major, note = True, ""
-        except AnalysisError as exc:
-            major, note = False, str(exc).split(": ", 3)[-1]
+        t_cont = _continued_at(run)
+        if t_cont is not None:
+            # the ladder is done whatever identify would say of this pulse (_continuation)
+            stroke = _stroke(run, wire, until=t_cont)
+            why = next(e["detail"] for e in run.events if e["kind"] == "continue")
+            major = False
+            note = (why.split("identify refuses it: ", 1)[1].rsplit("; on into", 1)[0]
+                    if "identify refuses it: " in why else "held on into the hold scan")
+            self._held[wire] = (run_dir, float(cont["chosen_s"]) if cont else math.nan)
+        else:
+            self._pulse_s.append(float(run.summary.get("duration_s", 0.0)))
+            stroke = _stroke(run, wire)
+            try:
+                identify_run(run, wires=[wire])
+                major, note = True, ""
+            except AnalysisError as exc:
+                major, note = False, str(exc).split(": ", 3)[-1]
         r = PulseResult(heat_s, stroke, major, note)
-        self.progress(f"{label}: stroke {stroke:.3f} mm"
-                      f"{'' if major else ' (not a major loop: ' + note.split(':')[0] + ')'}")
+        self.progress(f"{label}: stroke {stroke:.3f} mm" + (
+            " (on into the hold scan)" if t_cont is not None else
+            "" if major else " (not a major loop: " + note.split(":")[0] + ")"))
         alive = displacement_alive(run, wire)
         if alive:
             raise CommissionError(f"{wire}: {alive}; record: {run_dir}")
@@ -293,7 +403,8 @@ class Commissioner:
                 mean = sum(self._pulse_s) / len(self._pulse_s) if self._pulse_s else 60.0
                 left = mean * (of - len(results)) + self.HOLD_S
                 so_far += f"; about {left / 60:.1f} min of rig time left for {wire}"
-                r, d = self._pulse(wire, dec.heat_s, len(results) + 1, of, so_far)
+                cont = self._continuation(wire, results, dec.heat_s, budget, dirs)
+                r, d = self._pulse(wire, dec.heat_s, len(results) + 1, of, so_far, cont)
                 results.append(r)
                 dirs[r.heat_s] = d
                 continue
@@ -317,16 +428,19 @@ class Commissioner:
         assert out.phase is not None and out.chosen is not None
         ph = out.phase
         keep = float(getattr(getattr(self.rig.controller, "hold", None), "keep_factor", 1.0))
-        run_dir = self.work / wire / "hold"
-        if not run_dir.exists():
-            self.progress(f"{wire}: hold scan at R_ms {ph.r_ms_ohm:.4f} ohm, then its check in a "
-                          f"{self.CHECK.get('hold_s', 60.0):g} s PRFC hold (about "
-                          f"{self.HOLD_S / 60:.1f} min of rig time)")
-        ctrl = {"wire": wire, "heat_s": out.chosen.heat_s, "phase_resistances": {
-            "r_mf_ohm": ph.r_mf_ohm, "r_as_ohm": ph.r_as_ohm, "r_af_ohm": ph.r_af_ohm,
-            "r_ms_ohm": ph.r_ms_ohm, "stroke_mm": ph.stroke_mm},
-            "check": {**self.CHECK, "keep_factor": keep}}
-        run = self._run(run_dir, "hold_scan", 900.0, ctrl, f"{wire} hold scan and check")
+        held = self._held.get(wire)
+        if held is not None and held[1] == out.chosen.heat_s:  # the last pulse ran on into it
+            run_dir = held[0]
+            run = read_run(run_dir)
+        else:
+            run_dir = self.work / wire / "hold"
+            if not run_dir.exists():
+                self.progress(f"{wire}: hold scan at R_ms {ph.r_ms_ohm:.4f} ohm, then its check "
+                              f"in a {self.CHECK.get('hold_s', 60.0):g} s PRFC hold (about "
+                              f"{self.HOLD_S / 60:.1f} min of rig time)")
+            run = self._run(run_dir, "hold_scan", 900.0,
+                            self._hold_ctrl(wire, out.chosen.heat_s, ph),
+                            f"{wire} hold scan and check")
         end = [e for e in run.events if e["kind"] == "release"]
         steps = [e for e in run.events if e["kind"] == "scan_step"]
         start = [e for e in run.events if e["kind"] == "scan_start"]
