@@ -16,7 +16,7 @@ commissioned:
       stroke_mm: 0.8749
     hold_duty: 23.23
     provenance:
-      date: '2026-12-18T01:39:47Z'
+      date: '2026-12-18T01:51:29Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -51,9 +51,9 @@ commissioned:
       r_af_ohm: 1.3921
       r_ms_ohm: 1.35991
       stroke_mm: 0.7253
-    hold_duty: 12.36
+    hold_duty: 12.14
     provenance:
-      date: '2026-12-18T01:39:53Z'
+      date: '2026-12-18T01:51:33Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -63,21 +63,21 @@ commissioned:
         - '1.5 s: runs/commission-sim-sma/sma2/pulse-01.5s'
         - '2.5 s: runs/commission-sim-sma/sma2/pulse-02.5s'
         - '3 s: runs/commission-sim-sma/sma2/pulse-03.0s'
-        - '3.5 s: runs/commission-sim-sma/sma2/pulse-03.5s'
+        - '4 s: runs/commission-sim-sma/sma2/pulse-04.0s'
         chosen: runs/commission-sim-sma/sma2/pulse-03.0s
-        hold: runs/commission-sim-sma/sma2/pulse-03.5s
+        hold: runs/commission-sim-sma/sma2/pulse-04.0s
       strokes_mm:
         '1.5': 0.0109
         '2.5': 0.5192
         '3': 0.7294
-        '3.5': 0.7294
-      catch_duty: 32.45
-      scan_duty: 10.17
+        '4': 0.7294
+      catch_duty: 34.54
+      scan_duty: 10.49
       hold_checks:
-      - 'duty 10.17: drifted 0.0100 mm in 3 s (limit 0.01 mm over 60 s)'
-      - 'duty 10.68: drifted 0.0100 mm in 7 s (limit 0.01 mm over 60 s)'
-      - 'duty 11.21: drifted 0.0100 mm in 9 s (limit 0.01 mm over 60 s)'
-      - 'duty 11.77: drifted 0.0100 mm in 9 s (limit 0.01 mm over 60 s)'
-      - 'duty 12.36: held 0.0034 mm in 60 s (limit 0.01 mm over 60 s)'
+      - 'duty 10.49: drifted 0.0100 mm in 7 s (limit 0.01 mm over 60 s)'
+      - 'duty 11.01: drifted 0.0100 mm in 8 s (limit 0.01 mm over 60 s)'
+      - 'duty 11.56: drifted 0.0037 mm in 10 s; creeping 0.33 um/s over the last 10 s: 0.020 mm by 60
+        s (limit 0.01 mm over 60 s)'
+      - 'duty 12.14: held 0.0068 mm in 60 s (limit 0.01 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 485.1
+      device_s: 477.4

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 @dataclass(frozen=True)
 class LadderRules:
     first_s: float | None = None
-    first_fraction: float = 1.0 / 3.0
+    first_fraction: float = 0.3
     step_s: float = 1.0
     resolution_s: float = 0.5
     growth: float = 0.02
@@ -79,9 +79,11 @@ def longest_pulse_s(budget_s: float, rules: LadderRules) -> float:
 
 def first_pulse_s(budget_s: float, rules: LadderRules) -> float:
     """The ladder's first pulse: ``first_s``, else ``first_fraction`` of the budget on the
-    grid (at least one grid step). A third of the budget heats the wire well inside it (the
-    supervisor's lumped estimate rises about 40 % of the way to its limit) and skips the
-    pulses too short to move any wire whose loop fits the budget."""
+    grid (at least one grid step). 0.3 of the budget heats the wire well inside it and
+    skips the pulses too short to move any wire whose loop fits the budget. (The budget
+    counts the latent heat of a wire with a preset, which makes it about 30 % longer
+    than the estimate without it; 0.3 of it is about the third of that estimate the
+    ladder started from before the latent heat was counted.)"""
     if rules.first_s is not None:
         return rules.first_s
     return max(rules.resolution_s, _grid(rules.first_fraction * budget_s, rules.resolution_s))
