@@ -72,10 +72,10 @@ def test_an_interrupted_pulse_leaves_the_heaters_off_and_the_next_run_continues(
 def test_an_interrupted_hold_check_is_run_again_and_the_pulses_are_reused(tmp_path):
     rig = load_recipe(ROOT / "configs" / "prfc.yaml")
     stop = StopFlag()
-    # sma2's last ladder pulse (3.5 s) runs on into its hold scan and check: stopped
-    # during the check's first hold (on sim:// the scan ends near 140 s, the first check
-    # holds from about 154 s)
-    at = {"sma2 pulse 4": 155.0}
+    # sma2's last ladder pulse (4 s) runs on into its hold scan and check: stopped
+    # during the check's first hold (on sim:// the scan ends near 149 s, the first check
+    # holds from about 165 s)
+    at = {"sma2 pulse 4": 167.0}
     lines: list[str] = []
     c = Commissioner("sim://", rig, ["sma2"], tmp_path / "work", tmp_path / "rig.yaml",
                      stop=stop, progress=lines.append,
@@ -83,19 +83,19 @@ def test_an_interrupted_hold_check_is_run_again_and_the_pulses_are_reused(tmp_pa
     with pytest.raises(Interrupted, match="heaters off, finished runs kept"):
         c.run()
     work = tmp_path / "work" / "sma2"
-    aborted = read_run(work / "pulse-03.5s")
+    aborted = read_run(work / "pulse-04.0s")
     assert aborted.summary["status"] == "aborted" and aborted.summary["duties_zeroed"] is True
     states = list(aborted.col("sma2_state"))
     assert states[-1] == "check" and aborted.col("sma2_duty_cmd")[-1] > 0  # stopped holding
     assert [e["kind"] for e in aborted.events].count("hold_check") == 0
-    pulses = sorted(p for p in work.glob("pulse-*") if p.name != "pulse-03.5s")
+    pulses = sorted(p for p in work.glob("pulse-*") if p.name != "pulse-04.0s")
     kept = {p: (p / "frames.csv").stat().st_mtime_ns for p in pulses}
 
     c2 = Commissioner("sim://", rig, ["sma2"], tmp_path / "work", tmp_path / "rig.yaml",
                       progress=lines.append)
     res = c2.run()
-    assert (work / "pulse-03.5s-aborted-1").exists()
-    hold = read_run(work / "pulse-03.5s")
+    assert (work / "pulse-04.0s-aborted-1").exists()
+    hold = read_run(work / "pulse-04.0s")
     assert hold.summary["status"] == "success"
     assert [e["kind"] for e in hold.events].count("hold_check") >= 1
     for p, mtime in kept.items():  # no pulse repeated

@@ -46,9 +46,9 @@ def test_longest_pulse_lies_strictly_below_the_budget():
     assert longest_pulse_s(0.5, RULES) == pytest.approx(0.0)
 
 
-def test_the_first_pulse_is_a_third_of_the_budget_on_the_grid():
-    assert first_pulse_s(5.85, RULES) == pytest.approx(2.0)  # sim:// SMA1
-    assert first_pulse_s(3.82, RULES) == pytest.approx(1.5)  # sim:// SMA2
+def test_the_first_pulse_is_0_3_of_the_budget_on_the_grid():
+    assert first_pulse_s(7.29, RULES) == pytest.approx(2.0)  # sim:// SMA1
+    assert first_pulse_s(4.70, RULES) == pytest.approx(1.5)  # sim:// SMA2
     assert first_pulse_s(1.0, RULES) == pytest.approx(0.5)  # at least one grid step
     assert first_pulse_s(9.0, LadderRules(first_s=1.0)) == 1.0
 
@@ -56,7 +56,7 @@ def test_the_first_pulse_is_a_third_of_the_budget_on_the_grid():
 def test_starts_short_and_stops_at_the_shortest_full_stroke_pulse():
     d, results = ladder(wire(full_s=5.0), 10.0)
     assert d.kind == "done"
-    assert results[0].heat_s == pytest.approx(3.5)  # a third of the budget, to 0.5 s
+    assert results[0].heat_s == pytest.approx(3.0)  # 0.3 of the budget, to 0.5 s
     assert d.heat_s == pytest.approx(5.0)
     # the ladder resolved it: the pulse 0.5 s shorter was tried and fell short of 2 %
     assert any(abs(r.heat_s - 4.5) < 1e-9 for r in results)
