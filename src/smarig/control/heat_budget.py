@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 from smarig.plant.params import WireParams
 from smarig.types import PWM_MAX, SUPPLY_V
@@ -117,23 +118,46 @@ class HeatLimits:
     max_steady_duty: int
     energy_j: float
 
+    @cached_property
+    def _k(self) -> tuple[float, ...]:
+        """The constants of :meth:`power_w` and :meth:`step_c`, read once (the wire's are
+        properties computed on every access)."""
+        w, c = self.wire, self.circuit
+        return (w.heat_capacity_j_k, w.h0_w_m2k, w.h_slope_w_m2k2, 0.5 * w.h0_w_m2k,
+                w.surface_m2, w.ambient_c, self.r_hot_ohm, c.supply_v, c.r_shunt_ohm,
+                c.r_ds_on_ohm, c.r_series_ohm, c.pulse_fraction, w.r_lead_ohm)  # fmt: skip
+
     def on_fraction(self, duty: float) -> float:
         d = min(max(duty, 0.0), float(PWM_MAX)) / PWM_MAX
         return d + (1.0 - d) * self.circuit.pulse_fraction
 
     def power_w(self, duty: float, r_ohm: float = math.nan) -> float:
-        r = self.r_hot_ohm if not math.isfinite(r_ohm) else max(r_ohm, self.r_hot_ohm)
-        return self.circuit.power_w(self.wire, r, self.on_fraction(duty))
+        """Joule power (W) at ``duty`` (0..255) and measured ``r_ohm`` (the larger of it
+        and ``r_hot_ohm``; nan: ``r_hot_ohm``): :meth:`Circuit.power_w`, written out."""
+        k = self._k
+        r_hot = k[6]
+        r = r_hot if not math.isfinite(r_ohm) else max(r_ohm, r_hot)
+        d = min(max(duty, 0.0), float(PWM_MAX)) / PWM_MAX
+        f = d + (1.0 - d) * k[11]
+        i = k[7] / (r + k[8] + k[9] + k[10])
+        return f * i * i * max(r - k[12], 0.0)
 
     def step_c(self, t_c: float, duty: float, dt_s: float, r_ohm: float = math.nan) -> float:
         """The estimate after ``dt_s`` at ``duty`` from ``t_c`` (°C)."""
-        w = self.wire
-        c = w.heat_capacity_j_k
-        p = self.power_w(duty, r_ohm)
+        return self.advance_c(t_c, self.power_w(duty, r_ohm), dt_s)
+
+    def advance_c(self, t_c: float, p_w: float, dt_s: float) -> float:
+        """The estimate after ``dt_s`` at constant heating power ``p_w`` from ``t_c`` (°C):
+        substeps of at most 50 ms of ``C dT/dt = P - h(T) A_s (T - T_amb)`` (:func:`_loss_w`
+        written out)."""
+        c, h0, hs, hmin, area, amb = self._k[:6]
         n = max(1, math.ceil(dt_s / _SUBSTEP_S))
         h = dt_s / n
         for _ in range(n):
-            t_c += h * (p - _loss_w(w, t_c)) / c
+            hh = h0 + hs * (t_c - amb)
+            if hmin > hh:  # max(hh, hmin)
+                hh = hmin
+            t_c += h * (p_w - hh * area * (t_c - amb)) / c
         return t_c
 
 
@@ -310,13 +334,14 @@ class HeatSupervisor:
                 continue
             r = r_ohm[k] if k < len(r_ohm) else math.nan
             d = float(duties[k])
-            t_c = lim.step_c(self.temps_c[k], d, dt, r)
+            p = lim.power_w(d, r)
+            t_c = lim.advance_c(self.temps_c[k], p, dt)
             self.temps_c[k] = t_c
             self.peaks_c[k] = max(self.peaks_c[k], t_c)
             # one interval ahead: the heaters go off before the estimate passes the
             # limit, not one frame after
             if trip is None and (t_c >= lim.max_temp_c or (
-                    d > 0 and lim.step_c(t_c, d, dt, r) >= lim.max_temp_c)):
+                    d > 0 and lim.advance_c(t_c, p, dt) >= lim.max_temp_c)):
                 trip = (
                     f"interlock heat_budget: {self.names[k]} estimated at {t_c:.0f} °C, reaching "
                     f"its limit of {lim.max_temp_c:g} °C (budget: {lim.max_full_s:.1f} s at full "

@@ -667,14 +667,15 @@ class PRFCController:
 
     def _schedule(self, sample: Sample) -> None:
         """Start the next heating, or end the programme."""
-        busy = any(
-            w.state in (WireState.HEATING, WireState.SETTLING)
-            or (w.state is WireState.HOLDING and sample.t_s - w.since < self.s.dwell_s)
-            for w in self._w
-        )
-        if busy or sample.t_s < self.s.start_s:
-            return
         t = sample.t_s
+        if t < self.s.start_s:
+            return
+        dwell = self.s.dwell_s
+        for w in self._w:
+            st = w.state
+            if st is WireState.HEATING or st is WireState.SETTLING or (
+                    st is WireState.HOLDING and t - w.since < dwell):
+                return  # busy
         k = self.order[self._turn]
         w = self._w[k]
         if w.cycles < self.s.cycles:
@@ -704,9 +705,16 @@ class PRFCController:
 
     def _output(self, t: float) -> Output:
         out: list[int] = []
+        s = self.s
+        dither, update_s = s.hold_dither, s.hold_update_s
+        holding = WireState.HOLDING
+        heating = False
         for w in self._w:
+            st = w.state
+            if st is WireState.HEATING:
+                heating = True
             d = int(round(w.duty))
-            if w.state is WireState.HOLDING and self.s.hold_dither:
+            if st is holding and dither:
                 # First-order error feedback: the mean of the integer duties is the
                 # fractional hold duty (the wire's thermal time constant, ~14 s,
                 # averages the one-count steps).
@@ -714,27 +722,24 @@ class PRFCController:
                 w.carry += w.duty - d
             else:
                 w.carry = 0.0
-            if (w.state is WireState.HOLDING and self.s.hold_update_s > 0
-                    and t - w.sent_t < self.s.hold_update_s and w.sent >= 0):
+            if st is holding and update_s > 0 and t - w.sent_t < update_s and w.sent >= 0:
                 d = w.sent  # zero-order hold of the hold duty between updates
             elif d != w.sent:
                 w.sent, w.sent_t = d, t
             out.append(d)
-        duties = tuple(out)
-        states = tuple(w.state.value for w in self._w)
         if self._cut_reason:
             overall = "cut"
         elif self._done:
             overall = "done"
-        elif any(w.state is WireState.HEATING for w in self._w):
+        elif heating:
             overall = "heating"
         else:
             overall = "holding" if self._held else "cooling"
         return Output(
-            duties=duties,
-            states=states,
+            duties=tuple(out),
+            states=tuple([w.state._value_ for w in self._w]),
             state=overall,
-            r_ref_ohm=tuple(w.ref for w in self._w),
+            r_ref_ohm=tuple([w.ref for w in self._w]),
             done=self._done,
         )
 

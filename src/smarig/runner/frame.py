@@ -4,9 +4,9 @@
 link and the command: taps (counts) -> volts -> resistance (eq. 3-1,
 :meth:`smarig.signal.Calibration.resistance`) -> Butterworth filter per wire
 -> :class:`~smarig.control.Sample` -> controller -> heat budget and
-interlocks -> the duties to command -> the frames.csv row, built by column
-name (:func:`smarig.record.writer.frame_row`). It reads no clock, no port and
-no file: the run loop (:mod:`smarig.runner.loop`) polls, sends, writes and
+interlocks -> the duties to command -> the frames.csv row, in the column order of
+:func:`smarig.record.writer.frame_row`'s parts (checked when this module
+loads). It reads no clock, no port and no file: the run loop (:mod:`smarig.runner.loop`) polls, sends, writes and
 observes around it, and the fit's synthetic runs (:mod:`smarig.fit.synth`)
 and in-process closed loops drive it with frames they make themselves.
 
@@ -26,7 +26,7 @@ from smarig.control import Controller, Output, Sample, duty_to_volts
 from smarig.control.heat_budget import HeatSupervisor
 from smarig.errors import InterlockTripped
 from smarig.recipe import LoadedRecipe
-from smarig.record.writer import RowHead, RowTail, WireCells, frame_row
+from smarig.record.writer import RowHead, RowTail, WireCells
 from smarig.runner.interlocks import Interlocks, heat_limits
 from smarig.runner.modes import build_controller
 from smarig.signal import Calibration, StreamingButter, WireCalibration
@@ -157,58 +157,71 @@ class FrameProcessor:
         Raises :class:`~smarig.errors.InterlockTripped` when the heat budget or
         an interlock trips (nothing is commanded then: the caller stops safely).
         """
+        # Written for speed (it runs once per frame of every run): the row is built in
+        # place, in the order of WireCells / RowHead / RowTail (checked at import below).
         n = self.n
         vscale = self._vscale
-        cal = self.cal
+        shunts = self._shunts
+        filters = self.filters
+        taps = frame.taps
+        fd = frame.duties
         resistance = Calibration.resistance
+        volts = []
         r_f = []
         r_r = []
         for k in range(n):
-            c1, c2, c3 = frame.taps[k]
-            r = resistance(c1 * vscale, c2 * vscale, c3 * vscale, self._shunts[k])
+            c1, c2, c3 = taps[k]
+            v1, v2, v3 = c1 * vscale, c2 * vscale, c3 * vscale
+            r = resistance(v1, v2, v3, shunts[k])
+            volts.append((c1, c2, c3, v1, v2, v3))
             r_r.append(r)
-            r_f.append(self.filters[k](r))
-        if self.heat is not None:
+            r_f.append(filters[k](r))
+        heat = self.heat
+        if heat is not None:
             # what heated each wire since the previous frame: the larger of what
             # was commanded and what the device says it applied
-            heating = [max(self._last_cmd[k], frame.duties[k]) for k in range(n)]
-            trip = self.heat.update(t_s, heating, r_f)
+            last = self._last_cmd
+            trip = heat.update(t_s, [max(last[k], fd[k]) for k in range(n)], r_f)
             if trip is not None:
                 raise InterlockTripped(trip)
+        cal = self.cal
+        disp_v = frame.disp * vscale
         if self._zero_v is None:
-            self._zero_v = frame.disp * vscale
-        disp_mm = (frame.disp * vscale - self._zero_v) * cal.disp_mm_per_v
+            self._zero_v = disp_v
+        disp_mm = (disp_v - self._zero_v) * cal.disp_mm_per_v
         force = (frame.load * vscale - cal.load_zero_v) * cal.load_n_per_v
-        sample = Sample(t_s, tuple(r_f), tuple(r_r), disp_mm, force, frame.duties[:n])
+        r_ft = tuple(r_f)
+        r_rt = tuple(r_r)
+        sample = Sample(t_s, r_ft, r_rt, disp_mm, force, fd[:n])
         out: Output = self.controller.update(sample)
-        duties = tuple(max(0, min(PWM_MAX, int(d))) for d in out.duties)
         if t_s >= self.duration_s or out.done:
             duties = (0,) * n
+        else:
+            duties = tuple([max(0, min(PWM_MAX, int(d))) for d in out.duties])
+        flags = int(frame.flags)
         if self.interlocks is not None:
-            self.interlocks.check(
-                t_s, duties, sample.r_ohm, bool(frame.flags & Flags.PULSE), sample.r_raw_ohm
-            )
+            self.interlocks.check(t_s, duties, r_ft, bool(flags & _PULSE), r_rt)
         self._last_cmd = duties
         refs = out.r_ref_ohm or (None,) * n
         states = out.states
-        cells = []
+        n_states = len(states)
+        row: list[Any] = [t_s, frame.seq, frame.t_ms, flags]
         for k in range(n):
-            c1, c2, c3 = frame.taps[k]
-            d = frame.duties[k]
-            cells.append(WireCells(
-                c1=c1, c2=c2, c3=c3, v1=c1 * vscale, v2=c2 * vscale, v3=c3 * vscale,
-                r_raw_ohm=r_r[k], r_ohm=r_f[k], duty=d, duty_cmd=duties[k],
-                volts=duty_to_volts(d), state=states[k] if k < len(states) else "",
-                r_ref_ohm=refs[k],
-            ))  # fmt: skip
-        row = frame_row(
-            RowHead(t_s=t_s, seq=frame.seq, device_ms=frame.t_ms, flags=int(frame.flags)),
-            cells,
-            RowTail(disp_counts=frame.disp, disp_mm=disp_mm, load_counts=frame.load,
-                    force_n=force, ref_mm=out.ref_mm, state=out.state),
-        )  # fmt: skip
+            d = fd[k]
+            row.extend(volts[k])
+            row += (r_r[k], r_f[k], d, duties[k], duty_to_volts(d),
+                    states[k] if k < n_states else "", refs[k])  # fmt: skip
+        row += (frame.disp, disp_mm, frame.load, force, out.ref_mm, out.state)
         n_extra = len(self.extra_columns)
         if n_extra:
             ex = tuple(out.extra)[:n_extra]
             row += [*ex, *([None] * (n_extra - len(ex)))]
         return Step(sample, out, duties, row)
+
+
+_PULSE = int(Flags.PULSE)
+# FrameProcessor.step writes its rows in this column order
+assert RowHead._fields == ("t_s", "seq", "device_ms", "flags")
+assert WireCells._fields == ("c1", "c2", "c3", "v1", "v2", "v3", "r_raw_ohm", "r_ohm", "duty",
+                             "duty_cmd", "volts", "state", "r_ref_ohm")
+assert RowTail._fields == ("disp_counts", "disp_mm", "load_counts", "force_n", "ref_mm", "state")

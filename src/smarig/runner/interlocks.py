@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from smarig.errors import InterlockTripped
+from smarig.errors import DeviceError, InterlockTripped
 from smarig.recipe.schema import InterlockCfg
 
 _MOSTLY_BAD_LINES = 10  # more than half of this many lines bad trips bad_lines at once
@@ -156,8 +156,6 @@ class DeviceClock:
         self.advanced = False  # whether the last update moved the clock forward
 
     def update(self, seq: int, t_ms: int, wall_s: float) -> float:
-        from smarig.errors import DeviceError
-
         if self._raw is None:
             self._raw, self._ms, self._ms0, self._seq, self._wall0 = t_ms, t_ms, t_ms, seq, wall_s
             self.advanced = True

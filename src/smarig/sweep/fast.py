@@ -44,6 +44,43 @@ class _FieldsBoard(SmarigFirmware):
         self.last = self._sample(tick)
 
 
+class _EmulatedBoard:
+    """:class:`~smarig.sim.fastboard.CompiledBoard`'s interface over the Python emulation
+    (a rig the compiled board does not cover: the pulse off, lines longer than a period)."""
+
+    def __init__(self, dev: _FieldsBoard) -> None:
+        self.dev = dev
+        self._arrive = dev.now_us
+
+    def frame(self) -> list[int]:
+        dev = self.dev
+        tick = dev._next_tick_us
+        dev.run_until(tick)
+        f = dev.last
+        assert f is not None
+        self._arrive = tick + dev.n_wires * PULSE_US + round(_line_bytes(f) * US_PER_BYTE)
+        return f
+
+    def command(self, duties: list[int]) -> None:
+        dev, arrive = self.dev, self._arrive
+        dev.run_until(arrive)
+        dev._run_plant(arrive)  # sim:// steps the plant to each line's end, too
+        if duties != dev.duties:
+            dev.duties = list(duties)
+        dev._wd_tripped = False
+        dev._last_cmd_ms = dev.millis()
+
+    @property
+    def now_us(self) -> int:
+        return self.dev.now_us
+
+    def sync(self) -> None:
+        pass
+
+    def truth(self) -> Any:
+        return self.dev.plant.truth()  # type: ignore[attr-defined]  # a Rig
+
+
 def covers(settings: Any) -> bool:
     """Whether the fast path runs the rig of ``settings`` (else: through the port)."""
     port = settings.port
@@ -99,11 +136,15 @@ class _MemoryRecord:
         cols: dict[str, Any] = {}
         by_col = list(zip(*self.rows, strict=True)) if self.rows else [()] * len(self.columns)
         for name, vals in zip(self.columns, by_col, strict=True):
+            types = set(map(type, vals))
             if name in STRING_COLUMNS or name.endswith(STRING_SUFFIXES):
-                cols[name] = np.array(["" if v is None else str(v) for v in vals], dtype=str)
+                if types <= {str}:
+                    cols[name] = np.array(vals, dtype=str)
+                else:
+                    cols[name] = np.array(["" if v is None else str(v) for v in vals], dtype=str)
                 continue
-            a = np.array([np.nan if v is None else v for v in vals], dtype=float)
-            if any(isinstance(v, float) for v in vals):
+            a = np.array(vals, dtype=float)  # None -> nan
+            if any(issubclass(t, float) for t in types):
                 a = _six_digits(a)
             cols[name] = a
         return RunData(self.path, cols, self.meta, summary, self.events, list(self.wires))
@@ -132,6 +173,8 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
     from smarig.runner.frame import FrameProcessor
     from smarig.runner.interlocks import DeviceClock
     from smarig.runner.loop import FAILED_STATES, complete_sim_url
+    from smarig.sim.fastboard import CompiledBoard
+    from smarig.sim.fastboard import covers as board_covers
     from smarig.sim.protocol_sim import Serial as SimSerial
     from smarig.sim.protocol_sim import build_device
     from smarig.sweep.point import SimOutcome, _TruthProbe, sim_url
@@ -174,34 +217,32 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
                   "pulse_us": h.pulse_us, "pins": dict(h.pins), "legacy": False},
         "recipe": loaded.data, "fast_path": True,
     })  # fmt: skip
+    board: Any = CompiledBoard(dev) if board_covers(dev) else _EmulatedBoard(dev)
     probe = _TruthProbe(wires)
-    probe.link = SimpleNamespace(port=SimpleNamespace(plant=dev.plant))
+    probe.link = SimpleNamespace(port=SimpleNamespace(plant=board))  # board.truth()
+    snap = SimpleNamespace(states=(), t_s=0.0)
     clock = DeviceClock(url, realtime=False)
     pad = [0] * (n_dev - n)
+    i = 3 + 3 * n_dev
     t0 = time.monotonic()
     frames, t_s, n_events = 0, 0.0, 0
     status, reason, interlock = "failed", "internal error", None
+    flags_of: dict[int, Flags] = {}
+    step_of = proc.step
+    row = writer.row
     try:
         while True:
-            tick = dev._next_tick_us
-            dev.run_until(tick)
-            f = dev.last
-            assert f is not None
-            taps = tuple((f[3 + 3 * k], f[4 + 3 * k], f[5 + 3 * k]) for k in range(n_dev))
-            i = 3 + 3 * n_dev
-            frame = Frame(f[0], f[1], Flags(f[2]), taps, f[i], f[i + 1], tuple(f[i + 2 :]))
-            t_s = clock.update(frame.seq, frame.t_ms, 0.0)
-            step = proc.step(frame, t_s)
+            f = board.frame()
+            fl = flags_of.get(f[2])
+            if fl is None:
+                fl = flags_of[f[2]] = Flags(f[2])
+            taps = tuple(zip(f[3:i:3], f[4:i:3], f[5:i:3], strict=True))
+            frame = Frame(f[0], f[1], fl, taps, f[i], f[i + 1], tuple(f[i + 2 :]))
+            t_s = clock.update(f[0], f[1], 0.0)
+            step = step_of(frame, t_s)
             # the duties reach the board when the frame's line has been sent
-            arrive = tick + n_dev * PULSE_US + round(_line_bytes(f) * US_PER_BYTE)
-            dev.run_until(arrive)
-            dev._run_plant(arrive)  # sim:// steps the plant to each line's end, too
-            new = list(step.duties) + pad
-            if new != dev.duties:
-                dev.duties = new
-            dev._wd_tripped = False
-            dev._last_cmd_ms = dev.millis()
-            writer.row(step.row)
+            board.command(list(step.duties) + pad)
+            row(step.row)
             frames += 1
             evs = controller.events()
             if len(evs) > n_events:
@@ -210,7 +251,8 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
                     wname = wires[w] if isinstance(w, int) else str(w or "")
                     writer.event(ev["t_s"], wname, ev["kind"], str(ev.get("detail", "")))
                 n_events = len(evs)
-            probe.on_frame(SimpleNamespace(states=step.output.states, t_s=t_s))
+            snap.states, snap.t_s = step.output.states, t_s
+            probe.on_frame(snap)
             if t_s >= duration:
                 status, reason = "success", f"completed {duration:g} s"
                 break
@@ -222,6 +264,7 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
         interlock = str(exc).split(":")[0]
         writer.event(t_s, "", "interlock", str(exc))
         status, reason = "failed", str(exc)
+    board.sync()
     dev._run_plant(dev.now_us)
     dev.duties = [0] * n_dev
     writer.event(t_s, "", "safe_stop", "heaters off (fast path: duties zeroed in process)")
