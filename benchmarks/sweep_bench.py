@@ -11,11 +11,13 @@
 - ``dask``: the per-task overhead of the Dask backend (LocalCluster, 2 workers):
   the round trip of empty tasks, and, on real points, the share of the workers'
   time not spent in points (1 - sum of the points' own wall times / (wall x workers)).
-- ``fit``: ``smarig.fit.fit`` of five parameters of a synthetic 150 s binary run of
-  sma1 from three starts, serially and with the starts on a joblib pool of 2
-  (the result must be identical; the ratio of wall times). The pool is started
-  first and timed apart (``pool_start_s``: process start and imports, paid once
-  per ``smarig fit --jobs`` command).
+- ``fit``: ``smarig.fit.fit`` of sma1's default free set (14 parameters) on two
+  synthetic runs (a 150 s binary pulse and a 143 s train of minor loops, 5862
+  frames) from four starts, serially and with the starts on a joblib pool of 2, in the
+  order serial, pool, pool, serial (the results must be identical; the ratio of the
+  sums of wall times). The pool is started first and timed apart (``pool_start_s``:
+  process start, imports and the kernel's cache, paid once per ``smarig fit --jobs``
+  command).
 - ``identity-full`` (not in the default set: about 15 min on a loaded 2-core machine):
   the 3 x 3 x 4 PRFC sweep of tests/sweep/test_sweep_sim.py at full length (five
   cycles) with ``--jobs 2`` and ``--dask local``; wall times and whether the tables
@@ -143,40 +145,67 @@ def dask_overhead(tmp: Path) -> dict:
     return out
 
 
-def fit_scaling(tmp: Path) -> dict:
-    from smarig.fit import fit, load_run
-    from smarig.fit.synth import binary_duty, synth_run
+def _fit_runs(tmp: Path):
+    """Two synthetic runs of sma1 a user would fit it on: a 150 s binary pulse (5 V, 5 s)
+    and minor loops (triangles to 3, 4 and 5 V at 0.5 V/s, 30 s apart), noise seeds 1, 2."""
+    from smarig.fit import load_run
+    from smarig.fit.synth import binary_duty, synth_run, triangles_duration_s, triangles_duty
     from smarig.plant import preset, rig_preset
 
     truth = preset("sma1")
-    synth_run(tmp / "fitrun", truth, rig_preset("sma1"), binary_duty(5.0, 5.0), 150.0, seed=1,
-              preset_name="sma1", mode="binary")
-    data = load_run(tmp / "fitrun")
-    names = ["h0_w_m2k", "as_c", "af_c", "stroke_m", "r_m_ohm"]
+    synth_run(tmp / "fit_binary", truth, rig_preset("sma1"), binary_duty(5.0, 5.0), 150.0,
+              seed=1, preset_name="sma1", mode="binary")
+    peaks = [3.0, 4.0, 5.0]
+    synth_run(tmp / "fit_loops", truth, rig_preset("sma1"), triangles_duty(peaks, 0.5, rest_s=30.0),
+              triangles_duration_s(peaks, 0.5, rest_s=30.0), seed=2, preset_name="sma1",
+              mode="profile")
     base = replace(truth, h0_w_m2k=truth.h0_w_m2k * 0.92, as_c=truth.as_c + 1.5,
                    af_c=truth.af_c - 1.5, stroke_m=truth.stroke_m * 0.95,
                    r_m_ohm=truth.r_m_ohm + 0.004)
-    out: dict = {"starts": 3, "load_before": _load()}
-    fit([data], base, names, n_starts=1, workers=1)  # warm-up: imports, the kernel's cache
-    t0 = time.perf_counter()
-    serial = fit([data], base, names, n_starts=3, workers=1)
-    out["serial_s"] = round(time.perf_counter() - t0, 3)
+    return [load_run(tmp / "fit_binary"), load_run(tmp / "fit_loops")], base
+
+
+def fit_scaling(tmp: Path, starts: int = 4) -> dict:
+    """``smarig fit`` of sma1's default free set (14 parameters) on two runs (:func:`_fit_runs`)
+    from ``starts`` starts, serially and with the starts on a joblib pool of 2, in the order
+    serial, pool, pool, serial; the results must be identical."""
+    from smarig.fit import fit
+
+    runs, base = _fit_runs(tmp)
+    out: dict = {"starts": starts, "frames": [d.n for d in runs], "load_before": _load()}
+    fit(runs, base, n_starts=1, workers=1)  # warm-up: imports, the kernel's cache
+    walls: dict[str, list[float]] = {"serial": [], "jobs_2": []}
+    results = []
     with open_backend(jobs=2) as be:
         t0 = time.perf_counter()
-        list(be.map_unordered(_import_fit, [None, None]))  # start the pool and its imports
+        # start the pool; each worker imports the fit and loads the replay kernel
+        list(be.map_unordered(_warm_fit, [runs[:1], runs[:1]]))
         out["pool_start_s"] = round(time.perf_counter() - t0, 3)
-        t0 = time.perf_counter()
-        par = fit([data], base, names, n_starts=3, backend=be)
-        out["jobs_2_s"] = round(time.perf_counter() - t0, 3)
-    out["identical"] = (serial.wire == par.wire and serial.cost == par.cost
-                        and serial.start_costs == par.start_costs and serial.nfev == par.nfev)
-    out["speedup"] = round(out["serial_s"] / out["jobs_2_s"], 3)
+        for how in ("serial", "jobs_2", "jobs_2", "serial"):
+            t0 = time.perf_counter()
+            if how == "serial":
+                res = fit(runs, base, n_starts=starts, workers=1)
+            else:
+                res = fit(runs, base, n_starts=starts, backend=be)
+            walls[how].append(round(time.perf_counter() - t0, 3))
+            results.append(res)
+    out["serial_s"], out["jobs_2_s"] = walls["serial"], walls["jobs_2"]
+    first = results[0]
+    out["identical"] = all(
+        r.wire == first.wire and r.cost == first.cost and r.start_costs == first.start_costs
+        and r.nfev == first.nfev and r.warnings == first.warnings for r in results)
+    out["nfev"] = first.nfev
+    out["speedup"] = round(sum(walls["serial"]) / sum(walls["jobs_2"]), 3)
     out["load_after"] = _load()
     return out
 
 
-def _import_fit(_):
-    import smarig.fit.core  # noqa: F401
+def _warm_fit(runs):
+    from smarig.fit.replay import replay
+    from smarig.plant import preset
+
+    replay(preset("sma1"), runs[0])
+    return []
 
 
 def _fake_batch(tasks):

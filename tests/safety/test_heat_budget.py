@@ -96,3 +96,46 @@ def test_limits_must_be_finite_and_above_ambient():
         budget_for(preset("sma1"), PULSE, max_temp_c=20.0)
     with pytest.raises(ValueError):
         budget_for(preset("sma1"), PULSE, max_temp_c=math.inf)
+
+
+def _reference_update(sup, t_s, duties, r_ohm):
+    """HeatSupervisor.update as first written, on HeatLimits.step_c: the estimate, then the
+    one-interval look-ahead on every heated wire."""
+    prev, sup._t = sup._t, t_s
+    if prev is None or not t_s > prev:
+        return None
+    dt, trip = t_s - prev, None
+    for k, lim in enumerate(sup.limits):
+        r, d = r_ohm[k], float(duties[k])
+        t_c = lim.step_c(sup.temps_c[k], d, dt, r)
+        sup.temps_c[k] = t_c
+        sup.peaks_c[k] = max(sup.peaks_c[k], t_c)
+        if trip is None and (t_c >= lim.max_temp_c or (
+                d > 0 and lim.step_c(t_c, d, dt, r) >= lim.max_temp_c)):
+            trip = sup.names[k]
+    return trip
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_supervisor_is_its_reference_to_the_last_bit(seed):
+    """The supervisor's written-out update (constants read once, the look-ahead skipped
+    where it cannot reach the limit) gives the estimates and the trip frame of the plain
+    step_c form exactly, through long heating up to the trip, cooling and jittered frames."""
+    import random
+
+    rnd = random.Random(seed)
+    lims = [budget_for(preset("sma1"), PULSE), budget_for(preset("sma2"), PULSE, ambient_c=30.0)]
+    fast, ref = HeatSupervisor(lims, ["a", "b"]), HeatSupervisor(lims, ["a", "b"])
+    t, trips = 0.0, 0
+    for i in range(6000):
+        t += rnd.choice([0.05, 0.05, 0.049, 0.051, 0.1])  # device ms steps, as the clock gives
+        heat = (i // 300) % 2 == 0
+        duties = [rnd.choice([255, 200]) if heat else 0, rnd.choice([0, 40, 255])]
+        r = [rnd.uniform(3.0, 5.0) if rnd.random() > 0.05 else math.nan, rnd.uniform(3.0, 5.0)]
+        got, want = fast.update(t, duties, r), _reference_update(ref, t, duties, r)
+        assert fast.temps_c == ref.temps_c and fast.peaks_c == ref.peaks_c
+        assert (got is None) == (want is None)
+        if got is not None:
+            trips += 1
+            assert got.startswith(f"interlock heat_budget: {want} ")
+    assert trips > 0  # the sequence reached the limit, so the look-ahead's trips were compared

@@ -123,9 +123,13 @@ class HeatLimits:
         """The constants of :meth:`power_w` and :meth:`step_c`, read once (the wire's are
         properties computed on every access)."""
         w, c = self.wire, self.circuit
-        return (w.heat_capacity_j_k, w.h0_w_m2k, w.h_slope_w_m2k2, 0.5 * w.h0_w_m2k,
-                w.surface_m2, w.ambient_c, self.r_hot_ohm, c.supply_v, c.r_shunt_ohm,
-                c.r_ds_on_ohm, c.r_series_ohm, c.pulse_fraction, w.r_lead_ohm)  # fmt: skip
+        cap, h0, hs, area = w.heat_capacity_j_k, w.h0_w_m2k, w.h_slope_w_m2k2, w.surface_m2
+        # whether HeatSupervisor.update may bound its look-ahead (see there)
+        bound = hs >= 0.0 and h0 > 0.0 and area > 0.0 and cap > 0.0 and (
+            _SUBSTEP_S * h0 * area / cap <= 0.5)
+        return (cap, h0, hs, 0.5 * h0, area, w.ambient_c, self.r_hot_ohm, c.supply_v,
+                c.r_shunt_ohm, c.r_ds_on_ohm, c.r_series_ohm, c.pulse_fraction, w.r_lead_ohm,
+                bound)  # fmt: skip
 
     def on_fraction(self, duty: float) -> float:
         d = min(max(duty, 0.0), float(PWM_MAX)) / PWM_MAX
@@ -328,20 +332,51 @@ class HeatSupervisor:
         if prev is None or not t_s > prev:
             return None
         dt = t_s - prev
+        n_sub = max(1, math.ceil(dt / _SUBSTEP_S))
+        h = dt / n_sub
         trip = None
+        temps, peaks = self.temps_c, self.peaks_c
+        n_r = len(r_ohm)
         for k, lim in enumerate(self.limits):
             if lim is None:
                 continue
-            r = r_ohm[k] if k < len(r_ohm) else math.nan
+            r = r_ohm[k] if k < n_r else math.nan
             d = float(duties[k])
             p = lim.power_w(d, r)
-            t_c = lim.advance_c(self.temps_c[k], p, dt)
-            self.temps_c[k] = t_c
-            self.peaks_c[k] = max(self.peaks_c[k], t_c)
+            # HeatLimits.advance_c written out (this runs for every wire of every frame)
+            c, h0, hs, hmin, area, amb = lim._k[:6]
+            t_c = temps[k]
+            for _ in range(n_sub):
+                hh = h0 + hs * (t_c - amb)
+                if hmin > hh:
+                    hh = hmin
+                t_c += h * (p - hh * area * (t_c - amb)) / c
+            temps[k] = t_c
+            if t_c > peaks[k]:  # max(peak, t_c)
+                peaks[k] = t_c
+            if trip is not None:
+                continue
             # one interval ahead: the heaters go off before the estimate passes the
             # limit, not one frame after
-            if trip is None and (t_c >= lim.max_temp_c or (
-                    d > 0 and lim.advance_c(t_c, p, dt) >= lim.max_temp_c)):
+            top = lim.max_temp_c
+            ahead = t_c >= top
+            # The look-ahead is not run where it cannot reach the limit: each substep
+            # from T ends at most max(T, T_amb) + h P / C (the loss is >= 0 above ambient;
+            # below it, with h(T) <= h0 and h h0 A_s / C <= 1, a step cannot pass ambient
+            # by more than h P / C), so n substeps end at most max(T, T_amb) + dt P / C.
+            if (not ahead and d > 0 and lim._k[13] and p >= 0.0
+                    and (t_c if t_c > amb else amb) + dt * p / c * (1.0 + 1e-9)
+                    + 1e-9 * (abs(top) + 1.0) < top):
+                continue
+            if not ahead and d > 0:
+                t_a = t_c
+                for _ in range(n_sub):
+                    hh = h0 + hs * (t_a - amb)
+                    if hmin > hh:
+                        hh = hmin
+                    t_a += h * (p - hh * area * (t_a - amb)) / c
+                ahead = t_a >= top
+            if ahead:
                 trip = (
                     f"interlock heat_budget: {self.names[k]} estimated at {t_c:.0f} °C, reaching "
                     f"its limit of {lim.max_temp_c:g} °C (budget: {lim.max_full_s:.1f} s at full "

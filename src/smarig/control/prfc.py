@@ -473,24 +473,27 @@ class PRFCController:
 
     def _recovered(self, k: int, r: float, t: float, disp_mm: float) -> bool:
         """A released wire is martensite again (see the module docstring)."""
-        w, p, s = self._w[k], self.s.phase[k], self.s
+        w, s = self._w[k], self.s
         if w.state is WireState.MARTENSITE:
             return True
         if w.state is not WireState.RELEASED:
             return False
+        hist = w.hist
         if math.isfinite(r):
             a = self._alpha(t, w)
-            w.ema = r if not math.isfinite(w.ema) else w.ema + (r - w.ema) * a
-            w.d_ema = disp_mm if not math.isfinite(w.d_ema) else w.d_ema + (disp_mm - w.d_ema) * a
+            ema, d_ema = w.ema, w.d_ema
+            w.ema = r if not math.isfinite(ema) else ema + (r - ema) * a
+            w.d_ema = d_ema = disp_mm if not math.isfinite(d_ema) else d_ema + (disp_mm - d_ema) * a
             w.t_ema = t
-            w.hist.append((t, w.d_ema))
-            while len(w.hist) > 1 and w.hist[1][0] <= t - s.flat_s:
-                w.hist.popleft()
+            hist.append((t, d_ema))
+            while len(hist) > 1 and hist[1][0] <= t - s.flat_s:
+                hist.popleft()
         dt = t - w.released_at
         if dt >= s.max_cool_s:
             return True
-        if dt < s.min_cool_s or not w.hist or w.hist[0][0] > t - s.flat_s + 0.1:
+        if dt < s.min_cool_s or not hist or hist[0][0] > t - s.flat_s + 0.1:
             return False
+        p = s.phase[k]
         level = p.r_ms_ohm + s.martensite_fraction * (p.r_mf_ohm - p.r_ms_ohm)
         return w.ema >= level and abs(w.d_ema - w.hist[0][1]) < s.flat_mm
 
@@ -534,10 +537,18 @@ class PRFCController:
         t = sample.t_s
         s = self.s
         if not self._done:
+            r_ohm = sample.r_ohm
             for k, w in enumerate(self._w):
-                r = sample.r_ohm[k]
-                p = s.phase[k]
-                if w.state is WireState.HEATING:
+                r = r_ohm[k]
+                st = w.state
+                if st is WireState.HOLDING:
+                    w.duty = w.hold.update(r, t)
+                    w.ref = w.hold.reference
+                elif st is WireState.RELEASED:
+                    if self._recovered(k, r, t, sample.disp_mm):
+                        self._set(k, WireState.MARTENSITE, t)
+                elif st is WireState.HEATING:
+                    p = s.phase[k]
                     heated = t - w.since
                     done = self._heating_done(k, r, t) if heated >= s.min_heat_s else ""
                     if not done and heated >= self.heat_time[k] and self._contracting(k):
@@ -558,13 +569,8 @@ class PRFCController:
                         self._event(k, "heat_off", t, kind)
                         self._cut_all(k, t, why)
                         break
-                elif w.state is WireState.SETTLING:
+                elif st is WireState.SETTLING:
                     self._settling(k, r, t)
-                elif w.state is WireState.HOLDING:
-                    w.duty = w.hold.update(r, t)
-                    w.ref = w.hold.reference
-                elif w.state is WireState.RELEASED and self._recovered(k, r, t, sample.disp_mm):
-                    self._set(k, WireState.MARTENSITE, t)
             if not self._done:
                 self._schedule(sample)
         return self._output(t)

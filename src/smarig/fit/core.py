@@ -35,6 +35,7 @@ import time
 from collections.abc import Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -260,7 +261,8 @@ def _solve_start(
     """One start of a multi-start, in a backend worker: (index, cost, x, nfev, caches)."""
     base, names, runs, x0, max_nfev, k = job
     prob = FitProblem(base, names, runs)
-    _solve(prob, [x0], max_nfev)
+    with _one_blas_thread():
+        _solve(prob, [x0], max_nfev)
     cost, x = prob.solutions[0]
     return k, cost, x, prob.nfev, prob._cache, prob._jcache
 
@@ -404,6 +406,36 @@ def fit(
     t0 = time.perf_counter()
     if not runs:
         raise FitError("fit: expected at least one run, got none")
+    with _one_blas_thread():
+        return _fit_pooled(runs, base, free, n_starts, seed, rel_tol, fix_undetermined,
+                           max_nfev, workers, backend, t0)
+
+
+def _one_blas_thread() -> Any:
+    """The fit's linear algebra (least_squares' trust region, the covariance) on one BLAS
+    thread, in this process and in a backend's workers alike: OpenBLAS on several threads
+    splits its sums differently, so a start run in a worker (one thread, as joblib's
+    workers are) would end in other last bits than the same start run here (seen on a
+    4-start fit of two runs of about 3000 frames: the three workers' start costs differed
+    in the 16th digit)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def _fit_pooled(
+    runs: Sequence[FitData],
+    base: WireParams,
+    free: Sequence[str] | None,
+    n_starts: int,
+    seed: int,
+    rel_tol: float,
+    fix_undetermined: bool,
+    max_nfev: int,
+    workers: int | None,
+    backend: Backend | None,
+    t0: float,
+) -> FitResult:
     names = expand(list(free) if free is not None else default_free(base), base)
     base = _with_ambient(base, runs[0].ambient_c)
     if workers is None and backend is not None and backend.workers > 1:

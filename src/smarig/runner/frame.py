@@ -30,6 +30,7 @@ from smarig.record.writer import RowHead, RowTail, WireCells
 from smarig.runner.interlocks import Interlocks, heat_limits
 from smarig.runner.modes import build_controller
 from smarig.signal import Calibration, StreamingButter, WireCalibration
+from smarig.signal.calibration import MIN_SENSE_V
 from smarig.types import PWM_MAX, Flags, Frame
 
 
@@ -120,6 +121,7 @@ class FrameProcessor:
         # a controller's own per-frame columns (e.g. the tracking mode's model state),
         # written after the standard ones
         self.extra_columns: tuple[str, ...] = tuple(getattr(controller, "extra_columns", ()))
+        self._n_extra = len(self.extra_columns)
 
     @classmethod
     def from_recipe(
@@ -165,14 +167,15 @@ class FrameProcessor:
         filters = self.filters
         taps = frame.taps
         fd = frame.duties
-        resistance = Calibration.resistance
         volts = []
         r_f = []
         r_r = []
         for k in range(n):
             c1, c2, c3 = taps[k]
             v1, v2, v3 = c1 * vscale, c2 * vscale, c3 * vscale
-            r = resistance(v1, v2, v3, shunts[k])
+            # Calibration.resistance (eq. 3-1), written out
+            sense = v2 - v3
+            r = math.nan if sense < MIN_SENSE_V else shunts[k] * (v1 - v2) / sense
             volts.append((c1, c2, c3, v1, v2, v3))
             r_r.append(r)
             r_f.append(filters[k](r))
@@ -186,9 +189,10 @@ class FrameProcessor:
                 raise InterlockTripped(trip)
         cal = self.cal
         disp_v = frame.disp * vscale
-        if self._zero_v is None:
-            self._zero_v = disp_v
-        disp_mm = (disp_v - self._zero_v) * cal.disp_mm_per_v
+        zero_v = self._zero_v
+        if zero_v is None:
+            zero_v = self._zero_v = disp_v
+        disp_mm = (disp_v - zero_v) * cal.disp_mm_per_v
         force = (frame.load * vscale - cal.load_zero_v) * cal.load_n_per_v
         r_ft = tuple(r_f)
         r_rt = tuple(r_r)
@@ -212,7 +216,7 @@ class FrameProcessor:
             row += (r_r[k], r_f[k], d, duties[k], duty_to_volts(d),
                     states[k] if k < n_states else "", refs[k])  # fmt: skip
         row += (frame.disp, disp_mm, frame.load, force, out.ref_mm, out.state)
-        n_extra = len(self.extra_columns)
+        n_extra = self._n_extra
         if n_extra:
             ex = tuple(out.extra)[:n_extra]
             row += [*ex, *([None] * (n_extra - len(ex)))]

@@ -75,14 +75,18 @@ class StreamingButter:
             return self._y
         z = self._z
         if z is None:
-            z = [zi * x for zi in self._zi_unit]
+            z = self._z = [zi * x for zi in self._zi_unit]
         b, a = self._b, self._a
         y = b[0] * x + z[0]
         n = len(z)
-        for i in range(n - 1):
-            z[i] = b[i + 1] * x + z[i + 1] - a[i + 1] * y
-        z[n - 1] = b[n] * x - a[n] * y
-        self._z = z
+        if n == 3:  # the thesis's order, written out (the same operations as the loop)
+            z[0] = b[1] * x + z[1] - a[1] * y
+            z[1] = b[2] * x + z[2] - a[2] * y
+            z[2] = b[3] * x - a[3] * y
+        else:
+            for i in range(n - 1):
+                z[i] = b[i + 1] * x + z[i + 1] - a[i + 1] * y
+            z[n - 1] = b[n] * x - a[n] * y
         self._y = y
         return y
 

@@ -128,11 +128,13 @@ def _draw(noise: Any, ist: Any) -> float:
 
 @_jit
 def board_frame(P: Any, S: Any, E: Any, OUT: Any, ints: Any, floats: Any, noise: Any,
-                finish: bool, tick: bool) -> None:
+                finish: bool, tick: bool) -> int:
     """``finish``: the previous frame's duties (``new``) arrive (plant to the arrival, then
     the duties and the watchdog's reference); ``tick``: plant to the next tick and sample it
     into ``fields`` (and its line's arrival into ``ist[_ARRIVE]``). ``ints`` and ``floats``
-    hold the board's integer and float arrays end to end (see :class:`CompiledBoard`)."""
+    hold the board's integer and float arrays end to end (see :class:`CompiledBoard`).
+
+    Returns twice the noise draws left in ``noise``, plus 1 when the watchdog tripped."""
     n = P.shape[0]
     ist = ints[:_NI]
     duties = ints[_NI:_NI + n]
@@ -155,7 +157,7 @@ def board_frame(P: Any, S: Any, E: Any, OUT: Any, ints: Any, floats: Any, noise:
         ist[_WD_TRIP] = 0
         ist[_LAST_CMD] = (ist[_NOW] - ist[_CLOCK0]) // 1000
     if not tick:
-        return
+        return 2 * (noise.shape[0] - ist[_NOISE_I])
     t = ist[_NEXT]
     _plant_to(P, S, E, OUT, ist, fst, duties, win, rs, c0, cdiff, dbuf, t)
     ist[_NOW] = t
@@ -224,6 +226,7 @@ def board_frame(P: Any, S: Any, E: Any, OUT: Any, ints: Any, floats: Any, noise:
     for j in range(fields.shape[0]):
         nbytes += _digits(fields[j])
     ist[_ARRIVE] = t + n * PULSE_US + int(np.rint(nbytes * US_PER_BYTE))
+    return 2 * (noise.shape[0] - ist[_NOISE_I]) + ist[_WD_EVENT]
 
 
 def _max_line_bytes(n: int) -> int:
@@ -247,7 +250,7 @@ class CompiledBoard:
     line waiting; the board takes over its clock, duties and the rig's state and
     noise stream (``dev`` is not to be stepped after). :meth:`frame` runs to the
     next tick and gives its fields; :meth:`command` delivers the duties the host
-    answered with; :meth:`sync` writes the state back into ``dev`` and its rig
+    answered with (or :meth:`frame` does, given them, in the same call); :meth:`sync` writes the state back into ``dev`` and its rig
     (and :meth:`truth` is the rig's truth now).
     """
 
@@ -294,7 +297,8 @@ class CompiledBoard:
         self._nz = nz
         ist[_NOISE_ON] = int(nz.enabled)
         self.noise = np.array(nz._buf[nz._i:], dtype=np.float64)
-        self._need = 9 * n + 2  # noise draws of one frame
+        self._need = 9 * n + 2 if nz.enabled else 0  # noise draws of one frame
+        self._left = len(self.noise)
         self._plant = (rig._P, rig._S, rig._E, rig._OUT)
         self._fn = board_frame
 
@@ -310,20 +314,26 @@ class CompiledBoard:
             left += nz._block
         self.noise = np.concatenate(parts)
         self.ist[_NOISE_I] = 0
+        self._left = len(self.noise)
 
-    def frame(self) -> list[int]:
-        """Run to the next tick: its fields (``seq, t_ms, flags, taps..., disp, load,
+    def frame(self, duties: Any = None) -> list[int]:
+        """Deliver ``duties`` first when given (:meth:`command`, in the same compiled call),
+        then run to the next tick: its fields (``seq, t_ms, flags, taps..., disp, load,
         duties...``), as :meth:`smarig.sim.firmware.SmarigFirmware._sample` gives them."""
-        ist = self.ist
-        if ist[_NOISE_ON] and len(self.noise) - ist[_NOISE_I] < self._need:
+        if self._left < self._need:
             self._refill()
         P, S, E, OUT = self._plant
-        self._fn(P, S, E, OUT, self.ints, self.floats, self.noise, False, True)
-        if ist[_WD_EVENT]:
+        if duties is None:
+            got = self._fn(P, S, E, OUT, self.ints, self.floats, self.noise, False, True)
+        else:
+            self.new[:] = duties
+            got = self._fn(P, S, E, OUT, self.ints, self.floats, self.noise, True, True)
+        self._left = got >> 1
+        if got & 1:
             from smarig.sim.firmware import log
 
             log.info("watchdog tripped at t=%d ms (last command at %d ms)",
-                     int(self.fields[1]), int(ist[_LAST_CMD]))
+                     int(self.fields[1]), int(self.ist[_LAST_CMD]))
         return self.fields.tolist()  # type: ignore[no-any-return]
 
     def command(self, duties: Any) -> None:

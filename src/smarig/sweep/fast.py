@@ -52,7 +52,9 @@ class _EmulatedBoard:
         self.dev = dev
         self._arrive = dev.now_us
 
-    def frame(self) -> list[int]:
+    def frame(self, duties: list[int] | None = None) -> list[int]:
+        if duties is not None:
+            self.command(duties)
         dev = self.dev
         tick = dev._next_tick_us
         dev.run_until(tick)
@@ -136,15 +138,16 @@ class _MemoryRecord:
         cols: dict[str, Any] = {}
         by_col = list(zip(*self.rows, strict=True)) if self.rows else [()] * len(self.columns)
         for name, vals in zip(self.columns, by_col, strict=True):
-            types = set(map(type, vals))
             if name in STRING_COLUMNS or name.endswith(STRING_SUFFIXES):
-                if types <= {str}:
+                if set(map(type, vals)) <= {str}:
                     cols[name] = np.array(vals, dtype=str)
                 else:
                     cols[name] = np.array(["" if v is None else str(v) for v in vals], dtype=str)
                 continue
             a = np.array(vals, dtype=float)  # None -> nan
-            if any(issubclass(t, float) for t in types):
+            # a column holding any float is written with %.6g; ints are written as they are
+            if vals and (isinstance(vals[0], float)
+                         or any(issubclass(t, float) for t in set(map(type, vals)))):
                 a = _six_digits(a)
             cols[name] = a
         return RunData(self.path, cols, self.meta, summary, self.events, list(self.wires))
@@ -230,9 +233,11 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
     flags_of: dict[int, Flags] = {}
     step_of = proc.step
     row = writer.row
+    pending: list[int] | None = None  # duties not yet delivered (they go with the next tick)
     try:
         while True:
-            f = board.frame()
+            f = board.frame(pending)
+            pending = None
             fl = flags_of.get(f[2])
             if fl is None:
                 fl = flags_of[f[2]] = Flags(f[2])
@@ -240,8 +245,6 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
             frame = Frame(f[0], f[1], fl, taps, f[i], f[i + 1], tuple(f[i + 2 :]))
             t_s = clock.update(f[0], f[1], 0.0)
             step = step_of(frame, t_s)
-            # the duties reach the board when the frame's line has been sent
-            board.command(list(step.duties) + pad)
             row(step.row)
             frames += 1
             evs = controller.events()
@@ -251,7 +254,14 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
                     wname = wires[w] if isinstance(w, int) else str(w or "")
                     writer.event(ev["t_s"], wname, ev["kind"], str(ev.get("detail", "")))
                 n_events = len(evs)
-            snap.states, snap.t_s = step.output.states, t_s
+            # the duties reach the board when the frame's line has been sent: with the
+            # next tick's call, unless the probe reads the plant's truth in between
+            states = step.output.states
+            if probe.wants_truth(states, t_s):
+                board.command(list(step.duties) + pad)
+            else:
+                pending = list(step.duties) + pad
+            snap.states, snap.t_s = states, t_s
             probe.on_frame(snap)
             if t_s >= duration:
                 status, reason = "success", f"completed {duration:g} s"
@@ -264,6 +274,8 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
         interlock = str(exc).split(":")[0]
         writer.event(t_s, "", "interlock", str(exc))
         status, reason = "failed", str(exc)
+    if pending is not None:
+        board.command(pending)
     board.sync()
     dev._run_plant(dev.now_us)
     dev.duties = [0] * n_dev

@@ -124,16 +124,22 @@ class _TruthProbe:
             self.creep[k] = lost if self.creep[k] is None else max(self.creep[k] or 0.0, lost)
             self._hold[k] = None
 
+    def wants_truth(self, states: Sequence[str], t_s: float) -> bool:
+        """Whether :meth:`on_frame` reads the plant's truth for a frame of these states."""
+        states = states[: len(self.wires)]
+        if "holding" not in states:
+            return False
+        if t_s - self._last_t >= self.PERIOD_S:
+            return True
+        return any(s == "holding" and self._hold[k] is None for k, s in enumerate(states))
+
     def on_frame(self, snap: Any) -> None:
         states = snap.states[: len(self.wires)]
-        began = False
+        want = self.wants_truth(states, snap.t_s)
         for k, s in enumerate(states):
-            if s != "holding":
-                if self._hold[k] is not None:
-                    self._close(k)
-            elif self._hold[k] is None:
-                began = True
-        if "holding" not in states or (not began and snap.t_s - self._last_t < self.PERIOD_S):
+            if s != "holding" and self._hold[k] is not None:
+                self._close(k)
+        if not want:
             return
         plant = getattr(getattr(self.link, "port", None), "plant", None)
         if plant is None:
