@@ -53,6 +53,7 @@ __all__ = [
 #: training (around 150-200 °C for these wires), above the thesis's pulses.
 DEFAULT_MAX_TEMP_C = 120.0
 _SUBSTEP_S = 0.05  # longest integration step of the estimate (tau is ~15 s)
+_DUTY_TOP = float(PWM_MAX)
 
 
 @dataclass(frozen=True)
@@ -138,13 +139,16 @@ class HeatLimits:
     def power_w(self, duty: float, r_ohm: float = math.nan) -> float:
         """Joule power (W) at ``duty`` (0..255) and measured ``r_ohm`` (the larger of it
         and ``r_hot_ohm``; nan: ``r_hot_ohm``): :meth:`Circuit.power_w`, written out."""
+        # max(a, b) and min(a, b) as the builtins compute them (b if b > a else a), inline
         k = self._k
         r_hot = k[6]
-        r = r_hot if not math.isfinite(r_ohm) else max(r_ohm, r_hot)
-        d = min(max(duty, 0.0), float(PWM_MAX)) / PWM_MAX
+        r = r_hot if not math.isfinite(r_ohm) else (r_hot if r_hot > r_ohm else r_ohm)
+        d = 0.0 if 0.0 > duty else duty
+        d = (_DUTY_TOP if _DUTY_TOP < d else d) / PWM_MAX
         f = d + (1.0 - d) * k[11]
         i = k[7] / (r + k[8] + k[9] + k[10])
-        return f * i * i * max(r - k[12], 0.0)
+        lead = r - k[12]
+        return f * i * i * (0.0 if 0.0 > lead else lead)
 
     def step_c(self, t_c: float, duty: float, dt_s: float, r_ohm: float = math.nan) -> float:
         """The estimate after ``dt_s`` at ``duty`` from ``t_c`` (°C)."""

@@ -741,13 +741,9 @@ class PRFCController:
             overall = "heating"
         else:
             overall = "holding" if self._held else "cooling"
-        return Output(
-            duties=tuple(out),
-            states=tuple([w.state._value_ for w in self._w]),
-            state=overall,
-            r_ref_ohm=tuple([w.ref for w in self._w]),
-            done=self._done,
-        )
+        # positional: duties, states, state, r_ref_ohm, ref_mm, done
+        return Output(tuple(out), tuple([w.state._value_ for w in self._w]), overall,
+                      tuple([w.ref for w in self._w]), None, self._done)
 
     def events(self) -> list[dict]:
         return list(self._events)

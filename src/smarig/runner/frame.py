@@ -184,7 +184,7 @@ class FrameProcessor:
             # what heated each wire since the previous frame: the larger of what
             # was commanded and what the device says it applied
             last = self._last_cmd
-            trip = heat.update(t_s, [max(last[k], fd[k]) for k in range(n)], r_f)
+            trip = heat.update(t_s, [fd[k] if fd[k] > last[k] else last[k] for k in range(n)], r_f)
             if trip is not None:
                 raise InterlockTripped(trip)
         cal = self.cal

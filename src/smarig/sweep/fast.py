@@ -257,12 +257,13 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
             # the duties reach the board when the frame's line has been sent: with the
             # next tick's call, unless the probe reads the plant's truth in between
             states = step.output.states
-            if probe.wants_truth(states, t_s):
+            want = probe.wants_truth(states, t_s)
+            if want:
                 board.command(list(step.duties) + pad)
             else:
                 pending = list(step.duties) + pad
             snap.states, snap.t_s = states, t_s
-            probe.on_frame(snap)
+            probe.on_frame(snap, want)
             if t_s >= duration:
                 status, reason = "success", f"completed {duration:g} s"
                 break

@@ -133,9 +133,11 @@ class _TruthProbe:
             return True
         return any(s == "holding" and self._hold[k] is None for k, s in enumerate(states))
 
-    def on_frame(self, snap: Any) -> None:
+    def on_frame(self, snap: Any, want: bool | None = None) -> None:
+        """``want``: :meth:`wants_truth` of this frame, when the caller has it already."""
         states = snap.states[: len(self.wires)]
-        want = self.wants_truth(states, snap.t_s)
+        if want is None:
+            want = self.wants_truth(states, snap.t_s)
         for k, s in enumerate(states):
             if s != "holding" and self._hold[k] is not None:
                 self._close(k)
