@@ -85,7 +85,8 @@ def sweep(args: argparse.Namespace) -> int:
     if fmt == "parquet" and not have_pyarrow():
         raise RecipeError("--table-format parquet: pyarrow is not installed; use csv")
     out = Path(args.out) if args.out else _default_out(mode)
-    print(f"sweep {out}: {spec.n_points} points of {mode} on sim:// (through the runner)")
+    how = "through the runner" if args.via_port else "in process, the fast path"
+    print(f"sweep {out}: {spec.n_points} points of {mode} on sim:// ({how})")
 
     def progress(rec: dict, n: int, total: int) -> None:
         if args.quiet:

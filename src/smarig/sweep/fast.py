@@ -113,14 +113,12 @@ class _MemoryRecord:
         self.wires = wires
         self.columns = frame_columns(wires, extra)
         self.rows: list[list[Any]] = []
+        self.row = self.rows.append  # one frame's row (a method call less per frame)
         self.events: list[dict[str, Any]] = []
         self.meta: dict[str, Any] = {}
 
     def write_meta(self, meta: dict[str, Any]) -> None:
         self.meta = meta
-
-    def row(self, values: list[Any]) -> None:
-        self.rows.append(values)
 
     def event(self, t_s: float, wire: str, kind: str, detail: str = "") -> None:
         self.events.append({"t_s": float(f"{t_s:.6g}"), "wire": wire, "kind": kind,
