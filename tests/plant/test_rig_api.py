@@ -158,3 +158,21 @@ def test_pulse_split_equals_mean_duty():
         )
     assert worst_d < 0.005  # mm
     assert worst_t < 0.2  # K
+
+
+def test_step_repeat_is_that_many_steps_to_the_last_bit():
+    """Rig.step_repeat (the settle's compiled time loop) against the Python loop of step."""
+    import numpy as np
+
+    from smarig.plant import Rig
+
+    a = Rig.from_presets(["sma1", "sma2"], seed=1)
+    b = Rig.from_presets(["sma1", "sma2"], seed=1)
+    for duties, n in (([0.022, 0.022], 400), ([1.0, 0.3], 37), ([0.0, 0.0], 1)):
+        for _ in range(n):
+            a.step(0.05, duties)
+        b.step_repeat(0.05, duties, n)
+        assert a.truth() == b.truth()
+        assert np.array_equal(a._S, b._S) and np.array_equal(a._E, b._E) and a.t_s == b.t_s
+    b.step_repeat(0.05, [0.5, 0.5], 0)  # no step
+    assert a.truth() == b.truth()

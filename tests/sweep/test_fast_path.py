@@ -123,3 +123,13 @@ def test_in_memory_record_is_the_written_one(tmp_path_factory, prfc):
     for (wa, xa), (wb, xb) in zip(fa, fb, strict=True):
         assert wa == wb
         np.testing.assert_allclose(xa, xb, atol=1e-3)
+
+
+def test_the_fast_paths_frame_has_a_frames_fields():
+    """The object the fast path hands FrameProcessor.step names exactly a Frame's fields."""
+    from dataclasses import fields
+
+    from smarig.sweep.fast import _FrameFields
+    from smarig.types import Frame
+
+    assert _FrameFields.__slots__ == tuple(f.name for f in fields(Frame))

@@ -126,9 +126,7 @@ def settle(
     if duration_s <= 0.0:
         return
     frac = pulse_s / sample_s
-    duties = [frac] * rig.n_wires
-    for _ in range(int(round(duration_s / sample_s))):
-        rig.step(sample_s, duties)
+    rig.step_repeat(sample_s, [frac] * rig.n_wires, int(round(duration_s / sample_s)))
 
 
 def binary_cycle(

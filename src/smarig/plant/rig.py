@@ -157,6 +157,23 @@ class Rig:
         self.t_s += dt_s
         self._update_mechanics()
 
+    def step_repeat(self, dt_s: float, duties: Sequence[float], steps: int) -> None:
+        """``steps`` calls of :meth:`step` with the same ``dt_s`` and ``duties``, the time
+        loop in compiled code (:func:`smarig.plant.kernel.run_wires`): the same numbers
+        to the last bit, without the Python call per step."""
+        if steps <= 0:
+            return
+        self.step(dt_s, duties)  # checks the arguments; the first step
+        if steps == 1:
+            return
+        k = self._kernel
+        rows = np.tile(self._duties, (steps - 1, 1))
+        k.run_wires(self._P, self._S, self._E, self._OUT, dt_s, rows, 0,
+                    np.zeros((0, len(self.wires), self._OUT.shape[1])))
+        for _ in range(steps - 1):
+            self.t_s += dt_s
+        self._update_mechanics()
+
     def _update_mechanics(self) -> None:
         out = self._OUT
         su = 0.0

@@ -229,6 +229,17 @@ def board_frame(P: Any, S: Any, E: Any, OUT: Any, ints: Any, floats: Any, noise:
     return 2 * (noise.shape[0] - ist[_NOISE_I]) + ist[_WD_EVENT]
 
 
+def _entry_point(fn: Any) -> Any:
+    """The compiled function of numba dispatcher ``fn`` once it has its one signature: called
+    directly it skips the dispatcher's type resolution, about a microsecond of every call
+    (its arguments' types never change here). ``fn`` itself without numba."""
+    try:
+        sigs = fn.signatures
+        return fn.overloads[sigs[0]].entry_point if len(sigs) == 1 else fn
+    except (AttributeError, KeyError, IndexError):
+        return fn
+
+
 def _max_line_bytes(n: int) -> int:
     """The longest frame line of an ``n``-wire board (``seq`` and ``t_ms`` at 2**32 - 1)."""
     return 2 + 10 + 1 + 10 + 1 + 2 + 1 + (3 * n) * 5 + 2 * 5 + n * 4 - 1 + 7
@@ -300,7 +311,8 @@ class CompiledBoard:
         self._need = 9 * n + 2 if nz.enabled else 0  # noise draws of one frame
         self._left = len(self.noise)
         self._plant = (rig._P, rig._S, rig._E, rig._OUT)
-        self._fn = board_frame
+        self._wires = range(n)
+        self._fn: Any = board_frame
 
     def _refill(self) -> None:
         """Keep the draws of the next frame ready: the rest of the block, then the rig's
@@ -326,8 +338,12 @@ class CompiledBoard:
         if duties is None:
             got = self._fn(P, S, E, OUT, self.ints, self.floats, self.noise, False, True)
         else:
-            self.new[:] = duties
+            new = self.new
+            for j in self._wires:
+                new[j] = duties[j]
             got = self._fn(P, S, E, OUT, self.ints, self.floats, self.noise, True, True)
+        if self._fn is board_frame:
+            self._fn = _entry_point(board_frame)
         self._left = got >> 1
         if got & 1:
             from smarig.sim.firmware import log
@@ -339,7 +355,9 @@ class CompiledBoard:
     def command(self, duties: Any) -> None:
         """The host's answer to the last frame, ``duties`` (0..255 per wire), arrives when
         that frame's line has been sent: the plant runs to then, and the duties apply."""
-        self.new[:] = duties
+        new = self.new
+        for j in self._wires:
+            new[j] = duties[j]
         P, S, E, OUT = self._plant
         self._fn(P, S, E, OUT, self.ints, self.floats, self.noise, True, False)
 

@@ -3,9 +3,10 @@
 :func:`simulate_fast` runs a recipe on the same simulated rig as ``sim://``
 (the URL's plant, settled the same way, :func:`smarig.sim.protocol_sim.build_device`)
 and the same emulated firmware's sample tick (watchdog, measurement-pulse
-windows, the taps' averaged conversions: :meth:`smarig.sim.firmware.SmarigFirmware._sample`),
-but hands each tick's fields to the run's :class:`smarig.runner.frame.FrameProcessor`
-as a :class:`~smarig.types.Frame` directly. What it leaves out is what sits
+windows, the taps' averaged conversions: :meth:`smarig.sim.firmware.SmarigFirmware._sample`,
+compiled: :mod:`smarig.sim.fastboard`), but hands each tick's fields to the run's
+:class:`smarig.runner.frame.FrameProcessor` directly, under the names of a
+:class:`~smarig.types.Frame`'s fields. What it leaves out is what sits
 between the two on a port: formatting the line and its CRC, the virtual
 serial port, the link's reader thread and parser, the command's formatting and
 parsing. The run's record (frames.csv, events.csv, run.yaml, summary.json) is
@@ -32,7 +33,7 @@ from typing import Any
 
 from smarig.errors import InterlockTripped, SmarigError
 from smarig.sim.firmware import PULSE_US, US_PER_BYTE, SmarigFirmware
-from smarig.types import Flags, Frame
+from smarig.types import Flags
 
 
 class _FieldsBoard(SmarigFirmware):
@@ -81,6 +82,35 @@ class _EmulatedBoard:
 
     def truth(self) -> Any:
         return self.dev.plant.truth()  # type: ignore[attr-defined]  # a Rig
+
+
+class _FrameFields:
+    """One frame's fields under :class:`~smarig.types.Frame`'s attribute names, for
+    :meth:`smarig.runner.frame.FrameProcessor.step`. One object serves every frame of a
+    run (step reads its frame and keeps nothing of it): building a frozen ``Frame`` per
+    frame cost about as much as the compiled board's whole tick."""
+
+    __slots__ = ("seq", "t_ms", "flags", "taps", "disp", "load", "duties")
+
+    seq: int
+    t_ms: int
+    flags: Flags
+    taps: tuple[tuple[int, int, int], ...]
+    disp: int
+    load: int
+    duties: tuple[int, ...]
+
+
+def _taps_of(n: int) -> Any:
+    """``fields -> ((c1, c2, c3), ...)`` of an ``n``-wire frame (1..3), written out."""
+    if n == 1:
+        return lambda f: ((f[3], f[4], f[5]),)
+    if n == 2:
+        return lambda f: ((f[3], f[4], f[5]), (f[6], f[7], f[8]))
+    if n == 3:
+        return lambda f: ((f[3], f[4], f[5]), (f[6], f[7], f[8]), (f[9], f[10], f[11]))
+    return lambda f: tuple(zip(f[3 : 3 + 3 * n : 3], f[4 : 3 + 3 * n : 3],
+                               f[5 : 3 + 3 * n : 3], strict=True))  # fmt: skip
 
 
 def covers(settings: Any) -> bool:
@@ -231,7 +261,9 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
     flags_of: dict[int, Flags] = {}
     step_of = proc.step
     row = writer.row
-    pending: list[int] | None = None  # duties not yet delivered (they go with the next tick)
+    taps_of = _taps_of(n_dev)
+    frame = _FrameFields()
+    pending: Any = None  # duties not yet delivered (they go with the next tick)
     try:
         while True:
             f = board.frame(pending)
@@ -239,10 +271,10 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
             fl = flags_of.get(f[2])
             if fl is None:
                 fl = flags_of[f[2]] = Flags(f[2])
-            taps = tuple(zip(f[3:i:3], f[4:i:3], f[5:i:3], strict=True))
-            frame = Frame(f[0], f[1], fl, taps, f[i], f[i + 1], tuple(f[i + 2 :]))
+            frame.seq, frame.t_ms, frame.flags, frame.taps = f[0], f[1], fl, taps_of(f)
+            frame.disp, frame.load, frame.duties = f[i], f[i + 1], tuple(f[i + 2 :])
             t_s = clock.update(f[0], f[1], 0.0)
-            step = step_of(frame, t_s)
+            step = step_of(frame, t_s)  # type: ignore[arg-type]  # a Frame's fields
             row(step.row)
             frames += 1
             evs = controller.events()
@@ -256,12 +288,14 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
             # next tick's call, unless the probe reads the plant's truth in between
             states = step.output.states
             want = probe.wants_truth(states, t_s)
+            duties = list(step.duties) + pad if pad else step.duties
             if want:
-                board.command(list(step.duties) + pad)
+                board.command(duties)
             else:
-                pending = list(step.duties) + pad
-            snap.states, snap.t_s = states, t_s
-            probe.on_frame(snap, want)
+                pending = duties
+            if want or probe.open:  # else on_frame has nothing to do
+                snap.states, snap.t_s = states, t_s
+                probe.on_frame(snap, want)
             if t_s >= duration:
                 status, reason = "success", f"completed {duration:g} s"
                 break

@@ -107,6 +107,7 @@ class _TruthProbe:
         self.creep: list[float | None] = [None] * len(wires)
         self._hold: list[tuple[float, float] | None] = [None] * len(wires)  # (max, last)
         self._last_t = -math.inf
+        self.open = False  # a hold is being followed (on_frame has work without the truth)
 
     def open_link(self, url: str, **kw: Any) -> Any:
         from smarig.transport import open_link
@@ -142,6 +143,7 @@ class _TruthProbe:
             if s != "holding" and self._hold[k] is not None:
                 self._close(k)
         if not want:
+            self.open = any(h is not None for h in self._hold)
             return
         plant = getattr(getattr(self.link, "port", None), "plant", None)
         if plant is None:
@@ -154,6 +156,7 @@ class _TruthProbe:
                 self.t_max[k] = t if self.t_max[k] is None else max(self.t_max[k] or t, t)
                 h = self._hold[k]
                 self._hold[k] = (c, c) if h is None else (max(h[0], c), c)
+        self.open = any(h is not None for h in self._hold)
 
     def on_end(self, summary: dict[str, Any]) -> None:
         for k in range(len(self._hold)):
