@@ -346,9 +346,20 @@ class HeatSupervisor:
                 continue
             r = r_ohm[k] if k < n_r else math.nan
             d = float(duties[k])
-            p = lim.power_w(d, r)
-            # HeatLimits.advance_c written out (this runs for every wire of every frame)
-            c, h0, hs, hmin, area, amb = lim._k[:6]
+            # HeatLimits.power_w and advance_c written out (this runs for every wire of
+            # every frame): the same operations in the same order
+            (c, h0, hs, hmin, area, amb, r_hot, supply, r_sh, r_ds, r_ser, pulse_f, r_lead,
+             bound) = lim._k  # fmt: skip
+            if math.isfinite(r):
+                r = r_hot if r_hot > r else r
+            else:
+                r = r_hot
+            f = 0.0 if 0.0 > d else d
+            f = (_DUTY_TOP if _DUTY_TOP < f else f) / PWM_MAX
+            f = f + (1.0 - f) * pulse_f
+            i = supply / (r + r_sh + r_ds + r_ser)
+            lead = r - r_lead
+            p = f * i * i * (0.0 if 0.0 > lead else lead)
             t_c = temps[k]
             for _ in range(n_sub):
                 hh = h0 + hs * (t_c - amb)
@@ -368,7 +379,7 @@ class HeatSupervisor:
             # from T ends at most max(T, T_amb) + h P / C (the loss is >= 0 above ambient;
             # below it, with h(T) <= h0 and h h0 A_s / C <= 1, a step cannot pass ambient
             # by more than h P / C), so n substeps end at most max(T, T_amb) + dt P / C.
-            if (not ahead and d > 0 and lim._k[13] and p >= 0.0
+            if (not ahead and d > 0 and bound and p >= 0.0
                     and (t_c if t_c > amb else amb) + dt * p / c * (1.0 + 1e-9)
                     + 1e-9 * (abs(top) + 1.0) < top):
                 continue

@@ -480,7 +480,10 @@ class PRFCController:
             return False
         hist = w.hist
         if math.isfinite(r):
-            a = self._alpha(t, w)
+            # self._alpha(t, w), written out
+            te = w.t_ema
+            dt = t - te if math.isfinite(te) else 0.0
+            a = 1.0 - math.exp(-(0.0 if 0.0 > dt else dt) / (s.detect_tau_s))
             ema, d_ema = w.ema, w.d_ema
             w.ema = r if not math.isfinite(ema) else ema + (r - ema) * a
             w.d_ema = d_ema = disp_mm if not math.isfinite(d_ema) else d_ema + (disp_mm - d_ema) * a
