@@ -1,4 +1,4 @@
-"""smarig sweep on sim:// end to end: real runs through the runner, analysed as analyze does.
+"""smarig sweep on sim:// end to end: runs on the fast path (by default), analysed as analyze does.
 
 The must-show case (slow): a 3 x 3 x 4 PRFC sweep, heating time x ambient x noise seeds,
 run with --jobs 2 and with --dask local (2 workers), gives identical tables. The
@@ -97,7 +97,8 @@ PRFC_GRID = ["--grid", "controller.heating.heat_s_per_wire.sma1=4:5:0.5",
 def prfc_sweeps(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("prfcsweep")
     out = {}
-    for name, backend in (("jobs", ["--jobs", "2"]), ("dask", ["--dask", "local"])):
+    # the plots and summary are the coordinator's, whatever the backend: drawn once (jobs)
+    for name, backend in (("jobs", ["--jobs", "2"]), ("dask", ["--dask", "local", "--no-plots"])):
         d = tmp / name
         t0 = time.monotonic()
         assert main(["sweep", str(CONFIGS / "prfc.yaml"), "--mode", "prfc", *PRFC_GRID,
@@ -117,7 +118,7 @@ def _rows(path):
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(3600)  # the fixture's two sweeps: about 100 s on an idle machine
+@pytest.mark.timeout(3600)  # the fixture's two sweeps: 86 s at load 4-7 (fast path)
 def test_prfc_3x3x4_jobs_and_dask_give_identical_tables(prfc_sweeps):
     for name in ("table.parquet", "robustness.parquet"):
         a, b = _rows(prfc_sweeps["jobs"] / name), _rows(prfc_sweeps["dask"] / name)
