@@ -11,6 +11,41 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 
+
+def quick_init(cls: type) -> type:
+    """Give a frozen, slotted dataclass an ``__init__`` that sets its slots directly.
+
+    The ``__init__`` a frozen dataclass gets calls ``object.__setattr__`` once per field,
+    which is slow; the per-frame types (a controller's sample and output, a processed
+    frame) are built for every frame of every run. The replacement takes the same
+    arguments (same names, order and defaults, positional or keyword) and stores them
+    through the slots' descriptors; the class stays frozen. Fields with a
+    ``default_factory`` or ``init=False``, and a ``__post_init__``, are not supported.
+    """
+    import dataclasses
+
+    params, body, ns = [], [], {}
+    for k, f in enumerate(dataclasses.fields(cls)):  # type: ignore[arg-type]
+        if not f.init or f.default_factory is not dataclasses.MISSING:
+            raise TypeError(f"quick_init: {cls.__name__}.{f.name}: a default_factory or init=False")
+        if f.default is dataclasses.MISSING:
+            params.append(f.name)
+        else:
+            ns[f"_d{k}"] = f.default
+            params.append(f"{f.name}=_d{k}")
+        ns[f"_s{k}"] = cls.__dict__[f.name].__set__
+        body.append(f"    _s{k}(self, {f.name})")
+    if hasattr(cls, "__post_init__"):
+        raise TypeError(f"quick_init: {cls.__name__} has a __post_init__")
+    src = f"def __init__(self, {', '.join(params)}):\n" + "\n".join(body or ["    pass"])
+    exec(src, ns)  # noqa: S102 - generated as dataclasses generates its own __init__
+    init = ns["__init__"]
+    init.__qualname__ = f"{cls.__qualname__}.__init__"
+    init.__doc__ = cls.__dict__["__init__"].__doc__
+    cls.__init__ = init  # type: ignore[misc]
+    return cls
+
+
 PWM_MAX = 255
 """PWM full scale: duty 255 keeps the MOSFET on (``analogWrite`` on the Mega's 8-bit timers)."""
 

@@ -122,3 +122,42 @@ def test_runner_rows_are_the_processors(tmp_path):
     wires = ["sma1"]
     got = _replay(FrameProcessor.from_recipe(load_recipe(recipe), duration_s=20.0), header, rows, wires)
     assert got == lines[1:]
+
+
+def test_quick_init_builds_what_the_dataclass_init_builds():
+    """The per-frame types' faster __init__ (smarig.types.quick_init): the same arguments,
+    defaults and errors as the dataclass's own, and the instances stay frozen."""
+    import dataclasses
+
+    import pytest
+
+    from smarig.control import Output, Sample
+    from smarig.runner.frame import Step
+    from smarig.types import quick_init
+
+    @dataclasses.dataclass(frozen=True, slots=True)
+    class Plain:
+        a: int
+        b: tuple = ()
+        c: float | None = None
+
+    Quick = quick_init(dataclasses.dataclass(frozen=True, slots=True)(
+        type("Quick", (), {"__annotations__": dict(Plain.__annotations__), "b": (), "c": None})))
+    for args, kw in (((1,), {}), ((1, (2,)), {}), ((1,), {"c": 0.5}), ((), {"a": 3, "b": (4,)})):
+        p, q = Plain(*args, **kw), Quick(*args, **kw)
+        assert (p.a, p.b, p.c) == (q.a, q.b, q.c)
+    for args, kw in (((), {}), ((1, 2, 3, 4), {}), ((1,), {"d": 1}), ((1,), {"a": 2})):
+        with pytest.raises(TypeError):
+            Plain(*args, **kw)
+        with pytest.raises(TypeError):
+            Quick(*args, **kw)
+    o = Output((1, 2), ("a", "b"), "x", done=True)
+    assert (o.r_ref_ohm, o.ref_mm, o.done, o.extra) == ((), None, True, ())
+    s = Sample(1.0, (2.0,), (3.0,), 0.1, 0.2, (0,))
+    for obj in (o, s, Step(s, o, (0,), [])):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            obj.__setattr__(dataclasses.fields(obj)[0].name, None)
+    assert dataclasses.replace(o, state="y").state == "y"
+    with pytest.raises(TypeError, match="default_factory"):
+        quick_init(dataclasses.dataclass(frozen=True, slots=True)(type("F", (), {
+            "__annotations__": {"a": list}, "a": dataclasses.field(default_factory=list)})))

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
-from smarig.types import PWM_MAX, SUPPLY_V
+from smarig.types import PWM_MAX, SUPPLY_V, quick_init
 
 __all__ = ["PWM_MAX", "SUPPLY_V", "Controller", "Output", "Sample", "duty_to_volts", "volts_to_duty"]
 
@@ -20,6 +20,7 @@ def duty_to_volts(duty: float, supply_v: float = SUPPLY_V) -> float:
     return supply_v * duty / PWM_MAX
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Sample:
     """Derived signals of one frame, the input of a controller.
@@ -48,6 +49,7 @@ class Sample:
     duties: tuple[int, ...]
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Output:
     """A controller's answer to one sample.

@@ -54,6 +54,9 @@ class HoldPhase(enum.Enum):
     KEEP = "keep"
 
 
+_KEEP = HoldPhase.KEEP  # read every frame: a module constant (enum lookups are slow)
+
+
 class BalanceHold:
     """Resistance hold of one wire: PI catch, then the learned balance duty.
 
@@ -129,7 +132,7 @@ class BalanceHold:
         """Duty (PWM counts, float) for filtered resistance ``r_ohm`` at device time ``t_s``."""
         dt = t_s - self._t_last if math.isfinite(self._t_last) else 0.0
         self._t_last = t_s
-        if self.phase is HoldPhase.KEEP:
+        if self.phase is _KEEP:
             return self.keep_duty
         if not math.isfinite(r_ohm):
             return self.loop.last_output

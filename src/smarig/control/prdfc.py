@@ -126,12 +126,18 @@ class WireMode(enum.Enum):
     RELEASED = "released"  # heating off for good
 
 
+# The members as module constants (an enum member lookup costs about 0.3 µs in Python
+# 3.11, and the update reads them many times per frame).
+_WAITING, _TRACKING, _SETTLING = WireMode.WAITING, WireMode.TRACKING, WireMode.SETTLING
+_HOLDING, _RELEASED = WireMode.HOLDING, WireMode.RELEASED
+
+
 class _W:
     __slots__ = ("mode", "pi", "hold", "duty", "since", "ramp_from", "ema", "r_min",
                  "r_max", "fell", "held_at", "h_sum", "h_n", "warm")
 
     def __init__(self, gains: PIGains, hold: ResistanceHold, detect_tau_s: float) -> None:
-        self.mode = WireMode.WAITING
+        self.mode = _WAITING
         self.pi = PILoop(gains, direction=1)
         self.hold = hold
         self.duty = 0.0
@@ -197,20 +203,20 @@ class PRDFCController:
         a = self._active
         ka = self.order[a]
         wa = self._w[ka]
-        if t >= s.reference.start_s and wa.mode == WireMode.WAITING:
-            wa.mode = WireMode.TRACKING
+        if t >= s.reference.start_s and wa.mode == _WAITING:
+            wa.mode = _TRACKING
             wa.pi.start(self._target(a, ref), disp, wa.duty)
         # Hand over upwards: the reference is beyond this part and the part is full.
-        if (a < self.n_wires - 1 and wa.mode == WireMode.TRACKING and ref > self.bounds[a + 1]
+        if (a < self.n_wires - 1 and wa.mode == _TRACKING and ref > self.bounds[a + 1]
                 and disp >= self.bounds[a + 1] - s.handover_tol_mm):
-            wa.mode, wa.since, wa.ramp_from = WireMode.SETTLING, t, wa.duty
+            wa.mode, wa.since, wa.ramp_from = _SETTLING, t, wa.duty
             wa.ema.reset()
             wa.r_min, wa.r_max, wa.fell = math.inf, -math.inf, False
             nxt = self.order[a + 1]
             self._ev(ka, "handover", t, f"part full at {disp:.3f} mm: {self.bounds[a + 1]:.3f} mm")
             self._active = a = a + 1
             wn = self._w[nxt]
-            wn.mode = WireMode.TRACKING
+            wn.mode = _TRACKING
             wn.pi.start(self._target(a, ref), disp, wn.duty)
         # Reference fell into a lower part: release above, the held wire tracks again.
         p = self.part_of(ref)
@@ -218,14 +224,14 @@ class PRDFCController:
             for i in range(p + 1, a + 1):
                 k = self.order[i]
                 w = self._w[k]
-                if w.mode in (WireMode.SETTLING, WireMode.HOLDING):
-                    w.mode, w.duty = WireMode.RELEASED, 0.0
+                if w.mode in (_SETTLING, _HOLDING):
+                    w.mode, w.duty = _RELEASED, 0.0
                     self._ev(k, "release", t, f"reference {ref:.3f} mm below {self.bounds[i]:.3f} mm")
             kp = self.order[p]
             wp = self._w[kp]
-            if wp.mode in (WireMode.SETTLING, WireMode.HOLDING) and t < s.reference.end_s:
+            if wp.mode in (_SETTLING, _HOLDING) and t < s.reference.end_s:
                 self._ev(kp, "release", t, f"reference {ref:.3f} mm: tracking again")
-                wp.mode = WireMode.TRACKING
+                wp.mode = _TRACKING
                 wp.pi.start(self._target(p, ref), disp, wp.duty)
             self._active = a = p
         # Per-wire outputs.
@@ -233,15 +239,15 @@ class PRDFCController:
         for i, k in enumerate(self.order):
             w = self._w[k]
             r = sample.r_ohm[k]
-            if w.mode == WireMode.TRACKING:
+            if w.mode == _TRACKING:
                 w.duty = w.pi.update(self._target(i, ref), disp, dt)
                 if i > a and w.duty <= 0.0:
-                    w.mode = WireMode.RELEASED
-            elif w.mode == WireMode.SETTLING:
+                    w.mode = _RELEASED
+            elif w.mode == _SETTLING:
                 ramp = max(0.0, 1.0 - (t - w.since) / s.handover_s) if s.handover_s > 0 else 0.0
                 w.duty = w.ramp_from * ramp
                 self._catch(k, w, r, t)
-            elif w.mode == WireMode.HOLDING:
+            elif w.mode == _HOLDING:
                 w.duty = w.hold.update(r, t)
                 if t - w.held_at >= s.hold_learn_s:
                     w.h_sum += w.duty
@@ -251,14 +257,14 @@ class PRDFCController:
                 w.duty = 0.0
         if t >= s.reference.end_s:  # the reference is over: everything off, record the cooling
             for k, w in enumerate(self._w):
-                if w.mode in (WireMode.SETTLING, WireMode.HOLDING):
+                if w.mode in (_SETTLING, _HOLDING):
                     self._ev(k, "release", t, "reference ended")
-                if w.mode != WireMode.RELEASED:
-                    w.mode, w.duty = WireMode.RELEASED, 0.0
+                if w.mode != _RELEASED:
+                    w.mode, w.duty = _RELEASED, 0.0
         for k, w in enumerate(self._w):
             states.append(w.mode.value)
-            refs.append(w.hold.reference if w.mode == WireMode.HOLDING else
-                        (self.s.phase[k].r_ms_ohm if w.mode == WireMode.SETTLING else None))
+            refs.append(w.hold.reference if w.mode == _HOLDING else
+                        (self.s.phase[k].r_ms_ohm if w.mode == _SETTLING else None))
         done = t >= s.reference.end_s + s.cool_s
         return Output(tuple(int(round(w.duty)) for w in self._w), tuple(states),
                       "tracking" if t <= s.reference.end_s else "cooling", tuple(refs), ref, done)
@@ -290,7 +296,7 @@ class PRDFCController:
         duty0 = (w.warm if s.hold_warm_start and math.isfinite(w.warm) else
                  first if math.isfinite(first) else w.duty)
         w.hold.start(target, r, t, duty0, start_ohm=min(r, w.r_min + s.hysteresis_ohm))
-        w.mode, w.held_at, w.h_sum, w.h_n = WireMode.HOLDING, t, 0.0, 0
+        w.mode, w.held_at, w.h_sum, w.h_n = _HOLDING, t, 0.0, 0
         self._ev(k, "hold", t, ("settle timeout" if timeout and not turned else
                                 f"R turned up at {w.r_min:.4f} ohm") + f": holding at {target:.4f} ohm")
 

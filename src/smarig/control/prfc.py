@@ -210,7 +210,7 @@ class ResistanceHold:
         if not math.isfinite(r_ohm):
             return self.loop.last_output
         self._ema += (r_ohm - self._ema) * ema_alpha(dt, 1.0)
-        if self.phase is HoldPhase.CATCH:
+        if self.phase is _CATCH:
             ramp = self.ramp_ohm_s * (t_s - self._t0) if self.ramp_ohm_s > 0 else math.inf
             self.reference = min(self.target, self._start_ohm + ramp)
         elif self._ema > self.reference + self.guard_ohm:
@@ -257,6 +257,14 @@ class WireState(enum.Enum):
     HOLDING = "holding"
     RELEASED = "released"
     CUT = "cut"
+
+
+# The members as module constants: ``WireState.HEATING`` goes through the enum class's
+# attribute lookup (about 0.3 µs in Python 3.11), and the update reads them many times
+# per frame.
+_MARTENSITE, _HEATING, _SETTLING = WireState.MARTENSITE, WireState.HEATING, WireState.SETTLING
+_HOLDING, _RELEASED, _CUT = WireState.HOLDING, WireState.RELEASED, WireState.CUT
+_CATCH = HoldPhase.CATCH
 
 
 @dataclass(frozen=True, slots=True)
@@ -404,7 +412,7 @@ class _Wire:
                  "last_min", "end_ema")
 
     def __init__(self, hold: ResistanceHold | BalanceHold) -> None:
-        self.state = WireState.MARTENSITE
+        self.state = _MARTENSITE
         self.since = 0.0
         self.cycles = 0
         self.r_min = math.inf
@@ -474,9 +482,9 @@ class PRFCController:
     def _recovered(self, k: int, r: float, t: float, disp_mm: float) -> bool:
         """A released wire is martensite again (see the module docstring)."""
         w, s = self._w[k], self.s
-        if w.state is WireState.MARTENSITE:
+        if w.state is _MARTENSITE:
             return True
-        if w.state is not WireState.RELEASED:
+        if w.state is not _RELEASED:
             return False
         hist = w.hist
         if math.isfinite(r):
@@ -507,7 +515,7 @@ class PRFCController:
     def release(self, k: int, t: float, why: str) -> None:
         """Power wire ``k`` off at ``t`` (``release`` event with ``why``); it cools to martensite."""
         w = self._w[k]
-        self._set(k, WireState.RELEASED, t)
+        self._set(k, _RELEASED, t)
         w.released_at = t
         w.ema, w.t_ema, w.d_ema = math.nan, math.nan, math.nan
         w.hist.clear()
@@ -520,13 +528,13 @@ class PRFCController:
     def _cut_all(self, k: int, t: float, why: str) -> None:
         self._event(k, "cut", t, why)
         for j, w in enumerate(self._w):
-            if w.state is WireState.HEATING and j != k:
+            if w.state is _HEATING and j != k:
                 self._event(j, "heat_off", t, "safety cut of another wire")
-            if w.state in (WireState.HOLDING, WireState.SETTLING):
+            if w.state in (_HOLDING, _SETTLING):
                 self._event(j, "release", t, "safety cut")
             w.duty = 0.0
             w.ref = None
-            self._set(j, WireState.CUT, t)
+            self._set(j, _CUT, t)
         self._held.clear()
         self._done = True
         self._cut_reason = why
@@ -544,13 +552,13 @@ class PRFCController:
             for k, w in enumerate(self._w):
                 r = r_ohm[k]
                 st = w.state
-                if st is WireState.HOLDING:
+                if st is _HOLDING:
                     w.duty = w.hold.update(r, t)
                     w.ref = w.hold.reference
-                elif st is WireState.RELEASED:
+                elif st is _RELEASED:
                     if self._recovered(k, r, t, sample.disp_mm):
-                        self._set(k, WireState.MARTENSITE, t)
-                elif st is WireState.HEATING:
+                        self._set(k, _MARTENSITE, t)
+                elif st is _HEATING:
                     p = s.phase[k]
                     heated = t - w.since
                     done = self._heating_done(k, r, t) if heated >= s.min_heat_s else ""
@@ -572,7 +580,7 @@ class PRFCController:
                         self._event(k, "heat_off", t, kind)
                         self._cut_all(k, t, why)
                         break
-                elif st is WireState.SETTLING:
+                elif st is _SETTLING:
                     self._settling(k, r, t)
             if not self._done:
                 self._schedule(sample)
@@ -619,7 +627,7 @@ class PRFCController:
         """Wire ``k`` reached R_af at ``t``: stop heating, hold it from its minimum resistance
         (releasing the oldest held wires beyond ``max_held``)."""
         w = self._w[k]
-        self._set(k, WireState.SETTLING, t)
+        self._set(k, _SETTLING, t)
         w.duty = 0.0
         w.r_min = math.inf
         w.ema = math.nan
@@ -664,7 +672,7 @@ class PRFCController:
         w.hold.start(target, r, t, w.duty, start_ohm=min(r, w.r_min + s.hysteresis_ohm),
                      warm=s.warm_start)
         w.ref = w.hold.reference
-        self._set(k, WireState.HOLDING, t)
+        self._set(k, _HOLDING, t)
         self._event(k, "hold", t, why)
 
     def _alpha(self, t: float, w: _Wire, tau_s: float | None = None) -> float:
@@ -682,19 +690,19 @@ class PRFCController:
         dwell = self.s.dwell_s
         for w in self._w:
             st = w.state
-            if st is WireState.HEATING or st is WireState.SETTLING or (
-                    st is WireState.HOLDING and t - w.since < dwell):
+            if st is _HEATING or st is _SETTLING or (
+                    st is _HOLDING and t - w.since < dwell):
                 return  # busy
         k = self.order[self._turn]
         w = self._w[k]
         if w.cycles < self.s.cycles:
-            if w.state is WireState.MARTENSITE:
+            if w.state is _MARTENSITE:
                 w.cycles += 1
                 w.r_peak, w.r_min, w.ema, w.t_ema = -math.inf, math.inf, math.nan, math.nan
                 w.end_ema = math.nan
                 w.duty = float(self._heat_duty)
                 w.ref = self.s.phase[k].r_af_ohm
-                self._set(k, WireState.HEATING, t)
+                self._set(k, _HEATING, t)
                 self._event(k, "heat_on", t, f"cycle {w.cycles}")
                 self._turn = (self._turn + 1) % self.n_wires
             return
@@ -704,23 +712,23 @@ class PRFCController:
         # Programme over: release what is held once the other wires have finished
         # extending (so their tails are not mixed with its own) and it has been held
         # final_hold_s, then wait for martensite.
-        others_done = all(w.state in (WireState.MARTENSITE, WireState.HOLDING) for w in self._w)
+        others_done = all(w.state in (_MARTENSITE, _HOLDING) for w in self._w)
         for j in list(self._held):
-            if (others_done and self._w[j].state is WireState.HOLDING
+            if (others_done and self._w[j].state is _HOLDING
                     and t - self._w[j].since >= self.s.final_hold_s):
                 self.release(j, t, "programme finished")
-        if all(w.state is WireState.MARTENSITE for w in self._w):
+        if all(w.state is _MARTENSITE for w in self._w):
             self._done = True
 
     def _output(self, t: float) -> Output:
         out: list[int] = []
         s = self.s
         dither, update_s = s.hold_dither, s.hold_update_s
-        holding = WireState.HOLDING
+        holding = _HOLDING
         heating = False
         for w in self._w:
             st = w.state
-            if st is WireState.HEATING:
+            if st is _HEATING:
                 heating = True
             d = int(round(w.duty))
             if st is holding and dither:

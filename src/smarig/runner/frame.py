@@ -31,9 +31,10 @@ from smarig.runner.interlocks import Interlocks, heat_limits
 from smarig.runner.modes import build_controller
 from smarig.signal import Calibration, StreamingButter, WireCalibration
 from smarig.signal.calibration import MIN_SENSE_V
-from smarig.types import PWM_MAX, Flags, Frame
+from smarig.types import PWM_MAX, Flags, Frame, quick_init
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Step:
     """What one frame gave.
