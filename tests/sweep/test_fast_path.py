@@ -15,8 +15,9 @@ CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 COUNTS = ("_c1", "_c2", "_c3", "disp_counts", "load_counts")
 
 
-def _pair(tmp_path_factory, recipe, mode, duration, seed=1):
-    loaded = load_recipe(CONFIGS / recipe, mode=mode, overrides=[f"duration_s={duration}"])
+def _pair(tmp_path_factory, recipe, mode, duration, seed=1, overrides=()):
+    loaded = load_recipe(CONFIGS / recipe, mode=mode,
+                         overrides=[f"duration_s={duration}", *overrides])
     st = SimSettings(port={"seed": seed},
                      wires=tuple((w.name, w.preset or w.name, {}) for w in loaded.recipe.rig.wires))
     out = {}
@@ -133,3 +134,23 @@ def test_the_fast_paths_frame_has_a_frames_fields():
     from smarig.types import Frame
 
     assert _FrameFields.__slots__ == tuple(f.name for f in fields(Frame))
+
+
+def test_without_the_pulse_the_python_emulation_gives_the_ports_frames(tmp_path_factory):
+    """The measurement pulse off: the compiled board does not cover it (the taps then
+    depend on the PWM phase draws), and the fast path runs the Python emulation instead."""
+    from smarig.sim.fastboard import covers as board_covers
+    from smarig.sim.protocol_sim import Serial as SimSerial
+    from smarig.sim.protocol_sim import build_device
+
+    assert not board_covers(build_device(SimSerial().from_url("sim://?pulse=0&settle_s=0")))
+    port, fast = _pair(tmp_path_factory, "binary.yaml", "binary", 30, seed=2,
+                       overrides=["rig.pulse=false"])
+    a, b = _aligned(port.run, fast.run)
+    for run in (a, b):  # no frame was read during a pulse (Flags.PULSE)
+        assert not (run.col("flags").astype(int) & 2).any()
+    # within the ADC quantisation (the laser differs by one count in about 2 % of the
+    # frames: the same with the fast path as it was before the compiled board)
+    assert max(_count_diff(a, b).values()) <= 1
+    for c in ("sma1_duty", "sma1_duty_cmd", "flags"):
+        np.testing.assert_array_equal(a.col(c), b.col(c), err_msg=c)
