@@ -1,7 +1,7 @@
 """Sweep and fit scaling on this machine, each ratio measured within one run.
 
     PYTHONPATH=src python3 benchmarks/sweep_bench.py [--only scaling,dask,fit,memory,fastpath]
-        [--prfc] [--points 64] [--memory-points 10000] [--json]
+        [--prfc] [--points 64] [--memory-points 10000] [--fit-starts 8] [--json]
 
 - ``scaling``: one 64-point sweep (binary, heating time x ambient x seeds, 150 s runs,
   via sim://; ``--prfc``: configs/prfc.yaml at full length with its baselines, 4 x 4 x 4
@@ -13,9 +13,9 @@
   time not spent in points (1 - sum of the points' own wall times / (wall x workers)).
 - ``fit``: ``smarig.fit.fit`` of sma1's default free set (14 parameters) on two
   synthetic runs (a 150 s binary pulse and a 143 s train of minor loops, 5862
-  frames) from four starts, serially and with the starts on a joblib pool of 2, in the
-  order serial, pool, pool, serial (the results must be identical; the ratio of the
-  sums of wall times). The pool is started first and timed apart (``pool_start_s``:
+  frames) from eight starts (``--fit-starts``), serially and with the starts on a
+  joblib pool of 2, in the order serial, pool, pool, serial (the results must be
+  identical; the ratio of the sums of wall times). The pool is started first and timed apart (``pool_start_s``:
   process start, imports and the kernel's cache, paid once per ``smarig fit --jobs``
   command).
 - ``identity-full`` (not in the default set: about 15 min on a loaded 2-core machine):
@@ -165,7 +165,7 @@ def _fit_runs(tmp: Path):
     return [load_run(tmp / "fit_binary"), load_run(tmp / "fit_loops")], base
 
 
-def fit_scaling(tmp: Path, starts: int = 4) -> dict:
+def fit_scaling(tmp: Path, starts: int = 8) -> dict:
     """``smarig fit`` of sma1's default free set (14 parameters) on two runs (:func:`_fit_runs`)
     from ``starts`` starts, serially and with the starts on a joblib pool of 2, in the order
     serial, pool, pool, serial; the results must be identical."""
@@ -274,6 +274,7 @@ def main() -> int:
     ap.add_argument("--only", default="scaling,dask,fit,memory,fastpath")
     ap.add_argument("--prfc", action="store_true", help="scaling on full PRFC points")
     ap.add_argument("--memory-points", type=int, default=10000)
+    ap.add_argument("--fit-starts", type=int, default=8, help="starts of the fit benchmark")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     parts = args.only.split(",")
@@ -287,7 +288,7 @@ def main() -> int:
         if "dask" in parts:
             results["dask"] = dask_overhead(tmp)
         if "fit" in parts:
-            results["fit"] = fit_scaling(tmp)
+            results["fit"] = fit_scaling(tmp, args.fit_starts)
         if "fastpath" in parts:
             results["fastpath"] = fastpath(tmp)
         if "identity-full" in parts:
