@@ -202,7 +202,9 @@ class FrameProcessor:
         if t_s >= self.duration_s or out.done:
             duties = (0,) * n
         else:
-            duties = tuple([max(0, min(PWM_MAX, int(d))) for d in out.duties])
+            # clipped to 0..PWM_MAX as int (an int already in range is kept as it is)
+            duties = tuple([d if type(d) is int and 0 <= d <= PWM_MAX
+                            else max(0, min(PWM_MAX, int(d))) for d in out.duties])
         flags = int(frame.flags)
         if self.interlocks is not None:
             self.interlocks.check(t_s, duties, r_ft, bool(flags & _PULSE), r_rt)

@@ -75,6 +75,7 @@ class Interlocks:
         r_raw: tuple[float, ...] | None = None,
     ) -> None:
         cfg = self.cfg
+        full_duty, r_lo, r_hi = cfg.full_power_duty, cfg.r_min_ohm, cfg.r_max_ohm
         for k, w in enumerate(self._w):
             if measured and r_raw is not None:
                 if math.isfinite(r_raw[k]):
@@ -88,7 +89,7 @@ class Interlocks:
                         "on: check that the wire is on the channel the recipe names "
                         "(rig.channels), its taps and its supply"
                     )
-            if duties_cmd[k] >= cfg.full_power_duty:
+            if duties_cmd[k] >= full_duty:
                 if w.full_since is None:
                     w.full_since = t_s
                 elif t_s - w.full_since > cfg.max_full_power_s:
@@ -100,7 +101,7 @@ class Interlocks:
             else:
                 w.full_since = None
             r = r_ohm[k]
-            if math.isfinite(r) and not cfg.r_min_ohm <= r <= cfg.r_max_ohm:
+            if math.isfinite(r) and not r_lo <= r <= r_hi:
                 if w.bad_r_since is None:
                     w.bad_r_since = t_s
                 elif t_s - w.bad_r_since > cfg.r_out_of_range_s:
