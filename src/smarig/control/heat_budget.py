@@ -43,6 +43,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 from smarig.plant.params import WireParams
 from smarig.types import PWM_MAX, SUPPLY_V
@@ -62,9 +63,10 @@ __all__ = [
 #: Default estimated-temperature limit, °C: far below where NiTi loses its
 #: training (around 150-200 °C for these wires), above the thesis's pulses.
 DEFAULT_MAX_TEMP_C = 120.0
-#: Shift of the estimate's transformation window above the wire's, K (see above).
+#: Widening of the estimate's transformation window beyond the wire's, K (see above).
 LATENT_MARGIN_K = 5.0
 _SUBSTEP_S = 0.05  # longest integration step of the estimate (tau is ~15 s)
+_DUTY_TOP = float(PWM_MAX)
 
 
 @dataclass(frozen=True)
@@ -133,41 +135,101 @@ class HeatLimits:
     energy_j: float
     latent_j: float = 0.0
 
+    @cached_property
+    def _k(self) -> tuple[float, ...]:
+        """The constants of :meth:`power_w` and :meth:`step_c`, read once (the wire's are
+        properties computed on every access)."""
+        w, c = self.wire, self.circuit
+        cap, h0, hs, area = w.heat_capacity_j_k, w.h0_w_m2k, w.h_slope_w_m2k2, w.surface_m2
+        # whether HeatSupervisor.update may bound its look-ahead (see there)
+        bound = hs >= 0.0 and h0 > 0.0 and area > 0.0 and cap > 0.0 and (
+            _SUBSTEP_S * h0 * area / cap <= 0.5)
+        return (cap, h0, hs, 0.5 * h0, area, w.ambient_c, self.r_hot_ohm, c.supply_v,
+                c.r_shunt_ohm, c.r_ds_on_ohm, c.r_series_ohm, c.pulse_fraction, w.r_lead_ohm,
+                bound)  # fmt: skip
+
     def on_fraction(self, duty: float) -> float:
         d = min(max(duty, 0.0), float(PWM_MAX)) / PWM_MAX
         return d + (1.0 - d) * self.circuit.pulse_fraction
 
     def power_w(self, duty: float, r_ohm: float = math.nan) -> float:
-        r = self.r_hot_ohm if not math.isfinite(r_ohm) else max(r_ohm, self.r_hot_ohm)
-        return self.circuit.power_w(self.wire, r, self.on_fraction(duty))
+        """Joule power (W) at ``duty`` (0..255) and measured ``r_ohm`` (the larger of it
+        and ``r_hot_ohm``; nan: ``r_hot_ohm``): :meth:`Circuit.power_w`, written out."""
+        # max(a, b) and min(a, b) as the builtins compute them (b if b > a else a), inline
+        k = self._k
+        r_hot = k[6]
+        r = r_hot if not math.isfinite(r_ohm) else (r_hot if r_hot > r_ohm else r_ohm)
+        d = 0.0 if 0.0 > duty else duty
+        d = (_DUTY_TOP if _DUTY_TOP < d else d) / PWM_MAX
+        f = d + (1.0 - d) * k[11]
+        i = k[7] / (r + k[8] + k[9] + k[10])
+        lead = r - k[12]
+        return f * i * i * (0.0 if 0.0 > lead else lead)
+
+    def step_c(self, t_c: float, duty: float, dt_s: float, r_ohm: float = math.nan) -> float:
+        """The estimate after ``dt_s`` at ``duty`` from ``t_c`` (°C)."""
+        return self.advance_c(t_c, self.power_w(duty, r_ohm), dt_s)
+
+    def advance_c(self, t_c: float, p_w: float, dt_s: float) -> float:
+        """The estimate after ``dt_s`` at constant heating power ``p_w`` from ``t_c`` (°C):
+        substeps of at most 50 ms of ``C dT/dt = P - h(T) A_s (T - T_amb)`` (:func:`_loss_w`
+        written out)."""
+        c, h0, hs, hmin, area, amb = self._k[:6]
+        n = max(1, math.ceil(dt_s / _SUBSTEP_S))
+        h = dt_s / n
+        for _ in range(n):
+            hh = h0 + hs * (t_c - amb)
+            if hmin > hh:  # max(hh, hmin)
+                hh = hmin
+            t_c += h * (p_w - hh * area * (t_c - amb)) / c
+        return t_c
+
 
     def step(self, t_c: float, xi: float, duty: float, dt_s: float,
              r_ohm: float = math.nan) -> tuple[float, float]:
-        """The estimate ``(T °C, austenite fraction)`` after ``dt_s`` at ``duty``."""
-        w = self.wire
-        c = w.heat_capacity_j_k
+        """The estimate ``(T °C, austenite fraction)`` after ``dt_s`` at ``duty``; without
+        latent heat (``latent_j`` 0) the fraction stays as given and T is :meth:`step_c`'s."""
         p = self.power_w(duty, r_ohm)
+        if self.latent_j <= 0.0:
+            return self.advance_c(t_c, p, dt_s), xi
+        return self.advance_latent(t_c, xi, p, dt_s)
+
+    def advance_latent(self, t_c: float, xi: float, p_w: float, dt_s: float
+                       ) -> tuple[float, float]:
+        """:meth:`advance_c` with the latent heat on the widened major loop (module
+        docstring): on heating xi = max(xi, xi_h(T)) over As + m .. Af + m, on cooling
+        xi = min(xi, xi_c(T)) over Mf - m .. Ms + m, m = ``LATENT_MARGIN_K`` + the wire's
+        spread; the heat of each substep split by the branch's slope."""
+        c, h0, hs, hmin, area, amb = self._k[:6]
+        h_lo, h_hi, c_lo, c_hi = self._windows
+        lat = self.latent_j
         n = max(1, math.ceil(dt_s / _SUBSTEP_S))
         h = dt_s / n
-        lat = self.latent_j
         for _ in range(n):
-            de = h * (p - _loss_w(w, t_c))
-            if lat <= 0.0:
-                t_c += de / c
-                continue
-            if de >= 0.0:  # heating: xi = max(xi, xi_h(T)) on the shifted window
-                m = LATENT_MARGIN_K + w.ttr_spread_k  # after the wire's last node
-                lo, hi = w.as_c + m, w.af_c + m
-                s = _branch_slope(t_c, lo, hi) if xi < 1.0 and _cosine(t_c, lo, hi) >= xi else 0.0
+            hh = h0 + hs * (t_c - amb)
+            if hmin > hh:
+                hh = hmin
+            de = h * (p_w - hh * area * (t_c - amb))
+            if de >= 0.0:
+                s = _branch_slope(t_c, h_lo, h_hi) if (
+                    xi < 1.0 and _cosine(t_c, h_lo, h_hi) >= xi) else 0.0
                 t_c += de / (c + lat * s)
-                xi = max(xi, _cosine(t_c, lo, hi))
-            else:  # cooling: xi = min(xi, xi_c(T)), the heat given back
-                m = LATENT_MARGIN_K + w.ttr_spread_k  # around every node's window
-                lo, hi = w.mf_c - m, w.ms_c + m
-                s = _branch_slope(t_c, lo, hi) if xi > 0.0 and _cosine(t_c, lo, hi) <= xi else 0.0
+                x = _cosine(t_c, h_lo, h_hi)
+                xi = x if x > xi else xi
+            else:
+                s = _branch_slope(t_c, c_lo, c_hi) if (
+                    xi > 0.0 and _cosine(t_c, c_lo, c_hi) <= xi) else 0.0
                 t_c += de / (c + lat * s)
-                xi = min(xi, _cosine(t_c, lo, hi))
+                x = _cosine(t_c, c_lo, c_hi)
+                xi = x if x < xi else xi
         return t_c, xi
+
+    @cached_property
+    def _windows(self) -> tuple[float, float, float, float]:
+        """(heating lo, hi, cooling lo, hi) of the estimate's latent heat, °C."""
+        w = self.wire
+        m = LATENT_MARGIN_K + w.ttr_spread_k
+        return w.as_c + m, w.af_c + m, w.mf_c - m, w.ms_c + m
 
 
 def _cosine(t_c: float, lo: float, hi: float) -> float:
@@ -364,23 +426,74 @@ class HeatSupervisor:
         if prev is None or not t_s > prev:
             return None
         dt = t_s - prev
+        n_sub = max(1, math.ceil(dt / _SUBSTEP_S))
+        h = dt / n_sub
         trip = None
+        temps, peaks, fracs = self.temps_c, self.peaks_c, self.fractions
+        n_r = len(r_ohm)
         for k, lim in enumerate(self.limits):
             if lim is None:
                 continue
-            r = r_ohm[k] if k < len(r_ohm) else math.nan
+            r = r_ohm[k] if k < n_r else math.nan
             d = float(duties[k])
-            t_c, xi = lim.step(self.temps_c[k], self.fractions[k], d, dt, r)
-            self.temps_c[k], self.fractions[k] = t_c, xi
-            self.peaks_c[k] = max(self.peaks_c[k], t_c)
+            # HeatLimits.power_w and advance_c written out (this runs for every wire of
+            # every frame): the same operations in the same order
+            (c, h0, hs, hmin, area, amb, r_hot, supply, r_sh, r_ds, r_ser, pulse_f, r_lead,
+             bound) = lim._k  # fmt: skip
+            if math.isfinite(r):
+                r = r_hot if r_hot > r else r
+            else:
+                r = r_hot
+            f = 0.0 if 0.0 > d else d
+            f = (_DUTY_TOP if _DUTY_TOP < f else f) / PWM_MAX
+            f = f + (1.0 - f) * pulse_f
+            i = supply / (r + r_sh + r_ds + r_ser)
+            lead = r - r_lead
+            p = f * i * i * (0.0 if 0.0 > lead else lead)
+            t_c = temps[k]
+            latent = lim.latent_j > 0.0
+            if latent:
+                t_c, xi = lim.advance_latent(t_c, fracs[k], p, dt)
+                fracs[k] = xi
+            else:
+                for _ in range(n_sub):
+                    hh = h0 + hs * (t_c - amb)
+                    if hmin > hh:
+                        hh = hmin
+                    t_c += h * (p - hh * area * (t_c - amb)) / c
+            temps[k] = t_c
+            if t_c > peaks[k]:  # max(peak, t_c)
+                peaks[k] = t_c
+            if trip is not None:
+                continue
             # one interval ahead: the heaters go off before the estimate passes the
             # limit, not one frame after
-            if trip is None and (t_c >= lim.max_temp_c or (
-                    d > 0 and lim.step(t_c, xi, d, dt, r)[0] >= lim.max_temp_c)):
+            top = lim.max_temp_c
+            ahead = t_c >= top
+            # The look-ahead is not run where it cannot reach the limit: each substep
+            # from T ends at most max(T, T_amb) + h P / C (the loss is >= 0 above ambient;
+            # below it, with h(T) <= h0 and h h0 A_s / C <= 1, a step cannot pass ambient
+            # by more than h P / C), so n substeps end at most max(T, T_amb) + dt P / C;
+            # the latent heat only slows a rise, so the bound holds with it too.
+            if (not ahead and d > 0 and bound and p >= 0.0
+                    and (t_c if t_c > amb else amb) + dt * p / c * (1.0 + 1e-9)
+                    + 1e-9 * (abs(top) + 1.0) < top):
+                continue
+            if not ahead and d > 0 and latent:
+                ahead = lim.advance_latent(t_c, fracs[k], p, dt)[0] >= top
+            elif not ahead and d > 0:
+                t_a = t_c
+                for _ in range(n_sub):
+                    hh = h0 + hs * (t_a - amb)
+                    if hmin > hh:
+                        hh = hmin
+                    t_a += h * (p - hh * area * (t_a - amb)) / c
+                ahead = t_a >= top
+            if ahead:
                 trip = (
                     f"interlock heat_budget: {self.names[k]} estimated at {t_c:.0f} °C, reaching "
                     f"its limit of {lim.max_temp_c:g} °C (budget: {lim.max_full_s:.1f} s at full "
-                    f"power from cold, constant duty up to {lim.max_steady_duty}): heaters off; "
+                    f"power from the idle wire, constant duty up to {lim.max_steady_duty}): heaters off; "
                     "the recipe heats this wire longer or harder than it can take "
                     "(rig.heat_budget, docs/operating.md section 9)"
                 )

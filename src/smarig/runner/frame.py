@@ -4,9 +4,9 @@
 link and the command: taps (counts) -> volts -> resistance (eq. 3-1,
 :meth:`smarig.signal.Calibration.resistance`) -> Butterworth filter per wire
 -> :class:`~smarig.control.Sample` -> controller -> heat budget and
-interlocks -> the duties to command -> the frames.csv row, built by column
-name (:func:`smarig.record.writer.frame_row`). It reads no clock, no port and
-no file: the run loop (:mod:`smarig.runner.loop`) polls, sends, writes and
+interlocks -> the duties to command -> the frames.csv row, in the column order of
+:func:`smarig.record.writer.frame_row`'s parts (checked when this module
+loads). It reads no clock, no port and no file: the run loop (:mod:`smarig.runner.loop`) polls, sends, writes and
 observes around it, and the fit's synthetic runs (:mod:`smarig.fit.synth`)
 and in-process closed loops drive it with frames they make themselves.
 
@@ -26,13 +26,15 @@ from smarig.control import Controller, Output, Sample, duty_to_volts
 from smarig.control.heat_budget import HeatSupervisor
 from smarig.errors import InterlockTripped
 from smarig.recipe import LoadedRecipe
-from smarig.record.writer import RowHead, RowTail, WireCells, frame_row
+from smarig.record.writer import RowHead, RowTail, WireCells
 from smarig.runner.interlocks import Interlocks, heat_limits
 from smarig.runner.modes import build_controller
 from smarig.signal import Calibration, StreamingButter, WireCalibration
-from smarig.types import PWM_MAX, Flags, Frame
+from smarig.signal.calibration import MIN_SENSE_V
+from smarig.types import PWM_MAX, Flags, Frame, quick_init
 
 
+@quick_init
 @dataclass(frozen=True, slots=True)
 class Step:
     """What one frame gave.
@@ -120,6 +122,7 @@ class FrameProcessor:
         # a controller's own per-frame columns (e.g. the tracking mode's model state),
         # written after the standard ones
         self.extra_columns: tuple[str, ...] = tuple(getattr(controller, "extra_columns", ()))
+        self._n_extra = len(self.extra_columns)
 
     @classmethod
     def from_recipe(
@@ -157,58 +160,75 @@ class FrameProcessor:
         Raises :class:`~smarig.errors.InterlockTripped` when the heat budget or
         an interlock trips (nothing is commanded then: the caller stops safely).
         """
+        # Written for speed (it runs once per frame of every run): the row is built in
+        # place, in the order of WireCells / RowHead / RowTail (checked at import below).
         n = self.n
         vscale = self._vscale
-        cal = self.cal
-        resistance = Calibration.resistance
+        shunts = self._shunts
+        filters = self.filters
+        taps = frame.taps
+        fd = frame.duties
+        volts = []
         r_f = []
         r_r = []
         for k in range(n):
-            c1, c2, c3 = frame.taps[k]
-            r = resistance(c1 * vscale, c2 * vscale, c3 * vscale, self._shunts[k])
+            c1, c2, c3 = taps[k]
+            v1, v2, v3 = c1 * vscale, c2 * vscale, c3 * vscale
+            # Calibration.resistance (eq. 3-1), written out
+            sense = v2 - v3
+            r = math.nan if sense < MIN_SENSE_V else shunts[k] * (v1 - v2) / sense
+            volts.append((c1, c2, c3, v1, v2, v3))
             r_r.append(r)
-            r_f.append(self.filters[k](r))
-        if self.heat is not None:
+            r_f.append(filters[k](r))
+        heat = self.heat
+        if heat is not None:
             # what heated each wire since the previous frame: the larger of what
             # was commanded and what the device says it applied
-            heating = [max(self._last_cmd[k], frame.duties[k]) for k in range(n)]
-            trip = self.heat.update(t_s, heating, r_f)
+            last = self._last_cmd
+            trip = heat.update(t_s, [fd[k] if fd[k] > last[k] else last[k] for k in range(n)], r_f)
             if trip is not None:
                 raise InterlockTripped(trip)
-        if self._zero_v is None:
-            self._zero_v = frame.disp * vscale
-        disp_mm = (frame.disp * vscale - self._zero_v) * cal.disp_mm_per_v
+        cal = self.cal
+        disp_v = frame.disp * vscale
+        zero_v = self._zero_v
+        if zero_v is None:
+            zero_v = self._zero_v = disp_v
+        disp_mm = (disp_v - zero_v) * cal.disp_mm_per_v
         force = (frame.load * vscale - cal.load_zero_v) * cal.load_n_per_v
-        sample = Sample(t_s, tuple(r_f), tuple(r_r), disp_mm, force, frame.duties[:n])
+        r_ft = tuple(r_f)
+        r_rt = tuple(r_r)
+        sample = Sample(t_s, r_ft, r_rt, disp_mm, force, fd[:n])
         out: Output = self.controller.update(sample)
-        duties = tuple(max(0, min(PWM_MAX, int(d))) for d in out.duties)
         if t_s >= self.duration_s or out.done:
             duties = (0,) * n
+        else:
+            # clipped to 0..PWM_MAX as int (an int already in range is kept as it is)
+            duties = tuple([d if type(d) is int and 0 <= d <= PWM_MAX
+                            else max(0, min(PWM_MAX, int(d))) for d in out.duties])
+        flags = int(frame.flags)
         if self.interlocks is not None:
-            self.interlocks.check(
-                t_s, duties, sample.r_ohm, bool(frame.flags & Flags.PULSE), sample.r_raw_ohm
-            )
+            self.interlocks.check(t_s, duties, r_ft, bool(flags & _PULSE), r_rt)
         self._last_cmd = duties
         refs = out.r_ref_ohm or (None,) * n
         states = out.states
-        cells = []
+        n_states = len(states)
+        row: list[Any] = [t_s, frame.seq, frame.t_ms, flags]
         for k in range(n):
-            c1, c2, c3 = frame.taps[k]
-            d = frame.duties[k]
-            cells.append(WireCells(
-                c1=c1, c2=c2, c3=c3, v1=c1 * vscale, v2=c2 * vscale, v3=c3 * vscale,
-                r_raw_ohm=r_r[k], r_ohm=r_f[k], duty=d, duty_cmd=duties[k],
-                volts=duty_to_volts(d), state=states[k] if k < len(states) else "",
-                r_ref_ohm=refs[k],
-            ))  # fmt: skip
-        row = frame_row(
-            RowHead(t_s=t_s, seq=frame.seq, device_ms=frame.t_ms, flags=int(frame.flags)),
-            cells,
-            RowTail(disp_counts=frame.disp, disp_mm=disp_mm, load_counts=frame.load,
-                    force_n=force, ref_mm=out.ref_mm, state=out.state),
-        )  # fmt: skip
-        n_extra = len(self.extra_columns)
+            d = fd[k]
+            row.extend(volts[k])
+            row += (r_r[k], r_f[k], d, duties[k], duty_to_volts(d),
+                    states[k] if k < n_states else "", refs[k])  # fmt: skip
+        row += (frame.disp, disp_mm, frame.load, force, out.ref_mm, out.state)
+        n_extra = self._n_extra
         if n_extra:
             ex = tuple(out.extra)[:n_extra]
             row += [*ex, *([None] * (n_extra - len(ex)))]
         return Step(sample, out, duties, row)
+
+
+_PULSE = int(Flags.PULSE)
+# FrameProcessor.step writes its rows in this column order
+assert RowHead._fields == ("t_s", "seq", "device_ms", "flags")
+assert WireCells._fields == ("c1", "c2", "c3", "v1", "v2", "v3", "r_raw_ohm", "r_ohm", "duty",
+                             "duty_cmd", "volts", "state", "r_ref_ohm")
+assert RowTail._fields == ("disp_counts", "disp_mm", "load_counts", "force_n", "ref_mm", "state")

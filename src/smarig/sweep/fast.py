@@ -3,9 +3,10 @@
 :func:`simulate_fast` runs a recipe on the same simulated rig as ``sim://``
 (the URL's plant, settled the same way, :func:`smarig.sim.protocol_sim.build_device`)
 and the same emulated firmware's sample tick (watchdog, measurement-pulse
-windows, the taps' averaged conversions: :meth:`smarig.sim.firmware.SmarigFirmware._sample`),
-but hands each tick's fields to the run's :class:`smarig.runner.frame.FrameProcessor`
-as a :class:`~smarig.types.Frame` directly. What it leaves out is what sits
+windows, the taps' averaged conversions: :meth:`smarig.sim.firmware.SmarigFirmware._sample`,
+compiled: :mod:`smarig.sim.fastboard`), but hands each tick's fields to the run's
+:class:`smarig.runner.frame.FrameProcessor` directly, under the names of a
+:class:`~smarig.types.Frame`'s fields. What it leaves out is what sits
 between the two on a port: formatting the line and its CRC, the virtual
 serial port, the link's reader thread and parser, the command's formatting and
 parsing. The run's record (frames.csv, events.csv, run.yaml, summary.json) is
@@ -32,7 +33,7 @@ from typing import Any
 
 from smarig.errors import InterlockTripped, SmarigError
 from smarig.sim.firmware import PULSE_US, US_PER_BYTE, SmarigFirmware
-from smarig.types import Flags, Frame
+from smarig.types import Flags
 
 
 class _FieldsBoard(SmarigFirmware):
@@ -42,6 +43,74 @@ class _FieldsBoard(SmarigFirmware):
 
     def _tick(self, tick: int) -> None:
         self.last = self._sample(tick)
+
+
+class _EmulatedBoard:
+    """:class:`~smarig.sim.fastboard.CompiledBoard`'s interface over the Python emulation
+    (a rig the compiled board does not cover: the pulse off, lines longer than a period)."""
+
+    def __init__(self, dev: _FieldsBoard) -> None:
+        self.dev = dev
+        self._arrive = dev.now_us
+
+    def frame(self, duties: list[int] | None = None) -> list[int]:
+        if duties is not None:
+            self.command(duties)
+        dev = self.dev
+        tick = dev._next_tick_us
+        dev.run_until(tick)
+        f = dev.last
+        assert f is not None
+        self._arrive = tick + dev.n_wires * PULSE_US + round(_line_bytes(f) * US_PER_BYTE)
+        return f
+
+    def command(self, duties: list[int]) -> None:
+        dev, arrive = self.dev, self._arrive
+        dev.run_until(arrive)
+        dev._run_plant(arrive)  # sim:// steps the plant to each line's end, too
+        if duties != dev.duties:
+            dev.duties = list(duties)
+        dev._wd_tripped = False
+        dev._last_cmd_ms = dev.millis()
+
+    @property
+    def now_us(self) -> int:
+        return self.dev.now_us
+
+    def sync(self) -> None:
+        pass
+
+    def truth(self) -> Any:
+        return self.dev.plant.truth()  # type: ignore[attr-defined]  # a Rig
+
+
+class _FrameFields:
+    """One frame's fields under :class:`~smarig.types.Frame`'s attribute names, for
+    :meth:`smarig.runner.frame.FrameProcessor.step`. One object serves every frame of a
+    run (step reads its frame and keeps nothing of it): building a frozen ``Frame`` per
+    frame cost about as much as the compiled board's whole tick."""
+
+    __slots__ = ("seq", "t_ms", "flags", "taps", "disp", "load", "duties")
+
+    seq: int
+    t_ms: int
+    flags: Flags
+    taps: tuple[tuple[int, int, int], ...]
+    disp: int
+    load: int
+    duties: tuple[int, ...]
+
+
+def _taps_of(n: int) -> Any:
+    """``fields -> ((c1, c2, c3), ...)`` of an ``n``-wire frame (1..3), written out."""
+    if n == 1:
+        return lambda f: ((f[3], f[4], f[5]),)
+    if n == 2:
+        return lambda f: ((f[3], f[4], f[5]), (f[6], f[7], f[8]))
+    if n == 3:
+        return lambda f: ((f[3], f[4], f[5]), (f[6], f[7], f[8]), (f[9], f[10], f[11]))
+    return lambda f: tuple(zip(f[3 : 3 + 3 * n : 3], f[4 : 3 + 3 * n : 3],
+                               f[5 : 3 + 3 * n : 3], strict=True))  # fmt: skip
 
 
 def covers(settings: Any) -> bool:
@@ -74,14 +143,12 @@ class _MemoryRecord:
         self.wires = wires
         self.columns = frame_columns(wires, extra)
         self.rows: list[list[Any]] = []
+        self.row = self.rows.append  # one frame's row (a method call less per frame)
         self.events: list[dict[str, Any]] = []
         self.meta: dict[str, Any] = {}
 
     def write_meta(self, meta: dict[str, Any]) -> None:
         self.meta = meta
-
-    def row(self, values: list[Any]) -> None:
-        self.rows.append(values)
 
     def event(self, t_s: float, wire: str, kind: str, detail: str = "") -> None:
         self.events.append({"t_s": float(f"{t_s:.6g}"), "wire": wire, "kind": kind,
@@ -100,10 +167,15 @@ class _MemoryRecord:
         by_col = list(zip(*self.rows, strict=True)) if self.rows else [()] * len(self.columns)
         for name, vals in zip(self.columns, by_col, strict=True):
             if name in STRING_COLUMNS or name.endswith(STRING_SUFFIXES):
-                cols[name] = np.array(["" if v is None else str(v) for v in vals], dtype=str)
+                if set(map(type, vals)) <= {str}:
+                    cols[name] = np.array(vals, dtype=str)
+                else:
+                    cols[name] = np.array(["" if v is None else str(v) for v in vals], dtype=str)
                 continue
-            a = np.array([np.nan if v is None else v for v in vals], dtype=float)
-            if any(isinstance(v, float) for v in vals):
+            a = np.array(vals, dtype=float)  # None -> nan
+            # a column holding any float is written with %.6g; ints are written as they are
+            if vals and (isinstance(vals[0], float)
+                         or any(issubclass(t, float) for t in set(map(type, vals)))):
                 a = _six_digits(a)
             cols[name] = a
         return RunData(self.path, cols, self.meta, summary, self.events, list(self.wires))
@@ -132,6 +204,8 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
     from smarig.runner.frame import FrameProcessor
     from smarig.runner.interlocks import DeviceClock
     from smarig.runner.loop import FAILED_STATES, complete_sim_url
+    from smarig.sim.fastboard import CompiledBoard
+    from smarig.sim.fastboard import covers as board_covers
     from smarig.sim.protocol_sim import Serial as SimSerial
     from smarig.sim.protocol_sim import build_device
     from smarig.sweep.point import SimOutcome, _TruthProbe, sim_url
@@ -174,34 +248,34 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
                   "pulse_us": h.pulse_us, "pins": dict(h.pins), "legacy": False},
         "recipe": loaded.data, "fast_path": True,
     })  # fmt: skip
+    board: Any = CompiledBoard(dev) if board_covers(dev) else _EmulatedBoard(dev)
     probe = _TruthProbe(wires)
-    probe.link = SimpleNamespace(port=SimpleNamespace(plant=dev.plant))
+    probe.link = SimpleNamespace(port=SimpleNamespace(plant=board))  # board.truth()
+    snap = SimpleNamespace(states=(), t_s=0.0)
     clock = DeviceClock(url, realtime=False)
     pad = [0] * (n_dev - n)
+    i = 3 + 3 * n_dev
     t0 = time.monotonic()
     frames, t_s, n_events = 0, 0.0, 0
     status, reason, interlock = "failed", "internal error", None
+    flags_of: dict[int, Flags] = {}
+    step_of = proc.step
+    row = writer.row
+    taps_of = _taps_of(n_dev)
+    frame = _FrameFields()
+    pending: Any = None  # duties not yet delivered (they go with the next tick)
     try:
         while True:
-            tick = dev._next_tick_us
-            dev.run_until(tick)
-            f = dev.last
-            assert f is not None
-            taps = tuple((f[3 + 3 * k], f[4 + 3 * k], f[5 + 3 * k]) for k in range(n_dev))
-            i = 3 + 3 * n_dev
-            frame = Frame(f[0], f[1], Flags(f[2]), taps, f[i], f[i + 1], tuple(f[i + 2 :]))
-            t_s = clock.update(frame.seq, frame.t_ms, 0.0)
-            step = proc.step(frame, t_s)
-            # the duties reach the board when the frame's line has been sent
-            arrive = tick + n_dev * PULSE_US + round(_line_bytes(f) * US_PER_BYTE)
-            dev.run_until(arrive)
-            dev._run_plant(arrive)  # sim:// steps the plant to each line's end, too
-            new = list(step.duties) + pad
-            if new != dev.duties:
-                dev.duties = new
-            dev._wd_tripped = False
-            dev._last_cmd_ms = dev.millis()
-            writer.row(step.row)
+            f = board.frame(pending)
+            pending = None
+            fl = flags_of.get(f[2])
+            if fl is None:
+                fl = flags_of[f[2]] = Flags(f[2])
+            frame.seq, frame.t_ms, frame.flags, frame.taps = f[0], f[1], fl, taps_of(f)
+            frame.disp, frame.load, frame.duties = f[i], f[i + 1], tuple(f[i + 2 :])
+            t_s = clock.update(f[0], f[1], 0.0)
+            step = step_of(frame, t_s)  # type: ignore[arg-type]  # a Frame's fields
+            row(step.row)
             frames += 1
             evs = controller.events()
             if len(evs) > n_events:
@@ -210,7 +284,18 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
                     wname = wires[w] if isinstance(w, int) else str(w or "")
                     writer.event(ev["t_s"], wname, ev["kind"], str(ev.get("detail", "")))
                 n_events = len(evs)
-            probe.on_frame(SimpleNamespace(states=step.output.states, t_s=t_s))
+            # the duties reach the board when the frame's line has been sent: with the
+            # next tick's call, unless the probe reads the plant's truth in between
+            states = step.output.states
+            want = probe.wants_truth(states, t_s)
+            duties = list(step.duties) + pad if pad else step.duties
+            if want:
+                board.command(duties)
+            else:
+                pending = duties
+            if want or probe.open:  # else on_frame has nothing to do
+                snap.states, snap.t_s = states, t_s
+                probe.on_frame(snap, want)
             if t_s >= duration:
                 status, reason = "success", f"completed {duration:g} s"
                 break
@@ -222,6 +307,9 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
         interlock = str(exc).split(":")[0]
         writer.event(t_s, "", "interlock", str(exc))
         status, reason = "failed", str(exc)
+    if pending is not None:
+        board.command(pending)
+    board.sync()
     dev._run_plant(dev.now_us)
     dev.duties = [0] * n_dev
     writer.event(t_s, "", "safe_stop", "heaters off (fast path: duties zeroed in process)")

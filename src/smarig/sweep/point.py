@@ -107,6 +107,7 @@ class _TruthProbe:
         self.creep: list[float | None] = [None] * len(wires)
         self._hold: list[tuple[float, float] | None] = [None] * len(wires)  # (max, last)
         self._last_t = -math.inf
+        self.open = False  # a hold is being followed (on_frame has work without the truth)
 
     def open_link(self, url: str, **kw: Any) -> Any:
         from smarig.transport import open_link
@@ -124,16 +125,25 @@ class _TruthProbe:
             self.creep[k] = lost if self.creep[k] is None else max(self.creep[k] or 0.0, lost)
             self._hold[k] = None
 
-    def on_frame(self, snap: Any) -> None:
+    def wants_truth(self, states: Sequence[str], t_s: float) -> bool:
+        """Whether :meth:`on_frame` reads the plant's truth for a frame of these states."""
+        states = states[: len(self.wires)]
+        if "holding" not in states:
+            return False
+        if t_s - self._last_t >= self.PERIOD_S:
+            return True
+        return any(s == "holding" and self._hold[k] is None for k, s in enumerate(states))
+
+    def on_frame(self, snap: Any, want: bool | None = None) -> None:
+        """``want``: :meth:`wants_truth` of this frame, when the caller has it already."""
         states = snap.states[: len(self.wires)]
-        began = False
+        if want is None:
+            want = self.wants_truth(states, snap.t_s)
         for k, s in enumerate(states):
-            if s != "holding":
-                if self._hold[k] is not None:
-                    self._close(k)
-            elif self._hold[k] is None:
-                began = True
-        if "holding" not in states or (not began and snap.t_s - self._last_t < self.PERIOD_S):
+            if s != "holding" and self._hold[k] is not None:
+                self._close(k)
+        if not want:
+            self.open = any(h is not None for h in self._hold)
             return
         plant = getattr(getattr(self.link, "port", None), "plant", None)
         if plant is None:
@@ -146,6 +156,7 @@ class _TruthProbe:
                 self.t_max[k] = t if self.t_max[k] is None else max(self.t_max[k] or t, t)
                 h = self._hold[k]
                 self._hold[k] = (c, c) if h is None else (max(h[0], c), c)
+        self.open = any(h is not None for h in self._hold)
 
     def on_end(self, summary: dict[str, Any]) -> None:
         for k in range(len(self._hold)):
