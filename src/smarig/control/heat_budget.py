@@ -210,6 +210,12 @@ class HeatLimits:
             if hmin > hh:
                 hh = hmin
             de = h * (p_w - hh * area * (t_c - amb))
+            # outside its branch's window, or with nothing left to transform, a substep is
+            # sensible heat only: the same numbers without the branch's cosines
+            t1 = t_c + de / c
+            if (xi >= 1.0 or t1 <= h_lo) if de >= 0.0 else (xi <= 0.0 or t1 >= c_hi):
+                t_c = t1
+                continue
             if de >= 0.0:
                 s = _branch_slope(t_c, h_lo, h_hi) if (
                     xi < 1.0 and _cosine(t_c, h_lo, h_hi) >= xi) else 0.0
