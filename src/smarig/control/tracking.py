@@ -45,7 +45,7 @@ from smarig.control.base import Output, Sample
 from smarig.control.pi import PIGains, PILoop
 from smarig.control.references import Reference
 from smarig.plant import kernel
-from smarig.plant.inverse import disp_m, duty_for
+from smarig.plant.inverse import disp_m, duty_for, trajectory
 from smarig.plant.params import RigParams, WireParams
 from smarig.types import PWM_MAX
 
@@ -62,11 +62,17 @@ class ObserverGains:
         Fraction of the resistance-implied temperature error removed per sample.
     max_step_k : float, K
         Largest temperature correction in one sample.
+    ambient_tau_s : float, s
+        Time constant of the ambient (heat-loss) bias estimate (0: not estimated).
+    ambient_max_k : float, K
+        Largest ambient bias estimated, either way from the recipe's ambient.
     """
 
     disp: float = 0.3
     resistance: float = 0.01
     max_step_k: float = 2.0
+    ambient_tau_s: float = 30.0
+    ambient_max_k: float = 10.0
 
 
 @dataclass(frozen=True)
@@ -116,6 +122,8 @@ class TrackingSettings:
     cool_s: float = 60.0
     iters: int = 10
     preview: str = "ramps"
+    lookahead_s: float = 10.0
+    switch_tol_mm: float = 0.02
 
     def target_mm(self, t: float) -> float:
         """Feedforward target, mm, for the sample at ``t`` (module docstring, point 3)."""
@@ -131,7 +139,11 @@ class TrackingSettings:
 STROKE_USE = 0.98
 
 #: Extra frames.csv columns written by this controller (after the standard ones).
-EXTRA_COLUMNS = ("model_t_c", "model_xi", "model_disp_mm", "ff_duty")
+EXTRA_COLUMNS = ("model_t_c", "model_xi", "model_disp_mm", "ff_duty", "switch",
+                 "model_ambient_c")
+
+#: Time step of the switching preview's model curves, s.
+LOOKAHEAD_STEP_S = 0.25
 
 
 class WireModel:
@@ -149,6 +161,39 @@ class WireModel:
         self.gain_m = wire.stroke_m / (1.0 + k * (c0 + idle_compliance_m_n + 0.5 * cd))
         self.s2, self.e2, self.out2 = self.s.copy(), self.e.copy(), self.out.copy()
         self.heating = False
+        #: the ambient the operator gave (the model's, before any bias is estimated), degC
+        self.ambient0_c = float(self.p[kernel.P_AMB])
+        #: temperature correction of the last :meth:`correct`, mean over the nodes, K
+        self.last_dt_k = 0.0
+
+    @property
+    def ambient_bias_k(self) -> float:
+        """Estimated ambient (heat-loss) bias: the model's ambient minus the recipe's, K."""
+        return float(self.p[kernel.P_AMB]) - self.ambient0_c
+
+    def adapt_ambient(self, dt: float, g: ObserverGains) -> None:
+        """Move the model's ambient by the observer's last temperature correction.
+
+        A model ambient off by ``b`` K makes the model's temperature drift by
+        ``dT/dt = -g_a b`` with ``g_a = A (h0 + 2 hs (T - T_amb)) / C`` (the sensitivity of
+        the convective loss ``h(T) A (T - T_amb)``, ``h = h0 + hs (T - T_amb)``, per node
+        heat capacity C) and the observer takes that drift out again every sample. So
+        ``dT_corr / (g_a dt)`` measures the bias; it is integrated with time constant
+        ``ambient_tau_s`` (a random-walk bias state of the observer, its steady-state gain
+        ``dt / tau``), within ``ambient_max_k`` of the recipe's ambient.
+        """
+        if g.ambient_tau_s <= 0 or dt <= 0:
+            return
+        p = self.p
+        t = self.t_c
+        amb = float(p[kernel.P_AMB])
+        h = max(float(p[kernel.P_HMIN]), float(p[kernel.P_H0]) + float(p[kernel.P_HS]) * (t - amb))
+        ga = float(p[kernel.P_AREA]) * (h + float(p[kernel.P_HS]) * (t - amb)) / float(p[kernel.P_CAP])
+        if ga <= 0:
+            return
+        step = min(1.0, dt / g.ambient_tau_s) * self.last_dt_k / (ga * dt)
+        lo, hi = self.ambient0_c - g.ambient_max_k, self.ambient0_c + g.ambient_max_k
+        p[kernel.P_AMB] = min(hi, max(lo, amb + step))
 
     def advance(self, dt: float, duty: float) -> None:
         t0 = float(self.out[kernel.O_T])
@@ -183,6 +228,7 @@ class WireModel:
         """Move the state by the innovations (fraction ``e_xi``, resistance ``e_r_ohm``)."""
         p = self.p
         lim = g.max_step_k
+        dt_sum = 0.0
         for k in range(self.nn):
             sk = self.s[k]
             t = float(sk[kernel.S_T])
@@ -205,6 +251,7 @@ class WireModel:
             if math.isfinite(e_r_ohm) and drdt > 1e-6:
                 dT += g.resistance * e_r_ohm / drdt
             dT = max(-lim, min(lim, dT))
+            dt_sum += dT
             if dT != 0.0:
                 t_new = t + dT
                 sk[kernel.S_T] = t_new
@@ -219,12 +266,19 @@ class WireModel:
                     sk[kernel.S_XITOP] = max(x, 1e-6)
                 if sk[kernel.S_XIR] > x:
                     sk[kernel.S_XIR] = x
+        self.last_dt_k = dt_sum / self.nn
         self._refresh()
 
     def duty_for(self, horizon_s: float, target_m: float, lo: float, hi: float,
                  iters: int) -> float:
         return float(duty_for(self.p, self.s, self.e, self.out, horizon_s, target_m, lo, hi,
                               iters, self.mech, self.s2, self.e2, self.out2))
+
+    def trajectory(self, step_s: float, duty: float, y: np.ndarray) -> np.ndarray:
+        """Displacements (m) at ``step_s, 2 step_s, ...`` at a constant duty (into ``y``)."""
+        trajectory(self.p, self.s, self.e, self.out, step_s, duty, self.mech, self.s2, self.e2,
+                   self.out2, y)
+        return y
 
 
 class TrackingController:
@@ -251,11 +305,67 @@ class TrackingController:
         self._d0_m = math.nan
         self._started = False
         self.ff_counts = 0.0
+        n_look = int(round(st.lookahead_s / LOOKAHEAD_STEP_S))
+        self._look_s = LOOKAHEAD_STEP_S * np.arange(1, n_look + 1)
+        self._look_y = np.empty(n_look)
+        #: switching preview in force: -1 heater off ahead of a fall, +1 full heat ahead of
+        #: a rise, 0 none (the inverse and the PI)
+        self.switch = 0
         #: feasibility warnings (recorded as ``infeasible`` events at the first frame)
         self.warnings: list[str] = []
 
     def _pulse(self, dt: float) -> float:
         return min(1.0, self.st.pulse_s / dt) if dt > 0 and self.st.pulse_s > 0 else 0.0
+
+    def switching(self, t: float, y_mm: float) -> int:
+        """Switching preview (docs/tracking.md): -1 to cut the heat now ahead of a fall
+        of the reference, +1 to heat at full now ahead of a rise, 0 otherwise.
+
+        For a step of the reference from ``a`` to ``b`` at time T, and a wire that leaves
+        ``a`` along its fastest curve y(s) (free cooling for a fall, full heating for a
+        rise) when the switch is made at T - tau, the squared error
+        J(tau) = int_0^tau (y - a)^2 + int_tau^.. (y - b)^2 is least where
+        dJ/dtau = (y(tau) - a)^2 - (y(tau) - b)^2 = 0: y(tau) = (a + b) / 2, the wire
+        halfway when the reference steps. So each future reference value r(t + s) of
+        the lookahead that differs from the reference now by more than
+        ``switch_tol_mm`` is taken as such a step, and the switch is made now if the
+        model's fastest curve from its present state, y(s), does not reach halfway
+        from ``y_mm`` to r(t + s) by then. The nearest such s decides the direction.
+        """
+        st = self.st
+        n = len(self._look_s)
+        if n == 0:
+            return 0
+        ref = self.reference
+        r_now = min(ref(t), self.max_mm)
+        # up to the reference's end only: after it the heater is off (the run's cooling
+        # phase), there is nothing to track ahead of
+        n = int(np.searchsorted(self._look_s, ref.end_s - t, side="left"))
+        if n == 0:
+            return 0
+        fut = [min(ref(t + s), self.max_mm) for s in self._look_s[:n]]
+        tol = st.switch_tol_mm
+        falls = [j for j in range(n) if fut[j] < r_now - tol]
+        rises = [j for j in range(n) if fut[j] > r_now + tol]
+        first = n
+        out = 0
+        m = self.model
+        pf = self._pulse(st.period_s)
+        if falls:
+            y = (m.trajectory(LOOKAHEAD_STEP_S, pf, self._look_y) - self._d0_m) * 1e3
+            for j in falls:
+                if y[j] > 0.5 * (y_mm + fut[j]):
+                    first, out = j, -1
+                    break
+        if rises and rises[0] < first:
+            y = (m.trajectory(LOOKAHEAD_STEP_S, 1.0, self._look_y) - self._d0_m) * 1e3
+            for j in rises:
+                if j >= first:
+                    break
+                if y[j] < 0.5 * (y_mm + fut[j]):
+                    out = 1
+                    break
+        return out
 
     def update(self, sample: Sample) -> Output:
         st = self.st
@@ -279,6 +389,8 @@ class TrackingController:
         r = sample.r_raw_ohm[w] if w < len(sample.r_raw_ohm) else math.nan
         e_r = r - m.r_ohm() if math.isfinite(r) else math.nan
         m.correct(e_xi, e_r, st.observer)
+        if not first:
+            m.adapt_ambient(dt, st.observer)
         d_model_mm = (m.disp_m() - self._d0_m) * 1e3
 
         ref = self.reference(t)
@@ -286,19 +398,28 @@ class TrackingController:
         active = self.reference.start_s <= t < self.reference.end_s
         u = 0.0
         ff = 0.0
+        self.switch = 0
         if active:
-            pf = self._pulse(st.period_s)
-            target_mm = min(st.target_mm(t), self.max_mm)
-            target_m = target_mm * 1e-3 + self._d0_m
-            d_eff = m.duty_for(st.horizon_s, target_m, pf, 1.0, st.iters)
-            ff = PWM_MAX * (d_eff - pf) / (1.0 - pf) if pf < 1.0 else 0.0
-            ff = min(float(PWM_MAX), max(0.0, ff))
-            self.loop.out_min, self.loop.out_max = -ff, PWM_MAX - ff
             if not self._started:
                 self.loop.start(ref_c, sample.disp_mm, 0.0)  # bumpless: the PI starts at 0
                 self._started = True
-            fb = self.loop.update(ref_c, sample.disp_mm, dt) if math.isfinite(sample.disp_mm) else 0.0
-            u = min(float(PWM_MAX), max(0.0, ff + fb))
+            self.switch = self.switching(t, d_model_mm)
+            if self.switch:
+                # heater off / full ahead of the reference's change; the PI holds its
+                # integral (it would fight the preview: the wire leaves the level early)
+                ff = 0.0 if self.switch < 0 else float(PWM_MAX)
+                u = ff
+            else:
+                pf = self._pulse(st.period_s)
+                target_mm = min(st.target_mm(t), self.max_mm)
+                target_m = target_mm * 1e-3 + self._d0_m
+                d_eff = m.duty_for(st.horizon_s, target_m, pf, 1.0, st.iters)
+                ff = PWM_MAX * (d_eff - pf) / (1.0 - pf) if pf < 1.0 else 0.0
+                ff = min(float(PWM_MAX), max(0.0, ff))
+                self.loop.out_min, self.loop.out_max = -ff, PWM_MAX - ff
+                fb = (self.loop.update(ref_c, sample.disp_mm, dt)
+                      if math.isfinite(sample.disp_mm) else 0.0)
+                u = min(float(PWM_MAX), max(0.0, ff + fb))
         self.ff_counts = ff
         duty = int(round(u))
         duties = tuple(duty if k == w else 0 for k in range(self.n_wires))
@@ -307,7 +428,8 @@ class TrackingController:
         done = t >= self.reference.end_s + st.cool_s
         return Output(duties, states, "tracking" if t <= self.reference.end_s else "cooling",
                       (None,) * self.n_wires, ref, done, extra=(round(m.t_c, 3), round(m.xi, 5), round(d_model_mm, 5),
-                                   round(ff, 2)))
+                                   round(ff, 2), self.switch,
+                                   round(float(m.p[kernel.P_AMB]), 3)))
 
     def events(self) -> list[dict]:
         if not math.isfinite(self._t_last):

@@ -118,3 +118,32 @@ def warm_up() -> None:
     mech = np.array([1e-4, 0.0, 600.0, 3.0, 0.0])
     duty_for(P[0], S[0], E[0], OUT[0], 1.0, 1e-4, 0.0, 1.0, 2, mech,
              S[0].copy(), E[0].copy(), OUT[0].copy())
+
+
+@_jit
+def trajectory(
+    p: np.ndarray,
+    s: np.ndarray,
+    e: np.ndarray,
+    out: np.ndarray,
+    step_s: float,
+    duty: float,
+    mech: np.ndarray,
+    s2: np.ndarray,
+    e2: np.ndarray,
+    out2: np.ndarray,
+    y: np.ndarray,
+) -> None:
+    """Displacements (m) ``y[j]`` after ``(j + 1) step_s`` at a constant ``duty``, from a
+    copy of (s, e, out): the model's free-cooling (heater off) or full-heating curve
+    from its present state, for the tracker's switching preview."""
+    s2[:] = s
+    e2[:] = e
+    out2[:] = out
+    p1 = p.reshape((1, p.shape[0]))
+    s1 = s2.reshape((1, s2.shape[0], s2.shape[1]))
+    e1 = e2.reshape((1, e2.shape[0]))
+    o1 = out2.reshape((1, out2.shape[0]))
+    for j in range(y.shape[0]):
+        advance_wire(p1, s1, e1, o1, 0, step_s, duty)
+        y[j] = disp_m(out2, mech)

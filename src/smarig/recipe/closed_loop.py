@@ -432,6 +432,11 @@ class TrackObserverCfg(Strict):
         0.01, description="fraction of the resistance-implied temperature error removed per sample")
     max_step_k: Annotated[float, Field(gt=0, le=20)] = Field(
         2.0, description="largest temperature correction per sample, K")
+    ambient_tau_s: Annotated[float, Field(ge=0, le=3600)] = Field(
+        30.0, description="time constant of the ambient (heat-loss) bias estimate, s "
+        "(0: the recipe's ambient is taken as exact)")
+    ambient_max_k: Annotated[float, Field(ge=0, le=30)] = Field(
+        10.0, description="largest ambient bias estimated, K either way from rig.ambient_c")
 
 
 class TrackGainsCfg(DispGainsCfg):
@@ -457,6 +462,12 @@ class TrackingCfg(Strict):
         "ramps", description="feedforward target: ref(t) plus its change along its ramps "
         "over the horizon, steps left out (ramps); ref(t + horizon_s) (future); ref(t) + "
         "horizon_s * slope(t) (slope)")
+    lookahead_s: Annotated[float, Field(ge=0, le=60)] = Field(
+        10.0, description="switching preview: how far ahead the reference is read for its "
+        "falls and rises, s (0: off)")
+    switch_tol_mm: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.02, description="switching preview: a future reference value counts as a fall or "
+        "rise when it differs from the present one by more than this, mm")
     gains: TrackGainsCfg = TrackGainsCfg()
     observer: TrackObserverCfg = TrackObserverCfg()
     settle_s: Annotated[float, Field(ge=0, le=3600)] = Field(

@@ -245,9 +245,12 @@ def tracking_settings(loaded: LoadedRecipe):  # noqa: ANN201 - TrackingSettings
         period_s=1.0 / rig.sample_rate_hz,
         horizon_s=c.horizon_s,
         gains=PIGains(g.kp, g.ki, g.kd),
-        observer=ObserverGains(ob.disp_gain, ob.resistance_gain, ob.max_step_k),
+        observer=ObserverGains(ob.disp_gain, ob.resistance_gain, ob.max_step_k,
+                               ob.ambient_tau_s, ob.ambient_max_k),
         cool_s=c.cool_s,
         preview=c.preview,
+        lookahead_s=c.lookahead_s,
+        switch_tol_mm=c.switch_tol_mm,
     )
 
 
