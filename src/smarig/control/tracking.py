@@ -143,7 +143,7 @@ EXTRA_COLUMNS = ("model_t_c", "model_xi", "model_disp_mm", "ff_duty", "switch",
                  "model_ambient_c")
 
 #: Time step of the switching preview's model curves, s.
-LOOKAHEAD_STEP_S = 0.25
+LOOKAHEAD_STEP_S = 0.05
 
 
 class WireModel:
@@ -308,6 +308,17 @@ class TrackingController:
         n_look = int(round(st.lookahead_s / LOOKAHEAD_STEP_S))
         self._look_s = LOOKAHEAD_STEP_S * np.arange(1, n_look + 1)
         self._look_y = np.empty(n_look)
+        # the reference sampled once on the lookahead's grid (read ahead by interpolation)
+        self._ref_t = np.arange(0.0, st.reference.end_s + st.lookahead_s + LOOKAHEAD_STEP_S,
+                                LOOKAHEAD_STEP_S)
+        self._ref_v = np.array([st.reference(x) for x in self._ref_t])
+        # direction of the reference's last change at each grid time (+1 before any change)
+        d = np.sign(np.diff(self._ref_v, prepend=self._ref_v[0]))
+        last = 1.0
+        for k, v in enumerate(d):
+            last = v if v != 0 else last
+            d[k] = last
+        self._ref_dir = d
         #: switching preview in force: -1 heater off ahead of a fall, +1 full heat ahead of
         #: a rise, 0 none (the inverse and the PI)
         self.switch = 0
@@ -343,28 +354,36 @@ class TrackingController:
         n = int(np.searchsorted(self._look_s, ref.end_s - t, side="left"))
         if n == 0:
             return 0
-        fut = [min(ref(t + s), self.max_mm) for s in self._look_s[:n]]
+        fut = np.minimum(np.interp(t + self._look_s[:n], self._ref_t, self._ref_v), self.max_mm)
         tol = st.switch_tol_mm
-        falls = [j for j in range(n) if fut[j] < r_now - tol]
-        rises = [j for j in range(n) if fut[j] > r_now + tol]
+        # On a hold, only a reversal is anticipated: a step ahead in the direction of the
+        # leg that reached the level would carry the wire past the level it holds before
+        # the reference moves (an overshoot of that level); the inverse takes such a step
+        # as it comes. On a ramp both directions are (the leg's own level is its end).
+        i = min(len(self._ref_dir) - 1, max(0, int(t / LOOKAHEAD_STEP_S)))
+        leg = int(self._ref_dir[i])
+        holding = ref.slope(t) == 0.0
+        rises = fut > r_now + tol
+        falls = fut < r_now - tol
+        if holding:
+            if leg > 0:
+                rises[:] = False
+            else:
+                falls[:] = False
+        m = self.model
         first = n
         out = 0
-        m = self.model
-        pf = self._pulse(st.period_s)
-        if falls:
-            y = (m.trajectory(LOOKAHEAD_STEP_S, pf, self._look_y) - self._d0_m) * 1e3
-            for j in falls:
-                if y[j] > 0.5 * (y_mm + fut[j]):
-                    first, out = j, -1
-                    break
-        if rises and rises[0] < first:
-            y = (m.trajectory(LOOKAHEAD_STEP_S, 1.0, self._look_y) - self._d0_m) * 1e3
-            for j in rises:
-                if j >= first:
-                    break
-                if y[j] < 0.5 * (y_mm + fut[j]):
-                    out = 1
-                    break
+        if falls.any():
+            y = (m.trajectory(LOOKAHEAD_STEP_S, self._pulse(st.period_s), self._look_y)[:n]
+                 - self._d0_m) * 1e3
+            hit = np.nonzero(falls & (y > 0.5 * (y_mm + fut)))[0]
+            if len(hit):
+                first, out = int(hit[0]), -1
+        if rises[:first].any():
+            y = (m.trajectory(LOOKAHEAD_STEP_S, 1.0, self._look_y)[:n] - self._d0_m) * 1e3
+            if np.any(rises[:first] & (y[:first] < 0.5 * (y_mm + fut[:first]))):
+                out = 1
+        return out
         return out
 
     def update(self, sample: Sample) -> Output:
