@@ -16,7 +16,9 @@ One wire is driven (the others stay off). Each sample, in this order
    (maintaining stage, fully martensite or austenite) the fraction itself is
    moved by ``L_D e_xi``. The resistance innovation moves the temperature by
    ``L_R e_R / (dR/dT)``. Both are constant-gain corrections (a scalar
-   steady-state Kalman gain per measurement), chosen on sim://.
+   steady-state Kalman gain per measurement), chosen on sim://. The model's ambient is
+   a slow bias state, moved by the temperature corrections the observer keeps having
+   to make (:meth:`WireModel.adapt_ambient`).
 3. **Feedforward.** The duty that, held for ``horizon_s`` from a copy of the
    corrected state, brings the model's displacement to the target
    (:func:`smarig.plant.inverse.duty_for`), bounded to what the wire can do: 0
@@ -28,6 +30,10 @@ One wire is driven (the others stay off). Each sample, in this order
    (nothing of the future known, only the slope now).
    Feedforward target and PI reference are limited to 98 % of the model's
    stroke: a reference beyond it is not chased with full heat.
+   **Switching preview.** Ahead of a fall (rise) of the reference that the model's
+   free-cooling (full-heating) curve from the corrected state cannot follow, the heat
+   is cut (set to full) before the reference moves, by the time that minimises the
+   squared error of a step (:meth:`TrackingController.switching`); the PI holds.
 4. **Feedback.** A PI on ``ref(t) - D_meas`` is added to it (counts), its
    integral frozen while the sum is saturated in the error's direction
    (anti-windup) and started from zero output at the reference's start
@@ -338,10 +344,12 @@ class TrackingController:
         J(tau) = int_0^tau (y - a)^2 + int_tau^.. (y - b)^2 is least where
         dJ/dtau = (y(tau) - a)^2 - (y(tau) - b)^2 = 0: y(tau) = (a + b) / 2, the wire
         halfway when the reference steps. So each future reference value r(t + s) of
-        the lookahead that differs from the reference now by more than
-        ``switch_tol_mm`` is taken as such a step, and the switch is made now if the
-        model's fastest curve from its present state, y(s), does not reach halfway
-        from ``y_mm`` to r(t + s) by then. The nearest such s decides the direction.
+        the lookahead (up to the reference's end) that differs from the reference now
+        by more than ``switch_tol_mm`` is taken as such a step, and the switch is made
+        now if the model's fastest curve from its present state, y(s), does not reach
+        halfway from ``y_mm`` to r(t + s) by then. A fall ahead is checked first (its
+        nearest hit wins); a rise only before that. On a hold only the direction away
+        from the leg that reached the level is anticipated (no overshoot of the level).
         """
         st = self.st
         n = len(self._look_s)
