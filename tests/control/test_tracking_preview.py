@@ -82,7 +82,7 @@ def test_the_heat_is_cut_before_a_step_down_so_the_wire_is_halfway_at_the_step(s
     assert np.max(np.abs(on["y"][later] - 0.2)) < 0.03
 
 
-def test_a_rise_after_a_fall_is_heated_for_ahead_and_a_same_direction_step_is_not():
+def test_a_rise_after_a_fall_is_heated_for_ahead_a_same_direction_step_only_within_tol():
     # 0.45 (rising from 0), 0.25 (a fall), 0.45 (a rise after a fall: anticipated),
     # 0.6 (a second rise after a hold reached rising: not anticipated)
     ref = R.staircase(0, 1, 30.0, start_s=5.0, levels=[0.45, 0.25, 0.45, 0.6])
@@ -91,7 +91,7 @@ def test_a_rise_after_a_fall_is_heated_for_ahead_and_a_same_direction_step_is_no
     before_rise = (t > 55.0) & (t < 65.0)
     assert np.any(sw[before_rise] > 0)  # full heat ahead of the rise at 65 s
     before_second = (t > 80.0) & (t < 95.0)
-    assert not np.any(sw[before_second] > 0)
+    assert not np.any(sw[before_second] == 1)  # no full heat: at most to the band edge (+2)
     # so the wire does not pass the 0.45 mm it holds before the reference moves on
     assert np.max(y[before_second]) < 0.45 + 0.03
 

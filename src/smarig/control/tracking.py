@@ -336,7 +336,9 @@ class TrackingController:
 
     def switching(self, t: float, y_mm: float) -> int:
         """Switching preview (docs/tracking.md): -1 to cut the heat now ahead of a fall
-        of the reference, +1 to heat at full now ahead of a rise, 0 otherwise.
+        of the reference, +1 to heat at full now ahead of a rise, -2 / +2 ahead of a
+        step in the direction of the leg that reached the level held (the wire is moved
+        to the edge of the tolerance band only), 0 otherwise.
 
         For a step of the reference from ``a`` to ``b`` at time T, and a wire that leaves
         ``a`` along its fastest curve y(s) (free cooling for a fall, full heating for a
@@ -348,8 +350,7 @@ class TrackingController:
         by more than ``switch_tol_mm`` is taken as such a step, and the switch is made
         now if the model's fastest curve from its present state, y(s), does not reach
         halfway from ``y_mm`` to r(t + s) by then. A fall ahead is checked first (its
-        nearest hit wins); a rise only before that. On a hold only the direction away
-        from the leg that reached the level is anticipated (no overshoot of the level).
+        nearest hit wins); a rise only before that.
         """
         st = self.st
         n = len(self._look_s)
@@ -364,20 +365,17 @@ class TrackingController:
             return 0
         fut = np.minimum(np.interp(t + self._look_s[:n], self._ref_t, self._ref_v), self.max_mm)
         tol = st.switch_tol_mm
-        # On a hold, only a reversal is anticipated: a step ahead in the direction of the
-        # leg that reached the level would carry the wire past the level it holds before
-        # the reference moves (an overshoot of that level); the inverse takes such a step
-        # as it comes. On a ramp both directions are (the leg's own level is its end).
+        # On a hold, a step ahead in the direction of the leg that reached the level would
+        # be anticipated by carrying the wire past the level it holds before the reference
+        # moves (an overshoot of that level): such a step gets +-2, the wire moved to the
+        # edge of the tolerance band only (``switch_tol_mm`` past the level, the inverse
+        # and the PI on that), so a wire that sits on a flat branch of its loop is brought
+        # to the branch the step needs without leaving the band. A reversal gets +-1 (full
+        # heat / heater off). On a ramp both directions get +-1 (the leg's level is its end).
         i = min(len(self._ref_dir) - 1, max(0, int(t / LOOKAHEAD_STEP_S)))
-        leg = int(self._ref_dir[i])
-        holding = ref.slope(t) == 0.0
+        same = int(self._ref_dir[i]) if ref.slope(t) == 0.0 else 0
         rises = fut > r_now + tol
         falls = fut < r_now - tol
-        if holding:
-            if leg > 0:
-                rises[:] = False
-            else:
-                falls[:] = False
         m = self.model
         first = n
         out = 0
@@ -386,11 +384,11 @@ class TrackingController:
                  - self._d0_m) * 1e3
             hit = np.nonzero(falls & (y > 0.5 * (y_mm + fut)))[0]
             if len(hit):
-                first, out = int(hit[0]), -1
+                first, out = int(hit[0]), (-2 if same < 0 else -1)
         if rises[:first].any():
             y = (m.trajectory(LOOKAHEAD_STEP_S, 1.0, self._look_y)[:n] - self._d0_m) * 1e3
             if np.any(rises[:first] & (y[:first] < 0.5 * (y_mm + fut[:first]))):
-                out = 1
+                out = 2 if same > 0 else 1
         return out
         return out
 
@@ -431,7 +429,7 @@ class TrackingController:
                 self.loop.start(ref_c, sample.disp_mm, 0.0)  # bumpless: the PI starts at 0
                 self._started = True
             self.switch = self.switching(t, d_model_mm)
-            if self.switch:
+            if abs(self.switch) == 1:
                 # heater off / full ahead of the reference's change; the PI holds its
                 # integral (it would fight the preview: the wire leaves the level early)
                 ff = 0.0 if self.switch < 0 else float(PWM_MAX)
@@ -439,6 +437,10 @@ class TrackingController:
             else:
                 pf = self._pulse(st.period_s)
                 target_mm = min(st.target_mm(t), self.max_mm)
+                if self.switch:
+                    # to the edge of the band ahead of a same-direction step (switching)
+                    ref_c = min(self.max_mm, ref_c + 0.5 * self.switch * st.switch_tol_mm)
+                    target_mm = ref_c
                 target_m = target_mm * 1e-3 + self._d0_m
                 d_eff = m.duty_for(st.horizon_s, target_m, pf, 1.0, st.iters)
                 ff = PWM_MAX * (d_eff - pf) / (1.0 - pf) if pf < 1.0 else 0.0
