@@ -5,13 +5,16 @@
 Runs the recipe once on sim:// (recorded in a temporary directory), then feeds the
 recorded frames to a fresh controller built from the same recipe and times each
 ``update`` (time.perf_counter_ns): p50, p99 and max per sample, and the margin of the
-p99 against the 50 ms sample period of a 20 Hz bench. The floor (issue 18): p99 under
+p99 against the 50 ms sample period of a 20 Hz bench; then the same in the thread's
+CPU time (time.thread_time_ns), which leaves out the scheduler's time slices given
+to other processes on a loaded machine. The floor (issue 18): p99 under
 2 ms on this machine.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -42,18 +45,26 @@ def main() -> int:
     ctl = build_controller(loaded)
     n = len(run.t)
     times = np.empty(n)
+    cpu = np.empty(n)
     for i in range(n):
         s = Sample(float(c["t_s"][i]), tuple(float(c[f"{w}_r_ohm"][i]) for w in names),
                    tuple(float(c[f"{w}_r_raw_ohm"][i]) for w in names), float(c["disp_mm"][i]),
                    float(c["force_n"][i]), tuple(int(c[f"{w}_duty"][i]) for w in names))
+        c0 = time.thread_time_ns()
         t0 = time.perf_counter_ns()
         ctl.update(s)
         times[i] = (time.perf_counter_ns() - t0) * 1e-6
+        cpu[i] = (time.thread_time_ns() - c0) * 1e-6
     p50, p99, mx = np.percentile(times, 50), np.percentile(times, 99), times.max()
     period = 1e3 / loaded.recipe.rig.sample_rate_hz
     print(f"{n} samples of {args.recipe}: per sample p50 {p50:.3f} ms, p99 {p99:.3f} ms, "
           f"max {mx:.3f} ms; p99 margin to the {period:.0f} ms period {period / p99:.0f}x; "
           f"floor p99 < 2 ms: {'met' if p99 < 2.0 else 'NOT met'}")
+    # the same samples in this thread's CPU time: the compute itself, without the time
+    # the scheduler gave other processes (a shared machine's load shows in the wall p99)
+    print(f"  thread CPU time per sample: p50 {np.percentile(cpu, 50):.3f} ms, p99 "
+          f"{np.percentile(cpu, 99):.3f} ms, max {cpu.max():.3f} ms; load average "
+          f"{os.getloadavg()[0]:.1f}")
     return 0
 
 

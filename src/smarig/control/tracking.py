@@ -425,9 +425,6 @@ class TrackingController:
         ff = 0.0
         self.switch = 0
         if active:
-            if not self._started:
-                self.loop.start(ref_c, sample.disp_mm, 0.0)  # bumpless: the PI starts at 0
-                self._started = True
             self.switch = self.switching(t, d_model_mm)
             if abs(self.switch) == 1:
                 # heater off / full ahead of the reference's change; the PI holds its
@@ -446,6 +443,9 @@ class TrackingController:
                 ff = PWM_MAX * (d_eff - pf) / (1.0 - pf) if pf < 1.0 else 0.0
                 ff = min(float(PWM_MAX), max(0.0, ff))
                 self.loop.out_min, self.loop.out_max = -ff, PWM_MAX - ff
+                if not self._started:
+                    self.loop.start(ref_c, sample.disp_mm, 0.0)  # bumpless: the PI starts at 0
+                    self._started = True
                 fb = (self.loop.update(ref_c, sample.disp_mm, dt)
                       if math.isfinite(sample.disp_mm) else 0.0)
                 u = min(float(PWM_MAX), max(0.0, ff + fb))
