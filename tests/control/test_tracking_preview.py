@@ -60,6 +60,15 @@ def step_down():
     return _loop(_settings(ref)), _loop(_settings(ref, lookahead_s=0.0)), ref
 
 
+def test_the_reference_s_end_is_not_anticipated():
+    # 0.3 mm held to the reference's end at 35 s (the heater goes off after it anyway)
+    ref = R.step(0.3, 30.0, start_s=5.0)
+    r = _loop(_settings(ref))
+    assert not np.any(r["switch"][r["t"] > 6.0] != 0)  # (at 5 s: the step up itself)
+    hold = (r["t"] > 20.0) & (r["t"] < ref.end_s)
+    assert np.max(np.abs(r["y"][hold] - 0.3)) < 0.02
+
+
 def test_the_heat_is_cut_before_a_step_down_so_the_wire_is_halfway_at_the_step(step_down):
     on, off, ref = step_down
     t_step = 35.0
@@ -91,7 +100,8 @@ def test_a_rise_after_a_fall_is_heated_for_ahead_a_same_direction_step_only_with
     before_rise = (t > 55.0) & (t < 65.0)
     assert np.any(sw[before_rise] > 0)  # full heat ahead of the rise at 65 s
     before_second = (t > 80.0) & (t < 95.0)
-    assert not np.any(sw[before_second] == 1)  # no full heat: at most to the band edge (+2)
+    assert not np.any(sw[before_second] == 1)  # no full heat: only to the band edge (+2)
+    assert np.any(sw[before_second] == 2)
     # so the wire does not pass the 0.45 mm it holds before the reference moves on
     assert np.max(y[before_second]) < 0.45 + 0.03
 

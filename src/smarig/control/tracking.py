@@ -314,7 +314,7 @@ class TrackingController:
         n_look = int(round(st.lookahead_s / LOOKAHEAD_STEP_S))
         self._look_s = LOOKAHEAD_STEP_S * np.arange(1, n_look + 1)
         self._look_y = np.empty(n_look)
-        # the reference sampled once on the lookahead's grid (read ahead by interpolation)
+        # the reference sampled once on the lookahead's grid (read ahead from it)
         self._ref_t = np.arange(0.0, st.reference.end_s + st.lookahead_s + LOOKAHEAD_STEP_S,
                                 LOOKAHEAD_STEP_S)
         self._ref_v = np.array([st.reference(x) for x in self._ref_t])
@@ -360,10 +360,14 @@ class TrackingController:
         r_now = min(ref(t), self.max_mm)
         # up to the reference's end only: after it the heater is off (the run's cooling
         # phase), there is nothing to track ahead of
-        n = int(np.searchsorted(self._look_s, ref.end_s - t, side="left"))
+        n = int(np.searchsorted(self._look_s, ref.end_s - t - 1e-6, side="left"))
         if n == 0:
             return 0
-        fut = np.minimum(np.interp(t + self._look_s[:n], self._ref_t, self._ref_v), self.max_mm)
+        # the grid value at or before each t + s (never a step early: interpolating
+        # would smear a step over the grid interval before it)
+        idx = np.minimum(((t + self._look_s[:n]) / LOOKAHEAD_STEP_S).astype(np.int64),
+                         len(self._ref_v) - 1)
+        fut = np.minimum(self._ref_v[idx], self.max_mm)
         tol = st.switch_tol_mm
         # On a hold, a step ahead in the direction of the leg that reached the level would
         # be anticipated by carrying the wire past the level it holds before the reference
