@@ -169,7 +169,7 @@ class WireModel:
         self.heating = False
         #: the ambient the operator gave (the model's, before any bias is estimated), degC
         self.ambient0_c = float(self.p[kernel.P_AMB])
-        #: temperature correction of the last :meth:`correct`, mean over the nodes, K
+        #: resistance part of the last :meth:`correct`'s temperature correction, node mean, K
         self.last_dt_k = 0.0
 
     @property
@@ -186,7 +186,12 @@ class WireModel:
         heat capacity C) and the observer takes that drift out again every sample. So
         ``dT_corr / (g_a dt)`` measures the bias; it is integrated with time constant
         ``ambient_tau_s`` (a random-walk bias state of the observer, its steady-state gain
-        ``dt / tau``), within ``ambient_max_k`` of the recipe's ambient.
+        ``dt / tau``), within ``ambient_max_k`` of the recipe's ambient. ``dT_corr`` is the
+        resistance part of the correction only: the resistance measures the temperature,
+        while the displacement part moves the temperature along the model's own branch to
+        the measured fraction, which for a fitted equivalent wire (other transformation
+        temperatures than the wire's) is a correction of the loop's shape, not of the
+        heat balance.
         """
         if g.ambient_tau_s <= 0 or dt <= 0:
             return
@@ -234,7 +239,7 @@ class WireModel:
         """Move the state by the innovations (fraction ``e_xi``, resistance ``e_r_ohm``)."""
         p = self.p
         lim = g.max_step_k
-        dt_sum = 0.0
+        dr_sum = 0.0
         for k in range(self.nn):
             sk = self.s[k]
             t = float(sk[kernel.S_T])
@@ -255,9 +260,10 @@ class WireModel:
             # resistance: R = xi R_A(T) + (1 - xi) R_M(T)
             drdt = xi * p[kernel.P_SA] + (1.0 - xi) * p[kernel.P_SM]
             if math.isfinite(e_r_ohm) and drdt > 1e-6:
-                dT += g.resistance * e_r_ohm / drdt
+                dr = g.resistance * e_r_ohm / drdt
+                dT += dr
+                dr_sum += max(-lim, min(lim, dr))
             dT = max(-lim, min(lim, dT))
-            dt_sum += dT
             if dT != 0.0:
                 t_new = t + dT
                 sk[kernel.S_T] = t_new
@@ -272,7 +278,7 @@ class WireModel:
                     sk[kernel.S_XITOP] = max(x, 1e-6)
                 if sk[kernel.S_XIR] > x:
                     sk[kernel.S_XIR] = x
-        self.last_dt_k = dt_sum / self.nn
+        self.last_dt_k = dr_sum / self.nn
         self._refresh()
 
     def duty_for(self, horizon_s: float, target_m: float, lo: float, hi: float,
