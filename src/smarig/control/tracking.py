@@ -148,6 +148,12 @@ STROKE_USE = 0.98
 EXTRA_COLUMNS = ("model_t_c", "model_xi", "model_disp_mm", "ff_duty", "switch",
                  "model_ambient_c")
 
+#: The ambient bias state is moved only while the model's displacement is within this
+#: of the measured one before the correction (mm): a larger innovation is a state error
+#: (the fraction or the branch being off), not a heat-balance bias, and integrating the
+#: corrections it causes can run the estimate to its bound.
+AMBIENT_GATE_MM = 0.01
+
 #: Time step of the switching preview's model curves, s.
 LOOKAHEAD_STEP_S = 0.05
 
@@ -169,7 +175,7 @@ class WireModel:
         self.heating = False
         #: the ambient the operator gave (the model's, before any bias is estimated), degC
         self.ambient0_c = float(self.p[kernel.P_AMB])
-        #: resistance part of the last :meth:`correct`'s temperature correction, node mean, K
+        #: temperature correction of the last :meth:`correct`, mean over the nodes, K
         self.last_dt_k = 0.0
 
     @property
@@ -177,7 +183,7 @@ class WireModel:
         """Estimated ambient (heat-loss) bias: the model's ambient minus the recipe's, K."""
         return float(self.p[kernel.P_AMB]) - self.ambient0_c
 
-    def adapt_ambient(self, dt: float, g: ObserverGains) -> None:
+    def adapt_ambient(self, dt: float, g: ObserverGains, e_d_mm: float = 0.0) -> None:
         """Move the model's ambient by the observer's last temperature correction.
 
         A model ambient off by ``b`` K makes the model's temperature drift by
@@ -186,14 +192,11 @@ class WireModel:
         heat capacity C) and the observer takes that drift out again every sample. So
         ``dT_corr / (g_a dt)`` measures the bias; it is integrated with time constant
         ``ambient_tau_s`` (a random-walk bias state of the observer, its steady-state gain
-        ``dt / tau``), within ``ambient_max_k`` of the recipe's ambient. ``dT_corr`` is the
-        resistance part of the correction only: the resistance measures the temperature,
-        while the displacement part moves the temperature along the model's own branch to
-        the measured fraction, which for a fitted equivalent wire (other transformation
-        temperatures than the wire's) is a correction of the loop's shape, not of the
-        heat balance.
+        ``dt / tau``), within ``ambient_max_k`` of the recipe's ambient, and only while
+        the displacement innovation ``e_d_mm`` is within ``AMBIENT_GATE_MM`` (a gated
+        update: a larger innovation is a state error, not a bias).
         """
-        if g.ambient_tau_s <= 0 or dt <= 0:
+        if g.ambient_tau_s <= 0 or dt <= 0 or not abs(e_d_mm) <= AMBIENT_GATE_MM:
             return
         p = self.p
         t = self.t_c
@@ -239,7 +242,7 @@ class WireModel:
         """Move the state by the innovations (fraction ``e_xi``, resistance ``e_r_ohm``)."""
         p = self.p
         lim = g.max_step_k
-        dr_sum = 0.0
+        dt_sum = 0.0
         for k in range(self.nn):
             sk = self.s[k]
             t = float(sk[kernel.S_T])
@@ -260,10 +263,9 @@ class WireModel:
             # resistance: R = xi R_A(T) + (1 - xi) R_M(T)
             drdt = xi * p[kernel.P_SA] + (1.0 - xi) * p[kernel.P_SM]
             if math.isfinite(e_r_ohm) and drdt > 1e-6:
-                dr = g.resistance * e_r_ohm / drdt
-                dT += dr
-                dr_sum += max(-lim, min(lim, dr))
+                dT += g.resistance * e_r_ohm / drdt
             dT = max(-lim, min(lim, dT))
+            dt_sum += dT
             if dT != 0.0:
                 t_new = t + dT
                 sk[kernel.S_T] = t_new
@@ -278,7 +280,7 @@ class WireModel:
                     sk[kernel.S_XITOP] = max(x, 1e-6)
                 if sk[kernel.S_XIR] > x:
                     sk[kernel.S_XIR] = x
-        self.last_dt_k = dr_sum / self.nn
+        self.last_dt_k = dt_sum / self.nn
         self._refresh()
 
     def duty_for(self, horizon_s: float, target_m: float, lo: float, hi: float,
@@ -425,7 +427,7 @@ class TrackingController:
         e_r = r - m.r_ohm() if math.isfinite(r) else math.nan
         m.correct(e_xi, e_r, st.observer)
         if not first:
-            m.adapt_ambient(dt, st.observer)
+            m.adapt_ambient(dt, st.observer, sample.disp_mm - d_model_mm)
         d_model_mm = (m.disp_m() - self._d0_m) * 1e3
 
         ref = self.reference(t)
