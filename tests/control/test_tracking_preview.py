@@ -15,7 +15,7 @@ import pytest
 
 from smarig.control import references as R
 from smarig.control.base import Sample
-from smarig.control.tracking import TrackingController, TrackingSettings, WireModel
+from smarig.control.tracking import ObserverGains, TrackingController, TrackingSettings, WireModel
 from smarig.plant import rig_preset
 from smarig.plant.params import SMA1
 
@@ -24,6 +24,7 @@ PULSE_S = 1.1e-3
 
 
 def _settings(ref, **kw):
+    kw.setdefault("observer", ObserverGains(ambient_tau_s=30.0))
     return TrackingSettings(reference=ref, model=SMA1, circuit=rig_preset("sma1"),
                             pulse_s=PULSE_S, settle_s=30.0, cool_s=0.0, **kw)
 

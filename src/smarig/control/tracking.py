@@ -77,7 +77,7 @@ class ObserverGains:
     disp: float = 0.3
     resistance: float = 0.01
     max_step_k: float = 2.0
-    ambient_tau_s: float = 30.0
+    ambient_tau_s: float = 0.0
     ambient_max_k: float = 10.0
 
 

@@ -433,8 +433,9 @@ class TrackObserverCfg(Strict):
     max_step_k: Annotated[float, Field(gt=0, le=20)] = Field(
         2.0, description="largest temperature correction per sample, K")
     ambient_tau_s: Annotated[float, Field(ge=0, le=3600)] = Field(
-        30.0, description="time constant of the ambient (heat-loss) bias estimate, s "
-        "(0: the recipe's ambient is taken as exact)")
+        0.0, description="time constant of the ambient (heat-loss) bias estimate, s "
+        "(0, the default: the recipe's ambient is taken as exact; 30 is the value measured "
+        "in docs/tracking.md, off by default because it can run away in a large transient)")
     ambient_max_k: Annotated[float, Field(ge=0, le=30)] = Field(
         10.0, description="largest ambient bias estimated, K either way from rig.ambient_c")
 
