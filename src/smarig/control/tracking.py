@@ -16,9 +16,10 @@ One wire is driven (the others stay off). Each sample, in this order
    (maintaining stage, fully martensite or austenite) the fraction itself is
    moved by ``L_D e_xi``. The resistance innovation moves the temperature by
    ``L_R e_R / (dR/dT)``. Both are constant-gain corrections (a scalar
-   steady-state Kalman gain per measurement), chosen on sim://. The model's ambient is
-   a slow bias state, moved by the temperature corrections the observer keeps having
-   to make (:meth:`WireModel.adapt_ambient`).
+   steady-state Kalman gain per measurement), chosen on sim://. Optionally
+   (``ambient_tau_s`` > 0, off by default) the model's ambient is a slow bias state,
+   moved by the temperature corrections the observer keeps having to make
+   (:meth:`WireModel.adapt_ambient`).
 3. **Feedforward.** The duty that, held for ``horizon_s`` from a copy of the
    corrected state, brings the model's displacement to the target
    (:func:`smarig.plant.inverse.duty_for`), bounded to what the wire can do: 0
