@@ -16,7 +16,10 @@ One wire is driven (the others stay off). Each sample, in this order
    (maintaining stage, fully martensite or austenite) the fraction itself is
    moved by ``L_D e_xi``. The resistance innovation moves the temperature by
    ``L_R e_R / (dR/dT)``. Both are constant-gain corrections (a scalar
-   steady-state Kalman gain per measurement), chosen on sim://.
+   steady-state Kalman gain per measurement), chosen on sim://. Optionally
+   (``ambient_tau_s`` > 0, off by default) the model's ambient is a slow bias state,
+   moved by the temperature corrections the observer keeps having to make
+   (:meth:`WireModel.adapt_ambient`).
 3. **Feedforward.** The duty that, held for ``horizon_s`` from a copy of the
    corrected state, brings the model's displacement to the target
    (:func:`smarig.plant.inverse.duty_for`), bounded to what the wire can do: 0
@@ -28,6 +31,10 @@ One wire is driven (the others stay off). Each sample, in this order
    (nothing of the future known, only the slope now).
    Feedforward target and PI reference are limited to 98 % of the model's
    stroke: a reference beyond it is not chased with full heat.
+   **Switching preview.** Ahead of a fall (rise) of the reference that the model's
+   free-cooling (full-heating) curve from the corrected state cannot follow, the heat
+   is cut (set to full) before the reference moves, by the time that minimises the
+   squared error of a step (:meth:`TrackingController.switching`); the PI holds.
 4. **Feedback.** A PI on ``ref(t) - D_meas`` is added to it (counts), its
    integral frozen while the sum is saturated in the error's direction
    (anti-windup) and started from zero output at the reference's start
@@ -45,7 +52,7 @@ from smarig.control.base import Output, Sample
 from smarig.control.pi import PIGains, PILoop
 from smarig.control.references import Reference
 from smarig.plant import kernel
-from smarig.plant.inverse import disp_m, duty_for
+from smarig.plant.inverse import disp_m, duty_for, trajectory
 from smarig.plant.params import RigParams, WireParams
 from smarig.types import PWM_MAX
 
@@ -62,11 +69,17 @@ class ObserverGains:
         Fraction of the resistance-implied temperature error removed per sample.
     max_step_k : float, K
         Largest temperature correction in one sample.
+    ambient_tau_s : float, s
+        Time constant of the ambient (heat-loss) bias estimate (0: not estimated).
+    ambient_max_k : float, K
+        Largest ambient bias estimated, either way from the recipe's ambient.
     """
 
     disp: float = 0.3
     resistance: float = 0.01
     max_step_k: float = 2.0
+    ambient_tau_s: float = 0.0
+    ambient_max_k: float = 10.0
 
 
 @dataclass(frozen=True)
@@ -116,6 +129,8 @@ class TrackingSettings:
     cool_s: float = 60.0
     iters: int = 10
     preview: str = "ramps"
+    lookahead_s: float = 10.0
+    switch_tol_mm: float = 0.02
 
     def target_mm(self, t: float) -> float:
         """Feedforward target, mm, for the sample at ``t`` (module docstring, point 3)."""
@@ -131,7 +146,17 @@ class TrackingSettings:
 STROKE_USE = 0.98
 
 #: Extra frames.csv columns written by this controller (after the standard ones).
-EXTRA_COLUMNS = ("model_t_c", "model_xi", "model_disp_mm", "ff_duty")
+EXTRA_COLUMNS = ("model_t_c", "model_xi", "model_disp_mm", "ff_duty", "switch",
+                 "model_ambient_c")
+
+#: The ambient bias state is moved only while the model's displacement is within this
+#: of the measured one before the correction (mm): a larger innovation is a state error
+#: (the fraction or the branch being off), not a heat-balance bias, and integrating the
+#: corrections it causes can run the estimate to its bound.
+AMBIENT_GATE_MM = 0.01
+
+#: Time step of the switching preview's model curves, s.
+LOOKAHEAD_STEP_S = 0.05
 
 
 class WireModel:
@@ -149,6 +174,41 @@ class WireModel:
         self.gain_m = wire.stroke_m / (1.0 + k * (c0 + idle_compliance_m_n + 0.5 * cd))
         self.s2, self.e2, self.out2 = self.s.copy(), self.e.copy(), self.out.copy()
         self.heating = False
+        #: the ambient the operator gave (the model's, before any bias is estimated), degC
+        self.ambient0_c = float(self.p[kernel.P_AMB])
+        #: temperature correction of the last :meth:`correct`, mean over the nodes, K
+        self.last_dt_k = 0.0
+
+    @property
+    def ambient_bias_k(self) -> float:
+        """Estimated ambient (heat-loss) bias: the model's ambient minus the recipe's, K."""
+        return float(self.p[kernel.P_AMB]) - self.ambient0_c
+
+    def adapt_ambient(self, dt: float, g: ObserverGains, e_d_mm: float = 0.0) -> None:
+        """Move the model's ambient by the observer's last temperature correction.
+
+        A model ambient off by ``b`` K makes the model's temperature drift by
+        ``dT/dt = -g_a b`` with ``g_a = A (h0 + 2 hs (T - T_amb)) / C`` (the sensitivity of
+        the convective loss ``h(T) A (T - T_amb)``, ``h = h0 + hs (T - T_amb)``, per node
+        heat capacity C) and the observer takes that drift out again every sample. So
+        ``dT_corr / (g_a dt)`` measures the bias; it is integrated with time constant
+        ``ambient_tau_s`` (a random-walk bias state of the observer, its steady-state gain
+        ``dt / tau``), within ``ambient_max_k`` of the recipe's ambient, and only while
+        the displacement innovation ``e_d_mm`` is within ``AMBIENT_GATE_MM`` (a gated
+        update: a larger innovation is a state error, not a bias).
+        """
+        if g.ambient_tau_s <= 0 or dt <= 0 or not abs(e_d_mm) <= AMBIENT_GATE_MM:
+            return
+        p = self.p
+        t = self.t_c
+        amb = float(p[kernel.P_AMB])
+        h = max(float(p[kernel.P_HMIN]), float(p[kernel.P_H0]) + float(p[kernel.P_HS]) * (t - amb))
+        ga = float(p[kernel.P_AREA]) * (h + float(p[kernel.P_HS]) * (t - amb)) / float(p[kernel.P_CAP])
+        if ga <= 0:
+            return
+        step = min(1.0, dt / g.ambient_tau_s) * self.last_dt_k / (ga * dt)
+        lo, hi = self.ambient0_c - g.ambient_max_k, self.ambient0_c + g.ambient_max_k
+        p[kernel.P_AMB] = min(hi, max(lo, amb + step))
 
     def advance(self, dt: float, duty: float) -> None:
         t0 = float(self.out[kernel.O_T])
@@ -183,6 +243,7 @@ class WireModel:
         """Move the state by the innovations (fraction ``e_xi``, resistance ``e_r_ohm``)."""
         p = self.p
         lim = g.max_step_k
+        dt_sum = 0.0
         for k in range(self.nn):
             sk = self.s[k]
             t = float(sk[kernel.S_T])
@@ -205,6 +266,7 @@ class WireModel:
             if math.isfinite(e_r_ohm) and drdt > 1e-6:
                 dT += g.resistance * e_r_ohm / drdt
             dT = max(-lim, min(lim, dT))
+            dt_sum += dT
             if dT != 0.0:
                 t_new = t + dT
                 sk[kernel.S_T] = t_new
@@ -219,12 +281,19 @@ class WireModel:
                     sk[kernel.S_XITOP] = max(x, 1e-6)
                 if sk[kernel.S_XIR] > x:
                     sk[kernel.S_XIR] = x
+        self.last_dt_k = dt_sum / self.nn
         self._refresh()
 
     def duty_for(self, horizon_s: float, target_m: float, lo: float, hi: float,
                  iters: int) -> float:
         return float(duty_for(self.p, self.s, self.e, self.out, horizon_s, target_m, lo, hi,
                               iters, self.mech, self.s2, self.e2, self.out2))
+
+    def trajectory(self, step_s: float, duty: float, y: np.ndarray) -> np.ndarray:
+        """Displacements (m) at ``step_s, 2 step_s, ...`` at a constant duty (into ``y``)."""
+        trajectory(self.p, self.s, self.e, self.out, step_s, duty, self.mech, self.s2, self.e2,
+                   self.out2, y)
+        return y
 
 
 class TrackingController:
@@ -251,11 +320,90 @@ class TrackingController:
         self._d0_m = math.nan
         self._started = False
         self.ff_counts = 0.0
+        n_look = int(round(st.lookahead_s / LOOKAHEAD_STEP_S))
+        self._look_s = LOOKAHEAD_STEP_S * np.arange(1, n_look + 1)
+        self._look_y = np.empty(n_look)
+        # the reference sampled once on the lookahead's grid (read ahead from it)
+        self._ref_t = np.arange(0.0, st.reference.end_s + st.lookahead_s + LOOKAHEAD_STEP_S,
+                                LOOKAHEAD_STEP_S)
+        self._ref_v = np.array([st.reference(x) for x in self._ref_t])
+        # direction of the reference's last change at each grid time (+1 before any change)
+        d = np.sign(np.diff(self._ref_v, prepend=self._ref_v[0]))
+        last = 1.0
+        for k, v in enumerate(d):
+            last = v if v != 0 else last
+            d[k] = last
+        self._ref_dir = d
+        #: switching preview in force: -1 heater off ahead of a fall, +1 full heat ahead of
+        #: a rise, 0 none (the inverse and the PI)
+        self.switch = 0
         #: feasibility warnings (recorded as ``infeasible`` events at the first frame)
         self.warnings: list[str] = []
 
     def _pulse(self, dt: float) -> float:
         return min(1.0, self.st.pulse_s / dt) if dt > 0 and self.st.pulse_s > 0 else 0.0
+
+    def switching(self, t: float, y_mm: float) -> int:
+        """Switching preview (docs/tracking.md): -1 to cut the heat now ahead of a fall
+        of the reference, +1 to heat at full now ahead of a rise, -2 / +2 ahead of a
+        step in the direction of the leg that reached the level held (the wire is moved
+        to the edge of the tolerance band only), 0 otherwise.
+
+        For a step of the reference from ``a`` to ``b`` at time T, and a wire that leaves
+        ``a`` along its fastest curve y(s) (free cooling for a fall, full heating for a
+        rise) when the switch is made at T - tau, the squared error
+        J(tau) = int_0^tau (y - a)^2 + int_tau^.. (y - b)^2 is least where
+        dJ/dtau = (y(tau) - a)^2 - (y(tau) - b)^2 = 0: y(tau) = (a + b) / 2, the wire
+        halfway when the reference steps. So each future reference value r(t + s) of
+        the lookahead (up to the reference's end) that differs from the reference now
+        by more than ``switch_tol_mm`` is taken as such a step, and the switch is made
+        now if the model's fastest curve from its present state, y(s), does not reach
+        halfway from ``y_mm`` to r(t + s) by then. A fall ahead is checked first (its
+        nearest hit wins); a rise only before that.
+        """
+        st = self.st
+        n = len(self._look_s)
+        if n == 0:
+            return 0
+        ref = self.reference
+        r_now = min(ref(t), self.max_mm)
+        # up to the reference's end only: after it the heater is off (the run's cooling
+        # phase), there is nothing to track ahead of
+        n = int(np.searchsorted(self._look_s, ref.end_s - t - 1e-6, side="left"))
+        if n == 0:
+            return 0
+        # the grid value at or before each t + s (never a step early: interpolating
+        # would smear a step over the grid interval before it)
+        idx = np.minimum(((t + self._look_s[:n]) / LOOKAHEAD_STEP_S).astype(np.int64),
+                         len(self._ref_v) - 1)
+        fut = np.minimum(self._ref_v[idx], self.max_mm)
+        tol = st.switch_tol_mm
+        # On a hold, a step ahead in the direction of the leg that reached the level would
+        # be anticipated by carrying the wire past the level it holds before the reference
+        # moves (an overshoot of that level): such a step gets +-2, the wire moved to the
+        # edge of the tolerance band only (``switch_tol_mm`` past the level, the inverse
+        # and the PI on that), so a wire that sits on a flat branch of its loop is brought
+        # to the branch the step needs without leaving the band. A reversal gets +-1 (full
+        # heat / heater off). On a ramp both directions get +-1 (the leg's level is its end).
+        i = min(len(self._ref_dir) - 1, max(0, int(t / LOOKAHEAD_STEP_S)))
+        same = int(self._ref_dir[i]) if ref.slope(t) == 0.0 else 0
+        rises = fut > r_now + tol
+        falls = fut < r_now - tol
+        m = self.model
+        first = n
+        out = 0
+        if falls.any():
+            y = (m.trajectory(LOOKAHEAD_STEP_S, self._pulse(st.period_s), self._look_y)[:n]
+                 - self._d0_m) * 1e3
+            hit = np.nonzero(falls & (y > 0.5 * (y_mm + fut)))[0]
+            if len(hit):
+                first, out = int(hit[0]), (-2 if same < 0 else -1)
+        if rises[:first].any():
+            y = (m.trajectory(LOOKAHEAD_STEP_S, 1.0, self._look_y)[:n] - self._d0_m) * 1e3
+            if np.any(rises[:first] & (y[:first] < 0.5 * (y_mm + fut[:first]))):
+                out = 2 if same > 0 else 1
+        return out
+        return out
 
     def update(self, sample: Sample) -> Output:
         st = self.st
@@ -279,6 +427,8 @@ class TrackingController:
         r = sample.r_raw_ohm[w] if w < len(sample.r_raw_ohm) else math.nan
         e_r = r - m.r_ohm() if math.isfinite(r) else math.nan
         m.correct(e_xi, e_r, st.observer)
+        if not first:
+            m.adapt_ambient(dt, st.observer, sample.disp_mm - d_model_mm)
         d_model_mm = (m.disp_m() - self._d0_m) * 1e3
 
         ref = self.reference(t)
@@ -286,19 +436,32 @@ class TrackingController:
         active = self.reference.start_s <= t < self.reference.end_s
         u = 0.0
         ff = 0.0
+        self.switch = 0
         if active:
-            pf = self._pulse(st.period_s)
-            target_mm = min(st.target_mm(t), self.max_mm)
-            target_m = target_mm * 1e-3 + self._d0_m
-            d_eff = m.duty_for(st.horizon_s, target_m, pf, 1.0, st.iters)
-            ff = PWM_MAX * (d_eff - pf) / (1.0 - pf) if pf < 1.0 else 0.0
-            ff = min(float(PWM_MAX), max(0.0, ff))
-            self.loop.out_min, self.loop.out_max = -ff, PWM_MAX - ff
-            if not self._started:
-                self.loop.start(ref_c, sample.disp_mm, 0.0)  # bumpless: the PI starts at 0
-                self._started = True
-            fb = self.loop.update(ref_c, sample.disp_mm, dt) if math.isfinite(sample.disp_mm) else 0.0
-            u = min(float(PWM_MAX), max(0.0, ff + fb))
+            self.switch = self.switching(t, d_model_mm)
+            if abs(self.switch) == 1:
+                # heater off / full ahead of the reference's change; the PI holds its
+                # integral (it would fight the preview: the wire leaves the level early)
+                ff = 0.0 if self.switch < 0 else float(PWM_MAX)
+                u = ff
+            else:
+                pf = self._pulse(st.period_s)
+                target_mm = min(st.target_mm(t), self.max_mm)
+                if self.switch:
+                    # to the edge of the band ahead of a same-direction step (switching)
+                    ref_c = min(self.max_mm, ref_c + 0.5 * self.switch * st.switch_tol_mm)
+                    target_mm = ref_c
+                target_m = target_mm * 1e-3 + self._d0_m
+                d_eff = m.duty_for(st.horizon_s, target_m, pf, 1.0, st.iters)
+                ff = PWM_MAX * (d_eff - pf) / (1.0 - pf) if pf < 1.0 else 0.0
+                ff = min(float(PWM_MAX), max(0.0, ff))
+                self.loop.out_min, self.loop.out_max = -ff, PWM_MAX - ff
+                if not self._started:
+                    self.loop.start(ref_c, sample.disp_mm, 0.0)  # bumpless: the PI starts at 0
+                    self._started = True
+                fb = (self.loop.update(ref_c, sample.disp_mm, dt)
+                      if math.isfinite(sample.disp_mm) else 0.0)
+                u = min(float(PWM_MAX), max(0.0, ff + fb))
         self.ff_counts = ff
         duty = int(round(u))
         duties = tuple(duty if k == w else 0 for k in range(self.n_wires))
@@ -307,7 +470,8 @@ class TrackingController:
         done = t >= self.reference.end_s + st.cool_s
         return Output(duties, states, "tracking" if t <= self.reference.end_s else "cooling",
                       (None,) * self.n_wires, ref, done, extra=(round(m.t_c, 3), round(m.xi, 5), round(d_model_mm, 5),
-                                   round(ff, 2)))
+                                   round(ff, 2), self.switch,
+                                   round(float(m.p[kernel.P_AMB]), 3)))
 
     def events(self) -> list[dict]:
         if not math.isfinite(self._t_last):
