@@ -21,8 +21,9 @@ from smarig.control import Output, Sample
 from smarig.control.base import volts_to_duty
 from smarig.control.hold import BalanceHold, HoldPhase
 from smarig.control.pi import PIGains
+from smarig.control.prfc import HEAT_TURN_TAU_S
 from smarig.errors import AnalysisError
-from smarig.signal.filters import ema_alpha
+from smarig.signal.filters import TimedEMA
 from smarig.types import PWM_MAX, SUPPLY_V
 
 
@@ -265,8 +266,8 @@ class HoldScan:
         self.since = 0.0
         self.duty = 0.0
         self._acc = 0.0  # dither error
-        self.ema = math.nan
-        self.t_ema = math.nan
+        self.heat_r = TimedEMA(HEAT_TURN_TAU_S)  # heating: R for the peak and the R_af test, as PRFC
+        self.settle_r = TimedEMA(rules.detect_tau_s)  # settling: R for the turn-up
         self.peak = -math.inf
         self.low = math.inf
         self.recent: deque[tuple[float, float]] = deque()
@@ -284,13 +285,10 @@ class HoldScan:
     def _set(self, state: str, t: float) -> None:
         self.state, self.since = state, t
 
-    def _smooth(self, r: float, t: float, tau: float) -> float:
-        if math.isfinite(r):
-            dt = t - self.t_ema if math.isfinite(self.t_ema) else 0.0
-            a = ema_alpha(dt, tau)
-            self.ema = r if not math.isfinite(self.ema) else self.ema + (r - self.ema) * a
-            self.t_ema = t
-        return self.ema
+    @staticmethod
+    def _smooth(ema: TimedEMA, r: float, t: float) -> float:
+        """``ema`` updated with ``r`` when it is finite; its value either way."""
+        return ema.update(r, t) if math.isfinite(r) else ema.value
 
     def _pulse_only(self) -> bool:
         """The first heating was a ladder pulse that has not yet run on into the scan."""
@@ -423,7 +421,8 @@ class HoldScan:
 
     def _heat_again(self, t: float) -> None:
         self.duty = float(self.heat_duty)
-        self.ema, self.t_ema, self.peak = math.nan, math.nan, -math.inf
+        self.heat_r.reset()
+        self.peak = -math.inf
         self._set("heating", t)
         how = "" if self.check.recool else (
             f", re-heated to the top of its stroke ({self._top - self.tail.base:.3f} mm)")
@@ -531,17 +530,18 @@ class HoldScan:
             if why:
                 self.duty = 0.0
                 self._event("heat_off", t, why)
-                self.ema, self.t_ema, self.low = math.nan, math.nan, math.inf
+                self.settle_r.reset()
+                self.low = math.inf
                 self._set("settling", t)
         elif st == "heating":
             self.tail.peak = max(self.tail.peak, d)
-            e = self._smooth(r, t, 0.25)
+            e = self._smooth(self.heat_r, r, t)
             self.peak = max(self.peak, e)
             armed = self.peak >= self.r_af + 0.5 * (self.r_as - self.r_af)
             why = ""
             if self._pulse_only():
                 # the ladder pulse: exactly pulse_s at full voltage, as the pulse mode's
-                if t - self.since >= self.pulse_s - 1e-9:  # type: ignore[operator]
+                if t - self.since >= float(self.pulse_s or 0.0) - 1e-9:
                     why = " "
             elif armed and math.isfinite(e) and e <= self.r_af:
                 why = f"R_af reached: R {e:.4f} <= {self.r_af:.4f} ohm"
@@ -550,12 +550,13 @@ class HoldScan:
             if why:
                 self.duty = 0.0
                 self._event("heat_off", t, why.strip())
-                self.ema, self.t_ema, self.low = math.nan, math.nan, math.inf
+                self.settle_r.reset()
+                self.low = math.inf
                 self.t_heat_off = t
                 self._set("settling", t)
         elif st == "settling":
             self.tail.peak = max(self.tail.peak, d)
-            e = self._smooth(r, t, self.rules.detect_tau_s)
+            e = self._smooth(self.settle_r, r, t)
             if math.isfinite(e):
                 self.low = min(self.low, e)
             h = self.rules.hysteresis_ohm
@@ -642,9 +643,9 @@ class HoldScan:
                 duties[self.k] = max(0, min(PWM_MAX, int(round(self.duty))))
         states = ["off"] * self.n_wires
         states[self.k] = self.state
-        ref = [None] * self.n_wires
+        ref: list[float | None] = [None] * self.n_wires
         if self.state in ("catch", "scan", "check"):
-            ref[self.k] = self.hold.reference  # type: ignore[call-overload]
+            ref[self.k] = self.hold.reference
         return Output(duties=tuple(duties), states=tuple(states), state=state,
                       r_ref_ohm=tuple(ref), done=done)
 

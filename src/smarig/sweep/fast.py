@@ -81,7 +81,8 @@ class _EmulatedBoard:
         pass
 
     def truth(self) -> Any:
-        return self.dev.plant.truth()  # type: ignore[attr-defined]  # a Rig
+        plant: Any = getattr(self.dev, "plant")  # noqa: B009 - a Rig, untyped on the device
+        return plant.truth()
 
 
 class _FrameFields:
