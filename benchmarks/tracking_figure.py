@@ -1,10 +1,10 @@
-"""docs/img/tracking.png: the tracker and the displacement PI on the same references.
+"""docs/img/tracking.png: the tracker, the displacement PI and PRDFC on the same references.
 
     .venv/bin/python benchmarks/tracking_figure.py /tmp/tracking-floors docs/img/tracking.png
 
 Reads the runs benchmarks/tracking_floors.py leaves in its --out directory
-(``<reference>-tracking`` and ``<reference>-pi``) and draws, per reference, the
-reference, both measured displacements and both errors.
+(``<reference>-tracking``, ``<reference>-pi`` and ``<reference>-prdfc``) and draws, per
+reference, the reference, the measured displacements and their errors.
 """
 
 from __future__ import annotations
@@ -29,14 +29,18 @@ def main() -> int:
     for j, name in enumerate(refs):
         ax, ex = axes[0, j], axes[1, j]
         for tag, label, col in (("pi", "displacement PI (shipped gains)", "tab:orange"),
+                                ("prdfc", "PRDFC (its shipped recipe's controller)", "tab:green"),
                                 ("tracking", "model-based tracking (fitted model)", "tab:blue")):
+            if not (src / f"{name}-{tag}").exists():
+                continue
             run = read_run(src / f"{name}-{tag}")
             t, y, r = run.t, run.col("disp_mm"), np.nan_to_num(run.col("ref_mm"))
             if tag == "pi":
                 ax.plot(t, r, color="k", lw=1.0, ls="--", label="reference")
-            ax.plot(t, y, color=col, lw=1.0, label=label)
+            ls = ":" if tag == "prdfc" else "-"  # over the PI's line where they coincide
+            ax.plot(t, y, color=col, lw=1.4 if tag == "prdfc" else 1.0, ls=ls, label=label)
             on = r > 0
-            ex.plot(t[on], (y - r)[on], color=col, lw=0.8)
+            ex.plot(t[on], (y - r)[on], color=col, lw=0.8, ls=ls)
         ax.set_title(f"{name} on sim:// (SMA1)")
         ax.set_ylabel("displacement, mm")
         ex.set_ylabel("error, mm")

@@ -55,6 +55,13 @@ REFERENCES = {
                  "cycles": 4, "start_s": 5},
 }
 FLOORS = {"sine": 0.5, "staircase": 0.5, "triangle": 0.6}
+#: PRDFC on the same references, for the comparison (configs/prdfc_step.yaml's controller,
+#: its phase resistances and first hold duties from the shipped sim:// rig fragment)
+PRDFC = {"gains": {"kp": 1000, "ki": 300, "kd": 0}, "order": ["sma1", "sma2"],
+         "margin_mm": 0.05, "handover_s": 2,
+         "hold": {"kp": 4000, "ki": 200, "max_duty": 60, "learn_s": 10, "ceiling_factor": 1.1,
+                  "ramp_ohm_s": 0.001}}
+FRAGMENT = HERE.parent / "configs" / "rigs" / "sim-sma.yaml"
 
 
 def smarig(*args: str) -> subprocess.CompletedProcess:
@@ -68,7 +75,8 @@ def smarig(*args: str) -> subprocess.CompletedProcess:
     return r
 
 
-def recipe(path: Path, mode: str, ref: dict, ambient: float, extra: dict) -> Path:
+def recipe(path: Path, mode: str, ref: dict, ambient: float, extra: dict,
+           include: Path | None = None) -> Path:
     from smarig.control.references import from_fields
 
     d = {k: v for k, v in ref.items() if k != "kind"}
@@ -78,6 +86,8 @@ def recipe(path: Path, mode: str, ref: dict, ambient: float, extra: dict) -> Pat
            "duration_s": float(round(end + 85)), "rig": rig,
            "filter": {"order": 3, "cutoff_hz": 2.0}, "interlocks": {"max_full_power_s": 15},
            "controller": {"reference": ref, "cool_s": 80, **extra}}
+    if include is not None:
+        doc = {"include": str(include), **doc}
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
 
@@ -132,15 +142,18 @@ def main() -> int:
             ("tracking_amb", "tracking", trk, f"{url}&ambient={amb + args.ambient_off:g}"),
             ("pi_amb", "displacement", {"wires": ["sma1"]},
              f"{url}&ambient={amb + args.ambient_off:g}"),
+            ("prdfc", "prdfc", PRDFC, url),
         ):
-            rec = recipe(out / f"{name}-{tag}.yaml", mode, ref, amb, extra)
+            rec = recipe(out / f"{name}-{tag}.yaml", mode, ref, amb, extra,
+                         FRAGMENT if mode == "prdfc" else None)
             run = out / f"{name}-{tag}"
             if not run.exists():
                 smarig("run", mode, "--port", port, "--recipe", str(rec), "--out", str(run),
                        "--quiet")
             res[tag] = figures(run)
         # the PI runs judged on the same feasible samples as the tracker's run
-        for pi_tag, trk_tag in (("pi", "tracking"), ("pi_amb", "tracking_amb")):
+        for pi_tag, trk_tag in (("pi", "tracking"), ("pi_amb", "tracking_amb"),
+                                ("prdfc", "tracking")):
             ev = read_run(out / f"{name}-{trk_tag}").events
             pr = read_run(out / f"{name}-{pi_tag}")
             f = tracking_figures(pr.t, pr.col("disp_mm"), pr.col("ref_mm"),

@@ -119,3 +119,22 @@ def test_the_observer_estimates_an_ambient_3_k_off_from_the_recipe():
     fixed = _loop(_settings(ref, observer=replace(_settings(ref).observer, ambient_max_k=1.0)),
                   plant_ambient_c=SMA1.ambient_c + 3.0)
     assert np.max(np.abs(fixed["bias"])) <= 1.0 + 1e-9
+
+
+def test_the_first_rise_is_heated_for_before_the_reference_starts():
+    """Before the reference starts, the preview heats at full ahead of its first rise, so
+    the wire is about halfway when the reference steps up; the PI starts with the
+    reference. Without the preview the heating starts with the reference."""
+    ref = R.step(0.4, 30.0, start_s=8.0)
+    on, off = _loop(_settings(ref)), _loop(_settings(ref, lookahead_s=0.0))
+    pre = on["t"] < ref.start_s
+    heated = on["t"][pre & (on["duty"] == 255)]
+    assert len(heated) and 0.5 < ref.start_s - heated.min() < 5.0
+    assert np.all(on["switch"][pre & (on["duty"] == 255)] == 1)
+    assert np.all(off["duty"][off["t"] < ref.start_s] == 0)
+    assert np.interp(ref.start_s, on["t"], on["y"]) == pytest.approx(0.2, abs=0.07)
+    # the squared error of the step, from the start: well under the one without
+    w = (on["t"] >= ref.start_s) & (on["t"] < ref.start_s + 15.0)
+    sse_on = np.sum((on["y"] - on["ref"])[w] ** 2)
+    sse_off = np.sum((off["y"] - off["ref"])[w] ** 2)
+    assert sse_on < 0.6 * sse_off, (sse_on, sse_off)

@@ -386,7 +386,8 @@ class TrackingController:
         # to the branch the step needs without leaving the band. A reversal gets +-1 (full
         # heat / heater off). On a ramp both directions get +-1 (the leg's level is its end).
         i = min(len(self._ref_dir) - 1, max(0, int(t / LOOKAHEAD_STEP_S)))
-        same = int(self._ref_dir[i]) if ref.slope(t) == 0.0 else 0
+        # (before the reference starts the wire rests at 0: its first rise is a reversal)
+        same = int(self._ref_dir[i]) if (ref.slope(t) == 0.0 and t >= ref.start_s) else 0
         rises = fut > r_now + tol
         falls = fut < r_now - tol
         m = self.model
@@ -437,7 +438,14 @@ class TrackingController:
         u = 0.0
         ff = 0.0
         self.switch = 0
-        if active:
+        if t < self.reference.start_s:
+            # before the reference starts the same preview may heat at full ahead of its
+            # first rise (the wire then arrives half way when the reference does); nothing
+            # else runs before the start, and the PI starts bumpless with the reference
+            if self.switching(t, d_model_mm) == 1:
+                self.switch = 1
+                ff = u = float(PWM_MAX)
+        elif active:
             self.switch = self.switching(t, d_model_mm)
             if abs(self.switch) == 1:
                 # heater off / full ahead of the reference's change; the PI holds its
