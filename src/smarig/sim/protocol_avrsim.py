@@ -44,12 +44,11 @@ from serial.serialutil import PortNotOpenError, SerialException
 
 from smarig.errors import SmarigError
 from smarig.sim._virtual import VirtualSerial
-from smarig.sim.url import (  # the URL parser shared with sim://
+from smarig.sim.url import (
+    DEVICE_PARAMS,
+    PLANT_PARAMS,  # the URL parser shared with sim://
     Param,
     UrlError,
-    boolean,
-    float_range,
-    int_range,
     name_list,
     optional,
 )
@@ -61,12 +60,8 @@ log = logging.getLogger(__name__)
 
 ACCEPTED: dict[str, Param] = {
     "wires": Param(name_list, ("sma1", "sma2"), "<preset names, comma separated, 1..3>"),
-    "ambient": Param(optional(float_range(-40.0, 150.0)), None, "<°C, -40..150>"),
-    "seed": Param(int_range(0, 2**32 - 1), 0, "<integer 0..4294967295>"),
-    "noise": Param(boolean, True, "<0 or 1>"),
-    "realtime": Param(boolean, False, "<0 or 1>"),
-    "vanish_s": Param(optional(float_range(0.0, 1e9)), None, "<seconds of device time>"),
-    "settle_s": Param(float_range(0.0, 3600.0), 90.0, "<s, 0..3600>"),
+    **PLANT_PARAMS,
+    **DEVICE_PARAMS,
     "elf": Param(optional(str), None, "<path of a firmware ELF>"),
     "pins": Param(str, "smarig", "<smarig, thesis or PWM:A:A:A,...,disp:N,load:N>"),
 }

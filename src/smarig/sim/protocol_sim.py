@@ -45,6 +45,8 @@ from serial.serialutil import PortNotOpenError, SerialException
 from smarig.errors import SmarigError
 from smarig.sim._virtual import VirtualSerial
 from smarig.sim.url import (
+    DEVICE_PARAMS,
+    PLANT_PARAMS,
     Param,
     UrlError,
     boolean,
@@ -61,13 +63,9 @@ log = logging.getLogger(__name__)
 
 ACCEPTED: dict[str, Param] = {
     "wires": Param(name_list, ("sma1", "sma2"), "<preset names, comma separated>"),
-    "ambient": Param(optional(float_range(-40.0, 150.0)), None, "<°C, -40..150>"),
-    "seed": Param(int_range(0, 2**32 - 1), 0, "<integer 0..4294967295>"),
-    "noise": Param(boolean, True, "<0 or 1>"),
+    **PLANT_PARAMS,
     "pulse": Param(boolean, True, "<0 or 1>"),
-    "realtime": Param(boolean, False, "<0 or 1>"),
-    "vanish_s": Param(optional(float_range(0.0, 1e9)), None, "<seconds of device time>"),
-    "settle_s": Param(float_range(0.0, 3600.0), 90.0, "<s, 0..3600>"),
+    **DEVICE_PARAMS,
     "firmware": Param(choice(("smarig", "legacy")), "smarig", "<smarig or legacy>"),
     "rate": Param(int_range(10, 100), 20, "<Hz, 10..100>"),
     "substep_ms": Param(optional(float_range(0.1, 50.0)), None, "<ms, 0.1..50>"),

@@ -214,3 +214,17 @@ def optional(convert: Callable[[str], Any]) -> Callable[[str], Any]:
         return convert(text)
 
     return wrapped
+
+
+#: The options both simulated boards take (``sim://`` and ``avrsim://``), in the order
+#: their help lists them: the rig's air and noise, then how the device runs.
+PLANT_PARAMS: dict[str, Param] = {
+    "ambient": Param(optional(float_range(-40.0, 150.0)), None, "<°C, -40..150>"),
+    "seed": Param(int_range(0, 2**32 - 1), 0, "<integer 0..4294967295>"),
+    "noise": Param(boolean, True, "<0 or 1>"),
+}
+DEVICE_PARAMS: dict[str, Param] = {
+    "realtime": Param(boolean, False, "<0 or 1>"),
+    "vanish_s": Param(optional(float_range(0.0, 1e9)), None, "<seconds of device time>"),
+    "settle_s": Param(float_range(0.0, 3600.0), 90.0, "<s, 0..3600>"),
+}
