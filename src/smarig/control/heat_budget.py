@@ -172,8 +172,8 @@ class HeatLimits:
 
     def advance_c(self, t_c: float, p_w: float, dt_s: float) -> float:
         """The estimate after ``dt_s`` at constant heating power ``p_w`` from ``t_c`` (°C):
-        substeps of at most 50 ms of ``C dT/dt = P - h(T) A_s (T - T_amb)`` (:func:`_loss_w`
-        written out)."""
+        substeps of at most 50 ms of ``C dT/dt = P - h(T) A_s (T - T_amb)``, h(T) =
+        h0 + k (T - T_amb) and never below h0 / 2."""
         c, h0, hs, hmin, area, amb = self._k[:6]
         n = max(1, math.ceil(dt_s / _SUBSTEP_S))
         h = dt_s / n
@@ -261,12 +261,6 @@ def _with_ambient(wire: WireParams, ambient_c: float) -> WireParams:
 # conduction to the clamps, the latent heat (if counted) on a widened major loop.
 # The simulated plant is more detailed (nodes, clamps, loop memory); the module
 # docstring says how far apart the two are measured to be.
-
-
-def _loss_w(wire: WireParams, t_c: float) -> float:
-    """Convective loss h(T) A_s (T - T_amb), W."""
-    h = max(wire.h0_w_m2k + wire.h_slope_w_m2k2 * (t_c - wire.ambient_c), 0.5 * wire.h0_w_m2k)
-    return h * wire.surface_m2 * (t_c - wire.ambient_c)
 
 
 def _steady_c(limits_like: HeatLimits, duty: float) -> float:
