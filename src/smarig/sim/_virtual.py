@@ -2,9 +2,10 @@
 
 Subclasses set :attr:`SCHEME` and :attr:`ACCEPTED` (the URL grammar, parsed by
 :func:`smarig.sim.url.parse_query`), keep their device in ``self._dev`` and
-implement the time-keeping (:meth:`open`, :meth:`read`, :meth:`write`,
+implement building their device (:meth:`_build_device`), its clock origin at power-up
+(:meth:`_powered_up`) and the time-keeping (:meth:`read`, :meth:`write`,
 :attr:`in_waiting`, :meth:`reset_device`). This base class holds the parts
-that are the same for both: URL parsing, the vanishing cable, the modem lines
+that are the same for both: URL parsing, opening, the vanishing cable, the modem lines
 (a DTR pulse resets the board, as on an Arduino Mega) and the settings that
 have no effect on a simulated link.
 """
@@ -12,11 +13,13 @@ have no effect on a simulated link.
 from __future__ import annotations
 
 import logging
+import time
 from abc import abstractmethod
 from typing import Any, ClassVar
 
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException
 
+from smarig.errors import SmarigError
 from smarig.sim.url import Param, UrlError, parse_query
 
 log = logging.getLogger(__name__)
@@ -46,6 +49,32 @@ class VirtualSerial(SerialBase):
             return parse_query(url, self.SCHEME, self.ACCEPTED)
         except UrlError as exc:
             raise SerialException(str(exc)) from exc
+
+    def open(self) -> None:
+        """Parse the URL, build the simulated board and power it up."""
+        if self.is_open:
+            raise SerialException("Port is already open.")
+        if self._port is None:
+            raise SerialException("Port must be configured before it can be used.")
+        self._opts = self.from_url(self._port)
+        try:
+            self._dev = self._build_device(self._opts)
+        except SmarigError as exc:
+            raise SerialException(f"{self._port}: {exc}") from exc
+        self._vanished = False
+        self._realtime = self._opts["realtime"]
+        self._wall0 = time.monotonic()
+        self._last_dtr = True
+        self._powered_up()
+        self.is_open = True
+
+    @abstractmethod
+    def _build_device(self, opts: dict[str, Any]) -> Any:
+        """The simulated board for the parsed URL options (a ``SmarigError`` names what)."""
+
+    @abstractmethod
+    def _powered_up(self) -> None:
+        """Just built: set the device clock's origin and the options read per call."""
 
     def _reconfigure_port(self) -> None:
         """Settings (baud rate, parity, ...) are accepted and have no effect."""

@@ -42,7 +42,6 @@ from typing import Any
 
 from serial.serialutil import PortNotOpenError, SerialException
 
-from smarig.errors import SmarigError
 from smarig.sim._virtual import VirtualSerial
 from smarig.sim.url import (
     DEVICE_PARAMS,
@@ -118,25 +117,14 @@ class Serial(VirtualSerial):
 
     # ------------------------------------------------------------- open/close
 
-    def open(self) -> None:
-        """Parse the URL, load the ELF and power the simulated board up."""
-        if self.is_open:
-            raise SerialException("Port is already open.")
-        if self._port is None:
-            raise SerialException("Port must be configured before it can be used.")
-        self._opts = self.from_url(self._port)
-        try:
-            self._dev = _build(self._opts)
-        except SmarigError as exc:
-            raise SerialException(f"{self._port}: {exc}") from exc
+    def _build_device(self, opts: dict[str, Any]) -> Any:
+        """Load the ELF into a simulated Mega."""
+        return _build(opts)
+
+    def _powered_up(self) -> None:
         self._buf = bytearray()
         self._vanish_s = self._opts["vanish_s"]
-        self._vanished = False
-        self._realtime = self._opts["realtime"]
-        self._wall0 = time.monotonic()
         self._dev0_s = self._dev.t_s
-        self._last_dtr = True
-        self.is_open = True
         log.info("avrsim:// opened: %s, firmware %s", self._opts, self._dev.machine.elf)
 
     def close(self) -> None:

@@ -42,7 +42,6 @@ from typing import Any
 
 from serial.serialutil import PortNotOpenError, SerialException
 
-from smarig.errors import SmarigError
 from smarig.sim._virtual import VirtualSerial
 from smarig.sim.url import (
     DEVICE_PARAMS,
@@ -143,25 +142,14 @@ class Serial(VirtualSerial):
 
     # ------------------------------------------------------------- open/close
 
-    def open(self) -> None:
-        """Parse the URL, power the emulated board up (first frame at device time 0)."""
-        if self.is_open:
-            raise SerialException("Port is already open.")
-        if self._port is None:
-            raise SerialException("Port must be configured before it can be used.")
-        self._opts = self.from_url(self._port)
-        try:
-            self._dev = build_device(self._opts)
-        except SmarigError as exc:
-            raise SerialException(f"{self._port}: {exc}") from exc
+    def _build_device(self, opts: dict[str, Any]) -> Any:
+        return build_device(opts)
+
+    def _powered_up(self) -> None:
+        """First frame at device time 0."""
         vanish = self._opts["vanish_s"]
         self._vanish_us = None if vanish is None else round(vanish * 1e6)
-        self._vanished = False
-        self._realtime = self._opts["realtime"]
-        self._wall0 = time.monotonic()
         self._dev0_us = self._dev.now_us
-        self._last_dtr = True
-        self.is_open = True
         log.info("sim:// opened: %s (%s firmware)", self._opts, self._opts["firmware"])
 
     def close(self) -> None:
