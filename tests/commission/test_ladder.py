@@ -10,6 +10,7 @@ from smarig.commission.ladder import (
     PulseResult,
     candidate,
     decide,
+    edge_pulse_s,
     first_pulse_s,
     longest_pulse_s,
 )
@@ -79,6 +80,27 @@ def test_a_wire_needing_more_than_the_budget_stops_and_says_so():
     assert d.kind == "budget"
     assert "budget" in d.why and "longer heating" in d.why
     assert max(r.heat_s for r in results) < 5.0
+
+
+def test_the_edge_pulse_lies_two_samples_under_a_budget_between_rungs():
+    assert edge_pulse_s(5.42, RULES) == pytest.approx(5.3)
+    assert edge_pulse_s(5.48, RULES) == pytest.approx(5.35)
+    # no edge where the grid's top is already as close to the budget
+    assert edge_pulse_s(5.52, RULES) == 0.0  # the grid reaches 5.5 s
+    assert edge_pulse_s(10.0, RULES) == pytest.approx(9.9)
+
+
+def test_a_wire_whose_stroke_ends_between_the_rungs_is_tried_at_the_budgets_edge():
+    # full stroke at 5.25 s, budget 5.42 s: the grid's 5 s still grows, 5.5 s is over the
+    # budget; the edge pulse (5.3 s) shows the stroke has stopped growing
+    d, results = ladder(wire(full_s=5.25, onset_s=1.5), 5.42)
+    assert d.kind == "done", d.why
+    assert max(r.heat_s for r in results) == pytest.approx(5.3)
+    assert d.heat_s == pytest.approx(5.3)
+    # a wire that needs more than the edge still stops, and the edge was tried
+    d, results = ladder(wire(full_s=6.5), 5.42)
+    assert d.kind == "budget"
+    assert max(r.heat_s for r in results) == pytest.approx(5.3)
 
 
 @pytest.mark.parametrize("seed", range(30))

@@ -18,7 +18,10 @@ that gives the full stroke. The ladder finds it on the wire:
    until the pulse below it misses the rule (so the heating time is resolved
    to ``resolution_s`` without stepping the whole ladder that finely).
 
-A wire whose stroke is still growing at the longest pulse the budget allows
+When the stroke still grows at the longest pulse on the grid, one more pulse is
+tried at the *edge* of the budget: ``edge_margin_s`` under it, to ``edge_step_s``
+(a budget of 5.42 s between the grid's 5 and 5.5 s gives a 5.3 s pulse). A wire
+whose stroke is still growing at that pulse, the longest the budget allows,
 stops the ladder (:class:`LadderDecision` ``budget``): its loop needs more heat
 than the budget grants.
 """
@@ -37,6 +40,8 @@ class LadderRules:
     resolution_s: float = 0.5
     growth: float = 0.02
     min_stroke_mm: float = 0.05
+    edge_margin_s: float = 0.1
+    edge_step_s: float = 0.05
 
 
 @dataclass(frozen=True)
@@ -75,6 +80,15 @@ def longest_pulse_s(budget_s: float, rules: LadderRules) -> float:
     """The longest pulse on the ladder's grid strictly below ``budget_s``."""
     k = math.ceil(budget_s / rules.resolution_s - 1e-9) - 1
     return round(k * rules.resolution_s, 6)
+
+
+def edge_pulse_s(budget_s: float, rules: LadderRules) -> float:
+    """The longest pulse the budget allows off the grid: ``edge_margin_s`` under the
+    budget (two samples at 20 Hz: the budget stops a run one sample before its limit),
+    down to a multiple of ``edge_step_s``; 0 when that is not past the grid's top."""
+    k = math.floor((budget_s - rules.edge_margin_s) / rules.edge_step_s + 1e-9)
+    edge = round(k * rules.edge_step_s, 6)
+    return edge if edge > longest_pulse_s(budget_s, rules) + 1e-9 else 0.0
 
 
 def first_pulse_s(budget_s: float, rules: LadderRules) -> float:
@@ -135,6 +149,9 @@ def decide(results: list[PulseResult], budget_s: float, rules: LadderRules = Lad
             step = max(step, longest)  # nothing moved yet: double the pulse
         nxt = min(_grid(longest + step, rules.resolution_s), top)
         if nxt <= longest + 1e-9:
+            edge = edge_pulse_s(budget_s, rules)
+            if edge > longest + 1e-9:
+                return LadderDecision("next", edge)
             s = by[-1].stroke_mm
             before = max([r.stroke_mm for r in by[:-1]], default=0.0)
             grew = f"{100 * (s / before - 1):+.1f} %" if before > 0 else "first stroke"
