@@ -91,12 +91,13 @@ def test_the_edge_pulse_lies_two_samples_under_a_budget_between_rungs():
 
 
 def test_a_wire_whose_stroke_ends_between_the_rungs_is_tried_at_the_budgets_edge():
-    # full stroke at 5.25 s, budget 5.42 s: the grid's 5 s still grows, 5.5 s is over the
-    # budget; the edge pulse (5.3 s) shows the stroke has stopped growing
-    d, results = ladder(wire(full_s=5.25, onset_s=1.5), 5.42)
+    # full stroke at 5.05 s, budget 5.42 s: the grid's 5 s grew over 4.5 s, 5.5 s is over
+    # the budget; the edge pulse (5.3 s) shows the stroke has stopped growing, and 5 s,
+    # within 2 % of it, is kept (the sim:// node SMA1: 0.877 mm at 5 s and at 5.3 s)
+    d, results = ladder(wire(full_s=5.05, onset_s=1.5), 5.42)
     assert d.kind == "done", d.why
     assert max(r.heat_s for r in results) == pytest.approx(5.3)
-    assert d.heat_s == pytest.approx(5.3)
+    assert d.heat_s == pytest.approx(5.0)
     # a wire that needs more than the edge still stops, and the edge was tried
     d, results = ladder(wire(full_s=6.5), 5.42)
     assert d.kind == "budget"
