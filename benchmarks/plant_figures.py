@@ -1,7 +1,7 @@
 """The simulated plant's figures that docs/simulator.md quotes beyond the calibration table.
 
     PYTHONPATH=src python benchmarks/plant_figures.py [--presets sma1_nodes,sma2_nodes,lumped]
-        [--only sensitivity,pulse,sma2_3s,strokes] [--json]
+        [--only sensitivity,pulse,sma2_3s,strokes] [--nodes N] [--json]
 
 Re-run it after the plant changes (``smarig calibrate-presets``) and paste its tables
 into docs/simulator.md. Each section says how it is measured:
@@ -16,8 +16,11 @@ into docs/simulator.md. Each section says how it is measured:
   (110 s, seed 1), then ``smarig analyze --json``; delay = mf_s(on) - mf_s(off).
 - ``sma2_3s``: a 3 s, 5 V pulse of the SMA2 wire through ``smarig run binary`` on sim://
   (seeds 0-2), then ``smarig identify``: accepted or refused, stroke and corners.
-- ``strokes``: SMA1's maximum displacement and T_cd against heating time 3-10 s
-  (noise-free kernel runs).
+- ``strokes``: SMA1's maximum displacement, its displacement at heating off (the stroke
+  the wire gives while it is still heated, over the pre-heating level) and T_cd against
+  heating time 3-10 s (noise-free kernel runs). ``--nodes N`` replaces the node wires'
+  node count (24) with N, all else as calibrated: does a finer wire resolve the clamps'
+  cooling of its ends, and does that change the stroke's growth?
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ import json
 import subprocess
 import sys
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -47,19 +51,26 @@ def _pair(name: str) -> tuple[str, str]:
     return "sma1", "sma2"
 
 
-def _cycle(wires, index: int, heat_s: float, ambient: float, pulse_s: float) -> dict:
+def _cycle(wires, index: int, heat_s: float, ambient: float, pulse_s: float,
+           n_nodes: int | None = None) -> dict:
     from smarig.analysis.cycle import cycle_figures
     from smarig.plant import fastsim
     from smarig.plant.params import RIG_PRESETS, preset
 
     ws = [preset(w, ambient_c=ambient) for w in wires]
+    if n_nodes is not None:
+        ws = [replace(w, n_nodes=n_nodes) if w.n_nodes > 1 else w for w in ws]
     r = fastsim.binary(ws, RIG_PRESETS["sma1"], index, heat_s, pulse_s=pulse_s, post_s=200.0)
     cf = cycle_figures(r.t_s, r.disp_mm, 5.0, 5.0 + heat_s)
+    t, d = np.asarray(r.t_s), np.asarray(r.disp_mm)
+    base = float(np.mean(d[t < 5.0]))
+    off = float(d[np.searchsorted(t, 5.0 + heat_s - 1e-9) - 1]) - base
     return {
         "cycle_s": cf.cycle_s,
         "T_cd_s": cf.T_cd_s,
         "T_df_s": cf.T_df_s,
         "max_disp_mm": cf.max_disp_mm,
+        "off_mm": off,
     }
 
 
@@ -161,15 +172,16 @@ def sma2_3s(presets: list[str], tmp: Path) -> dict:
     return out
 
 
-def strokes(presets: list[str]) -> dict:
+def strokes(presets: list[str], n_nodes: int | None = None) -> dict:
     out = {}
     for name in presets:
         pair = _pair(name)
         rows = {}
         for heat in (3.0, 3.5, 4.0, 4.5, 5.0, 6.0, 7.0, 8.0, 10.0):
-            c = _cycle(pair, 0, heat, 24.0, PULSE_S)
-            rows[heat] = {"max_disp_mm": c["max_disp_mm"], "T_cd_s": c["T_cd_s"]}
-        out[pair[0]] = rows
+            c = _cycle(pair, 0, heat, 24.0, PULSE_S, n_nodes)
+            rows[heat] = {k: c[k] for k in ("max_disp_mm", "off_mm", "T_cd_s")}
+        key = pair[0] if n_nodes is None or name == "lumped" else f"{pair[0]} ({n_nodes} nodes)"
+        out[key] = rows
     return out
 
 
@@ -223,6 +235,9 @@ def markdown(res: dict) -> str:
                 "| max displacement (mm) | "
                 + " | ".join(f"{r['max_disp_mm']:.3f}" for r in rows.values())
                 + " |",
+                "| at heating off (mm) | "
+                + " | ".join(f"{r['off_mm']:.3f}" for r in rows.values())
+                + " |",
                 "| T_cd (s) | " + " | ".join(f"{r['T_cd_s']:.2f}" for r in rows.values()) + " |",
                 "",
             ]
@@ -233,6 +248,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--presets", default="sma1_nodes,lumped")
     ap.add_argument("--only", default="sensitivity,pulse,sma2_3s,strokes")
+    ap.add_argument("--nodes", type=int, default=None,
+                    help="strokes: the node wires with this many nodes (1..64) instead of 24")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     presets = [p for p in args.presets.split(",") if p]
@@ -246,7 +263,7 @@ def main() -> int:
         if "sma2_3s" in only:
             res["sma2_3s"] = sma2_3s(presets, Path(tmp))
         if "strokes" in only:
-            res["strokes"] = strokes(presets)
+            res["strokes"] = strokes(presets, args.nodes)
     print(json.dumps(res, indent=1, default=str) if args.json else markdown(res))
     return 0
 
