@@ -41,6 +41,18 @@ def test_slow_and_missing_cycles():
     assert rows["sma2"]["why"] == "no cycle" and "trace ends early" in rows["sma2"]["detail"]
 
 
+def test_a_missing_baseline_is_said_so_not_called_slow():
+    doc = {"status": "success", "skipped": [], "cycles": [_cyc("sma1", 40.0, 2.0)] * 2}
+    tripped = {"sma1": {"cycles": []}}  # the binary baseline stopped by the heat budget
+    row = next(r for r in prfc_floors(doc, tripped, _diag(sma1={})) if r["wire"] == "sma1")
+    assert row["gain_pct"] is None and not row["meets"]
+    assert row["why"] == "no baseline"
+    assert "the binary baseline has no analysed cycle" in row["detail"]
+    pd = prdfc_floors({"status": "success", "tracking": {"rmse_mm": 0.03}}, {},
+                      _diag(sma1={}, sma2={}))[0]
+    assert pd["why"] == "no baseline" and not pd["meets"]
+
+
 @pytest.mark.parametrize("status, diag, why", [
     ("failed", _diag(sma1={}, sma2={}), "cut"),
     ("success", _diag(sma1={"events": {"cut": 1}}, sma2={}), "cut"),

@@ -24,7 +24,9 @@ Why a run misses them (``why``, any of):
 - ``overheat``: a held wire's true temperature rose above its Af (a hold sits
   at the edge of martensite start; above Af it only heats the wire);
 - ``slow``, ``latency``, ``rmse``: the floor itself was missed with none of the above;
-- ``no cycle``: nothing could be analysed (the reasons are in ``detail``).
+- ``no cycle``: nothing could be analysed (the reasons are in ``detail``);
+- ``no baseline``: the run was analysed but its baseline was not (a binary
+  baseline the heat budget stopped, say), so there is nothing to compare with.
 
 Inputs are plain documents: ``analyze`` is the ``smarig analyze --json``
 document, ``diag`` the per-wire diagnostics a sweep records (``events`` counts
@@ -111,7 +113,9 @@ def prfc_floors(
             row["t_cd_max_s"] = round(max(float(c["T_cd_s"]) for c in cyc), 4)
             if row["binary_cycle_s"] is not None:
                 row["gain_pct"] = round(improvement_pct(row["binary_cycle_s"], row["cycle_s"]), 3)
-            if row["gain_pct"] is None or row["gain_pct"] < GAIN_FLOOR_PCT:
+            if row["gain_pct"] is None:
+                missed.append("no baseline")
+            elif row["gain_pct"] < GAIN_FLOOR_PCT:
                 missed.append("slow")
             if row["t_cd_max_s"] > LATENCY_MAX_S:
                 missed.append("latency")
@@ -141,8 +145,10 @@ def prdfc_floors(
     }
     causes = _causes(status, diag, None)
     missed = []
-    if row["rmse_mm"] is None or row["baseline_rmse_mm"] is None:
+    if row["rmse_mm"] is None:
         missed.append("no cycle")
+    elif row["baseline_rmse_mm"] is None:
+        missed.append("no baseline")
     else:
         row["rmse_ratio"] = round(float(row["rmse_mm"]) / float(row["baseline_rmse_mm"]), 4)
         if row["rmse_ratio"] > RMSE_RATIO_MAX:
