@@ -366,6 +366,11 @@ def _enthalpy_root(
     """
     b1, xh, tg = _branch(a_s, a_f, mf, mseff, top, xi0, t1, heating)
     dx = b1 - xi0
+    if dx == 0.0:
+        # no transformation on this branch up to t1: the root is t1 itself (the secant
+        # below would give t + e / cap, the caller's t1 to the last bit, and evaluate
+        # the branch there again)
+        return t1, True, xh, tg
     span = t1 - t
     sl = dx / span if (dx > 0.0 and span != 0.0) else 0.0
     c = t + e / (cap + lm * sl)
