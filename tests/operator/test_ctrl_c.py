@@ -69,20 +69,31 @@ def test_ctrl_c_during_the_hello_wait_aborts_at_once_with_heaters_off(tmp_path):
     # A board that never answers the hello keeps the runner in its 2 s hello wait;
     # the wait watches the stop flag, so one press ends the run there (aborted,
     # exit 130) instead of running out into "no hello" (failed, exit 3).
-    out = tmp_path / "h"
-    with PtyDevice(answer_hello=False) as dev:
-        p, err = _start(dev, out, tmp_path)
-        try:
-            assert dev.wait_for(lambda: dev.sent(HelloRequest), 15)
-            t_press = time.monotonic()
-            p.send_signal(signal.SIGINT)
-            rc = p.wait(timeout=5)
-            t_exit = time.monotonic()
-            stdout = p.stdout.read()
-        finally:
-            p.kill()
-            err.close()
-        assert dev.wait_for(lambda: dev.zeroed_after(), 2)
+    # On a loaded machine this process can be starved past the host's 2 s wait
+    # between seeing the hello request and pressing: such a try did not test the
+    # wait, so it is made again (at most three tries), judged by the board's clock.
+    for attempt in range(3):
+        out = tmp_path / f"h{attempt}"
+        with PtyDevice(answer_hello=False) as dev:
+            p, err = _start(dev, out, tmp_path)
+            try:
+                assert dev.wait_for(lambda: dev.sent(HelloRequest), 15)
+                t_req = next(t for t, c in dev.commands if isinstance(c, HelloRequest))
+                t_press = time.monotonic()
+                late = dev._now() - t_req
+                p.send_signal(signal.SIGINT)
+                rc = p.wait(timeout=5)
+                t_exit = time.monotonic()
+                stdout = p.stdout.read()
+            finally:
+                p.kill()
+                err.close()
+            if late > 1.0:
+                continue  # pressed too late to be inside the wait: try again
+            assert dev.wait_for(lambda: dev.zeroed_after(), 2)
+        break
+    else:
+        pytest.skip("the machine was too loaded to press inside the 2 s hello wait in 3 tries")
     assert rc == 130
     assert t_exit - t_press < 1.5, t_exit - t_press
     summary = json.loads((out / "summary.json").read_text())
