@@ -157,6 +157,19 @@ def test_key_typo_gets_did_you_mean(capsys):
     assert "unknown key, got 1" in err  # nothing close: no suggestion
 
 
+def test_prfc_hold_keys_in_a_prdfc_recipe_are_refused_by_name(capsys):
+    # PRDFC's hold has no warm start or update period: the keys did nothing there, so a
+    # recipe that sets them is refused and told what PRDFC has instead
+    step = str(ROOT / "configs" / "prdfc_step.yaml")
+    rc, _, err = _validate(capsys, step, "--set", "controller.hold.warm_start=true")
+    assert rc == 2 and "controller.hold.warm_start is a PRFC key that PRDFC does not use" in err
+    assert "controller.hold_warm_start" in err
+    rc, _, err = _validate(capsys, step, "--set", "controller.hold.update_s=1")
+    assert rc == 2 and "controller.hold.update_s is a PRFC key" in err
+    rc, _, err = _validate(capsys, PRFC, "--set", "controller.hold.update_s=1")
+    assert rc == 0, err  # PRFC's own keys
+
+
 def test_set_has_help_text(capsys):
     import pytest
 

@@ -11,7 +11,7 @@ a recipe can ``include:`` that file::
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
@@ -42,7 +42,8 @@ class PhaseResCfg(Strict):
 
 
 class HoldCfg(Strict):
-    """Resistance hold at R_ms (:class:`smarig.control.hold.ResistanceHold`)."""
+    """Resistance hold at R_ms (:class:`smarig.control.hold.ResistanceHold`): the keys
+    PRFC and PRDFC share."""
 
     kp: Annotated[float, Field(ge=0)] = Field(4000.0, description="PWM counts per ohm (thesis 4000)")
     ki: Annotated[float, Field(ge=0)] = Field(200.0, description="PWM counts per (ohm s)")
@@ -52,14 +53,30 @@ class HoldCfg(Strict):
     learn_s: Annotated[float, Field(gt=0, le=120)] = 10.0
     ceiling_factor: Annotated[float, Field(ge=0, le=10)] = 1.1
     ramp_ohm_s: Annotated[float, Field(ge=0)] = 1e-3
-    warm_start: bool = True
-    update_s: Annotated[float, Field(ge=0, le=10)] = Field(
-        0.0, description="the commanded hold duty changes at most this often, s (0: every frame)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _prfc_only(cls, data: Any) -> Any:
+        # PRDFC's hold has no warm start or update period of its own: refuse them by name
+        # rather than as unknown keys, and say what PRDFC has instead
+        if cls is HoldCfg and isinstance(data, dict):
+            for key, instead in (
+                ("warm_start", "its later holds start warm with controller.hold_warm_start"),
+                ("update_s", "its hold duty changes every frame"),
+            ):
+                if key in data:
+                    raise ValueError(f"controller.hold.{key} is a PRFC key that PRDFC does not "
+                                     f"use ({instead})")
+        return data
 
 
 class PRFCHoldCfg(HoldCfg):
-    """PRFC's resistance hold: the keys of :class:`HoldCfg` plus the balance hold's
-    (:class:`smarig.control.hold.BalanceHold`)."""
+    """PRFC's resistance hold: the keys of :class:`HoldCfg`, its warm start and update
+    period, and the balance hold's (:class:`smarig.control.hold.BalanceHold`)."""
+
+    warm_start: bool = True
+    update_s: Annotated[float, Field(ge=0, le=10)] = Field(
+        0.0, description="the commanded hold duty changes at most this often, s (0: every frame)")
 
     mode: Literal["catch", "balance"] = Field(
         "catch", description="balance: PI catch, then the learned balance duty; "

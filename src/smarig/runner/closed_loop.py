@@ -17,6 +17,7 @@ from smarig.recipe.closed_loop import (
     DisplacementCfg,
     PRDFCCfg,
     PRFCCfg,
+    PRFCHoldCfg,
     RefCfg,
     TrackingCfg,
     reference_of,
@@ -34,16 +35,19 @@ def phase_of(c: PRFCCfg | PRDFCCfg, names: list[str]) -> tuple[PhaseResistances,
 
 
 def hold_kwargs(hold, names: list[str]) -> dict:  # noqa: ANN001 - HoldCfg
-    """PRFCSettings keyword arguments of a recipe's ``hold`` section."""
-    return {
+    """PRFCSettings keyword arguments of a recipe's ``hold`` section (PRFC's warm start
+    and update period where the section has them)."""
+    out = {
         "hold_gains": PIGains(hold.kp, hold.ki, hold.kd),
         "hold_max_duty": tuple(hold.max_duty_per_wire.get(n, hold.max_duty) for n in names),
         "hold_learn_s": hold.learn_s,
         "hold_ceiling_factor": hold.ceiling_factor,
         "hold_ramp_ohm_s": hold.ramp_ohm_s,
-        "hold_warm_start": hold.warm_start,
-        "hold_update_s": hold.update_s,
     }
+    if isinstance(hold, PRFCHoldCfg):
+        out["hold_warm_start"] = hold.warm_start
+        out["hold_update_s"] = hold.update_s
+    return out
 
 
 def _balance_kwargs(hold, names: list[str]) -> dict:  # noqa: ANN001 - PRFCHoldCfg
