@@ -33,7 +33,7 @@ import multiprocessing
 import os
 import time
 from collections.abc import Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -129,7 +129,14 @@ class FitResult:
 
 
 class FitProblem:
-    """Residuals and Jacobian of the stacked runs for one set of free parameter names."""
+    """Residuals and Jacobian of the stacked runs for one set of free parameter names.
+
+    ``pool`` (of ``workers`` processes) replays the Jacobian's columns; without it,
+    ``threads`` (a :class:`Threads`) replays them, and the runs of a residual evaluation,
+    on several threads of this process (the compiled replay runs without the GIL). Every
+    replay is the same call on the same numbers wherever it runs, so the residuals and
+    the Jacobian are the same to the last bit.
+    """
 
     def __init__(
         self,
@@ -138,9 +145,11 @@ class FitProblem:
         runs: Sequence[FitData],
         pool: Executor | None = None,
         workers: int = 1,
+        threads: Threads | None = None,
     ) -> None:
         self.base, self.names, self.runs = base, names, list(runs)
         self.pool, self.workers = pool, workers
+        self.threads = threads if threads is not None and threads.n > 1 else None
         self._jcache: tuple[np.ndarray, np.ndarray] | None = None
         self.p = len(names)
         self.specs = [spec_for(n, base) for n in names]
@@ -186,7 +195,10 @@ class FitProblem:
         if self._cache is not None and np.array_equal(self._cache[0], x):
             return self._cache[1]
         w = self.wire(x)
-        out = [replay(w, d) for d in self.runs]
+        if self.threads is not None and len(self.runs) > 1:
+            out = self.threads.map(lambda d: replay(w, d), self.runs)
+        else:
+            out = [replay(w, d) for d in self.runs]
         f = self._stack([o.disp_mm for o in out], [o.r_ohm for o in out], x)
         self.nfev += 1
         self._cache = (x.copy(), f)
@@ -222,25 +234,60 @@ class FitProblem:
         return jac
 
     def _replay_all(self, wires: list[WireParams]) -> list[tuple[np.ndarray, np.ndarray]]:
-        """replay_many of every run, split over the worker processes when there is a pool."""
-        if self.pool is None or self.workers <= 1 or len(wires) < 2:
+        """replay_many of every run, split over the worker processes when there is a pool
+        (else over the threads, when there are several)."""
+        if self.pool is not None and self.workers > 1 and len(wires) >= 2:
+            n = self.workers
+            chunks = [wires[i::n] for i in range(n)]
+            futs = [self.pool.submit(_replay_chunk, c) for c in chunks if c]
+            parts = [f.result() for f in futs]
+        elif self.threads is not None and len(wires) >= 2:
+            n = min(self.threads.n, len(wires))
+            runs = self.runs
+            parts = self.threads.map(
+                lambda c: [replay_many(c, d) for d in runs], [wires[i::n] for i in range(n)]
+            )
+        else:
             return [replay_many(wires, d) for d in self.runs]
-        chunks = [wires[i :: self.workers] for i in range(self.workers)]
-        futs = [self.pool.submit(_replay_chunk, c) for c in chunks if c]
-        parts = [f.result() for f in futs]
         out = []
         for k in range(len(self.runs)):
             dd = np.empty((len(wires), self.runs[k].n))
             rr = np.empty_like(dd)
             for i, part in enumerate(parts):
-                dd[i :: self.workers] = part[k][0]
-                rr[i :: self.workers] = part[k][1]
+                dd[i::n] = part[k][0]
+                rr[i::n] = part[k][1]
             out.append((dd, rr))
         return out
 
     def x0(self) -> np.ndarray:
         phys = np.array([get_value(self.base, n) for n in self.names])
         return self.internal(phys, np.zeros(len(self.runs)))
+
+
+class Threads:
+    """``n`` threads of this process for the replays: ``n - 1`` in a pool, and the caller's."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self._pool = ThreadPoolExecutor(n - 1, thread_name_prefix="smarig-fit") if n > 1 else None
+
+    def map(self, fn: Any, items: Sequence[Any]) -> list[Any]:
+        """``[fn(it) for it in items]``, the first item in the calling thread meanwhile."""
+        if self._pool is None or len(items) < 2:
+            return [fn(it) for it in items]
+        futs = [self._pool.submit(fn, it) for it in items[1:]]
+        first = fn(items[0])
+        return [first, *(f.result() for f in futs)]
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown()
+
+    def __enter__(self) -> Threads:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
 
 
 _WORKER_RUNS: list[FitData] = []
@@ -440,6 +487,13 @@ def _fit_pooled(
     base = _with_ambient(base, runs[0].ambient_c)
     if workers is None and backend is not None and backend.workers > 1:
         workers = 1  # the starts are spread instead; no pool inside a pool
+    if workers == 1 and backend is not None and backend.workers > 1:
+        # what runs here alone (the first-cycle stage, the assessment) replays on as many
+        # threads as the backend has workers (up to this machine's cores)
+        n = min(backend.workers, os.cpu_count() or 1)
+        with Threads(n) as threads:
+            return _fit(runs, base, names, n_starts, seed, rel_tol, fix_undetermined, max_nfev,
+                        None, 1, t0, backend, threads)
     if workers is None:
         workers = min(2, os.cpu_count() or 1) if sum(d.n for d in runs) >= 4000 else 1
     if workers > 1:
@@ -470,7 +524,7 @@ def _subproblem(prob: FitProblem, x: np.ndarray, keep: list[str]) -> tuple[FitPr
 
     Carrying u (not x) matters when h0 is dropped: the transformation temperatures then
     become those of the equivalent wire at the base h0 (module Coordinates)."""
-    new = FitProblem(prob.base, keep, prob.runs, prob.pool, prob.workers)
+    new = FitProblem(prob.base, keep, prob.runs, prob.pool, prob.workers, prob.threads)
     u = np.array([x[prob.names.index(n)] for n in keep])
     return new, np.concatenate([u, x[prob.p :]])
 
@@ -534,6 +588,7 @@ def _fit(
     workers: int,
     t0: float,
     backend: Backend | None = None,
+    threads: Threads | None = None,
 ) -> FitResult:
     warnings: list[str] = []
     fixed: list[str] = []
@@ -543,13 +598,13 @@ def _fit(
     # jump with small parameter changes (which later loops "engage" flips), so stage 2
     # must start close; the first cycle has no memory and gives that start. What the first
     # cycles cannot determine (h0 on a slow profile, say) is fixed here already.
-    prob = FitProblem(base, names, runs, pool, workers)
+    prob = FitProblem(base, names, runs, pool, workers, threads)
     x_start = prob.x0()
     major = [n for n in names if parse_name(n)[0] not in MINOR_LOOP_FIELDS]
     cycles = [window(d, float(d.t_s[0]), first_cycle_end_s(d)) for d in runs]
     staged = bool(major) and sum(c.n for c in cycles) < 0.8 * sum(d.n for d in runs)
     if staged:
-        p1 = FitProblem(base, major, cycles)
+        p1 = FitProblem(base, major, cycles, threads=threads)
         x1, c1 = _solve(p1, [p1.x0()], max_nfev)
         # What the first cycles alone cannot pin down goes back to the base for the start
         # (the full runs may well determine it; nothing is fixed for good here).
@@ -659,14 +714,14 @@ def _minor_stage(prob: FitProblem, x: np.ndarray, minor: list[str], max_nfev: in
     The held wire is ``prob``'s at ``x`` (physical values), so the sub-problem needs no
     hidden-temperature coordinates; what it cannot see keeps its value at ``x``."""
     held = prob.wire(x)
-    sub = FitProblem(held, minor, prob.runs, prob.pool, prob.workers)
+    sub = FitProblem(held, minor, prob.runs, prob.pool, prob.workers, prob.threads)
     jac0 = sub.jacobian(np.concatenate([sub.x0()[: sub.p], x[prob.p :]]))
     effect = np.linalg.norm(jac0[:, : sub.p], axis=0) * sub.scales()[: sub.p]
     seen = [n for n, e in zip(minor, effect, strict=True) if e >= SCREEN_EFFECT]
     if not seen:
         prob.nfev += sub.nfev
         return x
-    sub = FitProblem(held, seen, prob.runs, prob.pool, prob.workers)
+    sub = FitProblem(held, seen, prob.runs, prob.pool, prob.workers, prob.threads)
     xs, _ = _solve(sub, [np.concatenate([sub.x0()[: sub.p], x[prob.p :]])], max_nfev)
     prob.nfev += sub.nfev
     log.info("stage 1b (minor loops, %d parameters): cost %.6g", sub.p, sub.solutions[0][0])

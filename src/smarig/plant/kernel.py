@@ -48,7 +48,7 @@ if _PURE:
     def _jit(f: Any) -> Any:
         return f
 
-    _pjit = _jit
+    _pjit = _gjit = _jit
 
 else:
     try:
@@ -61,6 +61,10 @@ else:
 
         def _pjit(f: Any) -> Any:
             return numba.njit(cache=True, error_model="numpy", parallel=True)(f)
+
+        def _gjit(f: Any) -> Any:
+            # releases the GIL while it runs: the fit replays on several threads at once
+            return numba.njit(cache=True, error_model="numpy", nogil=True)(f)
 
         prange = numba.prange
 
@@ -76,7 +80,7 @@ else:
         def _jit(f: Any) -> Any:
             return f
 
-        _pjit = _jit
+        _pjit = _gjit = _jit
 
 
 if _PURE and not __name__.endswith("_kernel_ref"):
@@ -764,7 +768,7 @@ def run_wires_threads(
                             rec[j, w, q] = OUT[w, q]
 
 
-@_jit
+@_gjit
 def replay_wire(
     p: np.ndarray,
     s: np.ndarray,
@@ -786,7 +790,8 @@ def replay_wire(
 ) -> None:
     """The fit's replay of one run (smarig.fit.replay): settle, then sample i before step i.
 
-    ``p, s, e, out`` are one wire's rows (``P[w]``, ...) of C-contiguous arrays.
+    ``p, s, e, out`` are one wire's rows (``P[w]``, ...) of C-contiguous arrays. Compiled
+    without the GIL: several threads may replay at once (each on its own arrays).
     """
     P = p.reshape((1, p.shape[0]))
     S = s.reshape((1, s.shape[0], s.shape[1]))
