@@ -27,6 +27,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -107,6 +108,23 @@ class FitData:
     def volts(self) -> np.ndarray:
         """Thesis heating voltage 5 duty / 255 per frame, V (eq. 4-7)."""
         return self.rig.supply_v * self.duty_pwm / PWM_MAX
+
+    @cached_property
+    def replay_steps(self) -> tuple[np.ndarray, np.ndarray, int, float]:
+        """What :func:`smarig.fit.replay.replay` steps through, worked out once per run:
+        the frame intervals (s, C-contiguous), the duties (C-contiguous), and the settle's
+        number of steps and their period (s).
+
+        The intervals are in whole microseconds, as the device clock: a recorded 0.05 s
+        interval that comes out as 0.0500000001 s from the float times would otherwise be
+        split into two Euler substeps. The settle steps at the median interval."""
+        dts = np.ascontiguousarray(np.round(np.diff(self.t_s) * 1e6) / 1e6)
+        duties = np.ascontiguousarray(np.asarray(self.duty_eff, dtype=float))
+        settle_steps, period = 0, 0.05
+        if self.settle_s > 0.0:
+            period = float(np.median(dts)) if len(dts) else 0.05
+            settle_steps = int(round(self.settle_s / period))
+        return dts, duties, settle_steps, period
 
 
 def noise_level(y: np.ndarray, floor: float) -> float:

@@ -66,17 +66,10 @@ def replay(wire: WireParams, data: FitData, *, full: bool = False) -> Replay:
     r = np.empty(n)
     temp = np.empty(n)
     xis = np.empty(n)
-    # Whole microseconds, as the device clock: a recorded 0.05 s interval that comes out as
-    # 0.0500000001 s from the float times would otherwise be split into two Euler substeps.
-    dts = np.round(np.diff(data.t_s) * 1e6) / 1e6
-    duties = np.asarray(data.duty_eff, dtype=float)
+    dts, duties, settle_steps, period = data.replay_steps
     k, f0 = data.rig.spring_n_per_m, data.rig.pretension_n
     c0 = w.length_m / (w.area_m2 * w.youngs_m_pa)
     cd = w.length_m / w.area_m2 * (1.0 / w.youngs_a_pa - 1.0 / w.youngs_m_pa)
-    settle_steps, period = 0, 0.05
-    if data.settle_s > 0.0:
-        period = float(np.median(dts)) if len(dts) else 0.05
-        settle_steps = int(round(data.settle_s / period))
     kernel.replay_wire(
         P[0],
         S[0],
@@ -85,8 +78,8 @@ def replay(wire: WireParams, data: FitData, *, full: bool = False) -> Replay:
         settle_steps,
         period,
         float(data.settle_duty),
-        np.ascontiguousarray(dts),
-        np.ascontiguousarray(duties),
+        dts,
+        duties,
         c0,
         cd,
         k,

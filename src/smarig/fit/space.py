@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, fields, replace
+from functools import lru_cache
 from typing import Any
 
 from smarig.fit.data import FitError
@@ -120,6 +121,7 @@ def spec_for(name: str, base: WireParams) -> ParamSpec:
     return ParamSpec(name, float(lo), float(hi), float(sc))
 
 
+@lru_cache(maxsize=256)
 def parse_name(name: str) -> tuple[str, int | None]:
     """``"increase_j[2]"`` -> ("increase_j", 2); ``"h0_w_m2k"`` -> ("h0_w_m2k", None)."""
     m = _NAME.match(name.strip())
