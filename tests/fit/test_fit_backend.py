@@ -1,5 +1,6 @@
 """Multi-starts through smarig.parallel give the serial fit, value for value (slow: three
-starts serially, then in a pool; about a minute each on the shared machine)."""
+starts serially, then in a pool; about a minute each on the shared machine), and so do the
+replays on threads the fit uses for its own stages when it has a pool (fast)."""
 
 from __future__ import annotations
 
@@ -42,4 +43,48 @@ def test_parallel_starts_give_the_serial_result(case, where):
     with open_backend(**where) as be:
         assert be.workers == 2
         par = fit(runs, base, NAMES, n_starts=3, backend=be)
+    _same(serial, par)
+
+
+@pytest.fixture(scope="module")
+def staged_case(binary_run, tmp_path_factory):
+    """The binary run and minor loops (triangles to 3, 4, 5 V): more than their first cycles,
+    so the fit runs its first-cycle stage (and stage 1b) before the multi-start."""
+    from smarig.fit.synth import synth_run, triangles_duration_s, triangles_duty
+    from smarig.plant import rig_preset
+
+    peaks = [3.0, 4.0, 5.0]
+    loops = synth_run(tmp_path_factory.mktemp("loops") / "run", sma1_truth(), rig_preset("sma1"),
+                      triangles_duty(peaks, 0.5, rest_s=30.0),
+                      triangles_duration_s(peaks, 0.5, rest_s=30.0), seed=2, preset_name="sma1",
+                      mode="profile")
+    off = sma1_base()
+    base = replace(sma1_truth(), **{n: getattr(off, n) for n in NAMES})
+    return [load_run(binary_run(5.0)), load_run(loops)], base
+
+
+def test_replays_on_threads_give_the_same_residuals_and_jacobian(staged_case):
+    from smarig.fit.core import FitProblem, Threads
+
+    runs, base = staged_case
+    names = [*NAMES, "q_c"]
+    one = FitProblem(base, names, runs)
+    x = one.x0() + 0.01
+    with Threads(2) as th:
+        two = FitProblem(base, names, runs, threads=th)
+        assert two.threads is not None
+        f2, j2 = two.residuals(x).copy(), two.jacobian(x).copy()
+    f1, j1 = one.residuals(x), one.jacobian(x)
+    assert np.array_equal(f1, f2) and np.array_equal(j1, j2)
+    assert one.nfev == two.nfev == 1 + len(names)
+    assert not np.array_equal(f1, FitProblem(base, names, runs).residuals(one.x0()))
+
+
+def test_a_staged_fit_on_a_pool_gives_the_serial_result(staged_case):
+    """The first-cycle stage and stage 1b run here on the pool's two threads, the starts in
+    the pool: the serial fit, value for value."""
+    runs, base = staged_case
+    serial = fit(runs, base, [*NAMES, "q_c"], n_starts=3, workers=1)
+    with open_backend(jobs=2) as be:
+        par = fit(runs, base, [*NAMES, "q_c"], n_starts=3, backend=be)
     _same(serial, par)

@@ -303,14 +303,18 @@ def _replay_chunk(wires: list[WireParams]) -> list[tuple[np.ndarray, np.ndarray]
 
 
 def _solve_start(
-    job: tuple[WireParams, list[str], list[FitData], np.ndarray, int, int],
+    job: tuple[WireParams, list[str], list[FitData], np.ndarray, int, int, bool],
 ) -> tuple[int, float, np.ndarray, int, tuple | None, tuple | None]:
-    """One start of a multi-start, in a backend worker: (index, cost, x, nfev, caches)."""
-    base, names, runs, x0, max_nfev, k = job
+    """One start of a multi-start, in a backend worker: (index, cost, x, nfev, caches); the
+    caches (the last residuals and Jacobian, a few MB) only from the ``last`` start, the one
+    whose caches the serial loop leaves behind."""
+    base, names, runs, x0, max_nfev, k, last = job
     prob = FitProblem(base, names, runs)
     with _one_blas_thread():
         _solve(prob, [x0], max_nfev)
     cost, x = prob.solutions[0]
+    if not last:
+        return k, cost, x, prob.nfev, None, None
     return k, cost, x, prob.nfev, prob._cache, prob._jcache
 
 
@@ -332,7 +336,7 @@ def _solve(
     is the serial one.
     """
     if backend is not None and backend.workers > 1 and len(starts) > 1:
-        jobs = [(prob.base, prob.names, prob.runs, x0, max_nfev, k)
+        jobs = [(prob.base, prob.names, prob.runs, x0, max_nfev, k, k == len(starts) - 1)
                 for k, x0 in enumerate(starts) if k > 0]
         remote = backend.map_unordered(_solve_start, jobs)
         _solve(prob, starts[:1], max_nfev)
