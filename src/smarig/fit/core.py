@@ -41,7 +41,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from smarig.fit.data import FitData, FitError, first_cycle_end_s, window
-from smarig.fit.replay import replay, replay_many
+from smarig.fit.replay import Settled, replay, replay_runs
 from smarig.fit.space import (
     Coordinates,
     apply,
@@ -198,7 +198,8 @@ class FitProblem:
         if self.threads is not None and len(self.runs) > 1:
             out = self.threads.map(lambda d: replay(w, d), self.runs)
         else:
-            out = [replay(w, d) for d in self.runs]
+            settled: Settled = {}
+            out = [replay(w, d, settled=settled) for d in self.runs]
         f = self._stack([o.disp_mm for o in out], [o.r_ohm for o in out], x)
         self.nfev += 1
         self._cache = (x.copy(), f)
@@ -244,11 +245,9 @@ class FitProblem:
         elif self.threads is not None and len(wires) >= 2:
             n = min(self.threads.n, len(wires))
             runs = self.runs
-            parts = self.threads.map(
-                lambda c: [replay_many(c, d) for d in runs], [wires[i::n] for i in range(n)]
-            )
+            parts = self.threads.map(lambda c: replay_runs(c, runs), [wires[i::n] for i in range(n)])
         else:
-            return [replay_many(wires, d) for d in self.runs]
+            return replay_runs(wires, self.runs)
         out = []
         for k in range(len(self.runs)):
             dd = np.empty((len(wires), self.runs[k].n))
@@ -299,7 +298,7 @@ def _init_worker(runs: list[FitData]) -> None:
 
 
 def _replay_chunk(wires: list[WireParams]) -> list[tuple[np.ndarray, np.ndarray]]:
-    return [replay_many(wires, d) for d in _WORKER_RUNS]
+    return replay_runs(wires, _WORKER_RUNS)
 
 
 def _solve_start(

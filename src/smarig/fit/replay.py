@@ -42,7 +42,13 @@ class Replay:
     xi: np.ndarray
 
 
-def replay(wire: WireParams, data: FitData, *, full: bool = False) -> Replay:
+# A settled state: (S, E, OUT) after the settle, keyed by everything the settle depends on.
+Settled = dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def replay(
+    wire: WireParams, data: FitData, *, full: bool = False, settled: Settled | None = None
+) -> Replay:
     """Replay ``data``'s duties through a one-wire rig made of ``wire`` at the run's ambient.
 
     Runs the kernel's replay loop with the one-wire series output of the rig's
@@ -56,6 +62,11 @@ def replay(wire: WireParams, data: FitData, *, full: bool = False) -> Replay:
     data : FitData
     full : bool
         Also record temperature and austenite fraction.
+    settled : dict, optional
+        Settled states already worked out (filled in here): runs whose settle is the same
+        (the same wire, circuit, ambient, idle time, period and duty, as two runs of one
+        session often are) settle once. The state after the settle is the same numbers
+        either way, so is the replay.
     """
     from smarig.plant import kernel  # lazy: numba loads on the first replay
 
@@ -70,6 +81,19 @@ def replay(wire: WireParams, data: FitData, *, full: bool = False) -> Replay:
     k, f0 = data.rig.spring_n_per_m, data.rig.pretension_n
     c0 = w.length_m / (w.area_m2 * w.youngs_m_pa)
     cd = w.length_m / w.area_m2 * (1.0 / w.youngs_a_pa - 1.0 / w.youngs_m_pa)
+    if settled is not None and settle_steps > 0:
+        key = b"".join(
+            (P.tobytes(), S.tobytes(), E.tobytes(), OUT.tobytes(),
+             np.array([settle_steps, period, data.settle_duty], dtype=float).tobytes())
+        )
+        hit = settled.get(key)
+        if hit is None:
+            kernel.settle_wire(P[0], S[0], E[0], OUT[0], settle_steps, period,
+                               float(data.settle_duty))
+            settled[key] = (S.copy(), E.copy(), OUT.copy())
+        else:
+            S[...], E[...], OUT[...] = hit
+        settle_steps = 0
     kernel.replay_wire(
         P[0],
         S[0],
@@ -94,12 +118,22 @@ def replay(wire: WireParams, data: FitData, *, full: bool = False) -> Replay:
     return Replay(disp, r, temp if full else np.empty(0), xis if full else np.empty(0))
 
 
-def replay_many(wires: Sequence[WireParams], data: FitData) -> tuple[np.ndarray, np.ndarray]:
+def replay_many(
+    wires: Sequence[WireParams], data: FitData, settled: Settled | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Replay several parameter sets on one run: (disp_mm, r_ohm), each of shape (len(wires), n)."""
     out_d = np.empty((len(wires), data.n))
     out_r = np.empty((len(wires), data.n))
     for k, w in enumerate(wires):
-        rp = replay(w, data)
+        rp = replay(w, data, settled=settled)
         out_d[k] = rp.disp_mm
         out_r[k] = rp.r_ohm
     return out_d, out_r
+
+
+def replay_runs(
+    wires: Sequence[WireParams], runs: Sequence[FitData]
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """:func:`replay_many` of each run, the runs whose settle is the same settling once."""
+    settled: Settled = {}
+    return [replay_many(wires, d, settled) for d in runs]

@@ -769,6 +769,23 @@ def run_wires_threads(
 
 
 @_gjit
+def settle_wire(
+    p: np.ndarray, s: np.ndarray, e: np.ndarray, out: np.ndarray, steps: int, dt: float,
+    duty: float
+) -> None:
+    """One wire (rows as :func:`replay_wire`'s) idled ``steps`` steps of ``dt`` at ``duty``:
+    :func:`replay_wire`'s settle on its own (the same steps, so the same numbers)."""
+    P = p.reshape((1, p.shape[0]))
+    S = s.reshape((1, s.shape[0], s.shape[1]))
+    E = e.reshape((1, e.shape[0]))
+    OUT = out.reshape((1, out.shape[0]))
+    d1 = np.empty(1)
+    for _ in range(steps):
+        d1[0] = duty
+        step_wires(P, S, E, OUT, dt, d1)
+
+
+@_gjit
 def replay_wire(
     p: np.ndarray,
     s: np.ndarray,
