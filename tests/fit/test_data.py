@@ -140,3 +140,33 @@ def test_fast_replay_equals_the_rig():
     assert np.max(np.abs(rp.disp_mm - (np.array(ref_d) - ref_d[0]))) < 1e-9
     assert np.max(np.abs(rp.r_ohm - np.array(ref_r))) < 1e-12
     assert rp.temperature_c.max() > 60.0 and rp.xi.max() > 0.3  # it did transform
+
+
+def test_runs_of_one_settle_settle_once_and_replay_the_same(binary_run, monkeypatch):
+    from dataclasses import replace
+
+    from smarig.fit.replay import replay_runs
+    from smarig.plant import kernel
+
+    d = load_run(binary_run(5.0))
+    assert d.settle_s > 0
+    short = window(d, float(d.t_s[0]), float(d.t_s[0]) + 60.0)  # the same settle
+    warm = replace(d, ambient_c=d.ambient_c + 2.0)  # another one
+    truth = preset("sma1")
+    wires = [truth, replace(truth, h0_w_m2k=truth.h0_w_m2k * 1.05), preset("sma1_nodes")]
+    settles = []
+    real = kernel.settle_wire
+
+    def counted(*a):
+        settles.append(1)
+        real(*a)
+
+    monkeypatch.setattr(kernel, "settle_wire", counted)
+    got = replay_runs(wires, [d, short, warm])
+    assert len(settles) == 2 * len(wires)  # d and short share theirs, warm has its own
+    for k, run in enumerate([d, short, warm]):
+        for i, w in enumerate(wires):
+            alone = replay(w, run)  # settles inside replay_wire, as before
+            assert np.array_equal(got[k][0][i], alone.disp_mm)
+            assert np.array_equal(got[k][1][i], alone.r_ohm)
+    assert not np.array_equal(got[0][0][0], got[2][0][0])
