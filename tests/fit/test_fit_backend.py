@@ -80,11 +80,14 @@ def test_replays_on_threads_give_the_same_residuals_and_jacobian(staged_case):
     assert not np.array_equal(f1, FitProblem(base, names, runs).residuals(one.x0()))
 
 
-def test_a_staged_fit_on_a_pool_gives_the_serial_result(staged_case):
-    """The first-cycle stage and stage 1b run here on the pool's two threads, the starts in
-    the pool: the serial fit, value for value."""
+@pytest.mark.parametrize(
+    "where", [{"jobs": 2}, pytest.param({"dask": "local"}, marks=pytest.mark.slow)]
+)
+def test_a_staged_fit_on_a_pool_gives_the_serial_result(staged_case, where):
+    """The first-cycle stage and stage 1b run here on two threads (the backend's two
+    workers), the starts in the backend: the serial fit, value for value."""
     runs, base = staged_case
     serial = fit(runs, base, [*NAMES, "q_c"], n_starts=3, workers=1)
-    with open_backend(jobs=2) as be:
+    with open_backend(**where) as be:
         par = fit(runs, base, [*NAMES, "q_c"], n_starts=3, backend=be)
     _same(serial, par)
