@@ -14,7 +14,8 @@
 - ``fit``: ``smarig.fit.fit`` of sma1's default free set (14 parameters) on two
   synthetic runs (a 150 s binary pulse and a 143 s train of minor loops, 5862
   frames) from eight starts (``--fit-starts``), serially and with the starts on a
-  joblib pool of 2, in the order serial, pool, pool, serial (the results must be
+  joblib pool of 2 (what the fit runs in this process then on two threads, as
+  ``smarig fit --jobs 2`` does), in the order serial, pool, pool, serial (the results must be
   identical; the ratio of the sums of wall times). The pool is started first and timed apart (``pool_start_s``:
   process start, imports and the kernel's cache, paid once per ``smarig fit --jobs``
   command).

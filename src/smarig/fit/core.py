@@ -446,7 +446,9 @@ def fit(
     backend : smarig.parallel.Backend, optional
         Where the starts of a multi-start run (``smarig fit --jobs/--dask``): the
         first here, the others in the backend's workers; the result is the serial
-        one (:func:`_solve`).
+        one (:func:`_solve`). What runs here alone (the first-cycle stage, stage 1b,
+        the screen, the assessment) then replays on as many threads as the backend
+        has workers, up to the core count (:class:`Threads`; the same numbers).
 
     Raises
     ------
