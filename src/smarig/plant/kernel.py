@@ -48,7 +48,7 @@ if _PURE:
     def _jit(f: Any) -> Any:
         return f
 
-    _pjit = _jit
+    _pjit = _gjit = _jit
 
 else:
     try:
@@ -61,6 +61,10 @@ else:
 
         def _pjit(f: Any) -> Any:
             return numba.njit(cache=True, error_model="numpy", parallel=True)(f)
+
+        def _gjit(f: Any) -> Any:
+            # releases the GIL while it runs: the fit replays on several threads at once
+            return numba.njit(cache=True, error_model="numpy", nogil=True)(f)
 
         prange = numba.prange
 
@@ -76,7 +80,7 @@ else:
         def _jit(f: Any) -> Any:
             return f
 
-        _pjit = _jit
+        _pjit = _gjit = _jit
 
 
 if _PURE and not __name__.endswith("_kernel_ref"):
@@ -769,7 +773,24 @@ def run_wires_threads(
                             rec[j, w, q] = OUT[w, q]
 
 
-@_jit
+@_gjit
+def settle_wire(
+    p: np.ndarray, s: np.ndarray, e: np.ndarray, out: np.ndarray, steps: int, dt: float,
+    duty: float
+) -> None:
+    """One wire (rows as :func:`replay_wire`'s) idled ``steps`` steps of ``dt`` at ``duty``:
+    :func:`replay_wire`'s settle on its own (the same steps, so the same numbers)."""
+    P = p.reshape((1, p.shape[0]))
+    S = s.reshape((1, s.shape[0], s.shape[1]))
+    E = e.reshape((1, e.shape[0]))
+    OUT = out.reshape((1, out.shape[0]))
+    d1 = np.empty(1)
+    for _ in range(steps):
+        d1[0] = duty
+        step_wires(P, S, E, OUT, dt, d1)
+
+
+@_gjit
 def replay_wire(
     p: np.ndarray,
     s: np.ndarray,
@@ -791,7 +812,8 @@ def replay_wire(
 ) -> None:
     """The fit's replay of one run (smarig.fit.replay): settle, then sample i before step i.
 
-    ``p, s, e, out`` are one wire's rows (``P[w]``, ...) of C-contiguous arrays.
+    ``p, s, e, out`` are one wire's rows (``P[w]``, ...) of C-contiguous arrays. Compiled
+    without the GIL: several threads may replay at once (each on its own arrays).
     """
     P = p.reshape((1, p.shape[0]))
     S = s.reshape((1, s.shape[0], s.shape[1]))
