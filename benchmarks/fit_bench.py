@@ -15,7 +15,7 @@ pulse off. Its input:
   loop closes: not the chapter's figure (docs/fitting.md: that fit reaches the
   noise but returns q_c 18 K off, with a warning since 2026-12-17). This 1000 s
   input holds no minor loop, so its minor-loop parameters come out "no effect"
-  (5.9 and 9.9 s at load 1.7, 2026-12-17);
+  (1.04 s at load 1.8, 2026-12-18);
 - ``--profile short``: three of the recipe's triangles (2.35, 1.822, 1.47 V) at its
   slope, 1930 s (the fast test's input, tests/fit/test_fit.py);
 - ``--profile full``: configs/profile_ch6.yaml's six triangles (5.88e-3 V/s, 3910 s,
