@@ -169,34 +169,38 @@ def test_limits_must_be_finite_and_above_ambient():
 
 
 def _reference_update(sup, t_s, duties, r_ohm):
-    """HeatSupervisor.update as first written, on HeatLimits.step_c: the estimate, then the
-    one-interval look-ahead on every heated wire."""
+    """HeatSupervisor.update as first written, on HeatLimits.step (step_c's numbers without
+    latent heat): the estimate, then the one-interval look-ahead on every heated wire."""
     prev, sup._t = sup._t, t_s
     if prev is None or not t_s > prev:
         return None
     dt, trip = t_s - prev, None
     for k, lim in enumerate(sup.limits):
         r, d = r_ohm[k], float(duties[k])
-        t_c = lim.step_c(sup.temps_c[k], d, dt, r)
-        sup.temps_c[k] = t_c
+        t_c, xi = lim.step(sup.temps_c[k], sup.fractions[k], d, dt, r)
+        sup.temps_c[k], sup.fractions[k] = t_c, xi
         sup.peaks_c[k] = max(sup.peaks_c[k], t_c)
         if trip is None and (t_c >= lim.max_temp_c or (
-                d > 0 and lim.step_c(t_c, d, dt, r) >= lim.max_temp_c)):
+                d > 0 and lim.step(t_c, xi, d, dt, r)[0] >= lim.max_temp_c)):
             trip = sup.names[k]
     return trip
 
 
+@pytest.mark.parametrize("latent", [False, True])
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_the_supervisor_is_its_reference_to_the_last_bit(seed):
-    """The supervisor's written-out update (constants read once, the look-ahead skipped
+def test_the_supervisor_is_its_reference_to_the_last_bit(seed, latent):
+    """The supervisor's compiled update (constants read once, the look-ahead skipped
     where it cannot reach the limit) gives the estimates and the trip frame of the plain
-    step_c form exactly, through long heating up to the trip, cooling and jittered frames."""
+    step / step_c form exactly, through long heating up to the trip, cooling and jittered
+    frames, with the latent heat left out and counted."""
     import random
 
     rnd = random.Random(seed)
-    lims = [budget_for(preset("sma1"), PULSE), budget_for(preset("sma2"), PULSE, ambient_c=30.0)]
+    lims = [budget_for(preset("sma1"), PULSE, latent=latent),
+            budget_for(preset("sma2"), PULSE, ambient_c=30.0, latent=latent)]
     fast, ref = HeatSupervisor(lims, ["a", "b"]), HeatSupervisor(lims, ["a", "b"])
     t, trips = 0.0, 0
+    moved, before = set(), list(fast.fractions)
     for i in range(6000):
         t += rnd.choice([0.05, 0.05, 0.049, 0.051, 0.1])  # device ms steps, as the clock gives
         heat = (i // 300) % 2 == 0
@@ -204,8 +208,41 @@ def test_the_supervisor_is_its_reference_to_the_last_bit(seed):
         r = [rnd.uniform(3.0, 5.0) if rnd.random() > 0.05 else math.nan, rnd.uniform(3.0, 5.0)]
         got, want = fast.update(t, duties, r), _reference_update(ref, t, duties, r)
         assert fast.temps_c == ref.temps_c and fast.peaks_c == ref.peaks_c
+        assert fast.fractions == ref.fractions
+        moved.update((x > x0) - (x < x0) for x, x0 in zip(fast.fractions, before, strict=True))
+        before = list(fast.fractions)
         assert (got is None) == (want is None)
         if got is not None:
             trips += 1
             assert got.startswith(f"interlock heat_budget: {want} ")
     assert trips > 0  # the sequence reached the limit, so the look-ahead's trips were compared
+    if latent:  # the fractions moved both ways: both branches of the latent heat were run
+        assert {1, -1} <= moved
+
+
+def test_the_compiled_wire_update_is_its_python_source_to_the_last_bit():
+    """smarig.control.heat_kernel.wire_update compiled and as plain Python (its py_func)
+    agree exactly: powers, substeps, both latent branches, the bound and the look-ahead."""
+    import random
+
+    from smarig.control import heat_kernel
+
+    if not heat_kernel.COMPILED:
+        pytest.skip("numba is off: wire_update is its Python source")
+    rnd = random.Random(7)
+    consts = [HeatSupervisor._wire_consts(budget_for(preset(name), PULSE, latent=latent))
+              for name in ("sma1", "sma2") for latent in (False, True)]
+    n_latent = 0
+    for _ in range(20000):
+        c = rnd.choice(consts)
+        t_c = rnd.uniform(15.0, 130.0)
+        xi = rnd.choice([0.0, 1.0, rnd.random()])
+        d = float(rnd.choice([0, 0, 40, 128, 255, 300, -5]))
+        r = rnd.choice([math.nan, rnd.uniform(2.5, 6.0)])
+        dt = rnd.choice([0.05, 0.049, 0.051, 0.1, 0.3])
+        n_sub = max(1, math.ceil(dt / 0.05))
+        args = (t_c, xi, d, r, dt, n_sub, dt / n_sub, rnd.random() < 0.8, *c)
+        got, want = heat_kernel.wire_update(*args), heat_kernel.wire_update.py_func(*args)
+        assert got == want, args
+        n_latent += c[14] > 0.0 and got[1] != xi
+    assert n_latent > 100  # the latent branches moved the fraction

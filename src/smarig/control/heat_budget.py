@@ -397,6 +397,24 @@ class HeatSupervisor:
         self.peaks_c = list(self.temps_c)
         self.fractions = [0.0] * len(self.limits)
         self._t: float | None = None
+        from smarig.control import heat_kernel
+
+        self._kernel = heat_kernel
+        self._fn = heat_kernel.wire_update
+        self._consts = [None if lim is None else self._wire_consts(lim) for lim in self.limits]
+
+    @staticmethod
+    def _wire_consts(lim: HeatLimits) -> tuple[float | bool, ...]:
+        """The constants :func:`smarig.control.heat_kernel.wire_update` takes after its state,
+        in its order."""
+        (c, h0, hs, hmin, area, amb, r_hot, supply, r_sh, r_ds, r_ser, pulse_f, r_lead,
+         bound) = lim._k  # fmt: skip
+        lat = float(lim.latent_j)
+        h_lo, h_hi, c_lo, c_hi = lim._windows if lat > 0.0 else (0.0, 0.0, 0.0, 0.0)
+        return (float(c), float(h0), float(hs), float(hmin), float(area), float(amb),
+                float(r_hot), float(supply), float(r_sh), float(r_ds), float(r_ser),
+                float(pulse_f), float(r_lead), bool(bound), lat, float(h_lo), float(h_hi),
+                float(c_lo), float(c_hi), float(lim.max_temp_c))  # fmt: skip
 
     def summary(self) -> dict[str, dict[str, float | bool]]:
         """Per wire, what the run's summary.json records of its budget."""
@@ -431,65 +449,21 @@ class HeatSupervisor:
         trip = None
         temps, peaks, fracs = self.temps_c, self.peaks_c, self.fractions
         n_r = len(r_ohm)
-        for k, lim in enumerate(self.limits):
-            if lim is None:
+        fn = self._fn
+        for k, consts in enumerate(self._consts):
+            if consts is None:
                 continue
             r = r_ohm[k] if k < n_r else math.nan
-            d = float(duties[k])
-            # HeatLimits.power_w and advance_c written out (this runs for every wire of
-            # every frame): the same operations in the same order
-            (c, h0, hs, hmin, area, amb, r_hot, supply, r_sh, r_ds, r_ser, pulse_f, r_lead,
-             bound) = lim._k  # fmt: skip
-            if math.isfinite(r):
-                r = r_hot if r_hot > r else r
-            else:
-                r = r_hot
-            f = 0.0 if 0.0 > d else d
-            f = (_DUTY_TOP if _DUTY_TOP < f else f) / PWM_MAX
-            f = f + (1.0 - f) * pulse_f
-            i = supply / (r + r_sh + r_ds + r_ser)
-            lead = r - r_lead
-            p = f * i * i * (0.0 if 0.0 > lead else lead)
-            t_c = temps[k]
-            latent = lim.latent_j > 0.0
-            if latent:
-                t_c, xi = lim.advance_latent(t_c, fracs[k], p, dt)
-                fracs[k] = xi
-            else:
-                for _ in range(n_sub):
-                    hh = h0 + hs * (t_c - amb)
-                    if hmin > hh:
-                        hh = hmin
-                    t_c += h * (p - hh * area * (t_c - amb)) / c
+            # HeatLimits.power_w, advance_c / advance_latent and the look-ahead, compiled
+            # (smarig.control.heat_kernel.wire_update: the same operations in the same order)
+            t_c, fracs[k], ahead = fn(temps[k], fracs[k], float(duties[k]), r, dt, n_sub, h,
+                                      trip is None, *consts)
             temps[k] = t_c
             if t_c > peaks[k]:  # max(peak, t_c)
                 peaks[k] = t_c
-            if trip is not None:
-                continue
-            # one interval ahead: the heaters go off before the estimate passes the
-            # limit, not one frame after
-            top = lim.max_temp_c
-            ahead = t_c >= top
-            # The look-ahead is not run where it cannot reach the limit: each substep
-            # from T ends at most max(T, T_amb) + h P / C (the loss is >= 0 above ambient;
-            # below it, with h(T) <= h0 and h h0 A_s / C <= 1, a step cannot pass ambient
-            # by more than h P / C), so n substeps end at most max(T, T_amb) + dt P / C;
-            # the latent heat only slows a rise, so the bound holds with it too.
-            if (not ahead and d > 0 and bound and p >= 0.0
-                    and (t_c if t_c > amb else amb) + dt * p / c * (1.0 + 1e-9)
-                    + 1e-9 * (abs(top) + 1.0) < top):
-                continue
-            if not ahead and d > 0 and latent:
-                ahead = lim.advance_latent(t_c, fracs[k], p, dt)[0] >= top
-            elif not ahead and d > 0:
-                t_a = t_c
-                for _ in range(n_sub):
-                    hh = h0 + hs * (t_a - amb)
-                    if hmin > hh:
-                        hh = hmin
-                    t_a += h * (p - hh * area * (t_a - amb)) / c
-                ahead = t_a >= top
             if ahead:
+                lim = self.limits[k]
+                assert lim is not None
                 trip = (
                     f"interlock heat_budget: {self.names[k]} estimated at {t_c:.0f} °C, reaching "
                     f"its limit of {lim.max_temp_c:g} °C (budget: {lim.max_full_s:.1f} s at full "
@@ -497,4 +471,6 @@ class HeatSupervisor:
                     "the recipe heats this wire longer or harder than it can take "
                     "(rig.heat_budget, docs/operating.md section 9)"
                 )
+        if fn is self._kernel.wire_update:  # compiled now: call it past its dispatcher
+            self._fn = self._kernel.entry_point(fn)
         return trip

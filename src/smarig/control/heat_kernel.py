@@ -1,0 +1,157 @@
+"""The heat budget's per-frame estimate of one wire, compiled.
+
+:meth:`smarig.control.heat_budget.HeatSupervisor.update` runs, for every wire
+of every frame, the heating power at the frame's duty and resistance
+(:meth:`~smarig.control.heat_budget.HeatLimits.power_w`), the estimate's step
+over the frame's interval (:meth:`~smarig.control.heat_budget.HeatLimits.advance_c`,
+or :meth:`~smarig.control.heat_budget.HeatLimits.advance_latent` where the
+latent heat is counted) and the one-interval look-ahead. :func:`wire_update`
+is those operations, in the same order, in one numba-compiled function
+(``@njit(cache=True)``, numba's default error model: a division by zero
+raises as in Python); it is about a sixth of a frame's host time in Python.
+
+Without numba (not installed, or ``SMARIG_NO_NUMBA=1``, as for
+:mod:`smarig.plant.kernel`) the same source runs as plain Python.
+``wire_update.py_func`` is the plain-Python form of the compiled function:
+tests/safety/test_heat_budget.py holds the two, and the supervisor against
+:meth:`~smarig.control.heat_budget.HeatLimits.step_c`, to the last bit.
+
+This module imports numba (through :mod:`smarig.plant.kernel`): the
+supervisor imports it when it is built, not when the runner is imported.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from smarig.plant import kernel as _pk
+
+__all__ = ["COMPILED", "entry_point", "wire_update"]
+
+COMPILED = _pk.COMPILED
+
+if COMPILED:
+    import numba
+
+    def _jit(f: Any) -> Any:
+        return numba.njit(cache=True)(f)
+
+else:
+
+    def _jit(f: Any) -> Any:
+        f.py_func = f  # the same attribute as a dispatcher's
+        return f
+
+
+_SUBSTEP_S = 0.05  # as smarig.control.heat_budget._SUBSTEP_S (checked there)
+_DUTY_TOP = 255.0  # PWM_MAX as a float (checked there)
+
+
+@_jit
+def _cosine(t_c: float, lo: float, hi: float) -> float:
+    x = (t_c - lo) / (hi - lo)
+    return 0.0 if x <= 0.0 else (1.0 if x >= 1.0 else 0.5 * (1.0 - math.cos(math.pi * x)))
+
+
+@_jit
+def _branch_slope(t_c: float, lo: float, hi: float) -> float:
+    x = (t_c - lo) / (hi - lo)
+    return 0.0 if x <= 0.0 or x >= 1.0 else 0.5 * math.pi * math.sin(math.pi * x) / (hi - lo)
+
+
+@_jit
+def _advance_latent(t_c: float, xi: float, p_w: float, dt_s: float, c: float, h0: float,
+                    hs: float, hmin: float, area: float, amb: float, lat: float, h_lo: float,
+                    h_hi: float, c_lo: float, c_hi: float) -> tuple[float, float]:
+    n = max(1, math.ceil(dt_s / _SUBSTEP_S))
+    h = dt_s / n
+    for _ in range(n):
+        hh = h0 + hs * (t_c - amb)
+        if hmin > hh:
+            hh = hmin
+        de = h * (p_w - hh * area * (t_c - amb))
+        t1 = t_c + de / c
+        if (xi >= 1.0 or t1 <= h_lo) if de >= 0.0 else (xi <= 0.0 or t1 >= c_hi):
+            t_c = t1
+            continue
+        if de >= 0.0:
+            s = _branch_slope(t_c, h_lo, h_hi) if (
+                xi < 1.0 and _cosine(t_c, h_lo, h_hi) >= xi) else 0.0
+            t_c += de / (c + lat * s)
+            x = _cosine(t_c, h_lo, h_hi)
+            xi = x if x > xi else xi
+        else:
+            s = _branch_slope(t_c, c_lo, c_hi) if (
+                xi > 0.0 and _cosine(t_c, c_lo, c_hi) <= xi) else 0.0
+            t_c += de / (c + lat * s)
+            x = _cosine(t_c, c_lo, c_hi)
+            xi = x if x < xi else xi
+    return t_c, xi
+
+
+@_jit
+def wire_update(t_c: float, xi: float, d: float, r: float, dt: float, n_sub: int, h: float,
+                check: bool, c: float, h0: float, hs: float, hmin: float, area: float,
+                amb: float, r_hot: float, supply: float, r_sh: float, r_ds: float,
+                r_ser: float, pulse_f: float, r_lead: float, bound: bool, lat: float,
+                h_lo: float, h_hi: float, c_lo: float, c_hi: float, top: float,
+                ) -> tuple[float, float, bool]:
+    """One wire's estimate over one frame: ``(T °C, austenite fraction, ahead)``.
+
+    ``d`` is the duty that heated the wire (0..255), ``r`` its measured resistance
+    (nan: unknown), ``dt`` the interval in ``n_sub`` substeps of ``h``; ``check``:
+    run the look-ahead (``ahead``: the estimate is at ``top`` or reaches it within
+    one more interval at ``d``; False when not checked). The rest are the wire's
+    constants, in the order of :meth:`smarig.control.heat_budget.HeatSupervisor._consts`;
+    ``lat`` 0: no latent heat (the fraction is returned as given).
+    """
+    if math.isfinite(r):
+        r = r_hot if r_hot > r else r
+    else:
+        r = r_hot
+    f = 0.0 if 0.0 > d else d
+    f = (_DUTY_TOP if _DUTY_TOP < f else f) / _DUTY_TOP
+    f = f + (1.0 - f) * pulse_f
+    i = supply / (r + r_sh + r_ds + r_ser)
+    lead = r - r_lead
+    p = f * i * i * (0.0 if 0.0 > lead else lead)
+    latent = lat > 0.0
+    if latent:
+        t_c, xi = _advance_latent(t_c, xi, p, dt, c, h0, hs, hmin, area, amb, lat, h_lo, h_hi,
+                                  c_lo, c_hi)
+    else:
+        for _ in range(n_sub):
+            hh = h0 + hs * (t_c - amb)
+            if hmin > hh:
+                hh = hmin
+            t_c += h * (p - hh * area * (t_c - amb)) / c
+    if not check:
+        return t_c, xi, False
+    ahead = t_c >= top
+    if ahead or not d > 0:
+        return t_c, xi, ahead
+    # see HeatSupervisor.update: where the bound shows the look-ahead cannot reach the limit
+    if (bound and p >= 0.0 and (t_c if t_c > amb else amb) + dt * p / c * (1.0 + 1e-9)
+            + 1e-9 * (abs(top) + 1.0) < top):
+        return t_c, xi, False
+    if latent:
+        return t_c, xi, _advance_latent(t_c, xi, p, dt, c, h0, hs, hmin, area, amb, lat, h_lo,
+                                        h_hi, c_lo, c_hi)[0] >= top
+    t_a = t_c
+    for _ in range(n_sub):
+        hh = h0 + hs * (t_a - amb)
+        if hmin > hh:
+            hh = hmin
+        t_a += h * (p - hh * area * (t_a - amb)) / c
+    return t_c, xi, t_a >= top
+
+
+def entry_point(fn: Any) -> Any:
+    """The compiled function of numba dispatcher ``fn`` once it has exactly one signature
+    (called directly it skips the dispatcher's type resolution), else ``fn``."""
+    try:
+        sigs = fn.signatures
+        return fn.overloads[sigs[0]].entry_point if len(sigs) == 1 else fn
+    except (AttributeError, KeyError, IndexError):
+        return fn
