@@ -106,6 +106,12 @@ class WireState(enum.Enum):
     CUT = "cut"
 
 
+# The members as module constants, for the per-frame update: ``WireState.HEATING`` is a
+# lookup through the enum class (about 0.3 us in Python 3.11), read many times a frame.
+_MARTENSITE, _HEATING, _SETTLING = WireState.MARTENSITE, WireState.HEATING, WireState.SETTLING
+_HOLDING, _RELEASED, _CUT = WireState.HOLDING, WireState.RELEASED, WireState.CUT
+
+
 @dataclass(frozen=True, slots=True)
 class PRFCSettings:
     """Settings of the PRFC coordinator (all wires).
@@ -312,6 +318,10 @@ class PRFCController:
         self._events: list[dict] = []
         self._done = False
         self._cut_reason = ""
+        # per wire: the resistance at which a released wire counts as recovered
+        self._level = [p.r_ms_ohm + settings.martensite_fraction * (p.r_mf_ohm - p.r_ms_ohm)
+                       for p in settings.phase]  # fmt: skip
+        self._states: tuple[str, ...] | None = None  # the wires' state labels (None: changed)
 
     def _hold(self, k: int, cap: float) -> ResistanceHold | BalanceHold:
         s = self.s
@@ -332,6 +342,7 @@ class PRFCController:
         w = self._w[k]
         w.state = state
         w.since = t
+        self._states = None
 
     def _smooth_cooling(self, w: _Wire, r: float, t: float, disp_mm: float) -> None:
         """Released wire: smooth R and the displacement, keep ``flat_s`` of the latter."""
@@ -339,20 +350,23 @@ class PRFCController:
             return
         w.cool_r.update(r, t)
         d = w.cool_disp.update(disp_mm, t)
-        w.hist.append((t, d))
-        while len(w.hist) > 1 and w.hist[1][0] <= t - self.s.flat_s:
-            w.hist.popleft()
+        hist = w.hist
+        hist.append((t, d))
+        since = t - self.s.flat_s
+        while len(hist) > 1 and hist[1][0] <= since:
+            hist.popleft()
 
     def _is_martensite_again(self, k: int, t: float) -> bool:
         """Released wire ``k`` has recovered (see the module docstring); reads, changes nothing."""
-        w, p, s = self._w[k], self.s.phase[k], self.s
+        w, s = self._w[k], self.s
         dt = t - w.released_at
         if dt >= s.max_cool_s:
             return True
-        if dt < s.min_cool_s or not w.hist or w.hist[0][0] > t - s.flat_s + 0.1:
+        hist = w.hist
+        if dt < s.min_cool_s or not hist or hist[0][0] > t - s.flat_s + 0.1:
             return False
-        level = p.r_ms_ohm + s.martensite_fraction * (p.r_mf_ohm - p.r_ms_ohm)
-        return w.cool_r.value >= level and abs(w.cool_disp.value - w.hist[0][1]) < s.flat_mm
+        return (w.cool_r.value >= self._level[k]
+                and abs(w.cool_disp.value - hist[0][1]) < s.flat_mm)
 
     def wire(self, k: int) -> _Wire:
         """Wire ``k``'s tracked state (phase, hold, filters), for reports and tests."""
@@ -361,7 +375,7 @@ class PRFCController:
     def release(self, k: int, t: float, why: str) -> None:
         """Power wire ``k`` off at ``t`` (``release`` event with ``why``); it cools to martensite."""
         w = self._w[k]
-        self._set(k, WireState.RELEASED, t)
+        self._set(k, _RELEASED, t)
         w.released_at = t
         w.cool_r.reset()
         w.cool_disp.reset()
@@ -375,13 +389,13 @@ class PRFCController:
     def _cut_all(self, k: int, t: float, why: str) -> None:
         self._event(k, "cut", t, why)
         for j, w in enumerate(self._w):
-            if w.state is WireState.HEATING and j != k:
+            if w.state is _HEATING and j != k:
                 self._event(j, "heat_off", t, "safety cut of another wire")
-            if w.state in (WireState.HOLDING, WireState.SETTLING):
+            if w.state in (_HOLDING, _SETTLING):
                 self._event(j, "release", t, "safety cut")
             w.duty = 0.0
             w.ref = None
-            self._set(j, WireState.CUT, t)
+            self._set(j, _CUT, t)
         self._held.clear()
         self._done = True
         self._cut_reason = why
@@ -392,51 +406,63 @@ class PRFCController:
     # -------------------------------------------------------------- update
 
     def update(self, sample: Sample) -> Output:
+        # Written for speed (it runs once per frame): the wires' states are exclusive, so
+        # the branches are tested in the order of how often they occur.
         t = sample.t_s
-        s = self.s
         if not self._done:
+            r_ohm = sample.r_ohm
             for k, w in enumerate(self._w):
-                r = sample.r_ohm[k]
-                p = s.phase[k]
-                if w.state is WireState.HEATING:
-                    heated = t - w.since
-                    done = ""
-                    if heated >= s.min_heat_s and math.isfinite(r):
-                        self._smooth_heating(w, r, t)
-                        done = self._heating_end_reason(k, r)
-                    if not done and heated >= self.heat_time[k] and self._contracting(k):
-                        done = f"heating time {self.heat_time[k]:g} s"
-                    if done:
-                        self._event(k, "heat_off", t, done)
-                        self.settle(k, t)
-                    elif heated >= min(self.heat_time[k], self.max_heat[k]):
-                        if heated >= self.heat_time[k]:
-                            kind, why = "heating time", (
-                                f"not contracting after its heating time of {self.heat_time[k]:g} s: "
-                                f"R {r:.4f} ohm has not fallen from R_as {p.r_as_ohm:.4f} "
-                                f"towards R_af {p.r_af_ohm:.4f} ohm")
-                        else:
-                            kind, why = "heating limit", (
-                                f"R_af not reached within {self.max_heat[k]:g} s of heating: "
-                                f"R {r:.4f} ohm, R_af {p.r_af_ohm:.4f} ohm")
-                        self._event(k, "heat_off", t, kind)
-                        self._cut_all(k, t, why)
-                        break
-                elif w.state is WireState.SETTLING and math.isfinite(r):
+                r = r_ohm[k]
+                st = w.state
+                if st is _HOLDING:
+                    hold = w.hold
+                    w.duty = hold.update(r, t)
+                    w.ref = hold.reference
+                elif st is _RELEASED:
+                    self._smooth_cooling(w, r, t, sample.disp_mm)
+                    if self._is_martensite_again(k, t):
+                        self._set(k, _MARTENSITE, t)
+                elif st is _HEATING:
+                    if self._heating(k, w, r, t):
+                        break  # the safety cut ended the programme
+                elif st is _SETTLING and math.isfinite(r):
                     self._smooth_settling(w, r, t)
                     start = self._hold_start(k, r, t)
                     if start is not None:
                         self._start_hold(k, r, t, *start)
-                elif w.state is WireState.HOLDING:
-                    w.duty = w.hold.update(r, t)
-                    w.ref = w.hold.reference
-                elif w.state is WireState.RELEASED:
-                    self._smooth_cooling(w, r, t, sample.disp_mm)
-                    if self._is_martensite_again(k, t):
-                        self._set(k, WireState.MARTENSITE, t)
             if not self._done:
                 self._schedule(sample)
         return self._output(t)
+
+    def _heating(self, k: int, w: _Wire, r: float, t: float) -> bool:
+        """Heating wire ``k`` at ``t``: end its heating, or cut (then True)."""
+        s = self.s
+        heated = t - w.since
+        done = ""
+        if heated >= s.min_heat_s and math.isfinite(r):
+            self._smooth_heating(w, r, t)
+            done = self._heating_end_reason(k, r)
+        heat_time = self.heat_time[k]
+        if not done and heated >= heat_time and self._contracting(k):
+            done = f"heating time {heat_time:g} s"
+        if done:
+            self._event(k, "heat_off", t, done)
+            self.settle(k, t)
+        elif heated >= min(heat_time, self.max_heat[k]):
+            p = s.phase[k]
+            if heated >= heat_time:
+                kind, why = "heating time", (
+                    f"not contracting after its heating time of {heat_time:g} s: "
+                    f"R {r:.4f} ohm has not fallen from R_as {p.r_as_ohm:.4f} "
+                    f"towards R_af {p.r_af_ohm:.4f} ohm")
+            else:
+                kind, why = "heating limit", (
+                    f"R_af not reached within {self.max_heat[k]:g} s of heating: "
+                    f"R {r:.4f} ohm, R_af {p.r_af_ohm:.4f} ohm")
+            self._event(k, "heat_off", t, kind)
+            self._cut_all(k, t, why)
+            return True
+        return False
 
     @staticmethod
     def _smooth_heating(w: _Wire, r: float, t: float) -> None:
@@ -480,7 +506,7 @@ class PRFCController:
         """Wire ``k`` reached R_af at ``t``: stop heating, hold it from its minimum resistance
         (releasing the oldest held wires beyond ``max_held``)."""
         w = self._w[k]
-        self._set(k, WireState.SETTLING, t)
+        self._set(k, _SETTLING, t)
         w.duty = 0.0
         w.r_min = math.inf
         w.settle_r.reset()
@@ -531,7 +557,7 @@ class PRFCController:
         w.hold.start(target, r, t, w.duty, start_ohm=min(r, w.r_min + s.hysteresis_ohm),
                      warm=s.hold_warm_start)
         w.ref = w.hold.reference
-        self._set(k, WireState.HOLDING, t)
+        self._set(k, _HOLDING, t)
         self._event(k, "hold", t, why)
 
     def _name(self, k: int) -> str:
@@ -539,26 +565,27 @@ class PRFCController:
 
     def _schedule(self, sample: Sample) -> None:
         """Start the next heating, or end the programme."""
-        busy = any(
-            w.state in (WireState.HEATING, WireState.SETTLING)
-            or (w.state is WireState.HOLDING and sample.t_s - w.since < self.s.dwell_s)
-            for w in self._w
-        )
-        if busy or sample.t_s < self.s.start_s:
-            return
         t = sample.t_s
+        s = self.s
+        dwell = s.dwell_s
+        for w in self._w:  # busy: a wire heats, settles, or has been held less than dwell_s
+            st = w.state
+            if st is _HEATING or st is _SETTLING or (st is _HOLDING and t - w.since < dwell):
+                return
+        if t < s.start_s:
+            return
         k = self.order[self._turn]
         w = self._w[k]
-        if w.cycles < self.s.cycles:
-            if w.state is WireState.MARTENSITE:
+        if w.cycles < s.cycles:
+            if w.state is _MARTENSITE:
                 w.cycles += 1
                 w.r_peak, w.r_min = -math.inf, math.inf
                 w.heat_r.reset()
                 if w.smoothed_end_r is not None:
                     w.smoothed_end_r.reset()
                 w.duty = float(self._heat_duty)
-                w.ref = self.s.phase[k].r_af_ohm
-                self._set(k, WireState.HEATING, t)
+                w.ref = s.phase[k].r_af_ohm
+                self._set(k, _HEATING, t)
                 self._event(k, "heat_on", t, f"cycle {w.cycles}")
                 self._turn = (self._turn + 1) % self.n_wires
             return
@@ -568,49 +595,54 @@ class PRFCController:
         # Programme over: release what is held once the other wires have finished
         # extending (so their tails are not mixed with its own) and it has been held
         # final_hold_s, then wait for martensite.
-        others_done = all(w.state in (WireState.MARTENSITE, WireState.HOLDING) for w in self._w)
+        others_done = all(w.state in (_MARTENSITE, _HOLDING) for w in self._w)
         for j in list(self._held):
-            if (others_done and self._w[j].state is WireState.HOLDING
-                    and t - self._w[j].since >= self.s.final_hold_s):
+            if (others_done and self._w[j].state is _HOLDING
+                    and t - self._w[j].since >= s.final_hold_s):
                 self.release(j, t, "programme finished")
-        if all(w.state is WireState.MARTENSITE for w in self._w):
+        if all(w.state is _MARTENSITE for w in self._w):
             self._done = True
 
     def _output(self, t: float) -> Output:
+        s = self.s
+        dither, update_s = s.hold_dither, s.hold_update_s
         out: list[int] = []
+        refs: list[float | None] = []
+        heating = False
         for w in self._w:
-            d = int(round(w.duty))
-            if w.state is WireState.HOLDING and self.s.hold_dither:
+            st = w.state
+            duty = w.duty
+            d = int(round(duty))
+            if st is _HOLDING and dither:
                 # First-order error feedback: the mean of the integer duties is the
                 # fractional hold duty (the wire's thermal time constant averages the
                 # one-count steps).
-                d = int(math.floor(w.duty + w.carry + 0.5))
-                w.carry += w.duty - d
+                d = int(math.floor(duty + w.carry + 0.5))
+                w.carry += duty - d
             else:
                 w.carry = 0.0
-            if (w.state is WireState.HOLDING and self.s.hold_update_s > 0
-                    and t - w.sent_t < self.s.hold_update_s and w.sent is not None):
+                if st is _HEATING:
+                    heating = True
+            if (st is _HOLDING and update_s > 0
+                    and t - w.sent_t < update_s and w.sent is not None):
                 d = w.sent  # zero-order hold of the hold duty between updates
             elif d != w.sent:
                 w.sent, w.sent_t = d, t
             out.append(d)
-        duties = tuple(out)
-        states = tuple(w.state.value for w in self._w)
+            refs.append(w.ref)
+        states = self._states
+        if states is None:
+            states = self._states = tuple([w.state.value for w in self._w])
         if self._cut_reason:
             overall = "cut"
         elif self._done:
             overall = "done"
-        elif any(w.state is WireState.HEATING for w in self._w):
+        elif heating:
             overall = "heating"
         else:
             overall = "holding" if self._held else "cooling"
-        return Output(
-            duties=duties,
-            states=states,
-            state=overall,
-            r_ref_ohm=tuple(w.ref for w in self._w),
-            done=self._done,
-        )
+        # Output(duties, states, state, r_ref_ohm, ref_mm, done)
+        return Output(tuple(out), states, overall, tuple(refs), None, self._done)
 
     def events(self) -> list[dict]:
         return list(self._events)

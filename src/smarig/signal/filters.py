@@ -147,10 +147,16 @@ class TimedEMA:
 
     def update(self, x: float, t_s: float) -> float:
         """Add sample ``x`` taken at ``t_s`` (s) and return the average."""
-        if not math.isfinite(self.value):
-            self.value = x
+        v = self.value
+        if not math.isfinite(v):
+            self.value = v = x
         else:
-            a = ema_alpha(t_s - self.t_s, self.tau_s) if math.isfinite(self.t_s) else 1.0
-            self.value = self.value + (x - self.value) * a
+            t0 = self.t_s
+            if math.isfinite(t0):  # ema_alpha(t_s - t0, tau_s), written out
+                dt = t_s - t0
+                a = 1.0 - math.exp(-(0.0 if 0.0 > dt else dt) / self.tau_s)
+            else:
+                a = 1.0
+            self.value = v = v + (x - v) * a
         self.t_s = t_s
-        return self.value
+        return v
