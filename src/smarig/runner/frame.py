@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from smarig.control import Controller, Output, Sample, duty_to_volts
+from smarig.control import Controller, Output, Sample
 from smarig.control.heat_budget import HeatSupervisor
 from smarig.errors import InterlockTripped
 from smarig.recipe import LoadedRecipe
@@ -31,7 +31,7 @@ from smarig.runner.interlocks import Interlocks, heat_limits
 from smarig.runner.modes import build_controller
 from smarig.signal import Calibration, StreamingButter, WireCalibration
 from smarig.signal.calibration import MIN_SENSE_V
-from smarig.types import PWM_MAX, Flags, Frame, quick_init
+from smarig.types import PWM_MAX, SUPPLY_V, Flags, Frame, quick_init
 
 
 @quick_init
@@ -168,7 +168,7 @@ class FrameProcessor:
         filters = self.filters
         taps = frame.taps
         fd = frame.duties
-        volts = []
+        cells = []  # per wire: c1, c2, c3, v1, v2, v3, r_raw_ohm, r_ohm
         r_f = []
         r_r = []
         for k in range(n):
@@ -177,24 +177,26 @@ class FrameProcessor:
             # Calibration.resistance (eq. 3-1), written out
             sense = v2 - v3
             r = math.nan if sense < MIN_SENSE_V else shunts[k] * (v1 - v2) / sense
-            volts.append((c1, c2, c3, v1, v2, v3))
+            f = filters[k](r)
+            cells.append((c1, c2, c3, v1, v2, v3, r, f))
             r_r.append(r)
-            r_f.append(filters[k](r))
+            r_f.append(f)
         heat = self.heat
         if heat is not None:
             # what heated each wire since the previous frame: the larger of what
             # was commanded and what the device says it applied
-            last = self._last_cmd
-            trip = heat.update(t_s, [fd[k] if fd[k] > last[k] else last[k] for k in range(n)], r_f)
+            trip = heat.update(t_s, [d if d > c else c for d, c in zip(fd, self._last_cmd, strict=False)], r_f)
             if trip is not None:
                 raise InterlockTripped(trip)
         cal = self.cal
-        disp_v = frame.disp * vscale
+        disp = frame.disp
+        load = frame.load
+        disp_v = disp * vscale
         zero_v = self._zero_v
         if zero_v is None:
             zero_v = self._zero_v = disp_v
         disp_mm = (disp_v - zero_v) * cal.disp_mm_per_v
-        force = (frame.load * vscale - cal.load_zero_v) * cal.load_n_per_v
+        force = (load * vscale - cal.load_zero_v) * cal.load_n_per_v
         r_ft = tuple(r_f)
         r_rt = tuple(r_r)
         sample = Sample(t_s, r_ft, r_rt, disp_mm, force, fd[:n])
@@ -215,10 +217,11 @@ class FrameProcessor:
         row: list[Any] = [t_s, frame.seq, frame.t_ms, flags]
         for k in range(n):
             d = fd[k]
-            row.extend(volts[k])
-            row += (r_r[k], r_f[k], d, duties[k], duty_to_volts(d),
-                    states[k] if k < n_states else "", refs[k])  # fmt: skip
-        row += (frame.disp, disp_mm, frame.load, force, out.ref_mm, out.state)
+            row.extend(cells[k])
+            # the volts are duty_to_volts(d), written out
+            row += (d, duties[k], SUPPLY_V * d / PWM_MAX, states[k] if k < n_states else "",
+                    refs[k])  # fmt: skip
+        row += (disp, disp_mm, load, force, out.ref_mm, out.state)
         n_extra = self._n_extra
         if n_extra:
             ex = tuple(out.extra)[:n_extra]

@@ -132,18 +132,23 @@ class _TruthProbe:
             return False
         if t_s - self._last_t >= self.PERIOD_S:
             return True
-        return any(s == "holding" and self._hold[k] is None for k, s in enumerate(states))
+        hold = self._hold
+        for k, s in enumerate(states):  # a hold begins
+            if s == "holding" and hold[k] is None:
+                return True
+        return False
 
     def on_frame(self, snap: Any, want: bool | None = None) -> None:
         """``want``: :meth:`wants_truth` of this frame, when the caller has it already."""
         states = snap.states[: len(self.wires)]
         if want is None:
             want = self.wants_truth(states, snap.t_s)
+        hold = self._hold
         for k, s in enumerate(states):
-            if s != "holding" and self._hold[k] is not None:
+            if s != "holding" and hold[k] is not None:
                 self._close(k)
         if not want:
-            self.open = any(h is not None for h in self._hold)
+            self.open = hold.count(None) != len(hold)  # any hold followed
             return
         plant = getattr(getattr(self.link, "port", None), "plant", None)
         if plant is None:
