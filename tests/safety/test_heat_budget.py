@@ -168,22 +168,32 @@ def test_limits_must_be_finite_and_above_ambient():
         budget_for(preset("sma1"), PULSE, max_temp_c=math.inf)
 
 
-def _reference_update(sup, t_s, duties, r_ohm):
-    """HeatSupervisor.update as first written, on HeatLimits.step (step_c's numbers without
-    latent heat): the estimate, then the one-interval look-ahead on every heated wire."""
-    prev, sup._t = sup._t, t_s
-    if prev is None or not t_s > prev:
-        return None
-    dt, trip = t_s - prev, None
-    for k, lim in enumerate(sup.limits):
-        r, d = r_ohm[k], float(duties[k])
-        t_c, xi = lim.step(sup.temps_c[k], sup.fractions[k], d, dt, r)
-        sup.temps_c[k], sup.fractions[k] = t_c, xi
-        sup.peaks_c[k] = max(sup.peaks_c[k], t_c)
-        if trip is None and (t_c >= lim.max_temp_c or (
-                d > 0 and lim.step(t_c, xi, d, dt, r)[0] >= lim.max_temp_c)):
-            trip = sup.names[k]
-    return trip
+class _Reference:
+    """HeatSupervisor as first written, on HeatLimits.step (step_c's numbers without latent
+    heat), with its state in plain lists: the estimate, then the one-interval look-ahead on
+    every heated wire."""
+
+    def __init__(self, limits):
+        self.limits = limits
+        self.temps_c = [idle_c(lim) for lim in limits]
+        self.peaks_c = list(self.temps_c)
+        self.fractions = [0.0] * len(limits)
+        self._t = None
+
+    def update(self, t_s, duties, r_ohm):
+        prev, self._t = self._t, t_s
+        if prev is None or not t_s > prev:
+            return None
+        dt, trip = t_s - prev, None
+        for k, lim in enumerate(self.limits):
+            r, d = r_ohm[k], float(duties[k])
+            t_c, xi = lim.step(self.temps_c[k], self.fractions[k], d, dt, r)
+            self.temps_c[k], self.fractions[k] = t_c, xi
+            self.peaks_c[k] = max(self.peaks_c[k], t_c)
+            if trip is None and (t_c >= lim.max_temp_c or (
+                    d > 0 and lim.step(t_c, xi, d, dt, r)[0] >= lim.max_temp_c)):
+                trip = k
+        return trip
 
 
 @pytest.mark.parametrize("latent", [False, True])
@@ -198,7 +208,7 @@ def test_the_supervisor_is_its_reference_to_the_last_bit(seed, latent):
     rnd = random.Random(seed)
     lims = [budget_for(preset("sma1"), PULSE, latent=latent),
             budget_for(preset("sma2"), PULSE, ambient_c=30.0, latent=latent)]
-    fast, ref = HeatSupervisor(lims, ["a", "b"]), HeatSupervisor(lims, ["a", "b"])
+    fast, ref = HeatSupervisor(lims, ["a", "b"]), _Reference(lims)
     t, trips = 0.0, 0
     moved, before = set(), list(fast.fractions)
     for i in range(6000):
@@ -206,7 +216,7 @@ def test_the_supervisor_is_its_reference_to_the_last_bit(seed, latent):
         heat = (i // 300) % 2 == 0
         duties = [rnd.choice([255, 200]) if heat else 0, rnd.choice([0, 40, 255])]
         r = [rnd.uniform(3.0, 5.0) if rnd.random() > 0.05 else math.nan, rnd.uniform(3.0, 5.0)]
-        got, want = fast.update(t, duties, r), _reference_update(ref, t, duties, r)
+        got, want = fast.update(t, duties, r), ref.update(t, duties, r)
         assert fast.temps_c == ref.temps_c and fast.peaks_c == ref.peaks_c
         assert fast.fractions == ref.fractions
         moved.update((x > x0) - (x < x0) for x, x0 in zip(fast.fractions, before, strict=True))
@@ -214,7 +224,7 @@ def test_the_supervisor_is_its_reference_to_the_last_bit(seed, latent):
         assert (got is None) == (want is None)
         if got is not None:
             trips += 1
-            assert got.startswith(f"interlock heat_budget: {want} ")
+            assert got.startswith(f"interlock heat_budget: {'ab'[want]} estimated at ")
     assert trips > 0  # the sequence reached the limit, so the look-ahead's trips were compared
     if latent:  # the fractions moved both ways: both branches of the latent heat were run
         assert {1, -1} <= moved

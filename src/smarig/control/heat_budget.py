@@ -383,25 +383,48 @@ class HeatSupervisor:
 
     Attributes
     ----------
-    temps_c : list of float
-        Current estimate per wire (nan for a disabled wire).
-    fractions : list of float
-        The estimate's austenite fraction per wire (0 where the latent heat is not counted).
-    peaks_c : list of float
+    temps_c, fractions, peaks_c : list of float
+        The estimates, their austenite fractions and their peaks per wire (copies: the
+        state itself is an array the compiled update works in).
     """
 
     def __init__(self, limits: Sequence[HeatLimits | None], names: Sequence[str]) -> None:
-        self.limits = list(limits)
-        self.names = list(names)
-        self.temps_c = [idle_c(lim) if lim else math.nan for lim in self.limits]
-        self.peaks_c = list(self.temps_c)
-        self.fractions = [0.0] * len(self.limits)
-        self._t: float | None = None
+        import numpy as np
+
         from smarig.control import heat_kernel
 
+        self.limits = list(limits)
+        self.names = list(names)
+        n = len(self.limits)
+        # per wire: estimate, fraction, peak (the compiled update's state, in place)
+        self._st = np.zeros((n, 3))
+        self._kk = np.zeros((n, heat_kernel.NK))  # per wire: on, then wire_update's constants
+        self._x = np.zeros(2 * n)  # per wire: this frame's duty and resistance
+        for k, lim in enumerate(self.limits):
+            t_c = idle_c(lim) if lim else math.nan
+            self._st[k] = (t_c, 0.0, t_c)
+            if lim is not None:
+                self._kk[k, heat_kernel.K_ON] = 1.0
+                self._kk[k, 1:] = self._wire_consts(lim)
+        self._on = [k for k, lim in enumerate(self.limits) if lim is not None]
+        self._t: float | None = None
         self._kernel = heat_kernel
-        self._fn = heat_kernel.wire_update
-        self._consts = [None if lim is None else self._wire_consts(lim) for lim in self.limits]
+        self._fn = heat_kernel.supervise
+
+    @property
+    def temps_c(self) -> list[float]:
+        """Current estimate per wire, °C (nan for a disabled wire)."""
+        return self._st[:, 0].tolist()  # type: ignore[no-any-return]
+
+    @property
+    def fractions(self) -> list[float]:
+        """The estimate's austenite fraction per wire (0 where the latent heat is not counted)."""
+        return self._st[:, 1].tolist()  # type: ignore[no-any-return]
+
+    @property
+    def peaks_c(self) -> list[float]:
+        """Highest estimate per wire so far, °C (nan for a disabled wire)."""
+        return self._st[:, 2].tolist()  # type: ignore[no-any-return]
 
     @staticmethod
     def _wire_consts(lim: HeatLimits) -> tuple[float | bool, ...]:
@@ -446,31 +469,26 @@ class HeatSupervisor:
         dt = t_s - prev
         n_sub = max(1, math.ceil(dt / _SUBSTEP_S))
         h = dt / n_sub
-        trip = None
-        temps, peaks, fracs = self.temps_c, self.peaks_c, self.fractions
+        x = self._x
         n_r = len(r_ohm)
+        for k in self._on:
+            x[2 * k] = float(duties[k])
+            x[2 * k + 1] = r_ohm[k] if k < n_r else math.nan
+        # HeatLimits.power_w, advance_c / advance_latent and the look-ahead of every wire,
+        # compiled (smarig.control.heat_kernel: the same operations in the same order)
         fn = self._fn
-        for k, consts in enumerate(self._consts):
-            if consts is None:
-                continue
-            r = r_ohm[k] if k < n_r else math.nan
-            # HeatLimits.power_w, advance_c / advance_latent and the look-ahead, compiled
-            # (smarig.control.heat_kernel.wire_update: the same operations in the same order)
-            t_c, fracs[k], ahead = fn(temps[k], fracs[k], float(duties[k]), r, dt, n_sub, h,
-                                      trip is None, *consts)
-            temps[k] = t_c
-            if t_c > peaks[k]:  # max(peak, t_c)
-                peaks[k] = t_c
-            if ahead:
-                lim = self.limits[k]
-                assert lim is not None
-                trip = (
-                    f"interlock heat_budget: {self.names[k]} estimated at {t_c:.0f} °C, reaching "
-                    f"its limit of {lim.max_temp_c:g} °C (budget: {lim.max_full_s:.1f} s at full "
-                    f"power from the idle wire, constant duty up to {lim.max_steady_duty}): heaters off; "
-                    "the recipe heats this wire longer or harder than it can take "
-                    "(rig.heat_budget, docs/operating.md section 9)"
-                )
-        if fn is self._kernel.wire_update:  # compiled now: call it past its dispatcher
+        k = fn(self._st, self._kk, x, dt, n_sub, h)
+        trip = None
+        if k >= 0:
+            lim = self.limits[k]
+            assert lim is not None
+            trip = (
+                f"interlock heat_budget: {self.names[k]} estimated at {float(self._st[k, 0]):.0f} °C, "
+                f"reaching its limit of {lim.max_temp_c:g} °C (budget: {lim.max_full_s:.1f} s at "
+                f"full power from the idle wire, constant duty up to {lim.max_steady_duty}): "
+                "heaters off; the recipe heats this wire longer or harder than it can take "
+                "(rig.heat_budget, docs/operating.md section 9)"
+            )
+        if fn is self._kernel.supervise:  # compiled now: call it past its dispatcher
             self._fn = self._kernel.entry_point(fn)
         return trip

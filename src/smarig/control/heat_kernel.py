@@ -6,9 +6,10 @@ of every frame, the heating power at the frame's duty and resistance
 over the frame's interval (:meth:`~smarig.control.heat_budget.HeatLimits.advance_c`,
 or :meth:`~smarig.control.heat_budget.HeatLimits.advance_latent` where the
 latent heat is counted) and the one-interval look-ahead. :func:`wire_update`
-is those operations, in the same order, in one numba-compiled function
+is those operations, in the same order, in a numba-compiled function
 (``@njit(cache=True)``, numba's default error model: a division by zero
-raises as in Python); it is about a sixth of a frame's host time in Python.
+raises as in Python), and :func:`supervise` runs it for every wire of a frame
+in one call; in Python they were about a sixth of a frame's host time.
 
 Without numba (not installed, or ``SMARIG_NO_NUMBA=1``, as for
 :mod:`smarig.plant.kernel`) the same source runs as plain Python.
@@ -27,7 +28,7 @@ from typing import Any
 
 from smarig.plant import kernel as _pk
 
-__all__ = ["COMPILED", "entry_point", "wire_update"]
+__all__ = ["COMPILED", "K_ON", "NK", "entry_point", "supervise", "wire_update"]
 
 COMPILED = _pk.COMPILED
 
@@ -103,7 +104,7 @@ def wire_update(t_c: float, xi: float, d: float, r: float, dt: float, n_sub: int
     (nan: unknown), ``dt`` the interval in ``n_sub`` substeps of ``h``; ``check``:
     run the look-ahead (``ahead``: the estimate is at ``top`` or reaches it within
     one more interval at ``d``; False when not checked). The rest are the wire's
-    constants, in the order of :meth:`smarig.control.heat_budget.HeatSupervisor._consts`;
+    constants, in the order of :meth:`smarig.control.heat_budget.HeatSupervisor._wire_consts`;
     ``lat`` 0: no latent heat (the fraction is returned as given).
     """
     if math.isfinite(r):
@@ -145,6 +146,40 @@ def wire_update(t_c: float, xi: float, d: float, r: float, dt: float, n_sub: int
             hh = hmin
         t_a += h * (p - hh * area * (t_a - amb)) / c
     return t_c, xi, t_a >= top
+
+
+#: Columns of :func:`supervise`'s constants array, one row per wire: 0 (disabled) or 1,
+#: then the constants of :func:`wire_update` after its state, in its order (``bound`` as
+#: 0.0 / 1.0).
+K_ON = 0
+NK = 21
+
+
+@_jit
+def supervise(st: Any, kk: Any, x: Any, dt: float, n_sub: int, h: float) -> int:
+    """Every wire's :func:`wire_update` for one frame, in wire order; the first wire whose
+    look-ahead reaches its limit (the wires after it are not checked), or -1.
+
+    ``st``: per wire (rows) the estimate, the austenite fraction and the peak, updated in
+    place; ``kk``: per wire the constants (columns ``K_ON``, then :func:`wire_update`'s);
+    ``x``: the duty and the resistance of wire ``k`` at ``2 k`` and ``2 k + 1``.
+    """
+    trip = -1
+    for k in range(st.shape[0]):
+        c = kk[k]
+        if c[K_ON] == 0.0:
+            continue
+        t_c, xi, ahead = wire_update(st[k, 0], st[k, 1], x[2 * k], x[2 * k + 1], dt, n_sub, h,
+                                     trip < 0, c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8],
+                                     c[9], c[10], c[11], c[12], c[13], c[14] != 0.0, c[15],
+                                     c[16], c[17], c[18], c[19], c[20])  # fmt: skip
+        st[k, 0] = t_c
+        st[k, 1] = xi
+        if t_c > st[k, 2]:  # max(peak, t_c)
+            st[k, 2] = t_c
+        if ahead:
+            trip = k
+    return trip
 
 
 def entry_point(fn: Any) -> Any:
