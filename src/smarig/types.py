@@ -9,7 +9,11 @@ raw ADC counts only; calibration to volts, ohm, mm and N lives in
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+_T = TypeVar("_T")
 
 
 def quick_init(cls: type) -> type:
@@ -44,6 +48,47 @@ def quick_init(cls: type) -> type:
     init.__doc__ = cls.__dict__["__init__"].__doc__
     cls.__init__ = init  # type: ignore[misc]
     return cls
+
+
+def fast_new(cls: type[_T]) -> Callable[..., _T]:
+    """A constructor of the frozen, slotted dataclass ``cls`` for the per-frame hot paths,
+    about twice as fast as ``cls(...)`` even with :func:`quick_init`.
+
+    It takes the arguments of ``cls(...)`` (same names, order and defaults) and builds
+    the instance as an object of a plain class with the same slots, whose attribute
+    stores are Python's fastest, then gives it its class (``__class__`` assignment between
+    classes of the same slot layout): the result is a ``cls`` like any other, frozen
+    from then on. Without a default factory, ``init=False`` field or ``__post_init__``
+    (as :func:`quick_init`); a class whose layout does not allow it gets ``cls`` itself.
+    """
+    import dataclasses
+
+    fields = dataclasses.fields(cls)  # type: ignore[arg-type]
+    names = tuple(f.name for f in fields)
+    if getattr(cls, "__slots__", None) != names or hasattr(cls, "__post_init__") or any(
+            not f.init or f.default_factory is not dataclasses.MISSING for f in fields):
+        return cls
+    twin = type(f"_{cls.__name__}Fields", (), {"__slots__": names})
+    params: list[str] = []
+    ns: dict[str, Any] = {"_new": object.__new__, "_twin": twin, "_cls": cls}
+    for k, f in enumerate(fields):
+        if f.default is dataclasses.MISSING:
+            params.append(f.name)
+        else:
+            ns[f"_d{k}"] = f.default
+            params.append(f"{f.name}=_d{k}")
+    body = ["    o = _new(_twin)", *(f"    o.{n} = {n}" for n in names), "    o.__class__ = _cls",
+            "    return o"]
+    src = f"def new_{cls.__name__}({', '.join(params)}):\n" + "\n".join(body)
+    exec(src, ns)  # noqa: S102 - generated as quick_init's __init__
+    make: Callable[..., _T] = ns[f"new_{cls.__name__}"]
+    try:
+        probe = make(*[f"x{k}" for k in range(len(names))])
+    except TypeError:  # a layout __class__ assignment refuses
+        return cls
+    if type(probe) is not cls:
+        return cls
+    return make
 
 
 PWM_MAX = 255

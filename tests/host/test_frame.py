@@ -161,3 +161,42 @@ def test_quick_init_builds_what_the_dataclass_init_builds():
     with pytest.raises(TypeError, match="default_factory"):
         quick_init(dataclasses.dataclass(frozen=True, slots=True)(type("F", (), {
             "__annotations__": {"a": list}, "a": dataclasses.field(default_factory=list)})))
+
+
+def test_fast_new_builds_what_the_class_builds():
+    """smarig.types.fast_new: the per-frame types built by the faster constructor are
+    instances of their class, equal to (and hashing as) the class's own, still frozen,
+    with the same arguments, defaults and errors; a class it cannot build is returned."""
+    import copy
+    import dataclasses
+    import pickle
+
+    import pytest
+
+    from smarig.control import Output, Sample
+    from smarig.runner.frame import Step
+    from smarig.types import fast_new
+
+    new_output, new_sample, new_step = fast_new(Output), fast_new(Sample), fast_new(Step)
+    assert new_output is not Output and new_sample is not Sample and new_step is not Step
+    for args, kw in ((((1, 2), ("a", "b"), "x"), {}), (((1,), ("a",), "x", (0.5,), 1.0, True),
+                                                         {}), (((0,), ("h",), "y"), {"done": True})):
+        o, q = Output(*args, **kw), new_output(*args, **kw)
+        assert type(q) is Output and q == o and hash(q) == hash(o) and repr(q) == repr(o)
+        assert pickle.loads(pickle.dumps(q)) == o and copy.copy(q) == o
+    s = new_sample(1.0, (2.0,), (3.0,), 0.1, 0.2, (0,))
+    assert s == Sample(1.0, (2.0,), (3.0,), 0.1, 0.2, (0,))
+    st = new_step(s, o, (0,), [1])
+    assert type(st) is Step and st == Step(s, o, (0,), [1])
+    for obj in (q, s, st):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            obj.__setattr__(dataclasses.fields(obj)[0].name, None)
+    for args, kw in (((), {}), ((1, 2, 3, 4, 5, 6, 7, 8), {}), (((1,), ("a",), "x"), {"d": 1})):
+        with pytest.raises(TypeError):
+            new_output(*args, **kw)
+
+    @dataclasses.dataclass(frozen=True)  # no slots: nothing to build faster
+    class NoSlots:
+        a: int
+
+    assert fast_new(NoSlots) is NoSlots

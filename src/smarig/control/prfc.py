@@ -69,7 +69,7 @@ from smarig.control.base import Output, Sample, volts_to_duty
 from smarig.control.hold import BalanceHold, ResistanceHold
 from smarig.control.pi import PIGains
 from smarig.signal.filters import TimedEMA
-from smarig.types import SUPPLY_V
+from smarig.types import SUPPLY_V, fast_new
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,6 +110,7 @@ class WireState(enum.Enum):
 # lookup through the enum class (about 0.3 us in Python 3.11), read many times a frame.
 _MARTENSITE, _HEATING, _SETTLING = WireState.MARTENSITE, WireState.HEATING, WireState.SETTLING
 _HOLDING, _RELEASED, _CUT = WireState.HOLDING, WireState.RELEASED, WireState.CUT
+_new_output = fast_new(Output)  # Output(...), built faster
 
 
 @dataclass(frozen=True, slots=True)
@@ -642,7 +643,7 @@ class PRFCController:
         else:
             overall = "holding" if self._held else "cooling"
         # Output(duties, states, state, r_ref_ohm, ref_mm, done)
-        return Output(tuple(out), states, overall, tuple(refs), None, self._done)
+        return _new_output(tuple(out), states, overall, tuple(refs), None, self._done)
 
     def events(self) -> list[dict]:
         return list(self._events)

@@ -31,7 +31,7 @@ from smarig.runner.interlocks import Interlocks, heat_limits
 from smarig.runner.modes import build_controller
 from smarig.signal import Calibration, StreamingButter, WireCalibration
 from smarig.signal.calibration import MIN_SENSE_V
-from smarig.types import PWM_MAX, SUPPLY_V, Flags, Frame, quick_init
+from smarig.types import PWM_MAX, SUPPLY_V, Flags, Frame, fast_new, quick_init
 
 
 @quick_init
@@ -199,7 +199,7 @@ class FrameProcessor:
         force = (load * vscale - cal.load_zero_v) * cal.load_n_per_v
         r_ft = tuple(r_f)
         r_rt = tuple(r_r)
-        sample = Sample(t_s, r_ft, r_rt, disp_mm, force, fd[:n])
+        sample = _new_sample(t_s, r_ft, r_rt, disp_mm, force, fd[:n])
         out: Output = self.controller.update(sample)
         if t_s >= self.duration_s or out.done:
             duties = (0,) * n
@@ -226,10 +226,13 @@ class FrameProcessor:
         if n_extra:
             ex = tuple(out.extra)[:n_extra]
             row += [*ex, *([None] * (n_extra - len(ex)))]
-        return Step(sample, out, duties, row)
+        return _new_step(sample, out, duties, row)
 
 
 _PULSE = int(Flags.PULSE)
+# Sample(...) and Step(...), built faster (smarig.types.fast_new)
+_new_sample = fast_new(Sample)
+_new_step = fast_new(Step)
 # FrameProcessor.step writes its rows in this column order
 assert RowHead._fields == ("t_s", "seq", "device_ms", "flags")
 assert WireCells._fields == ("c1", "c2", "c3", "v1", "v2", "v3", "r_raw_ohm", "r_ohm", "duty",
