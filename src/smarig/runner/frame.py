@@ -184,8 +184,10 @@ class FrameProcessor:
         heat = self.heat
         if heat is not None:
             # what heated each wire since the previous frame: the larger of what
-            # was commanded and what the device says it applied
-            trip = heat.update(t_s, [d if d > c else c for d, c in zip(fd, self._last_cmd, strict=False)], r_f)
+            # was commanded and what the device says it applied (usually the same)
+            last = self._last_cmd
+            trip = heat.update(t_s, fd if fd == last else
+                               [fd[k] if fd[k] > last[k] else last[k] for k in range(n)], r_f)
             if trip is not None:
                 raise InterlockTripped(trip)
         cal = self.cal
@@ -204,9 +206,12 @@ class FrameProcessor:
         if t_s >= self.duration_s or out.done:
             duties = (0,) * n
         else:
-            # clipped to 0..PWM_MAX as int (an int already in range is kept as it is)
-            duties = tuple([d if type(d) is int and 0 <= d <= PWM_MAX
-                            else max(0, min(PWM_MAX, int(d))) for d in out.duties])
+            # clipped to 0..PWM_MAX as int (an int already in range is kept as it is; a
+            # tuple of such ints, as controllers give, as it is)
+            duties = out.duties
+            if type(duties) is not tuple or any_out_of_range(duties):
+                duties = tuple([d if type(d) is int and 0 <= d <= PWM_MAX
+                                else max(0, min(PWM_MAX, int(d))) for d in duties])
         flags = int(frame.flags)
         if self.interlocks is not None:
             self.interlocks.check(t_s, duties, r_ft, bool(flags & _PULSE), r_rt)
@@ -230,6 +235,16 @@ class FrameProcessor:
 
 
 _PULSE = int(Flags.PULSE)
+
+
+def any_out_of_range(duties: tuple[Any, ...]) -> bool:
+    """Whether a duty of ``duties`` is not an int in 0..PWM_MAX."""
+    for d in duties:
+        if type(d) is not int or not 0 <= d <= PWM_MAX:
+            return True
+    return False
+
+
 # Sample(...) and Step(...), built faster (smarig.types.fast_new)
 _new_sample = fast_new(Sample)
 _new_step = fast_new(Step)

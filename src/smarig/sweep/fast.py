@@ -166,6 +166,7 @@ class _MemoryRecord:
 
         cols: dict[str, Any] = {}
         by_col = list(zip(*self.rows, strict=True)) if self.rows else [()] * len(self.columns)
+        rounded = []  # the columns holding a float
         for name, vals in zip(self.columns, by_col, strict=True):
             if name in STRING_COLUMNS or name.endswith(STRING_SUFFIXES):
                 if set(map(type, vals)) <= {str}:
@@ -173,12 +174,20 @@ class _MemoryRecord:
                 else:
                     cols[name] = np.array(["" if v is None else str(v) for v in vals], dtype=str)
                 continue
-            a = np.array(vals, dtype=float)  # None -> nan
+            if vals and type(vals[0]) is int:
+                a = np.array(vals)
+                if a.dtype == np.int64:  # ints only (a float would make it float64)
+                    cols[name] = a.astype(float)
+                    continue
+            cols[name] = np.array(vals, dtype=float)  # None -> nan
             # a column holding any float is written with %.6g; ints are written as they are
             if vals and (isinstance(vals[0], float)
                          or any(issubclass(t, float) for t in set(map(type, vals)))):
-                a = _six_digits(a)
-            cols[name] = a
+                rounded.append(name)
+        if rounded:  # in one call (the same operations, element by element)
+            for name, a in zip(rounded, _six_digits(np.array([cols[k] for k in rounded])),
+                               strict=True):
+                cols[name] = a
         return RunData(self.path, cols, self.meta, summary, self.events, list(self.wires))
 
 

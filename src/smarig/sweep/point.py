@@ -108,6 +108,7 @@ class _TruthProbe:
         self._hold: list[tuple[float, float] | None] = [None] * len(wires)  # (max, last)
         self._last_t = -math.inf
         self.open = False  # a hold is being followed (on_frame has work without the truth)
+        self._states: Sequence[str] = ()  # the states of the last frame on_frame looked at
 
     def open_link(self, url: str, **kw: Any) -> Any:
         from smarig.transport import open_link
@@ -143,6 +144,9 @@ class _TruthProbe:
         states = snap.states[: len(self.wires)]
         if want is None:
             want = self.wants_truth(states, snap.t_s)
+        if not want and states == self._states:
+            return  # the same states as the last frame: nothing to close
+        self._states = states
         hold = self._hold
         for k, s in enumerate(states):
             if s != "holding" and hold[k] is not None:
