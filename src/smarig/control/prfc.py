@@ -402,7 +402,11 @@ class PRFCController:
         self._cut_reason = why
 
     def _all_cycles_started(self) -> bool:
-        return all(w.cycles >= self.s.cycles for w in self._w)
+        cycles = self.s.cycles
+        for w in self._w:
+            if w.cycles < cycles:
+                return False
+        return True
 
     # -------------------------------------------------------------- update
 
@@ -596,13 +600,19 @@ class PRFCController:
         # Programme over: release what is held once the other wires have finished
         # extending (so their tails are not mixed with its own) and it has been held
         # final_hold_s, then wait for martensite.
-        others_done = all(w.state in (_MARTENSITE, _HOLDING) for w in self._w)
+        others_done = True  # every wire martensite or holding
+        for w in self._w:
+            if w.state is not _MARTENSITE and w.state is not _HOLDING:
+                others_done = False
+                break
         for j in list(self._held):
             if (others_done and self._w[j].state is _HOLDING
                     and t - self._w[j].since >= s.final_hold_s):
                 self.release(j, t, "programme finished")
-        if all(w.state is _MARTENSITE for w in self._w):
-            self._done = True
+        for w in self._w:
+            if w.state is not _MARTENSITE:
+                return
+        self._done = True
 
     def _output(self, t: float) -> Output:
         s = self.s
@@ -613,18 +623,18 @@ class PRFCController:
         for w in self._w:
             st = w.state
             duty = w.duty
-            d = int(round(duty))
             if st is _HOLDING and dither:
                 # First-order error feedback: the mean of the integer duties is the
                 # fractional hold duty (the wire's thermal time constant averages the
                 # one-count steps).
-                d = int(math.floor(duty + w.carry + 0.5))
+                d = math.floor(duty + w.carry + 0.5)  # an int
                 w.carry += duty - d
             else:
+                d = int(round(duty))
                 w.carry = 0.0
                 if st is _HEATING:
                     heating = True
-            if (st is _HOLDING and update_s > 0
+            if (update_s > 0 and st is _HOLDING
                     and t - w.sent_t < update_s and w.sent is not None):
                 d = w.sent  # zero-order hold of the hold duty between updates
             elif d != w.sent:

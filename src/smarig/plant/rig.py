@@ -246,15 +246,17 @@ class Rig:
         df = self._force_n - f0
         contr = []
         out = self._OUT
+        xis = out[:, 2].tolist()  # the floats float(out[k, 2]) gives, in one call
+        us = out[:, 3].tolist()
         for k in range(len(self.wires)):
             c0, cd = self._c0[k], self._cdiff[k]
-            xi = float(out[k, 2])
-            u = float(out[k, 3])
+            xi = xis[k]
+            u = us[k]
             contr.append((u - df * (c0 + cd * xi) - f0 * cd * xi) * 1e3)
         return RigTruth(
             t_s=self.t_s,
-            temperature_c=tuple(float(x) for x in out[:, 1]),
-            xi=tuple(float(x) for x in out[:, 2]),
+            temperature_c=tuple(out[:, 1].tolist()),
+            xi=tuple(xis),
             r_ohm=tuple(self._r),
             contraction_mm=tuple(contr),
             displacement_mm=self._disp_m * 1e3,

@@ -13,7 +13,7 @@ from smarig.recipe.schema import InterlockCfg
 _MOSTLY_BAD_LINES = 10  # more than half of this many lines bad trips bad_lines at once
 
 
-@dataclass
+@dataclass(slots=True)
 class _WireWatch:
     full_since: float | None = None
     bad_r_since: float | None = None
@@ -76,9 +76,10 @@ class Interlocks:
     ) -> None:
         cfg = self.cfg
         full_duty, r_lo, r_hi = cfg.full_power_duty, cfg.r_min_ohm, cfg.r_max_ohm
+        raw = r_raw if measured else None
         for k, w in enumerate(self._w):
-            if measured and r_raw is not None:
-                if math.isfinite(r_raw[k]):
+            if raw is not None:
+                if math.isfinite(raw[k]):
                     w.no_r_since = None
                 elif w.no_r_since is None:
                     w.no_r_since = t_s
@@ -124,6 +125,8 @@ CLOCK_STEP_MS = (5.0, 200.0)
 CLOCK_LEAD_S = 1.0
 CLOCK_LEAD_FRACTION = 0.05
 _WRAP = 2**32
+_HALF_WRAP = _WRAP // 2
+_STEP_LO, _STEP_HI = CLOCK_STEP_MS
 
 
 class DeviceClock:
@@ -162,16 +165,16 @@ class DeviceClock:
             self.advanced = True
             return 0.0
         step = (t_ms - self._raw) % _WRAP
-        if step >= _WRAP // 2:
+        if step >= _HALF_WRAP:
             raise DeviceError(
                 f"{self.url}: device clock went back {_WRAP - step} ms (t_ms {self._raw} -> "
                 f"{t_ms}) without a reset: the board's clock is faulty; heaters off"
             )
         dseq = seq - self._seq
         if self.check_steps and dseq > 0:
-            lo, hi = CLOCK_STEP_MS
             per = step / dseq
-            if not lo <= per <= hi:
+            if not _STEP_LO <= per <= _STEP_HI:
+                lo, hi = CLOCK_STEP_MS
                 what = "frozen" if step == 0 else ("stalled" if per < lo else "jumped")
                 raise DeviceError(
                     f"{self.url}: device clock {what}: t_ms advanced {step} ms over {dseq} "
@@ -180,10 +183,10 @@ class DeviceClock:
                     "this clock, so the run stops with the heaters off"
                 )
         self._raw = t_ms
-        self._ms += step
+        self._ms = ms = self._ms + step
         self._seq = seq
         self.advanced = step > 0
-        t_s = (self._ms - self._ms0) / 1000.0
+        t_s = (ms - self._ms0) / 1000.0
         if self.realtime:
             wall = wall_s - self._wall0
             if t_s - wall > CLOCK_LEAD_S + CLOCK_LEAD_FRACTION * wall:

@@ -95,7 +95,7 @@ class _FrameFields:
 
     seq: int
     t_ms: int
-    flags: Flags
+    flags: Flags | int
     taps: tuple[tuple[int, int, int], ...]
     disp: int
     load: int
@@ -268,7 +268,6 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
     t0 = time.monotonic()
     frames, t_s, n_events = 0, 0.0, 0
     status, reason, interlock = "failed", "internal error", None
-    flags_of: dict[int, Flags] = {}
     step_of = proc.step
     row = writer.row
     taps_of = _taps_of(n_dev)
@@ -278,10 +277,8 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
         while True:
             f = board.frame(pending)
             pending = None
-            fl = flags_of.get(f[2])
-            if fl is None:
-                fl = flags_of[f[2]] = Flags(f[2])
-            frame.seq, frame.t_ms, frame.flags, frame.taps = f[0], f[1], fl, taps_of(f)
+            # the flags as the int they are (step reads int(frame.flags) only)
+            frame.seq, frame.t_ms, frame.flags, frame.taps = f[0], f[1], f[2], taps_of(f)
             frame.disp, frame.load, frame.duties = f[i], f[i + 1], tuple(f[i + 2 :])
             t_s = clock.update(f[0], f[1], 0.0)
             step = step_of(frame, t_s)  # type: ignore[arg-type]  # a Frame's fields
@@ -296,7 +293,8 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
                 n_events = len(evs)
             # the duties reach the board when the frame's line has been sent: with the
             # next tick's call, unless the probe reads the plant's truth in between
-            states = step.output.states
+            out = step.output
+            states = out.states
             want = probe.wants_truth(states, t_s)
             duties = list(step.duties) + pad if pad else step.duties
             if want:
@@ -309,9 +307,9 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
             if t_s >= duration:
                 status, reason = "success", f"completed {duration:g} s"
                 break
-            if step.output.done:
-                status = "failed" if step.output.state in FAILED_STATES else "success"
-                reason = f"controller finished ({step.output.state})"
+            if out.done:
+                status = "failed" if out.state in FAILED_STATES else "success"
+                reason = f"controller finished ({out.state})"
                 break
     except InterlockTripped as exc:
         interlock = str(exc).split(":")[0]
