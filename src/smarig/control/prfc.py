@@ -630,7 +630,7 @@ class PRFCController:
                 d = math.floor(duty + w.carry + 0.5)  # an int
                 w.carry += duty - d
             else:
-                d = int(round(duty))
+                d = 0 if duty == 0.0 else int(round(duty))  # a wire off: no rounding to do
                 w.carry = 0.0
                 if st is _HEATING:
                     heating = True
