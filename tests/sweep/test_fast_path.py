@@ -154,3 +154,24 @@ def test_without_the_pulse_the_python_emulation_gives_the_ports_frames(tmp_path_
     assert max(_count_diff(a, b).values()) <= 1
     for c in ("sma1_duty", "sma1_duty_cmd", "flags"):
         np.testing.assert_array_equal(a.col(c), b.col(c), err_msg=c)
+
+
+def test_six_digit_rounding_is_the_plain_formula_to_the_last_bit():
+    """The in-memory record's 6-digit rounding (its powers of ten from a table of the
+    few exponents a column has) gives the plain formula's numbers exactly, and the
+    numbers frames.csv's %.6g keeps for ordinary values; zeros, nan and inf pass as they are."""
+    from smarig.sweep.fast import _six_digits
+
+    rng = np.random.default_rng(3)
+    a = np.concatenate([rng.normal(0, 1, 2000) * 10.0 ** rng.integers(-12, 12, 2000),
+                        [0.0, -0.0, np.nan, np.inf, -np.inf, 1e-300, 5e-324, 1.7e308, 123456.5]])
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        mag = np.floor(np.log10(np.abs(a)))
+        mag[~np.isfinite(mag)] = 0.0
+        scale = 10.0 ** (5.0 - mag)
+        plain = np.where(np.isfinite(a) & (a != 0.0), np.round(a * scale) / scale, a)
+    got = _six_digits(a)
+    assert got.tobytes() == plain.tobytes()
+    ordinary = np.isfinite(a) & (np.abs(a) > 1e-200) & (np.abs(a) < 1e200)
+    assert np.allclose(got[ordinary], [float(f"{x:.6g}") for x in a[ordinary]], rtol=1e-15, atol=0)
+    assert _six_digits(np.array([])).size == 0

@@ -370,7 +370,7 @@ class CompiledBoard:
         rig, fst = self.rig, self.fst
         rig._disp_m, rig._force_n = float(fst[_DISP]), float(fst[_FORCE])
         rig.t_s = float(fst[_TS])
-        rig._r = [float(x) for x in self.rs]
+        rig._r = self.rs.tolist()  # the floats float(x) gives
 
     def sync(self) -> None:
         """Write the board's state back into the firmware emulation and its rig."""

@@ -166,7 +166,6 @@ class _MemoryRecord:
 
         cols: dict[str, Any] = {}
         by_col = list(zip(*self.rows, strict=True)) if self.rows else [()] * len(self.columns)
-        rounded = []  # the columns holding a float
         for name, vals in zip(self.columns, by_col, strict=True):
             if name in STRING_COLUMNS or name.endswith(STRING_SUFFIXES):
                 if set(map(type, vals)) <= {str}:
@@ -179,15 +178,12 @@ class _MemoryRecord:
                 if a.dtype == np.int64:  # ints only (a float would make it float64)
                     cols[name] = a.astype(float)
                     continue
-            cols[name] = np.array(vals, dtype=float)  # None -> nan
+            a = np.array(vals, dtype=float)  # None -> nan
             # a column holding any float is written with %.6g; ints are written as they are
             if vals and (isinstance(vals[0], float)
                          or any(issubclass(t, float) for t in set(map(type, vals)))):
-                rounded.append(name)
-        if rounded:  # in one call (the same operations, element by element)
-            for name, a in zip(rounded, _six_digits(np.array([cols[k] for k in rounded])),
-                               strict=True):
-                cols[name] = a
+                a = _six_digits(a)
+            cols[name] = a
         return RunData(self.path, cols, self.meta, summary, self.events, list(self.wires))
 
 
@@ -198,7 +194,13 @@ def _six_digits(a: Any) -> Any:
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         mag = np.floor(np.log10(np.abs(a)))
         mag[~np.isfinite(mag)] = 0.0
-        scale = 10.0 ** (5.0 - mag)
+        e = 5.0 - mag  # whole numbers, a few distinct ones: 10.0 ** e from a table of them
+        lo = e.min() if e.size else 0.0
+        hi = e.max() if e.size else 0.0
+        if hi - lo < 1000.0:
+            scale = (10.0 ** np.arange(lo, hi + 1.0))[(e - lo).astype(np.intp)]
+        else:
+            scale = 10.0 ** e
         return np.where(np.isfinite(a) & (a != 0.0), np.round(a * scale) / scale, a)
 
 
