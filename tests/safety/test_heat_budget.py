@@ -196,9 +196,10 @@ class _Reference:
         return trip
 
 
+@pytest.mark.parametrize("n_wires", [2, 3])
 @pytest.mark.parametrize("latent", [False, True])
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_the_supervisor_is_its_reference_to_the_last_bit(seed, latent):
+def test_the_supervisor_is_its_reference_to_the_last_bit(seed, latent, n_wires):
     """The supervisor's compiled update (constants read once, the look-ahead skipped
     where it cannot reach the limit) gives the estimates and the trip frame of the plain
     step / step_c form exactly, through long heating up to the trip, cooling and jittered
@@ -207,15 +208,18 @@ def test_the_supervisor_is_its_reference_to_the_last_bit(seed, latent):
 
     rnd = random.Random(seed)
     lims = [budget_for(preset("sma1"), PULSE, latent=latent),
-            budget_for(preset("sma2"), PULSE, ambient_c=30.0, latent=latent)]
-    fast, ref = HeatSupervisor(lims, ["a", "b"]), _Reference(lims)
+            budget_for(preset("sma2"), PULSE, ambient_c=30.0, latent=latent),
+            budget_for(preset("sma2"), PULSE, ambient_c=18.0, latent=latent)][:n_wires]
+    fast, ref = HeatSupervisor(lims, ["a", "b", "c"][:n_wires]), _Reference(lims)
     t, trips = 0.0, 0
     moved, before = set(), list(fast.fractions)
     for i in range(6000):
         t += rnd.choice([0.05, 0.05, 0.049, 0.051, 0.1])  # device ms steps, as the clock gives
         heat = (i // 300) % 2 == 0
-        duties = [rnd.choice([255, 200]) if heat else 0, rnd.choice([0, 40, 255])]
-        r = [rnd.uniform(3.0, 5.0) if rnd.random() > 0.05 else math.nan, rnd.uniform(3.0, 5.0)]
+        duties = [rnd.choice([255, 200]) if heat else 0, rnd.choice([0, 40, 255]),
+                  rnd.choice([0, 255])][:n_wires]
+        r = [rnd.uniform(3.0, 5.0) if rnd.random() > 0.05 else math.nan, rnd.uniform(3.0, 5.0),
+             rnd.uniform(3.0, 5.0)][:n_wires]
         got, want = fast.update(t, duties, r), ref.update(t, duties, r)
         assert fast.temps_c == ref.temps_c and fast.peaks_c == ref.peaks_c
         assert fast.fractions == ref.fractions
@@ -224,7 +228,7 @@ def test_the_supervisor_is_its_reference_to_the_last_bit(seed, latent):
         assert (got is None) == (want is None)
         if got is not None:
             trips += 1
-            assert got.startswith(f"interlock heat_budget: {'ab'[want]} estimated at ")
+            assert got.startswith(f"interlock heat_budget: {'abc'[want]} estimated at ")
     assert trips > 0  # the sequence reached the limit, so the look-ahead's trips were compared
     if latent:  # the fractions moved both ways: both branches of the latent heat were run
         assert {1, -1} <= moved

@@ -409,7 +409,9 @@ class HeatSupervisor:
         self._on = [k for k, lim in enumerate(self.limits) if lim is not None]
         self._t: float | None = None
         self._kernel = heat_kernel
-        self._fn = heat_kernel.supervise
+        self._fn = heat_kernel.supervise3  # two wires (the common rig)
+        self._fn_any = heat_kernel.supervise  # any number
+        self._two = n == 2
 
     @property
     def temps_c(self) -> list[float]:
@@ -467,17 +469,26 @@ class HeatSupervisor:
         if prev is None or not t_s > prev:
             return None
         dt = t_s - prev
-        n_sub = max(1, math.ceil(dt / _SUBSTEP_S))
-        h = dt / n_sub
-        x = self._x
-        n_r = len(r_ohm)
-        for k in self._on:
-            x[2 * k] = float(duties[k])
-            x[2 * k + 1] = r_ohm[k] if k < n_r else math.nan
         # HeatLimits.power_w, advance_c / advance_latent and the look-ahead of every wire,
         # compiled (smarig.control.heat_kernel: the same operations in the same order)
-        fn = self._fn
-        k = fn(self._st, self._kk, x, dt, n_sub, h)
+        if self._two and len(r_ohm) >= 2:  # the common rig, its inputs as arguments
+            fn = self._fn
+            k = fn(self._st, self._kk, dt, float(duties[0]), r_ohm[0], float(duties[1]),
+                   r_ohm[1], 0.0, 0.0)
+            if fn is self._kernel.supervise3:  # compiled now: call it past its dispatcher
+                self._fn = self._kernel.entry_point(fn)
+        else:
+            n_sub = max(1, math.ceil(dt / _SUBSTEP_S))
+            h = dt / n_sub
+            x = self._x
+            n_r = len(r_ohm)
+            for k in self._on:
+                x[2 * k] = float(duties[k])
+                x[2 * k + 1] = r_ohm[k] if k < n_r else math.nan
+            fn = self._fn_any
+            k = fn(self._st, self._kk, x, dt, n_sub, h)
+            if fn is self._kernel.supervise:
+                self._fn_any = self._kernel.entry_point(fn)
         trip = None
         if k >= 0:
             lim = self.limits[k]
@@ -489,6 +500,4 @@ class HeatSupervisor:
                 "heaters off; the recipe heats this wire longer or harder than it can take "
                 "(rig.heat_budget, docs/operating.md section 9)"
             )
-        if fn is self._kernel.supervise:  # compiled now: call it past its dispatcher
-            self._fn = self._kernel.entry_point(fn)
         return trip

@@ -26,9 +26,11 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
+
 from smarig.plant import kernel as _pk
 
-__all__ = ["COMPILED", "K_ON", "NK", "entry_point", "supervise", "wire_update"]
+__all__ = ["COMPILED", "K_ON", "NK", "entry_point", "supervise", "supervise3", "wire_update"]
 
 COMPILED = _pk.COMPILED
 
@@ -180,6 +182,19 @@ def supervise(st: Any, kk: Any, x: Any, dt: float, n_sub: int, h: float) -> int:
         if ahead:
             trip = k
     return trip
+
+
+@_jit
+def supervise3(st: Any, kk: Any, dt: float, d0: float, r0: float, d1: float, r1: float,
+               d2: float, r2: float) -> int:
+    """:func:`supervise` for up to three wires, their duties and resistances as arguments
+    (those of absent wires ignored) and the substeps of ``dt`` worked out as
+    :meth:`smarig.control.heat_budget.HeatSupervisor.update` does; the same numbers."""
+    n_sub = max(1, math.ceil(dt / _SUBSTEP_S))
+    h = dt / n_sub
+    x = np.empty(6)
+    x[0], x[1], x[2], x[3], x[4], x[5] = d0, r0, d1, r1, d2, r2
+    return supervise(st, kk, x, dt, n_sub, h)
 
 
 def entry_point(fn: Any) -> Any:

@@ -248,10 +248,11 @@ class BalanceHold:
 
     def update(self, r_ohm: float, t_s: float) -> float:
         """Duty (PWM counts, float) for filtered resistance ``r_ohm`` at device time ``t_s``."""
-        dt = t_s - self._t_last if math.isfinite(self._t_last) else 0.0
+        t_last = self._t_last
         self._t_last = t_s
         if self.phase is _KEEP:
             return self.keep_duty
+        dt = t_s - t_last if math.isfinite(t_last) else 0.0
         if not math.isfinite(r_ohm):
             return self.loop.last_output
         since = t_s - self._t0
