@@ -229,6 +229,18 @@ def board_frame(P: Any, S: Any, E: Any, OUT: Any, ints: Any, floats: Any, noise:
     return 2 * (noise.shape[0] - ist[_NOISE_I]) + ist[_WD_EVENT]
 
 
+@_jit
+def board_frame2(P: Any, S: Any, E: Any, OUT: Any, ints: Any, floats: Any, noise: Any,
+                 d0: int, d1: int) -> int:
+    """:func:`board_frame` of a two-wire board with the previous frame's duties ``d0, d1``
+    arriving first (``finish`` and ``tick``): the duties as arguments, not through ``new``."""
+    n = P.shape[0]
+    new = ints[_NI + n:_NI + 2 * n]
+    new[0] = d0
+    new[1] = d1
+    return board_frame(P, S, E, OUT, ints, floats, noise, True, True)
+
+
 def _entry_point(fn: Any) -> Any:
     """The compiled function of numba dispatcher ``fn`` once it has its one signature: called
     directly it skips the dispatcher's type resolution, about a microsecond of every call
@@ -313,6 +325,7 @@ class CompiledBoard:
         self._plant = (rig._P, rig._S, rig._E, rig._OUT)
         self._wires = range(n)
         self._fn: Any = board_frame
+        self._fn2: Any = board_frame2
 
     def _refill(self) -> None:
         """Keep the draws of the next frame ready: the rest of the block, then the rig's
@@ -337,6 +350,11 @@ class CompiledBoard:
         P, S, E, OUT = self._plant
         if duties is None:
             got = self._fn(P, S, E, OUT, self.ints, self.floats, self.noise, False, True)
+        elif self.n == 2:  # the common rig: the duties as arguments
+            fn2 = self._fn2
+            got = fn2(P, S, E, OUT, self.ints, self.floats, self.noise, duties[0], duties[1])
+            if fn2 is board_frame2:
+                self._fn2 = _entry_point(board_frame2)
         else:
             new = self.new
             for j in self._wires:
