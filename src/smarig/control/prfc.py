@@ -349,8 +349,20 @@ class PRFCController:
         """Released wire: smooth R and the displacement, keep ``flat_s`` of the latter."""
         if not math.isfinite(r):
             return
-        w.cool_r.update(r, t)
-        d = w.cool_disp.update(disp_mm, t)
+        # w.cool_r.update(r, t) and d = w.cool_disp.update(disp_mm, t), written out: the two
+        # are reset and updated together, so they share their weight (ema_alpha)
+        er, ed = w.cool_r, w.cool_disp
+        vr, vd, t0 = er.value, ed.value, er.t_s
+        if (math.isfinite(vr) and math.isfinite(vd) and math.isfinite(t0) and ed.t_s == t0
+                and ed.tau_s == er.tau_s):
+            dt = t - t0
+            a = 1.0 - math.exp(-(0.0 if 0.0 > dt else dt) / er.tau_s)
+            er.value = vr + (r - vr) * a
+            ed.value = d = vd + (disp_mm - vd) * a
+            er.t_s = ed.t_s = t
+        else:
+            er.update(r, t)
+            d = ed.update(disp_mm, t)
         hist = w.hist
         hist.append((t, d))
         since = t - self.s.flat_s

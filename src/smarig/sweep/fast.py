@@ -178,6 +178,9 @@ class _MemoryRecord:
                 if a.dtype == np.int64:  # ints only (a float would make it float64)
                     cols[name] = a.astype(float)
                     continue
+            elif vals and vals[0] is None and vals.count(None) == len(vals):
+                cols[name] = np.full(len(vals), np.nan)  # empty cells only (as None -> nan)
+                continue
             a = np.array(vals, dtype=float)  # None -> nan
             # a column holding any float is written with %.6g; ints are written as they are
             if vals and (isinstance(vals[0], float)
@@ -275,6 +278,7 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
     taps_of = _taps_of(n_dev)
     frame = _FrameFields()
     pending: Any = None  # duties not yet delivered (they go with the next tick)
+    seen: Any = None  # the states on_frame last looked at
     try:
         while True:
             f = board.frame(pending)
@@ -303,9 +307,12 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
                 board.command(duties)
             else:
                 pending = duties
-            if want or probe.open:  # else on_frame has nothing to do
+            # else on_frame has nothing to do: no hold followed, or the states of the frame
+            # it last looked at (it returns at once for those)
+            if want or (probe.open and states is not seen):
                 snap.states, snap.t_s = states, t_s
                 probe.on_frame(snap, want)
+                seen = states
             if t_s >= duration:
                 status, reason = "success", f"completed {duration:g} s"
                 break
