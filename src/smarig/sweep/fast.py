@@ -143,8 +143,16 @@ class _MemoryRecord:
         self.path = path
         self.wires = wires
         self.columns = frame_columns(wires, extra)
-        self.rows: list[list[Any]] = []
-        self.row = self.rows.append  # one frame's row (a method call less per frame)
+        self.rows: list[tuple[Any, ...]] = []
+        append = self.rows.append
+
+        def row(cells: list[Any]) -> None:
+            # kept as a tuple: a tuple of numbers, strings and None is dropped from the
+            # garbage collector's tracking, so the run's ten thousand rows do not make
+            # its full collections (tens of ms each) come and walk them
+            append(tuple(cells))
+
+        self.row = row  # one frame's row
         self.events: list[dict[str, Any]] = []
         self.meta: dict[str, Any] = {}
 
