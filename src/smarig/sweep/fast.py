@@ -26,6 +26,7 @@ Not covered (use ``--via-port``): the legacy sketch (``firmware=legacy``),
 
 from __future__ import annotations
 
+import gc
 import time
 from pathlib import Path
 from types import SimpleNamespace
@@ -173,7 +174,16 @@ class _MemoryRecord:
         from smarig.record.reader import STRING_COLUMNS, STRING_SUFFIXES
 
         cols: dict[str, Any] = {}
-        by_col = list(zip(*self.rows, strict=True)) if self.rows else [()] * len(self.columns)
+        # the transposition makes an iterator per row, all alive at once: with the collector
+        # on, they would be promoted through its generations and bring on a full collection
+        # (walking every object of the process, tens of ms); they hold no cycles
+        was = gc.isenabled()
+        gc.disable()
+        try:
+            by_col = list(zip(*self.rows, strict=True)) if self.rows else [()] * len(self.columns)
+        finally:
+            if was:
+                gc.enable()
         for name, vals in zip(self.columns, by_col, strict=True):
             if name in STRING_COLUMNS or name.endswith(STRING_SUFFIXES):
                 if set(map(type, vals)) <= {str}:
