@@ -383,20 +383,63 @@ class HeatSupervisor:
 
     Attributes
     ----------
-    temps_c : list of float
-        Current estimate per wire (nan for a disabled wire).
-    fractions : list of float
-        The estimate's austenite fraction per wire (0 where the latent heat is not counted).
-    peaks_c : list of float
+    temps_c, fractions, peaks_c : list of float
+        The estimates, their austenite fractions and their peaks per wire (copies: the
+        state itself is an array the compiled update works in).
     """
 
     def __init__(self, limits: Sequence[HeatLimits | None], names: Sequence[str]) -> None:
+        import numpy as np
+
+        from smarig.control import heat_kernel
+
         self.limits = list(limits)
         self.names = list(names)
-        self.temps_c = [idle_c(lim) if lim else math.nan for lim in self.limits]
-        self.peaks_c = list(self.temps_c)
-        self.fractions = [0.0] * len(self.limits)
+        n = len(self.limits)
+        # per wire: estimate, fraction, peak (the compiled update's state, in place)
+        self._st = np.zeros((n, 3))
+        self._kk = np.zeros((n, heat_kernel.NK))  # per wire: on, then wire_update's constants
+        self._x = np.zeros(2 * n)  # per wire: this frame's duty and resistance
+        for k, lim in enumerate(self.limits):
+            t_c = idle_c(lim) if lim else math.nan
+            self._st[k] = (t_c, 0.0, t_c)
+            if lim is not None:
+                self._kk[k, heat_kernel.K_ON] = 1.0
+                self._kk[k, 1:] = self._wire_consts(lim)
+        self._on = [k for k, lim in enumerate(self.limits) if lim is not None]
         self._t: float | None = None
+        self._kernel = heat_kernel
+        self._fn = heat_kernel.supervise3  # two wires (the common rig)
+        self._fn_any = heat_kernel.supervise  # any number
+        self._two = n == 2
+
+    @property
+    def temps_c(self) -> list[float]:
+        """Current estimate per wire, °C (nan for a disabled wire)."""
+        return self._st[:, 0].tolist()  # type: ignore[no-any-return]
+
+    @property
+    def fractions(self) -> list[float]:
+        """The estimate's austenite fraction per wire (0 where the latent heat is not counted)."""
+        return self._st[:, 1].tolist()  # type: ignore[no-any-return]
+
+    @property
+    def peaks_c(self) -> list[float]:
+        """Highest estimate per wire so far, °C (nan for a disabled wire)."""
+        return self._st[:, 2].tolist()  # type: ignore[no-any-return]
+
+    @staticmethod
+    def _wire_consts(lim: HeatLimits) -> tuple[float | bool, ...]:
+        """The constants :func:`smarig.control.heat_kernel.wire_update` takes after its state,
+        in its order."""
+        (c, h0, hs, hmin, area, amb, r_hot, supply, r_sh, r_ds, r_ser, pulse_f, r_lead,
+         bound) = lim._k  # fmt: skip
+        lat = float(lim.latent_j)
+        h_lo, h_hi, c_lo, c_hi = lim._windows if lat > 0.0 else (0.0, 0.0, 0.0, 0.0)
+        return (float(c), float(h0), float(hs), float(hmin), float(area), float(amb),
+                float(r_hot), float(supply), float(r_sh), float(r_ds), float(r_ser),
+                float(pulse_f), float(r_lead), bool(bound), lat, float(h_lo), float(h_hi),
+                float(c_lo), float(c_hi), float(lim.max_temp_c))  # fmt: skip
 
     def summary(self) -> dict[str, dict[str, float | bool]]:
         """Per wire, what the run's summary.json records of its budget."""
@@ -426,75 +469,35 @@ class HeatSupervisor:
         if prev is None or not t_s > prev:
             return None
         dt = t_s - prev
-        n_sub = max(1, math.ceil(dt / _SUBSTEP_S))
-        h = dt / n_sub
+        # HeatLimits.power_w, advance_c / advance_latent and the look-ahead of every wire,
+        # compiled (smarig.control.heat_kernel: the same operations in the same order)
+        if self._two and len(r_ohm) >= 2:  # the common rig, its inputs as arguments
+            fn = self._fn
+            k = fn(self._st, self._kk, dt, float(duties[0]), r_ohm[0], float(duties[1]),
+                   r_ohm[1], 0.0, 0.0)
+            if fn is self._kernel.supervise3:  # compiled now: call it past its dispatcher
+                self._fn = self._kernel.entry_point(fn)
+        else:
+            n_sub = max(1, math.ceil(dt / _SUBSTEP_S))
+            h = dt / n_sub
+            x = self._x
+            n_r = len(r_ohm)
+            for k in self._on:
+                x[2 * k] = float(duties[k])
+                x[2 * k + 1] = r_ohm[k] if k < n_r else math.nan
+            fn = self._fn_any
+            k = fn(self._st, self._kk, x, dt, n_sub, h)
+            if fn is self._kernel.supervise:
+                self._fn_any = self._kernel.entry_point(fn)
         trip = None
-        temps, peaks, fracs = self.temps_c, self.peaks_c, self.fractions
-        n_r = len(r_ohm)
-        for k, lim in enumerate(self.limits):
-            if lim is None:
-                continue
-            r = r_ohm[k] if k < n_r else math.nan
-            d = float(duties[k])
-            # HeatLimits.power_w and advance_c written out (this runs for every wire of
-            # every frame): the same operations in the same order
-            (c, h0, hs, hmin, area, amb, r_hot, supply, r_sh, r_ds, r_ser, pulse_f, r_lead,
-             bound) = lim._k  # fmt: skip
-            if math.isfinite(r):
-                r = r_hot if r_hot > r else r
-            else:
-                r = r_hot
-            f = 0.0 if 0.0 > d else d
-            f = (_DUTY_TOP if _DUTY_TOP < f else f) / PWM_MAX
-            f = f + (1.0 - f) * pulse_f
-            i = supply / (r + r_sh + r_ds + r_ser)
-            lead = r - r_lead
-            p = f * i * i * (0.0 if 0.0 > lead else lead)
-            t_c = temps[k]
-            latent = lim.latent_j > 0.0
-            if latent:
-                t_c, xi = lim.advance_latent(t_c, fracs[k], p, dt)
-                fracs[k] = xi
-            else:
-                for _ in range(n_sub):
-                    hh = h0 + hs * (t_c - amb)
-                    if hmin > hh:
-                        hh = hmin
-                    t_c += h * (p - hh * area * (t_c - amb)) / c
-            temps[k] = t_c
-            if t_c > peaks[k]:  # max(peak, t_c)
-                peaks[k] = t_c
-            if trip is not None:
-                continue
-            # one interval ahead: the heaters go off before the estimate passes the
-            # limit, not one frame after
-            top = lim.max_temp_c
-            ahead = t_c >= top
-            # The look-ahead is not run where it cannot reach the limit: each substep
-            # from T ends at most max(T, T_amb) + h P / C (the loss is >= 0 above ambient;
-            # below it, with h(T) <= h0 and h h0 A_s / C <= 1, a step cannot pass ambient
-            # by more than h P / C), so n substeps end at most max(T, T_amb) + dt P / C;
-            # the latent heat only slows a rise, so the bound holds with it too.
-            if (not ahead and d > 0 and bound and p >= 0.0
-                    and (t_c if t_c > amb else amb) + dt * p / c * (1.0 + 1e-9)
-                    + 1e-9 * (abs(top) + 1.0) < top):
-                continue
-            if not ahead and d > 0 and latent:
-                ahead = lim.advance_latent(t_c, fracs[k], p, dt)[0] >= top
-            elif not ahead and d > 0:
-                t_a = t_c
-                for _ in range(n_sub):
-                    hh = h0 + hs * (t_a - amb)
-                    if hmin > hh:
-                        hh = hmin
-                    t_a += h * (p - hh * area * (t_a - amb)) / c
-                ahead = t_a >= top
-            if ahead:
-                trip = (
-                    f"interlock heat_budget: {self.names[k]} estimated at {t_c:.0f} °C, reaching "
-                    f"its limit of {lim.max_temp_c:g} °C (budget: {lim.max_full_s:.1f} s at full "
-                    f"power from the idle wire, constant duty up to {lim.max_steady_duty}): heaters off; "
-                    "the recipe heats this wire longer or harder than it can take "
-                    "(rig.heat_budget, docs/operating.md section 9)"
-                )
+        if k >= 0:
+            lim = self.limits[k]
+            assert lim is not None
+            trip = (
+                f"interlock heat_budget: {self.names[k]} estimated at {float(self._st[k, 0]):.0f} °C, "
+                f"reaching its limit of {lim.max_temp_c:g} °C (budget: {lim.max_full_s:.1f} s at "
+                f"full power from the idle wire, constant duty up to {lim.max_steady_duty}): "
+                "heaters off; the recipe heats this wire longer or harder than it can take "
+                "(rig.heat_budget, docs/operating.md section 9)"
+            )
         return trip

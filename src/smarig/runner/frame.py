@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from smarig.control import Controller, Output, Sample, duty_to_volts
+from smarig.control import Controller, Output, Sample
 from smarig.control.heat_budget import HeatSupervisor
 from smarig.errors import InterlockTripped
 from smarig.recipe import LoadedRecipe
@@ -31,7 +31,7 @@ from smarig.runner.interlocks import Interlocks, heat_limits
 from smarig.runner.modes import build_controller
 from smarig.signal import Calibration, StreamingButter, WireCalibration
 from smarig.signal.calibration import MIN_SENSE_V
-from smarig.types import PWM_MAX, Flags, Frame, quick_init
+from smarig.types import PWM_MAX, SUPPLY_V, Flags, Frame, fast_new, quick_init
 
 
 @quick_init
@@ -168,7 +168,7 @@ class FrameProcessor:
         filters = self.filters
         taps = frame.taps
         fd = frame.duties
-        volts = []
+        cells = []  # per wire: c1, c2, c3, v1, v2, v3, r_raw_ohm, r_ohm
         r_f = []
         r_r = []
         for k in range(n):
@@ -177,34 +177,41 @@ class FrameProcessor:
             # Calibration.resistance (eq. 3-1), written out
             sense = v2 - v3
             r = math.nan if sense < MIN_SENSE_V else shunts[k] * (v1 - v2) / sense
-            volts.append((c1, c2, c3, v1, v2, v3))
+            f = filters[k](r)
+            cells.append((c1, c2, c3, v1, v2, v3, r, f))
             r_r.append(r)
-            r_f.append(filters[k](r))
+            r_f.append(f)
         heat = self.heat
         if heat is not None:
             # what heated each wire since the previous frame: the larger of what
-            # was commanded and what the device says it applied
+            # was commanded and what the device says it applied (usually the same)
             last = self._last_cmd
-            trip = heat.update(t_s, [fd[k] if fd[k] > last[k] else last[k] for k in range(n)], r_f)
+            trip = heat.update(t_s, fd if fd == last else
+                               [fd[k] if fd[k] > last[k] else last[k] for k in range(n)], r_f)
             if trip is not None:
                 raise InterlockTripped(trip)
         cal = self.cal
-        disp_v = frame.disp * vscale
+        disp = frame.disp
+        load = frame.load
+        disp_v = disp * vscale
         zero_v = self._zero_v
         if zero_v is None:
             zero_v = self._zero_v = disp_v
         disp_mm = (disp_v - zero_v) * cal.disp_mm_per_v
-        force = (frame.load * vscale - cal.load_zero_v) * cal.load_n_per_v
+        force = (load * vscale - cal.load_zero_v) * cal.load_n_per_v
         r_ft = tuple(r_f)
         r_rt = tuple(r_r)
-        sample = Sample(t_s, r_ft, r_rt, disp_mm, force, fd[:n])
+        sample = _new_sample(t_s, r_ft, r_rt, disp_mm, force, fd[:n])
         out: Output = self.controller.update(sample)
         if t_s >= self.duration_s or out.done:
             duties = (0,) * n
         else:
-            # clipped to 0..PWM_MAX as int (an int already in range is kept as it is)
-            duties = tuple([d if type(d) is int and 0 <= d <= PWM_MAX
-                            else max(0, min(PWM_MAX, int(d))) for d in out.duties])
+            # clipped to 0..PWM_MAX as int (an int already in range is kept as it is; a
+            # tuple of such ints, as controllers give, as it is)
+            duties = out.duties
+            if type(duties) is not tuple or any_out_of_range(duties):
+                duties = tuple([d if type(d) is int and 0 <= d <= PWM_MAX
+                                else max(0, min(PWM_MAX, int(d))) for d in duties])
         flags = int(frame.flags)
         if self.interlocks is not None:
             self.interlocks.check(t_s, duties, r_ft, bool(flags & _PULSE), r_rt)
@@ -215,18 +222,32 @@ class FrameProcessor:
         row: list[Any] = [t_s, frame.seq, frame.t_ms, flags]
         for k in range(n):
             d = fd[k]
-            row.extend(volts[k])
-            row += (r_r[k], r_f[k], d, duties[k], duty_to_volts(d),
-                    states[k] if k < n_states else "", refs[k])  # fmt: skip
-        row += (frame.disp, disp_mm, frame.load, force, out.ref_mm, out.state)
+            row.extend(cells[k])
+            # the volts are duty_to_volts(d), written out
+            row += (d, duties[k], SUPPLY_V * d / PWM_MAX, states[k] if k < n_states else "",
+                    refs[k])  # fmt: skip
+        row += (disp, disp_mm, load, force, out.ref_mm, out.state)
         n_extra = self._n_extra
         if n_extra:
             ex = tuple(out.extra)[:n_extra]
             row += [*ex, *([None] * (n_extra - len(ex)))]
-        return Step(sample, out, duties, row)
+        return _new_step(sample, out, duties, row)
 
 
 _PULSE = int(Flags.PULSE)
+
+
+def any_out_of_range(duties: tuple[Any, ...]) -> bool:
+    """Whether a duty of ``duties`` is not an int in 0..PWM_MAX."""
+    for d in duties:
+        if type(d) is not int or not 0 <= d <= PWM_MAX:
+            return True
+    return False
+
+
+# Sample(...) and Step(...), built faster (smarig.types.fast_new)
+_new_sample = fast_new(Sample)
+_new_step = fast_new(Step)
 # FrameProcessor.step writes its rows in this column order
 assert RowHead._fields == ("t_s", "seq", "device_ms", "flags")
 assert WireCells._fields == ("c1", "c2", "c3", "v1", "v2", "v3", "r_raw_ohm", "r_ohm", "duty",

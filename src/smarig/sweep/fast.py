@@ -26,6 +26,7 @@ Not covered (use ``--via-port``): the legacy sketch (``firmware=legacy``),
 
 from __future__ import annotations
 
+import gc
 import time
 from pathlib import Path
 from types import SimpleNamespace
@@ -95,7 +96,7 @@ class _FrameFields:
 
     seq: int
     t_ms: int
-    flags: Flags
+    flags: Flags | int
     taps: tuple[tuple[int, int, int], ...]
     disp: int
     load: int
@@ -143,8 +144,16 @@ class _MemoryRecord:
         self.path = path
         self.wires = wires
         self.columns = frame_columns(wires, extra)
-        self.rows: list[list[Any]] = []
-        self.row = self.rows.append  # one frame's row (a method call less per frame)
+        self.rows: list[tuple[Any, ...]] = []
+        append = self.rows.append
+
+        def row(cells: list[Any]) -> None:
+            # kept as a tuple: a tuple of numbers, strings and None is dropped from the
+            # garbage collector's tracking, so the run's ten thousand rows do not make
+            # its full collections (tens of ms each) come and walk them
+            append(tuple(cells))
+
+        self.row = row  # one frame's row
         self.events: list[dict[str, Any]] = []
         self.meta: dict[str, Any] = {}
 
@@ -165,13 +174,30 @@ class _MemoryRecord:
         from smarig.record.reader import STRING_COLUMNS, STRING_SUFFIXES
 
         cols: dict[str, Any] = {}
-        by_col = list(zip(*self.rows, strict=True)) if self.rows else [()] * len(self.columns)
+        # the transposition makes an iterator per row, all alive at once: with the collector
+        # on, they would be promoted through its generations and bring on a full collection
+        # (walking every object of the process, tens of ms); they hold no cycles
+        was = gc.isenabled()
+        gc.disable()
+        try:
+            by_col = list(zip(*self.rows, strict=True)) if self.rows else [()] * len(self.columns)
+        finally:
+            if was:
+                gc.enable()
         for name, vals in zip(self.columns, by_col, strict=True):
             if name in STRING_COLUMNS or name.endswith(STRING_SUFFIXES):
                 if set(map(type, vals)) <= {str}:
                     cols[name] = np.array(vals, dtype=str)
                 else:
                     cols[name] = np.array(["" if v is None else str(v) for v in vals], dtype=str)
+                continue
+            if vals and type(vals[0]) is int:
+                a = np.array(vals)
+                if a.dtype == np.int64:  # ints only (a float would make it float64)
+                    cols[name] = a.astype(float)
+                    continue
+            elif vals and vals[0] is None and vals.count(None) == len(vals):
+                cols[name] = np.full(len(vals), np.nan)  # empty cells only (as None -> nan)
                 continue
             a = np.array(vals, dtype=float)  # None -> nan
             # a column holding any float is written with %.6g; ints are written as they are
@@ -189,7 +215,13 @@ def _six_digits(a: Any) -> Any:
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         mag = np.floor(np.log10(np.abs(a)))
         mag[~np.isfinite(mag)] = 0.0
-        scale = 10.0 ** (5.0 - mag)
+        e = 5.0 - mag  # whole numbers, a few distinct ones: 10.0 ** e from a table of them
+        lo = e.min() if e.size else 0.0
+        hi = e.max() if e.size else 0.0
+        if hi - lo < 1000.0:
+            scale = (10.0 ** np.arange(lo, hi + 1.0))[(e - lo).astype(np.intp)]
+        else:
+            scale = 10.0 ** e
         return np.where(np.isfinite(a) & (a != 0.0), np.round(a * scale) / scale, a)
 
 
@@ -259,20 +291,18 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
     t0 = time.monotonic()
     frames, t_s, n_events = 0, 0.0, 0
     status, reason, interlock = "failed", "internal error", None
-    flags_of: dict[int, Flags] = {}
     step_of = proc.step
     row = writer.row
     taps_of = _taps_of(n_dev)
     frame = _FrameFields()
     pending: Any = None  # duties not yet delivered (they go with the next tick)
+    seen: Any = None  # the states on_frame last looked at
     try:
         while True:
             f = board.frame(pending)
             pending = None
-            fl = flags_of.get(f[2])
-            if fl is None:
-                fl = flags_of[f[2]] = Flags(f[2])
-            frame.seq, frame.t_ms, frame.flags, frame.taps = f[0], f[1], fl, taps_of(f)
+            # the flags as the int they are (step reads int(frame.flags) only)
+            frame.seq, frame.t_ms, frame.flags, frame.taps = f[0], f[1], f[2], taps_of(f)
             frame.disp, frame.load, frame.duties = f[i], f[i + 1], tuple(f[i + 2 :])
             t_s = clock.update(f[0], f[1], 0.0)
             step = step_of(frame, t_s)  # type: ignore[arg-type]  # a Frame's fields
@@ -287,22 +317,26 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
                 n_events = len(evs)
             # the duties reach the board when the frame's line has been sent: with the
             # next tick's call, unless the probe reads the plant's truth in between
-            states = step.output.states
+            out = step.output
+            states = out.states
             want = probe.wants_truth(states, t_s)
             duties = list(step.duties) + pad if pad else step.duties
             if want:
                 board.command(duties)
             else:
                 pending = duties
-            if want or probe.open:  # else on_frame has nothing to do
+            # else on_frame has nothing to do: no hold followed, or the states of the frame
+            # it last looked at (it returns at once for those)
+            if want or (probe.open and states is not seen):
                 snap.states, snap.t_s = states, t_s
                 probe.on_frame(snap, want)
+                seen = states
             if t_s >= duration:
                 status, reason = "success", f"completed {duration:g} s"
                 break
-            if step.output.done:
-                status = "failed" if step.output.state in FAILED_STATES else "success"
-                reason = f"controller finished ({step.output.state})"
+            if out.done:
+                status = "failed" if out.state in FAILED_STATES else "success"
+                reason = f"controller finished ({out.state})"
                 break
     except InterlockTripped as exc:
         interlock = str(exc).split(":")[0]

@@ -108,6 +108,7 @@ class _TruthProbe:
         self._hold: list[tuple[float, float] | None] = [None] * len(wires)  # (max, last)
         self._last_t = -math.inf
         self.open = False  # a hold is being followed (on_frame has work without the truth)
+        self._states: Sequence[str] = ()  # the states of the last frame on_frame looked at
 
     def open_link(self, url: str, **kw: Any) -> Any:
         from smarig.transport import open_link
@@ -132,18 +133,26 @@ class _TruthProbe:
             return False
         if t_s - self._last_t >= self.PERIOD_S:
             return True
-        return any(s == "holding" and self._hold[k] is None for k, s in enumerate(states))
+        hold = self._hold
+        for k, s in enumerate(states):  # a hold begins
+            if s == "holding" and hold[k] is None:
+                return True
+        return False
 
     def on_frame(self, snap: Any, want: bool | None = None) -> None:
         """``want``: :meth:`wants_truth` of this frame, when the caller has it already."""
         states = snap.states[: len(self.wires)]
         if want is None:
             want = self.wants_truth(states, snap.t_s)
+        if not want and states == self._states:
+            return  # the same states as the last frame: nothing to close
+        self._states = states
+        hold = self._hold
         for k, s in enumerate(states):
-            if s != "holding" and self._hold[k] is not None:
+            if s != "holding" and hold[k] is not None:
                 self._close(k)
         if not want:
-            self.open = any(h is not None for h in self._hold)
+            self.open = hold.count(None) != len(hold)  # any hold followed
             return
         plant = getattr(getattr(self.link, "port", None), "plant", None)
         if plant is None:
