@@ -815,14 +815,12 @@ def replay_wire(
     ``p, s, e, out`` are one wire's rows (``P[w]``, ...) of C-contiguous arrays. Compiled
     without the GIL: several threads may replay at once (each on its own arrays).
     """
+    settle_wire(p, s, e, out, settle_steps, settle_dt, settle_duty)
     P = p.reshape((1, p.shape[0]))
     S = s.reshape((1, s.shape[0], s.shape[1]))
     E = e.reshape((1, e.shape[0]))
     OUT = out.reshape((1, out.shape[0]))
     d1 = np.empty(1)
-    for _ in range(settle_steps):
-        d1[0] = settle_duty
-        step_wires(P, S, E, OUT, settle_dt, d1)
     n = disp_m.shape[0]
     for i in range(n):
         xi = OUT[0, O_XI]
