@@ -154,6 +154,10 @@ def test_without_the_pulse_the_python_emulation_gives_the_ports_frames(tmp_path_
     assert max(_count_diff(a, b).values()) <= 1
     for c in ("sma1_duty", "sma1_duty_cmd", "flags"):
         np.testing.assert_array_equal(a.col(c), b.col(c), err_msg=c)
+    # the recorded hello is the board's reply as the runner got it on sim://: before the
+    # runner's start-up commands, so its power-up pulse (on), not the recipe's (off)
+    assert fast.run.meta["hello"] == port.run.meta["hello"]
+    assert port.run.meta["hello"]["pulse"] is True
 
 
 def test_six_digit_rounding_is_the_plain_formula_to_the_last_bit():

@@ -252,6 +252,9 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
             f"{url}: the fast path runs the smarig firmware in virtual time only; use --via-port"
         )
     dev = build_device(opts, firmware=_FieldsBoard)
+    # the board's hello reply as sim:// gives it to the runner: before the runner's
+    # start-up commands (its power-up rate, watchdog and pulse)
+    h = dev.hello()
     wires = recipe.wire_names()
     n, n_dev = len(wires), dev.n_wires
     # the runner's start-up commands, applied as the firmware applies them
@@ -269,7 +272,6 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
     run_dir = out_dir / "run"
     writer: Any = (RunWriter(run_dir, wires, extra=proc.extra_columns) if record
                    else _MemoryRecord(run_dir, wires, proc.extra_columns))
-    h = dev.hello()
     writer.write_meta({
         "smarig_version": __version__, "mode": loaded.mode, "port": url,
         "start_time": None, "command": ["smarig", "sweep", "(fast path)"],
@@ -277,7 +279,7 @@ def simulate_fast(loaded: Any, settings: Any, out_dir: Path, record: bool = True
         "wires": list(wires), "protocol": "smarig",
         "hello": {"firmware": h.firmware, "firmware_version": h.firmware_version,
                   "protocol_version": h.protocol_version, "n_wires": h.n_wires,
-                  "rate_hz": dev.rate_hz, "watchdog_ms": dev.watchdog_ms, "pulse": dev.pulse,
+                  "rate_hz": h.rate_hz, "watchdog_ms": h.watchdog_ms, "pulse": h.pulse,
                   "pulse_us": h.pulse_us, "pins": dict(h.pins), "legacy": False},
         "recipe": loaded.data, "fast_path": True,
     })  # fmt: skip
