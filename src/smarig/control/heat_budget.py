@@ -416,17 +416,20 @@ class HeatSupervisor:
     @property
     def temps_c(self) -> list[float]:
         """Current estimate per wire, °C (nan for a disabled wire)."""
-        return self._st[:, 0].tolist()  # type: ignore[no-any-return]
+        out: list[float] = self._st[:, 0].tolist()
+        return out
 
     @property
     def fractions(self) -> list[float]:
         """The estimate's austenite fraction per wire (0 where the latent heat is not counted)."""
-        return self._st[:, 1].tolist()  # type: ignore[no-any-return]
+        out: list[float] = self._st[:, 1].tolist()
+        return out
 
     @property
     def peaks_c(self) -> list[float]:
         """Highest estimate per wire so far, °C (nan for a disabled wire)."""
-        return self._st[:, 2].tolist()  # type: ignore[no-any-return]
+        out: list[float] = self._st[:, 2].tolist()
+        return out
 
     @staticmethod
     def _wire_consts(lim: HeatLimits) -> tuple[float | bool, ...]:

@@ -368,7 +368,8 @@ class CompiledBoard:
 
             log.info("watchdog tripped at t=%d ms (last command at %d ms)",
                      int(self.fields[1]), int(self.ist[_LAST_CMD]))
-        return self.fields.tolist()  # type: ignore[no-any-return]
+        out: list[int] = self.fields.tolist()
+        return out
 
     def command(self, duties: Any) -> None:
         """The host's answer to the last frame, ``duties`` (0..255 per wire), arrives when
