@@ -202,33 +202,8 @@ class HeatLimits:
         spread; the heat of each substep split by the branch's slope."""
         c, h0, hs, hmin, area, amb = self._k[:6]
         h_lo, h_hi, c_lo, c_hi = self._windows
-        lat = self.latent_j
-        n = max(1, math.ceil(dt_s / _SUBSTEP_S))
-        h = dt_s / n
-        for _ in range(n):
-            hh = h0 + hs * (t_c - amb)
-            if hmin > hh:
-                hh = hmin
-            de = h * (p_w - hh * area * (t_c - amb))
-            # outside its branch's window, or with nothing left to transform, a substep is
-            # sensible heat only: the same numbers without the branch's cosines
-            t1 = t_c + de / c
-            if (xi >= 1.0 or t1 <= h_lo) if de >= 0.0 else (xi <= 0.0 or t1 >= c_hi):
-                t_c = t1
-                continue
-            if de >= 0.0:
-                s = _branch_slope(t_c, h_lo, h_hi) if (
-                    xi < 1.0 and _cosine(t_c, h_lo, h_hi) >= xi) else 0.0
-                t_c += de / (c + lat * s)
-                x = _cosine(t_c, h_lo, h_hi)
-                xi = x if x > xi else xi
-            else:
-                s = _branch_slope(t_c, c_lo, c_hi) if (
-                    xi > 0.0 and _cosine(t_c, c_lo, c_hi) <= xi) else 0.0
-                t_c += de / (c + lat * s)
-                x = _cosine(t_c, c_lo, c_hi)
-                xi = x if x < xi else xi
-        return t_c, xi
+        return latent_steps(t_c, xi, p_w, dt_s, c, h0, hs, hmin, area, amb, self.latent_j,
+                            h_lo, h_hi, c_lo, c_hi)
 
     @cached_property
     def _windows(self) -> tuple[float, float, float, float]:
@@ -238,16 +213,52 @@ class HeatLimits:
         return w.as_c + m, w.af_c + m, w.mf_c - m, w.ms_c + m
 
 
-def _cosine(t_c: float, lo: float, hi: float) -> float:
-    """Major-branch austenite fraction 0.5 (1 - cos(pi (T - lo) / (hi - lo)))."""
-    x = (t_c - lo) / (hi - lo)
-    return 0.0 if x <= 0.0 else (1.0 if x >= 1.0 else 0.5 * (1.0 - math.cos(math.pi * x)))
+def latent_steps(t_c: float, xi: float, p_w: float, dt_s: float, c: float, h0: float,
+                 hs: float, hmin: float, area: float, amb: float, lat: float, h_lo: float,
+                 h_hi: float, c_lo: float, c_hi: float) -> tuple[float, float]:
+    """:meth:`HeatLimits.advance_latent` on plain numbers: ``(T °C, fraction)`` after
+    ``dt_s`` at heating power ``p_w`` (W), the heating branch over ``h_lo .. h_hi``, the
+    cooling branch over ``c_lo .. c_hi`` (°C), latent heat ``lat`` (J).
 
-
-def _branch_slope(t_c: float, lo: float, hi: float) -> float:
-    """d(fraction)/dT of the branch at ``t_c``, 1/K (0 outside the window)."""
-    x = (t_c - lo) / (hi - lo)
-    return 0.0 if x <= 0.0 or x >= 1.0 else 0.5 * math.pi * math.sin(math.pi * x) / (hi - lo)
+    The one source of this step: :mod:`smarig.control.heat_kernel` compiles this very
+    function for the per-frame estimate, so it calls no other Python function (the
+    branch's fraction 0.5 (1 - cos(pi x)), x = (T - lo) / (hi - lo), and its slope are
+    written out)."""
+    n = max(1, math.ceil(dt_s / _SUBSTEP_S))
+    h = dt_s / n
+    for _ in range(n):
+        hh = h0 + hs * (t_c - amb)
+        if hmin > hh:
+            hh = hmin
+        de = h * (p_w - hh * area * (t_c - amb))
+        # outside its branch's window, or with nothing left to transform, a substep is
+        # sensible heat only: the same numbers without the branch's cosines
+        t1 = t_c + de / c
+        heating = de >= 0.0
+        if (xi >= 1.0 or t1 <= h_lo) if heating else (xi <= 0.0 or t1 >= c_hi):
+            t_c = t1
+            continue
+        if heating:
+            lo = h_lo
+            hi = h_hi
+        else:
+            lo = c_lo
+            hi = c_hi
+        # the branch's fraction at t_c; the heat splits by its slope where the fraction
+        # is on the branch (heating: the branch at or above xi, cooling: at or below)
+        x = (t_c - lo) / (hi - lo)
+        f = 0.0 if x <= 0.0 else (1.0 if x >= 1.0 else 0.5 * (1.0 - math.cos(math.pi * x)))
+        on = (xi < 1.0 and f >= xi) if heating else (xi > 0.0 and f <= xi)
+        s = (0.0 if x <= 0.0 or x >= 1.0 else 0.5 * math.pi * math.sin(math.pi * x) / (hi - lo)
+             ) if on else 0.0
+        t_c += de / (c + lat * s)
+        x = (t_c - lo) / (hi - lo)
+        f = 0.0 if x <= 0.0 else (1.0 if x >= 1.0 else 0.5 * (1.0 - math.cos(math.pi * x)))
+        if heating:
+            xi = f if f > xi else xi
+        else:
+            xi = f if f < xi else xi
+    return t_c, xi
 
 
 def _with_ambient(wire: WireParams, ambient_c: float) -> WireParams:

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from smarig.control import heat_budget as _hb
 from smarig.plant import kernel as _pk
 
 __all__ = ["COMPILED", "K_ON", "NK", "entry_point", "supervise", "supervise3", "wire_update"]
@@ -51,46 +52,8 @@ _SUBSTEP_S = 0.05  # as smarig.control.heat_budget._SUBSTEP_S (checked there)
 _DUTY_TOP = 255.0  # PWM_MAX as a float (checked there)
 
 
-@_jit
-def _cosine(t_c: float, lo: float, hi: float) -> float:
-    x = (t_c - lo) / (hi - lo)
-    return 0.0 if x <= 0.0 else (1.0 if x >= 1.0 else 0.5 * (1.0 - math.cos(math.pi * x)))
-
-
-@_jit
-def _branch_slope(t_c: float, lo: float, hi: float) -> float:
-    x = (t_c - lo) / (hi - lo)
-    return 0.0 if x <= 0.0 or x >= 1.0 else 0.5 * math.pi * math.sin(math.pi * x) / (hi - lo)
-
-
-@_jit
-def _advance_latent(t_c: float, xi: float, p_w: float, dt_s: float, c: float, h0: float,
-                    hs: float, hmin: float, area: float, amb: float, lat: float, h_lo: float,
-                    h_hi: float, c_lo: float, c_hi: float) -> tuple[float, float]:
-    n = max(1, math.ceil(dt_s / _SUBSTEP_S))
-    h = dt_s / n
-    for _ in range(n):
-        hh = h0 + hs * (t_c - amb)
-        if hmin > hh:
-            hh = hmin
-        de = h * (p_w - hh * area * (t_c - amb))
-        t1 = t_c + de / c
-        if (xi >= 1.0 or t1 <= h_lo) if de >= 0.0 else (xi <= 0.0 or t1 >= c_hi):
-            t_c = t1
-            continue
-        if de >= 0.0:
-            s = _branch_slope(t_c, h_lo, h_hi) if (
-                xi < 1.0 and _cosine(t_c, h_lo, h_hi) >= xi) else 0.0
-            t_c += de / (c + lat * s)
-            x = _cosine(t_c, h_lo, h_hi)
-            xi = x if x > xi else xi
-        else:
-            s = _branch_slope(t_c, c_lo, c_hi) if (
-                xi > 0.0 and _cosine(t_c, c_lo, c_hi) <= xi) else 0.0
-            t_c += de / (c + lat * s)
-            x = _cosine(t_c, c_lo, c_hi)
-            xi = x if x < xi else xi
-    return t_c, xi
+# HeatLimits.advance_latent's step, compiled from its one source
+_advance_latent = _jit(_hb.latent_steps)
 
 
 @_jit
