@@ -161,6 +161,34 @@ def test_a_disabled_wire_is_not_supervised_and_the_other_still_is():
     assert any(t and "heat_budget: b" in t for t in trips)
 
 
+def test_the_supervisor_loads_its_compiled_update_when_built_not_at_the_first_frame():
+    # The first call of a numba dispatcher loads (or compiles) it: 0.25 s with the cache,
+    # seconds without. Built before the run, the supervisor has paid that already, and
+    # its warm-up leaves the estimate as it was. In a fresh process, so that no earlier
+    # test has loaded the kernel.
+    import subprocess
+    import sys
+
+    from smarig.control import heat_kernel
+
+    if not heat_kernel.COMPILED:
+        pytest.skip("numba is off: nothing to load")
+    code = (
+        "from smarig.control import heat_kernel as hk\n"
+        "from smarig.control.heat_budget import Circuit, HeatSupervisor, budget_for, idle_c\n"
+        "from smarig.plant.params import preset\n"
+        f"lim = budget_for(preset('sma1'), Circuit(pulse_fraction={PULSE.pulse_fraction!r}))\n"
+        "for n, fn in ((2, hk.supervise3), (3, hk.supervise)):\n"
+        "    assert not fn.signatures\n"
+        "    sup = HeatSupervisor([lim] * n, ['w'] * n)\n"
+        "    assert fn.signatures, n\n"
+        "    assert sup.temps_c == [idle_c(lim)] * n and sup.fractions == [0.0] * n\n"
+        "print('ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
+
+
 def test_limits_must_be_finite_and_above_ambient():
     with pytest.raises(ValueError, match="above ambient"):
         budget_for(preset("sma1"), PULSE, max_temp_c=20.0)

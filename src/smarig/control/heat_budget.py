@@ -423,6 +423,14 @@ class HeatSupervisor:
         self._fn = heat_kernel.supervise3  # two wires (the common rig)
         self._fn_any = heat_kernel.supervise  # any number
         self._two = n == 2
+        # Load (or compile) the compiled update now, before the run, on a copy of the
+        # state: its first call costs about 0.25 s with numba's cache on disk (seconds
+        # without), which at a run's first frame stalled the host past a sample, near the
+        # device watchdog's 300 ms (a clean pty run came out degraded under load).
+        if self._two:
+            self._fn(self._st.copy(), self._kk, 0.05, 0.0, math.nan, 0.0, math.nan, 0.0, 0.0)
+        else:
+            self._fn_any(self._st.copy(), self._kk, np.zeros(2 * n), 0.05, 1, 0.05)
 
     @property
     def temps_c(self) -> list[float]:
