@@ -54,6 +54,9 @@ class Figure:
     tol_text: str
     use: str
     at_s: float = 0.0
+    #: "min": the thesis's value is a lower bound (the wire did at least this); the row
+    #: counts only while the simulated value is below it
+    bound: str = ""
 
 
 def load_figures(path: Path = FIGURES) -> tuple[list[Figure], dict[str, Any]]:
@@ -70,19 +73,22 @@ def load_figures(path: Path = FIGURES) -> tuple[list[Figure], dict[str, Any]]:
             t_abs, text = float(tol), f"{tol:g}"
         if f["use"] not in ("calibration", "check"):
             raise PlantError(f"{path}: {f['id']}: use: expected calibration or check")
+        if f.get("bound", "") not in ("", "min"):
+            raise PlantError(f"{path}: {f['id']}: bound: expected min (or no bound)")
         out.append(
             Figure(
                 f["id"],
                 f["source"],
                 f["wire"],
-                float(f["run"]["heat_s"]),
-                float(f["run"].get("volts", 5.0)),
+                float(f.get("run", {}).get("heat_s", 0.0)),
+                float(f.get("run", {}).get("volts", 5.0)),
                 f["quantity"],
                 float(f["value"]),
                 t_abs,
                 text,
                 f["use"],
                 float(f.get("at_s", 0.0)),
+                str(f.get("bound", "")),
             )
         )
     return out, doc
@@ -202,6 +208,8 @@ def _free_stroke(stroke_mm: float, wire: WireParams, spring: float = 653.3) -> f
 def _runs_needed(figs: Sequence[Figure]) -> set[tuple[str, float, float, bool]]:
     need = set()
     for f in figs:
+        if f.quantity == "hold_max_mm":
+            continue
         need.add((f.wire, f.heat_s, f.volts, True))
         if f.quantity == "pulse_delay_s":
             need.add((f.wire, f.heat_s, f.volts, False))
@@ -235,6 +243,9 @@ def simulate(
         cache[key] = (r, cf)
     out: dict[str, float] = {}
     for f in figs:
+        if f.quantity == "hold_max_mm":
+            out[f.id] = hold_max_mm(wires[f.wire], rig, wires[WIRES[1 - WIRES.index(f.wire)]])
+            continue
         r, cf = cache[(f.wire, f.heat_s, f.volts, True)]
         if f.quantity == "pulse_delay_s":
             r1, cf1 = fastsim_one_wire_pulse(wires[f.wire], rig, f.heat_s, f.volts)
@@ -262,6 +273,109 @@ def simulate(
     return out
 
 
+#: Constant duties (of the 5 V supply) over which :func:`hold_max_mm` looks for the
+#: largest held displacement, and how long each is held.
+HOLD_DUTIES = tuple(np.round(np.arange(0.10, 0.5001, 0.025), 3))
+HOLD_S = 90.0
+#: The hottest steady mean wire temperature a hold may use, °C: the host's heat budget
+#: stops a wire whose estimate reaches 120 °C (its default limit, docs/operating.md), and
+#: a loop that holds needs room above its steady state for its excursions.
+HOLD_MAX_TEMP_C = 110.0
+
+
+def hold_curve_mm(
+    wire: WireParams,
+    rig: RigParams,
+    other: WireParams | None = None,
+    duties: Sequence[float] = HOLD_DUTIES,
+    hold_s: float = HOLD_S,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The displacement ``wire`` holds at each constant duty of ``duties`` (mm), and its
+    mean temperature there (°C).
+
+    The wire on the rig's spring (in series with ``other``, the rig's other wire, idle
+    throughout), idled with the measurement pulse, is held at each duty (of the 5 V
+    supply; the pulse on) for ``hold_s`` (about eight of its thermal time constants);
+    the displacement at the end over the idle level is its steady contraction at that
+    duty. All duties run in one kernel call, as copies of the wire: the wires of a rig
+    are thermally independent, only the displacement couples them, and it is computed
+    here for each copy with the idle other wire, as :func:`smarig.plant.fastsim.run`
+    computes it for the rig.
+    """
+    from smarig.plant import fastsim, kernel
+
+    d = np.asarray(duties, dtype=float)
+    copies = [wire] * len(d)
+    dt = 0.05
+    o_out = None
+    if other is not None:  # the idle other wire's settled state
+        o_out = fastsim.settled([other], rig, dt)[3][0].copy()
+    P, S, E, OUT = fastsim.settled(copies, rig, dt)
+    rec = np.empty((1, len(d), kernel.NO))
+    rec0 = OUT.copy()
+    frac = fastsim.DEFAULT_PULSE_S / dt
+    n = int(round(hold_s / dt))
+    duty = np.broadcast_to(d * (1.0 - frac) + frac, (n, len(d)))
+    kernel.run_wires(P, S, E, OUT, dt, np.ascontiguousarray(duty), n, rec)
+
+    def comp(w: WireParams) -> tuple[float, float]:
+        c0 = w.length_m / (w.area_m2 * w.youngs_m_pa)
+        return c0, w.length_m / w.area_m2 * (1.0 / w.youngs_a_pa - 1.0 / w.youngs_m_pa)
+
+    c0, cd = comp(wire)
+    k, f0 = rig.spring_n_per_m, rig.pretension_n
+    # the idle other wire: its contraction, stiffening and compliance stay as settled
+    u_o = xo = c0_o = cd_o = 0.0
+    if other is not None and o_out is not None:
+        c0_o, cd_o = comp(other)
+        u_o, xo = float(o_out[kernel.O_U]), float(o_out[kernel.O_XI])
+
+    def disp(o: np.ndarray) -> np.ndarray:
+        xi, u = o[:, kernel.O_XI], o[:, kernel.O_U]
+        num = u + u_o - f0 * (cd * xi + cd_o * xo)
+        return num / (1.0 + k * (c0 + cd * xi + c0_o + cd_o * xo)) * 1e3
+
+    return np.asarray(disp(rec[0]) - disp(rec0)), rec[0, :, kernel.O_T].copy()
+
+
+def hold_max_mm(
+    wire: WireParams,
+    rig: RigParams,
+    other: WireParams | None = None,
+    duties: Sequence[float] = HOLD_DUTIES,
+    hold_s: float = HOLD_S,
+    max_temp_c: float = HOLD_MAX_TEMP_C,
+) -> float:
+    """The largest displacement ``wire`` holds while heated no hotter than ``max_temp_c``.
+
+    Over the duties of :func:`hold_curve_mm` whose steady mean temperature is at most
+    ``max_temp_c``, and at the duty where it reaches ``max_temp_c`` (linear between the
+    grid's duties); an interior best duty is refined by the vertex of the parabola
+    through it and its two neighbours. It is what a displacement loop can ask of the
+    wire for good: a hot austenitic wire is thermally longer, and its ends, cooled by the
+    clamps, transform only once the middle is well above Af, so it is less than the
+    wire's stroke.
+    """
+    held, temp = hold_curve_mm(wire, rig, other, duties, hold_s)
+    ok = temp <= max_temp_c
+    best = -math.inf
+    if ok.any():
+        idx = np.flatnonzero(ok)
+        i = int(idx[np.argmax(held[idx])])
+        best = float(held[i])
+        if 0 < i < len(held) - 1 and ok[i - 1] and ok[i + 1]:
+            ym, y0, yp = held[i - 1], held[i], held[i + 1]
+            curv = ym - 2.0 * y0 + yp
+            if curv < 0.0:
+                best = float(y0 - (yp - ym) ** 2 / (8.0 * curv))
+    above = np.flatnonzero(~ok)
+    if len(above) and above[0] > 0 and ok[above[0] - 1]:  # the duty that reaches the cap
+        j = int(above[0])
+        f = (max_temp_c - temp[j - 1]) / (temp[j] - temp[j - 1])
+        best = max(best, float(held[j - 1] + f * (held[j] - held[j - 1])))
+    return best if math.isfinite(best) else math.nan
+
+
 def fastsim_one_wire_pulse(
     wire: WireParams, rig: RigParams, heat: float, volts: float
 ) -> tuple[Any, Any]:
@@ -280,7 +394,12 @@ def residuals(values: dict[str, float], figs: Sequence[Figure]) -> np.ndarray:
     res = []
     for f in figs:
         v = values[f.id]
-        res.append(10.0 if not math.isfinite(v) else (v - f.value) / f.tol)
+        if not math.isfinite(v):
+            res.append(10.0)
+        elif f.bound == "min":
+            res.append(min(0.0, v - f.value) / f.tol)
+        else:
+            res.append((v - f.value) / f.tol)
     return np.array(res)
 
 
@@ -462,10 +581,15 @@ def markdown_table(figs: Sequence[Figure], vals: dict[str, float], loo: dict[str
         d = 3 if f.quantity.endswith("_mm") else 2
         lo = loo.get(f.id)
         lo_s = "" if lo is None else ("-" if not math.isfinite(lo) else f"{lo:.{d}f}")
-        ok = math.isfinite(v) and abs(v - f.value) <= f.tol + 1e-12
+        if f.bound == "min":  # at least the thesis's value
+            ok = math.isfinite(v) and v >= f.value - 1e-12
+            thesis, tol_s = f"at least {f.value:.{d}f}", f"(scale {f.tol_text})"
+        else:
+            ok = math.isfinite(v) and abs(v - f.value) <= f.tol + 1e-12
+            thesis, tol_s = f"{f.value:.{d}f}", f.tol_text
         lines.append(
-            f"| {f.id} ({f.quantity}) | {f.source} | {f.use} | {f.value:.{d}f} | {v:.{d}f} | "
-            f"{lo_s} | {f.tol_text} | {'yes' if ok else 'NO'} |"
+            f"| {f.id} ({f.quantity}) | {f.source} | {f.use} | {thesis} | {v:.{d}f} | "
+            f"{lo_s} | {tol_s} | {'yes' if ok else 'NO'} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -14,6 +14,11 @@
 #   value:     the thesis's figure
 #   tol:       acceptance tolerance (absolute, in the quantity's unit; `rel` = relative)
 #   use:       calibration (fitted) or check (only compared after the fit)
+#   bound:     min: the thesis's value is a lower bound (the wire did at least this); the
+#              row counts in the fit only while the simulated value is below it
+#   hold_max_mm: the largest displacement the wire holds at a constant duty (its steady
+#              contraction, the other wire idle; no `run`): what a displacement loop can
+#              ask of a heated wire for good
 figures:
   # Chapter 3, latency table: SMA1, 5 V pulses of 4..10 s, T_cd and maximum displacement.
   - {id: sma1_4s_Tcd, source: "ch. 3 latency table (SMA1, 5 V)", wire: sma1, run: {heat_s: 4}, quantity: T_cd_s, value: 7.6, tol: {rel: 0.15}, use: calibration}
@@ -54,6 +59,12 @@ figures:
   # Chapter 4, Fig. 4-23: binary run at 24 °C with and without reading resistance while
   # cooling: martensite finish at 71 s with reading, 68 s without.
   - {id: sma1_pulse_delay, source: "ch. 4 Fig. 4-23 (martensite finish 71 s vs 68 s)", wire: sma1, run: {heat_s: 5}, quantity: pulse_delay_s, value: 3.0, tol: 1.0, use: check}
+  # Chapters 4 and 5: what a heated wire held. SMA2's displacement PI held 0.64 mm for
+  # 60 s (ch. 4); PRDFC's SMA1 tracked part 1 of its reference up to D1, about 0.8 mm,
+  # with displacement PI before its hold at R_ms (ch. 5). A wire that holds less cannot
+  # give the 1.4 mm step (SMA1 held near 0.76 mm at R_ms, SMA2 the 0.64 mm rest).
+  - {id: sma2_hold, source: "ch. 4 (SMA2's displacement PI held 0.64 mm for 60 s)", wire: sma2, quantity: hold_max_mm, value: 0.64, tol: 0.02, bound: min, use: calibration}
+  - {id: sma1_hold, source: "ch. 5 (PRDFC: SMA1's displacement PI tracked part 1 up to D1, 0.8 mm)", wire: sma1, quantity: hold_max_mm, value: 0.80, tol: 0.02, bound: min, use: calibration}
 
 # Chapter 4 corner-resistance table: the resistance lines of each wire are solved through
 # these (after the thermal fit), at the simulated states of the corner points.
