@@ -59,13 +59,14 @@ figures:
   # Chapter 4, Fig. 4-23: binary run at 24 °C with and without reading resistance while
   # cooling: martensite finish at 71 s with reading, 68 s without.
   - {id: sma1_pulse_delay, source: "ch. 4 Fig. 4-23 (martensite finish 71 s vs 68 s)", wire: sma1, run: {heat_s: 5}, quantity: pulse_delay_s, value: 3.0, tol: 1.0, use: check}
-  # Chapters 4 and 5: what a heated wire held. SMA2's displacement PI held 0.64 mm for
-  # 60 s (ch. 4); PRDFC's SMA1 tracked part 1 of its reference up to D1, about 0.8 mm,
-  # with displacement PI before its hold at R_ms (ch. 5). A wire that holds less cannot
-  # give the 1.4 mm step (SMA1 held near 0.76 mm at R_ms, SMA2 the 0.64 mm rest).
-  - {id: sma2_hold, source: "ch. 4 (SMA2's displacement PI held 0.64 mm for 60 s)", wire: sma2, quantity: hold_max_mm, value: 0.64, tol: 0.02, bound: min, use: calibration}
-  - {id: sma1_hold, source: "ch. 5 (PRDFC: SMA1's displacement PI tracked part 1 up to D1, 0.8 mm)", wire: sma1, quantity: hold_max_mm, value: 0.80, tol: 0.02, bound: min, use: calibration}
-
+  # Chapters 4 and 5: what a heated wire holds. PRDFC's ramp (ch. 5): SMA1's displacement
+  # PI tracked part 1 of the reference up to D1, about 0.8 mm, and SMA2 the rest; on a
+  # slow ramp each wire heats from martensite step by step, so this is the displacement
+  # it holds at a steady duty (hold_max_mm), not the stroke a full pulse gives. SMA2's
+  # rest: 1.4 mm less SMA1 held at R_ms near 0.76 mm, 0.64 mm, the level its displacement
+  # PI held for 60 s (ch. 4). The thesis says the wires did this: lower bounds.
+  - {id: sma2_hold, source: "ch. 5 ramp, SMA2's part (1.4 - 0.76 mm); ch. 4 (its displacement PI held 0.64 mm for 60 s)", wire: sma2, quantity: hold_max_mm, value: 0.64, tol: 0.02, bound: min, use: calibration}
+  - {id: sma1_hold, source: "ch. 5 ramp (SMA1's displacement PI tracked part 1 up to D1, 0.8 mm)", wire: sma1, quantity: hold_max_mm, value: 0.80, tol: 0.02, bound: min, use: calibration}
 # Chapter 4 corner-resistance table: the resistance lines of each wire are solved through
 # these (after the thermal fit), at the simulated states of the corner points.
 corners:
