@@ -67,6 +67,31 @@ def test_prdfc_takes_phase_resistances_and_the_hold_start_duty(tmp_path, fragmen
     assert c.phase_resistances["sma1"].stroke_mm == pytest.approx(0.87)
 
 
+def test_prdfc_caps_each_hold_at_a_factor_of_its_commissioned_duty(tmp_path, fragment):
+    # hold_cap_factor scales the fragment's hold duty into the hold's per-wire cap: a hold
+    # that needs more than its balance duty is warming its wire (its R rises with T), not
+    # holding it (docs/prdfc.md)
+    from smarig.control.prdfc import PRDFCController
+    from smarig.runner.modes import build_controller
+
+    doc = yaml.safe_load((CONFIGS / "prdfc_step.yaml").read_text())
+    doc["include"] = str(fragment)
+    doc["controller"]["hold"]["max_duty_per_wire"] = {"sma2": 5.0}
+    p = tmp_path / "prdfc.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    plain = load_recipe(p)
+    assert plain.controller.hold_cap_factor is None
+    assert plain.controller.hold_caps(["sma1", "sma2"]) == (60.0, 5.0)
+    capped = load_recipe(p, overrides=["controller.hold_cap_factor=1.05"])
+    # sma1: 1.05 x 21 under the recipe's 60; sma2: its own 5 counts stay below 1.05 x 11
+    assert capped.controller.hold_caps(["sma1", "sma2"]) == pytest.approx((22.05, 5.0))
+    ctl = build_controller(capped)
+    assert isinstance(ctl, PRDFCController)
+    assert ctl.s.hold_max_duty == pytest.approx((22.05, 5.0))
+    with pytest.raises(RecipeError, match="hold_cap_factor"):
+        load_recipe(p, overrides=["controller.hold_cap_factor=0.5"])
+
+
 def test_one_phase_resistance_set_on_the_command_line_keeps_the_fragments_others(tmp_path,
                                                                                fragment):
     c = load_recipe(prfc_recipe(tmp_path, fragment),

@@ -370,10 +370,25 @@ class PRDFCCfg(Strict):
         "(default: 0, the duty at the catch)")
     hold_warm_start: bool = Field(False, description="later holds start from the previous "
                                   "hold's mean duty (off: from hold_start_duty)")
+    hold_cap_factor: Annotated[float, Field(ge=1, le=3)] | None = Field(
+        None, description="cap a wire's hold duty at this times its hold_start_duty (the "
+        "commissioned balance duty; also under hold.max_duty); None: no such cap")
     hysteresis_ohm: Annotated[float, Field(ge=0, le=0.05)] = 0.002
     detect_tau_s: Annotated[float, Field(gt=0, le=10)] = 1.0
     settle_timeout_s: Annotated[float, Field(gt=0, le=600)] = 40.0
     cool_s: Annotated[float, Field(ge=0, le=3600)] = 60.0
+
+    def hold_caps(self, names: list[str]) -> tuple[float, ...]:
+        """Each wire's hold duty cap, counts: ``hold.max_duty`` (or its per-wire entry),
+        and with ``hold_cap_factor`` at most that times the wire's ``hold_start_duty``."""
+        out = []
+        for n in names:
+            cap = self.hold.max_duty_per_wire.get(n, self.hold.max_duty)
+            start = self.hold_start_duty.get(n)
+            if self.hold_cap_factor is not None and start is not None and start > 0:
+                cap = min(cap, self.hold_cap_factor * start)
+            out.append(float(cap))
+        return tuple(out)
 
     def part_sizes(self, names: list[str]) -> dict[str, float]:
         out = {}

@@ -170,7 +170,7 @@ def build_prdfc(c: PRDFCCfg, loaded: LoadedRecipe) -> Controller:
         hysteresis_ohm=c.hysteresis_ohm,
         detect_tau_s=c.detect_tau_s,
         settle_timeout_s=c.settle_timeout_s,
-        hold_max_duty=hk["hold_max_duty"],
+        hold_max_duty=c.hold_caps(names),
         hold_learn_s=hk["hold_learn_s"],
         hold_ceiling_factor=hk["hold_ceiling_factor"],
         hold_ramp_ohm_s=hk["hold_ramp_ohm_s"],
