@@ -65,7 +65,7 @@ figures:
   # it holds at a steady duty (hold_max_mm), not the stroke a full pulse gives. SMA2's
   # rest: 1.4 mm less SMA1 held at R_ms near 0.76 mm, 0.64 mm, the level its displacement
   # PI held for 60 s (ch. 4). The thesis says the wires did this: lower bounds.
-  - {id: sma2_hold, source: "ch. 5 ramp, SMA2's part (1.4 - 0.76 mm); ch. 4 (its displacement PI held 0.64 mm for 60 s)", wire: sma2, quantity: hold_max_mm, value: 0.64, tol: 0.02, bound: min, use: calibration}
+  - {id: sma2_hold, source: "ch. 5 ramp, SMA2's part (1.4 - 0.76 mm); ch. 4 (its displacement PI held 0.64 mm for 60 s)", wire: sma2, quantity: hold_max_mm, value: 0.64, tol: 0.01, bound: min, use: calibration}
   - {id: sma1_hold, source: "ch. 5 ramp (SMA1's displacement PI tracked part 1 up to D1, 0.8 mm)", wire: sma1, quantity: hold_max_mm, value: 0.80, tol: 0.02, bound: min, use: calibration}
 # Chapter 4 corner-resistance table: the resistance lines of each wire are solved through
 # these (after the thermal fit), at the simulated states of the corner points.
