@@ -31,8 +31,27 @@ stroke minus a margin). Per wire:
     once (no cooling latency); a wire that was tracking keeps its loop until
     the error has taken its duty to 0.
 
+``stall_s`` (off at 0, the default)
+    A tracking wire that has given at least half its part and then gains less
+    than ``stall_mm`` over ``stall_s`` (the last wire: ``stall_last_s``) while the
+    reference asks for more (by more than twice ``stall_mm`` and than
+    ``handover_tol_mm``) has stalled: it gives no more at a duty it can keep (a
+    hot wire is thermally longer, and its ends transform only when the middle
+    is far above Af; more heat then only heats it). A wire before the last
+    hands over there, as if its part were full: its part ends at the
+    displacement it reached and the parts above move down with it. The last
+    wire's loop is capped at its duty (smoothed over ``STALL_DUTY_TAU_S``) when
+    it reached its best displacement: it would otherwise wind up and heat the
+    wire until the heat budget stops the run. The cap goes when the reference
+    comes back within reach. The rule starts anew whenever the reference asks
+    no more of the wire, and waits ``STALL_ARM_S`` more after each start of
+    tracking and after each moment an unheated wire was asked nothing (the
+    wire's dead time). The thesis: a split that asks a wire for more than it
+    can give overheats it.
+
 Events: ``handover`` (a wire passes the loop to the next), ``hold``,
-``release`` (with ``t_s`` and the wire), for ``smarig analyze``.
+``release`` (with ``t_s`` and the wire), ``stall`` (a wire stopped gaining:
+handed over, or capped), for ``smarig analyze``.
 """
 
 from __future__ import annotations
@@ -47,6 +66,7 @@ from smarig.control.pi import PIGains, PILoop
 from smarig.control.prfc import PhaseResistances
 from smarig.control.references import Reference
 from smarig.signal.filters import TimedEMA
+from smarig.types import PWM_MAX
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,6 +114,14 @@ class PRDFCSettings:
         thermometer under the catch loop), so warm starts creep up from hold
         to hold and the wire cools later (figures in docs/prdfc.md, "No warm
         start").
+    stall_s : float, s
+        A tracking wire that gains less than ``stall_mm`` over this long has
+        stalled (module docstring); 0 turns the rule off.
+    stall_mm : float, mm
+    stall_last_s : float, s
+        The last wire's window: capping its loop keeps it short of the reference
+        for good, so it waits longer than a hand-over (a wire closing in on its
+        reference slowly also gains little per second).
     """
 
     reference: Reference
@@ -115,6 +143,21 @@ class PRDFCSettings:
     approach: str = "reference"
     hold_start_duty: tuple[float, ...] = ()
     hold_warm_start: bool = False
+    stall_s: float = 0.0
+    stall_mm: float = 0.005
+    stall_last_s: float = 3.0
+
+
+#: The stall rule waits this long after a wire starts tracking (on top of ``stall_s``):
+#: a wire heated again from its hold or from martensite gives nothing for its dead time
+#: (T_ab, about 2 s at 5 V), which is not a stall.
+STALL_ARM_S = 3.0
+#: ... counted again from a moment the reference asked nothing of a wire that was
+#: heated at most this much (PWM counts): it cools meanwhile, and heated again it first
+#: gives nothing for its dead time.
+STALL_COLD_DUTY = 10.0
+#: Time constant of the duty the stall rule remembers at a wire's best displacement, s.
+STALL_DUTY_TAU_S = 1.0
 
 
 class WireMode(enum.Enum):
@@ -135,7 +178,8 @@ _HOLDING, _RELEASED = WireMode.HOLDING, WireMode.RELEASED
 
 class _W:
     __slots__ = ("mode", "pi", "hold", "duty", "since", "ramp_from", "ema", "r_min",
-                 "r_max", "fell", "held_at", "h_sum", "h_n", "warm")
+                 "r_max", "fell", "held_at", "h_sum", "h_n", "warm", "best", "best_t",
+                 "d_ema", "best_duty", "capped", "tracked_at")
 
     def __init__(self, gains: PIGains, hold: ResistanceHold, detect_tau_s: float) -> None:
         self.mode = _WAITING
@@ -151,6 +195,24 @@ class _W:
         self.held_at = math.nan
         self.h_sum, self.h_n = 0.0, 0
         self.warm = math.nan  # mean duty of the last hold after its catch
+        # stall rule: the best displacement since tracking started, when it last grew
+        # by stall_mm, the duty then (smoothed), and whether the last wire's loop is capped
+        self.best, self.best_t = -math.inf, math.nan
+        self.d_ema = TimedEMA(STALL_DUTY_TAU_S)
+        self.best_duty = 0.0
+        self.capped = False
+        self.tracked_at = math.nan
+
+    def start_tracking(self, ref: float, disp: float, t: float) -> None:
+        """Tracking from now, bumplessly from the current duty (the stall rule anew)."""
+        self.mode = _TRACKING
+        self.pi.start(ref, disp, self.duty)
+        self.best, self.best_t = disp, t
+        self.d_ema.reset()
+        self.best_duty = self.duty
+        self.tracked_at = t
+        if self.capped:
+            self.pi.out_max, self.capped = float(PWM_MAX), False
 
 
 class PRDFCController:
@@ -169,7 +231,7 @@ class PRDFCController:
         bounds = [0.0]
         for p in s.parts_mm:
             bounds.append(bounds[-1] + p)
-        self.bounds = tuple(bounds)  # bounds[i] .. bounds[i+1]: part of self.order[i]
+        self.bounds = bounds  # bounds[i] .. bounds[i+1]: part of self.order[i]
         cap = s.hold_max_duty or (60.0,) * n
         self._w = [_W(s.disp_gains, ResistanceHold(s.hold_gains, cap[k], s.hold_learn_s,
                                                    s.hold_ceiling_factor, s.hold_ramp_ohm_s),
@@ -205,8 +267,9 @@ class PRDFCController:
         ka = self.order[a]
         wa = self._w[ka]
         if t >= s.reference.start_s and wa.mode == _WAITING:
-            wa.mode = _TRACKING
-            wa.pi.start(self._target(a, ref), disp, wa.duty)
+            wa.start_tracking(self._target(a, ref), disp, t)
+        if s.stall_s > 0.0 and wa.mode == _TRACKING:
+            self._stall(a, wa, ref, disp, t)
         # Hand over upwards: the reference is beyond this part and the part is full.
         if (a < self.n_wires - 1 and wa.mode == _TRACKING and ref > self.bounds[a + 1]
                 and disp >= self.bounds[a + 1] - s.handover_tol_mm):
@@ -216,9 +279,7 @@ class PRDFCController:
             nxt = self.order[a + 1]
             self._ev(ka, "handover", t, f"part full at {disp:.3f} mm: {self.bounds[a + 1]:.3f} mm")
             self._active = a = a + 1
-            wn = self._w[nxt]
-            wn.mode = _TRACKING
-            wn.pi.start(self._target(a, ref), disp, wn.duty)
+            self._w[nxt].start_tracking(self._target(a, ref), disp, t)
         # Reference fell into a lower part: release above, the held wire tracks again.
         p = self.part_of(ref)
         if p < a:
@@ -232,8 +293,7 @@ class PRDFCController:
             wp = self._w[kp]
             if wp.mode in (_SETTLING, _HOLDING) and t < s.reference.end_s:
                 self._ev(kp, "release", t, f"reference {ref:.3f} mm: tracking again")
-                wp.mode = _TRACKING
-                wp.pi.start(self._target(p, ref), disp, wp.duty)
+                wp.start_tracking(self._target(p, ref), disp, t)
             self._active = a = p
         # Per-wire outputs.
         states, refs = [], []
@@ -269,6 +329,47 @@ class PRDFCController:
         done = t >= s.reference.end_s + s.cool_s
         return Output(tuple(int(round(w.duty)) for w in self._w), tuple(states),
                       "tracking" if t <= s.reference.end_s else "cooling", tuple(refs), ref, done)
+
+    def _stall(self, a: int, w: _W, ref: float, disp: float, t: float) -> None:
+        """The stall rule for the tracking wire at position ``a`` (module docstring)."""
+        s = self.s
+        duty = w.d_ema.update(w.duty, t)
+        # short by no more than this, the wire is where it is asked to be (the laser's ADC
+        # count is 5 um: a wire at its reference reads a count either side)
+        near = max(s.handover_tol_mm, 2.0 * s.stall_mm)
+        if w.capped:  # the last wire, capped: until the reference is back within reach
+            if ref - disp <= near:
+                w.pi.out_max, w.capped = float(PWM_MAX), False
+                w.best, w.best_t, w.best_duty = disp, t, duty
+            return
+        if ref - disp <= near:  # nothing more asked of it: the rule starts anew
+            w.best, w.best_t, w.best_duty = disp, t, duty
+            if w.duty <= STALL_COLD_DUTY:  # and a wire left unheated has its dead time again
+                w.tracked_at = t
+            return
+        if disp >= w.best + s.stall_mm:
+            w.best, w.best_t, w.best_duty = disp, t, duty
+            return
+        last = a == self.n_wires - 1
+        window = s.stall_last_s if last else s.stall_s
+        lo, part = self.bounds[a], self.bounds[a + 1] - self.bounds[a]
+        if (t - w.best_t < window or disp < lo + 0.5 * part
+                or t - w.tracked_at < window + STALL_ARM_S):
+            return
+        k = self.order[a]
+        if not last:  # hand over here: the part ends where the wire stopped
+            shift = self.bounds[a + 1] - disp
+            for i in range(a + 1, len(self.bounds)):
+                self.bounds[i] -= shift
+            self._ev(k, "stall", t, f"gained under {s.stall_mm:g} mm in {window:g} s at "
+                     f"{disp:.3f} mm: its part ends there, not at {disp + shift:.3f} mm")
+            return  # the hand-over below takes it (the part is now full)
+        # the last wire: its loop capped at the (smoothed) duty of its best displacement
+        cap = w.best_duty
+        w.pi.out_max, w.capped = cap, True
+        w.pi.start(ref, disp, min(w.duty, cap))
+        self._ev(k, "stall", t, f"gained under {s.stall_mm:g} mm in {window:g} s at "
+                 f"{disp:.3f} mm (reference {ref:.3f} mm): its loop capped at {cap:.1f} counts")
 
     def _catch(self, k: int, w: _W, r: float, t: float) -> None:
         """Settling -> holding at the martensite start (the PRFC catch rule)."""

@@ -373,6 +373,13 @@ class PRDFCCfg(Strict):
     hold_cap_factor: Annotated[float, Field(ge=1, le=3)] | None = Field(
         None, description="cap a wire's hold duty at this times its hold_start_duty (the "
         "commissioned balance duty; also under hold.max_duty); None: no such cap")
+    stall_s: Annotated[float, Field(ge=0, le=120)] = Field(
+        0.0, description="a tracking wire that gains under stall_mm over this long while the "
+        "reference asks for more has stalled: it hands over there (the last wire: its loop "
+        "is capped), s; 0: off")
+    stall_mm: Annotated[float, Field(gt=0, le=0.5)] = 0.005
+    stall_last_s: Annotated[float, Field(gt=0, le=120)] = Field(
+        3.0, description="the last wire's stall window, s (its loop is then capped)")
     hysteresis_ohm: Annotated[float, Field(ge=0, le=0.05)] = 0.002
     detect_tau_s: Annotated[float, Field(gt=0, le=10)] = 1.0
     settle_timeout_s: Annotated[float, Field(gt=0, le=600)] = 40.0

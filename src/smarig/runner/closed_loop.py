@@ -167,6 +167,9 @@ def build_prdfc(c: PRDFCCfg, loaded: LoadedRecipe) -> Controller:
         hold_start_duty=tuple(c.hold_start_duty.get(n, float("nan"))
                               for n in names),
         hold_warm_start=c.hold_warm_start,
+        stall_s=c.stall_s,
+        stall_mm=c.stall_mm,
+        stall_last_s=c.stall_last_s,
         hysteresis_ohm=c.hysteresis_ohm,
         detect_tau_s=c.detect_tau_s,
         settle_timeout_s=c.settle_timeout_s,
