@@ -144,3 +144,24 @@ def test_threaded_batch_is_the_serial_batch_to_the_last_bit():
     kernel.run_wires_threads(*b, 0.05, d, 10, rb, 3)  # blocks of 3, 3 and 1 wires
     assert np.array_equal(ra, rb)
     assert all(np.array_equal(x, y, equal_nan=True) for x, y in zip(a, b, strict=True))
+
+
+def test_compiled_and_pure_python_kernels_agree_on_a_graded_wire():
+    from dataclasses import replace
+
+    ref = kernel.reference()
+    wires = [
+        replace(preset("sma1_nodes"), n_nodes=12, node_grading=1.5),
+        replace(preset("sma2_nodes"), n_nodes=11, node_grading=1.8, ambient_c=28.0),
+    ]
+    params = RIG_PRESETS["sma1"]
+    a = kernel.build(wires, params)
+    b = ref.build(wires, params)
+    assert a[0][0, kernel.P_GRADED] == 1.0
+    worst = 0.0
+    for dt, d in _schedule(5, 1500, len(wires)):
+        kernel.step_wires(*a, dt, d)
+        ref.step_wires(*b, dt, d)
+        for x, y in ((a[1], b[1]), (a[2], b[2]), (a[3], b[3])):
+            worst = max(worst, float(np.max(np.abs(x - y) / (np.abs(y) + 1e-12))))
+    assert worst < 1e-9

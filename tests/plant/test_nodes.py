@@ -160,3 +160,120 @@ def test_spread_lengthens_the_cooling_stroke():
         r = fastsim.binary([w], RIG, 0, 5.0)
         tdf.append(cycle_figures(r.t_s, r.disp_mm, 5.0, 10.0).T_df_s)
     assert tdf[1] > tdf[0] + 3.0, tdf
+
+
+# ---------------------------------------------------------------- the graded mesh
+GRADED = {"n_nodes": 12, "node_grading": 1.5}
+
+
+def test_node_lengths_grow_geometrically_from_both_ends():
+    from smarig.plant.kernel import node_lengths
+
+    assert np.array_equal(node_lengths(24, 1.0), np.full(24, 1.0 / 24))
+    for nn, g in ((12, 1.5), (11, 1.8), (2, 2.0)):
+        f = node_lengths(nn, g)
+        assert f.sum() == pytest.approx(1.0, abs=1e-15)
+        assert np.allclose(f, f[::-1], rtol=1e-15)  # symmetric about the middle
+        half = f[: (nn + 1) // 2]
+        assert np.allclose(half[1:] / half[:-1], g)
+    # 12 nodes graded 1.5 along 140 mm: 3.37 mm at the clamps (the ends' thermal length
+    # is about 5.6 mm), 25.6 mm in the middle
+    f = node_lengths(12, 1.5) * 140.0
+    assert f[0] == pytest.approx(3.37, abs=0.01) and f[5] == pytest.approx(25.58, abs=0.01)
+
+
+def test_graded_shifts_tile_the_uniform_spread_by_length():
+    from smarig.plant.kernel import node_lengths, node_shifts
+
+    for nn, g in ((12, 1.5), (11, 1.8), (24, 1.2)):
+        f = node_lengths(nn, g)
+        d = node_shifts(nn, 4.0, g)
+        assert abs(float(np.sum(f * d))) < 1e-12  # zero mean by length
+        # sorted by offset, each node's share of [-4, 4] is its share of the length and
+        # its offset is the middle of that share: the length below any share boundary is
+        # the uniform distribution's
+        i = np.argsort(d)
+        upper = -4.0 + 8.0 * np.cumsum(f[i])
+        assert np.allclose(d[i], upper - 4.0 * f[i]) and upper[-1] == pytest.approx(4.0)
+        # not ordered along the wire, nor by node length
+        assert abs(np.corrcoef(np.arange(nn), d)[0, 1]) < 0.3
+        assert abs(np.corrcoef(f, np.abs(d))[0, 1]) < 0.5
+    # grading 1.0 is the equal nodes' formula to the last bit
+    assert np.array_equal(node_shifts(24, 4.0, 1.0), node_shifts(24, 4.0))
+
+
+def test_node_grading_is_checked():
+    from smarig.errors import PlantError
+
+    for bad in (0.9, 5.0, float("nan"), True):
+        with pytest.raises(PlantError, match="node_grading"):
+            replace(preset(A), node_grading=bad)
+
+
+def test_graded_constants_follow_the_node_lengths():
+    """Heat capacity, latent heat, surface, Joule share and the conductances of each node
+    are its length's; their sums are the wire's."""
+    from smarig.plant import kernel
+
+    w = replace(preset(A), **GRADED)
+    P, S, E, OUT = kernel.build([w], RIG)
+    f = kernel.node_lengths(12, 1.5)
+    s = S[0, :12]
+    assert P[0, kernel.P_GRADED] == 1.0
+    assert np.allclose(s[:, kernel.S_WK], f, rtol=1e-15)
+    assert s[:, kernel.S_CAPK].sum() == pytest.approx(w.heat_capacity_j_k, rel=1e-14)
+    assert s[:, kernel.S_LMK].sum() == pytest.approx(w.latent_heat_j_kg * w.mass_kg, rel=1e-14)
+    assert s[:, kernel.S_AREAK].sum() == pytest.approx(w.surface_m2, rel=1e-14)
+    ka = w.conductivity_w_mk * w.area_m2
+    gap = 0.5 * (f[:-1] + f[1:]) * w.length_m  # node centre to node centre
+    assert np.allclose(s[:-1, kernel.S_GR], ka / gap, rtol=1e-14) and s[-1, kernel.S_GR] == 0.0
+    g_half = ka / (0.5 * f[0] * w.length_m)
+    assert P[0, kernel.P_GE] == pytest.approx(1.0 / (1.0 / g_half + 1.0 / w.end_contact_w_k))
+    # the uniform mesh keeps its scalars, bit for bit
+    P1, S1, _, _ = kernel.build([preset(A)], RIG)
+    assert P1[0, kernel.P_GRADED] == 0.0
+    assert np.all(S1[0, :24, kernel.S_CAPK] == P1[0, kernel.P_CAP])
+    assert np.all(S1[0, :24, kernel.S_WK] == 1.0 / 24)
+
+
+def test_a_barely_graded_wire_is_the_uniform_wire():
+    """The graded code path (length weights) with a grading of 1 + 1e-9 gives the uniform
+    path's numbers to 1e-6: the two paths are the same physics."""
+    wires = [preset(A), preset(B)]
+    near = [replace(w, node_grading=1.0 + 1e-9) for w in wires]
+    a = fastsim.binary(wires, RIG, 0, 5.0, post_s=40.0)
+    b = fastsim.binary(near, RIG, 0, 5.0, post_s=40.0)
+    assert np.max(np.abs(a.disp_mm - b.disp_mm)) < 1e-6
+    assert np.max(np.abs(a.r_ohm - b.r_ohm)) < 1e-6
+    assert np.max(np.abs(a.temperature_c - b.temperature_c)) < 1e-5
+
+
+@pytest.fixture(scope="module")
+def converged():
+    """SMA1's binary figures (maximum, T_cd) and SMA2's 3 s cycle on 12 graded nodes, 24 and
+    48 equal nodes."""
+    out = {}
+    for key, kw in (("graded", GRADED), ("24", {"n_nodes": 24}), ("48", {"n_nodes": 48})):
+        wires = [replace(preset(A), **kw), replace(preset(B), **kw)]
+        row = {}
+        for h in (4.0, 6.0, 10.0):
+            r = fastsim.binary(wires, RIG, 0, h, post_s=100.0)
+            row[h] = cycle_figures(r.t_s, r.disp_mm, 5.0, 5.0 + h)
+        r = fastsim.binary(wires, RIG, 1, 3.0, post_s=200.0)
+        row["sma2"] = cycle_figures(r.t_s, r.disp_mm, 5.0, 8.0)
+        out[key] = row
+    return out
+
+
+def test_twelve_graded_nodes_give_the_fine_wire(converged):
+    """12 nodes graded 1.5 are as close to 48 equal nodes as the 24 equal nodes are, or
+    closer (docs/simulator.md, Thermal: measured figures)."""
+    g, u24, fine = converged["graded"], converged["24"], converged["48"]
+    for h in (4.0, 6.0, 10.0):
+        assert g[h].max_disp_mm == pytest.approx(fine[h].max_disp_mm, abs=0.008), h
+        assert g[h].T_cd_s == pytest.approx(fine[h].T_cd_s, abs=0.4), h
+    assert g["sma2"].max_disp_mm == pytest.approx(fine["sma2"].max_disp_mm, abs=0.008)
+    assert g["sma2"].cycle_s == pytest.approx(fine["sma2"].cycle_s, abs=1.0)
+    # the 24 equal nodes are further off in the long pulses' maximum and SMA2's cycle
+    assert abs(u24[10.0].max_disp_mm - fine[10.0].max_disp_mm) > 0.015
+    assert abs(u24["sma2"].cycle_s - fine["sma2"].cycle_s) > 1.5

@@ -45,6 +45,7 @@ _NOT_FITTABLE = {
     "diameter_m",
     "length_m",
     "n_nodes",
+    "node_grading",
 }
 
 

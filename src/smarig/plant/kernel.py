@@ -134,7 +134,8 @@ P_RS = 64  # shunt + r_ds_on + series, ohm
 P_SUB = 65  # longest internal step, s
 P_NN = 66  # number of wire nodes (as float)
 P_SPREAD = 67  # half-width of the nodes' transformation-temperature spread, K
-NP = 68
+P_GRADED = 68  # 1.0: the nodes have their own lengths (S_CAPK .. S_GR; see node_lengths), else 0.0
+NP = 69
 MAX_INC = 8
 
 # ---------------------------------------------------------------- state indices
@@ -149,7 +150,13 @@ S_TII = 7
 S_MSEFF = 8
 S_XITOP = 9
 S_SHIFT = 10  # this node's transformation-temperature offset, K (constant; see node_shifts)
-NS = 11
+# constants of node k from its length (kernel.node_lengths; the uniform mesh: P_CAP .. P_GN)
+S_CAPK = 11  # heat capacity, J/K
+S_LMK = 12  # latent heat of a full transformation, J
+S_AREAK = 13  # convective surface, m^2
+S_WK = 14  # length / wire length: its share of the Joule heat, resistance, stroke and strain
+S_GR = 15  # conductance to node k + 1, W/K (0 for the last node)
+NS = 16
 
 O_R = 0
 O_T = 1
@@ -446,16 +453,22 @@ def _outputs(P: np.ndarray, S: np.ndarray, E: np.ndarray, OUT: np.ndarray, w: in
     amb = P[w, P_AMB]
     alm = P[w, P_ALM]
     ala = P[w, P_ALA]
+    # a graded wire weighs each node by its length (S_WK, summing to 1); the uniform one
+    # sums and divides by nn (wk = 1.0 changes no bit)
+    graded = P[w, P_GRADED] != 0.0
+    wk = 1.0
     for k in range(nn):
         t = S[w, k, S_T]
         xi = S[w, k, S_XI]
-        rsum += _node_r(P, w, t, xi) - rl0
-        tsum += t
-        xsum += xi
-        exp += (alm * (1.0 - xi) + ala * xi) * (t - amb)
+        if graded:
+            wk = S[w, k, S_WK]
+        rsum += wk * (_node_r(P, w, t, xi) - rl0)
+        tsum += wk * t
+        xsum += wk * xi
+        exp += wk * ((alm * (1.0 - xi) + ala * xi) * (t - amb))
         if t > tmax:
             tmax = t
-    inv = 1.0 / nn
+    inv = 1.0 if graded else 1.0 / nn
     if nn == 1 and P[w, P_ALEAD] == 0.0:
         OUT[w, O_R] = _node_r(P, w, S[w, 0, S_T], S[w, 0, S_XI])  # the lumped form, to the last bit
     else:
@@ -493,14 +506,10 @@ def advance_wire(
     sub = P[w, P_SUB]
     n = 1 if dt <= sub else int(math.ceil(dt / sub))
     h = dt / n
-    cap = P[w, P_CAP]
-    lm = P[w, P_LM]
     amb = P[w, P_AMB]
     h0 = P[w, P_H0]
     hs = P[w, P_HS]
     hmin = P[w, P_HMIN]
-    area = P[w, P_AREA]
-    gn = P[w, P_GN]
     rl0 = P[w, P_RLEAD]
     a_s = P[w, P_AS]
     a_f = P[w, P_AF]
@@ -510,7 +519,6 @@ def advance_wire(
     sa = P[w, P_SA]
     rm = P[w, P_RM]
     sm = P[w, P_SM]
-    inv = 1.0 / nn
     for _ in range(n):
         r_tap = OUT[w, O_R]
         i = P[w, P_V] / (r_tap + P[w, P_RS])
@@ -527,9 +535,15 @@ def advance_wire(
             q0 = ge * (S[w, 0, S_T] - e0)
             q1 = ge * (S[w, nn - 1, S_T] - e1)
         t_left = 0.0  # start-of-step temperature of node k - 1
+        g_left = 0.0  # conductance between node k - 1 and node k
         for k in range(nn):
             t = S[w, k, S_T]
-            pk = i2d * (_line_r(rref, ra, sa, rm, sm, t, S[w, k, S_XI]) - rl0) * inv
+            # the node's own constants (S_CAPK .. S_GR: on the uniform mesh P_CAP, P_LM,
+            # P_AREA, 1 / nn and P_GN, the same bits)
+            cap = S[w, k, S_CAPK]
+            lm = S[w, k, S_LMK]
+            g_right = S[w, k, S_GR]
+            pk = i2d * (_line_r(rref, ra, sa, rm, sm, t, S[w, k, S_XI]) - rl0) * S[w, k, S_WK]
             dtk = t - amb
             hc = h0 + hs * dtk
             if hc < hmin:
@@ -537,18 +551,19 @@ def advance_wire(
             if nn > 1 or ends:
                 cond = 0.0
                 if k > 0:
-                    cond += gn * (t_left - t)
+                    cond += g_left * (t_left - t)
                 if k < nn - 1:
-                    cond += gn * (S[w, k + 1, S_T] - t)
+                    cond += g_right * (S[w, k + 1, S_T] - t)
                 if ends:
                     if k == 0:
                         cond -= q0
                     if k == nn - 1:
                         cond -= q1
-                ek = h * (pk - hc * area * dtk + cond)
+                ek = h * (pk - hc * S[w, k, S_AREAK] * dtk + cond)
             else:
-                ek = h * (pk - hc * area * dtk)
+                ek = h * (pk - hc * S[w, k, S_AREAK] * dtk)
             t_left = t
+            g_left = g_right
             t1 = t + ek / cap
             # a cooling step of a node engaged on heating starts its cooling loop first
             cooling = t1 < t if (lm > 0.0 and t1 != t) else False
@@ -850,10 +865,13 @@ def pack(wire: Any, rig: Any) -> np.ndarray:
     p[P_HMIN] = 0.5 * wire.h0_w_m2k
     dx = wire.length_m / nn
     p[P_GN] = wire.conductivity_w_mk * wire.area_m2 / dx
+    graded = nn > 1 and wire.node_grading != 1.0
+    p[P_GRADED] = 1.0 if graded else 0.0
     # end node to the middle of the first wire node (half a node of wire), in series
     # with the crimp's own contact conductance
     if ends:
-        g_half = wire.conductivity_w_mk * wire.area_m2 / (0.5 * dx)
+        dx0 = wire.length_m * node_lengths(nn, wire.node_grading)[0] if graded else dx
+        g_half = wire.conductivity_w_mk * wire.area_m2 / (0.5 * dx0)
         p[P_GE] = 1.0 / (1.0 / g_half + 1.0 / wire.end_contact_w_k)
     p[P_CE] = wire.end_heat_capacity_j_k
     p[P_GF] = wire.end_frame_w_k
@@ -895,24 +913,57 @@ def pack(wire: Any, rig: Any) -> np.ndarray:
     return p
 
 
-def node_shifts(nn: int, spread_k: float) -> np.ndarray:
+def node_lengths(nn: int, grading: float = 1.0) -> np.ndarray:
+    """Length of each of ``nn`` wire nodes as a fraction of the wire (they sum to 1).
+
+    Node k's length is proportional to ``grading ** min(k, nn - 1 - k)``: a
+    geometric growth from both ends to the middle, symmetric about it. 1.0:
+    equal nodes.
+    """
+    if nn <= 1 or grading == 1.0:
+        return np.full(nn, 1.0 / nn)
+    k = np.arange(nn)
+    raw = float(grading) ** np.minimum(k, nn - 1 - k)
+    return np.asarray(raw / raw.sum(), dtype=float)
+
+
+def _golden_order(nn: int) -> np.ndarray:
+    """m = (a k) mod nn, a the integer nearest 0.618 nn coprime to nn (a golden-ratio stride)."""
+    a = max(1, int(round(0.6180339887498949 * nn)))
+    while math.gcd(a, nn) != 1:
+        a += 1
+    return (a * np.arange(nn)) % nn
+
+
+def node_shifts(nn: int, spread_k: float, grading: float = 1.0) -> np.ndarray:
     """Transformation-temperature offset of each of ``nn`` nodes, K.
 
-    The offsets are the evenly spaced values spread (-1 + (2 m + 1) / nn), m = 0 ..
-    nn - 1 (mean 0, uniform over +-spread), put on the nodes in the order m = (a k)
-    mod nn with a the integer nearest 0.618 nn that is coprime to nn (a
-    golden-ratio stride): neighbouring nodes get unrelated offsets, so the spread is
-    not tied to the ends' cooling. A one-node wire has none.
+    Equal nodes (``grading`` 1.0): the offsets are the evenly spaced values spread
+    (-1 + (2 m + 1) / nn), m = 0 .. nn - 1 (mean 0, uniform over +-spread), put on
+    the nodes in the order m = (a k) mod nn with a the integer nearest 0.618 nn that
+    is coprime to nn (a golden-ratio stride): neighbouring nodes get unrelated
+    offsets, so the spread is not tied to the ends' cooling. A one-node wire has none.
+
+    Graded nodes (:func:`node_lengths`): the same order m, but node m's offset
+    covers a share of [-spread, +spread] equal to its share of the wire's length,
+    the nodes laid along it in the order of m; its offset is the middle of its
+    share. By length the offsets then tile the uniform distribution: their
+    length-weighted mean is 0, and the length of wire whose offset lies below any
+    share boundary is the uniform's (for equal nodes this is the formula above).
     """
     out = np.zeros(nn)
     if nn <= 1 or spread_k == 0.0:
         return out
-    a = max(1, int(round(0.6180339887498949 * nn)))
-    while math.gcd(a, nn) != 1:
-        a += 1
-    for k in range(nn):
-        m = (a * k) % nn
-        out[k] = spread_k * (-1.0 + (2.0 * m + 1.0) / nn)
+    order = _golden_order(nn)
+    if grading == 1.0:
+        for k in range(nn):
+            m = order[k]
+            out[k] = spread_k * (-1.0 + (2.0 * m + 1.0) / nn)
+        return out
+    f = node_lengths(nn, grading)
+    by_m = np.argsort(order)  # by_m[m] = the node with order m
+    below = np.concatenate(([0.0], np.cumsum(f[by_m])[:-1]))  # wire share laid before node m
+    out[by_m] = spread_k * (-1.0 + 2.0 * below + f[by_m])
     return out
 
 
@@ -922,8 +973,25 @@ def init_state(
     """Rest state of wire ``w`` at its ambient (xi0 clipped to the envelope), as the kinetics' PhaseState."""
     nn = int(P[w, P_NN])
     t0 = wire.ambient_c
-    shifts = node_shifts(nn, wire.ttr_spread_k)
+    graded = P[w, P_GRADED] != 0.0
+    grading = wire.node_grading if graded else 1.0
+    shifts = node_shifts(nn, wire.ttr_spread_k, grading)
+    f = node_lengths(nn, grading)
+    ka = wire.conductivity_w_mk * wire.area_m2
     for k in range(nn):
+        if graded:
+            S[w, k, S_CAPK] = wire.heat_capacity_j_k * f[k]
+            S[w, k, S_LMK] = wire.latent_heat_j_kg * wire.mass_kg * f[k]
+            S[w, k, S_AREAK] = wire.surface_m2 * f[k]
+            S[w, k, S_WK] = f[k]
+            dxk = 0.5 * (f[k] + f[k + 1]) * wire.length_m if k < nn - 1 else 0.0
+            S[w, k, S_GR] = ka / dxk if k < nn - 1 else 0.0
+        else:  # the uniform mesh's scalars, bit for bit
+            S[w, k, S_CAPK] = P[w, P_CAP]
+            S[w, k, S_LMK] = P[w, P_LM]
+            S[w, k, S_AREAK] = P[w, P_AREA]
+            S[w, k, S_WK] = 1.0 / nn
+            S[w, k, S_GR] = P[w, P_GN] if k < nn - 1 else 0.0
         d = shifts[k]
         lo = _cosf((t0 - d - wire.as_c) / (wire.af_c - wire.as_c))
         hi = _cosf((t0 - d - wire.mf_c) / (wire.ms_c - wire.mf_c))

@@ -111,6 +111,14 @@ class WireParams:
         evenly spread over +-ttr_spread_k in an order unrelated to the position
         (``kernel.node_shifts``). 0: every node transforms at the same temperatures.
         Needs ``n_nodes`` > 1.
+    node_grading : float
+        Length ratio of neighbouring wire nodes from each end towards the middle
+        (``kernel.node_lengths``): node k's length grows as node_grading ** min(k,
+        n_nodes - 1 - k), so the nodes are short at the clamps, where the ends cool
+        the wire over a few millimetres, and long in the middle. 1.0 (the default):
+        equal nodes. Each node's heat capacity, latent heat, surface, Joule share,
+        conductances and share of the outputs follow its length, and the
+        transformation-temperature offsets are spread by length.
     """
 
     name: str = "wire"
@@ -156,6 +164,7 @@ class WireParams:
     lead_heat_fraction: float = 0.3
     lead_tcr_per_k: float = 3.9e-3
     ttr_spread_k: float = 0.0
+    node_grading: float = 1.0
 
     def __post_init__(self) -> None:
         where = f"WireParams({self.name!r})"
@@ -217,6 +226,9 @@ class WireParams:
             or not 1 <= self.n_nodes <= 64
         ):
             raise PlantError(f"{where}: n_nodes: expected an integer 1..64, got {self.n_nodes!r}")
+        g = self.node_grading
+        if not (isinstance(g, (int, float)) and not isinstance(g, bool) and 1.0 <= g <= 4.0):
+            raise PlantError(f"{where}: node_grading: expected a number in [1, 4], got {g!r}")
         for key in ("conductivity_w_mk", "end_contact_w_k", "end_frame_w_k"):
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
