@@ -383,12 +383,19 @@ def _enthalpy_root(
         # the branch there again)
         return t1, True, xh, tg
     span = t1 - t
-    sl = dx / span if (dx > 0.0 and span != 0.0) else 0.0
-    c = t + e / (cap + lm * sl)
-    bc, xh, tg = _branch(a_s, a_f, mf, mseff, top, xi0, c, heating)
-    gc = cap * (c - t) + lm * (bc - xi0) - e
-    tol = 1e-4 * (abs(e) + 1e-12)
     g1 = cap * span + lm * dx - e
+    if dx > 0.0 and span != 0.0:
+        sl = dx / span
+        c = t + e / (cap + lm * sl)
+        bc, xh, tg = _branch(a_s, a_f, mf, mseff, top, xi0, c, heating)
+        gc = cap * (c - t) + lm * (bc - xi0) - e
+    else:
+        # no slope (a fraction that falls, mostly: the cooling branch): the first trial
+        # point t + e / (cap + lm * 0) is the caller's t1 to the last bit, so the branch
+        # there is the one above (xh, tg) and its residual is g1; not evaluated again
+        c = t1
+        gc = g1
+    tol = 1e-4 * (abs(e) + 1e-12)
     if not (abs(gc) > tol and abs(g1) > tol and e != 0.0 and (g1 > 0.0) == (e > 0.0)):
         return c, True, xh, tg
     a = t
