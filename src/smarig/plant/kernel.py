@@ -439,12 +439,18 @@ def _node_r(P: np.ndarray, w: int, t: float, xi: float) -> float:
 
 
 @_jit
-def _lead_r(P: np.ndarray, E: np.ndarray, w: int) -> float:
-    if P[w, P_GE] > 0.0:
-        te = 0.5 * (E[w, 0] + E[w, 1])
+def _lead_rf(rlead: float, alead: float, rref: float, ge: float, e0: float, e1: float) -> float:
+    """Lead resistance at end-node temperatures ``e0``, ``e1`` (floats: see _update's note)."""
+    if ge > 0.0:
+        te = 0.5 * (e0 + e1)
     else:
-        te = P[w, P_RREF]
-    return P[w, P_RLEAD] * (1.0 + P[w, P_ALEAD] * (te - P[w, P_RREF]))
+        te = rref
+    return rlead * (1.0 + alead * (te - rref))
+
+
+@_jit
+def _lead_r(P: np.ndarray, E: np.ndarray, w: int) -> float:
+    return _lead_rf(P[w, P_RLEAD], P[w, P_ALEAD], P[w, P_RREF], P[w, P_GE], E[w, 0], E[w, 1])
 
 
 @_jit
@@ -526,6 +532,10 @@ def advance_wire(
     sa = P[w, P_SA]
     rm = P[w, P_RM]
     sm = P[w, P_SM]
+    alm = P[w, P_ALM]
+    ala = P[w, P_ALA]
+    alead = P[w, P_ALEAD]
+    graded = P[w, P_GRADED] != 0.0
     for _ in range(n):
         r_tap = OUT[w, O_R]
         i = P[w, P_V] / (r_tap + P[w, P_RS])
@@ -538,7 +548,7 @@ def advance_wire(
         if ends:
             e0 = E[w, 0]
             e1 = E[w, 1]
-            p_lead = i2d * _lead_r(P, E, w) * P[w, P_LEADHEAT] * 0.5
+            p_lead = i2d * _lead_rf(rl0, alead, rref, ge, e0, e1) * P[w, P_LEADHEAT] * 0.5
             q0 = ge * (S[w, 0, S_T] - e0)
             q1 = ge * (S[w, nn - 1, S_T] - e1)
         t_left = 0.0  # start-of-step temperature of node k - 1
@@ -619,7 +629,34 @@ def advance_wire(
             gf = P[w, P_GF]
             E[w, 0] = e0 + h * (p_lead + q0 - gf * (e0 - amb)) / ce
             E[w, 1] = e1 + h * (p_lead + q1 - gf * (e1 - amb)) / ce
-        _outputs(P, S, E, OUT, w)
+        # _outputs written out (the same operations in the same order): a call that
+        # takes the four arrays costs their reference counts every step
+        rsum = 0.0
+        tsum = 0.0
+        xsum = 0.0
+        exp = 0.0
+        tmax = -1e300
+        wo = 1.0
+        for k in range(nn):
+            t = S[w, k, S_T]
+            xi = S[w, k, S_XI]
+            if graded:
+                wo = S[w, k, S_WK]
+            rsum += wo * (_line_r(rref, ra, sa, rm, sm, t, xi) - rl0)
+            tsum += wo * t
+            xsum += wo * xi
+            exp += wo * ((alm * (1.0 - xi) + ala * xi) * (t - amb))
+            if t > tmax:
+                tmax = t
+        inv = 1.0 if graded else 1.0 / nn
+        if nn == 1 and alead == 0.0:
+            OUT[w, O_R] = _line_r(rref, ra, sa, rm, sm, S[w, 0, S_T], S[w, 0, S_XI])
+        else:
+            OUT[w, O_R] = rsum * inv + _lead_rf(rl0, alead, rref, ge, E[w, 0], E[w, 1])
+        OUT[w, O_T] = tsum * inv
+        OUT[w, O_XI] = xsum * inv
+        OUT[w, O_U] = P[w, P_STROKE] * xsum * inv - P[w, P_LEN] * exp * inv
+        OUT[w, O_TMAX] = tmax
 
 
 @_jit
