@@ -19,7 +19,9 @@ Figures (keys of ``smarig bench --json``):
   number.
 - ``rig_loop_speedup``: one two-wire ``sma1,sma2`` rig with the time loop in
   the kernel; floor 20,000. ``rig_loop_speedup_lumped`` (two lumped wires) and
-  ``rig_loop_speedup_nodes`` (``sma1_nodes,sma2_nodes``) beside it.
+  ``rig_loop_speedup_nodes`` (``sma1_nodes,sma2_nodes``) beside it, and
+  ``rig_loop_speedup_nodes_graded``: the node wires on the graded mesh of
+  ``smarig.plant.bench.GRADED_NODES`` (12 nodes, ``node_grading`` 1.5).
 - ``loop_speedup_lumped``, ``loop_speedup_nodes`` and ``loop_ratio_vs_lumped``:
   the whole sim:// loop on two ``lumped`` wires and on the two node wires in
   the same run, and their ratio (floor 0.95: the node wires must not slow the
@@ -126,6 +128,9 @@ def run_all(duration_s: float = 600.0) -> dict[str, Any]:
     out["rig_loop_speedup"] = float(plant_bench.rig_loop_speedup(("sma1", "sma2")))
     out["rig_loop_speedup_nodes"] = float(
         plant_bench.rig_loop_speedup(("sma1_nodes", "sma2_nodes"))
+    )
+    out["rig_loop_speedup_nodes_graded"] = float(
+        plant_bench.rig_loop_speedup(("sma1_nodes", "sma2_nodes"), **plant_bench.GRADED_NODES)
     )
     out["rig_loop_speedup_lumped"] = float(plant_bench.rig_loop_speedup(("lumped", "lumped")))
     lumped = loop_bench(duration_s, wires="lumped,lumped")

@@ -6,7 +6,8 @@
   through the ADC); simulated seconds per wall-clock second.
 - :func:`rig_loop_speedup`: the same two-wire rig's physics with the time
   loop inside the kernel (no sensor reads); simulated seconds per wall second.
-  Floor: 20,000.
+  Floor: 20,000. Keyword overrides change the node wires' fields (those with
+  ``n_nodes`` > 1), e.g. :data:`GRADED_NODES`, the graded mesh of the node wires.
 - :func:`batch_wire_seconds_per_s`: ``n_wires`` independent wires of one
   preset stepped at 50 ms with varied duties, the time loop inside the
   kernel; wire-seconds simulated per wall-clock second. Floor: 1e6 with 1000
@@ -26,11 +27,17 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
 from smarig.plant.params import RIG_PRESETS, preset
 from smarig.plant.rig import Rig
+
+#: The graded mesh measured for the node wires (docs/simulator.md, Thermal): 12 nodes
+#: growing 1.5x per node from each clamp, 3.4 mm at the clamps, 25.6 mm in the middle.
+GRADED_NODES: dict[str, Any] = {"n_nodes": 12, "node_grading": 1.5}
 
 
 def plant_speedup(
@@ -65,15 +72,24 @@ def _schedule(n_steps: int, n_wires: int, dt: float) -> np.ndarray:
     return np.where((t % 50.0) < 5.0, 1.0, 0.022)
 
 
-def _run(names: list[str], sim_s: float, repeats: int, block: int = 0) -> float:
+def _run(
+    names: list[str],
+    sim_s: float,
+    repeats: int,
+    block: int = 0,
+    node_overrides: dict[str, Any] | None = None,
+) -> float:
     """Best simulated seconds per wall second; ``block`` > 0: the wires in blocks of that
-    many on numba's threads (:func:`smarig.plant.kernel.run_wires_threads`)."""
+    many on numba's threads (:func:`smarig.plant.kernel.run_wires_threads`);
+    ``node_overrides``: fields replaced in the wires of more than one node."""
     from smarig.plant import kernel
 
     dt = 0.05
     n = int(sim_s / dt)
     duties = _schedule(n, len(names), dt)
     wires = [preset(x) for x in names]
+    if node_overrides:
+        wires = [replace(w, **node_overrides) if w.n_nodes > 1 else w for w in wires]
     rig = RIG_PRESETS.get(names[0], RIG_PRESETS["sma1"])
     rec = np.empty((0, len(names), kernel.NO))
     best = 0.0
@@ -89,10 +105,14 @@ def _run(names: list[str], sim_s: float, repeats: int, block: int = 0) -> float:
 
 
 def rig_loop_speedup(
-    wires: tuple[str, ...] = ("sma1", "sma2"), sim_s: float = 400.0, repeats: int = 3
+    wires: tuple[str, ...] = ("sma1", "sma2"),
+    sim_s: float = 400.0,
+    repeats: int = 3,
+    **node_overrides: Any,
 ) -> float:
-    """Simulated seconds per wall second of a rig's physics with the time loop in the kernel."""
-    return _run(list(wires), sim_s, repeats)
+    """Simulated seconds per wall second of a rig's physics with the time loop in the kernel
+    (``node_overrides``: WireParams fields replaced in the wires of more than one node)."""
+    return _run(list(wires), sim_s, repeats, node_overrides=node_overrides)
 
 
 def batch_wire_seconds_per_s(
