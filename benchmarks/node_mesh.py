@@ -104,11 +104,17 @@ def markdown(res: dict[str, dict[str, float]], ref: str, rates: dict[str, float]
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--meshes", default="12:1.5,24,48,64",
-                    help="comma-separated meshes N or N:G (default 12:1.5,24,48,64)")
+    ap.add_argument(
+        "--meshes",
+        default="12:1.5,24,48,64",
+        help="comma-separated meshes N or N:G (default 12:1.5,24,48,64)",
+    )
     ap.add_argument("--ref", default="48", help="the mesh the others are compared with")
-    ap.add_argument("--ambients", default="24",
-                    help="comma-separated ambients, °C, for the cycle times (default 24)")
+    ap.add_argument(
+        "--ambients",
+        default="24",
+        help="comma-separated ambients, °C, for the cycle times (default 24)",
+    )
     ap.add_argument("--no-speed", action="store_true", help="skip the speed runs")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
