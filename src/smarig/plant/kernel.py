@@ -21,7 +21,10 @@ to the frame (at ambient). Per wire:
 
 - ``P[w, :]``: parameters (indices ``P_*`` below), built by :func:`pack`;
 - ``S[w, k, :]``: state of wire node k: temperature, austenite fraction and
-  the loop memory of the kinetics (indices ``S_*``);
+  the loop memory of the kinetics (indices ``S_*``), and its constants: its
+  transformation-temperature offset and, from its length (equal nodes, or
+  graded by ``node_grading``: :func:`node_lengths`), its heat capacity, latent
+  heat, surface, share of the wire and conductance to the next node;
 - ``E[w, 0:2]``: end-node temperatures;
 - ``OUT[w, :]``: per-wire outputs after each step (indices ``O_*``): tap
   resistance, mean temperature, mean fraction, free contraction.
@@ -92,6 +95,7 @@ if _PURE and not __name__.endswith("_kernel_ref"):
 
 # ---------------------------------------------------------------- parameter indices
 P_AMB = 0
+# P_CAP, P_LM, P_AREA, P_GN: of one of nn equal nodes (a graded wire's own are in S)
 P_CAP = 1  # heat capacity of one wire node, J/K
 P_LM = 2  # latent heat of a full transformation of one node, J
 P_AREA = 3  # convective surface of one node, m^2
@@ -440,7 +444,8 @@ def _node_r(P: np.ndarray, w: int, t: float, xi: float) -> float:
 
 @_jit
 def _lead_rf(rlead: float, alead: float, rref: float, ge: float, e0: float, e1: float) -> float:
-    """Lead resistance at end-node temperatures ``e0``, ``e1`` (floats: see _update's note)."""
+    """Lead resistance at end-node temperatures ``e0``, ``e1`` (plain floats: see the note
+    above :func:`_xh`)."""
     if ge > 0.0:
         te = 0.5 * (e0 + e1)
     else:
@@ -508,10 +513,12 @@ def advance_wire(
     step (Joule heat of its share of the wire resistance, convection, axial
     conduction from the start-of-step temperatures) is split between sensible
     and latent heat by the enthalpy root; the end nodes take the lead/contact
-    heat and conduct to the frame. :func:`step_wires` runs a wire of one node
-    without end nodes (the lumped model) through its own copy of this loop
-    with the node loop and the conduction terms taken out; the results are the
-    same to the last bit.
+    heat and conduct to the frame. Each node's heat capacity, latent heat,
+    surface, Joule share and conductances are its own (``S_CAPK`` .. ``S_GR``,
+    from its length); the outputs are length-weighted on a graded wire.
+    :func:`step_wires` runs a wire of one node without end nodes (the lumped
+    model) through its own copy of this loop with the node loop and the
+    conduction terms taken out; the results are the same to the last bit.
     """
     nn = int(P[w, P_NN])
     ge = P[w, P_GE]
@@ -1028,8 +1035,8 @@ def init_state(
             S[w, k, S_LMK] = wire.latent_heat_j_kg * wire.mass_kg * f[k]
             S[w, k, S_AREAK] = wire.surface_m2 * f[k]
             S[w, k, S_WK] = f[k]
-            dxk = 0.5 * (f[k] + f[k + 1]) * wire.length_m if k < nn - 1 else 0.0
-            S[w, k, S_GR] = ka / dxk if k < nn - 1 else 0.0
+            # to the next node through the wire between their centres
+            S[w, k, S_GR] = ka / (0.5 * (f[k] + f[k + 1]) * wire.length_m) if k < nn - 1 else 0.0
         else:  # the uniform mesh's scalars, bit for bit
             S[w, k, S_CAPK] = P[w, P_CAP]
             S[w, k, S_LMK] = P[w, P_LM]
