@@ -145,7 +145,7 @@ def test_a_node_with_a_higher_shift_transforms_later():
         rig.step(0.05, [1.0])
     inner = slice(3, w.n_nodes - 3)
     xi = rig.node_fractions(0)[inner]
-    d = node_shifts(w.n_nodes, w.ttr_spread_k)[inner]
+    d = node_shifts(w.n_nodes, w.ttr_spread_k, w.node_grading)[inner]
     t = rig.node_temperatures(0)[inner]
     assert np.ptp(xi) > 0.3  # 16 K of spread over a 30 K transformation
     assert np.corrcoef(d, xi)[0, 1] < -0.9
@@ -164,6 +164,7 @@ def test_spread_lengthens_the_cooling_stroke():
 
 # ---------------------------------------------------------------- the graded mesh
 GRADED = {"n_nodes": 12, "node_grading": 1.5}
+EQUAL24 = {"n_nodes": 24, "node_grading": 1.0}
 
 
 def test_node_lengths_grow_geometrically_from_both_ends():
@@ -230,7 +231,7 @@ def test_graded_constants_follow_the_node_lengths():
     g_half = ka / (0.5 * f[0] * w.length_m)
     assert P[0, kernel.P_GE] == pytest.approx(1.0 / (1.0 / g_half + 1.0 / w.end_contact_w_k))
     # the uniform mesh keeps its scalars, bit for bit
-    P1, S1, _, _ = kernel.build([preset(A)], RIG)
+    P1, S1, _, _ = kernel.build([replace(preset(A), **EQUAL24)], RIG)
     assert P1[0, kernel.P_GRADED] == 0.0
     assert np.all(S1[0, :24, kernel.S_CAPK] == P1[0, kernel.P_CAP])
     assert np.all(S1[0, :24, kernel.S_WK] == 1.0 / 24)
@@ -239,7 +240,7 @@ def test_graded_constants_follow_the_node_lengths():
 def test_a_barely_graded_wire_is_the_uniform_wire():
     """The graded code path (length weights) with a grading of 1 + 1e-9 gives the uniform
     path's numbers to 1e-6: the two paths are the same physics."""
-    wires = [preset(A), preset(B)]
+    wires = [replace(preset(A), **EQUAL24), replace(preset(B), **EQUAL24)]
     near = [replace(w, node_grading=1.0 + 1e-9) for w in wires]
     a = fastsim.binary(wires, RIG, 0, 5.0, post_s=40.0)
     b = fastsim.binary(near, RIG, 0, 5.0, post_s=40.0)
@@ -253,7 +254,8 @@ def converged():
     """SMA1's binary figures (maximum, T_cd) and SMA2's 3 s cycle on 12 graded nodes, 24 and
     48 equal nodes."""
     out = {}
-    for key, kw in (("graded", GRADED), ("24", {"n_nodes": 24}), ("48", {"n_nodes": 48})):
+    equal48 = {"n_nodes": 48, "node_grading": 1.0}
+    for key, kw in (("graded", GRADED), ("24", EQUAL24), ("48", equal48)):
         wires = [replace(preset(A), **kw), replace(preset(B), **kw)]
         row = {}
         for h in (4.0, 6.0, 10.0):
