@@ -313,3 +313,16 @@ def test_hello_pin_map_is_the_firmwares(n: int, pins: str) -> None:
     b = Bench(n_wires=n)
     line = format_hello(b.fw.hello())
     assert line.split(b",", 9)[9].split(b"*")[0].decode() == pins
+
+
+def test_a_pulse_over_a_whole_step_never_asks_the_plant_for_more_than_full_on() -> None:
+    # 115/255 + (1 - 115/255) x 477 / 477 is 1 + 2**-52 in floating point: the firmware
+    # clamps it (found by the hypothesis test above, through the fake plant's range check)
+    b = Bench()
+    fw = b.fw
+    fw.duties = [115, 115]
+    start = fw._plant_us
+    fw._pulse_windows = [(start, start + 2000), (start, start + 2000)]
+    fw._run_plant(start + 477)  # a step wholly inside both wires' pulses
+    dt, ds = b.plant.steps[-1]
+    assert dt == pytest.approx(477e-6) and ds == (1.0, 1.0)

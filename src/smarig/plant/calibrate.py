@@ -98,7 +98,11 @@ def load_figures(path: Path = FIGURES) -> tuple[list[Figure], dict[str, Any]]:
 
 #: Constants fixed by physics or by the rig, not fitted (docs/simulator.md).
 FIXED: dict[str, Any] = {
-    "n_nodes": 24,
+    # 12 nodes, 3.4 mm at the clamps growing 1.5x a node to 25.6 mm in the middle: the
+    # clamps' cooled ends resolved as by 48 equal nodes, at the cost of 12 (docs/simulator.md,
+    # "Graded nodes"; benchmarks/node_mesh.py)
+    "n_nodes": 12,
+    "node_grading": 1.5,
     "conductivity_w_mk": 15.0,  # NiTi: about 8.6 (martensite) to 18 (austenite) W/(m K)
     "end_contact_w_k": 0.2,
     # crimp and clamp contacts: about 25 mOhm at each end of the roughly 0.5 ohm of leads
@@ -524,7 +528,7 @@ def run(
 def _x_of(wires: dict[str, WireParams]) -> np.ndarray | None:
     """The parameter vector of presets that have the node structure (None: start from defaults)."""
     a, b = wires["sma1"], wires["sma2"]
-    if a.n_nodes != FIXED["n_nodes"]:
+    if a.n_nodes <= 1:  # a lumped wire: no node constants to start from
         return None
     x = [
         a.h0_w_m2k,

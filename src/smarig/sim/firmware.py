@@ -155,7 +155,8 @@ class PlantDriver:
             hi = b if b < t_us else t_us
             if hi > lo:
                 d = duties[j]
-                duties[j] = d + (1.0 - d) * (hi - lo) / span
+                # at most 1: d + (1 - d) rounds to 1 + 2**-52 for some counts (115 of 255)
+                duties[j] = min(1.0, d + (1.0 - d) * (hi - lo) / span)
         self.plant.step(span * 1e-6, duties)
         self._plant_us = t_us
 

@@ -63,3 +63,4 @@ end_frame_w_k: 0.01
 lead_heat_fraction: 0.3
 lead_tcr_per_k: 0.0039
 ttr_spread_k: 0.0
+node_grading: 1.0
