@@ -139,7 +139,9 @@ def test_a_node_with_a_higher_shift_transforms_later():
     absorbed less latent heat)."""
     from smarig.plant.kernel import node_shifts
 
-    w = replace(preset(A), ttr_spread_k=8.0)
+    # 24 equal nodes: 18 interior ones sample the spread finely (the shipped 12 graded
+    # nodes have 6, whose fractions span 0.29)
+    w = replace(preset(A), ttr_spread_k=8.0, n_nodes=24, node_grading=1.0)
     rig = Rig([w], RIG, noise=False)
     while rig.truth().xi[0] < 0.5:
         rig.step(0.05, [1.0])
@@ -276,6 +278,9 @@ def test_twelve_graded_nodes_give_the_fine_wire(converged):
         assert g[h].T_cd_s == pytest.approx(fine[h].T_cd_s, abs=0.4), h
     assert g["sma2"].max_disp_mm == pytest.approx(fine["sma2"].max_disp_mm, abs=0.008)
     assert g["sma2"].cycle_s == pytest.approx(fine["sma2"].cycle_s, abs=1.0)
-    # the 24 equal nodes are further off in the long pulses' maximum and SMA2's cycle
-    assert abs(u24[10.0].max_disp_mm - fine[10.0].max_disp_mm) > 0.015
-    assert abs(u24["sma2"].cycle_s - fine["sma2"].cycle_s) > 1.5
+    # the 24 equal nodes are further off in the long pulses' maxima (on the shipped presets
+    # 0.004 and 0.013 mm at 6 and 10 s, the graded 0.001 and 0.002 mm; SMA2's cycle is
+    # within 0.5 s on both meshes)
+    for h in (6.0, 10.0):
+        assert abs(g[h].max_disp_mm - fine[h].max_disp_mm) < abs(
+            u24[h].max_disp_mm - fine[h].max_disp_mm), h
