@@ -522,6 +522,7 @@ def run(
         write_presets(ws)
     if docs:
         replace_between_markers(Path(docs), table)
+        replace_between_markers(Path(docs), constants_table(ws), CONST_BEGIN, CONST_END)
     return 0
 
 
@@ -572,6 +573,45 @@ def _refit_keep_lines(
 
 MARK_BEGIN = "<!-- calibrate-presets:begin -->"
 MARK_END = "<!-- calibrate-presets:end -->"
+CONST_BEGIN = "<!-- calibrate-presets:constants:begin -->"
+CONST_END = "<!-- calibrate-presets:constants:end -->"
+
+
+def constants_table(ws: dict[str, WireParams]) -> str:
+    """The fitted constants of the node presets ``ws`` (sma1, sma2), with their bounds."""
+    bnd = {n: (lo, hi) for n, lo, hi, _ in SHARED + PER_WIRE}
+    a, b = ws["sma1"], ws["sma2"]
+
+    def rng(name: str, scale: float = 1.0, fmt: str = "g") -> str:
+        lo, hi = bnd[name]
+        return f"{lo * scale:{fmt}}-{hi * scale:{fmt}}"
+
+    rows = [
+        ("h0 (W/(m^2 K)), h_slope (W/(m^2 K^2))", f"{a.h0_w_m2k:.1f}, {a.h_slope_w_m2k2:.3f}",
+         f"{rng('h0_w_m2k')}, {rng('h_slope_w_m2k2')}"),
+        ("alpha_A, alpha_M (1e-6 /K)",
+         f"{a.alpha_a_per_k * 1e6:.1f}, {a.alpha_m_per_k * 1e6:.1f}",
+         f"{rng('alpha_a_per_k', 1e6)}, {rng('alpha_m_per_k', 1e6)}"),
+        ("bare wire R, martensite at 24 °C (ohm)", f"{1.515 - a.r_lead_ohm:.3f}",
+         rng("r_bare_ohm")),
+        ("spread of the transformation temperatures along the wire, +- (K)",
+         f"{a.ttr_spread_k:.2f}", rng("ttr_spread_k")),
+    ]
+    for label, w in (("sma1_nodes", a), ("sma2_nodes", b)):
+        rows.append((f"{label}: As, Af, Ms, Mf, e (°C)",
+                     f"{w.as_c:.1f}, {w.af_c:.1f}, {w.ms_c:.1f}, {w.mf_c:.1f}, {w.e_c:.1f}",
+                     f"As {rng('as_c')}; Af - As {rng('d_af')}; As - Ms {rng('d_ms')}; "
+                     f"Ms - Mf {rng('d_mf')}; e - Ms {rng('d_e')}"))
+        rows.append((f"{label}: stroke (mm of output), end heat capacity (J/K), lead and "
+                     "contacts (ohm)",
+                     f"{_output_stroke(w):.3f}, {w.end_heat_capacity_j_k:.3f}, "
+                     f"{w.r_lead_ohm:.3f}",
+                     f"{rng('stroke_mm')}, {rng('end_heat_capacity_j_k')}; the rest of R_mf"))
+    lines = ["| fitted constant | value | bounds |", "|---|---|---|"]
+    lines += [f"| {n} | {v} | {r} |" for n, v, r in rows]
+    fixed = ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
+                      for k, v in FIXED.items())
+    return "\n".join(lines) + f"\n\nFixed (not fitted): {fixed}.\n"
 
 
 def markdown_table(figs: Sequence[Figure], vals: dict[str, float], loo: dict[str, float]) -> str:
@@ -598,12 +638,14 @@ def markdown_table(figs: Sequence[Figure], vals: dict[str, float], loo: dict[str
     return "\n".join(lines) + "\n"
 
 
-def replace_between_markers(path: Path, table: str) -> None:
+def replace_between_markers(
+    path: Path, table: str, begin: str = MARK_BEGIN, end: str = MARK_END
+) -> None:
     text = path.read_text()
-    i, j = text.find(MARK_BEGIN), text.find(MARK_END)
+    i, j = text.find(begin), text.find(end)
     if i < 0 or j < i:
-        raise PlantError(f"{path}: markers {MARK_BEGIN} ... {MARK_END} not found")
-    path.write_text(text[: i + len(MARK_BEGIN)] + "\n" + table + text[j:])
+        raise PlantError(f"{path}: markers {begin} ... {end} not found")
+    path.write_text(text[: i + len(begin)] + "\n" + table + text[j:])
 
 
 def write_presets(ws: dict[str, WireParams]) -> None:
