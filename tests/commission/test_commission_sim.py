@@ -53,12 +53,16 @@ def test_commissioning_succeeds_and_writes_one_section_per_wire(sim_commissioned
         assert prov["firmware"].startswith("smarig")
         assert prov["smarig_version"] and prov["date"]
         assert read_run(prov["runs"]["chosen"]).summary["status"] == "success"
-        # the scan's duty was checked in a 60 s PRFC hold, raised 5 % per try that drifted
+        # the scan's duty was checked in a 60 s PRFC hold, raised by 5 % rungs per try that
+        # drifted (one to three rungs, as far as its creep said it fell short)
         checks = prov["hold_checks"]
         assert checks and checks[-1].split(": ")[1].startswith("held"), checks
         assert all(c.split(": ")[1].startswith("drifted") for c in checks[:-1]), checks
+        rungs = [int(c.split("next try ")[1].split()[0]) if "next try" in c else 1
+                 for c in checks[:-1]]
+        assert all(1 <= r <= 3 for r in rungs), checks
         assert sec["hold_duty"] == pytest.approx(
-            prov["scan_duty"] * 1.05 ** (len(checks) - 1), abs=0.02 * len(checks))
+            prov["scan_duty"] * 1.05 ** sum(rungs), abs=0.02 * len(checks))
     assert sim_commissioned["fragment"].read_text().startswith("# Rig fragment produced by")
     assert sim_commissioned["fragment"].with_suffix(".report.html").stat().st_size > 10_000
 

@@ -78,14 +78,16 @@ def test_the_hold_duty_is_clamped_to_the_catchs_balance():
     assert h.held_duty == pytest.approx(20.0)
 
 
-def _checked(balance, rules):
+def _checked(balance, rules, creep_k=math.nan, cool_after=True):
     """Run a HoldScan from the end of its scan (estimate 20 counts) through its check on a
-    scripted wire that creeps at 2 um/s per count its keep duty lies below ``balance``."""
+    scripted wire that creeps at 2 um/s per count its keep duty lies below ``balance``
+    (``creep_k``: the creep speed line the scan would have read, um/s per count)."""
     from smarig.commission.controllers import CheckRules
 
     h = HoldScan(1, 0, r_as=1.53, r_af=1.47, r_ms=1.46, heat_s=5.0,
-                 check=CheckRules(**rules))
+                 check=CheckRules(**rules), cool_after=cool_after)
     h.scan_duty = 20.0
+    h.creep_k = creep_k
     h.tail.base = 0.5  # the displacement before the scan's first heating
     h._reheat(0.0, 20.0)
     disp, sent, t, out = 0.5, [], 0.0, None
@@ -212,3 +214,104 @@ def test_a_try_heading_past_twice_the_limit_ends_early():
     # without the early end the same try runs until its drift passes the limit
     h, _, _ = _checked(21.0, {"max_tries": 1, "max_drift_mm": 0.05, "early_factor": 0.0})
     assert h.tries[0][2] == pytest.approx(0.05 / 1.2e-3, abs=2.0)
+
+
+def test_rungs_up_follows_the_shortfall_on_the_scans_line_within_its_cap():
+    from smarig.commission.controllers import rungs_up
+
+    # 1.5 um/s at 1.0 um/s per count: 1.5 counts short of 20, 7.5 %: two 5 % rungs
+    assert rungs_up(20.0, 1.5, 1.0, 0.05, 2) == 2
+    assert rungs_up(20.0, 0.5, 1.0, 0.05, 2) == 1  # 2.5 %: the next rung
+    assert rungs_up(20.0, 10.0, 1.0, 0.05, 2) == 3  # 50 %: capped at 1 + skip_rungs
+    assert rungs_up(20.0, 10.0, 1.0, 0.05, 0) == 1  # skip_rungs 0: one rung at a time
+    # no line from the scan, or a try that did not creep: one rung
+    assert rungs_up(20.0, 1.5, math.nan, 0.05, 2) == 1
+    assert rungs_up(20.0, 1.5, -1.0, 0.05, 2) == 1
+    assert rungs_up(20.0, 0.0, 1.0, 0.05, 2) == 1
+
+
+def test_a_try_far_short_skips_the_rungs_the_scans_line_says_would_drift():
+    # the scripted wire creeps 2 um/s per count of keep (1.02 x the try's duty) below 22.3:
+    # the first try (keep 20.4) creeps about 3.8 um/s, 1.9 counts short; the scan's line
+    # (2.04 um/s per count of duty) says so, and the next try is two rungs up, 22.05,
+    # which holds: the same duty as one rung at a time, one try fewer
+    h, out, _ = _checked(22.3, {"max_tries": 4}, creep_k=2.04)
+    assert [round(d, 2) for d, _, _, _ in h.tries] == [20.0, 22.05]
+    assert [ok for *_, ok in h.tries] == [False, True]
+    assert h.held_duty == pytest.approx(22.05) and out.state == "scanned"
+    why = [e["detail"] for e in h.events() if e["kind"] == "hold_check"][0]
+    assert "counts short: next try 2 rungs up" in why
+    # without the skip (or without the scan's line) it climbs one rung at a time
+    for rules, k in (({"max_tries": 4, "skip_rungs": 0}, 2.04), ({"max_tries": 4}, math.nan)):
+        h, _, _ = _checked(22.3, rules, creep_k=k)
+        assert [round(d, 2) for d, _, _, _ in h.tries] == [20.0, 21.0, 22.05]
+
+
+def test_skipped_rungs_count_towards_the_top_rung_of_max_tries():
+    # far short every time: the tries may not pass the top rung, 20 x 1.05 ** (max_tries - 1)
+    h, out, _ = _checked(40.0, {"max_tries": 3}, creep_k=2.04)
+    assert [round(d, 2) for d, _, _, _ in h.tries] == [20.0, 22.05]
+    assert out.state == "failed" and math.isnan(h.held_duty)
+
+
+def test_the_last_run_ends_at_its_release_without_cooling():
+    h, out, _ = _checked(22.3, {"max_tries": 4}, cool_after=False)
+    assert out.done and out.state == "scanned" and out.duties == (0,)
+    release = [e["t_s"] for e in h.events() if e["kind"] == "release"][0]
+    assert h.since == pytest.approx(release)  # ended the sample after its release
+    assert "cooled" not in [e["kind"] for e in h.events()]
+    h, out, _ = _checked(22.3, {"max_tries": 4})
+    assert "cooled" in [e["kind"] for e in h.events()]
+
+
+def _pulse_after(drift_until_s, max_cool_s=150.0):
+    """A 2 s pulse planned at 5 s on a rig whose displacement still falls 20 um/s (a wire
+    returning from an earlier run) until ``drift_until_s``, then rests."""
+    def plan(start_s):  # as the pulse mode builds it (modes.build_pulse)
+        return BinaryController((BinaryPlan(heat_start_s=start_s, heat_s=2.0), None))
+
+    c = CoolToFlatTail(plan(5.0), 0, 7.0, TailRules(max_cool_s=max_cool_s), replan=plan,
+                       heat_start_s=5.0)
+    heated, out, n = [], None, 2
+    for i in range(int(400 / 0.05)):
+        t = i * 0.05
+        d = 0.5 - 0.02 * min(t, drift_until_s)
+        if heated:
+            d += 0.3 if t < heated[0] + 10 else 0.0
+        out = c.update(Sample(t, (1.5,) * n, (1.5,) * n, d, 3.0, (0,) * n))
+        if out.duties[0] > 0:
+            heated.append(t)
+        if out.done:
+            break
+    return c, out, heated
+
+
+def test_a_pulse_waits_for_the_rig_to_rest_before_heating():
+    c, out, heated = _pulse_after(0.0)  # at rest: heats at its planned 5 s
+    assert heated[0] == pytest.approx(5.0) and len(heated) == 40
+    c, out, heated = _pulse_after(12.0)
+    # the drift over the last 3 s is within 0.01 mm only once the rig has rested ~2.5 s
+    assert 14.0 <= heated[0] <= 15.5 and len(heated) == 40  # the same 2 s pulse
+    assert out.state == "cooled"
+    kinds = [e["kind"] for e in c.events()]
+    assert kinds[:2] == ["heat_on", "heat_off"]
+    assert [e["t_s"] for e in c.events() if e["kind"] == "heat_on"][0] == pytest.approx(heated[0])
+
+
+def test_a_rig_that_never_rests_is_not_heated():
+    c, out, heated = _pulse_after(1e9, max_cool_s=20.0)
+    assert not heated and out.done and out.state == "not_idle"
+    (ev,) = [e for e in c.events() if e["kind"] == "not_idle"]
+    assert ev["t_s"] == pytest.approx(25.0, abs=0.06) and "drifted 0.06" in ev["detail"]
+
+
+def test_the_hold_scan_waits_for_the_rig_to_rest_before_heating():
+    h = HoldScan(1, 0, r_as=1.53, r_af=1.47, r_ms=1.46, heat_s=5.0)
+    on = None
+    for i in range(600):
+        t = i * 0.05
+        out = h.update(_sample(t, 0.5 - 0.02 * min(t, 12.0), n=1))
+        if out.duties[0] > 0:
+            on = t
+            break
+    assert on is not None and 14.0 <= on <= 15.5

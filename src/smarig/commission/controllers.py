@@ -36,6 +36,13 @@ class TailRules:
     pre-heating level (or the pulse moved less than ``min_stroke_mm``), at least
     ``min_cool_s`` after heating off. ``max_cool_s`` after heating off the run
     ends anyway, in state ``cool_timeout``.
+
+    Before heating, the rig must be at rest: the heating starts at its planned time only
+    if the displacement's least-squares drift over the last ``idle_s`` is within
+    ``idle_mm`` (a wire still returning from an earlier run, this wire's or another's on
+    the same sensor, would spoil the pre-heating level the stroke and ``R_mf`` are read
+    against); otherwise it waits for that, at most ``max_cool_s``, then the run ends in
+    state ``not_idle``.
     """
 
     min_cool_s: float = 5.0
@@ -44,6 +51,37 @@ class TailRules:
     recovered: float = 0.05
     min_stroke_mm: float = 0.02
     max_cool_s: float = 150.0
+    idle_s: float = 3.0
+    idle_mm: float = 0.01
+
+
+class _Rest:
+    """Whether the displacement is at rest before heating (:class:`TailRules` ``idle_s``,
+    ``idle_mm``): its least-squares drift over the last ``idle_s``."""
+
+    def __init__(self, rules: TailRules) -> None:
+        self.rules = rules
+        self.window: deque[tuple[float, float]] = deque()
+
+    def add(self, t: float, d: float) -> None:
+        self.window.append((t, d))
+        while self.window and self.window[0][0] < t - self.rules.idle_s:
+            self.window.popleft()
+
+    def drift_mm(self) -> float:
+        """The drift over the window (slope times ``idle_s``), mm; inf on too few samples."""
+        pts = self.window
+        if len(pts) < 5 or pts[-1][0] - pts[0][0] < 0.9 * self.rules.idle_s:
+            return math.inf
+        n = len(pts)
+        mt = sum(p[0] for p in pts) / n
+        md = sum(p[1] for p in pts) / n
+        var = sum((p[0] - mt) ** 2 for p in pts)
+        cov = sum((p[0] - mt) * (p[1] - md) for p in pts)
+        return abs(cov / var) * self.rules.idle_s if var > 0 else math.inf
+
+    def at_rest(self) -> bool:
+        return self.drift_mm() <= self.rules.idle_mm
 
 
 class _Tail:
@@ -95,21 +133,57 @@ class CoolToFlatTail:
     heat_off_s : float, s
         End of its heating pulse.
     rules : TailRules
+    replan : callable or None
+        ``replan(heat_start_s)``: the inner controller with its pulse starting at
+        ``heat_start_s`` (same length). Given, the heating waits for the rig to be at rest
+        (:class:`TailRules` ``idle_s``, ``idle_mm``); None: it starts when ``inner`` says.
+    heat_start_s : float, s
+        When ``inner``'s pulse starts (with ``replan``).
     """
 
-    def __init__(self, inner, wire: int, heat_off_s: float, rules: TailRules = TailRules()) -> None:
+    def __init__(self, inner, wire: int, heat_off_s: float, rules: TailRules = TailRules(),
+                 replan=None, heat_start_s: float = math.nan) -> None:
         self.inner = inner
         self.n_wires = inner.n_wires
         self.k = wire
         self.heat_off_s = heat_off_s
         self.tail = _Tail(rules)
+        self.rest = _Rest(rules)
+        self.replan = replan
+        self.heat_start_s = heat_start_s
+        self._planned_s = heat_start_s
         self._events: list[dict] = []
         self._started = False
         self.end = ""
 
+    def _gate(self, t: float, d: float) -> str:
+        """Before heating: postpone the pulse by a sample while the rig is not at rest;
+        'not_idle' once it has waited ``max_cool_s``."""
+        self.rest.add(t, d)
+        if self.replan is None or self._started or t < self.heat_start_s - 1e-9:
+            return ""
+        if self.rest.at_rest():
+            return ""
+        if t - self._planned_s >= self.tail.rules.max_cool_s:
+            return "not_idle"
+        # not this sample: from the next one on at the earliest (the same pulse length)
+        start = t + 1e-6
+        self.heat_off_s += start - self.heat_start_s
+        self.heat_start_s = start
+        self.inner = self.replan(start)
+        return ""
+
     def update(self, sample: Sample) -> Output:
-        out = self.inner.update(sample)
         t, d = sample.t_s, sample.disp_mm
+        if not self._started and self._gate(t, d) and not self.end:
+            self.end = "not_idle"
+            self._events.append({"wire": self.k, "kind": "not_idle", "t_s": t,
+                                 "detail": f"the displacement drifted {self.rest.drift_mm():.4f} mm "
+                                           f"over {self.rest.rules.idle_s:g} s before heating"})
+        if self.end == "not_idle":
+            return Output(duties=(0,) * self.n_wires, states=("off",) * self.n_wires,
+                          state=self.end, r_ref_ohm=(None,) * self.n_wires, done=True)
+        out = self.inner.update(sample)
         if t < self.heat_off_s - 1e-9:
             if not any(out.duties):
                 self.tail.pre(d)
@@ -191,6 +265,17 @@ class CheckRules:
     plus its creep speed over the last ``early_s`` (least squares) carried on to
     ``hold_s`` exceeds ``early_factor`` times ``max_drift_mm`` (0: never early).
     ``max_tries = 0`` skips the check (the scan's duty is used as it is).
+
+    A try that drifted out need not be followed by the next rung up when it plainly fell
+    short by more: the scan measured how fast the wire creeps per count below its balance
+    (its creep speed line, ``k`` um/s per count), so a try that crept at ``v`` um/s (its
+    drift over the seconds it held, or its least-squares speed when it ended early) lies
+    about ``v / k`` counts short. The next try is raised by as many rungs of
+    ``raise_fraction`` as that shortfall needs, at most ``1 + skip_rungs`` (the estimate is
+    rough: a try's first seconds carry its settling). The tries stay on the same rungs
+    (the scan's estimate times ``(1 + raise_fraction) ** n``, n < ``max_tries``), so a
+    skip only leaves out a rung the shortfall says would drift too; ``skip_rungs = 0``
+    raises one rung at a time.
     """
 
     hold_s: float = 60.0
@@ -206,6 +291,21 @@ class CheckRules:
     reheat_fraction: float = 0.5
     early_s: float = 10.0
     early_factor: float = 3.0
+    skip_rungs: int = 2
+
+
+def rungs_up(duty: float, speed_um_s: float, k_um_s_count: float, raise_fraction: float,
+             skip_rungs: int) -> int:
+    """How many rungs of ``raise_fraction`` the next check try goes up after a try at
+    ``duty`` that crept at ``speed_um_s``, on a wire whose creep speed grows by
+    ``k_um_s_count`` per count below its balance (the scan's line): the rungs the
+    shortfall ``speed / k`` needs, between 1 and ``1 + skip_rungs`` (1 when the scan gave
+    no line or the try did not creep)."""
+    if not (skip_rungs > 0 and duty > 0 and math.isfinite(speed_um_s) and speed_um_s > 0
+            and math.isfinite(k_um_s_count) and k_um_s_count > 0):
+        return 1
+    need = math.log1p(speed_um_s / k_um_s_count / duty) / math.log1p(raise_fraction)
+    return max(1, min(1 + skip_rungs, math.ceil(need - 1e-9)))
 
 
 class HoldScan:
@@ -213,7 +313,9 @@ class HoldScan:
 
     States of the scanned wire: ``wait``, ``heating``, ``settling``, ``catch``,
     ``scan``, then per check try (:class:`CheckRules`) ``reheat`` (``recool`` and
-    ``heating`` with ``recool``), ``settling``, ``check``, and finally ``cooling``; the overall state ends ``scanned`` (a duty was
+    ``heating`` with ``recool``), ``settling``, ``check``, and finally ``cooling`` (to the
+    flat tail; with ``cool_after=False`` the run ends at the release, heaters off, when
+    nothing follows it); the overall state ends ``scanned`` (a duty was
     found and, with the check, held), ``failed`` (no catch, the wire crept at every
     duty, or no try held it) or ``cool_timeout``.
     Results: :attr:`held_duty` (the duty that held, counts), :attr:`scan_duty` (the
@@ -229,8 +331,11 @@ class HoldScan:
                  pulse_s: float | None = None,
                  continue_stroke_mm: tuple[float, float] | None = None,
                  continue_if_short_mm: tuple[float, float] | None = None,
-                 cutoff_hz: float = 2.0) -> None:
+                 cutoff_hz: float = 2.0, cool_after: bool = True) -> None:
         self.n_wires = n_wires
+        # after the release, cool to the flat tail (the next run needs the rig idle); False:
+        # the run ends at the release, heaters off (nothing is measured after it)
+        self.cool_after = cool_after
         # a ladder pulse that may run on into the scan: a binary pulse of pulse_s, then,
         # at the turn of R, the scan if the stroke lies within continue_stroke_mm, or
         # within continue_if_short_mm and identify's heating test refuses the pulse as a
@@ -252,6 +357,9 @@ class HoldScan:
         self.hold = BalanceHold(self.gains, rules.max_duty, rules.learn_s, 1.0, ramp_ohm_s)
         self.check = check
         self.scan_duty = math.nan
+        self.creep_k = math.nan  # the scan's creep speed per count below the balance, um/s
+        self._rung = 0  # the try's rung: scan_duty * (1 + raise_fraction) ** rung
+        self._creep_now = math.nan  # the last early-ended try's creep speed, um/s
         self.tries: list[tuple[float, float, float, bool]] = []
         self._try_duty = math.nan
         self._d_lo = math.inf
@@ -259,6 +367,7 @@ class HoldScan:
         self._d_win: deque[tuple[float, float]] = deque()
         self._recool = _Tail(tail)
         self.tail = _Tail(tail)
+        self._rest = _Rest(tail)
         self._d_top: deque[tuple[float, float]] = deque()
         self._d_all: deque[tuple[float, float]] = deque()
         self._top = -math.inf  # the highest mean displacement before the scan, mm
@@ -384,6 +493,7 @@ class HoldScan:
         var = sum((c[0] - md) ** 2 for c in creeping)
         k = -sum((c[0] - md) * (c[1] - mc) for c in creeping) / var if var > 0 else 0.0
         if k > 0:
+            self.creep_k = k
             est = md + mc / k  # zero creep speed on the line c = k (d* - d)
             how = f"creep speed {k:.2f} um/s per count"
         else:
@@ -397,6 +507,7 @@ class HoldScan:
             self._off(t, why, "scanned")
             return
         self._event("scan_end", t, why)
+        self._rung = 0
         self._reheat(t, self.scan_duty)
 
     # ---------------------------------------------------------------- check
@@ -472,6 +583,7 @@ class HoldScan:
         ahead = drift + max(0.0, -slope) * (c.hold_s - held)
         if ahead <= c.early_factor * c.max_drift_mm:
             return ""
+        self._creep_now = -1e3 * slope
         return (f"; creeping {-1e3 * slope:.2f} um/s over the last {c.early_s:g} s: "
                 f"{ahead:.3f} mm by {c.hold_s:g} s")
 
@@ -480,22 +592,32 @@ class HoldScan:
         held_s = t - self.since
         ok = drift <= c.max_drift_mm + 1e-9 and not heading
         self.tries.append((self._try_duty, drift, held_s, ok))
+        up, skip = 1, ""
+        if not ok:
+            # how far short the try fell, on the scan's creep speed line (CheckRules)
+            speed = self._creep_now if heading else 1e3 * drift / max(held_s, c.mean_s)
+            up = rungs_up(self._try_duty, speed, self.creep_k, c.raise_fraction, c.skip_rungs)
+            up = min(up, max(1, c.max_tries - 1 - self._rung))
+            if up > 1:
+                skip = (f"; {speed:.2f} um/s at {self.creep_k:.2f} um/s per count is "
+                        f"{speed / self.creep_k:.2f} counts short: next try {up} rungs up")
         self._event("hold_check", t, f"duty {self._try_duty:.2f}: {'held' if ok else 'drifted'} "
                                      f"{drift:.4f} mm in {held_s:.0f} s{heading} (limit "
-                                     f"{c.max_drift_mm:g} mm over {c.hold_s:g} s)")
+                                     f"{c.max_drift_mm:g} mm over {c.hold_s:g} s){skip}")
         if ok:
             self.held_duty = self._try_duty
             tried = ", ".join(f"{d:.2f} {dr:.3f} mm" for d, dr, _, _ in self.tries)
             self._off(t, f"hold duty {self.held_duty:.2f} counts (scan {self.scan_duty:.2f}; "
                          f"checked: {tried})", "scanned")
             return
-        if len(self.tries) >= c.max_tries:
+        if len(self.tries) >= c.max_tries or self._rung + 1 >= c.max_tries:
             self.held_duty = math.nan
             self._off(t, f"no hold duty held the wire within {c.max_drift_mm:g} mm over "
                          f"{c.hold_s:g} s in {len(self.tries)} tries (last "
                          f"{self._try_duty:.2f} counts, drift {drift:.4f} mm)", "failed")
             return
-        self._reheat(t, self._try_duty * (1.0 + c.raise_fraction))
+        self._rung += up
+        self._reheat(t, self._try_duty * (1.0 + c.raise_fraction) ** up)
 
     # ---------------------------------------------------------------- update
     def update(self, sample: Sample) -> Output:
@@ -512,7 +634,15 @@ class HoldScan:
             self._top = max(self._top, m)
         if st == "wait":
             self.tail.pre(d)
-            if t >= self.rules.start_s:
+            self._rest.add(t, d)
+            if t >= self.rules.start_s and not self._rest.at_rest():
+                # the rig is not at rest yet (TailRules idle_s, idle_mm): wait for it
+                if t - self.rules.start_s >= self.tail.rules.max_cool_s:
+                    self._event("not_idle", t, f"the displacement drifted "
+                                               f"{self._rest.drift_mm():.4f} mm over "
+                                               f"{self._rest.rules.idle_s:g} s before heating")
+                    return self._output("not_idle", True)
+            elif t >= self.rules.start_s:
                 self.tail.start()
                 self.duty = float(self.heat_duty)
                 self._set("heating", t)
@@ -623,6 +753,8 @@ class HoldScan:
                 self._try_end(t, drift, heading)
             elif drift > self.check.max_drift_mm + 1e-9 or t - self.since >= self.check.hold_s:
                 self._try_end(t, drift)
+        if self.state == "cooling" and not self.cool_after and self._released():
+            return self._output(self.result, True)
         if self.state == "cooling":
             why = self.tail.update(t, d, self.t_off)
             if why:
@@ -630,6 +762,11 @@ class HoldScan:
                 self._event(why, t, "")
                 return self._output(done, True)
         return self._output(self.state, False)
+
+    def _released(self) -> bool:
+        """The hold (or its check) has ended: a release event (a ladder pulse that stays a
+        plain pulse has none, and cools to its tail for identify)."""
+        return any(e["kind"] == "release" for e in self._events)
 
     def _output(self, state: str, done: bool) -> Output:
         duties = [0] * self.n_wires

@@ -42,6 +42,8 @@ class TailCfg(Strict):
     recovered: Annotated[float, Field(gt=0, le=1)] = 0.05
     min_stroke_mm: Pos = 0.02
     max_cool_s: Pos = 150.0
+    idle_s: Pos = 3.0
+    idle_mm: Pos = 0.01
 
     def rules(self) -> TailRules:
         return TailRules(**self.model_dump())
@@ -90,6 +92,7 @@ class CheckCfg(Strict):
     reheat_fraction: Annotated[float, Field(gt=0, le=1)] = 0.5
     early_s: Pos = 10.0
     early_factor: Annotated[float, Field(ge=0)] = 3.0
+    skip_rungs: Annotated[int, Field(ge=0, le=5)] = 2
 
 
 @register_controller("hold_scan")
@@ -111,6 +114,9 @@ class HoldScanCfg(Strict):
     pulse_s: Annotated[float, Field(gt=0, le=600)] | None = None
     continue_stroke_mm: tuple[float, float] | None = None
     continue_if_short_mm: tuple[float, float] | None = None
+    #: after the hold's release, cool to the flat tail (False: end at the release, heaters
+    #: off: the commissioning's last run, which nothing follows)
+    cool_after: bool = True
 
 
 def _index(loaded: LoadedRecipe, wire: str) -> int:
@@ -127,8 +133,15 @@ def build_pulse(c: PulseCfg, loaded: LoadedRecipe) -> Controller:
     k = _index(loaded, c.wire)
     plans: list[BinaryPlan | None] = [None] * len(loaded.recipe.wire_names())
     plans[k] = BinaryPlan(heat_start_s=c.heat_start_s, heat_s=c.heat_s, volts=c.volts)
+
+    def replan(start_s: float) -> BinaryController:
+        moved = list(plans)
+        moved[k] = BinaryPlan(heat_start_s=start_s, heat_s=c.heat_s, volts=c.volts)
+        return BinaryController(tuple(moved))
+
+    # the heating waits for the rig to be at rest (TailRules idle_s, idle_mm)
     return CoolToFlatTail(BinaryController(tuple(plans)), k, c.heat_start_s + c.heat_s,
-                          c.tail.rules())
+                          c.tail.rules(), replan=replan, heat_start_s=c.heat_start_s)
 
 
 def build_hold_scan(c: HoldScanCfg, loaded: LoadedRecipe) -> Controller:
@@ -141,7 +154,7 @@ def build_hold_scan(c: HoldScanCfg, loaded: LoadedRecipe) -> Controller:
                     check=CheckRules(**c.check.model_dump()), pulse_s=c.pulse_s,
                     continue_stroke_mm=c.continue_stroke_mm,
                     continue_if_short_mm=c.continue_if_short_mm,
-                    cutoff_hz=loaded.recipe.filter.cutoff_hz)
+                    cutoff_hz=loaded.recipe.filter.cutoff_hz, cool_after=c.cool_after)
 
 
 register_mode("pulse", PulseCfg, build_pulse)

@@ -202,6 +202,10 @@ class Commissioner:
     SCAN: dict[str, Any] = {}
     #: let the ladder's last pulse run on into the hold scan (_continuation)
     CONTINUE = True
+    #: the commissioning's last run (the last wire's hold) cools to the flat tail after its
+    #: release too (False: it ends at the release, heaters off; nothing is measured after
+    #: it, and every heating run starts only once the displacement is at rest, TailRules idle_s)
+    COOL_LAST = False
     #: rough device time of a hold scan run with its check, s (progress estimate only)
     HOLD_S = 240.0
     #: the hold check after the scan (controller.check of the hold_scan run; keep_factor
@@ -330,7 +334,9 @@ class Commissioner:
             "r_mf_ohm": ph.r_mf_ohm, "r_as_ohm": ph.r_as_ohm, "r_af_ohm": ph.r_af_ohm,
             "r_ms_ohm": ph.r_ms_ohm, "stroke_mm": ph.stroke_mm},
             "check": {**self.CHECK, "keep_factor": keep}, "tail": {**self.TAIL, **self.HOLD_TAIL},
-            "scan": dict(self.SCAN)}
+            "scan": dict(self.SCAN),
+            # the last wire's hold ends at its release: no run follows that needs the rig idle
+            "cool_after": not (self.COOL_LAST is False and wire == self.wires[-1])}
 
     def _pulse(self, wire: str, heat_s: float, n: int, of: int, so_far: str,
                cont: dict[str, Any] | None = None) -> tuple[PulseResult, Path]:
@@ -359,6 +365,10 @@ class Commissioner:
                 if got[0] <= got[1]:
                     ctrl[key] = list(got)
             run = self._run(run_dir, "hold_scan", 900.0, ctrl, label)
+        if any(e["kind"] == "not_idle" for e in run.events):
+            raise CommissionError(f"{label}: the displacement did not come to rest within "
+                                  f"{tail['max_cool_s']:g} s before heating (a wire still "
+                                  f"returning from an earlier run?); heaters off; record: {run_dir}")
         if any(e["kind"] == "cool_timeout" for e in run.events):
             raise CommissionError(f"{label}: the wire did not cool to a flat displacement "
                                   f"within {tail['max_cool_s']:g} s of heating off; record: {run_dir}")
@@ -449,6 +459,10 @@ class Commissioner:
         out.scan_steps = [{"t_s": float(e["t_s"]), "detail": e["detail"]} for e in steps]
         out.checks = [{"t_s": float(e["t_s"]), "detail": e["detail"]}
                       for e in run.events if e["kind"] == "hold_check"]
+        if any(e["kind"] == "not_idle" for e in run.events):
+            raise CommissionError(f"{wire}: the displacement did not come to rest before the "
+                                  f"hold scan's heating (a wire still returning from an earlier "
+                                  f"run?); heaters off; record: {run_dir}")
         if run.summary.get("reason", "").find("scanned") < 0:
             why = end[-1]["detail"] if end else run.summary.get("reason", "")
             raise CommissionError(f"{wire}: hold scan found no holding duty: {why}; record: {run_dir}")
