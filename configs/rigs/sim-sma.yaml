@@ -16,7 +16,7 @@ commissioned:
       stroke_mm: 0.8749
     hold_duty: 23.23
     provenance:
-      date: '2026-12-18T01:51:29Z'
+      date: '2026-12-18T06:32:19Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -37,12 +37,11 @@ commissioned:
       catch_duty: 26.0
       scan_duty: 21.07
       hold_checks:
-      - 'duty 21.07: drifted 0.0100 mm in 7 s (limit 0.01 mm over 60 s)'
-      - 'duty 22.13: drifted 0.0044 mm in 10 s; creeping 0.40 um/s over the last 10 s: 0.024 mm by 60
-        s (limit 0.01 mm over 60 s)'
-      - 'duty 23.23: held 0.0068 mm in 60 s (limit 0.01 mm over 60 s)'
+      - 'duty 21.07: drifted 0.0100 mm in 7 s (limit 0.01 mm over 60 s); 1.53 um/s at 1.13 um/s per count
+        is 1.35 counts short: next try 2 rungs up'
+      - 'duty 23.23: held 0.0032 mm in 60 s (limit 0.01 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 382.3
+      device_s: 358.3
   sma2:
     heat_s: 3.0
     phase_resistances:
@@ -51,9 +50,9 @@ commissioned:
       r_af_ohm: 1.3921
       r_ms_ohm: 1.35991
       stroke_mm: 0.7253
-    hold_duty: 12.14
+    hold_duty: 12.75
     provenance:
-      date: '2026-12-18T01:51:33Z'
+      date: '2026-12-18T06:32:21Z'
       port: sim://?wires=sma1,sma2&ambient=24
       firmware: smarig-sim 0.1.0
       smarig_version: 0.1.0
@@ -74,10 +73,12 @@ commissioned:
       catch_duty: 34.54
       scan_duty: 10.49
       hold_checks:
-      - 'duty 10.49: drifted 0.0100 mm in 7 s (limit 0.01 mm over 60 s)'
-      - 'duty 11.01: drifted 0.0100 mm in 8 s (limit 0.01 mm over 60 s)'
-      - 'duty 11.56: drifted 0.0037 mm in 10 s; creeping 0.33 um/s over the last 10 s: 0.020 mm by 60
+      - 'duty 10.49: drifted 0.0100 mm in 7 s (limit 0.01 mm over 60 s); 1.52 um/s at 1.59 um/s per count
+        is 0.95 counts short: next try 2 rungs up'
+      - 'duty 11.56: drifted 0.0078 mm in 10 s; creeping 0.68 um/s over the last 10 s: 0.042 mm by 60
         s (limit 0.01 mm over 60 s)'
-      - 'duty 12.14: held 0.0068 mm in 60 s (limit 0.01 mm over 60 s)'
+      - 'duty 12.14: drifted 0.0039 mm in 11 s; creeping 0.33 um/s over the last 10 s: 0.020 mm by 60
+        s (limit 0.01 mm over 60 s)'
+      - 'duty 12.75: held 0.0024 mm in 60 s (limit 0.01 mm over 60 s)'
       load_zero_n: 3.263
-      device_s: 477.4
+      device_s: 433.2

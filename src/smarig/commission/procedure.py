@@ -10,10 +10,16 @@ Per wire, one at a time (the others stay cold):
 3. phase resistances of the chosen pulse by ``smarig identify``'s code;
 4. the hold duty from a ``hold_scan`` run: the scan's estimate, checked in PRFC's
    first hold (60 s) from the top of the wire's stroke (re-heated there, not cooled
-   and heated from cold) and raised 5 % at a time until the wire holds;
+   and heated from cold) and raised 5 % at a time until the wire holds (a try that
+   falls far short skips the rungs the scan's creep line says would drift too,
+   :class:`smarig.commission.controllers.CheckRules`);
 
 then the wire's section is merged into the rig fragment (the file is written
 after every wire, so an interrupted commissioning keeps its finished wires).
+Every heating run waits for the rig to be at rest before it heats
+(:class:`smarig.commission.controllers.TailRules` ``idle_s``); every run ends with
+the heated wire cooled to its flat tail, except the last wire's hold, which ends at
+its release (heaters off; nothing is measured after it).
 
 Every run lives in the work directory (``WORK/<wire>/pulse-3.0s``,
 ``WORK/<wire>/hold``); a run that finished successfully is read back instead of
