@@ -10,10 +10,16 @@ Per wire, one at a time (the others stay cold):
 3. phase resistances of the chosen pulse by ``smarig identify``'s code;
 4. the hold duty from a ``hold_scan`` run: the scan's estimate, checked in PRFC's
    first hold (60 s) from the top of the wire's stroke (re-heated there, not cooled
-   and heated from cold) and raised 5 % at a time until the wire holds;
+   and heated from cold) and raised 5 % at a time until the wire holds (a try that
+   falls far short skips the rungs the scan's creep line says would drift too,
+   :class:`smarig.commission.controllers.CheckRules`);
 
 then the wire's section is merged into the rig fragment (the file is written
 after every wire, so an interrupted commissioning keeps its finished wires).
+Every heating run waits for the rig to be at rest before it heats
+(:class:`smarig.commission.controllers.TailRules` ``idle_s``); every run ends with
+the heated wire cooled to its flat tail, except the last wire's hold, which ends at
+its release (heaters off; nothing is measured after it).
 
 Every run lives in the work directory (``WORK/<wire>/pulse-3.0s``,
 ``WORK/<wire>/hold``); a run that finished successfully is read back instead of
@@ -202,6 +208,10 @@ class Commissioner:
     SCAN: dict[str, Any] = {}
     #: let the ladder's last pulse run on into the hold scan (_continuation)
     CONTINUE = True
+    #: the commissioning's last run (the last wire's hold) cools to the flat tail after its
+    #: release too (False: it ends at the release, heaters off; nothing is measured after
+    #: it, and every heating run starts only once the displacement is at rest, TailRules idle_s)
+    COOL_LAST = False
     #: rough device time of a hold scan run with its check, s (progress estimate only)
     HOLD_S = 240.0
     #: the hold check after the scan (controller.check of the hold_scan run; keep_factor
@@ -330,7 +340,9 @@ class Commissioner:
             "r_mf_ohm": ph.r_mf_ohm, "r_as_ohm": ph.r_as_ohm, "r_af_ohm": ph.r_af_ohm,
             "r_ms_ohm": ph.r_ms_ohm, "stroke_mm": ph.stroke_mm},
             "check": {**self.CHECK, "keep_factor": keep}, "tail": {**self.TAIL, **self.HOLD_TAIL},
-            "scan": dict(self.SCAN)}
+            "scan": dict(self.SCAN),
+            # the last wire's hold ends at its release: no run follows that needs the rig idle
+            "cool_after": not (self.COOL_LAST is False and wire == self.wires[-1])}
 
     def _pulse(self, wire: str, heat_s: float, n: int, of: int, so_far: str,
                cont: dict[str, Any] | None = None) -> tuple[PulseResult, Path]:
@@ -359,6 +371,10 @@ class Commissioner:
                 if got[0] <= got[1]:
                     ctrl[key] = list(got)
             run = self._run(run_dir, "hold_scan", 900.0, ctrl, label)
+        if any(e["kind"] == "not_idle" for e in run.events):
+            raise CommissionError(f"{label}: the displacement did not come to rest within "
+                                  f"{tail['max_cool_s']:g} s before heating (a wire still "
+                                  f"returning from an earlier run?); heaters off; record: {run_dir}")
         if any(e["kind"] == "cool_timeout" for e in run.events):
             raise CommissionError(f"{label}: the wire did not cool to a flat displacement "
                                   f"within {tail['max_cool_s']:g} s of heating off; record: {run_dir}")
@@ -449,6 +465,10 @@ class Commissioner:
         out.scan_steps = [{"t_s": float(e["t_s"]), "detail": e["detail"]} for e in steps]
         out.checks = [{"t_s": float(e["t_s"]), "detail": e["detail"]}
                       for e in run.events if e["kind"] == "hold_check"]
+        if any(e["kind"] == "not_idle" for e in run.events):
+            raise CommissionError(f"{wire}: the displacement did not come to rest before the "
+                                  f"hold scan's heating (a wire still returning from an earlier "
+                                  f"run?); heaters off; record: {run_dir}")
         if run.summary.get("reason", "").find("scanned") < 0:
             why = end[-1]["detail"] if end else run.summary.get("reason", "")
             raise CommissionError(f"{wire}: hold scan found no holding duty: {why}; record: {run_dir}")
