@@ -1,0 +1,197 @@
+"""Where the node wires stand as the simulated rig's wires: the shipped recipes run on them.
+
+    PYTHONPATH=src python benchmarks/node_switch.py [--seed N] [--prdfc-set KEY=VALUE ...]
+        [--keep DIR] [--json]
+
+What docs/simulator.md ("Switching the defaults") tabulates, measured the way a lab would
+try new wires, through the CLI only:
+
+1. configs/*.yaml and configs/rigs/ are copied to a scratch directory with every
+   ``preset: sma1`` / ``preset: sma2`` replaced by ``sma1_nodes`` / ``sma2_nodes``;
+2. ``smarig commission --port 'sim://?wires=sma1_nodes,sma2_nodes&seed=N'`` writes the
+   copy's rig fragment (rigs/sim-sma.yaml), as ``scripts/commission-sim.sh`` does for the
+   defaults;
+3. ``smarig run`` of prfc.yaml, prdfc_{step,ramp,square}.yaml (with ``--prdfc-set``,
+   default the two opt-in PRDFC keys ``controller.hold_cap_factor=1.05``,
+   ``controller.stall_s=1``, ``controller.stall_mm=0.01``) and displacement_{step,ramp,
+   square}.yaml on the same port, each analysed by ``smarig analyze --json``;
+4. the binary baseline of each wire (SMA1 5 s, SMA2 3 s at 5 V) is the noise-free kernel run
+   of the calibration (:func:`smarig.plant.fastsim.binary`, analysed by
+   :func:`smarig.analysis.cycle.cycle_figures`), as in the calibration table.
+
+Printed: the commissioning's device time; PRFC's mean cycle (last cycle left out, as
+``tests/control/test_prfc_sim.py`` does), its largest T_cd and its gain over binary per
+wire; per reference PRDFC's RMSE over the displacement loop's and how much earlier PRDFC
+finishes cooling after the final fall; and each run's status. The floors beside them are
+those of the PRFC and PRDFC issues (PRFC: 20 % and 4 s; PRDFC: a ratio of 1.5, cooling
+2 s earlier on the step and 5 s on the ramp and square).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+WIRES = ("sma1", "sma2")
+HEAT_S = {"sma1": 5.0, "sma2": 3.0}
+PRDFC_SET = ("controller.hold_cap_factor=1.05", "controller.stall_s=1", "controller.stall_mm=0.01")
+REFS = ("step", "ramp", "square")
+COOL_FLOOR_S = {"step": 2.0, "ramp": 5.0, "square": 5.0}
+
+
+def _smarig(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "smarig", *args], capture_output=True,
+                          text=True, cwd=ROOT)
+
+
+def scratch_configs(dst: Path) -> None:
+    """The shipped recipes with the node presets, and a copy of their rig fragments."""
+    (dst / "rigs").mkdir(parents=True, exist_ok=True)
+    for f in (ROOT / "configs").glob("*.yaml"):
+        text = re.sub(r"preset: (sma[12])\b", r"preset: \1_nodes", f.read_text())
+        (dst / f.name).write_text(text)
+    for f in (ROOT / "configs" / "rigs").glob("*.yaml"):
+        shutil.copy(f, dst / "rigs" / f.name)
+    for f in (ROOT / "configs").glob("*.csv"):
+        shutil.copy(f, dst / f.name)
+
+
+def _status(stdout: str, stderr: str) -> str:
+    for line in (stdout + stderr).splitlines():
+        if line.startswith("status:") or line.startswith("error:"):
+            return line.split(":", 1)[1].strip()[:120]
+    return ""
+
+
+def _analyze(run_dir: Path) -> dict:
+    p = _smarig("analyze", str(run_dir), "--json")
+    return json.loads(p.stdout) if p.returncode == 0 and p.stdout.strip() else {}
+
+
+def binary_baseline() -> dict[str, object]:
+    from smarig.analysis.cycle import cycle_figures
+    from smarig.plant import fastsim
+    from smarig.plant.params import RIG_PRESETS, preset
+
+    ws = [preset("sma1_nodes"), preset("sma2_nodes")]
+    out = {}
+    for k, w in enumerate(WIRES):
+        r = fastsim.binary(ws, RIG_PRESETS["sma1"], k, HEAT_S[w])
+        out[w] = cycle_figures(r.t_s, r.disp_mm, 5.0, 5.0 + HEAT_S[w])
+    return out
+
+
+def measure(work: Path, seed: int, prdfc_set: tuple[str, ...]) -> dict:
+    cfg = work / "configs"
+    scratch_configs(cfg)
+    port = f"sim://?wires=sma1_nodes,sma2_nodes&seed={seed}"
+    res: dict = {"seed": seed, "prdfc_set": list(prdfc_set)}
+    p = _smarig("commission", "--port", port, "--recipe", str(cfg / "prfc.yaml"),
+                "--out", str(cfg / "rigs" / "sim-sma.yaml"), "--work", str(work / "commission"),
+                "--fresh")
+    m = re.search(r"rig device time ([0-9.]+) s", p.stdout)
+    res["commission"] = {"rc": p.returncode, "device_s": float(m.group(1)) if m else None,
+                         "error": "" if p.returncode == 0 else (p.stdout + p.stderr).strip()
+                         .splitlines()[-1][:160]}
+    runs: dict = {}
+    for name, mode, extra in (
+        [("prfc", "prfc", ())]
+        + [(f"prdfc_{k}", "prdfc", prdfc_set) for k in REFS]
+        + [(f"displacement_{k}", "displacement", ()) for k in REFS]
+    ):
+        sets = [a for kv in extra for a in ("--set", kv)]
+        out = work / name
+        p = _smarig("run", mode, "--port", port, "--recipe", str(cfg / f"{name}.yaml"),
+                    "--out", str(out), "--quiet", *sets)
+        runs[name] = {"rc": p.returncode, "status": _status(p.stdout, p.stderr),
+                      "analysis": _analyze(out) if out.exists() else {}}
+    res["runs"] = runs
+    base = binary_baseline()
+    prfc = {}
+    cycles = runs["prfc"]["analysis"].get("cycles", [])
+    for w in WIRES:
+        cs = [c for c in cycles if c["wire"] == w]
+        if len(cs) < 2:
+            prfc[w] = None
+            continue
+        mean = sum(c["cycle_s"] for c in cs[:-1]) / (len(cs) - 1)
+        b = base[w].cycle_s
+        prfc[w] = {"cycles": len(cs), "mean_cycle_s": mean, "binary_cycle_s": b,
+                   "gain_pct": 100.0 * (b - mean) / b,
+                   "max_T_cd_s": max(c["T_cd_s"] for c in cs)}
+    res["prfc"] = prfc
+    prdfc = {}
+    for k in REFS:
+        a = runs[f"prdfc_{k}"]["analysis"].get("tracking") or {}
+        d = runs[f"displacement_{k}"]["analysis"].get("tracking") or {}
+        row: dict = {"status": runs[f"prdfc_{k}"]["status"]}
+        if runs[f"prdfc_{k}"]["rc"] == 0 and a and d:
+            row["rmse_ratio"] = a["rmse_mm"] / d["rmse_mm"]
+            row["rmse_mm"] = (a["rmse_mm"], d["rmse_mm"])
+            if a.get("cooling_done_s") is not None and d.get("cooling_done_s") is not None:
+                row["cooling_s"] = (a["cooling_done_s"], d["cooling_done_s"])
+                row["earlier_s"] = d["cooling_done_s"] - a["cooling_done_s"]
+        prdfc[k] = row
+    res["prdfc"] = prdfc
+    return res
+
+
+def markdown(res: dict) -> str:
+    c = res["commission"]
+    lines = [f"seed {res['seed']}; PRDFC with {' '.join(res['prdfc_set']) or '(no --set)'}", "",
+             "| what | node wires | floor |", "|---|---|---|"]
+    lines.append(f"| commissioning, both wires | "
+                 f"{'%.0f s of device time' % c['device_s'] if c['device_s'] else 'stopped'}"
+                 f"{'' if c['rc'] == 0 else ': ' + c['error']} | 900 s |")
+    for w in WIRES:
+        p = res["prfc"].get(w)
+        if p is None:
+            lines.append(f"| PRFC {w} | {res['runs']['prfc']['status']} | 20 %, 4 s |")
+            continue
+        lines.append(f"| PRFC {w}: mean cycle, gain over binary, largest T_cd | "
+                     f"{p['mean_cycle_s']:.1f} s against {p['binary_cycle_s']:.1f} s: "
+                     f"{p['gain_pct']:.1f} %, {p['max_T_cd_s']:.2f} s | 20 %, 4 s |")
+    for k in REFS:
+        r = res["prdfc"][k]
+        if "rmse_ratio" not in r:
+            lines.append(f"| PRDFC {k} | {r['status']} | |")
+            continue
+        cool = (f"; cooling done {r['cooling_s'][0]:.1f} s against {r['cooling_s'][1]:.1f} s "
+                f"({r['earlier_s']:+.1f} s earlier)" if "earlier_s" in r else "")
+        lines.append(f"| PRDFC {k}: RMSE over the displacement loop's | "
+                     f"{r['rmse_mm'][0]:.3f} / {r['rmse_mm'][1]:.3f} mm = {r['rmse_ratio']:.2f}"
+                     f"{cool} | 1.5; {COOL_FLOOR_S[k]:g} s earlier |")
+    for name, r in res["runs"].items():
+        if r["rc"] != 0:
+            lines.append(f"| {name} run | rc {r['rc']}: {r['status']} | |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--prdfc-set", action="append", default=None, metavar="KEY=VALUE",
+                    help="PRDFC --set (repeatable; default: the hold cap and the stall rule)")
+    ap.add_argument("--keep", type=Path, default=None, help="keep the runs in this directory")
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args()
+    prdfc_set = tuple(a.prdfc_set) if a.prdfc_set is not None else PRDFC_SET
+    if a.keep is not None:
+        a.keep.mkdir(parents=True, exist_ok=False)
+        res = measure(a.keep, a.seed, prdfc_set)
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            res = measure(Path(tmp), a.seed, prdfc_set)
+    print(json.dumps(res, indent=1, default=str) if a.json else markdown(res))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
