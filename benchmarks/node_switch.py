@@ -47,8 +47,9 @@ COOL_FLOOR_S = {"step": 2.0, "ramp": 5.0, "square": 5.0}
 
 
 def _smarig(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "smarig", *args], capture_output=True,
-                          text=True, cwd=ROOT)
+    return subprocess.run(
+        [sys.executable, "-m", "smarig", *args], capture_output=True, text=True, cwd=ROOT
+    )
 
 
 def scratch_configs(dst: Path) -> None:
@@ -93,13 +94,24 @@ def measure(work: Path, seed: int, prdfc_set: tuple[str, ...]) -> dict:
     scratch_configs(cfg)
     port = f"sim://?wires=sma1_nodes,sma2_nodes&seed={seed}"
     res: dict = {"seed": seed, "prdfc_set": list(prdfc_set)}
-    p = _smarig("commission", "--port", port, "--recipe", str(cfg / "prfc.yaml"),
-                "--out", str(cfg / "rigs" / "sim-sma.yaml"), "--work", str(work / "commission"),
-                "--fresh")
+    p = _smarig(
+        "commission",
+        "--port",
+        port,
+        "--recipe",
+        str(cfg / "prfc.yaml"),
+        "--out",
+        str(cfg / "rigs" / "sim-sma.yaml"),
+        "--work",
+        str(work / "commission"),
+        "--fresh",
+    )
     m = re.search(r"rig device time ([0-9.]+) s", p.stdout)
-    res["commission"] = {"rc": p.returncode, "device_s": float(m.group(1)) if m else None,
-                         "error": "" if p.returncode == 0 else (p.stdout + p.stderr).strip()
-                         .splitlines()[-1][:160]}
+    res["commission"] = {
+        "rc": p.returncode,
+        "device_s": float(m.group(1)) if m else None,
+        "error": "" if p.returncode == 0 else (p.stdout + p.stderr).strip().splitlines()[-1][:160],
+    }
     runs: dict = {}
     for name, mode, extra in (
         [("prfc", "prfc", ())]
@@ -108,10 +120,23 @@ def measure(work: Path, seed: int, prdfc_set: tuple[str, ...]) -> dict:
     ):
         sets = [a for kv in extra for a in ("--set", kv)]
         out = work / name
-        p = _smarig("run", mode, "--port", port, "--recipe", str(cfg / f"{name}.yaml"),
-                    "--out", str(out), "--quiet", *sets)
-        runs[name] = {"rc": p.returncode, "status": _status(p.stdout, p.stderr),
-                      "analysis": _analyze(out) if out.exists() else {}}
+        p = _smarig(
+            "run",
+            mode,
+            "--port",
+            port,
+            "--recipe",
+            str(cfg / f"{name}.yaml"),
+            "--out",
+            str(out),
+            "--quiet",
+            *sets,
+        )
+        runs[name] = {
+            "rc": p.returncode,
+            "status": _status(p.stdout, p.stderr),
+            "analysis": _analyze(out) if out.exists() else {},
+        }
     res["runs"] = runs
     base = binary_baseline()
     prfc = {}
@@ -123,9 +148,13 @@ def measure(work: Path, seed: int, prdfc_set: tuple[str, ...]) -> dict:
             continue
         mean = sum(c["cycle_s"] for c in cs[:-1]) / (len(cs) - 1)
         b = base[w].cycle_s
-        prfc[w] = {"cycles": len(cs), "mean_cycle_s": mean, "binary_cycle_s": b,
-                   "gain_pct": 100.0 * (b - mean) / b,
-                   "max_T_cd_s": max(c["T_cd_s"] for c in cs)}
+        prfc[w] = {
+            "cycles": len(cs),
+            "mean_cycle_s": mean,
+            "binary_cycle_s": b,
+            "gain_pct": 100.0 * (b - mean) / b,
+            "max_T_cd_s": max(c["T_cd_s"] for c in cs),
+        }
     res["prfc"] = prfc
     prdfc = {}
     for k in REFS:
@@ -145,29 +174,41 @@ def measure(work: Path, seed: int, prdfc_set: tuple[str, ...]) -> dict:
 
 def markdown(res: dict) -> str:
     c = res["commission"]
-    lines = [f"seed {res['seed']}; PRDFC with {' '.join(res['prdfc_set']) or '(no --set)'}", "",
-             "| what | node wires | floor |", "|---|---|---|"]
-    lines.append(f"| commissioning, both wires | "
-                 f"{'%.0f s of device time' % c['device_s'] if c['device_s'] else 'stopped'}"
-                 f"{'' if c['rc'] == 0 else ': ' + c['error']} | 900 s |")
+    lines = [
+        f"seed {res['seed']}; PRDFC with {' '.join(res['prdfc_set']) or '(no --set)'}",
+        "",
+        "| what | node wires | floor |",
+        "|---|---|---|",
+    ]
+    dev = f"{c['device_s']:.0f} s of device time" if c["device_s"] else "stopped"
+    err = "" if c["rc"] == 0 else ": " + c["error"]
+    lines.append(f"| commissioning, both wires | {dev}{err} | 900 s |")
     for w in WIRES:
         p = res["prfc"].get(w)
         if p is None:
             lines.append(f"| PRFC {w} | {res['runs']['prfc']['status']} | 20 %, 4 s |")
             continue
-        lines.append(f"| PRFC {w}: mean cycle, gain over binary, largest T_cd | "
-                     f"{p['mean_cycle_s']:.1f} s against {p['binary_cycle_s']:.1f} s: "
-                     f"{p['gain_pct']:.1f} %, {p['max_T_cd_s']:.2f} s | 20 %, 4 s |")
+        lines.append(
+            f"| PRFC {w}: mean cycle, gain over binary, largest T_cd | "
+            f"{p['mean_cycle_s']:.1f} s against {p['binary_cycle_s']:.1f} s: "
+            f"{p['gain_pct']:.1f} %, {p['max_T_cd_s']:.2f} s | 20 %, 4 s |"
+        )
     for k in REFS:
         r = res["prdfc"][k]
         if "rmse_ratio" not in r:
             lines.append(f"| PRDFC {k} | {r['status']} | |")
             continue
-        cool = (f"; cooling done {r['cooling_s'][0]:.1f} s against {r['cooling_s'][1]:.1f} s "
-                f"({r['earlier_s']:+.1f} s earlier)" if "earlier_s" in r else "")
-        lines.append(f"| PRDFC {k}: RMSE over the displacement loop's | "
-                     f"{r['rmse_mm'][0]:.3f} / {r['rmse_mm'][1]:.3f} mm = {r['rmse_ratio']:.2f}"
-                     f"{cool} | 1.5; {COOL_FLOOR_S[k]:g} s earlier |")
+        cool = (
+            f"; cooling done {r['cooling_s'][0]:.1f} s against {r['cooling_s'][1]:.1f} s "
+            f"({r['earlier_s']:+.1f} s earlier)"
+            if "earlier_s" in r
+            else ""
+        )
+        lines.append(
+            f"| PRDFC {k}: RMSE over the displacement loop's | "
+            f"{r['rmse_mm'][0]:.3f} / {r['rmse_mm'][1]:.3f} mm = {r['rmse_ratio']:.2f}"
+            f"{cool} | 1.5; {COOL_FLOOR_S[k]:g} s earlier |"
+        )
     for name, r in res["runs"].items():
         if r["rc"] != 0:
             lines.append(f"| {name} run | rc {r['rc']}: {r['status']} | |")
@@ -177,8 +218,13 @@ def markdown(res: dict) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--prdfc-set", action="append", default=None, metavar="KEY=VALUE",
-                    help="PRDFC --set (repeatable; default: the hold cap and the stall rule)")
+    ap.add_argument(
+        "--prdfc-set",
+        action="append",
+        default=None,
+        metavar="KEY=VALUE",
+        help="PRDFC --set (repeatable; default: the hold cap and the stall rule)",
+    )
     ap.add_argument("--keep", type=Path, default=None, help="keep the runs in this directory")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
