@@ -322,22 +322,19 @@ def hold_curve_mm(
     duty = np.broadcast_to(d * (1.0 - frac) + frac, (n, len(d)))
     kernel.run_wires(P, S, E, OUT, dt, np.ascontiguousarray(duty), n, rec)
 
-    def comp(w: WireParams) -> tuple[float, float]:
-        c0 = w.length_m / (w.area_m2 * w.youngs_m_pa)
-        return c0, w.length_m / w.area_m2 * (1.0 / w.youngs_a_pa - 1.0 / w.youngs_m_pa)
-
-    c0, cd = comp(wire)
-    k, f0 = rig.spring_n_per_m, rig.pretension_n
+    (c0,), (cd,) = fastsim.compliances([wire])
     # the idle other wire: its contraction, stiffening and compliance stay as settled
-    u_o = xo = c0_o = cd_o = 0.0
+    u_o = cxo = c_o = 0.0
     if other is not None and o_out is not None:
-        c0_o, cd_o = comp(other)
-        u_o, xo = float(o_out[kernel.O_U]), float(o_out[kernel.O_XI])
+        (c0_o,), (cd_o,) = fastsim.compliances([other])
+        xo = float(o_out[kernel.O_XI])
+        u_o, cxo, c_o = float(o_out[kernel.O_U]), cd_o * xo, c0_o + cd_o * xo
 
     def disp(o: np.ndarray) -> np.ndarray:
         xi, u = o[:, kernel.O_XI], o[:, kernel.O_U]
-        num = u + u_o - f0 * (cd * xi + cd_o * xo)
-        return num / (1.0 + k * (c0 + cd * xi + c0_o + cd_o * xo)) * 1e3
+        return np.asarray(
+            fastsim.series_displacement_mm(rig, u + u_o, cd * xi + cxo, c0 + cd * xi + c_o)
+        )
 
     return np.asarray(disp(rec[0]) - disp(rec0)), rec[0, :, kernel.O_T].copy()
 

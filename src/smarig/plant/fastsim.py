@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -54,6 +55,24 @@ def settled(
     return P, S, E, OUT
 
 
+def compliances(wires: Sequence[WireParams]) -> tuple[np.ndarray, np.ndarray]:
+    """Each wire's martensite compliance L/(A E_M) and its change to austenite (m/N): the
+    Reuss mix is c0 + cd xi."""
+    c0 = np.array([x.length_m / (x.area_m2 * x.youngs_m_pa) for x in wires])
+    cd = np.array(
+        [x.length_m / x.area_m2 * (1.0 / x.youngs_a_pa - 1.0 / x.youngs_m_pa) for x in wires]
+    )
+    return c0, cd
+
+
+def series_displacement_mm(rig: RigParams, u_sum: Any, cdxi_sum: Any, c_sum: Any) -> Any:
+    """Displacement (mm) of wires in series with the rig's spring: the sum of their free
+    contractions ``u_sum`` (m), of cd xi and of their compliances (docs/simulator.md,
+    Mechanics)."""
+    k, f0 = rig.spring_n_per_m, rig.pretension_n
+    return (u_sum - f0 * cdxi_sum) / (1.0 + k * c_sum) * 1e3
+
+
 def run(
     wires: Sequence[WireParams],
     rig: RigParams,
@@ -83,12 +102,8 @@ def run(
     kernel.run_wires(P, S, E, OUT, sample_s, np.ascontiguousarray(d_eff[: n - 1]), 1, rec[1:])
     xi = rec[:, :, kernel.O_XI]
     u = rec[:, :, kernel.O_U]
-    c0 = np.array([x.length_m / (x.area_m2 * x.youngs_m_pa) for x in wires])
-    cd = np.array(
-        [x.length_m / x.area_m2 * (1.0 / x.youngs_a_pa - 1.0 / x.youngs_m_pa) for x in wires]
-    )
-    k, f0 = rig.spring_n_per_m, rig.pretension_n
-    disp = (u.sum(1) - f0 * (cd * xi).sum(1)) / (1.0 + k * (c0 + cd * xi).sum(1)) * 1e3
+    c0, cd = compliances(wires)
+    disp = series_displacement_mm(rig, u.sum(1), (cd * xi).sum(1), (c0 + cd * xi).sum(1))
     return Run(
         np.arange(n) * sample_s,
         disp,
