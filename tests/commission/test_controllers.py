@@ -315,3 +315,60 @@ def test_the_hold_scan_waits_for_the_rig_to_rest_before_heating():
             on = t
             break
     assert on is not None and 14.0 <= on <= 15.5
+
+
+def _checked_warm(rules):
+    """A HoldScan's check on a scripted wire that holds at every duty but warms after each
+    re-heat: its displacement settles down by 1 um/s per 20.4 counts of keep duty at first,
+    decaying over 15 s (the wire's thermal time constant), so a hotter hold lengthens
+    more: 0.015 mm over a 60 s hold at the first try's duty."""
+    from smarig.commission.controllers import CheckRules
+
+    h = HoldScan(1, 0, r_as=1.53, r_af=1.47, r_ms=1.46, heat_s=5.0,
+                 check=CheckRules(**rules), cool_after=True)
+    h.scan_duty = 20.0
+    h.tail.base = 0.5
+    h._reheat(0.0, 20.0)
+    disp, t, out = 0.5, 0.0, None
+    for i in range(1, 40000):
+        t = i * 0.05
+        since = t - h.since
+        if h.state == "heating":
+            r = 1.52 if since < 1.0 else 1.46
+        elif h.state == "settling":
+            r = 1.455 if since < 2.0 else 1.465
+        else:
+            r = 1.46
+        if h.state == "check":
+            keep = rules.get("keep_factor", 1.02) * h._try_duty
+            disp -= 0.05 * 1e-3 * keep / 20.4 * math.exp(-since / 15.0)
+        out = h.update(Sample(t, (r,), (r,), disp, 3.0, (0,)))
+        if out.done:
+            break
+    return h, out
+
+
+def test_a_drift_that_more_duty_does_not_slow_is_the_wire_warming_and_gets_a_full_hold():
+    rules = {"max_tries": 5, "max_drift_mm": 0.02, "early_factor": 1.2}
+    h, out = _checked_warm(rules)
+    # tries 1 and 2 end early (their settling extrapolates past the limit); the second,
+    # at more duty, crept no slower: the first try's duty is held the whole 60 s, and holds
+    duties = [round(d, 2) for d, _, _, _ in h.tries]
+    assert duties == [20.0, 21.0, 20.0], h.tries
+    assert [ok for *_, ok in h.tries] == [False, False, True]
+    assert h.tries[2][2] == pytest.approx(60.0, abs=0.1) and h.tries[2][1] <= 0.02
+    assert out.state == "scanned" and h.held_duty == pytest.approx(20.0)
+    why = [e["detail"] for e in h.events() if e["kind"] == "hold_check"]
+    assert "the drift is the wire warming, not its front" in why[2], why
+    # without the rule the check climbs until its tries run out, every one ending early
+    h, out = _checked_warm({**rules, "warm_full_hold": False})
+    assert len(h.tries) == 5 and not any(ok for *_, ok in h.tries)
+    assert out.state == "failed"
+
+
+def test_a_warming_wire_whose_full_hold_drifts_too_fails_the_check():
+    # the same wire with a 0.01 mm limit: the full 60 s hold drifts 0.015 mm
+    h, out = _checked_warm({"max_tries": 5, "max_drift_mm": 0.01, "early_factor": 1.2})
+    assert [ok for *_, ok in h.tries][-1] is False and out.state == "failed"
+    why = [e["detail"] for e in h.events() if e["kind"] == "release"][0]
+    assert "more duty only warmed it" in why

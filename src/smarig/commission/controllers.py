@@ -276,6 +276,15 @@ class CheckRules:
     (the scan's estimate times ``(1 + raise_fraction) ** n``, n < ``max_tries``), so a
     skip only leaves out a rung the shortfall says would drift too; ``skip_rungs = 0``
     raises one rung at a time.
+
+    With ``warm_full_hold`` (the default), when two tries in a row ended early and the
+    higher duty crept at least as fast as the lower, the drift is not the front's: more
+    heat only warms the held wire, whose austenite lengthens (about 2 um/K) while its
+    temperature settles over tens of seconds, and the early end's straight-line
+    extrapolation of that settling reads as creep. The least-creeping try's duty is then
+    held once more for the whole ``hold_s``, without the early end: it is the hold duty
+    if it stays within ``max_drift_mm``, and the check fails if it does not (raising the
+    duty further would only warm the wire more).
     """
 
     hold_s: float = 60.0
@@ -292,6 +301,7 @@ class CheckRules:
     early_s: float = 10.0
     early_factor: float = 3.0
     skip_rungs: int = 2
+    warm_full_hold: bool = True
 
 
 def rungs_up(duty: float, speed_um_s: float, k_um_s_count: float, raise_fraction: float,
@@ -361,6 +371,10 @@ class HoldScan:
         self._rung = 0  # the try's rung: scan_duty * (1 + raise_fraction) ** rung
         self._creep_now = math.nan  # the last early-ended try's creep speed, um/s
         self.tries: list[tuple[float, float, float, bool]] = []
+        # (duty, creep speed um/s) of the tries that ended early, and whether the current
+        # try is the full hold of a warming wire (CheckRules.warm_full_hold)
+        self._early: list[tuple[float, float]] = []
+        self._full_hold = False
         self._try_duty = math.nan
         self._d_lo = math.inf
         self._d_hi = -math.inf
@@ -570,7 +584,7 @@ class HoldScan:
         times the limit. Then the try ends there (its drift would pass the limit later)."""
         c = self.check
         held = t - self.since
-        if c.early_factor <= 0 or held < c.early_s or held >= c.hold_s:
+        if c.early_factor <= 0 or held < c.early_s or held >= c.hold_s or self._full_hold:
             return ""
         pts = [(ts, v) for ts, v in self._d_all if ts >= t - c.early_s]
         if len(pts) < 10:
@@ -610,6 +624,23 @@ class HoldScan:
             self._off(t, f"hold duty {self.held_duty:.2f} counts (scan {self.scan_duty:.2f}; "
                          f"checked: {tried})", "scanned")
             return
+        if heading:
+            self._early.append((self._try_duty, self._creep_now))
+        warm = self._warming()
+        if warm and not self._full_hold and c.warm_full_hold:
+            duty, why = warm
+            self._full_hold = True
+            self._event("hold_check", t, f"{why}: the drift is the wire warming, not its "
+                                         f"front; duty {duty:.2f} held the full "
+                                         f"{c.hold_s:g} s, without the early end")
+            self._reheat(t, duty)
+            return
+        if self._full_hold:  # the warming wire's full hold drifted out too: no duty holds
+            self.held_duty = math.nan
+            self._off(t, f"no hold duty held the wire within {c.max_drift_mm:g} mm over "
+                         f"{c.hold_s:g} s: more duty only warmed it, and the least-creeping "
+                         f"duty {self._try_duty:.2f} counts drifted {drift:.4f} mm", "failed")
+            return
         if len(self.tries) >= c.max_tries or self._rung + 1 >= c.max_tries:
             self.held_duty = math.nan
             self._off(t, f"no hold duty held the wire within {c.max_drift_mm:g} mm over "
@@ -618,6 +649,20 @@ class HoldScan:
             return
         self._rung += up
         self._reheat(t, self._try_duty * (1.0 + c.raise_fraction) ** up)
+
+    def _warming(self) -> tuple[float, str] | None:
+        """(duty, why) when the last two tries ended early and the higher duty crept at
+        least as fast: more heat did not slow the drift, so it is the wire warming
+        (lengthening as austenite) rather than creeping down its front, and the early end's
+        extrapolation of it is not a verdict. The duty is the least-creeping try's."""
+        if len(self._early) < 2:
+            return None
+        (d0, v0), (d1, v1) = self._early[-2], self._early[-1]
+        if not (d1 > d0 and v1 >= v0 and math.isfinite(v0) and math.isfinite(v1)):
+            return None
+        duty, v = min(self._early, key=lambda e: e[1])
+        return duty, (f"duty {d1:.2f} crept {v1:.2f} um/s, no slower than {d0:.2f} at "
+                      f"{v0:.2f} um/s")
 
     # ---------------------------------------------------------------- update
     def update(self, sample: Sample) -> Output:

@@ -93,6 +93,7 @@ class CheckCfg(Strict):
     early_s: Pos = 10.0
     early_factor: Annotated[float, Field(ge=0)] = 3.0
     skip_rungs: Annotated[int, Field(ge=0, le=5)] = 2
+    warm_full_hold: bool = True
 
 
 @register_controller("hold_scan")
