@@ -78,11 +78,16 @@ def test_the_hold_duty_is_clamped_to_the_catchs_balance():
     assert h.held_duty == pytest.approx(20.0)
 
 
-def _checked(balance, rules, creep_k=math.nan, cool_after=True):
+def _checked(balance, rules, creep_k=math.nan, cool_after=True, fall=None, steps=20000):
     """Run a HoldScan from the end of its scan (estimate 20 counts) through its check on a
     scripted wire that creeps at 2 um/s per count its keep duty lies below ``balance``
-    (``creep_k``: the creep speed line the scan would have read, um/s per count)."""
+    (``creep_k``: the creep speed line the scan would have read, um/s per count), or whose
+    displacement falls by ``fall(keep, since)`` mm a 50 ms sample in its holds."""
     from smarig.commission.controllers import CheckRules
+
+    if fall is None:
+        def fall(keep, since):
+            return 0.05 * 2e-3 * max(0.0, balance - keep)
 
     h = HoldScan(1, 0, r_as=1.53, r_af=1.47, r_ms=1.46, heat_s=5.0,
                  check=CheckRules(**rules), cool_after=cool_after)
@@ -91,7 +96,7 @@ def _checked(balance, rules, creep_k=math.nan, cool_after=True):
     h.tail.base = 0.5  # the displacement before the scan's first heating
     h._reheat(0.0, 20.0)
     disp, sent, t, out = 0.5, [], 0.0, None
-    for i in range(1, 20000):
+    for i in range(1, steps):
         t = i * 0.05
         since = t - h.since
         if h.state == "heating":
@@ -102,7 +107,7 @@ def _checked(balance, rules, creep_k=math.nan, cool_after=True):
             r = 1.51 if h.state == "recool" else 1.46
         if h.state == "check":
             keep = rules.get("keep_factor", 1.02) * h._try_duty
-            disp -= 0.05 * 2e-3 * max(0.0, balance - keep)
+            disp -= fall(keep, since)
             sent.append((h._try_duty, out.duties[0] if out else 0))
         out = h.update(Sample(t, (r,), (r,), disp, 3.0, (0,)))
         if out.done:
@@ -322,29 +327,9 @@ def _checked_warm(rules):
     re-heat: its displacement settles down by 1 um/s per 20.4 counts of keep duty at first,
     decaying over 15 s (the wire's thermal time constant), so a hotter hold lengthens
     more: 0.015 mm over a 60 s hold at the first try's duty."""
-    from smarig.commission.controllers import CheckRules
-
-    h = HoldScan(1, 0, r_as=1.53, r_af=1.47, r_ms=1.46, heat_s=5.0,
-                 check=CheckRules(**rules), cool_after=True)
-    h.scan_duty = 20.0
-    h.tail.base = 0.5
-    h._reheat(0.0, 20.0)
-    disp, t, out = 0.5, 0.0, None
-    for i in range(1, 40000):
-        t = i * 0.05
-        since = t - h.since
-        if h.state == "heating":
-            r = 1.52 if since < 1.0 else 1.46
-        elif h.state == "settling":
-            r = 1.455 if since < 2.0 else 1.465
-        else:
-            r = 1.46
-        if h.state == "check":
-            keep = rules.get("keep_factor", 1.02) * h._try_duty
-            disp -= 0.05 * 1e-3 * keep / 20.4 * math.exp(-since / 15.0)
-        out = h.update(Sample(t, (r,), (r,), disp, 3.0, (0,)))
-        if out.done:
-            break
+    h, out, _ = _checked(0.0, rules, steps=40000,
+                         fall=lambda keep, since: 0.05 * 1e-3 * keep / 20.4
+                         * math.exp(-since / 15.0))
     return h, out
 
 
