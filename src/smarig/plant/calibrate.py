@@ -498,7 +498,7 @@ def run(
     corners = {w: doc["corners"][w] for w in WIRES}
     base = {w: replace(PRESETS[f"{w}_nodes"], name=w) for w in WIRES}
     cal = [f for f in figs if f.use == "calibration"]
-    x, ws = fit(cal, base, corners, x0=_x_of(base), max_nfev=max_nfev)
+    x, ws = fit(cal, base, corners, x0=_x_of(base, corners), max_nfev=max_nfev)
     sol = LAST_SOLUTION
     log(f"thermal fit: {time.perf_counter() - t0:.0f} s ({sol.nfev} evaluations)")
     ws = solve_lines(ws, corners)
@@ -519,11 +519,19 @@ def run(
         write_presets(ws)
     if docs:
         replace_between_markers(Path(docs), table)
-        replace_between_markers(Path(docs), constants_table(ws), CONST_BEGIN, CONST_END)
+        replace_between_markers(Path(docs), constants_table(ws, corners), CONST_BEGIN, CONST_END)
     return 0
 
 
-def _x_of(wires: dict[str, WireParams]) -> np.ndarray | None:
+def _bare_r_ohm(wire: WireParams, corners: dict[str, dict[str, float]]) -> float:
+    """The bare wire's martensite resistance of a fitted ``wire`` (sma1): its measured cold
+    R_mf less its lead and contacts, as :func:`wires_from_x` splits it."""
+    return corners["sma1"]["R_mf"] - wire.r_lead_ohm
+
+
+def _x_of(
+    wires: dict[str, WireParams], corners: dict[str, dict[str, float]]
+) -> np.ndarray | None:
     """The parameter vector of presets that have the node structure (None: start from defaults)."""
     a, b = wires["sma1"], wires["sma2"]
     if a.n_nodes <= 1:  # a lumped wire: no node constants to start from
@@ -533,7 +541,7 @@ def _x_of(wires: dict[str, WireParams]) -> np.ndarray | None:
         a.h_slope_w_m2k2,
         a.alpha_a_per_k,
         a.alpha_m_per_k,
-        1.515 - a.r_lead_ohm,
+        _bare_r_ohm(a, corners),
         # a preset without a spread starts the fit from the table's start value, inside
         # the bounds
         a.ttr_spread_k if a.ttr_spread_k > 0.0 else SHARED[-1][3],
@@ -574,7 +582,7 @@ CONST_BEGIN = "<!-- calibrate-presets:constants:begin -->"
 CONST_END = "<!-- calibrate-presets:constants:end -->"
 
 
-def constants_table(ws: dict[str, WireParams]) -> str:
+def constants_table(ws: dict[str, WireParams], corners: dict[str, dict[str, float]]) -> str:
     """The fitted constants of the node presets ``ws`` (sma1, sma2), with their bounds."""
     bnd = {n: (lo, hi) for n, lo, hi, _ in SHARED + PER_WIRE}
     a, b = ws["sma1"], ws["sma2"]
@@ -589,7 +597,7 @@ def constants_table(ws: dict[str, WireParams]) -> str:
         ("alpha_A, alpha_M (1e-6 /K)",
          f"{a.alpha_a_per_k * 1e6:.1f}, {a.alpha_m_per_k * 1e6:.1f}",
          f"{rng('alpha_a_per_k', 1e6)}, {rng('alpha_m_per_k', 1e6)}"),
-        ("bare wire R, martensite at 24 °C (ohm)", f"{1.515 - a.r_lead_ohm:.3f}",
+        ("bare wire R, martensite at 24 °C (ohm)", f"{_bare_r_ohm(a, corners):.3f}",
          rng("r_bare_ohm")),
         ("spread of the transformation temperatures along the wire, +- (K)",
          f"{a.ttr_spread_k:.2f}", rng("ttr_spread_k")),
