@@ -188,3 +188,34 @@ def test_validating_a_fragment_says_it_is_one(capsys):
     frag = str(ROOT / "configs" / "rigs" / "phase_resistances.yaml")
     rc, _, err = _validate(capsys, frag)
     assert rc == 2 and "looks like a fragment that recipes include" in err
+
+
+def test_keys_named_like_a_union_tag_keep_their_place_in_the_error(capsys, tmp_path):
+    """pydantic puts a tagged union's tag (a profile segment's ``ramp``) in an error's
+    location; only that tag is dropped, not a key of the same name elsewhere."""
+    # PRFC's own ``controller.hold`` section: the path and the near miss are the hold's
+    rc, _, err = _validate(capsys, PRFC, "--set", "controller.hold.keep_facto=1.0")
+    assert rc == 2
+    assert (
+        "controller.hold.keep_facto (from --set): unknown key (did you mean 'keep_factor'?)"
+        in err
+    )
+    # an unknown top-level key that is also a segment kind: named, no traceback
+    for arg, key in (("ramp.x=1", "ramp"), ("hold=3", "hold")):
+        rc, out, err = _validate(capsys, PRFC, "--set", arg)
+        assert rc == 2 and "Traceback" not in out + err
+        assert f"{PRFC}: {key} (from --set): unknown key" in err
+    bad = tmp_path / "bad.yaml"
+    doc = yaml.safe_load((ROOT / "configs" / "binary.yaml").read_text())
+    doc["square"] = {"low_mm": 0}
+    bad.write_text(yaml.safe_dump(doc))
+    rc, _, err = _validate(capsys, str(bad))
+    assert rc == 2 and f"{bad}: square: unknown key" in err and "(from --set)" not in err
+    # inside a segment, the key is looked up among that segment kind's own keys
+    ch6 = str(ROOT / "configs" / "profile_ch6.yaml")
+    rc, _, err = _validate(capsys, ch6, "--set", "controller.segments[0].slope=1")
+    assert rc == 2
+    assert (
+        "controller.segments[0].slope (from --set): unknown key (did you mean 'slope_per_s'?)"
+        in err
+    )

@@ -9,7 +9,8 @@
 and warns (:func:`recipe_warnings`) about a run that ends before its heating
 starts;
 
-plus "did you mean" suggestions for unknown keys (:func:`suggest_key`).
+plus "did you mean" suggestions for unknown keys (:func:`suggest_key`), and the
+location of an error with pydantic's union tags taken out (:func:`strip_union_tags`).
 """
 
 from __future__ import annotations
@@ -27,21 +28,85 @@ from smarig.types import PWM_MAX, SUPPLY_V
 
 
 def suggest_key(model: type[BaseModel] | None, loc: tuple, overridden: bool = False) -> str:
-    """``" (did you mean 'heat_s'?)"`` for an unknown key at ``loc`` under ``model``, or ""."""
-    node: Any = model
-    for p in loc[:-1]:
-        if isinstance(p, int):
-            continue
-        node = _field_model(node, p)
-        if node is None:
-            return ""
-    if not (isinstance(node, type) and issubclass(node, BaseModel)):
+    """``" (did you mean 'heat_s'?)"`` for an unknown key at ``loc`` under ``model``, or "".
+
+    ``loc`` is pydantic's, union tags included (:func:`strip_union_tags`): the key is
+    looked up among the fields of the union member the tag names.
+    """
+    _, node = _walk(model, loc)
+    if not loc or not (isinstance(node, type) and issubclass(node, BaseModel)):
         return ""
     last = loc[-1]
     if not isinstance(last, str):
         return ""
     close = difflib.get_close_matches(last, list(node.model_fields), n=1, cutoff=0.6)
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _union_members(tp: Any) -> dict[str, type[BaseModel]]:
+    """``{tag: model}`` of the ``kind``-tagged union inside ``tp`` (through ``Annotated``,
+    ``list``, ``tuple``, ``dict`` and ``| None``), or ``{}`` when ``tp`` holds no such union."""
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin is typing.Annotated:
+        return _union_members(args[0])
+    if origin in (list, tuple):
+        return _union_members(args[0]) if args else {}
+    if origin is dict:
+        return _union_members(args[1]) if len(args) == 2 else {}
+    if origin in (typing.Union, types.UnionType):
+        out: dict[str, type[BaseModel]] = {}
+        for a in args:
+            if isinstance(a, type) and issubclass(a, BaseModel):
+                f = a.model_fields.get("kind")
+                if f is not None and typing.get_origin(f.annotation) is typing.Literal:
+                    for tag in typing.get_args(f.annotation):
+                        out[str(tag)] = a
+            else:
+                out.update(_union_members(a))
+        return out if len(out) > 1 else {}
+    return {}
+
+
+def strip_union_tags(model: type[BaseModel] | None, loc: tuple) -> tuple:
+    """``loc`` of a validation error under ``model`` without the tags pydantic inserts.
+
+    An error inside a member of a tagged union (a profile segment: ``kind: ramp``)
+    carries the member's tag after the field, as in ``('segments', 0, 'ramp',
+    'slope_v_s')``; the recipe's key is ``segments[0].slope_v_s``. Only a tag at
+    the place of a union is dropped: a key of the same name elsewhere (PRFC's
+    ``controller.hold``, an unknown top-level ``ramp``) stays in the location.
+    """
+    return _walk(model, loc)[0]
+
+
+def _walk(model: type[BaseModel] | None, loc: tuple) -> tuple[tuple, Any]:
+    """(``loc`` without union tags, the model its last element is a key of, or None)."""
+    out: list = []
+    node: Any = model
+    parent: Any = model
+    members: dict[str, type[BaseModel]] = {}
+    for p in loc:
+        if isinstance(p, int):
+            out.append(p)
+            continue
+        if members and p in members:
+            node, members = members[p], {}
+            continue
+        out.append(p)
+        parent = node
+        members = {}
+        field = (
+            node.model_fields.get(p)
+            if isinstance(node, type) and issubclass(node, BaseModel)
+            else None
+        )
+        if field is None:
+            node = None
+            continue
+        members = _union_members(field.annotation)
+        node = None if members else _unwrap(field.annotation)
+    return tuple(out), parent
 
 
 def _field_model(model: Any, name: str) -> type[BaseModel] | None:

@@ -244,27 +244,28 @@ def format_validation_error(
     overridden: set[str] | None = None,
     model: type[BaseModel] | None = None,
 ) -> str:
-    from smarig.recipe.checks import suggest_key
+    from smarig.recipe.checks import strip_union_tags, suggest_key
 
     lines = []
     for err in exc.errors():
-        loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p in _UNION_TAGS))
+        raw = tuple(err["loc"])
+        loc = strip_union_tags(model, raw)
         path = _loc(loc, prefix)
         msg = err["msg"]
         kind = err["type"]
         if kind == "extra_forbidden":
-            msg = "unknown key" + suggest_key(model, loc)
+            msg = "unknown key" + suggest_key(model, raw)
         elif kind == "missing":
             msg = "required key is missing"
         got = ""
         if kind not in ("missing",) and "input" in err and not isinstance(err["input"], dict):
             got = f", got {short_repr(err['input'])}"
-        key = f"{path} (from --set)" if overridden and path in overridden else path
+        from_set = overridden is not None and any(
+            o == path or o.startswith((path + ".", path + "[")) for o in overridden
+        )
+        key = f"{path} (from --set)" if from_set else path
         lines.append(f"{where}: {key}: {msg[0].lower() + msg[1:]}{got}")
     return "\n".join(lines)
-
-
-_UNION_TAGS = {"hold", "ramp", "triangles", "square", "sine", "table"}
 
 
 def load_recipe(
