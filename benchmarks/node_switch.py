@@ -1,6 +1,7 @@
 """Where the node wires stand as the simulated rig's wires: the shipped recipes run on them.
 
     PYTHONPATH=src python benchmarks/node_switch.py [--seed N] [--prdfc-set KEY=VALUE ...]
+        [--prfc-set KEY=VALUE ...] [--wire-set FIELD=VALUE ...] [--only prfc]
         [--keep DIR] [--json]
 
 What docs/simulator.md ("Switching the defaults") tabulates, measured the way a lab would
@@ -18,6 +19,12 @@ try new wires, through the CLI only:
 4. the binary baseline of each wire (SMA1 5 s, SMA2 3 s at 5 V) is the noise-free kernel run
    of the calibration (:func:`smarig.plant.fastsim.binary`, analysed by
    :func:`smarig.analysis.cycle.cycle_figures`), as in the calibration table.
+
+``--wire-set FIELD=VALUE`` (repeatable) changes a ``WireParams`` field of *both* node
+wires, for a sensitivity: the wires become preset files (``base: sma1_nodes`` plus the
+fields) that the port, the recipes' ``preset:`` (so the heat budget knows the same wire)
+and the binary baseline all use, and the copy is commissioned on them. ``--prfc-set``
+passes ``--set`` to the PRFC run; ``--only prfc`` skips the PRDFC and displacement runs.
 
 Printed: the commissioning's device time; PRFC's mean cycle (last cycle left out, as
 ``tests/control/test_prfc_sim.py`` does), its largest T_cd and its gain over binary per
@@ -52,11 +59,16 @@ def _smarig(*args: str) -> subprocess.CompletedProcess:
     )
 
 
-def scratch_configs(dst: Path) -> None:
-    """The shipped recipes with the node presets, and a copy of their rig fragments."""
+def scratch_configs(dst: Path, presets: dict[str, str] | None = None) -> None:
+    """The shipped recipes with the node presets, and a copy of their rig fragments.
+
+    ``presets`` maps ``sma1``/``sma2`` to the preset each recipe names instead
+    (default ``sma1_nodes``/``sma2_nodes``; a ``file:PATH`` for ``--wire-set``).
+    """
+    names = presets or {w: f"{w}_nodes" for w in WIRES}
     (dst / "rigs").mkdir(parents=True, exist_ok=True)
     for f in (ROOT / "configs").glob("*.yaml"):
-        text = re.sub(r"preset: (sma[12])\b", r"preset: \1_nodes", f.read_text())
+        text = re.sub(r"preset: (sma[12])\b", lambda m: f"preset: {names[m.group(1)]}", f.read_text())
         (dst / f.name).write_text(text)
     for f in (ROOT / "configs" / "rigs").glob("*.yaml"):
         shutil.copy(f, dst / "rigs" / f.name)
@@ -76,12 +88,37 @@ def _analyze(run_dir: Path) -> dict:
     return json.loads(p.stdout) if p.returncode == 0 and p.stdout.strip() else {}
 
 
-def binary_baseline() -> dict[str, object]:
+def wire_files(dst: Path, wire_set: tuple[str, ...]) -> dict[str, str]:
+    """``{sma1: file:PATH, sma2: ...}``: each node wire with the ``FIELD=VALUE`` overrides."""
+    import yaml
+
+    fields = {}
+    for kv in wire_set:
+        key, sep, val = kv.partition("=")
+        if not sep or not key.strip():
+            raise SystemExit(f"--wire-set {kv!r}: expected FIELD=VALUE")
+        fields[key.strip()] = yaml.safe_load(val)
+    out = {}
+    for w in WIRES:
+        path = dst / f"{w}_nodes-variant.yaml"
+        path.write_text(yaml.safe_dump({"base": f"{w}_nodes", "name": f"{w}_nodes", **fields}))
+        out[w] = f"file:{path}"
+    return out
+
+
+def _wire(name: str):
+    from smarig.plant.params import load_preset_file, preset
+
+    return load_preset_file(name[len("file:"):]) if name.startswith("file:") else preset(name)
+
+
+def binary_baseline(names: dict[str, str] | None = None) -> dict[str, object]:
     from smarig.analysis.cycle import cycle_figures
     from smarig.plant import fastsim
-    from smarig.plant.params import RIG_PRESETS, preset
+    from smarig.plant.params import RIG_PRESETS
 
-    ws = [preset("sma1_nodes"), preset("sma2_nodes")]
+    names = names or {w: f"{w}_nodes" for w in WIRES}
+    ws = [_wire(names["sma1"]), _wire(names["sma2"])]
     out = {}
     for k, w in enumerate(WIRES):
         r = fastsim.binary(ws, RIG_PRESETS["sma1"], k, HEAT_S[w])
@@ -89,11 +126,25 @@ def binary_baseline() -> dict[str, object]:
     return out
 
 
-def measure(work: Path, seed: int, prdfc_set: tuple[str, ...]) -> dict:
+def measure(
+    work: Path,
+    seed: int,
+    prdfc_set: tuple[str, ...],
+    prfc_set: tuple[str, ...] = (),
+    wire_set: tuple[str, ...] = (),
+    only: str | None = None,
+) -> dict:
     cfg = work / "configs"
-    scratch_configs(cfg)
-    port = f"sim://?wires=sma1_nodes,sma2_nodes&seed={seed}"
-    res: dict = {"seed": seed, "prdfc_set": list(prdfc_set)}
+    names = wire_files(work, wire_set) if wire_set else {w: f"{w}_nodes" for w in WIRES}
+    scratch_configs(cfg, names)
+    port = f"sim://?wires={names['sma1']},{names['sma2']}&seed={seed}"
+    res: dict = {
+        "seed": seed,
+        "prdfc_set": list(prdfc_set),
+        "prfc_set": list(prfc_set),
+        "wire_set": list(wire_set),
+        "only": only,
+    }
     p = _smarig(
         "commission",
         "--port",
@@ -113,11 +164,11 @@ def measure(work: Path, seed: int, prdfc_set: tuple[str, ...]) -> dict:
         "error": "" if p.returncode == 0 else (p.stdout + p.stderr).strip().splitlines()[-1][:160],
     }
     runs: dict = {}
-    for name, mode, extra in (
-        [("prfc", "prfc", ())]
-        + [(f"prdfc_{k}", "prdfc", prdfc_set) for k in REFS]
-        + [(f"displacement_{k}", "displacement", ()) for k in REFS]
-    ):
+    plan = [("prfc", "prfc", prfc_set)]
+    if only != "prfc":
+        plan += [(f"prdfc_{k}", "prdfc", prdfc_set) for k in REFS]
+        plan += [(f"displacement_{k}", "displacement", ()) for k in REFS]
+    for name, mode, extra in plan:
         sets = [a for kv in extra for a in ("--set", kv)]
         out = work / name
         p = _smarig(
@@ -138,7 +189,7 @@ def measure(work: Path, seed: int, prdfc_set: tuple[str, ...]) -> dict:
             "analysis": _analyze(out) if out.exists() else {},
         }
     res["runs"] = runs
-    base = binary_baseline()
+    base = binary_baseline(names)
     prfc = {}
     cycles = runs["prfc"]["analysis"].get("cycles", [])
     for w in WIRES:
@@ -156,8 +207,8 @@ def measure(work: Path, seed: int, prdfc_set: tuple[str, ...]) -> dict:
             "max_T_cd_s": max(c["T_cd_s"] for c in cs),
         }
     res["prfc"] = prfc
-    prdfc = {}
-    for k in REFS:
+    prdfc: dict = {}
+    for k in REFS if only != "prfc" else ():
         a = runs[f"prdfc_{k}"]["analysis"].get("tracking") or {}
         d = runs[f"displacement_{k}"]["analysis"].get("tracking") or {}
         row: dict = {"status": runs[f"prdfc_{k}"]["status"]}
@@ -174,8 +225,13 @@ def measure(work: Path, seed: int, prdfc_set: tuple[str, ...]) -> dict:
 
 def markdown(res: dict) -> str:
     c = res["commission"]
+    head = f"seed {res['seed']}; PRDFC with {' '.join(res['prdfc_set']) or '(no --set)'}"
+    if res.get("prfc_set"):
+        head += f"; PRFC with {' '.join(res['prfc_set'])}"
+    if res.get("wire_set"):
+        head += f"; both node wires with {' '.join(res['wire_set'])}"
     lines = [
-        f"seed {res['seed']}; PRDFC with {' '.join(res['prdfc_set']) or '(no --set)'}",
+        head,
         "",
         "| what | node wires | floor |",
         "|---|---|---|",
@@ -194,6 +250,8 @@ def markdown(res: dict) -> str:
             f"{p['gain_pct']:.1f} %, {p['max_T_cd_s']:.2f} s | 20 %, 4 s |"
         )
     for k in REFS:
+        if k not in res["prdfc"]:
+            continue
         r = res["prdfc"][k]
         if "rmse_ratio" not in r:
             lines.append(f"| PRDFC {k} | {r['status']} | |")
@@ -225,16 +283,23 @@ def main() -> int:
         metavar="KEY=VALUE",
         help="PRDFC --set (repeatable; default: the hold cap and the stall rule)",
     )
+    ap.add_argument("--prfc-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="PRFC --set (repeatable)")
+    ap.add_argument("--wire-set", action="append", default=[], metavar="FIELD=VALUE",
+                    help="a WireParams field of both node wires (repeatable)")
+    ap.add_argument("--only", choices=("prfc",), default=None,
+                    help="run PRFC only (no PRDFC or displacement runs)")
     ap.add_argument("--keep", type=Path, default=None, help="keep the runs in this directory")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
     prdfc_set = tuple(a.prdfc_set) if a.prdfc_set is not None else PRDFC_SET
+    opts = {"prfc_set": tuple(a.prfc_set), "wire_set": tuple(a.wire_set), "only": a.only}
     if a.keep is not None:
         a.keep.mkdir(parents=True, exist_ok=False)
-        res = measure(a.keep, a.seed, prdfc_set)
+        res = measure(a.keep, a.seed, prdfc_set, **opts)
     else:
         with tempfile.TemporaryDirectory() as tmp:
-            res = measure(Path(tmp), a.seed, prdfc_set)
+            res = measure(Path(tmp), a.seed, prdfc_set, **opts)
     print(json.dumps(res, indent=1, default=str) if a.json else markdown(res))
     return 0
 

@@ -54,3 +54,23 @@ def test_the_table_names_a_stopped_run_and_the_floors():
     assert "(-4.4 s earlier) | 1.5; 2 s earlier |" in md
     assert "| PRDFC square | failed (interlock heat_budget) | |" in md
     assert "| prdfc_square run | rc 1: failed (interlock heat_budget) | |" in md
+
+
+def test_wire_set_gives_both_node_wires_the_fields_and_the_recipes_name_them(tmp_path):
+    from smarig.plant.params import PRESETS, load_preset_file
+    from smarig.recipe import load_recipe
+
+    ns = _module()
+    names = ns.wire_files(tmp_path, ("alpha_a_per_k=5e-6", "latent_heat_j_kg=12100"))
+    for w in ("sma1", "sma2"):
+        p = load_preset_file(names[w][len("file:"):])
+        base = PRESETS[f"{w}_nodes"]
+        assert p.alpha_a_per_k == 5e-6 and p.latent_heat_j_kg == 12100.0
+        assert p.as_c == base.as_c and p.n_nodes == base.n_nodes  # the rest is the node wire's
+    ns.scratch_configs(tmp_path / "configs", names)
+    rec = load_recipe(tmp_path / "configs" / "prfc.yaml")
+    assert [w.preset for w in rec.recipe.rig.wires] == [names["sma1"], names["sma2"]]
+    base = ns.binary_baseline(names)
+    plain = ns.binary_baseline()
+    # less thermal contraction: the SMA1 pulse's maximum (after the creep) changes
+    assert abs(base["sma1"].max_disp_mm - plain["sma1"].max_disp_mm) > 0.01

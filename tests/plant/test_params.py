@@ -74,6 +74,10 @@ def test_yaml_preset_file_round_trip(tmp_path):
     path.write_text("base: sma2\nas_c: 61.5\n")
     loaded = load_preset_file(path)
     assert loaded.as_c == 61.5 and loaded.af_c == PRESETS["sma2"].af_c
+    # YAML 1.1 reads 5e-6 (no dot) as the text '5e-6': still the number
+    path.write_text("base: sma2\nalpha_a_per_k: 5e-6\nh0_w_m2k: '+4E1'\n")
+    loaded = load_preset_file(path)
+    assert loaded.alpha_a_per_k == 5e-6 and loaded.h0_w_m2k == 40.0
 
 
 @pytest.mark.parametrize(
@@ -83,6 +87,8 @@ def test_yaml_preset_file_round_trip(tmp_path):
         ("base: nope\n", "base"),
         ("colour: red\n", "unknown"),
         ("as_c: warm\n", "as_c: expected a number"),
+        ("as_c: 1e\n", "as_c: expected a number"),
+        ("as_c: nan\n", "as_c: expected a number"),
         ("af_c: 1.0\n", "as_c < af_c"),
         ("a: [\n", "YAML"),
     ],

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
@@ -507,11 +508,17 @@ def wire_to_dict(wire: WireParams) -> dict[str, Any]:
     return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
 
 
+#: A decimal number with an optional exponent (what ``float`` reads, without nan/inf).
+_PLAIN_NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+
+
 def load_preset_file(path: str | Path) -> WireParams:
     """Read a wire preset from YAML; keys are WireParams field names.
 
     The file may set ``base: sma1`` (a preset name) to start from; every other
     key overrides a field. Without ``base`` the WireParams defaults are used.
+    A number written without a dot before its exponent (``5e-6``, which YAML
+    reads as text) is read as the number.
 
     Raises
     ------
@@ -544,6 +551,9 @@ def load_preset_file(path: str | Path) -> WireParams:
             continue
         if key in ("t_minor_s_c", "t_minor_f_c") and value is None:
             continue
+        if isinstance(value, str) and _PLAIN_NUMBER.fullmatch(value.strip()):
+            # YAML 1.1 reads 5e-6 (no dot) as text; an engineer wrote a number
+            data[key] = value = float(value)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise PlantError(f"{path}: {key}: expected a number, got {value!r}")
     try:
