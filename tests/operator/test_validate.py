@@ -219,3 +219,20 @@ def test_keys_named_like_a_union_tag_keep_their_place_in_the_error(capsys, tmp_p
         "controller.segments[0].slope (from --set): unknown key (did you mean 'slope_per_s'?)"
         in err
     )
+
+
+def test_a_set_that_cannot_be_placed_names_the_recipe_the_key_and_what_is_there(capsys):
+    rc, _, err = _validate(capsys, BINARY, "--set", "controller.heat_s.zz=1")
+    assert rc == 2
+    assert (
+        f"{BINARY}: --set controller.heat_s.zz: controller.heat_s is 5, not a mapping: "
+        "it has no key 'zz'" in err
+    )
+    rc, _, err = _validate(capsys, BINARY, "--set", "rig.wires[5].preset=sma1")
+    assert f"{BINARY}: --set rig.wires[5].preset: index [5] out of range (rig.wires has 1 entry)" in err
+    rc, _, err = _validate(capsys, BINARY, "--set", "controller.heat_s[0]=1")
+    assert f"{BINARY}: --set controller.heat_s[0]: controller.heat_s is 5, not a list" in err
+    rc, _, err = _validate(capsys, BINARY, "--set", "mode=[1, 2]")
+    assert rc == 2 and f"{BINARY}: mode (from --set): expected a mode name such as prfc" in err
+    rc, _, err = _validate(capsys, str(ROOT / "configs" / "prdfc_step.yaml"), "--set", "rig.wires=0")
+    assert rc == 2 and "rig.wires (from --set): input should be a valid list, got 0" in err

@@ -203,26 +203,44 @@ def apply_override(data: dict, assignment: str) -> tuple[str, Any]:
         value = raw
     parts = _split_key(key)
     node: Any = data
+    where = ""  # the dotted path walked so far, for the messages
+
+    def _bad_index(i: int) -> RecipeError:
+        if not isinstance(node, list):
+            return RecipeError(f"--set {key}: {where or '(top)'} is {short_repr(node)}, not a list")
+        n = len(node)
+        return RecipeError(
+            f"--set {key}: index [{i}] out of range ({where} has {n} entr{'y' if n == 1 else 'ies'})"
+        )
+
+    def _not_a_mapping(child: str) -> RecipeError:
+        return RecipeError(
+            f"--set {key}: {where or '(top)'} is {short_repr(node)}, not a mapping: "
+            f"it has no key {child!r}"
+        )
+
     for i, p in enumerate(parts[:-1]):
         nxt = parts[i + 1]
         if isinstance(p, int):
             if not isinstance(node, list) or p >= len(node):
-                raise RecipeError(f"--set {key}: index [{p}] out of range")
+                raise _bad_index(p)
             node = node[p]
+            where += f"[{p}]"
             continue
         if not isinstance(node, dict):
-            raise RecipeError(f"--set {key}: {p} is not inside a mapping")
+            raise _not_a_mapping(p)
         if p not in node or node[p] is None:
             node[p] = [] if isinstance(nxt, int) else {}
         node = node[p]
+        where += ("." if where else "") + p
     last = parts[-1]
     if isinstance(last, int):
         if not isinstance(node, list) or last >= len(node):
-            raise RecipeError(f"--set {key}: index [{last}] out of range")
+            raise _bad_index(last)
         node[last] = value
     else:
         if not isinstance(node, dict):
-            raise RecipeError(f"--set {key}: parent is not a mapping")
+            raise _not_a_mapping(last)
         node[last] = value
     return key, value
 
@@ -285,9 +303,17 @@ def load_recipe(
         data = copy.deepcopy(data)
     overridden: set[str] = set()
     for a in overrides:
-        key, _ = apply_override(data, a)
+        try:
+            key, _ = apply_override(data, a)
+        except RecipeError as exc:
+            raise RecipeError(f"{where}: {exc}") from None
         overridden.add(key)
     file_mode = data.get("mode")
+    if file_mode is not None and not isinstance(file_mode, str):
+        raise RecipeError(
+            f"{where}: mode{' (from --set)' if 'mode' in overridden else ''}: expected a mode "
+            f"name such as prfc, got {short_repr(file_mode)}"
+        )
     if mode is None:
         mode = file_mode
     if mode is None:

@@ -79,6 +79,8 @@ def apply_commissioned(data: dict[str, Any], mode: str, where: str) -> dict[str,
     if not isinstance(sections, dict):
         raise RecipeError(f"{where}: {KEY}: expected a mapping of wire sections")
     wires = data.get("rig", {}).get("wires", []) if isinstance(data.get("rig"), dict) else []
+    if not isinstance(wires, list):
+        wires = []  # the schema names the bad rig.wires
     names = [w.get("name") for w in wires if isinstance(w, dict)]
     ctrl = data.setdefault("controller", {})
     if not isinstance(ctrl, dict):

@@ -196,7 +196,8 @@ def _model_of(name: str, loaded: LoadedRecipe):  # noqa: ANN202 - WireParams
     try:
         return preset(name)
     except (PlantError, OSError, ValueError) as exc:
-        raise RecipeError(f"controller.model: {exc}") from None
+        where = str(loaded.path) if loaded.path is not None else "<recipe>"
+        raise RecipeError(f"{where}: controller.model: {exc}") from None
 
 
 def _tracking_cfg(loaded: LoadedRecipe) -> TrackingCfg:
