@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import math
+from dataclasses import replace
 
 import pytest
 import yaml
@@ -109,3 +111,48 @@ def test_file_preset_name(tmp_path):
     assert w.as_c == PRESETS["sma1"].as_c
     with pytest.raises(PlantError, match="file:PATH"):
         preset("fitted.yaml")
+
+
+@pytest.mark.parametrize("field", ["ambient_c", "stroke_m", "alpha_a_per_k", "r_a_slope_ohm_k"])
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_a_non_finite_constant_is_refused_by_name(field, bad):
+    """A nan or an inf would run silently into every output of the plant."""
+    with pytest.raises(PlantError, match=f"{field}: expected finite numbers"):
+        replace(PRESETS["sma1_nodes"], **{field: bad})
+    with pytest.raises(PlantError, match="ms_poly: expected finite numbers"):
+        replace(PRESETS["ch6"], ms_poly=(5.24, math.nan, 11.5, -4.94, 1.0))
+
+
+@pytest.mark.parametrize(
+    "base, field, value, where",
+    [
+        ("sma1_nodes", "end_heat_capacity_j_k", 1e-12, "end node"),
+        ("sma1_nodes", "conductivity_w_mk", 1e9, "wire node"),
+        ("sma1", "h0_w_m2k", 1e9, "wire node 0"),
+        ("sma1", "density_kg_m3", 1e-12, "wire node 0"),
+    ],
+)
+def test_a_wire_the_explicit_step_cannot_integrate_is_refused_when_the_rig_is_built(
+    base, field, value, where
+):
+    from smarig.plant import Rig
+
+    w = replace(PRESETS[base], **{field: value})
+    with pytest.raises(PlantError, match=f"integration step of 50 ms .*\\({where}") as info:
+        Rig([w, PRESETS["sma2"]], RIG_PRESETS["sma1"])
+    assert "max_substep_s" in str(info.value)
+    # a step under the wire's time constant integrates it: the check is the step's, not the wire's
+    if field == "end_heat_capacity_j_k":
+        ok = replace(PRESETS[base], end_heat_capacity_j_k=5e-4)
+        Rig([ok, PRESETS["sma2"]], replace(RIG_PRESETS["sma1"], max_substep_s=0.001))
+        with pytest.raises(PlantError):
+            Rig([ok, PRESETS["sma2"]], RIG_PRESETS["sma1"])
+
+
+def test_every_shipped_wire_is_well_inside_the_step():
+    from smarig.plant import Rig
+
+    for name, w in PRESETS.items():
+        Rig([w], RIG_PRESETS.get(name, RIG_PRESETS["sma1"]))  # no PlantError
+        # and still with the step ten times longer: a margin, not a coincidence
+        Rig([w], replace(RIG_PRESETS.get(name, RIG_PRESETS["sma1"]), max_substep_s=0.5))

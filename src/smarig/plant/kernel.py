@@ -1062,8 +1062,57 @@ def init_state(
     _outputs(P, S, E, OUT, w)
 
 
+#: Hottest wire the stability check of :func:`check_step` allows for, °C: far above the
+#: heat budget's 120 °C, where h(T) (rising with T) makes the nodes' time constants shortest.
+STABLE_TO_C = 300.0
+
+
+def check_step(wire: Any, P: np.ndarray, S: np.ndarray, w: int) -> None:
+    """Raise PlantError when the explicit step is too long for wire ``w``'s fastest node.
+
+    Each substep is explicit Euler, stable and free of oscillation while it is
+    shorter than every node's thermal time constant C_k / (h A_k + its
+    conductances) (h at :data:`STABLE_TO_C`) and every end node's C_e / (G_e + G_f).
+    The shipped wires are far inside it (about 2 s for the shortest graded node,
+    10 s for the ends, against the 50 ms step); parameters far outside a wire's
+    (a crimp of 1e-12 J/K, h0 of 1e9 W/(m^2 K)) would otherwise give nan or
+    oscillating temperatures with no error.
+    """
+    from smarig.errors import PlantError
+
+    sub = float(P[w, P_SUB])
+    nn = int(P[w, P_NN])
+    ge = float(P[w, P_GE])
+    h = float(P[w, P_H0]) + float(P[w, P_HS]) * max(STABLE_TO_C - float(P[w, P_AMB]), 0.0)
+    worst, where = math.inf, ""
+    for k in range(nn):
+        g = h * S[w, k, S_AREAK] + S[w, k, S_GR] + (S[w, k - 1, S_GR] if k > 0 else 0.0)
+        if ge > 0.0 and k in (0, nn - 1):
+            g += ge * (2.0 if nn == 1 else 1.0)
+        tau = S[w, k, S_CAPK] / g
+        if tau < worst:
+            worst, where = tau, f"wire node {k}"
+    if ge > 0.0:
+        tau = float(P[w, P_CE]) / (ge + float(P[w, P_GF]))
+        if tau < worst:
+            worst, where = tau, "end node (crimp and clamp)"
+    if not worst >= sub:
+        raise PlantError(
+            f"{wire.name}: the plant's integration step of {sub * 1e3:g} ms is longer than "
+            f"the wire's fastest thermal time constant, {worst:.3g} s ({where}; h at "
+            f"{STABLE_TO_C:g} °C): its temperatures would oscillate or run to nan. Check the "
+            "wire's heat capacities (diameter_m, length_m, density_kg_m3, specific_heat_j_kgk, "
+            "end_heat_capacity_j_k), h0_w_m2k / h_slope_w_m2k2 and the conductances "
+            "(conductivity_w_mk, n_nodes, end_contact_w_k, end_frame_w_k), or lower the "
+            "step (RigParams.max_substep_s; sim://?substep_ms=)"
+        )
+
+
 def build(wires: Any, rig: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(P, S, E, OUT) arrays for ``wires`` (WireParams sequence) in circuit ``rig``."""
+    """(P, S, E, OUT) arrays for ``wires`` (WireParams sequence) in circuit ``rig``.
+
+    Raises PlantError for a wire the explicit step cannot integrate (:func:`check_step`).
+    """
     n = len(wires)
     nmax = max(int(w.n_nodes) for w in wires)
     P = np.empty((n, NP))
@@ -1073,6 +1122,7 @@ def build(wires: Any, rig: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
     for k, w in enumerate(wires):
         P[k] = pack(w, rig)
         init_state(w, P, S, E, OUT, k)
+        check_step(w, P, S, k)
     return P, S, E, OUT
 
 

@@ -184,6 +184,12 @@ class WireParams:
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise PlantError(f"{where}: {key}: expected a positive number, got {value!r}")
+        for f in fields(self):
+            value = getattr(self, f.name)
+            items = value if isinstance(value, (list, tuple)) else (value,)
+            if any(isinstance(v, float) and not math.isfinite(v) for v in items):
+                # a nan or an inf runs silently into every output of the plant
+                raise PlantError(f"{where}: {f.name}: expected finite numbers, got {value!r}")
         if not 0.0 <= self.r_lead_ohm < min(self.r_m_ohm, self.r_a_ohm):
             raise PlantError(
                 f"{where}: r_lead_ohm: expected 0 <= r_lead_ohm < r_m_ohm, r_a_ohm, got {self.r_lead_ohm}"
