@@ -102,6 +102,8 @@ class RunMeta:
             data = yaml.safe_load(p.read_text(encoding="utf-8"))
         except yaml.YAMLError as exc:
             raise AnalysisError(f"{p}: not YAML: {exc}") from None
+        except UnicodeDecodeError as exc:
+            raise AnalysisError(f"{p}: damaged: not UTF-8 text at byte {exc.start}") from None
         return cls.from_dict(data, str(p))
 
     @property

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -72,40 +73,82 @@ def _is_string(col: str) -> bool:
     return col in STRING_COLUMNS or col.endswith(STRING_SUFFIXES)
 
 
+def _text(path: Path) -> str:
+    """The file's UTF-8 text, or AnalysisError naming the file and the damaged byte."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise AnalysisError(
+            f"{path}: damaged: not UTF-8 text at byte {exc.start} ({exc.reason}); "
+            "a run's files are plain text"
+        ) from None
+    except OSError as exc:
+        raise AnalysisError(f"{path}: cannot read: {exc.strerror or exc}") from None
+
+
+def _mapping(value: Any, path: Path) -> dict[str, Any]:
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise AnalysisError(f"{path}: damaged: expected a mapping, got {type(value).__name__}")
+    return value
+
+
 def read_run(path: str | Path) -> RunData:
-    """Read frames.csv (dropping a torn last row), run.yaml, summary.json, events.csv."""
+    """Read frames.csv (dropping a torn last row), run.yaml, summary.json, events.csv.
+
+    Raises AnalysisError naming the file (and the line and column of frames.csv)
+    when a file is damaged: not UTF-8, not valid YAML/JSON, or a frames.csv cell
+    that is not a number in a numeric column.
+    """
     path = Path(path)
     frames = path / "frames.csv"
     if not frames.exists():
         raise AnalysisError(f"{path}: not a run directory (no frames.csv)")
-    with open(frames, encoding="utf-8", newline="") as f:
-        rows = list(csv.reader(f))
+    rows = list(csv.reader(io.StringIO(_text(frames), newline="")))
     if not rows:
         raise AnalysisError(f"{frames}: empty file (no header)")
     header = rows[0]
-    body = [r for r in rows[1:] if len(r) == len(header)]
+    lines = [(i + 2, r) for i, r in enumerate(rows[1:]) if len(r) == len(header)]
     cols: dict[str, np.ndarray] = {}
     for j, name in enumerate(header):
-        raw = [r[j] for r in body]
         if _is_string(name):
-            cols[name] = np.array(raw, dtype=str)
-        else:
-            cols[name] = np.array([float(x) if x else np.nan for x in raw], dtype=float)
+            cols[name] = np.array([r[j] for _, r in lines], dtype=str)
+            continue
+        out = np.empty(len(lines), dtype=float)
+        for k, (line, r) in enumerate(lines):
+            x = r[j]
+            try:
+                out[k] = float(x) if x else np.nan
+            except ValueError:
+                raise AnalysisError(
+                    f"{frames}:{line}: damaged: column {name!r} holds {x[:20]!r}, not a number"
+                ) from None
+        cols[name] = out
     meta: dict[str, Any] = {}
     if (path / "run.yaml").exists():
-        meta = yaml.safe_load((path / "run.yaml").read_text(encoding="utf-8")) or {}
+        try:
+            meta = _mapping(yaml.safe_load(_text(path / "run.yaml")), path / "run.yaml")
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            at = f":{mark.line + 1}" if mark is not None else ""
+            raise AnalysisError(f"{path / 'run.yaml'}{at}: damaged: not valid YAML") from None
     summary: dict[str, Any] = {}
     if (path / "summary.json").exists():
-        summary = json.loads((path / "summary.json").read_text(encoding="utf-8"))
+        try:
+            summary = _mapping(json.loads(_text(path / "summary.json")), path / "summary.json")
+        except json.JSONDecodeError as exc:
+            raise AnalysisError(
+                f"{path / 'summary.json'}:{exc.lineno}: damaged: not valid JSON ({exc.msg})"
+            ) from None
     events: list[dict[str, Any]] = []
     if (path / "events.csv").exists():
-        with open(path / "events.csv", encoding="utf-8", newline="") as f:
-            for r in csv.DictReader(f):
-                if r.get("t_s"):
-                    try:
-                        t_s = float(r["t_s"])
-                    except ValueError:
-                        continue
-                    events.append({**r, "t_s": t_s})
+        for ev in csv.DictReader(io.StringIO(_text(path / "events.csv"), newline="")):
+            if ev.get("t_s"):
+                try:
+                    t_s = float(ev["t_s"])
+                except (TypeError, ValueError):
+                    continue
+                events.append({**ev, "t_s": t_s})
     wires = [h[: -len("_r_ohm")] for h in header if h.endswith("_r_ohm") and not h.endswith("_r_raw_ohm")]
     return RunData(path, cols, meta, summary, events, wires)

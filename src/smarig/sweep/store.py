@@ -288,10 +288,17 @@ class SweepDir:
             raise SweepError(f"{self.meta_path}: cannot read: {exc}") from None
 
     def points(self) -> Iterator[dict[str, Any]]:
-        with open(self.root / "points.jsonl", encoding="utf-8") as fh:
-            for line in fh:
-                if line.strip():
-                    yield json.loads(line)
+        path = self.root / "points.jsonl"
+        try:
+            with open(path, encoding="utf-8") as fh:
+                for n, line in enumerate(fh, 1):
+                    if line.strip():
+                        try:
+                            yield json.loads(line)
+                        except ValueError as exc:
+                            raise SweepError(f"{path}:{n}: damaged: {exc}") from None
+        except UnicodeDecodeError as exc:
+            raise SweepError(f"{path}: damaged: not UTF-8 text ({exc.reason})") from None
 
     def done(self) -> set[int]:
         """Ids of the points with a record."""
@@ -306,7 +313,11 @@ class SweepDir:
         _write_json(self.record_path(int(rec["point"])), rec)
 
     def read_record(self, point: int) -> dict[str, Any]:
-        return json.loads(self.record_path(point).read_text(encoding="utf-8"))
+        path = self.record_path(point)
+        try:
+            return json.loads(path.read_text(encoding="utf-8"))
+        except ValueError as exc:  # JSON and UTF-8 errors
+            raise SweepError(f"{path}: damaged: {exc}") from None
 
     def iter_records(self) -> Iterator[dict[str, Any]]:
         """Every kept record, in point order, one at a time."""
