@@ -236,3 +236,11 @@ def test_a_set_that_cannot_be_placed_names_the_recipe_the_key_and_what_is_there(
     assert rc == 2 and f"{BINARY}: mode (from --set): expected a mode name such as prfc" in err
     rc, _, err = _validate(capsys, str(ROOT / "configs" / "prdfc_step.yaml"), "--set", "rig.wires=0")
     assert rc == 2 and "rig.wires (from --set): input should be a valid list, got 0" in err
+
+
+def test_an_unknown_mode_is_named_with_the_known_ones(capsys):
+    rc, _, err = _validate(capsys, BINARY, "--set", "mode=nope")
+    assert rc == 2
+    assert f"{BINARY}: mode (from --set): unknown mode 'nope' (known: binary, displacement" in err
+    rc, _, err = _validate(capsys, BINARY, "--mode", "nope")
+    assert rc == 2 and f"{BINARY}: mode (the command's): unknown mode 'nope'" in err

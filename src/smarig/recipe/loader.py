@@ -323,6 +323,15 @@ def load_recipe(
                 "include (include: FILE), not a recipe; validate a recipe that includes it"
             )
         raise RecipeError(f"{where}: no mode given (add 'mode:' or name it on the command line)")
+    if mode not in known_modes():
+        src = (
+            ("mode (from --set)" if "mode" in overridden else "mode")
+            if mode == file_mode
+            else "mode (the command's)"
+        )
+        raise RecipeError(
+            f"{where}: {src}: unknown mode {short_repr(mode)} (known: {', '.join(known_modes())})"
+        )
     if file_mode is not None and file_mode != mode:
         raise RecipeError(
             f"{where}: mode: this is a {short_repr(file_mode)} recipe, not {short_repr(mode)} "
