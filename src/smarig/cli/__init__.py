@@ -75,6 +75,13 @@ def main(argv: list[str] | None = None) -> int:
     except SmarigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_FAILED
+    except OSError as exc:
+        # an output path that cannot be written (a missing or read-only directory, a full
+        # disk) in a command that does not name it itself: the path and the reason, not a
+        # traceback (the run and commissioning paths handle their own files first)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return EXIT_FAILED
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_ABORTED

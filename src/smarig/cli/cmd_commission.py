@@ -11,9 +11,12 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
+
+from smarig.errors import RecipeError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -94,6 +97,16 @@ def commission(args: argparse.Namespace) -> int:
         rig.recipe.wire_names()
     out = Path(args.out)
     work = Path(args.work) if args.work else Path("runs") / f"commission-{out.stem}"
+    # the fragment is written at the end: a place it cannot go is found before any heating
+    for what, d in (("--out", out.parent), ("--work", work)):
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+            with tempfile.NamedTemporaryFile(dir=d, prefix=".smarig-write-test-"):
+                pass
+        except OSError as exc:
+            raise RecipeError(
+                f"{what} {d}: cannot write there ({exc.strerror or exc}); nothing was run"
+            ) from None
     if args.fresh:
         for w in wires:
             d = work / w

@@ -1,0 +1,54 @@
+"""An output path that cannot be written (here: under a regular file) gets ``error: <path>:
+<reason>`` and a failing exit code, never a traceback; commissioning finds it before it
+heats anything."""
+
+from __future__ import annotations
+
+import pytest
+
+from _shared import BINARY, ROOT
+from smarig.cli import main
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rec") / "run"
+    assert main(["run", "binary", "--port", "sim://?seed=1", "--recipe", BINARY,
+                 "--duration", "20", "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+def _main(capsys, *args: str) -> tuple[int, str]:
+    rc = main(list(args))
+    cap = capsys.readouterr()
+    return rc, cap.out + cap.err
+
+
+def test_report_plot_and_sweep_name_the_path(recorded, tmp_path, capsys):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a directory\n")
+    for args, path in (
+        (["report", str(recorded), "--out", str(blocker / "r.html")], blocker / "r.html"),
+        (["plot", str(recorded), "--out", str(blocker / "plots")], blocker / "plots"),
+        (["sweep", BINARY, "--out", str(blocker / "sw"), "--quiet", "--jobs", "1",
+          "--grid", "rig.ambient_c=22"], blocker / "sw"),
+    ):
+        rc, text = _main(capsys, *args)
+        assert rc == 1, (args[0], text)
+        assert f"error: {path}" in text and "Not a directory" in text, (args[0], text)
+        assert "Traceback" not in text
+
+
+def test_commissioning_refuses_an_out_or_work_it_cannot_write_before_it_heats(tmp_path, capsys):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a directory\n")
+    prfc = str(ROOT / "configs" / "prfc.yaml")
+    work = tmp_path / "work"
+    rc, text = _main(capsys, "commission", "--port", "sim://", "--recipe", prfc,
+                     "--out", str(blocker / "rig.yaml"), "--work", str(work))
+    assert rc == 2 and f"error: --out {blocker}: cannot write there" in text, text
+    assert "nothing was run" in text and not work.exists()
+    rc, text = _main(capsys, "commission", "--port", "sim://", "--recipe", prfc,
+                     "--out", str(tmp_path / "rig.yaml"), "--work", str(blocker / "w"))
+    assert rc == 2 and f"error: --work {blocker / 'w'}: cannot write there" in text, text
+    assert not (tmp_path / "rig.yaml").exists()
