@@ -1,8 +1,8 @@
 """Where the node wires stand as the simulated rig's wires: the shipped recipes run on them.
 
     PYTHONPATH=src python benchmarks/node_switch.py [--seed N] [--prdfc-set KEY=VALUE ...]
-        [--prfc-set KEY=VALUE ...] [--wire-set FIELD=VALUE ...] [--only prfc]
-        [--keep DIR] [--json]
+        [--prfc-set KEY=VALUE ...] [--wire-set FIELD=VALUE ...] [--presets DIR]
+        [--only prfc] [--keep DIR] [--json]
 
 What docs/simulator.md ("Switching the defaults") tabulates, measured the way a lab would
 try new wires, through the CLI only:
@@ -25,6 +25,10 @@ wires, for a sensitivity: the wires become preset files (``base: sma1_nodes`` pl
 fields) that the port, the recipes' ``preset:`` (so the heat budget knows the same wire)
 and the binary baseline all use, and the copy is commissioned on them. ``--prfc-set``
 passes ``--set`` to the PRFC run; ``--only prfc`` skips the PRDFC and displacement runs.
+``--presets DIR`` runs the node wires of a calibration variant instead, the
+``sma1_nodes.yaml``/``sma2_nodes.yaml`` that ``smarig calibrate-presets --fix ... --bound
+... --out-dir DIR`` wrote (the two options together: a variant of the model, fitted, then
+judged by the closed loops).
 
 Printed: the commissioning's device time; PRFC's mean cycle (last cycle left out, as
 ``tests/control/test_prfc_sim.py`` does), its largest T_cd and its gain over binary per
@@ -133,9 +137,18 @@ def measure(
     prfc_set: tuple[str, ...] = (),
     wire_set: tuple[str, ...] = (),
     only: str | None = None,
+    presets: Path | None = None,
 ) -> dict:
     cfg = work / "configs"
-    names = wire_files(work, wire_set) if wire_set else {w: f"{w}_nodes" for w in WIRES}
+    if presets is not None:
+        names = {w: f"file:{(presets / f'{w}_nodes.yaml').resolve()}" for w in WIRES}
+        for n in names.values():
+            if not Path(n[len("file:"):]).is_file():
+                raise SystemExit(f"--presets {presets}: no {Path(n).name} (smarig calibrate-presets --out-dir)")
+    elif wire_set:
+        names = wire_files(work, wire_set)
+    else:
+        names = {w: f"{w}_nodes" for w in WIRES}
     scratch_configs(cfg, names)
     port = f"sim://?wires={names['sma1']},{names['sma2']}&seed={seed}"
     res: dict = {
@@ -144,6 +157,7 @@ def measure(
         "prfc_set": list(prfc_set),
         "wire_set": list(wire_set),
         "only": only,
+        "presets": None if presets is None else str(presets),
     }
     p = _smarig(
         "commission",
@@ -230,6 +244,8 @@ def markdown(res: dict) -> str:
         head += f"; PRFC with {' '.join(res['prfc_set'])}"
     if res.get("wire_set"):
         head += f"; both node wires with {' '.join(res['wire_set'])}"
+    if res.get("presets"):
+        head += f"; the node wires of {res['presets']}"
     lines = [
         head,
         "",
@@ -287,13 +303,18 @@ def main() -> int:
                     help="PRFC --set (repeatable)")
     ap.add_argument("--wire-set", action="append", default=[], metavar="FIELD=VALUE",
                     help="a WireParams field of both node wires (repeatable)")
+    ap.add_argument("--presets", type=Path, default=None, metavar="DIR",
+                    help="the node wires of a calibration variant (calibrate-presets --out-dir)")
     ap.add_argument("--only", choices=("prfc",), default=None,
                     help="run PRFC only (no PRDFC or displacement runs)")
     ap.add_argument("--keep", type=Path, default=None, help="keep the runs in this directory")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
     prdfc_set = tuple(a.prdfc_set) if a.prdfc_set is not None else PRDFC_SET
-    opts = {"prfc_set": tuple(a.prfc_set), "wire_set": tuple(a.wire_set), "only": a.only}
+    if a.presets is not None and a.wire_set:
+        ap.error("--presets and --wire-set are exclusive (fit the variant with --fix instead)")
+    opts = {"prfc_set": tuple(a.prfc_set), "wire_set": tuple(a.wire_set), "only": a.only,
+            "presets": a.presets}
     if a.keep is not None:
         a.keep.mkdir(parents=True, exist_ok=False)
         res = measure(a.keep, a.seed, prdfc_set, **opts)

@@ -56,3 +56,60 @@ def test_the_command_is_on_the_cli(capsys):
         main(["calibrate-presets", "--help"])
     assert e.value.code == 0
     assert "--no-loo" in capsys.readouterr().out
+
+
+def test_a_variant_is_checked_and_changes_the_model_only_inside_its_block():
+    from smarig.errors import PlantError
+    from smarig.plant import calibrate as C
+
+    fixed, bounds = C.parse_variant(["end_contact_w_k=0.002", "n_nodes=16"],
+                                    ["alpha_a_per_k=5e-6:11e-6"])
+    assert fixed == {"end_contact_w_k": 0.002, "n_nodes": 16} and isinstance(fixed["n_nodes"], int)
+    assert bounds == {"alpha_a_per_k": (5e-6, 11e-6)}
+    before = (dict(C.FIXED), list(C.SHARED), list(C.PER_WIRE))
+    with C.variant(fixed, bounds):
+        assert C.FIXED["end_contact_w_k"] == 0.002 and C.FIXED["n_nodes"] == 16
+        row = next(r for r in C.SHARED if r[0] == "alpha_a_per_k")
+        assert row[1:3] == (5e-6, 11e-6) and 5e-6 <= row[3] <= 11e-6  # start moved inside
+        lo, hi, x0 = C.bounds()
+        assert np.all(lo <= x0) and np.all(x0 <= hi)
+    assert (dict(C.FIXED), list(C.SHARED), list(C.PER_WIRE)) == before
+    for fix, bound, msg in (
+        (["zz=1"], [], "KEY one of n_nodes"),
+        (["end_contact_w_k=x"], [], "not a number"),
+        (["end_contact_w_k=nan"], [], "finite"),
+        ([], ["d_af=9"], "two numbers LO:HI"),
+        ([], ["d_af=9:3"], "LO < HI"),
+        ([], ["zz=1:2"], "NAME one of h0_w_m2k"),
+    ):
+        with pytest.raises(PlantError, match=msg):
+            C.parse_variant(fix, bound)
+    # a variant never lands over the shipped presets or the docs' tables
+    with pytest.raises(PlantError, match="--out-dir"):
+        C.run(fix=["end_contact_w_k=0.002"], loo=False)
+    with pytest.raises(PlantError, match="--docs"):
+        C.run(bound=["d_af=5:40"], docs="docs/simulator.md", write=False, loo=False)
+
+
+def test_variant_arguments_are_usage_errors_on_the_cli(capsys):
+    assert main(["calibrate-presets", "--fix", "zz=1", "--dry-run"]) == 2
+    assert "error: --fix zz=1: expected KEY=VALUE" in capsys.readouterr().err
+    assert main(["calibrate-presets", "--fix", "end_contact_w_k=0.01"]) == 2
+    assert "--out-dir" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_variant_is_fitted_into_its_own_directory(tmp_path):
+    from smarig.plant import calibrate as C
+    from smarig.plant.params import _PRESET_DIR, load_preset_file
+
+    shipped = {n: (_PRESET_DIR / f"{n}.yaml").read_bytes() for n in ("sma1_nodes", "sma2_nodes")}
+    lines: list[str] = []
+    assert C.run(loo=False, max_nfev=2, fix=["end_contact_w_k=0.002"],
+                 bound=["alpha_a_per_k=5e-6:11e-6"], out_dir=tmp_path, log=lines.append) == 0
+    for n in ("sma1_nodes", "sma2_nodes"):
+        w = load_preset_file(tmp_path / f"{n}.yaml")
+        assert w.end_contact_w_k == 0.002 and 5e-6 <= w.alpha_a_per_k <= 11e-6
+        assert (_PRESET_DIR / f"{n}.yaml").read_bytes() == shipped[n]  # untouched
+    assert any("end_contact_w_k 0.002" in s for s in lines)  # its constants table says so
+    assert C.FIXED["end_contact_w_k"] == 0.2

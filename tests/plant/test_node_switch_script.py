@@ -7,6 +7,8 @@ import importlib.util
 import re
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -74,3 +76,9 @@ def test_wire_set_gives_both_node_wires_the_fields_and_the_recipes_name_them(tmp
     plain = ns.binary_baseline()
     # less thermal contraction: the SMA1 pulse's maximum (after the creep) changes
     assert abs(base["sma1"].max_disp_mm - plain["sma1"].max_disp_mm) > 0.01
+
+
+def test_presets_dir_needs_both_node_wires(tmp_path):
+    ns = _module()
+    with pytest.raises(SystemExit, match="no sma1_nodes.yaml"):
+        ns.measure(tmp_path / "work", 0, (), presets=tmp_path)

@@ -31,10 +31,40 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="replace the calibration table between the markers of this Markdown file "
         "(e.g. docs/simulator.md)",
     )
+    p.add_argument(
+        "--fix",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a variant: replace a constant the fit holds fixed (n_nodes, end_contact_w_k, "
+        "...; repeatable); needs --out-dir or --dry-run",
+    )
+    p.add_argument(
+        "--bound",
+        action="append",
+        default=[],
+        metavar="NAME=LO:HI",
+        help="a variant: new bounds of a fitted constant (alpha_a_per_k=5e-6:11e-6, d_af, "
+        "...; repeatable); needs --out-dir or --dry-run",
+    )
+    p.add_argument(
+        "--out-dir",
+        metavar="DIR",
+        default=None,
+        help="write the preset files here instead of over the shipped ones "
+        "(rehearse them: sim://?wires=file:DIR/sma1_nodes.yaml,file:DIR/sma2_nodes.yaml)",
+    )
     p.set_defaults(func=calibrate_presets)
 
 
 def calibrate_presets(args: argparse.Namespace) -> int:
+    from smarig.errors import PlantError, RecipeError
     from smarig.plant.calibrate import run
 
-    return run(loo=not args.no_loo, max_nfev=args.max_nfev, write=not args.dry_run, docs=args.docs)
+    try:
+        return run(loo=not args.no_loo, max_nfev=args.max_nfev, write=not args.dry_run,
+                   docs=args.docs, fix=args.fix, bound=args.bound, out_dir=args.out_dir)
+    except PlantError as exc:
+        if str(exc).startswith("--"):  # a bad --fix/--bound/--docs: usage
+            raise RecipeError(str(exc)) from None
+        raise

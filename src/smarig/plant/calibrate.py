@@ -23,9 +23,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -483,14 +484,104 @@ def solve_lines(
     return ws
 
 
+def parse_variant(
+    fix: Sequence[str] = (), bound: Sequence[str] = ()
+) -> tuple[dict[str, Any], dict[str, tuple[float, float]]]:
+    """``--fix KEY=VALUE`` and ``--bound NAME=LO:HI`` of a calibration variant, checked.
+
+    ``--fix`` replaces a constant of :data:`FIXED`; ``--bound`` replaces the bounds of a
+    fitted constant of :data:`SHARED` or :data:`PER_WIRE` (per wire: both wires').
+    Raises PlantError naming the argument.
+    """
+    fixed: dict[str, Any] = {}
+    for kv in fix:
+        key, sep, val = kv.partition("=")
+        key = key.strip()
+        if not sep or key not in FIXED:
+            raise PlantError(
+                f"--fix {kv}: expected KEY=VALUE with KEY one of {', '.join(FIXED)}"
+            )
+        try:
+            num = float(val)
+        except ValueError:
+            raise PlantError(f"--fix {kv}: {val!r} is not a number") from None
+        if not math.isfinite(num):
+            raise PlantError(f"--fix {kv}: expected a finite number")
+        fixed[key] = int(num) if isinstance(FIXED[key], int) and num.is_integer() else num
+    names = [n for n, *_ in SHARED + PER_WIRE]
+    bounds_: dict[str, tuple[float, float]] = {}
+    for kv in bound:
+        key, sep, val = kv.partition("=")
+        key = key.strip()
+        if not sep or key not in names:
+            raise PlantError(f"--bound {kv}: expected NAME=LO:HI with NAME one of {', '.join(names)}")
+        lo_s, sep2, hi_s = val.partition(":")
+        try:
+            lo, hi = float(lo_s), float(hi_s)
+        except ValueError:
+            raise PlantError(f"--bound {kv}: expected two numbers LO:HI") from None
+        if not (sep2 and math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise PlantError(f"--bound {kv}: expected LO:HI with LO < HI")
+        bounds_[key] = (lo, hi)
+    return fixed, bounds_
+
+
+@contextlib.contextmanager
+def variant(fixed: dict[str, Any], bounds_: dict[str, tuple[float, float]]) -> Iterator[None]:
+    """:data:`FIXED`, :data:`SHARED` and :data:`PER_WIRE` changed for the ``with`` block
+    (a start value outside new bounds moves to their middle), then restored."""
+    saved = dict(FIXED), list(SHARED), list(PER_WIRE)
+    try:
+        FIXED.update(fixed)
+        for table in (SHARED, PER_WIRE):
+            for i, (n, lo, hi, x0) in enumerate(table):
+                if n in bounds_:
+                    lo, hi = bounds_[n]
+                    table[i] = (n, lo, hi, x0 if lo <= x0 <= hi else 0.5 * (lo + hi))
+        yield
+    finally:
+        FIXED.clear()
+        FIXED.update(saved[0])
+        SHARED[:] = saved[1]
+        PER_WIRE[:] = saved[2]
+
+
 def run(
     loo: bool = True,
     max_nfev: int = 300,
     log: Callable[[str], None] = print,
     write: bool = True,
     docs: str | None = None,
+    fix: Sequence[str] = (),
+    bound: Sequence[str] = (),
+    out_dir: str | Path | None = None,
 ) -> int:
-    """The whole calibration (see the module docstring); returns 0."""
+    """The whole calibration (see the module docstring); returns 0.
+
+    ``fix``/``bound`` (:func:`parse_variant`) fit a variant of the model; its presets go
+    to ``out_dir`` (required for a variant: the shipped presets and the docs' tables are
+    the shipped model's).
+    """
+    fixed, bounds_ = parse_variant(fix, bound)
+    if (fixed or bounds_) and out_dir is None and write:
+        raise PlantError(
+            "--fix/--bound fit a variant: write its presets with --out-dir DIR (or --dry-run), "
+            "not over the shipped ones"
+        )
+    if (fixed or bounds_) and docs:
+        raise PlantError("--docs writes the shipped model's tables: not with --fix/--bound")
+    with variant(fixed, bounds_):
+        return _run(loo, max_nfev, log, write, docs, out_dir)
+
+
+def _run(
+    loo: bool,
+    max_nfev: int,
+    log: Callable[[str], None],
+    write: bool,
+    docs: str | None,
+    out_dir: str | Path | None,
+) -> int:
     from smarig.plant.params import PRESETS
 
     t0 = time.perf_counter()
@@ -515,8 +606,12 @@ def run(
     log(table)
     log("fitted constants:\n" + params)
     log(f"total: {time.perf_counter() - t0:.0f} s")
+    if out_dir is not None:
+        log("constants:\n" + constants_table(ws, corners))
     if write:
-        write_presets(ws)
+        write_presets(ws, Path(out_dir) if out_dir is not None else PRESET_DIR)
+        if out_dir is not None:
+            log(f"presets written to {out_dir} (sma1_nodes.yaml, sma2_nodes.yaml, ch6.yaml)")
     if docs:
         replace_between_markers(Path(docs), table)
         replace_between_markers(Path(docs), constants_table(ws, corners), CONST_BEGIN, CONST_END)
@@ -653,10 +748,10 @@ def replace_between_markers(
     path.write_text(text[: i + len(begin)] + "\n" + table + text[j:])
 
 
-def write_presets(ws: dict[str, WireParams]) -> None:
+def write_presets(ws: dict[str, WireParams], where: Path = PRESET_DIR) -> None:
     import yaml
 
-    PRESET_DIR.mkdir(parents=True, exist_ok=True)
+    where.mkdir(parents=True, exist_ok=True)
     for w, p in ws.items():
         if w in WIRES:  # the node wires are shipped beside the lumped sma1/sma2
             w = f"{w}_nodes"
@@ -675,7 +770,7 @@ def write_presets(ws: dict[str, WireParams]) -> None:
             f"# {w}: written by `smarig calibrate-presets` from data/thesis_figures.yaml\n"
             "# (docs/simulator.md, Calibration). Do not edit by hand: re-run the command.\n"
         )
-        (PRESET_DIR / f"{w}.yaml").write_text(text + yaml.safe_dump(d, sort_keys=False))
+        (where / f"{w}.yaml").write_text(text + yaml.safe_dump(d, sort_keys=False))
 
 
 def ch6_from_table(doc: dict[str, Any]) -> WireParams:
