@@ -154,6 +154,14 @@ def default_jobs() -> int:
     return os.cpu_count() or 1
 
 
+def check_dask_address(dask: str | None) -> None:
+    """BackendError for a ``--dask`` value that is not an address or ``local`` (before any work)."""
+    if dask and not (dask == "local" or "://" in dask):
+        raise BackendError(
+            f"--dask {dask}: expected tcp://HOST:8786 (a scheduler's address) or 'local'"
+        )
+
+
 def open_backend(jobs: int | None = None, dask: str | None = None) -> Backend:
     """The backend for ``--jobs N`` / ``--dask ADDRESS`` (``dask`` wins when both are given).
 
@@ -163,10 +171,7 @@ def open_backend(jobs: int | None = None, dask: str | None = None) -> Backend:
         ``jobs`` below 1, or a Dask scheduler that cannot be reached.
     """
     if dask:
-        if not (dask == "local" or "://" in dask):
-            raise BackendError(
-                f"--dask {dask}: expected tcp://HOST:8786 (a scheduler's address) or 'local'"
-            )
+        check_dask_address(dask)
         return DaskBackend(dask)
     n = default_jobs() if jobs is None else jobs
     if n < 1:
@@ -176,4 +181,12 @@ def open_backend(jobs: int | None = None, dask: str | None = None) -> Backend:
     return JoblibBackend(n)
 
 
-__all__ = ["Backend", "BackendError", "DaskBackend", "JoblibBackend", "default_jobs", "open_backend"]
+__all__ = [
+    "Backend",
+    "BackendError",
+    "DaskBackend",
+    "JoblibBackend",
+    "check_dask_address",
+    "default_jobs",
+    "open_backend",
+]

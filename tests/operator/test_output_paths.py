@@ -52,3 +52,13 @@ def test_commissioning_refuses_an_out_or_work_it_cannot_write_before_it_heats(tm
                      "--out", str(tmp_path / "rig.yaml"), "--work", str(blocker / "w"))
     assert rc == 2 and f"error: --work {blocker / 'w'}: cannot write there" in text, text
     assert not (tmp_path / "rig.yaml").exists()
+
+
+def test_a_malformed_dask_address_is_usage_before_any_work(recorded, tmp_path, capsys):
+    rc, text = _main(capsys, "sweep", BINARY, "--out", str(tmp_path / "sw"), "--quiet",
+                     "--dask", "nohost:1", "--grid", "rig.ambient_c=22")
+    assert rc == 2 and "error: --dask nohost:1: expected tcp://HOST:8786" in text
+    assert not (tmp_path / "sw").exists()
+    rc, text = _main(capsys, "fit", str(recorded), "--out", str(tmp_path / "f.yaml"),
+                     "--dask", "nohost:1")
+    assert rc == 2 and "error: --dask nohost:1" in text

@@ -154,11 +154,17 @@ def run_fit(args: argparse.Namespace) -> int:
 
 
 def _run_fit(args: argparse.Namespace, prog: _FitProgress) -> int:
+    from smarig.errors import RecipeError
     from smarig.fit import fit, load_run, text_report, write_preset
     from smarig.fit.output import provenance
     from smarig.fit.report import figure
+    from smarig.parallel import BackendError, check_dask_address
     from smarig.plant import rig_preset
 
+    try:  # a malformed --dask is usage, found before any run is read
+        check_dask_address(args.dask)
+    except BackendError as exc:
+        raise RecipeError(str(exc)) from None
     base_name, base = _base(args.base, args.runs)
     base_rig = rig_preset(base_name) if base_name else None
     data = [load_run(r, args.wire, ambient_c=args.ambient, base_rig=base_rig) for r in args.runs]

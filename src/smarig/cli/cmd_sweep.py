@@ -79,6 +79,12 @@ def sweep(args: argparse.Namespace) -> int:
         raise RecipeError(str(exc)) from None
     if args.jobs is not None and args.jobs < 1:
         raise RecipeError(f"--jobs: expected at least 1 process, got {args.jobs}")
+    from smarig.parallel import BackendError, check_dask_address
+
+    try:
+        check_dask_address(args.dask)
+    except BackendError as exc:
+        raise RecipeError(str(exc)) from None
     if args.batch is not None and args.batch < 1:
         raise RecipeError(f"--batch: expected at least 1 point per task, got {args.batch}")
     fmt = args.table_format or ("parquet" if have_pyarrow() else "csv")
