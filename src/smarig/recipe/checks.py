@@ -109,15 +109,6 @@ def _walk(model: type[BaseModel] | None, loc: tuple) -> tuple[tuple, Any]:
     return tuple(out), parent
 
 
-def _field_model(model: Any, name: str) -> type[BaseModel] | None:
-    if not (isinstance(model, type) and issubclass(model, BaseModel)):
-        return None
-    field = model.model_fields.get(name)
-    if field is None:
-        return None
-    return _unwrap(field.annotation)
-
-
 def _unwrap(tp: Any) -> type[BaseModel] | None:
     """The pydantic model inside ``X | None``, ``list[X]``, ``dict[str, X]``, ``Annotated``."""
     if isinstance(tp, type) and issubclass(tp, BaseModel):
