@@ -244,3 +244,11 @@ def test_an_unknown_mode_is_named_with_the_known_ones(capsys):
     assert f"{BINARY}: mode (from --set): unknown mode 'nope' (known: binary, displacement" in err
     rc, _, err = _validate(capsys, BINARY, "--mode", "nope")
     assert rc == 2 and f"{BINARY}: mode (the command's): unknown mode 'nope'" in err
+
+
+def test_a_preset_file_with_bad_content_is_named_and_never_ok(capsys, tmp_path):
+    bad = tmp_path / "wire.yaml"
+    bad.write_text("base: sma1\nas_c: warm\n")
+    rc, out, err = _validate(capsys, BINARY, "--set", f"rig.wires[0].preset=file:{bad}")
+    assert rc == 2 and "ok:" not in out + err
+    assert f"{BINARY}: rig.wires[0].preset: {bad}: as_c: expected a number, got 'warm'" in err

@@ -52,18 +52,20 @@ def validate(args: argparse.Namespace) -> int:
     loaded = load_recipe(args.recipe, mode=args.mode, overrides=overrides)
     build_controller(loaded)
     r = loaded.recipe
-    wires = ", ".join(f"{w.name} (preset {w.preset})" if w.preset else w.name for w in r.rig.wires)
-    out = sys.stderr if args.print_recipe else sys.stdout
-    print(f"ok: {args.recipe}: mode {loaded.mode}, {len(r.rig.wires)} wire(s): {wires}; "
-          f"{r.duration_s:g} s at {r.rig.sample_rate_hz} Hz", file=out)
     from smarig.runner.interlocks import heat_warnings
 
+    # every check before "ok": a heat budget that cannot be built is an error, not an ok
     extra: list[str] = []
     if loaded.mode == "tracking":
         from smarig.runner.closed_loop import tracking_warnings
 
         extra = tracking_warnings(loaded)
-    for w in [*recipe_warnings(loaded), *heat_warnings(loaded), *extra]:
+    warnings = [*recipe_warnings(loaded), *heat_warnings(loaded), *extra]
+    wires = ", ".join(f"{w.name} (preset {w.preset})" if w.preset else w.name for w in r.rig.wires)
+    out = sys.stderr if args.print_recipe else sys.stdout
+    print(f"ok: {args.recipe}: mode {loaded.mode}, {len(r.rig.wires)} wire(s): {wires}; "
+          f"{r.duration_s:g} s at {r.rig.sample_rate_hz} Hz", file=out)
+    for w in warnings:
         print(f"warning: {w}", file=out)
     if args.print_recipe:
         print(yaml.safe_dump(loaded.data, sort_keys=False, default_flow_style=None), end="")

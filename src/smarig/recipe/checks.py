@@ -141,6 +141,13 @@ def check_presets(recipe: Any, where: str) -> None:
                     f"{where}: rig.wires[{i}].preset: no such preset file "
                     f"{p[len('file:') :]!r} (write one with smarig fit)"
                 )
+            from smarig.errors import PlantError
+            from smarig.plant.params import load_preset_file
+
+            try:  # its content too: the heat budget and sim:// read it
+                load_preset_file(p[len("file:") :])
+            except PlantError as exc:
+                raise RecipeError(f"{where}: rig.wires[{i}].preset: {exc}") from None
             continue
         if p not in PRESETS:
             close = difflib.get_close_matches(p, list(PRESETS), n=1, cutoff=0.5)
