@@ -62,3 +62,13 @@ def test_a_malformed_dask_address_is_usage_before_any_work(recorded, tmp_path, c
     rc, text = _main(capsys, "fit", str(recorded), "--out", str(tmp_path / "f.yaml"),
                      "--dask", "nohost:1")
     assert rc == 2 and "error: --dask nohost:1" in text
+
+
+def test_fit_refuses_nonsense_counts_before_any_work(recorded, tmp_path, capsys):
+    out = tmp_path / "f.yaml"
+    for args, msg in ((["--starts", "0"], "--starts: expected at least 1 optimiser start"),
+                      (["--jobs", "0"], "--jobs: expected at least 1 process"),
+                      (["--ambient", "nan"], "--ambient: expected a temperature")):
+        rc, text = _main(capsys, "fit", str(recorded), "--out", str(out), "--no-figure", *args)
+        assert rc == 2 and f"error: {msg}" in text, (args, text)
+        assert not out.exists()  # --starts 0 used to run one start, its record saying "--starts 0"

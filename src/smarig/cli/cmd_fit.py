@@ -165,6 +165,12 @@ def _run_fit(args: argparse.Namespace, prog: _FitProgress) -> int:
         check_dask_address(args.dask)
     except BackendError as exc:
         raise RecipeError(str(exc)) from None
+    if args.starts < 1:
+        raise RecipeError(f"--starts: expected at least 1 optimiser start, got {args.starts}")
+    if args.jobs is not None and args.jobs < 1:
+        raise RecipeError(f"--jobs: expected at least 1 process, got {args.jobs}")
+    if args.ambient is not None and not math.isfinite(args.ambient):
+        raise RecipeError(f"--ambient: expected a temperature in °C, got {args.ambient}")
     base_name, base = _base(args.base, args.runs)
     base_rig = rig_preset(base_name) if base_name else None
     data = [load_run(r, args.wire, ambient_c=args.ambient, base_rig=base_rig) for r in args.runs]
