@@ -110,19 +110,13 @@ def wire_files(dst: Path, wire_set: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
-def _wire(name: str):
-    from smarig.plant.params import load_preset_file, preset
-
-    return load_preset_file(name[len("file:"):]) if name.startswith("file:") else preset(name)
-
-
 def binary_baseline(names: dict[str, str] | None = None) -> dict[str, object]:
     from smarig.analysis.cycle import cycle_figures
     from smarig.plant import fastsim
-    from smarig.plant.params import RIG_PRESETS
+    from smarig.plant.params import RIG_PRESETS, preset
 
     names = names or {w: f"{w}_nodes" for w in WIRES}
-    ws = [_wire(names["sma1"]), _wire(names["sma2"])]
+    ws = [preset(names["sma1"]), preset(names["sma2"])]  # a name or file:PATH
     out = {}
     for k, w in enumerate(WIRES):
         r = fastsim.binary(ws, RIG_PRESETS["sma1"], k, HEAT_S[w])
