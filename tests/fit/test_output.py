@@ -71,7 +71,32 @@ def test_cli_writes_preset_report_and_figure(binary_run, tmp_path, capsys):
     assert load_preset_file(out).as_c == pytest.approx(prov["free"]["as_c"]["value"])
 
 
-def test_cli_rejects_an_unknown_parameter(binary_run, tmp_path, capsys):
-    code = main(["fit", str(binary_run(5.0)), "--out", str(tmp_path / "w.yaml"), "--free", "bogus"])
+@pytest.mark.parametrize(
+    "extra, says",
+    [
+        (["--free", "bogus"], "--free: free parameter 'bogus'"),
+        (["--free=-h0_w_m2k,-bogus"], "'bogus'"),
+        (["--free", "ms_poly[9]"], "index out of range"),
+        (["--free", ","], "at least one free parameter"),
+        (["--base", "nope"], "--base: expected a preset name"),
+        (["--base", "{tmp}/missing.yaml"], "missing.yaml"),
+        (["--base", "{tmp}/bad.yaml"], "--base: {tmp}/bad.yaml: as_c: expected a number"),
+    ],
+)
+def test_cli_usage_errors_exit_2_before_any_run_is_read(extra, says, tmp_path, capsys):
+    """A bad --free or --base is usage (exit 2, docs/cli.md), named, and found before the
+    runs are read: the run directory here does not even exist."""
+    (tmp_path / "bad.yaml").write_text("as_c: warm\n", encoding="utf-8")
+    extra = [e.replace("{tmp}", str(tmp_path)) for e in extra]
+    out = tmp_path / "w.yaml"
+    code = main(["fit", str(tmp_path / "no-such-run"), "--base", "sma1", "--out", str(out),
+                 *extra])
+    assert code == 2
+    assert says.replace("{tmp}", str(tmp_path)) in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_cli_a_run_that_is_not_there_is_the_analysis_that_cannot_be_done(tmp_path, capsys):
+    code = main(["fit", str(tmp_path / "no-such-run"), "--out", str(tmp_path / "w.yaml")])
     assert code == 4
-    assert "bogus" in capsys.readouterr().err
+    assert "no-such-run" in capsys.readouterr().err

@@ -103,6 +103,41 @@ def _base(arg: str | None, runs: list[str]) -> tuple[str | None, WireParams]:
     )
 
 
+def _usage_base(arg: str | None, runs: list[str]) -> tuple[str | None, WireParams]:
+    """``--base`` resolved, or a usage error (exit 2) naming it: an unknown preset, a
+    missing file or a file whose content is not a preset. Found before any run is read."""
+    from smarig.errors import PlantError, RecipeError
+    from smarig.fit.data import FitError
+
+    if arg is None:
+        return _base(arg, runs)  # from the runs' own recipe: their damage is theirs (exit 4)
+    try:
+        return _base(arg, runs)
+    except FitError as exc:
+        raise RecipeError(str(exc)) from None
+    except PlantError as exc:
+        raise RecipeError(f"--base: {exc}") from None
+
+
+def _usage_free(spec: str | None, base: WireParams) -> list[str] | None:
+    """``--free`` expanded and checked against the base wire (names, indices, bounds),
+    or a usage error (exit 2) naming the parameter, before any run is read."""
+    from smarig.errors import RecipeError
+    from smarig.fit.data import FitError
+    from smarig.fit.space import expand, spec_for
+
+    try:
+        free = _free(spec, base)
+        if free is not None:
+            if not free:
+                raise FitError(f"expected at least one free parameter, got {spec!r}")
+            for name in expand(free, base):
+                spec_for(name, base)
+    except FitError as exc:
+        raise RecipeError(f"--free: {exc}") from None
+    return free
+
+
 class _FitProgress:
     """Progress of ``smarig fit`` on stderr: the fit's own INFO records (run loaded,
     each stage, each optimiser start with its cost), prefixed by the elapsed time."""
@@ -171,10 +206,10 @@ def _run_fit(args: argparse.Namespace, prog: _FitProgress) -> int:
         raise RecipeError(f"--jobs: expected at least 1 process, got {args.jobs}")
     if args.ambient is not None and not math.isfinite(args.ambient):
         raise RecipeError(f"--ambient: expected a temperature in °C, got {args.ambient}")
-    base_name, base = _base(args.base, args.runs)
+    base_name, base = _usage_base(args.base, args.runs)
+    free = _usage_free(args.free, base)
     base_rig = rig_preset(base_name) if base_name else None
     data = [load_run(r, args.wire, ambient_c=args.ambient, base_rig=base_rig) for r in args.runs]
-    free = _free(args.free, base)
     from smarig.fit import default_free
     from smarig.parallel import Backend, open_backend
 
