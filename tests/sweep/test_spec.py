@@ -93,8 +93,18 @@ def test_monte_carlo_draws_are_seeded_and_follow_the_distribution():
     ([], ["ambient=normal(24,1)"], 0, None, "positive"),
     (["ambient=20"], ["ambient=normal(24,1)"], 2, None, "already swept"),
     ([], [], None, "1,1", "twice"),
+    (["ambient=22,23,22"], [], None, None, "the value 22 is given twice"),
+    (["ambient=22,22.0"], [], None, None, "given twice"),
+    (["sma1.af_c=[80, 81, 80.0]"], [], None, None, "given twice"),
+    (["rig.pulse=true,true"], [], None, None, "the value true is given twice"),
     ([], [], None, "-1", "integers"),
 ])
 def test_bad_specs_are_refused(grid, vary, samples, seeds, match):
     with pytest.raises(SweepError, match=match):
         build_spec(grid, vary, WIRES, samples, seeds)
+
+
+def test_values_that_only_look_alike_are_distinct_points():
+    """true and 1 are different recipe values (YAML), 3:6:0.5 never repeats itself."""
+    spec = build_spec(["rig.pulse=true,1", "ambient=3:6:0.5"], [], WIRES)
+    assert spec.grid[0][1] == (True, 1) and len(list(spec.points())) == 2 * 7

@@ -254,6 +254,19 @@ class SweepSpec:
         }
 
 
+def _no_repeats(vals: Sequence[Any], where: str) -> None:
+    """A value given twice would run the same points twice (the simulated rig is
+    deterministic): refused, as a seed given twice is. 22 and 22.0 are the same value."""
+    def same(x: Any, y: Any) -> bool:  # true is not 1 here, as it is in Python
+        if isinstance(x, bool) or isinstance(y, bool):
+            return type(x) is type(y) and x == y
+        return bool(x == y)
+
+    for i, x in enumerate(vals):
+        if any(same(x, y) for y in vals[:i]):
+            raise SweepError(f"{where}: the value {json.dumps(x)} is given twice")
+
+
 def build_spec(
     grid: Sequence[str],
     vary: Sequence[str],
@@ -272,7 +285,9 @@ def build_spec(
         if name in seen:
             raise SweepError(f"--grid {name}: key given twice")
         seen.add(name)
-        g.append((classify(name, wire_names), tuple(parse_values(values, f"--grid {name}"))))
+        vals_g = parse_values(values, f"--grid {name}")
+        _no_repeats(vals_g, f"--grid {name}")
+        g.append((classify(name, wire_names), tuple(vals_g)))
     v: list[tuple[Key, Dist]] = []
     for text in vary:
         name, dist = _split_assignment(text, "--vary")
