@@ -44,6 +44,23 @@ def test_default_free_follows_the_base():
     ch6 = default_free(preset("ch6"))
     assert "latent_heat_j_kg" not in ch6 and "r_m_slope_ohm_k" not in ch6  # off in the base
     assert {"ms_s_c", "ms_f_c", "increase_j[1]"} <= set(ch6)
+    # a node wire adds the spread of its transformation temperatures; a lumped one has none
+    assert "ttr_spread_k" in default_free(preset("sma1_nodes"))
+    assert "ttr_spread_k" not in sma1
+
+
+def test_the_node_wires_constants_can_be_freed_by_name():
+    """Every constant of the node wire's structure has bounds around the shipped value."""
+    base = preset("sma1_nodes")
+    for n in ("end_heat_capacity_j_k", "end_contact_w_k", "end_frame_w_k", "conductivity_w_mk",
+              "ttr_spread_k", "lead_heat_fraction", "lead_tcr_per_k", "alpha_a_per_k",
+              "r_lead_ohm"):
+        spec = spec_for(n, base)
+        x = get_value(base, n)
+        assert spec.lower <= x <= spec.upper and spec.lower < spec.upper and spec.scale > 0, n
+    for n in ("n_nodes", "node_grading"):  # the mesh is structure, not a fitted constant
+        with pytest.raises(FitError, match="structural"):
+            parse_name(n)
 
 
 def test_apply_keeps_the_wire_valid_and_ties_e_to_ms_and_q():

@@ -17,6 +17,11 @@ Default free set (:func:`default_free`), from the base preset:
   in the base) and, for a base with the polynomial range (chapter 6 wire),
   ``ms_s_c, ms_f_c`` and the increase-stage ``increase_j[*]``;
 - stroke factor ``stroke_m`` (g of eq. 6-16);
+- for a node wire (``n_nodes`` > 1), the spread of the transformation
+  temperatures along it, ``ttr_spread_k``; its ends' constants
+  (``end_heat_capacity_j_k``, ``end_contact_w_k``, ``end_frame_w_k``), the
+  conductivity and the lead's share of heat and temperature coefficient have
+  bounds and may be freed by name;
 - thermal expansion ``alpha_m_per_k`` when the base has it (the pre-stroke dip);
 - resistance branches ``r_m_ohm, r_a_ohm`` and their slopes when the base has them.
 """
@@ -116,6 +121,19 @@ def spec_for(name: str, base: WireParams) -> ParamSpec:
         lo, hi, sc = 0.0, 30.0, 2.0
     elif field == "ms_poly":
         lo, hi, sc = -100.0, 100.0, max(abs(x), 1.0)
+    # the node wire's own constants (docs/simulator.md, Thermal): wide physical ranges
+    elif field == "end_heat_capacity_j_k":
+        lo, hi, sc = 0.01, 5.0, max(abs(x), 0.05)
+    elif field in ("end_contact_w_k", "end_frame_w_k"):
+        lo, hi, sc = 1e-4, 5.0, max(abs(x), 0.01)
+    elif field == "conductivity_w_mk":
+        lo, hi, sc = 1.0, 50.0, max(abs(x), 5.0)
+    elif field == "ttr_spread_k":
+        lo, hi, sc = 0.0, 20.0, 1.0
+    elif field == "lead_heat_fraction":
+        lo, hi, sc = 0.0, 1.0, 0.1
+    elif field == "lead_tcr_per_k":
+        lo, hi, sc = 0.0, 0.01, 1e-3
     else:
         raise FitError(f"free parameter {name!r}: no bounds known for field {field!r}")
     lo, hi = min(lo, x), max(hi, x)
@@ -199,6 +217,10 @@ def default_free(base: WireParams) -> list[str]:
     if base.t_minor_s_c is not None:
         names += ["ms_s_c", "ms_f_c", "increase_j[*]"]
     names.append("stroke_m")
+    if base.n_nodes > 1:
+        # a node wire: the spread of the transformation temperatures along it rounds the
+        # stroke's corners, and two binary runs determine it (docs/fitting.md)
+        names.append("ttr_spread_k")
     if base.alpha_m_per_k > 0:
         names.append("alpha_m_per_k")
     names += ["r_m_ohm", "r_a_ohm"]
@@ -263,6 +285,7 @@ _SCALING = {
     "r_a_slope_ohm_k": "div",
     "alpha_m_per_k": "div",
     "alpha_a_per_k": "div",
+    "ttr_spread_k": "mul",
 }
 
 
