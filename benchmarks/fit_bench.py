@@ -1,6 +1,6 @@
 """Fit benchmark: one wire fitted to a 1000 s chapter 6 profile run (target: under 60 s on two cores).
 
-    PYTHONPATH=src python3 benchmarks/fit_bench.py [--profile 1000s|short|full] [--starts 2]
+    PYTHONPATH=src python3 benchmarks/fit_bench.py [--profile 1000s|short|full|nodes] [--starts 2]
         [--workers 2] [--free-also 'increase_drop_k[*]'] [--seed 3] [--loops] [--json]
 
 The run is synthetic (:func:`smarig.fit.synth.synth_run`, sensor noise on, the
@@ -19,7 +19,12 @@ pulse off. Its input:
 - ``--profile short``: three of the recipe's triangles (2.35, 1.822, 1.47 V) at its
   slope, 1930 s (the fast test's input, tests/fit/test_fit.py);
 - ``--profile full``: configs/profile_ch6.yaml's six triangles (5.88e-3 V/s, 3910 s,
-  78 000 frames; the recipe's inner reversals after them are not part of this input).
+  78 000 frames; the recipe's inner reversals after them are not part of this input);
+- ``--profile nodes``: the node wire ``sma1_nodes`` (measurement pulse on), 1000 s of
+  binary cycles at 5 V (NODE_PULSES: 5, 3, 4, 6, 2.5 and 4.5 s of heating every 160 s,
+  from 5 s), fitted from the base of tests/fit/test_node_fit.py (h0 +15 %, the
+  transformation temperatures 2-3 K, stroke -5 %, the ends' heat capacity doubled,
+  a spread of 3 K) with the default free set of a node base.
 
 ``--loops`` also prints the displacement-voltage loops of the recorded and the
 fitted displacement (:func:`smarig.fit.loops.triangle_loops`): the numbers the
@@ -54,6 +59,8 @@ from smarig.fit.synth import synth_run, triangles_duration_s, triangles_duty  # 
 from smarig.plant import preset, rig_preset  # noqa: E402
 
 RECIPE = Path(__file__).resolve().parents[1] / "configs" / "profile_ch6.yaml"
+NODE_PULSES = (5.0, 3.0, 4.0, 6.0, 2.5, 4.5)  # s of heating, one every NODE_PERIOD_S
+NODE_PERIOD_S = 160.0
 TARGET_S = 60.0
 DURATION_S = 1000.0
 
@@ -125,7 +132,7 @@ def print_loops(data, res) -> None:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--profile", choices=("1000s", "short", "full"), default="1000s")
+    ap.add_argument("--profile", choices=("1000s", "short", "full", "nodes"), default="1000s")
     ap.add_argument("--seed", type=int, default=3, help="sensor noise seed")
     ap.add_argument("--loops", action="store_true", help="print the loop figures")
     ap.add_argument("--starts", type=int, default=2, help="optimiser starts (CLI default 2)")
@@ -137,6 +144,8 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=None, help="processes (default: fit's choice)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    if args.profile == "nodes":
+        return node_bench(args)
     truth = preset("ch6")
     q = -26.0
     base = preset(
@@ -228,6 +237,71 @@ def main() -> int:
             )
     if args.loops:
         print_loops(data, res)
+    return 0
+
+
+def pulses_duty(pulses: tuple[float, ...], period_s: float, start_s: float = 5.0):
+    """Duty 1 for pulses[i] seconds from start_s + i period_s, else 0."""
+
+    def f(t: float) -> float:
+        i = int((t - start_s) // period_s)
+        if t < start_s or i >= len(pulses):
+            return 0.0
+        return 1.0 if (t - start_s - i * period_s) < pulses[i] - 1e-9 else 0.0
+
+    return f
+
+
+def node_bench(args: argparse.Namespace) -> int:
+    """``--profile nodes``: 1000 s of binary cycles of sma1_nodes, fitted from an off base."""
+    from dataclasses import replace
+
+    truth = preset("sma1_nodes")
+    base = replace(truth, h0_w_m2k=truth.h0_w_m2k * 1.15, as_c=truth.as_c + 2.0,
+                   af_c=truth.af_c - 3.0, ms_c=truth.ms_c + 2.0, e_c=truth.e_c + 2.0,
+                   mf_c=truth.mf_c - 2.0, stroke_m=truth.stroke_m * 0.95,
+                   end_heat_capacity_j_k=truth.end_heat_capacity_j_k * 2.0, ttr_spread_k=3.0)
+    free = default_free(base) + [n for n in args.free_also.split(",") if n.strip()]
+    with tempfile.TemporaryDirectory() as tmp:
+        path = synth_run(Path(tmp) / "run", truth, rig_preset("sma1"),
+                         pulses_duty(NODE_PULSES, NODE_PERIOD_S), DURATION_S, seed=args.seed,
+                         preset_name="sma1_nodes", mode="binary")
+        data = load_run(path)
+        load0 = os.getloadavg()[0]
+        t0 = time.perf_counter()
+        res = fit([data], base, free, n_starts=args.starts, workers=args.workers)
+        elapsed = time.perf_counter() - t0
+    out = {
+        "profile": f"sma1_nodes, binary pulses {list(NODE_PULSES)} s every {NODE_PERIOD_S:g} s",
+        "duration_s": round(data.duration_s, 1),
+        "frames": data.n,
+        "elapsed_s": round(elapsed, 2),
+        "target_s": TARGET_S,
+        "within_target": elapsed < TARGET_S,
+        "nfev": res.nfev,
+        "starts": args.starts,
+        "rms_disp_mm": round(res.runs[0].rms_disp_mm, 5),
+        "noise_disp_mm": round(res.runs[0].sigma_disp_mm, 5),
+        "load_average_1min": round(load0, 2),
+        "cpus": os.cpu_count(),
+        "params": {
+            e.name: {"fit": e.value, "sigma": e.sigma, "truth": get_value(truth, e.name),
+                     "status": "fixed" if e.fixed else ("ok" if e.determined else "undetermined")}
+            for e in res.estimates
+        },
+    }
+    if args.json:
+        print(json.dumps(out, indent=2, default=str))
+        return 0
+    print(f"fit of a {out['duration_s']} s run ({out['profile']}, {data.n} frames): "
+          f"{elapsed:.1f} s ({'within' if out['within_target'] else 'OVER'} the "
+          f"{TARGET_S:.0f} s target), {res.nfev} evaluations, {args.starts} start(s), "
+          f"load average {load0:.2f} on {os.cpu_count()} CPUs")
+    print(f"RMS displacement {res.runs[0].rms_disp_mm * 1e3:.2f} µm "
+          f"(noise {res.runs[0].sigma_disp_mm * 1e3:.2f} µm)")
+    for n, p in out["params"].items():
+        print(f"  {n:<22} fit {p['fit']:<12.6g} +- {p['sigma']:<10.3g} truth {p['truth']:<12.6g} "
+              f"{p['status']}")
     return 0
 
 
