@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import yaml
 
 from _shared import BINARY, ROOT
@@ -252,3 +254,31 @@ def test_a_preset_file_with_bad_content_is_named_and_never_ok(capsys, tmp_path):
     rc, out, err = _validate(capsys, BINARY, "--set", f"rig.wires[0].preset=file:{bad}")
     assert rc == 2 and "ok:" not in out + err
     assert f"{BINARY}: rig.wires[0].preset: {bad}: as_c: expected a number, got 'warm'" in err
+
+
+def test_a_key_given_twice_is_refused_with_both_lines(capsys, tmp_path):
+    """YAML keeps the last of two equal keys silently: heat_s 5 left above a new heat_s 7
+    would run 7 and validate ok. Refused, with the line of each, in a recipe, in a file it
+    includes, in a preset file it names (tests/test_yamlkeys.py: merge keys)."""
+    text = Path(BINARY).read_text(encoding="utf-8")
+    assert "  heat_s: 5\n" in text
+    rec = tmp_path / "dup.yaml"
+    rec.write_text(text.replace("  heat_s: 5\n", "  heat_s: 5\n  volts: 5.0\n  heat_s: 7\n"),
+                   encoding="utf-8")
+    first = text.splitlines().index("  heat_s: 5") + 1
+    rc, out, err = _validate(capsys, str(rec))
+    assert rc == 2 and "ok:" not in out + err
+    assert f"{rec}:{first + 2}:3:" in err and "'heat_s' given twice" in err
+    assert f"first at line {first}" in err
+
+    frag = tmp_path / "rig.yaml"
+    frag.write_text("rig:\n  ambient_c: 24\n  ambient_c: 30\n", encoding="utf-8")
+    inc = tmp_path / "inc.yaml"
+    inc.write_text(f"include: {frag.name}\n" + text, encoding="utf-8")
+    rc, out, err = _validate(capsys, str(inc))
+    assert rc == 2 and f"{frag}:3:3:" in err and "'ambient_c' given twice" in err
+
+    wire = tmp_path / "wire.yaml"
+    wire.write_text("base: sma1\nh0_w_m2k: 40\nas_c: 60\nh0_w_m2k: 45\n", encoding="utf-8")
+    rc, out, err = _validate(capsys, BINARY, "--set", f"rig.wires[0].preset=file:{wire}")
+    assert rc == 2 and f"{wire}:4:1: not valid YAML: key 'h0_w_m2k' given twice" in err

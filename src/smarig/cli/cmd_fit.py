@@ -94,9 +94,9 @@ def _base(arg: str | None, runs: list[str]) -> tuple[str | None, WireParams]:
         return arg, PRESETS[arg]
     if Path(arg).exists():
         wire = load_preset_file(arg)
-        import yaml
+        from smarig import yamlkeys
 
-        data = yaml.safe_load(Path(arg).read_text(encoding="utf-8")) or {}
+        data = yamlkeys.load(Path(arg).read_text(encoding="utf-8")) or {}
         return (data.get("base") if isinstance(data, dict) else None), wire
     raise FitError(
         f"--base: expected a preset name {sorted(PRESETS)} or a preset file, got {arg!r}"

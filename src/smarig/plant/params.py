@@ -533,13 +533,15 @@ def load_preset_file(path: str | Path) -> WireParams:
     """
     import yaml  # local import: only this loader needs YAML
 
+    from smarig import yamlkeys
+
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yamlkeys.load(path.read_text())
     except OSError as exc:
         raise PlantError(f"{path}: cannot read preset file: {exc}") from exc
     except yaml.YAMLError as exc:
-        raise PlantError(f"{path}: not valid YAML: {exc}") from exc
+        raise PlantError(yamlkeys.describe(exc, str(path), "not valid YAML: ")) from None
     if not isinstance(data, dict):
         raise PlantError(
             f"{path}: expected a mapping of WireParams fields, got {type(data).__name__}"

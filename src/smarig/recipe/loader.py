@@ -20,6 +20,7 @@ from pydantic import BaseModel, ValidationError
 from smarig.errors import RecipeError
 from smarig.recipe.rigfile import apply_commissioned
 from smarig.recipe.schema import Recipe, controller_schema, known_modes
+from smarig.yamlkeys import UniqueKeyLoader
 
 
 @dataclass(frozen=True)
@@ -100,11 +101,12 @@ def _expanded_size(root: yaml.Node, limit: int) -> int:
 
 def safe_load_bounded(text: str, where: str) -> Any:
     """``yaml.safe_load`` with the size and the alias expansion bounded before anything
-    is built (:data:`MAX_RECIPE_BYTES`, :data:`MAX_YAML_NODES`)."""
+    is built (:data:`MAX_RECIPE_BYTES`, :data:`MAX_YAML_NODES`), and a key given twice
+    in one mapping refused (:mod:`smarig.yamlkeys`)."""
     if len(text) > MAX_RECIPE_BYTES:
         raise RecipeError(f"{where}: {len(text)} bytes, more than a recipe may have "
                           f"({MAX_RECIPE_BYTES} bytes)")
-    loader = yaml.SafeLoader(text)
+    loader = UniqueKeyLoader(text)
     try:
         node = loader.get_single_node()
         if node is None:

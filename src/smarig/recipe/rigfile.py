@@ -47,6 +47,7 @@ from typing import Any
 
 import yaml
 
+from smarig import yamlkeys
 from smarig.errors import RecipeError
 
 KEY = "commissioned"
@@ -127,9 +128,9 @@ def read_fragment(path: Path) -> dict[str, Any]:
     if not path.exists():
         return {}
     try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+        doc = yamlkeys.load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as exc:
-        raise RecipeError(f"{path}: YAML error: {exc}") from None
+        raise RecipeError(yamlkeys.describe(exc, str(path), "YAML error: ")) from None
     if doc is None:
         return {}
     if not isinstance(doc, dict):

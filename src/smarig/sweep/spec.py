@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from smarig import yamlkeys
 from smarig.errors import SmarigError
 
 #: Port parameters the sweep sets itself (not sweep keys).
@@ -112,9 +113,12 @@ def classify(name: str, wire_names: Sequence[str]) -> Key:
 
 def _yaml_value(text: str, where: str) -> Any:
     try:
-        return yaml.safe_load(text) if text.strip() else ""
+        return yamlkeys.load(text) if text.strip() else ""
     except yaml.YAMLError as exc:
-        raise SweepError(f"{where}: {text!r} is not a value: {exc}") from None
+        mark = getattr(exc, "problem_mark", None)
+        why = getattr(exc, "problem", None) or str(exc)
+        at = f" (column {mark.column + 1})" if mark is not None and "\n" not in text else ""
+        raise SweepError(f"{where}: {text!r} is not a value: {why}{at}") from None
 
 
 def parse_values(text: str, where: str = "--grid") -> list[Any]:
