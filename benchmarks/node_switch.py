@@ -11,7 +11,8 @@ try new wires, through the CLI only:
    ``preset: sma1`` / ``preset: sma2`` replaced by ``sma1_nodes`` / ``sma2_nodes``;
 2. ``smarig commission --port 'sim://?wires=sma1_nodes,sma2_nodes&seed=N'`` writes the
    copy's rig fragment (rigs/sim-sma.yaml), as ``scripts/commission-sim.sh`` does for the
-   defaults;
+   defaults (when it stops, nothing is written and the runs use the copied shipped
+   fragment, commissioned on the lumped wires: the table says so);
 3. ``smarig run`` of prfc.yaml, prdfc_{step,ramp,square}.yaml (with ``--prdfc-set``,
    default the two opt-in PRDFC keys ``controller.hold_cap_factor=1.05``,
    ``controller.stall_s=1``, ``controller.stall_mm=0.01``) and displacement_{step,ramp,
@@ -249,6 +250,12 @@ def markdown(res: dict) -> str:
     dev = f"{c['device_s']:.0f} s of device time" if c["device_s"] else "stopped"
     err = "" if c["rc"] == 0 else ": " + c["error"]
     lines.append(f"| commissioning, both wires | {dev}{err} | 900 s |")
+    if c["rc"] != 0:
+        # nothing was written over the copy's fragment: the runs below hold and switch on
+        # the shipped configs/rigs/sim-sma.yaml, commissioned on the lumped wires
+        lines.append("| (the runs below) | on the shipped rig fragment, commissioned on the "
+                     "lumped wires: not this variant's own hold duties and phase "
+                     "resistances | |")
     for w in WIRES:
         p = res["prfc"].get(w)
         if p is None:
