@@ -85,6 +85,32 @@ def recipe_profile() -> tuple[tuple[float, ...], float, float, float, bool]:
     )
 
 
+def _figures(data, res, elapsed: float, load0: float, starts: int, truth) -> dict:
+    """The keys every profile reports: the run, the fit's time and cost, each parameter."""
+    return {
+        "duration_s": round(data.duration_s, 1),
+        "frames": data.n,
+        "elapsed_s": round(elapsed, 2),
+        "target_s": TARGET_S,
+        "within_target": elapsed < TARGET_S,
+        "nfev": res.nfev,
+        "starts": starts,
+        "rms_disp_mm": round(res.runs[0].rms_disp_mm, 5),
+        "noise_disp_mm": round(res.runs[0].sigma_disp_mm, 5),
+        "load_average_1min": round(load0, 2),
+        "cpus": os.cpu_count(),
+        "params": {
+            e.name: {
+                "fit": e.value,
+                "sigma": e.sigma,
+                "truth": get_value(truth, e.name),
+                "status": "fixed" if e.fixed else ("ok" if e.determined else "undetermined"),
+            }
+            for e in res.estimates
+        },
+    }
+
+
 def print_loops(data, res) -> None:
     """The loop figures of the recorded and the fitted displacement (tests/fit/test_fit.py)."""
     import itertools
@@ -195,26 +221,7 @@ def main() -> int:
         }[args.profile],
         "slope_v_s": round(slope, 6),
         "pulse": pulse,
-        "duration_s": round(data.duration_s, 1),
-        "frames": data.n,
-        "elapsed_s": round(elapsed, 2),
-        "target_s": TARGET_S,
-        "within_target": elapsed < TARGET_S,
-        "nfev": res.nfev,
-        "starts": args.starts,
-        "rms_disp_mm": round(res.runs[0].rms_disp_mm, 5),
-        "noise_disp_mm": round(res.runs[0].sigma_disp_mm, 5),
-        "load_average_1min": round(load0, 2),
-        "cpus": os.cpu_count(),
-        "params": {
-            e.name: {
-                "fit": e.value,
-                "sigma": e.sigma,
-                "truth": get_value(truth, e.name),
-                "status": "fixed" if e.fixed else ("ok" if e.determined else "undetermined"),
-            }
-            for e in res.estimates
-        },
+        **_figures(data, res, elapsed, load0, args.starts, truth),
     }
     if args.json:
         print(json.dumps(out, indent=2, default=str))
@@ -273,22 +280,7 @@ def node_bench(args: argparse.Namespace) -> int:
         elapsed = time.perf_counter() - t0
     out = {
         "profile": f"sma1_nodes, binary pulses {list(NODE_PULSES)} s every {NODE_PERIOD_S:g} s",
-        "duration_s": round(data.duration_s, 1),
-        "frames": data.n,
-        "elapsed_s": round(elapsed, 2),
-        "target_s": TARGET_S,
-        "within_target": elapsed < TARGET_S,
-        "nfev": res.nfev,
-        "starts": args.starts,
-        "rms_disp_mm": round(res.runs[0].rms_disp_mm, 5),
-        "noise_disp_mm": round(res.runs[0].sigma_disp_mm, 5),
-        "load_average_1min": round(load0, 2),
-        "cpus": os.cpu_count(),
-        "params": {
-            e.name: {"fit": e.value, "sigma": e.sigma, "truth": get_value(truth, e.name),
-                     "status": "fixed" if e.fixed else ("ok" if e.determined else "undetermined")}
-            for e in res.estimates
-        },
+        **_figures(data, res, elapsed, load0, args.starts, truth),
     }
     if args.json:
         print(json.dumps(out, indent=2, default=str))
