@@ -85,6 +85,15 @@ def recipe_profile() -> tuple[tuple[float, ...], float, float, float, bool]:
     )
 
 
+def _timed_fit(path, base, free, args):
+    """The run at ``path`` loaded and fitted: (data, result, seconds of fit alone, load)."""
+    data = load_run(path)
+    load0 = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    res = fit([data], base, free, n_starts=args.starts, workers=args.workers)
+    return data, res, time.perf_counter() - t0, load0
+
+
 def _figures(data, res, elapsed: float, load0: float, starts: int, truth) -> dict:
     """The keys every profile reports: the run, the fit's time and cost, each parameter."""
     return {
@@ -208,11 +217,7 @@ def main() -> int:
             preset_name="ch6",
             mode="profile",
         )
-        data = load_run(path)
-        load0 = os.getloadavg()[0]
-        t0 = time.perf_counter()
-        res = fit([data], base, free, n_starts=args.starts, workers=args.workers)
-        elapsed = time.perf_counter() - t0
+        data, res, elapsed, load0 = _timed_fit(path, base, free, args)
     out = {
         "profile": {
             "1000s": "configs/profile_ch6.yaml, its first 1000 s",
@@ -273,11 +278,7 @@ def node_bench(args: argparse.Namespace) -> int:
         path = synth_run(Path(tmp) / "run", truth, rig_preset("sma1"),
                          pulses_duty(NODE_PULSES, NODE_PERIOD_S), DURATION_S, seed=args.seed,
                          preset_name="sma1_nodes", mode="binary")
-        data = load_run(path)
-        load0 = os.getloadavg()[0]
-        t0 = time.perf_counter()
-        res = fit([data], base, free, n_starts=args.starts, workers=args.workers)
-        elapsed = time.perf_counter() - t0
+        data, res, elapsed, load0 = _timed_fit(path, base, free, args)
     out = {
         "profile": f"sma1_nodes, binary pulses {list(NODE_PULSES)} s every {NODE_PERIOD_S:g} s",
         **_figures(data, res, elapsed, load0, args.starts, truth),
