@@ -268,7 +268,7 @@ def _no_repeats(vals: Sequence[Any], where: str) -> None:
 
     for i, x in enumerate(vals):
         if any(same(x, y) for y in vals[:i]):
-            raise SweepError(f"{where}: the value {json.dumps(x)} is given twice")
+            raise SweepError(f"{where}: the value {json.dumps(x, default=str)} is given twice")
 
 
 def build_spec(
