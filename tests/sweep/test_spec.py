@@ -97,6 +97,7 @@ def test_monte_carlo_draws_are_seeded_and_follow_the_distribution():
     (["ambient=22,22.0"], [], None, None, "given twice"),
     (["sma1.af_c=[80, 81, 80.0]"], [], None, None, "given twice"),
     (["rig.pulse=true,true"], [], None, None, "the value true is given twice"),
+    (["x=2026-12-18,2026-12-18"], [], None, None, 'the value "2026-12-18" is given twice'),
     ([], [], None, "-1", "integers"),
 ])
 def test_bad_specs_are_refused(grid, vary, samples, seeds, match):
