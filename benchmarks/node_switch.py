@@ -171,6 +171,8 @@ def measure(
         "rc": p.returncode,
         "device_s": float(m.group(1)) if m else None,
         "error": "" if p.returncode == 0 else (p.stdout + p.stderr).strip().splitlines()[-1][:160],
+        # which rig fragment the runs below hold and switch on
+        "fragment": "commissioned" if p.returncode == 0 else "shipped (lumped wires)",
     }
     runs: dict = {}
     plan = [("prfc", "prfc", prfc_set)]
