@@ -91,6 +91,37 @@ def test_a_variant_is_checked_and_changes_the_model_only_inside_its_block():
         C.run(bound=["d_af=5:40"], docs="docs/simulator.md", write=False, loo=False)
 
 
+def test_a_bound_on_a_fixed_constant_fits_it_and_only_inside_the_block():
+    """``--bound latent_heat_j_kg=12e3:25e3`` frees a constant the fit holds fixed: it
+    leaves FIXED, is fitted as the last shared constant (starting from the presets'
+    value), reaches the wires and the constants table, and is fixed again afterwards."""
+    from smarig.errors import PlantError
+    from smarig.plant import calibrate as C
+    from smarig.plant.params import PRESETS
+
+    fixed, bounds = C.parse_variant([], ["latent_heat_j_kg=12000:25000"])
+    before = (dict(C.FIXED), list(C.SHARED), list(C.PER_WIRE))
+    figs, doc = C.load_figures()
+    corners = {w: doc["corners"][w] for w in C.WIRES}
+    base = {w: PRESETS[f"{w}_nodes"] for w in C.WIRES}
+    with C.variant(fixed, bounds):
+        assert "latent_heat_j_kg" not in C.FIXED
+        assert C.SHARED[-1] == ("latent_heat_j_kg", 12000.0, 25000.0, 24200.0)
+        lo, hi, x0 = C.bounds()
+        x = C._x_of(base, corners)
+        assert len(x) == len(x0) and np.all(lo <= x) and np.all(x <= hi)
+        x[len(C.SHARED) - 1] = 16000.0
+        ws = C.wires_from_x(x, base, corners)
+        assert ws["sma1"].latent_heat_j_kg == ws["sma2"].latent_heat_j_kg == 16000.0
+        assert "latent_heat_j_kg (freed by --bound) | 1.6e+04 | 12000-25000" in \
+            C.constants_table(ws, corners)
+    assert (dict(C.FIXED), list(C.SHARED), list(C.PER_WIRE)) == before
+    with pytest.raises(PlantError, match="also given to --fix"):
+        C.parse_variant(["latent_heat_j_kg=16000"], ["latent_heat_j_kg=12000:25000"])
+    with pytest.raises(PlantError, match="NAME one of"):
+        C.parse_variant([], ["n_nodes=8:16"])  # the mesh is structure, never fitted
+
+
 def test_variant_arguments_are_usage_errors_on_the_cli(capsys):
     assert main(["calibrate-presets", "--fix", "zz=1", "--dry-run"]) == 2
     assert "error: --fix zz=1: expected KEY=VALUE" in capsys.readouterr().err

@@ -45,7 +45,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=[],
         metavar="NAME=LO:HI",
         help="a variant: new bounds of a fitted constant (alpha_a_per_k=5e-6:11e-6, d_af, "
-        "...; repeatable); needs --out-dir or --dry-run",
+        "...), or a fixed one fitted within them (latent_heat_j_kg=12000:25000); "
+        "repeatable; needs --out-dir or --dry-run",
     )
     p.add_argument(
         "--out-dir",

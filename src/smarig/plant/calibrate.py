@@ -198,6 +198,7 @@ def wires_from_x(
             stroke_m=_free_stroke(v["stroke_mm"], b),
             end_heat_capacity_j_k=v["end_heat_capacity_j_k"],
             r_lead_ohm=max(0.0, min(r_lead, 0.95 * min(b.r_m_ohm, b.r_a_ohm))),
+            **{n: sh[n] for n in _FREEABLE if n in sh},  # freed by a variant's --bound
         )
     return out
 
@@ -490,8 +491,9 @@ def parse_variant(
     """``--fix KEY=VALUE`` and ``--bound NAME=LO:HI`` of a calibration variant, checked.
 
     ``--fix`` replaces a constant of :data:`FIXED`; ``--bound`` replaces the bounds of a
-    fitted constant of :data:`SHARED` or :data:`PER_WIRE` (per wire: both wires').
-    Raises PlantError naming the argument.
+    fitted constant of :data:`SHARED` or :data:`PER_WIRE` (per wire: both wires'), or
+    frees a number of :data:`FIXED` within them (fitted as a shared constant of both
+    wires, starting from the presets' value). Raises PlantError naming the argument.
     """
     fixed: dict[str, Any] = {}
     for kv in fix:
@@ -508,13 +510,15 @@ def parse_variant(
         if not math.isfinite(num):
             raise PlantError(f"--fix {kv}: expected a finite number")
         fixed[key] = int(num) if isinstance(FIXED[key], int) and num.is_integer() else num
-    names = [n for n, *_ in SHARED + PER_WIRE]
+    names = [n for n, *_ in SHARED + PER_WIRE] + _FREEABLE
     bounds_: dict[str, tuple[float, float]] = {}
     for kv in bound:
         key, sep, val = kv.partition("=")
         key = key.strip()
         if not sep or key not in names:
             raise PlantError(f"--bound {kv}: expected NAME=LO:HI with NAME one of {', '.join(names)}")
+        if key in fixed:
+            raise PlantError(f"--bound {kv}: {key} is also given to --fix: fix it or fit it")
         lo_s, sep2, hi_s = val.partition(":")
         try:
             lo, hi = float(lo_s), float(hi_s)
@@ -526,13 +530,24 @@ def parse_variant(
     return fixed, bounds_
 
 
+#: Constants of :data:`FIXED` that ``--bound`` may free (numbers; the mesh stays fixed).
+_FREEABLE = ["conductivity_w_mk", "end_contact_w_k", "lead_heat_fraction", "lead_tcr_per_k",
+             "latent_heat_j_kg", "end_frame_w_k"]
+
+
 @contextlib.contextmanager
 def variant(fixed: dict[str, Any], bounds_: dict[str, tuple[float, float]]) -> Iterator[None]:
     """:data:`FIXED`, :data:`SHARED` and :data:`PER_WIRE` changed for the ``with`` block
-    (a start value outside new bounds moves to their middle), then restored."""
+    (a start value outside new bounds moves to their middle; a bounded constant of
+    :data:`FIXED` leaves it and is fitted as the last of :data:`SHARED`), then restored."""
     saved = dict(FIXED), list(SHARED), list(PER_WIRE)
     try:
         FIXED.update(fixed)
+        for n in _FREEABLE:
+            if n in bounds_:
+                lo, hi = bounds_[n]
+                x0 = float(FIXED.pop(n))
+                SHARED.append((n, lo, hi, x0 if lo <= x0 <= hi else 0.5 * (lo + hi)))
         for table in (SHARED, PER_WIRE):
             for i, (n, lo, hi, x0) in enumerate(table):
                 if n in bounds_:
@@ -639,8 +654,13 @@ def _x_of(
         _bare_r_ohm(a, corners),
         # a preset without a spread starts the fit from the table's start value, inside
         # the bounds
-        a.ttr_spread_k if a.ttr_spread_k > 0.0 else SHARED[-1][3],
+        a.ttr_spread_k if a.ttr_spread_k > 0.0 else SHARED[5][3],
     ]
+    # constants a variant's --bound freed (the last of SHARED), from the presets' value
+    # when it lies inside the bounds
+    for n, lo, hi, x0 in SHARED[6:]:
+        v = float(getattr(a, n))
+        x.append(v if lo <= v <= hi else x0)
     for w in (a, b):
         x += [
             w.as_c,
@@ -697,6 +717,8 @@ def constants_table(ws: dict[str, WireParams], corners: dict[str, dict[str, floa
         ("spread of the transformation temperatures along the wire, +- (K)",
          f"{a.ttr_spread_k:.2f}", rng("ttr_spread_k")),
     ]
+    rows += [(f"{n} (freed by --bound)", f"{getattr(a, n):.4g}", f"{lo:g}-{hi:g}")
+             for n, lo, hi, _ in SHARED[6:]]
     for label, w in (("sma1_nodes", a), ("sma2_nodes", b)):
         rows.append((f"{label}: As, Af, Ms, Mf, e (°C)",
                      f"{w.as_c:.1f}, {w.af_c:.1f}, {w.ms_c:.1f}, {w.mf_c:.1f}, {w.e_c:.1f}",
