@@ -166,6 +166,7 @@ def wires_from_x(
     sh = dict(zip([n for n, *_ in SHARED], xs[: len(SHARED)], strict=True))
     out = {}
     npw = len(PER_WIRE)
+    freed: dict[str, Any] = {n: sh[n] for n in _FREEABLE if n in sh}  # a variant's --bound
     for k, w in enumerate(WIRES):
         v = dict(
             zip(
@@ -198,7 +199,7 @@ def wires_from_x(
             stroke_m=_free_stroke(v["stroke_mm"], b),
             end_heat_capacity_j_k=v["end_heat_capacity_j_k"],
             r_lead_ohm=max(0.0, min(r_lead, 0.95 * min(b.r_m_ohm, b.r_a_ohm))),
-            **{n: sh[n] for n in _FREEABLE if n in sh},  # freed by a variant's --bound
+            **freed,
         )
     return out
 
