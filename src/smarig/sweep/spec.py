@@ -260,15 +260,23 @@ class SweepSpec:
 
 def _no_repeats(vals: Sequence[Any], where: str) -> None:
     """A value given twice would run the same points twice (the simulated rig is
-    deterministic): refused, as a seed given twice is. 22 and 22.0 are the same value."""
-    def same(x: Any, y: Any) -> bool:  # true is not 1 here, as it is in Python
-        if isinstance(x, bool) or isinstance(y, bool):
-            return type(x) is type(y) and x == y
-        return bool(x == y)
+    deterministic): refused, as a seed given twice is. 22 and 22.0 are the same value;
+    true and 1 are not (YAML tells them apart). One pass over a set, so a range of
+    100 000 values costs nothing."""
 
-    for i, x in enumerate(vals):
-        if any(same(x, y) for y in vals[:i]):
+    def key(x: Any) -> tuple[str, Any]:
+        if isinstance(x, bool):
+            return ("bool", x)
+        if isinstance(x, (int, float)):
+            return ("number", float(x))
+        return ("value", json.dumps(x, sort_keys=True, default=str))
+
+    seen: set[tuple[str, Any]] = set()
+    for x in vals:
+        k = key(x)
+        if k in seen:
             raise SweepError(f"{where}: the value {json.dumps(x, default=str)} is given twice")
+        seen.add(k)
 
 
 def build_spec(
