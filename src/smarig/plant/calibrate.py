@@ -536,6 +536,16 @@ _FREEABLE = ["conductivity_w_mk", "end_contact_w_k", "lead_heat_fraction", "lead
              "latent_heat_j_kg", "end_frame_w_k"]
 
 
+def _freed() -> list[tuple[str, float, float, float]]:
+    """The rows of :data:`SHARED` a variant's ``--bound`` freed from :data:`FIXED`."""
+    return [row for row in SHARED if row[0] in _FREEABLE]
+
+
+def _start(name: str) -> float:
+    """The start value of shared constant ``name``."""
+    return next(x0 for n, _, _, x0 in SHARED if n == name)
+
+
 @contextlib.contextmanager
 def variant(fixed: dict[str, Any], bounds_: dict[str, tuple[float, float]]) -> Iterator[None]:
     """:data:`FIXED`, :data:`SHARED` and :data:`PER_WIRE` changed for the ``with`` block
@@ -655,11 +665,11 @@ def _x_of(
         _bare_r_ohm(a, corners),
         # a preset without a spread starts the fit from the table's start value, inside
         # the bounds
-        a.ttr_spread_k if a.ttr_spread_k > 0.0 else SHARED[5][3],
+        a.ttr_spread_k if a.ttr_spread_k > 0.0 else _start("ttr_spread_k"),
     ]
     # constants a variant's --bound freed (the last of SHARED), from the presets' value
     # when it lies inside the bounds
-    for n, lo, hi, x0 in SHARED[6:]:
+    for n, lo, hi, x0 in _freed():
         v = float(getattr(a, n))
         x.append(v if lo <= v <= hi else x0)
     for w in (a, b):
@@ -719,7 +729,7 @@ def constants_table(ws: dict[str, WireParams], corners: dict[str, dict[str, floa
          f"{a.ttr_spread_k:.2f}", rng("ttr_spread_k")),
     ]
     rows += [(f"{n} (freed by --bound)", f"{getattr(a, n):.4g}", f"{lo:g}-{hi:g}")
-             for n, lo, hi, _ in SHARED[6:]]
+             for n, lo, hi, _ in _freed()]
     for label, w in (("sma1_nodes", a), ("sma2_nodes", b)):
         rows.append((f"{label}: As, Af, Ms, Mf, e (°C)",
                      f"{w.as_c:.1f}, {w.af_c:.1f}, {w.ms_c:.1f}, {w.mf_c:.1f}, {w.e_c:.1f}",
