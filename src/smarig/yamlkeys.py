@@ -46,7 +46,8 @@ def load(text: str) -> Any:
 def describe(exc: yaml.YAMLError, where: str, what: str = "") -> str:
     """``where:LINE:COL: what problem`` for a YAML error with a position (one line, not
     PyYAML's quoted excerpt), else ``where: what error``."""
-    if isinstance(exc, yaml.MarkedYAMLError) and exc.problem_mark is not None:
+    if isinstance(exc, yaml.MarkedYAMLError):
         m = exc.problem_mark
-        return f"{where}:{m.line + 1}:{m.column + 1}: {what}{exc.problem}"
+        at = f":{m.line + 1}:{m.column + 1}" if m is not None else ""
+        return f"{where}{at}: {what}{exc.problem}"
     return f"{where}: {what}{exc}"

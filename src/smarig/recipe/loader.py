@@ -17,6 +17,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ValidationError
 
+from smarig import yamlkeys
 from smarig.errors import RecipeError
 from smarig.recipe.rigfile import apply_commissioned
 from smarig.recipe.schema import Recipe, controller_schema, known_modes
@@ -136,12 +137,9 @@ def read_yaml(path: Path) -> Any:
         raise RecipeError(f"{path}: cannot read: {exc.strerror or exc}") from None
     try:
         return safe_load_bounded(text, str(path))
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark
-        at = f":{mark.line + 1}:{mark.column + 1}" if mark is not None else ""
-        raise RecipeError(f"{path}{at}: YAML syntax error: {exc.problem}") from None
     except yaml.YAMLError as exc:
-        raise RecipeError(f"{path}: YAML error: {exc}") from None
+        what = "YAML syntax error: " if isinstance(exc, yaml.MarkedYAMLError) else "YAML error: "
+        raise RecipeError(yamlkeys.describe(exc, str(path), what)) from None
 
 
 def deep_merge(base: dict, top: dict) -> dict:
