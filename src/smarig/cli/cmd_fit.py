@@ -105,12 +105,11 @@ def _base(arg: str | None, runs: list[str]) -> tuple[str | None, WireParams]:
 
 def _usage_base(arg: str | None, runs: list[str]) -> tuple[str | None, WireParams]:
     """``--base`` resolved, or a usage error (exit 2) naming it: an unknown preset, a
-    missing file or a file whose content is not a preset. Found before any run is read."""
+    missing file or a file whose content is not a preset. Found before any run is read
+    (without ``--base`` the runs' own recipe names it: their damage stays exit 4)."""
     from smarig.errors import PlantError, RecipeError
     from smarig.fit.data import FitError
 
-    if arg is None:
-        return _base(arg, runs)  # from the runs' own recipe: their damage is theirs (exit 4)
     try:
         return _base(arg, runs)
     except FitError as exc:
